@@ -261,20 +261,20 @@ class Repulsion:
         Agent has some agent or obstacle pair with ``d < R_a``.
     pair_active : numpy.ndarray of bool, shape (P,)
         Agent pair with ``d < R_a``.
-    obs_active : numpy.ndarray of bool, shape (K,)
+    obstacle_active : numpy.ndarray of bool, shape (K,)
         Agent-obstacle pair with ``d < R_a``.
     violations : int
         Agent pairs with ``d <= r_a``.
-    obs_violations : int
+    obstacle_violations : int
         Agent-obstacle pairs with ``d <= r_a``.
     """
 
     G: np.ndarray
     active: np.ndarray
     pair_active: np.ndarray
-    obs_active: np.ndarray
+    obstacle_active: np.ndarray
     violations: int
-    obs_violations: int
+    obstacle_violations: int
 
 
 def repulsion(
@@ -329,19 +329,21 @@ def repulsion(
     oi, _, od, on = _as_pairs(n, obs_i, None, obs_d, obs_n, "repulsion (obstacles)")
 
     pair_active = d < R_a
-    obs_active = od < R_a
+    obstacle_active = od < R_a
     # eq. (5): G_i = -sum Theta'(d_ij) dd_ij/dp_i; Theta' = 0 beyond R_a
     w = -dtheta_dd(d, r_a, R_a, mu1, delta) * nij
     wo = -dtheta_dd(od, r_a, R_a, mu1, delta) * on
     G = pair_sum(n, i, j, w) + pair_sum(n, oi, None, wo)
-    active = _touched(n, i, pair_active) | _touched(n, j, pair_active) | _touched(n, oi, obs_active)
+    active = (
+        _touched(n, i, pair_active) | _touched(n, j, pair_active) | _touched(n, oi, obstacle_active)
+    )
     return Repulsion(
         G=G,
         active=active,
         pair_active=pair_active,
-        obs_active=obs_active,
+        obstacle_active=obstacle_active,
         violations=int(np.count_nonzero(d <= r_a)),
-        obs_violations=int(np.count_nonzero(od <= r_a)),
+        obstacle_violations=int(np.count_nonzero(od <= r_a)),
     )
 
 

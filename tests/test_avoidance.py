@@ -164,7 +164,7 @@ def test_two_agents_pushed_apart(d):
     np.testing.assert_allclose(r.G[1], -r.G[0])
     assert r.active.tolist() == [True, True]
     assert r.pair_active.tolist() == [True]
-    assert r.violations == 0 and r.obs_violations == 0
+    assert r.violations == 0 and r.obstacle_violations == 0
 
 
 def test_pairs_beyond_R_a_contribute_nothing():
@@ -200,8 +200,8 @@ def test_obstacles():
         obs_d=[0.3, 0.05, 0.9, 0.6],
         obs_n=[1.0, 1j, -1.0, 1j],
     )
-    assert r.violations == 0 and r.obs_violations == 1
-    assert r.obs_active.tolist() == [True, True, False, False]
+    assert r.violations == 0 and r.obstacle_violations == 1
+    assert r.obstacle_active.tolist() == [True, True, False, False]
     assert r.active.tolist() == [True, False, False]
     g = -dtheta_dd(np.array([0.3, 0.05]), R_A_IN, R_A_OUT, MU1, DELTA)
     np.testing.assert_allclose(r.G, [g[0] + 1j * g[1], 0, 0])
@@ -238,7 +238,7 @@ def test_bincount_equals_naive_loop(seed):
     r = _rep(n, i, j, d, nij, obs_i=oi, obs_d=od, obs_n=on)
     np.testing.assert_allclose(r.G, _naive_G(n, i, j, d, nij, oi, od, on), rtol=1e-12)
     assert r.violations == int(np.sum(d <= R_A_IN))
-    assert r.obs_violations == int(np.sum(od <= R_A_IN))
+    assert r.obstacle_violations == int(np.sum(od <= R_A_IN))
     act = np.zeros(n, bool)
     act[i[d < R_A_OUT]] = True
     act[j[d < R_A_OUT]] = True
