@@ -120,77 +120,122 @@ def point_box_distance(
     return _scalar(np.hypot(dx, dy))
 
 
-def _vertex_gaps(
-    d: NDArray, rel: NDArray, hl: NDArray, hw: NDArray, hl2: NDArray, hw2: NDArray
-) -> NDArray[np.complex128]:
-    """Gaps from the vertices of box 2 to box 1, in box 1's frame, shape ``(..., 4)``.
-
-    ``d`` is box 2's centre in box 1's frame, ``rel = e2 / e1`` its relative rotation,
-    ``(hl, hw)`` box 1's half sizes and ``(hl2, hw2)`` box 2's. A gap is
-    ``vertex - clamp(vertex, box 1)``; its modulus is ``d_1(vertex)``.
-    """
-    v = d[..., None] + rel[..., None] * (hl2[..., None] * _SX + 1j * hw2[..., None] * _SY)
-    gx = v.real - np.clip(v.real, -hl[..., None], hl[..., None])
-    gy = v.imag - np.clip(v.imag, -hw[..., None], hw[..., None])
-    return gx + 1j * gy
-
-
-def _gaps(
-    ca: NDArray, ea: NDArray, hla: NDArray, hwa: NDArray,
-    cb: NDArray, eb: NDArray, hlb: NDArray, hwb: NDArray,
-) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
-    """Shared core: the 8 vertex-box gaps and the centre offsets in both frames.
-
-    Returns ``(gab, gba, dA, dB, rel)``: ``gab`` vertices of b against a (a's frame),
-    ``gba`` vertices of a against b (b's frame), ``dA = (ca - cb)/ea``, ``dB = (ca - cb)/eb``,
-    ``rel = eb/ea``.
-    """
-    dab = ca - cb
-    dA = dab * ea.conj()  # eq. (1): a - b in a's frame
-    dB = dab * eb.conj()  # a - b in b's frame
-    rel = eb * ea.conj()
-    gab = _vertex_gaps(-dA, rel, hla, hwa, hlb, hwb)
-    gba = _vertex_gaps(dB, rel.conj(), hlb, hwb, hla, hwa)
-    return gab, gba, dA, dB, rel
+_Arrays = list[NDArray]
 
 
 def _prepare(
     ca: ArrayLike, phia: ArrayLike, la: ArrayLike, wa: ArrayLike,
     cb: ArrayLike, phib: ArrayLike, lb: ArrayLike, wb: ArrayLike,
-) -> list[NDArray]:
-    """Broadcast the 8 inputs to arrays of one shape."""
+    ea: ArrayLike | None, eb: ArrayLike | None,
+) -> _Arrays:
+    """Broadcast the inputs to one shape: 12 real arrays, box a then box b.
+
+    The order is ``ax, ay, cos_a, sin_a, la, wa, bx, by, cos_b, sin_b, lb, wb``; the heading
+    enters through ``e = exp(1j*phi)``, evaluated once per box (or given by the caller).
+    """
+    ca = np.asarray(ca, dtype=complex)
+    cb = np.asarray(cb, dtype=complex)
+    ea = np.exp(1j * np.asarray(phia, dtype=float)) if ea is None else np.asarray(ea, complex)
+    eb = np.exp(1j * np.asarray(phib, dtype=float)) if eb is None else np.asarray(eb, complex)
     arrs = [
-        np.asarray(ca, dtype=complex), np.asarray(phia, dtype=float),
-        np.asarray(la, dtype=float), np.asarray(wa, dtype=float),
-        np.asarray(cb, dtype=complex), np.asarray(phib, dtype=float),
-        np.asarray(lb, dtype=float), np.asarray(wb, dtype=float),
+        ca.real, ca.imag, ea.real, ea.imag, np.asarray(la, float), np.asarray(wa, float),
+        cb.real, cb.imag, eb.real, eb.imag, np.asarray(lb, float), np.asarray(wb, float),
     ]
     return list(np.broadcast_arrays(*arrs))
 
 
-def _canonical(
-    ca: NDArray, phia: NDArray, la: NDArray, wa: NDArray,
-    cb: NDArray, phib: NDArray, lb: NDArray, wb: NDArray,
-) -> tuple[NDArray[np.bool_], list[NDArray]]:
-    """Order each pair canonically: swap a and b where a > b lexicographically.
+def _canonical(arrs: _Arrays) -> tuple[NDArray[np.bool_], _Arrays]:
+    """Swap a and b where a sorts after b (lexicographically on x, y, cos, sin, l, w)."""
+    a, b = arrs[:6], arrs[6:]
+    swap = np.zeros(a[0].shape, dtype=bool)
+    eq = np.ones(a[0].shape, dtype=bool)
+    for ka, kb in zip(a, b, strict=True):
+        swap |= eq & (ka > kb)
+        eq &= ka == kb
+        if not eq.any():
+            break
+    new_a = [np.where(swap, y, x) for x, y in zip(a, b, strict=True)]
+    new_b = [np.where(swap, x, y) for x, y in zip(a, b, strict=True)]
+    return swap, new_a + new_b
 
-    Makes results exactly symmetric under swapping the arguments (numpy's complex product
-    may use FMA, so the same formula with a and b exchanged can round differently).
-    Returns the swap mask and the 8 reordered arrays.
+
+class _Pair:
+    """Relative frames of a pair of boxes (shared by both distances).
+
+    Written in real arithmetic, one rounding per operation, so that exchanging a and b
+    reproduces every quantity exactly (negated or permuted): dA <-> -dB, rs -> -rs, and
+    the two vertex groups trade places.
     """
-    swap = _lex_greater([ca.real, ca.imag, phia, la, wa], [cb.real, cb.imag, phib, lb, wb])
-    a, b = [ca, phia, la, wa], [cb, phib, lb, wb]
-    if swap.any():
-        a, b = (
-            [np.where(swap, y, x) for x, y in zip(a, b, strict=True)],
-            [np.where(swap, x, y) for x, y in zip(a, b, strict=True)],
+
+    __slots__ = ("ca", "cb", "dA", "dB", "hla", "hlb", "hwa", "hwb", "rc", "rs", "sa", "sb")
+
+    def __init__(self, arrs: _Arrays) -> None:
+        ax, ay, self.ca, self.sa, la, wa, bx, by, self.cb, self.sb, lb, wb = arrs
+        self.hla, self.hwa, self.hlb, self.hwb = 0.5 * la, 0.5 * wa, 0.5 * lb, 0.5 * wb
+        dx, dy = ax - bx, ay - by
+        # eq. (1): c_a - c_b in a's frame (dA) and in b's frame (dB)
+        self.dA = (self.ca * dx + self.sa * dy, self.ca * dy - self.sa * dx)
+        self.dB = (self.cb * dx + self.sb * dy, self.cb * dy - self.sb * dx)
+        # exp(1j*(phib - phia)): b's axes seen from a
+        self.rc = self.cb * self.ca + self.sb * self.sa
+        self.rs = self.sb * self.ca - self.cb * self.sa
+
+    def groups(self) -> tuple[tuple, tuple]:
+        """The two vertex groups: (centre, ux, uy, hl, hw) of box 2 in box 1's frame.
+
+        Group 0: vertices of b against a (a's frame); group 1: vertices of a against b.
+        A vertex is ``centre + sx*ux + sy*uy`` (sx, sy = +-1).
+        """
+        rc, rs = self.rc, self.rs
+        g0 = (
+            (-self.dA[0], -self.dA[1]),
+            (rc * self.hlb, rs * self.hlb),
+            (-rs * self.hwb, rc * self.hwb),
+            self.hla,
+            self.hwa,
         )
-    return swap, [*a, *b]
+        g1 = (
+            self.dB,
+            (rc * self.hla, -rs * self.hla),
+            (rs * self.hwa, rc * self.hwa),
+            self.hlb,
+            self.hwb,
+        )
+        return g0, g1
+
+
+def _closest_in_group(
+    centre: tuple, ux: tuple, uy: tuple, hl: NDArray, hw: NDArray, need_gap: bool = True
+) -> tuple[NDArray, NDArray | None, NDArray | None]:
+    """Smallest vertex gap of one group: (g2, gx, gy), gap = vertex - clamp(vertex).
+
+    |gap| is the paper's d_1(vertex) (§2.2). Ties go to the first vertex (CCW order).
+    """
+    px, py = ux[0] + uy[0], ux[1] + uy[1]  # corner (+, +)
+    mx, my = ux[0] - uy[0], ux[1] - uy[1]  # corner (+, -)
+    nhl, nhw = -hl, -hw
+    g2_min = gx_min = gy_min = None
+    for sx, sy in ((mx, my), (px, py), (-mx, -my), (-px, -py)):  # CCW: (+-) (++) (-+) (--)
+        vx, vy = centre[0] + sx, centre[1] + sy
+        gx = vx - np.minimum(np.maximum(vx, nhl), hl)  # vertex - clamp(vertex, box)
+        gy = vy - np.minimum(np.maximum(vy, nhw), hw)
+        g2 = gx * gx + gy * gy
+        if g2_min is None:
+            g2_min, gx_min, gy_min = g2, gx, gy
+        elif need_gap:
+            better = g2 < g2_min
+            g2_min = np.minimum(g2, g2_min)
+            gx_min = np.where(better, gx, gx_min)
+            gy_min = np.where(better, gy, gy_min)
+        else:
+            g2_min = np.minimum(g2, g2_min)
+    return g2_min, gx_min, gy_min
 
 
 def paper_distance(
     ca: ArrayLike, phia: ArrayLike, la: ArrayLike, wa: ArrayLike,
     cb: ArrayLike, phib: ArrayLike, lb: ArrayLike, wb: ArrayLike,
+    *, ea: ArrayLike | None = None, eb: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """The paper's vertex-only rectangle distance d_ij (§2.2).
 
@@ -207,50 +252,90 @@ def paper_distance(
         Box a: centre (complex), heading, length, width.
     cb, phib, lb, wb : array_like
         Box b.
+    ea, eb : array_like of complex, optional
+        ``exp(1j*phia)``, ``exp(1j*phib)`` if the caller has them (e.g. computed once per
+        agent, then gathered per pair); then ``phia``/``phib`` are not read.
 
     Returns
     -------
     numpy.ndarray of float
-        d_ab, broadcast shape.
+        d_ab, broadcast shape; exactly symmetric in a and b.
     """
-    arrs = _prepare(ca, phia, la, wa, cb, phib, lb, wb)
-    _, (ca, phia, la, wa, cb, phib, lb, wb) = _canonical(*arrs)
-    ea, eb = np.exp(1j * phia), np.exp(1j * phib)
-    gab, gba, *_ = _gaps(ca, ea, 0.5 * la, 0.5 * wa, cb, eb, 0.5 * lb, 0.5 * wb)
-    g = np.concatenate([gab, gba], axis=-1)
-    return _scalar(np.sqrt(np.min(g.real**2 + g.imag**2, axis=-1)))
+    g0, g1 = _Pair(_prepare(ca, phia, la, wa, cb, phib, lb, wb, ea, eb)).groups()
+    d2 = np.minimum(_closest_in_group(*g0, need_gap=False)[0],
+                    _closest_in_group(*g1, need_gap=False)[0])
+    return _scalar(np.sqrt(d2))
 
 
-def _lex_greater(keys_a: list[NDArray], keys_b: list[NDArray]) -> NDArray[np.bool_]:
-    """Elementwise lexicographic ``keys_a > keys_b``."""
-    gt = np.zeros(keys_a[0].shape, dtype=bool)
-    eq = np.ones(keys_a[0].shape, dtype=bool)
-    for ka, kb in zip(keys_a, keys_b, strict=True):
-        gt |= eq & (ka > kb)
-        eq &= ka == kb
-    return gt
+def _signed_core(arrs: _Arrays) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """sd, n (as nx, ny) in the given order, and where a tie made the order matter."""
+    p = _Pair(arrs)
+
+    # SAT on the axes e_a, i e_a, e_b, i e_b: o = h_a + h_b - |t|; ties -> first axis.
+    cr, sr = np.abs(p.rc), np.abs(p.rs)
+    axes = (
+        (p.hla + (p.hlb * cr + p.hwb * sr), p.dA[0], p.ca, p.sa),
+        (p.hwa + (p.hlb * sr + p.hwb * cr), p.dA[1], -p.sa, p.ca),
+        (p.hlb + (p.hla * cr + p.hwa * sr), p.dB[0], p.cb, p.sb),
+        (p.hwb + (p.hla * sr + p.hwa * cr), p.dB[1], -p.sb, p.cb),
+    )
+    os = [h - np.abs(t) for h, t, _, _ in axes]
+    o_min = np.minimum(np.minimum(os[0], os[1]), np.minimum(os[2], os[3]))
+    t_min, ux, uy = axes[3][1:]
+    for o, (_, t, axx, axy) in zip(os[2::-1], axes[2::-1], strict=True):  # first wins
+        at = o == o_min
+        t_min = np.where(at, t, t_min)
+        ux = np.where(at, axx, ux)
+        uy = np.where(at, axy, uy)
+    flip = t_min < 0  # orient the axis to push a out of b
+    ux = np.where(flip, -ux, ux)
+    uy = np.where(flip, -uy, uy)
+    n_min = sum((o == o_min).view(np.int8) for o in os)
+    sat_tie = (n_min > 1) | (t_min == 0)
+
+    # Closest points among the 8 vertex-box candidates. The vector from b's point to a's
+    # point is -gap in a's frame (vertex of b) or +gap in b's frame (vertex of a).
+    g0, g1 = p.groups()
+    d2_0, gx0, gy0 = _closest_in_group(*g0)
+    d2_1, gx1, gy1 = _closest_in_group(*g1)
+    use1 = d2_1 < d2_0
+    dist = np.sqrt(np.minimum(d2_0, d2_1))
+    wx = np.where(use1, p.cb * gx1 - p.sb * gy1, p.sa * gy0 - p.ca * gx0)
+    wy = np.where(use1, p.sb * gx1 + p.cb * gy1, -(p.sa * gx0 + p.ca * gy0))
+
+    disjoint = o_min < 0
+    closest = disjoint & (dist > 0)
+    sd = np.where(disjoint, dist, 0.0 - o_min)  # 0.0 - x: touching gives +0.0, not -0.0
+    inv = 1.0 / np.where(closest, dist, 1.0)
+    nx = np.where(closest, wx * inv, ux)
+    ny = np.where(closest, wy * inv, uy)
+    tie = np.where(closest, d2_0 == d2_1, sat_tie)
+    return sd, nx, ny, tie
 
 
 def signed_distance(
     ca: ArrayLike, phia: ArrayLike, la: ArrayLike, wa: ArrayLike,
     cb: ArrayLike, phib: ArrayLike, lb: ArrayLike, wb: ArrayLike,
+    *, ea: ArrayLike | None = None, eb: ArrayLike | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
     """Signed distance between boxes a and b and its gradient with respect to ``ca``.
 
     SPEC §2. Separating axes are the edge normals of both boxes; on each axis the push-out is
     ``o = min(max_b - min_a, max_a - min_b) = h_a + h_b - |t|`` (``h`` the projected
-    half-extents, ``t`` the projected centre offset).
+    half-extents, ``t`` the projected offset of the centres).
 
-    * Disjoint (some ``o < 0``): ``sd`` is the exact Euclidean distance (equal to
+    * Disjoint (some ``o < 0``): ``sd`` is the exact Euclidean distance (bit for bit
       :func:`paper_distance`) and ``n = (p_a - p_b) / |p_a - p_b|`` for the closest points
-      (a vertex and its clamped projection on the other box; the first minimiser among the
+      (a vertex and its clamped projection on the other box, the first minimiser among the
       8 vertex-box candidates).
     * Touching or overlapping: ``sd = -min o`` (the penetration depth, 0 when touching) and
-      ``n`` is the minimising axis, oriented to push a out of b.
+      ``n`` is the minimising axis (the first of the four on ties), oriented to push a out
+      of b.
 
-    Headings are held fixed. Swapping a and b gives the same ``sd`` and exactly ``-n``:
-    ties are broken in a canonical order of the pair (so only bit-identical boxes, whose
-    gradient is undefined, get the same ``n`` both ways).
+    Headings are held fixed. Swapping a and b gives exactly the same ``sd`` and exactly
+    ``-n``: where a tie makes the choice depend on the argument order, the pair is
+    re-evaluated in a canonical order (only bit-identical boxes, whose gradient is undefined,
+    get the same ``n`` both ways).
 
     Parameters
     ----------
@@ -258,6 +343,9 @@ def signed_distance(
         Box a: centre (complex), heading, length, width.
     cb, phib, lb, wb : array_like
         Box b.
+    ea, eb : array_like of complex, optional
+        ``exp(1j*phia)``, ``exp(1j*phib)`` if the caller has them (e.g. computed once per
+        agent, then gathered per pair); then ``phia``/``phib`` are not read.
 
     Returns
     -------
@@ -266,49 +354,15 @@ def signed_distance(
     n : numpy.ndarray of complex
         Unit gradient ``d sd / d ca`` (``d sd / d cb = -n``).
     """
-    arrs = _prepare(ca, phia, la, wa, cb, phib, lb, wb)
-    # Canonical order: compute with (a, b) swapped where a > b, negate n at the end.
-    swap, (ca, phia, la, wa, cb, phib, lb, wb) = _canonical(*arrs)
-    ea, eb = np.exp(1j * phia), np.exp(1j * phib)  # one exp per box
-    hla, hwa, hlb, hwb = 0.5 * la, 0.5 * wa, 0.5 * lb, 0.5 * wb
-    gab, gba, dA, dB, rel = _gaps(ca, ea, hla, hwa, cb, eb, hlb, hwb)
-
-    # SAT on the axes ea, i ea, eb, i eb: o = h_a + h_b - |t|.
-    cr, sr = np.abs(rel.real), np.abs(rel.imag)
-    t = np.stack([dA.real, dA.imag, dB.real, dB.imag], axis=-1)
-    h = np.stack(
-        [
-            hla + (hlb * cr + hwb * sr),
-            hwa + (hlb * sr + hwb * cr),
-            hlb + (hla * cr + hwa * sr),
-            hwb + (hla * sr + hwa * cr),
-        ],
-        axis=-1,
-    )
-    o = h - np.abs(t)
-    k = np.argmin(o, axis=-1)[..., None]
-    o_min = np.take_along_axis(o, k, axis=-1)[..., 0]
-    t_min = np.take_along_axis(t, k, axis=-1)[..., 0]
-    axes = np.stack([ea, 1j * ea, eb, 1j * eb], axis=-1)
-    n_sat = np.take_along_axis(axes, k, axis=-1)[..., 0]
-    n_sat = np.where(t_min < 0, -n_sat, n_sat)
-
-    # Closest points among the 8 vertex-box candidates. The vector from b's point to a's
-    # point is -gab (a's frame) for a vertex of b, +gba (b's frame) for a vertex of a.
-    g = np.concatenate([gab, gba], axis=-1)
-    g2 = g.real**2 + g.imag**2
-    m = np.argmin(g2, axis=-1)[..., None]
-    dist = np.sqrt(np.take_along_axis(g2, m, axis=-1)[..., 0])
-    g_min = np.take_along_axis(g, m, axis=-1)[..., 0]
-    m = m[..., 0]
-    world = np.where(m < 4, -g_min * ea, g_min * eb)
-
-    disjoint = o_min < 0
-    closest = disjoint & (dist > 0)
-    sd = np.where(disjoint, dist, 0.0 - o_min)  # 0.0 - x: touching gives +0.0, not -0.0
-    n = np.where(closest, world / np.where(closest, dist, 1.0), n_sat)
-    n = np.where(swap, -n, n)
-    return _scalar(sd), _scalar(n)
+    arrs = _prepare(ca, phia, la, wa, cb, phib, lb, wb, ea, eb)
+    sd, nx, ny, tie = _signed_core(arrs)
+    if tie.any():
+        # Re-evaluate the ties in canonical order (a <= b), negating n where swapped.
+        swap, sub = _canonical([x[tie] for x in arrs])
+        _, nxk, nyk, _ = _signed_core(sub)
+        nx[tie] = np.where(swap, -nxk, nxk)
+        ny[tie] = np.where(swap, -nyk, nyk)
+    return _scalar(sd), _scalar(nx + 1j * ny)
 
 
 def bounding_radius(l: ArrayLike, w: ArrayLike) -> NDArray[np.float64]:  # noqa: E741

@@ -6,6 +6,7 @@ import numpy as np
 import pymunk
 import pytest
 
+from controllers import geometry
 from controllers.geometry import (
     bounding_radius,
     box_vertices,
@@ -331,6 +332,43 @@ def test_swap_keeps_sd_and_negates_n_exactly(disjoint, overlapping):
         sd_ab, n_ab = signed_distance(*a, *b)
         sd_ba, n_ba = signed_distance(*b, *a)
         assert sd_ab == sd_ba and n_ba == -n_ab and abs(abs(n_ab) - 1) < 1e-15
+
+
+def structured_boxes(rng, n):
+    """Boxes on a half-integer grid with right-angle headings: ties everywhere."""
+    c = rng.integers(-3, 4, n) + 0.5j * rng.integers(-3, 4, n)
+    return c, rng.integers(0, 4, n) * (np.pi / 2), rng.choice([1.0, 2.0], n), rng.choice(
+        [0.5, 1.0], n
+    )
+
+
+def test_ties_are_broken_canonically():
+    rng = np.random.default_rng(9)
+    a, b = structured_boxes(rng, 20000), structured_boxes(rng, 20000)
+    identical = np.all([x == y for x, y in zip(a, b, strict=True)], axis=0)
+    sd_ab, n_ab = signed_distance(*a, *b)
+    sd_ba, n_ba = signed_distance(*b, *a)
+    np.testing.assert_array_equal(sd_ab, sd_ba)
+    np.testing.assert_array_equal(n_ba[~identical], -n_ab[~identical])
+    np.testing.assert_allclose(np.abs(n_ab), 1.0, rtol=0, atol=1e-15)
+    # the fast given-order path agrees bit for bit with evaluating every pair canonically
+    arrs = geometry._prepare(*a, *b, None, None)
+    swap, sub = geometry._canonical(arrs)
+    sd_c, nx_c, ny_c, _ = geometry._signed_core(sub)
+    n_c = nx_c + 1j * ny_c
+    np.testing.assert_array_equal(sd_ab, sd_c)
+    np.testing.assert_array_equal(n_ab, np.where(swap, -n_c, n_c))
+
+
+def test_precomputed_headings_give_identical_results(disjoint, overlapping):
+    for a, b, _ in (disjoint, overlapping):
+        ea, eb = np.exp(1j * a[1]), np.exp(1j * b[1])
+        sd, n = signed_distance(*a, *b)
+        sd_e, n_e = signed_distance(*a, *b, ea=ea, eb=eb)
+        np.testing.assert_array_equal(sd, sd_e)
+        np.testing.assert_array_equal(n, n_e)
+        np.testing.assert_array_equal(paper_distance(*a, *b, ea=ea, eb=eb),
+                                      paper_distance(*a, *b))
 
 
 def test_broadcasting_and_scalars():
