@@ -1,0 +1,700 @@
+"""Graphs, complex Laplacians and the linear closed loop of eq. (4) (paper §2.1, SPEC §3).
+
+Conventions (docs/design.md): ``n`` agents; a sensing row ``(i, j)`` of an ``int64 (E, 2)``
+array means agent ``i`` senses agent ``j`` (``j`` in ``N_i+``), so information flows
+``j -> i``; a communication row ``(i, j)`` means ``j`` is in ``M_i`` with weight
+``a[e] > 0``. The desired formation ``beta`` is a complex ``(n,)`` array of distinct points.
+
+Linear closed loop (SPEC §3; state order ``[p, v, p~, v~]``)::
+
+    dp/dt  = v
+    dv/dt  = -v - L_s^H p~ + v~
+    dp~/dt = L_s p - alpha p~
+    dv~/dt = -L_c v~                       (the paper prints +L_c: a typo that diverges)
+
+Zero eigenvalues. ``K_1`` (the ``[p, v, p~]`` block, input ``v~``) has the eigenvalue 0
+with algebraic = geometric multiplicity 2 (eigenvectors ``[x, 0, 0]``, ``x`` in
+``ker L_s = span{1, beta}``); every other eigenvalue is stable iff
+``alpha (1 + alpha) > sigma_max(L_s)**2``. The full ``4n x 4n`` matrix adds the simple zero
+eigenvalue of ``-L_c``, and the cascade ``v~ -> v`` maps that eigenvector ``1`` onto the
+``1`` of ``ker L_s``: the eigenvalue 0 then has algebraic multiplicity 3 but geometric
+multiplicity 2 (a 2 x 2 Jordan block). That Jordan chain is the drift ``p ~ vbar t 1``.
+
+Final formation. The left null vectors of ``K_1`` are ``[u^H, u^H, 0]`` for ``u`` in
+``ker L_s`` (from ``y3 L_s = 0`` and ``y2 L_s^H = -alpha y3`` follows
+``|L_s y2^H|^2 = 0``, hence ``y3 = 0``), so ``u^H (p + v)`` obeys
+``d/dt u^H (p + v) = u^H v~`` and ``p~(0)`` never enters the final formation.
+
+Pure numpy + scipy: no simulator imports.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import breadth_first_order, connected_components
+from scipy.spatial import cKDTree
+
+__all__ = [
+    "KERNEL_RTOL",
+    "GraphError",
+    "alpha_bound",
+    "as_edges",
+    "check_formation",
+    "closed_loop_matrix",
+    "communication_laplacian",
+    "complex_weights",
+    "explain_two_roots",
+    "fit_formation",
+    "kernel_dimension",
+    "left_null_vector",
+    "predicted_formation",
+    "segment_sum",
+    "sensing_laplacian",
+    "two_roots",
+]
+
+#: Relative tolerance of every rank decision: a singular value ``sigma`` counts as zero when
+#: ``sigma <= KERNEL_RTOL * sigma_max``. (Circulant N_i+ = {i+1, i+2}, beta on a circle,
+#: n = 1000: smallest non-zero sigma / sigma_max = 2e-5, zero ones ~1e-16.)
+KERNEL_RTOL = 1e-9
+
+#: Two beta points closer than this (relative to the spread of beta) coincide.
+_COINCIDE_RTOL = 1e-12
+
+
+class GraphError(ValueError):
+    """A graph or weight set that cannot produce the formation; the message names the cause
+    and the nodes involved."""
+
+
+# ---------------------------------------------------------------------------------------
+# Small helpers
+# ---------------------------------------------------------------------------------------
+
+
+def _fmt(nodes: ArrayLike, limit: int = 12) -> str:
+    """``'3'``, ``'3, 4, 5'`` or ``'3, 4, ..., 99 (40 nodes)'``."""
+    nodes = [int(x) for x in np.asarray(nodes).ravel()]
+    if len(nodes) <= limit:
+        return ", ".join(map(str, nodes))
+    return ", ".join(map(str, nodes[: limit - 1])) + f", ..., {nodes[-1]} ({len(nodes)} nodes)"
+
+
+def _nodes_word(nodes: ArrayLike) -> str:
+    nodes = np.asarray(nodes).ravel()
+    return ("node " if len(nodes) == 1 else "nodes ") + _fmt(nodes)
+
+
+def as_edges(n: int, edges: ArrayLike, what: str = "edge") -> NDArray[np.int64]:
+    """Validate an edge array and return it as ``int64 (E, 2)`` (order unchanged).
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes.
+    edges : array_like
+        ``(E, 2)`` integer rows ``(i, j)``; an empty sequence means no edges.
+    what : str
+        Name used in error messages (``"sensing"``, ``"communication"``).
+
+    Raises
+    ------
+    ValueError
+        Wrong shape, non-integer entries, indices outside ``[0, n)``, self loops or
+        duplicate rows; the message names the offending row.
+    """
+    arr = np.asarray(edges)
+    if arr.size == 0:
+        return np.zeros((0, 2), np.int64)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise ValueError(f"{what} edges must have shape (E, 2), got {arr.shape}")
+    if not np.issubdtype(arr.dtype, np.integer):
+        if not (np.issubdtype(arr.dtype, np.floating) and np.all(arr == np.round(arr))):
+            raise ValueError(f"{what} edges must be integer node ids, got dtype {arr.dtype}")
+    out = arr.astype(np.int64)
+    bad = np.flatnonzero(np.any((out < 0) | (out >= n), axis=1))
+    if bad.size:
+        e = bad[0]
+        raise ValueError(
+            f"{what} edge {e} = ({out[e, 0]}, {out[e, 1]}) has a node id outside [0, {n})"
+        )
+    loops = np.flatnonzero(out[:, 0] == out[:, 1])
+    if loops.size:
+        e = loops[0]
+        raise ValueError(f"{what} edge {e} = ({out[e, 0]}, {out[e, 0]}) is a self loop")
+    key = out[:, 0] * n + out[:, 1]
+    _, first, counts = np.unique(key, return_index=True, return_counts=True)
+    if np.any(counts > 1):
+        e = first[np.argmax(counts > 1)]
+        raise ValueError(f"{what} edge ({out[e, 0]}, {out[e, 1]}) appears more than once")
+    return out
+
+
+def segment_sum(index: NDArray[np.int64], values: ArrayLike, n: int) -> NDArray:
+    """``out[k] = sum(values[index == k])`` for real or complex values (``np.bincount``)."""
+    values = np.asarray(values)
+    if np.iscomplexobj(values):
+        return np.bincount(index, values.real, n) + 1j * np.bincount(index, values.imag, n)
+    return np.bincount(index, values, n).astype(float)
+
+
+def _flow_graph(n: int, src: NDArray[np.int64], dst: NDArray[np.int64]) -> csr_matrix:
+    """Sparse adjacency of the information flow ``src -> dst`` (CSR built directly)."""
+    order = np.argsort(src, kind="stable")
+    indptr = np.zeros(n + 1, np.int32)
+    np.cumsum(np.bincount(src, minlength=n), out=indptr[1:])
+    g = csr_matrix((n, n))
+    g.data = np.ones(src.size)
+    g.indices = dst[order].astype(np.int32)
+    g.indptr = indptr
+    return g
+
+
+def _source_components(
+    n: int, src: NDArray[np.int64], dst: NDArray[np.int64], removed: int | None = None
+) -> tuple[NDArray[np.int64], int]:
+    """Source strongly connected components of the flow graph (minus ``removed``).
+
+    Returns ``(label, k)``: ``label[v]`` in ``[0, k)`` is the source component holding
+    ``v`` (one with no edge entering from outside), ``-1`` if ``v`` is in a non-source
+    component or is the removed node. A node set reaches every node iff it meets every
+    source component.
+    """
+    if removed is not None:
+        keep = (src != removed) & (dst != removed)
+        src, dst = src[keep], dst[keep]
+    ncomp, comp = connected_components(_flow_graph(n, src, dst), directed=True, connection="strong")
+    entered = np.zeros(ncomp, bool)
+    cross = comp[src] != comp[dst]
+    entered[comp[dst[cross]]] = True
+    if removed is not None:
+        entered[comp[removed]] = True
+    sources = np.flatnonzero(~entered)
+    index = np.full(ncomp, -1, np.int64)
+    index[sources] = np.arange(sources.size)
+    return index[comp], int(sources.size)
+
+
+def _removal_sources(
+    n: int, src: NDArray[np.int64], dst: NDArray[np.int64]
+) -> Iterator[tuple[int, NDArray[np.int64], int]]:
+    """For every node ``x``: ``(x, label, k)`` of the source components of ``G - x``."""
+    for x in range(n):
+        label, k = _source_components(n, src, dst, removed=x)
+        yield x, label, k
+
+
+def _reached(
+    n: int, src: NDArray[np.int64], dst: NDArray[np.int64], roots: Sequence[int], removed: int
+) -> NDArray[np.bool_]:
+    """Nodes reachable from ``roots`` in the flow graph minus node ``removed``."""
+    keep = (src != removed) & (dst != removed)
+    g = _flow_graph(n, src[keep], dst[keep])
+    seen = np.zeros(n, bool)
+    for r in roots:
+        if r != removed:
+            seen[breadth_first_order(g, r, directed=True, return_predecessors=False)] = True
+    return seen
+
+
+# ---------------------------------------------------------------------------------------
+# 2-rootedness (paper §2.1)
+# ---------------------------------------------------------------------------------------
+#
+# q is 2-reachable from Q = {r1, r2} if, after removing any one node x != q, some path
+# still leads from Q \ {x} to q. A node set reaches every node of a digraph iff it meets
+# every source strongly connected component. Hence Q is a 2-root set iff, for every node x,
+# Q meets every source component of G - x (x itself lies in none of them). We compute the
+# source components of the n graphs G - x once (n strong-component runs, scipy.csgraph), and
+# then look for a 2-set hitting all of them: one root must lie in the smallest such set, and
+# for each candidate r1 there (ascending), the admissible r2 follow from one vectorized
+# comparison. Nodes with fewer than 2 in-neighbours come out as forced roots (a singleton
+# source component of some G - x). The cost is n SCC runs plus O(n^2) per tried r1,
+# whatever the number of pairs.
+
+
+def _flow(sensing: ArrayLike, n: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    edges = as_edges(n, sensing, "sensing")
+    return edges[:, 1], edges[:, 0]  # row (i, j): information flows j -> i
+
+
+def _pair_search(
+    n: int, src: NDArray[np.int64], dst: NDArray[np.int64]
+) -> tuple[tuple[int, int] | None, tuple[int, int]]:
+    """Return ``(pair or None, best candidate pair)`` for 2-rootedness (``n >= 3``)."""
+    label = np.empty((n, n), np.int8)  # label[x, v]: source component of G - x holding v
+    k = np.empty(n, np.int64)
+    for x, lab, kx in _removal_sources(n, src, dst):
+        label[x] = np.minimum(lab, 2)
+        k[x] = kx
+    # smallest source set of any G - x: one root must be in it
+    sizes = np.stack([(label == t).sum(1) for t in (0, 1)], 1).astype(float)
+    sizes[np.arange(2)[None, :] >= k[:, None]] = np.inf
+    x0, t0 = np.unravel_index(np.argmin(sizes), sizes.shape)
+    candidates = np.flatnonzero(label[x0] == t0)
+    best: tuple[int, tuple[int, int]] = (n + 1, (int(candidates[0]), int(candidates[0])))
+    for r1 in candidates:
+        t1 = label[:, r1].astype(np.int64)
+        impossible = (k >= 3) | ((k == 2) & (t1 < 0))
+        need = np.full(n, -1, np.int64)  # source label r2 must carry in row x (-1: none)
+        need[(k == 1) & (t1 < 0)] = 0
+        both = (k == 2) & (t1 >= 0)
+        need[both] = 1 - t1[both]
+        rows = np.flatnonzero(need >= 0)
+        violations = int(impossible.sum()) + (label[rows] != need[rows, None]).sum(0)
+        violations[r1] = n + 1
+        r2 = int(np.argmin(violations))
+        if violations[r2] < best[0]:
+            best = (int(violations[r2]), tuple(sorted((int(r1), r2))))
+        if violations[r2] == 0:
+            return best[1], best[1]
+    return None, best[1]
+
+
+def two_roots(n: int, sensing: ArrayLike) -> tuple[int, int] | None:
+    """A 2-set from which every other node is 2-reachable, or None (paper §2.1).
+
+    Pure graph theory (no weights, no rank): node ``q`` is 2-reachable from ``Q`` if after
+    removing any one node other than ``q`` some path leads from ``Q`` to ``q``; information
+    flows ``j -> i`` along a sensing row ``(i, j)``.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes.
+    sensing : array_like
+        ``(E, 2)`` sensing rows ``(i, j)``.
+
+    Returns
+    -------
+    tuple of int or None
+        The roots ``(r1, r2)``, ``r1 < r2``, or None if the graph is not 2-rooted. Nodes
+        with fewer than 2 in-neighbours are always among the returned roots; otherwise the
+        first admissible pair in a deterministic search order is returned.
+
+    Notes
+    -----
+    Cost: ``n`` strong-component runs on the graphs ``G - x`` (scipy.sparse.csgraph), then
+    ``O(n^2)`` numpy work per candidate first root; see the module comment.
+    """
+    src, dst = _flow(sensing, n)
+    if n < 2:
+        return None
+    if n == 2:
+        return (0, 1)
+    indeg = np.bincount(dst, minlength=n)
+    if np.count_nonzero(indeg < 2) > 2 or _source_components(n, src, dst)[1] > 2:
+        return None
+    return _pair_search(n, src, dst)[0]
+
+
+def explain_two_roots(n: int, sensing: ArrayLike, roots: Sequence[int] | None = None) -> str | None:
+    """Why the sensing graph is not 2-rooted, or None if it is.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes.
+    sensing : array_like
+        ``(E, 2)`` sensing rows ``(i, j)``.
+    roots : sequence of int, optional
+        Test this root set (e.g. the leaders) instead of searching for a pair.
+
+    Returns
+    -------
+    str or None
+        A message naming the cause, e.g. ``"sensing graph is not 2-rooted: removing node 2
+        cuts nodes 3, 4, 5 off from the roots {0, 1}"``.
+    """
+    src, dst = _flow(sensing, n)
+    head = "sensing graph is not 2-rooted: "
+    if roots is None:
+        if n < 2:
+            return head + f"a formation needs at least 2 agents, got n = {n}"
+        if n == 2:
+            return None
+        indeg = np.bincount(dst, minlength=n)
+        few = np.flatnonzero(indeg < 2)
+        if few.size > 2:
+            zero, one = few[indeg[few] == 0], few[indeg[few] == 1]
+            parts = []
+            if zero.size:
+                parts.append(f"{_nodes_word(zero)} sense nobody")
+            if one.size:
+                parts.append(f"{_nodes_word(one)} sense exactly one agent")
+            return (
+                head + "; ".join(parts) + f": {few.size} nodes with fewer than 2 sensing "
+                "in-neighbours, but only the 2 roots may have fewer than 2"
+            )
+        label, k = _source_components(n, src, dst)
+        if k > 2:
+            groups = "; ".join("{" + _fmt(np.flatnonzero(label == t)) + "}" for t in range(k))
+            return (
+                head + f"{k} groups of agents sense nobody outside their group ({groups}); "
+                "2 roots cannot reach all of them"
+            )
+        pair, best = _pair_search(n, src, dst)
+        if pair is not None:
+            return None
+        q = list(best)
+        forced = np.flatnonzero(indeg < 2)
+        tail = "" if forced.size == 2 else f" (no pair works; {{{_fmt(q)}}} is the best pair)"
+    else:
+        q = sorted({int(r) for r in roots})
+        if any(not 0 <= r < n for r in q):
+            raise ValueError(f"roots {q} outside [0, {n})")
+        tail = ""
+    worst: tuple[int, int, NDArray[np.int64]] | None = None
+    for x, lab, kx in _removal_sources(n, src, dst):
+        if np.all(np.isin(np.arange(kx), lab[q])):
+            continue
+        seen = _reached(n, src, dst, q, x)
+        seen[x] = True
+        cut = np.flatnonzero(~seen)
+        if worst is None or cut.size > worst[1]:
+            worst = (x, cut.size, cut)
+    if worst is None:
+        return None
+    x, _, cut = worst
+    if x in q:
+        others = [r for r in q if r != x]
+        where = f"the other root{'s' if len(others) > 1 else ''} {{{_fmt(others)}}}"
+        return head + f"removing root {x} cuts {_nodes_word(cut)} off from {where}" + tail
+    return (
+        head + f"removing node {x} cuts {_nodes_word(cut)} off from the roots {{{_fmt(q)}}}" + tail
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# Complex weights and L_s
+# ---------------------------------------------------------------------------------------
+
+
+def _check_distinct(beta: NDArray[np.complex128]) -> None:
+    """GraphError naming the first pair of coincident beta points."""
+    if beta.size < 2:
+        return
+    scale = float(np.max(np.abs(beta - beta.mean()))) or 1.0
+    pts = np.column_stack([beta.real, beta.imag])
+    pairs = cKDTree(pts).query_pairs(_COINCIDE_RTOL * scale, output_type="ndarray")
+    if len(pairs):
+        i, j = sorted(map(tuple, np.sort(pairs, axis=1)))[0]
+        raise GraphError(f"beta points {i} and {j} coincide ({beta[i]} and {beta[j]})")
+
+
+def complex_weights(
+    beta: ArrayLike,
+    sensing: ArrayLike,
+    rng: np.random.Generator | None = None,
+    *,
+    normalise: bool = True,
+) -> NDArray[np.complex128]:
+    """Complex weights ``s_ij`` with ``sum_{j in N_i+} s_ij (beta_j - beta_i) = 0`` (SPEC §3).
+
+    Parameters
+    ----------
+    beta : array_like
+        ``(n,)`` complex desired formation, distinct points.
+    sensing : array_like
+        ``(E, 2)`` sensing rows ``(i, j)``.
+    rng : numpy.random.Generator, optional
+        Source of the generic null-space combination for agents with more than 2
+        in-neighbours (drawn in increasing agent order). ``None`` uses
+        ``np.random.default_rng(0)``; it is not consulted when every agent has 0 or 2
+        in-neighbours.
+    normalise : bool
+        Scale each row to ``sum_j |s_ij| = 1`` (default). The SPEC §6 worked example is
+        unnormalised.
+
+    Returns
+    -------
+    ndarray of complex, shape (E,)
+        ``s[e]`` is the weight of sensing row ``e``.
+
+    Raises
+    ------
+    GraphError
+        Coincident beta points, or an agent with exactly one in-neighbour (only ``s = 0``
+        solves its equation).
+    """
+    beta = np.asarray(beta, np.complex128).ravel()
+    n = beta.size
+    edges = as_edges(n, sensing, "sensing")
+    _check_distinct(beta)
+    i, j = edges[:, 0], edges[:, 1]
+    deg = np.bincount(i, minlength=n)
+    ones = np.flatnonzero(deg == 1)
+    if ones.size:
+        q = int(ones[0])
+        raise GraphError(
+            f"node {q} has exactly one sensing in-neighbour ({int(j[i == q][0])}); "
+            "a node needs 0 (root) or >= 2"
+        )
+    s = np.zeros(len(edges), np.complex128)
+    order = np.argsort(i, kind="stable")  # edges grouped by agent, input order kept
+    start = np.concatenate([[0], np.cumsum(deg)])
+    # 2 in-neighbours {j, k}: s_ij = beta_k - beta_i, s_ik = beta_i - beta_j
+    two = np.flatnonzero(deg == 2)
+    e1, e2 = order[start[two]], order[start[two] + 1]
+    s[e1] = beta[j[e2]] - beta[two]
+    s[e2] = beta[two] - beta[j[e1]]
+    # m > 2: a generic vector of the (m - 1)-dim null space of the row [beta_j - beta_i]_j
+    many = np.flatnonzero(deg > 2)
+    if many.size:
+        rng = np.random.default_rng(0) if rng is None else rng
+        for q in many:
+            e = order[start[q] : start[q + 1]]
+            row = (beta[j[e]] - beta[q])[None, :]
+            basis = np.linalg.svd(row)[2][1:].conj().T  # (m, m - 1), row @ basis = 0
+            m1 = basis.shape[1]
+            s[e] = basis @ (rng.standard_normal(m1) + 1j * rng.standard_normal(m1))
+    if normalise and len(edges):
+        norm = segment_sum(i, np.abs(s), n)
+        s = s / norm[i]
+    return s
+
+
+def sensing_laplacian(n: int, sensing: ArrayLike, s: ArrayLike) -> NDArray[np.complex128]:
+    """``L_s = diag(sum_j s_ij) - [s_ij]`` (dense ``(n, n)`` complex; SPEC §3).
+
+    ``(L_s x)_i = sum_{j in N_i+} s_ij (x_i - x_j)``, so ``L_s 1 = 0`` always and
+    ``L_s beta = 0`` when ``s`` comes from :func:`complex_weights`.
+    """
+    edges = as_edges(n, sensing, "sensing")
+    s = np.asarray(s, np.complex128).ravel()
+    if s.size != len(edges):
+        raise ValueError(f"{s.size} weights for {len(edges)} sensing edges")
+    L = np.zeros((n, n), np.complex128)
+    L[edges[:, 0], edges[:, 1]] = -s  # edges are unique
+    L[np.diag_indices(n)] += segment_sum(edges[:, 0], s, n)
+    return L
+
+
+def kernel_dimension(M: ArrayLike, rtol: float = KERNEL_RTOL) -> int:
+    """``dim ker M`` of a square matrix by SVD: singular values ``<= rtol * sigma_max``."""
+    M = np.asarray(M)
+    if M.size == 0:
+        return M.shape[1] if M.ndim == 2 else 0
+    sv = np.linalg.svd(M, compute_uv=False)
+    return int(M.shape[1] - np.count_nonzero(sv > rtol * sv[0])) if sv[0] > 0 else M.shape[1]
+
+
+def check_formation(
+    n: int, sensing: ArrayLike, L_s: ArrayLike, *, rtol: float = KERNEL_RTOL
+) -> None:
+    """Refuse a sensing graph / Laplacian that cannot reach the formation (SPEC §3).
+
+    Two independent tests: the sensing graph must be 2-rooted (graph theory, see
+    :func:`two_roots`), and ``ker L_s`` must be 2-dimensional (``span{1, beta}``; SVD rank
+    with relative tolerance ``rtol``).
+
+    Raises
+    ------
+    GraphError
+        Naming the cause: which node is cut off by removing which node, or the kernel
+        dimension.
+    """
+    L_s = np.asarray(L_s)
+    if L_s.shape != (n, n):
+        raise ValueError(f"L_s must have shape ({n}, {n}), got {L_s.shape}")
+    why = explain_two_roots(n, sensing)
+    dim = kernel_dimension(L_s, rtol)
+    if why is not None:
+        raise GraphError(f"{why} (ker L_s has dimension {dim})")
+    if dim > 2:
+        raise GraphError(
+            f"ker L_s has dimension {dim}, expected 2 (span{{1, beta}}): the graph is "
+            "2-rooted but these weights are degenerate for this beta; perturb beta or the "
+            "weights (another rng), or add sensing edges"
+        )
+    if dim < 2:
+        raise GraphError(
+            f"ker L_s has dimension {dim}, expected 2 (span{{1, beta}}): the weights do not "
+            "satisfy sum_j s_ij (beta_j - beta_i) = 0"
+        )
+
+
+def alpha_bound(L: ArrayLike) -> float:
+    """Stability bound ``(sqrt(1 + 4 lambda_max(L^H L)) - 1) / 2`` (paper eq. 4, SPEC §3).
+
+    ``lambda_max(L^H L) = sigma_max(L)^2``. The linear loop is stable iff alpha exceeds it
+    (Routh-Hurwitz on ``lambda^3 + (1 + alpha) lambda^2 + alpha lambda + sigma^2``).
+    """
+    L = np.asarray(L)
+    if L.size == 0:
+        return 0.0
+    sigma = float(np.linalg.svd(L, compute_uv=False)[0])
+    return (np.sqrt(1.0 + 4.0 * sigma**2) - 1.0) / 2.0
+
+
+# ---------------------------------------------------------------------------------------
+# Communication graph
+# ---------------------------------------------------------------------------------------
+
+
+def communication_laplacian(n: int, comm: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
+    """``L_c = diag(sum_j a_ij) - [a_ij]`` (dense, real): ``(L_c x)_i = sum a_ij (x_i - x_j)``."""
+    edges = as_edges(n, comm, "communication")
+    a = np.asarray(a, float).ravel()
+    if a.size != len(edges):
+        raise ValueError(f"{a.size} weights for {len(edges)} communication edges")
+    if np.any(~np.isfinite(a) | (a <= 0)):
+        e = int(np.flatnonzero(~np.isfinite(a) | (a <= 0))[0])
+        raise ValueError(f"communication weight a[{e}] = {a[e]} must be finite and > 0")
+    L = np.zeros((n, n))
+    L[edges[:, 0], edges[:, 1]] = -a
+    L[np.diag_indices(n)] += segment_sum(edges[:, 0], a, n)
+    return L
+
+
+def left_null_vector(L_c: ArrayLike) -> NDArray[np.float64]:
+    """``c`` with ``c^T L_c = 0`` and ``c^T 1 = 1`` (velocity consensus weights, SPEC §3).
+
+    Raises
+    ------
+    GraphError
+        If the communication graph has no spanning tree (``dim ker L_c > 1``); the message
+        names the groups that hear no one outside themselves.
+
+    Notes
+    -----
+    ``dim ker L_c`` equals the number of source components of the graph (read from the
+    off-diagonal pattern of ``L_c``), so the test is exact. ``c`` solves ``L_c^T c = 0``
+    with the last equation (a combination of the others) replaced by ``1^T c = 1``.
+    """
+    L_c = np.asarray(L_c, float)
+    n = L_c.shape[0]
+    if L_c.shape != (n, n) or n == 0:
+        raise ValueError(f"L_c must be square and non-empty, got shape {L_c.shape}")
+    rows, cols = np.nonzero(L_c)
+    off = rows != cols
+    label, k = _source_components(n, cols[off], rows[off])  # i hears j: flow j -> i
+    if k > 1:
+        groups = " and ".join("{" + _fmt(np.flatnonzero(label == t)) + "}" for t in range(k))
+        raise GraphError(
+            f"communication graph has no spanning tree (ker L_c has dimension {k}): "
+            f"{groups} hear no one outside their group, so v~ reaches no consensus; add a "
+            "communication edge between them"
+        )
+    A = L_c.T.copy()
+    A[-1] = 1.0
+    rhs = np.zeros(n)
+    rhs[-1] = 1.0
+    return np.linalg.solve(A, rhs)
+
+
+# ---------------------------------------------------------------------------------------
+# Linear closed loop and final formation
+# ---------------------------------------------------------------------------------------
+
+
+def closed_loop_matrix(L_s: ArrayLike, L_c: ArrayLike, alpha: float) -> NDArray[np.complex128]:
+    """The ``4n x 4n`` matrix of the linear closed loop, state ``[p, v, p~, v~]`` (SPEC §3).
+
+    ``[[0, I, 0, 0], [0, -I, -L_s^H, I], [L_s, 0, -alpha I, 0], [0, 0, 0, -L_c]]``. The
+    paper prints ``+L_c`` in the last row; that diverges (``L_c`` has eigenvalues with
+    positive real part).
+    """
+    L_s = np.asarray(L_s, np.complex128)
+    L_c = np.asarray(L_c)
+    n = L_s.shape[0]
+    eye, zero = np.eye(n), np.zeros((n, n))
+    return np.block(
+        [
+            [zero, eye, zero, zero],
+            [zero, -eye, -L_s.conj().T, eye],
+            [L_s, zero, -alpha * eye, zero],
+            [zero, zero, zero, -L_c],
+        ]
+    )
+
+
+def predicted_formation(
+    p0: ArrayLike,
+    v0: ArrayLike,
+    pt0: ArrayLike,
+    vt0: ArrayLike,
+    L_c: ArrayLike,
+    beta: ArrayLike,
+) -> tuple[complex, complex, complex]:
+    """Final formation of the linear closed loop: ``p(t) -> w1 beta + w2 1 + vbar t 1``.
+
+    ``vbar = c^T v~(0)``, ``q = p(0) + (v(0) - vbar 1) + (L_c + 1 c^T)^-1 (v~(0) - vbar 1)``,
+    and ``(w1, w2)`` is the orthogonal projection of ``q`` onto ``span{beta, 1}`` (SPEC §3).
+
+    Parameters
+    ----------
+    p0, v0, pt0, vt0 : array_like
+        Initial ``p, v, p~, v~``, complex ``(n,)``.
+    L_c : array_like
+        Communication Laplacian (spanning tree required).
+    beta : array_like
+        Desired formation.
+
+    Returns
+    -------
+    w1, w2, vbar : complex
+
+    Notes
+    -----
+    Derivation: for ``u`` in ``ker L_s = span{1, beta}``, ``d/dt u^H (p + v) = u^H v~``
+    (the ``p~`` term is ``-(L_s u)^H p~ = 0``), and ``int_0^inf (v~ - vbar 1) dt =
+    (L_c + 1 c^T)^-1 (v~(0) - vbar 1)``. So ``p~(0)`` has no influence: ``pt0`` is only
+    checked for shape. (Verified against the integrated 4n system in tests.)
+    """
+    p0, v0, pt0, vt0, beta = (
+        np.asarray(x, np.complex128).ravel() for x in (p0, v0, pt0, vt0, beta)
+    )
+    n = beta.size
+    if not all(x.size == n for x in (p0, v0, pt0, vt0)):
+        raise ValueError(f"p0, v0, pt0, vt0 and beta must all have {n} entries")
+    L_c = np.asarray(L_c, float)
+    c = left_null_vector(L_c)
+    vbar = complex(c @ vt0)
+    ones = np.ones(n)
+    drift = np.linalg.solve(L_c + np.outer(ones, c), vt0 - vbar)  # int (v~ - vbar 1) dt
+    q = p0 + (v0 - vbar) + drift
+    w = np.linalg.lstsq(np.column_stack([beta, ones]), q, rcond=None)[0]
+    return complex(w[0]), complex(w[1]), vbar
+
+
+def fit_formation(
+    p: ArrayLike, beta: ArrayLike
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.float64]]:
+    """Least squares ``p ~ w1 beta + w2 1`` and the SPEC §5 formation error.
+
+    Parameters
+    ----------
+    p : array_like
+        Positions, complex ``(n,)`` or batched ``(T, n)``.
+    beta : array_like
+        Desired formation, ``(n,)``.
+
+    Returns
+    -------
+    w1, w2 : complex, shape ``()`` or ``(T,)``
+    rel_error : float, shape ``()`` or ``(T,)``
+        ``|p - Pi p| / |Pi p - mean(p) 1|`` (``Pi`` = orthogonal projection onto
+        ``span{1, beta}``); ``inf`` when the fitted formation has collapsed to a point
+        (``|w1| ~ 0``, spread below 1e-12 of ``|p - mean(p) 1|``) but ``p`` is not one;
+        0 if ``p`` is a single point.
+    """
+    p = np.asarray(p, np.complex128)
+    beta = np.asarray(beta, np.complex128).ravel()
+    if p.shape[-1] != beta.size:
+        raise ValueError(f"p has {p.shape[-1]} agents, beta {beta.size}")
+    B = np.column_stack([beta, np.ones(beta.size)])
+    w = p @ np.linalg.pinv(B).T  # (..., 2)
+    proj = w @ B.T
+    resid = np.linalg.norm(p - proj, axis=-1)
+    centred = p - p.mean(axis=-1, keepdims=True)
+    spread = np.linalg.norm(proj - p.mean(axis=-1, keepdims=True), axis=-1)
+    scale = np.linalg.norm(centred, axis=-1)
+    shaped = spread > 1e-12 * scale
+    rel = np.where(shaped, resid / np.where(shaped, spread, 1.0), np.inf)
+    rel = np.where(scale == 0, 0.0, rel)
+    return w[..., 0], w[..., 1], rel
