@@ -413,14 +413,12 @@ def test_agrees_with_pymunk_point_queries(disjoint):
 
 
 def brute_pairs(c, r, cutoff):
+    """All i < j by the O(N^2) definition, as a sorted list of tuples."""
     n = len(c)
     r = np.broadcast_to(r, (n,))
-    return sorted(
-        (i, j)
-        for i in range(n)
-        for j in range(i + 1, n)
-        if abs(c[i] - c[j]) - r[i] - r[j] <= cutoff
-    )
+    gap = np.abs(c[:, None] - c[None, :]) - r[:, None] - r[None, :]
+    i, j = np.nonzero(np.triu(gap <= cutoff, 1))  # row-major: already sorted
+    return list(zip(i.tolist(), j.tolist(), strict=True))
 
 
 def check_pairs(i, j):
