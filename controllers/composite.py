@@ -6,6 +6,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from controllers.avoidance import avoidance_control, repulsion
+from controllers.connectivity import attraction, maintenance_control
+from controllers.formation import FormationLaw, formation_rates, leader_tracking
+from controllers.geometry import (
+    bounding_radius,
+    candidate_pairs,
+    candidate_pairs_between,
+    signed_distance,
+)
+
 
 @dataclass(frozen=True)
 class SafetyGains:
@@ -40,3 +50,142 @@ class Rectangles:
 
     def __len__(self) -> int:
         return len(self.c)
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """What one control step computed, for metrics and rendering.
+
+    Pair arrays (``pair_i``, ``pair_j``, ``pair_d``, ``pair_n``) cover every agent pair whose
+    bounding circles are within ``report_radius`` (a superset of the avoidance pairs);
+    ``obs_i``, ``obs_k``, ``obs_d``, ``obs_n`` the same for agents against obstacles;
+    ``link_d`` the signed distance of every maintained link.
+    """
+
+    u_f: np.ndarray
+    u_c: np.ndarray
+    u_a: np.ndarray
+    G: np.ndarray
+    zeta: np.ndarray
+    avoid_active: np.ndarray
+    maint_active: np.ndarray
+    pair_i: np.ndarray
+    pair_j: np.ndarray
+    pair_d: np.ndarray
+    pair_n: np.ndarray
+    obs_i: np.ndarray
+    obs_k: np.ndarray
+    obs_d: np.ndarray
+    obs_n: np.ndarray
+    link_d: np.ndarray
+    avoid_violations: int
+    maint_violations: int
+
+
+class CompositeController:
+    """The distributed law of eq. (3)/(6), evaluated for all agents at once.
+
+    Each agent's acceleration uses only its own state, its sensing in-neighbours' relative
+    positions, its communication messages (``formation_rates``; ``LocalAgent`` proves the
+    vectorized form distributed) and the distances to boxes it can sense (avoidance:
+    d < R_a; maintenance: its maintained links).
+
+    Parameters
+    ----------
+    law : FormationLaw
+        Formation maneuvering, eq. (4).
+    gains : SafetyGains
+        Avoidance (eq. 5) and maintenance (eq. 7) parameters.
+    lengths, widths : (n,) arrays
+        Box sizes of the agents.
+    obstacles : Rectangles
+        Static obstacles (avoidance term only).
+    links : (K, 2) int array
+        Maintained pairs i < j (eq. 7 acts on these).
+    report_radius : float
+        Pairs whose bounding circles are within this are reported in ``Diagnostics`` (for
+        clearance metrics); at least ``gains.R_a``.
+    leader_kp, leader_kd : float
+        Tracking gains of the leaders in leader-follower mode.
+    """
+
+    def __init__(self, law: FormationLaw, gains: SafetyGains, lengths: np.ndarray,
+                 widths: np.ndarray, obstacles: Rectangles | None = None,
+                 links: np.ndarray | None = None, *, report_radius: float = 0.0,
+                 leader_kp: float = 4.0, leader_kd: float = 4.0) -> None:
+        self.law = law
+        self.gains = gains
+        self.lengths = np.asarray(lengths, float)
+        self.widths = np.asarray(widths, float)
+        self.radius = bounding_radius(self.lengths, self.widths)
+        self.obstacles = obstacles if obstacles is not None else Rectangles()
+        self.obs_radius = bounding_radius(self.obstacles.l, self.obstacles.w)
+        self.obs_e = np.exp(1j * self.obstacles.phi)
+        self.links = (np.zeros((0, 2), np.int64) if links is None
+                      else np.asarray(links, np.int64).reshape(-1, 2))
+        self.cutoff = max(float(report_radius), gains.R_a)
+        self.leader_kp = leader_kp
+        self.leader_kd = leader_kd
+        self.p_tilde = np.zeros(law.n, complex)
+        self.v_tilde = np.zeros(law.n, complex)
+
+    def reset(self, p_tilde0: np.ndarray | None = None,
+              v_tilde0: np.ndarray | None = None) -> None:
+        """Set the auxiliary states p~ and v~ of eq. (4) (default 0)."""
+        n = self.law.n
+        self.p_tilde = np.zeros(n, complex) if p_tilde0 is None else np.array(p_tilde0, complex)
+        self.v_tilde = np.zeros(n, complex) if v_tilde0 is None else np.array(v_tilde0, complex)
+
+    def step(self, p: np.ndarray, phi: np.ndarray, v: np.ndarray, dt: float,
+             leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+             ) -> tuple[np.ndarray, Diagnostics]:
+        """Accelerations for the measured poses; advances p~ and v~ by ``dt`` (Euler).
+
+        ``leader_ref`` = (p_ref, v_ref, a_ref) for ``law.leaders`` in leader-follower mode.
+        """
+        law, g = self.law, self.gains
+        n = law.n
+        lead = law.leaders
+        if len(lead):
+            if leader_ref is None:
+                raise ValueError("leader-follower mode needs leader_ref = (p, v, a) per leader")
+            p_ref, v_ref, a_ref = leader_ref
+            self.v_tilde[lead] = v_ref  # leaders broadcast their reference velocity
+        u_f, dp_tilde, dv_tilde = formation_rates(law, p, v, self.p_tilde, self.v_tilde)
+        if len(lead):
+            u_f[lead] = leader_tracking(p[lead], v[lead], p_ref, v_ref, a_ref,
+                                        self.leader_kp, self.leader_kd)
+
+        L, W = self.lengths, self.widths
+        e = np.exp(1j * phi)  # one rotation per box, shared by all its pairs
+        i, j = candidate_pairs(p, self.radius, self.cutoff)
+        sd, nij = signed_distance(p[i], phi[i], L[i], W[i], p[j], phi[j], L[j], W[j],
+                                  ea=e[i], eb=e[j])
+        obs = self.obstacles
+        oi, ok = candidate_pairs_between(p, self.radius, obs.c, self.obs_radius, self.cutoff)
+        osd, on = signed_distance(p[oi], phi[oi], L[oi], W[oi],
+                                  obs.c[ok], obs.phi[ok], obs.l[ok], obs.w[ok],
+                                  ea=e[oi], eb=self.obs_e[ok])
+        li, lj = self.links[:, 0], self.links[:, 1]
+        ld, ln = signed_distance(p[li], phi[li], L[li], W[li], p[lj], phi[lj], L[lj], W[lj],
+                                 ea=e[li], eb=e[lj])
+
+        zero = np.zeros(n, complex)
+        G, u_c, avoid_active, avoid_viol = zero, zero, np.zeros(n, bool), 0
+        if g.avoidance:  # eq. (5)
+            rep = repulsion(n, i, j, sd, nij, g.r_a, g.R_a, g.mu1, g.delta,
+                            obs_i=oi, obs_d=osd, obs_n=on)
+            G, avoid_active = rep.G, rep.active
+            avoid_viol = int(rep.violations + rep.obstacle_violations)
+            u_c = avoidance_control(u_f, G, g.mu3, g.eps)
+        zeta, u_a, maint_active, maint_viol = zero, zero, np.zeros(n, bool), 0
+        if g.maintenance and len(li):  # eq. (7)
+            att = attraction(n, li, lj, ld, ln, g.r_m, g.R_m, g.mu2, g.delta)
+            zeta, maint_active, maint_viol = att.zeta, att.active, int(att.violations)
+            u_a = maintenance_control(u_f, zeta, g.mu4, g.eps)
+
+        a = u_f + u_c + u_a  # eq. (3) / eq. (6)
+        self.p_tilde = self.p_tilde + dt * dp_tilde
+        self.v_tilde = self.v_tilde + dt * dv_tilde
+        return a, Diagnostics(u_f, u_c, u_a, G, zeta, avoid_active, maint_active,
+                              i, j, sd, nij, oi, ok, osd, on, ld, avoid_viol, maint_viol)

@@ -1,0 +1,121 @@
+"""Run metrics (SPEC §5): the pass/fail ones are taken every control step."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.composite import Diagnostics
+from sim.world import Clearance
+
+
+def formation_basis(beta: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (n, 2) of span{1, beta}: Pi p = Q (Q^H p)."""
+    q, _ = np.linalg.qr(np.stack([np.ones(len(beta), complex), np.asarray(beta, complex)], 1))
+    return q
+
+
+def formation_error(p: np.ndarray, basis: np.ndarray) -> float:
+    """SPEC §5: |p - Pi p| / |Pi p - mean(p) 1|, Pi the projection onto span{1, beta}."""
+    proj = basis @ (basis.conj().T @ p)
+    spread = np.linalg.norm(proj - p.mean())
+    return float(np.linalg.norm(p - proj) / spread) if spread > 0 else float("inf")
+
+
+def settle_time(t: np.ndarray, err: np.ndarray, tol: float) -> float | None:
+    """First time after which ``err`` stays below ``tol`` to the end (None if it never does)."""
+    above = np.flatnonzero(~(err < tol))
+    if len(above) == 0:
+        return float(t[0])
+    if above[-1] == len(err) - 1:
+        return None
+    return float(t[above[-1] + 1])
+
+
+def closing_speed(nij: np.ndarray, dv: np.ndarray) -> np.ndarray:
+    """-d(sd)/dt for pairs with gradient ``nij`` (w.r.t. the first box) and ``dv = v_i - v_j``.
+
+    Positive when the boxes approach. Headings are not controlled, so the rotational part of
+    d(sd)/dt is ignored.
+    """
+    return -(nij.conj() * dv).real
+
+
+def agreement(ci: np.ndarray, cj: np.ndarray, cd: np.ndarray, clr: Clearance,
+              n: int) -> tuple[float, int]:
+    """Largest |sd - pymunk d| over separated agent pairs seen by both, and how many."""
+    key_c = ci * n + cj
+    key_p = clr.i * n + clr.j
+    _, a, b = np.intersect1d(key_c, key_p, assume_unique=True, return_indices=True)
+    sep = (cd[a] > 0) & (clr.d[b] > 0)
+    if not sep.any():
+        return 0.0, 0
+    return float(np.max(np.abs(cd[a][sep] - clr.d[b][sep]))), int(sep.sum())
+
+
+class StepRecorder:
+    """Per-control-step series, preallocated for ``steps`` steps."""
+
+    series = ("tc", "min_clear_agents", "min_clear_obstacles", "pm_clear_agents",
+              "pm_clear_obstacles", "max_link_d", "formation_error", "audit_gap")
+
+    def __init__(self, steps: int, n: int, links: np.ndarray, R_a: float, R_m: float) -> None:
+        self.n = n
+        self.R_a, self.R_m = R_a, R_m
+        self.data = {k: np.full(steps, np.nan) for k in self.series}
+        self.k = 0
+        self.lost = np.zeros(len(links), bool)
+        self.tv = np.zeros(n)
+        self.prev_a: np.ndarray | None = None
+        self.effort = 0.0
+        self.audit_pairs = 0
+        self.avoid_violations = 0
+        self.maint_violations = 0
+        self.worst_entry = 0.0
+        self.worst_entry_obstacle = 0.0
+        self._inside = np.zeros(0, np.int64)
+        self._inside_obs = np.zeros(0, np.int64)
+
+    def record(self, t: float, p: np.ndarray, v: np.ndarray, a: np.ndarray,
+               diag: Diagnostics, clr: Clearance, basis: np.ndarray, dt: float) -> None:
+        k, d, n = self.k, self.data, self.n
+        d["tc"][k] = t
+        d["min_clear_agents"][k] = diag.pair_d.min(initial=np.inf)
+        d["min_clear_obstacles"][k] = diag.obs_d.min(initial=np.inf)
+        d["pm_clear_agents"][k] = clr.d.min(initial=np.inf)
+        d["pm_clear_obstacles"][k] = clr.od.min(initial=np.inf)
+        d["max_link_d"][k] = diag.link_d.max(initial=-np.inf)
+        d["formation_error"][k] = formation_error(p, basis)
+        gap, cnt = agreement(diag.pair_i, diag.pair_j, diag.pair_d, clr, n)
+        d["audit_gap"][k] = gap
+        self.audit_pairs += cnt
+        self.lost |= diag.link_d >= self.R_m
+        if self.prev_a is not None:
+            self.tv += np.abs(a - self.prev_a)
+        self.prev_a = a
+        self.effort += float(np.sum(np.abs(a) ** 2)) * dt / n
+        self.avoid_violations += diag.avoid_violations
+        self.maint_violations += diag.maint_violations
+        self._entries(diag, v)
+        self.k += 1
+
+    def _entries(self, diag: Diagnostics, v: np.ndarray) -> None:
+        """Closing speed of pairs that enter Psi^a (d < R_a) this step (SPEC §4)."""
+        inside = diag.pair_d < self.R_a
+        i, j = diag.pair_i[inside], diag.pair_j[inside]
+        keys = i * self.n + j
+        new = ~np.isin(keys, self._inside, assume_unique=True)
+        if new.any():
+            vn = closing_speed(diag.pair_n[inside][new], v[i[new]] - v[j[new]])
+            self.worst_entry = max(self.worst_entry, float(vn.max()))
+        self._inside = keys
+        inside = diag.obs_d < self.R_a
+        oi, ok = diag.obs_i[inside], diag.obs_k[inside]
+        keys = ok * self.n + oi
+        new = ~np.isin(keys, self._inside_obs, assume_unique=True)
+        if new.any():
+            vn = closing_speed(diag.obs_n[inside][new], v[oi[new]])
+            self.worst_entry_obstacle = max(self.worst_entry_obstacle, float(vn.max()))
+        self._inside_obs = keys
+
+    def trimmed(self) -> dict[str, np.ndarray]:
+        return {k: x[: self.k] for k, x in self.data.items()}

@@ -1,0 +1,204 @@
+"""The pymunk world: one dynamic box per agent, static boxes for obstacles, and the audit.
+
+pymunk is the independent judge of "no collision": its own collision detection records every
+contact (``begin`` events), and its own point queries measure clearance. Neither uses the
+geometry of ``controllers/``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+
+from controllers.composite import Rectangles
+from controllers.geometry import box_vertices
+
+AGENT = 1
+OBSTACLE = 2
+AGENT_AGENT = 0
+AGENT_OBSTACLE = 1
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A pymunk ``begin`` event: two shapes started touching at time ``t``.
+
+    ``kind`` is ``AGENT_AGENT`` (``j`` an agent) or ``AGENT_OBSTACLE`` (``j`` an obstacle).
+    ``depth`` is pymunk's reported penetration (positive = overlapping) at the first point.
+    """
+
+    t: float
+    kind: int
+    i: int
+    j: int
+    point: complex
+    depth: float
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """Vertex point queries of one instant, reduced to one row per pair.
+
+    ``i``/``j`` agent pairs (i < j) and ``d`` the minimum over both boxes' vertices of
+    pymunk's signed point-to-shape distance; ``oi``/``ok``/``od`` the same for agents
+    against obstacles (agent vertices only: obstacles do not move). For disjoint convex
+    boxes this is the exact distance (SPEC §2); only pairs closer than the query radius
+    appear.
+    """
+
+    i: np.ndarray
+    j: np.ndarray
+    d: np.ndarray
+    oi: np.ndarray
+    ok: np.ndarray
+    od: np.ndarray
+
+
+class World:
+    """Agents as dynamic pymunk boxes in a gravity-free, damping-free space.
+
+    Parameters
+    ----------
+    p0, phi0, v0 : (n,) arrays
+        Initial centres (complex), headings and velocities (complex).
+    lengths, widths, masses : (n,) arrays
+        Box sizes along body x and y, and masses (moment from ``moment_for_box``).
+    obstacles : Rectangles
+        Static boxes.
+    """
+
+    def __init__(self, p0: np.ndarray, phi0: np.ndarray, v0: np.ndarray,
+                 lengths: np.ndarray, widths: np.ndarray, masses: np.ndarray,
+                 obstacles: Rectangles) -> None:
+        self.space = pymunk.Space()
+        self.space.gravity = (0.0, 0.0)
+        self.space.damping = 1.0
+        self.lengths = np.asarray(lengths, float)
+        self.widths = np.asarray(widths, float)
+        self.masses = np.asarray(masses, float)
+        self.time = 0.0
+        self.contacts: list[Contact] = []
+        self.bodies: list[pymunk.Body] = []
+        self._shape_id: dict[pymunk.Shape, int] = {}
+        self._filters: list[pymunk.ShapeFilter] = []
+        for k in range(len(self.masses)):
+            m, size = float(self.masses[k]), (float(self.lengths[k]), float(self.widths[k]))
+            body = pymunk.Body(m, pymunk.moment_for_box(m, size))
+            body.position = (float(p0[k].real), float(p0[k].imag))
+            body.angle = float(phi0[k])
+            body.velocity = (float(v0[k].real), float(v0[k].imag))
+            shape = pymunk.Poly.create_box(body, size)
+            shape.collision_type = AGENT
+            shape.friction = 0.0
+            shape.elasticity = 0.0
+            # Each agent its own group: queries from its own vertices skip its own shape.
+            shape.filter = pymunk.ShapeFilter(group=k + 1)
+            self._filters.append(shape.filter)
+            self.space.add(body, shape)
+            self.bodies.append(body)
+            self._shape_id[shape] = k
+        for k in range(len(obstacles)):
+            body = pymunk.Body(body_type=pymunk.Body.STATIC)
+            body.position = (float(obstacles.c[k].real), float(obstacles.c[k].imag))
+            body.angle = float(obstacles.phi[k])
+            shape = pymunk.Poly.create_box(body, (float(obstacles.l[k]), float(obstacles.w[k])))
+            shape.collision_type = OBSTACLE
+            shape.friction = 0.0
+            self.space.add(body, shape)
+            self._shape_id[shape] = k
+        # Exactly one handler per counted category: wildcard handlers would stack and
+        # double-count (TOOLCHAIN.md).
+        self.space.on_collision(AGENT, AGENT, begin=self._begin, data=AGENT_AGENT)
+        self.space.on_collision(AGENT, OBSTACLE, begin=self._begin, data=AGENT_OBSTACLE)
+        self.space.reindex_static()
+
+    @property
+    def n(self) -> int:
+        return len(self.bodies)
+
+    def _begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, kind: int) -> None:
+        a, b = arbiter.shapes
+        i, j = self._shape_id[a], self._shape_id[b]
+        if kind == AGENT_AGENT and i > j:
+            i, j = j, i
+        if kind == AGENT_OBSTACLE and a.collision_type == OBSTACLE:
+            i, j = j, i
+        points = arbiter.contact_point_set.points
+        if points:
+            pt = points[0].point_a
+            point, depth = complex(pt.x, pt.y), -float(points[0].distance)
+        else:
+            point, depth = complex(np.nan, np.nan), 0.0
+        self.contacts.append(Contact(self.time, kind, i, j, point, depth))
+
+    def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Poses read back from the bodies: centres (complex), headings, velocities."""
+        pos = np.array([b.position for b in self.bodies], float).reshape(-1, 2)
+        vel = np.array([b.velocity for b in self.bodies], float).reshape(-1, 2)
+        phi = np.array([b.angle for b in self.bodies], float)
+        return pos[:, 0] + 1j * pos[:, 1], phi, vel[:, 0] + 1j * vel[:, 1]
+
+    def step(self, accel: np.ndarray, dt: float, substeps: int) -> None:
+        """Hold ``accel`` (complex, per agent) for ``dt``, over ``substeps`` physics steps.
+
+        pymunk clears forces after every ``space.step``, so the force F = m a is set again
+        before each substep (zero-order hold).
+        """
+        force = self.masses * accel
+        forces = list(zip(force.real.tolist(), force.imag.tolist(), strict=True))
+        h = dt / substeps
+        for _ in range(substeps):
+            for body, f in zip(self.bodies, forces, strict=True):
+                body.force = f
+            self.space.step(h)
+            self.time += h
+
+    def clearance(self, radius: float) -> Clearance:
+        """Clearance measured by pymunk: point queries at every agent vertex.
+
+        A query from agent i's vertex returns every other shape within ``radius`` with
+        pymunk's signed distance (negative inside). The minimum over both boxes' vertices
+        is the pair's clearance (exact for disjoint convex boxes).
+        """
+        p, phi, _ = self.state()
+        verts = box_vertices(p, phi, self.lengths, self.widths)
+        qa: list[int] = []
+        qb: list[int] = []
+        qd: list[float] = []
+        qobs: list[bool] = []
+        space, shape_id = self.space, self._shape_id
+        for k, (row, flt) in enumerate(zip(verts.tolist(), self._filters, strict=True)):
+            for z in row:
+                for info in space.point_query((z.real, z.imag), radius, flt):
+                    qa.append(k)
+                    qb.append(shape_id[info.shape])
+                    qd.append(info.distance)
+                    qobs.append(info.shape.collision_type == OBSTACLE)
+        a = np.asarray(qa, np.int64)
+        b = np.asarray(qb, np.int64)
+        d = np.asarray(qd, float)
+        obs = np.asarray(qobs, bool)
+        ag = ~obs
+        lo, hi = np.minimum(a[ag], b[ag]), np.maximum(a[ag], b[ag])
+        i, j, dd = _min_per_key(lo, hi, d[ag], self.n)
+        oi, ok, od = _min_per_key(a[obs], b[obs], d[obs], max(len(shape_id), 1))
+        return Clearance(i, j, dd, oi, ok, od)
+
+    def total_energy(self) -> float:
+        return float(sum(b.kinetic_energy for b in self.bodies))
+
+
+def _min_per_key(a: np.ndarray, b: np.ndarray, d: np.ndarray, base: int
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum of ``d`` per distinct (a, b), keys sorted."""
+    if len(d) == 0:
+        e = np.zeros(0, np.int64)
+        return e, e.copy(), np.zeros(0)
+    key = a * base + b
+    order = np.lexsort((d, key))
+    key, d = key[order], d[order]
+    first = np.r_[True, key[1:] != key[:-1]]
+    key = key[first]
+    return key // base, key % base, d[first]
