@@ -315,9 +315,14 @@ def _check_leader_follower(law: FormationLaw) -> None:
                 break
             reach = new
         lost = np.flatnonzero(~reach)
+        who = (
+            f"follower {lost[0]} has"
+            if lost.size == 1
+            else f"followers {', '.join(map(str, lost))} have"
+        )
         raise GraphError(
-            f"followers {', '.join(map(str, lost))} have no communication path from a "
-            "leader, so their v~ never learns the reference velocity; add communication edges"
+            f"{who} no communication path from a leader, so v~ never learns the reference "
+            "velocity; add communication edges"
         )
 
 

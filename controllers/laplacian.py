@@ -323,12 +323,16 @@ def explain_two_roots(n: int, sensing: ArrayLike, roots: Sequence[int] | None = 
             zero, one = few[indeg[few] == 0], few[indeg[few] == 1]
             parts = []
             if zero.size:
-                parts.append(f"{_nodes_word(zero)} sense nobody")
+                parts.append(
+                    f"{_nodes_word(zero)} {'senses' if zero.size == 1 else 'sense'} nobody"
+                )
             if one.size:
-                parts.append(f"{_nodes_word(one)} sense exactly one agent")
+                parts.append(
+                    f"{_nodes_word(one)} {'senses' if one.size == 1 else 'sense'} exactly one agent"
+                )
             return (
-                head + "; ".join(parts) + f": {few.size} nodes with fewer than 2 sensing "
-                "in-neighbours, but only the 2 roots may have fewer than 2"
+                head + ", ".join(parts) + ", but at most 2 agents (the roots) may have fewer "
+                "than 2 sensing in-neighbours"
             )
         label, k = _source_components(n, src, dst)
         if k > 2:
@@ -348,6 +352,11 @@ def explain_two_roots(n: int, sensing: ArrayLike, roots: Sequence[int] | None = 
         if any(not 0 <= r < n for r in q):
             raise ValueError(f"roots {q} outside [0, {n})")
         tail = ""
+    roots_txt = f"the roots {{{_fmt(q)}}}" if len(q) > 1 else f"the root {q[0]}"
+    seen = _reached(n, src, dst, q, -1)
+    if not seen.all():
+        unreached = np.flatnonzero(~seen)
+        return head + f"{_nodes_word(unreached)} cannot be reached from {roots_txt} at all" + tail
     worst: tuple[int, int, NDArray[np.int64]] | None = None
     for x, lab, kx in _removal_sources(n, src, dst):
         if np.all(np.isin(np.arange(kx), lab[q])):
@@ -362,11 +371,11 @@ def explain_two_roots(n: int, sensing: ArrayLike, roots: Sequence[int] | None = 
     x, _, cut = worst
     if x in q:
         others = [r for r in q if r != x]
-        where = f"the other root{'s' if len(others) > 1 else ''} {{{_fmt(others)}}}"
+        where = (
+            f"the other root {others[0]}" if len(others) == 1 else f"the roots {{{_fmt(others)}}}"
+        )
         return head + f"removing root {x} cuts {_nodes_word(cut)} off from {where}" + tail
-    return (
-        head + f"removing node {x} cuts {_nodes_word(cut)} off from the roots {{{_fmt(q)}}}" + tail
-    )
+    return head + f"removing node {x} cuts {_nodes_word(cut)} off from {roots_txt}" + tail
 
 
 # ---------------------------------------------------------------------------------------

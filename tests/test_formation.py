@@ -179,7 +179,7 @@ def test_build_leader_follower_refusals():
         FormationLaw.build(SQUARE, SQUARE_SENSING, leaders=[2, 3])
     # follower 3 hears no leader
     comm = [[2, 0], [2, 1]]
-    with pytest.raises(GraphError, match="followers 3 have no communication path"):
+    with pytest.raises(GraphError, match="follower 3 has no communication path"):
         FormationLaw.build(SQUARE, SQUARE_SENSING, comm=comm, leaders=[0, 1])
     # alpha is checked against the bound of L_ff
     law = FormationLaw.build(SQUARE, SQUARE_SENSING, leaders=[0, 1])
