@@ -147,11 +147,9 @@ def _flow_graph(n: int, src: NDArray[np.int64], dst: NDArray[np.int64]) -> csr_m
     order = np.argsort(src, kind="stable")
     indptr = np.zeros(n + 1, np.int32)
     np.cumsum(np.bincount(src, minlength=n), out=indptr[1:])
-    g = csr_matrix((n, n))
-    g.data = np.ones(src.size)
-    g.indices = dst[order].astype(np.int32)
-    g.indptr = indptr
-    return g
+    return csr_matrix(
+        (np.ones(src.size), dst[order].astype(np.int32), indptr), shape=(n, n), copy=False
+    )
 
 
 def _source_components(
@@ -235,8 +233,16 @@ def _pair_search(
     sizes = np.stack([(label == t).sum(1) for t in (0, 1)], 1).astype(float)
     sizes[np.arange(2)[None, :] >= k[:, None]] = np.inf
     x0, t0 = np.unravel_index(np.argmin(sizes), sizes.shape)
-    candidates = np.flatnonzero(label[x0] == t0)
-    best: tuple[int, tuple[int, int]] = (n + 1, (int(candidates[0]), int(candidates[0])))
+    # roots lie in the source components of G itself, unless G has a single one-node source
+    # (then that node is one root and the other may be anywhere)
+    label_g, k_g = _source_components(n, src, dst)
+    allowed = label_g >= 0
+    if k_g == 1 and np.count_nonzero(allowed) == 1:
+        allowed[:] = True
+    candidates = np.flatnonzero((label[x0] == t0) & allowed)
+    if candidates.size == 0:  # no valid pair; keep a best guess for the explanation
+        candidates = np.flatnonzero(label[x0] == t0)
+    best: tuple[int, tuple[int, int]] = (n + 2, (int(candidates[0]), int(candidates[0])))
     for r1 in candidates:
         t1 = label[:, r1].astype(np.int64)
         impossible = (k >= 3) | ((k == 2) & (t1 < 0))
@@ -246,7 +252,8 @@ def _pair_search(
         need[both] = 1 - t1[both]
         rows = np.flatnonzero(need >= 0)
         violations = int(impossible.sum()) + (label[rows] != need[rows, None]).sum(0)
-        violations[r1] = n + 1
+        violations[~allowed] += 1  # outside the source components: never a valid root
+        violations[r1] = n + 2
         r2 = int(np.argmin(violations))
         if violations[r2] < best[0]:
             best = (int(violations[r2]), tuple(sorted((int(r1), r2))))

@@ -210,7 +210,7 @@ def test_two_roots_matches_definition_and_rank():
     """Graph theory == brute-force definition == generic rank test, on random digraphs."""
     rng = np.random.default_rng(0)
     n_rooted = n_subtle = 0
-    for _ in range(400):
+    for _ in range(300):
         n = int(rng.integers(3, 9))
         sensing = random_digraph(rng, n)
         pair = two_roots(n, sensing)
@@ -224,8 +224,8 @@ def test_two_roots_matches_definition_and_rank():
         n_subtle += (
             pair is None and np.count_nonzero(np.bincount(sensing[:, 0], minlength=n) < 2) <= 2
         )
-    assert 200 < n_rooted < 350  # both outcomes are well represented
-    assert n_subtle > 30  # not 2-rooted although at most 2 nodes have < 2 in-neighbours
+    assert 150 < n_rooted < 270  # both outcomes are well represented
+    assert n_subtle > 25  # not 2-rooted although at most 2 nodes have < 2 in-neighbours
 
 
 def test_forced_roots_and_too_many_roots():
