@@ -370,6 +370,7 @@ class Renderer:
         self._labels = [self._font_small.render(str(i), True, self._col_head[i])
                         if n <= 40 else None for i in range(n)]
         self._minimap = None
+        self._hud_w = 0
         self._closed = False
 
     # --- camera ---------------------------------------------------------------------------
@@ -573,9 +574,7 @@ class Renderer:
                              f"{sc.links.shape[0]} links")
         t = float(frame.t)
         if self._last_t is not None and t < self._last_t:
-            self._history.clear()
-            self._contacts.clear()
-            self._last_t = None
+            self.reset()
         dt = None if self._last_t is None else t - self._last_t
         self._last_t = t
         self._update_camera(frame, dt)
@@ -773,7 +772,8 @@ class Renderer:
         lines.append(self._text(f"t = {frame.t:.2f} s", TEXT))
         for k, v in frame.hud.items():
             lines.append(self._text(f"{k}: {v}", TEXT))
-        hw = max(s.get_width() for s in lines) + 2 * pad
+        # the panel only grows (no jitter as the numbers change width)
+        hw = self._hud_w = max(self._hud_w, max(s.get_width() for s in lines) + 2 * pad)
         hh = sum(s.get_height() for s in lines) + 2 * pad
         panel = pg.Surface((hw, hh), pg.SRCALPHA)
         panel.fill(PANEL)
@@ -819,6 +819,15 @@ class Renderer:
                 pg.draw.circle(surf, c, (x, y), max(1.5, 2 * u))
             surf.set_clip(clip)
 
+    def reset(self):
+        """Forget trails, contact flashes, the camera state and the HUD width (a new run)."""
+        self._history.clear()
+        self._contacts.clear()
+        self._last_t = None
+        self._hud_w = 0
+        if self.scene.camera == "auto":
+            self.mode = None
+
     def close(self):
         self._closed = True
         self._history.clear()
@@ -852,7 +861,7 @@ class VideoWriter:
 
     def __init__(self, path, fps: int = 30, size: tuple[int, int] = (1280, 720), *,
                  quality: float = 7, preset: str = "veryfast", threaded: bool = True,
-                 queue_frames: int = 6):
+                 queue_frames: int = 6, encoder_threads: int | None = None):
         w, h = (int(size[0]), int(size[1]))
         if w <= 0 or h <= 0 or w % 16 or h % 16:
             sug = f"{max(16, round(w / 16) * 16)}x{max(16, round(h / 16) * 16)}"
@@ -867,6 +876,7 @@ class VideoWriter:
         self.quality = quality
         self.preset = preset
         self.threaded = threaded
+        self.encoder_threads = encoder_threads
         self.frames = 0
         self._qsize = max(1, int(queue_frames))
         self._ctx = None
@@ -884,6 +894,9 @@ class VideoWriter:
             raise RuntimeError("VideoWriter is already open")
         import imageio.v2 as imageio
 
+        params = ["-preset", self.preset, "-movflags", "+faststart"]
+        if self.encoder_threads:
+            params += ["-threads", str(int(self.encoder_threads))]
         self._ctx = atomic_path(self.path)
         self._tmp = self._ctx.__enter__()
         try:
@@ -891,7 +904,7 @@ class VideoWriter:
                 self._tmp, format="FFMPEG", mode="I", fps=self.fps, codec="libx264",
                 quality=self.quality, pixelformat="yuv420p", macro_block_size=16,
                 ffmpeg_log_level="error",
-                ffmpeg_params=["-preset", self.preset, "-movflags", "+faststart"])
+                ffmpeg_params=params)
         except BaseException as e:
             self._ctx.__exit__(type(e), e, e.__traceback__)
             self._ctx = None
