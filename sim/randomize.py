@@ -1,0 +1,118 @@
+"""Draws of a scenario's ``randomize:`` block (Monte-Carlo perturbations of one scenario).
+
+The block itself is validated by the pydantic models in :mod:`sim.scenario`
+(``NormalDist``, ``UniformDist``, ``RandomizeSpec``); this module only samples it. Every
+draw comes from the generator it is given, in a fixed order (position, velocity, heading,
+size, then the gains sorted by name), so one seed gives one draw, whatever the order of the
+keys in the file. An absent entry consumes no random numbers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from sim.scenario import RandomizeSpec
+
+__all__ = ["Draw", "draw", "sample"]
+
+
+class _Dist(Protocol):
+    dist: str
+
+
+def sample(dist: _Dist, rng: np.random.Generator, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    """Sample one distribution of the ``randomize:`` block.
+
+    Parameters
+    ----------
+    dist : NormalDist or UniformDist
+        ``{dist: normal, sigma, mean, clip}``: ``mean + sigma z``, then clipped to ``clip``
+        when given; ``{dist: uniform, low, high}``: uniform on ``[low, high)``.
+    rng : numpy.random.Generator
+        Source of randomness.
+    shape : tuple of int
+        Shape of the sample.
+
+    Returns
+    -------
+    numpy.ndarray of float
+        The sample.
+    """
+    if dist.dist == "normal":
+        x = dist.mean + dist.sigma * rng.standard_normal(shape)
+        if dist.clip is not None:
+            x = np.clip(x, dist.clip[0], dist.clip[1])
+        return x
+    if dist.dist == "uniform":
+        return rng.uniform(dist.low, dist.high, shape)
+    raise ValueError(f"unknown distribution {dist.dist!r}")  # the models forbid this
+
+
+@dataclass(frozen=True)
+class Draw:
+    """One draw of a ``randomize:`` block for ``n`` agents.
+
+    Attributes
+    ----------
+    position : numpy.ndarray of complex, shape (n,)
+        Added to the initial positions (independent per agent and per axis).
+    velocity : numpy.ndarray of complex, shape (n,)
+        Added to the initial velocities (per agent, per axis).
+    heading : numpy.ndarray of float, shape (n,)
+        Added to the initial headings (per agent).
+    size : numpy.ndarray of float, shape (n, 2)
+        Factors on ``(l, w)`` (per agent, per dimension); 1 when not randomized.
+    gains : Mapping[str, float]
+        Gains that replace the scenario's values (name -> value).
+    """
+
+    position: NDArray[np.complex128]
+    velocity: NDArray[np.complex128]
+    heading: NDArray[np.float64]
+    size: NDArray[np.float64]
+    gains: Mapping[str, float] = field(default_factory=dict)
+
+    @classmethod
+    def identity(cls, n: int) -> Draw:
+        """The draw that changes nothing."""
+        return cls(np.zeros(n, complex), np.zeros(n, complex), np.zeros(n), np.ones((n, 2)), {})
+
+
+def draw(spec: RandomizeSpec, n: int, rng: np.random.Generator) -> Draw:
+    """Draw the perturbations of one randomized run.
+
+    Parameters
+    ----------
+    spec : RandomizeSpec
+        The validated ``randomize:`` block.
+    n : int
+        Number of agents.
+    rng : numpy.random.Generator
+        Source of randomness; consumed in a fixed order.
+
+    Returns
+    -------
+    Draw
+        The perturbations; the caller checks the resulting scenario and redraws when it is
+        invalid.
+    """
+    base = Draw.identity(n)
+    position, velocity, heading, size = base.position, base.velocity, base.heading, base.size
+    if spec.position is not None:
+        xy = sample(spec.position, rng, (n, 2))
+        position = xy[:, 0] + 1j * xy[:, 1]
+    if spec.velocity is not None:
+        xy = sample(spec.velocity, rng, (n, 2))
+        velocity = xy[:, 0] + 1j * xy[:, 1]
+    if spec.heading is not None:
+        heading = sample(spec.heading, rng, (n,))
+    if spec.size is not None:
+        size = sample(spec.size, rng, (n, 2))
+    gains = {name: float(sample(spec.gains[name], rng, ())) for name in sorted(spec.gains)}
+    return Draw(position, velocity, heading, size, gains)
