@@ -1,0 +1,45 @@
+# Theorem 1 with rectangular obstacles (eq. 5, agent-obstacle terms): the hexagon drifts at
+# v~ = (0.4, 0) m/s through two obstacle rows. Each row leaves a way through (SPEC §7: the
+# law promises neither passing an obstacle across the path nor recovering the formation),
+# but passes close enough that the avoidance term acts against the obstacles.
+name: theorem1_obstacles
+description: A hexagon drifts through a gate and past a central pillar; avoidance keeps every box clear.
+seed: 11
+agents:
+  generator: formation
+  count: 6
+  size: [0.6, 0.3]
+  heading: 0.0
+  scale: 1.5
+  rotation: 0.5235987755982988
+  noise: 0.05
+formation:
+  polygon: {radius: 1.0}
+sensing:
+  circulant: [1, 2]
+gains:
+  alpha: auto
+  mu1: auto
+  mu2: auto
+  mu3: 5.0
+  mu4: 1.0
+  r_a: 0.1
+  R_a: 0.6
+  r_m: 4.5
+  R_m: 6.0
+  eps: 0.2
+initial:
+  v_tilde: [0.4, 0.0]
+obstacles:
+  - {centre: [7.0, 3.4], size: [1.0, 2.6], name: gate_top}
+  - {centre: [7.0, -3.4], size: [1.0, 2.6], name: gate_bottom}
+  - {centre: [12.0, 0.0], heading: 0.7853981633974483, size: [0.5, 0.5], name: pillar}
+  - {centre: [16.0, 3.6], size: [3.0, 1.0], name: wall_top}
+  - {centre: [16.0, -3.6], size: [3.0, 1.0], name: wall_bottom}
+timing:
+  duration: 50.0
+  dt: 0.01
+  substeps: 10
+expect:
+  collision_free: true
+  connectivity_maintained: true

@@ -1,0 +1,40 @@
+# Theorem 1 (eq. 3-5): formation + collision avoidance. SPEC §7 parameter set; agents 0 and
+# 1 start swapped, so they must pass each other to reach the hexagon.
+name: theorem1_swap
+description: Six boxes reach a hexagon; agents 0 and 1 start swapped and must pass each other.
+seed: 7
+agents:
+  generator: formation
+  count: 6
+  size: [0.6, 0.3]
+  heading: [0.0, 0.5235987755982988, 1.0471975511965976, 1.5707963267948966, 2.0943951023931953, 2.617993877991494]
+  scale: 2.5
+  rotation: 0.3
+  noise: 0.4
+  swap: [[0, 1]]
+formation:
+  polygon: {radius: 1.0}
+sensing:
+  circulant: [1, 2]
+gains:
+  alpha: auto        # 1.5x the bound 0.8630
+  mu1: auto          # 0.9 x pi / (2 (R_a^2 - r_a^2)) = 4.0392
+  mu2: auto          # 0.999 x pi / (2 (R_m^2 - r_m^2)) = 0.099633
+  mu3: 5.0
+  mu4: 1.0
+  r_a: 0.1
+  R_a: 0.6
+  r_m: 4.5
+  R_m: 6.0
+  eps: 0.2
+initial:
+  v_tilde: [0.2, 0.1]
+timing:
+  duration: 30.0
+  dt: 0.01
+  substeps: 10
+expect:
+  collision_free: true
+  connectivity_maintained: true
+  formation_error_below: 0.01
+  settle_time_below: 25.0
