@@ -20,7 +20,7 @@ import queue
 import threading
 from collections import deque
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -64,6 +64,8 @@ _TAB = np.array([
 ], dtype=np.uint8)
 
 CONTACT_FLASH_S = 0.5
+_FAR = 30000.0  # pixels: drawing coordinates are clipped to [-_FAR, _FAR]
+_WORLD_MAX = 1e9  # metres: agents farther out (or non-finite) are not drawn
 
 
 def agent_colours(n: int) -> np.ndarray:
@@ -202,6 +204,8 @@ class Scene:
                 raise ValueError(f"Scene.{k}: agent index out of range 0..{n - 1}")
             s(self, k, e)
         s(self, "leaders", np.asarray(self.leaders, np.int64).reshape(-1))
+        if self.leaders.size and (self.leaders.min() < 0 or self.leaders.max() >= n):
+            raise ValueError(f"Scene.leaders: agent index out of range 0..{n - 1}")
         b = tuple(float(v) for v in self.bounds)
         if len(b) != 4 or not (b[2] > b[0] and b[3] > b[1]) or not all(map(math.isfinite, b)):
             raise ValueError(f"Scene.bounds must be (xmin, ymin, xmax, ymax), got {self.bounds}")
@@ -381,10 +385,14 @@ class Renderer:
         return min(W * (1 - 2 * margin) / (b[2] - b[0]), H * (1 - 2 * margin) / (b[3] - b[1]))
 
     def _formation_radius(self, p: np.ndarray) -> tuple[complex, float]:
-        c = complex(p.mean()) if p.size else self._cam_c
         rb = 0.5 * np.hypot(self.scene.lengths, self.scene.widths)
-        r = float(np.max(np.abs(p - c) + rb)) if p.size else 1.0
-        r = max(r, 3.0 * float(rb.max()) if rb.size else 1.0, 1e-6)
+        ok = np.isfinite(p)
+        p, rb_all, rb = p[ok], rb, rb[ok]
+        if not p.size:
+            return self._cam_c, 0.5 * min(self.size) / self._cam_s
+        c = complex(p.mean())
+        r = float(np.max(np.abs(p - c) + rb))
+        r = max(r, 3.0 * float(rb_all.max()), 1e-6)
         return c, r
 
     def _update_camera(self, frame: Frame, dt: float | None):
@@ -419,6 +427,12 @@ class Renderer:
         W, H = self.size
         return (self._cam_c.real + (xy[..., 0] - 0.5 * W) / self._cam_s
                 + 1j * (self._cam_c.imag - (xy[..., 1] - 0.5 * H) / self._cam_s))
+
+    def _px(self, z) -> np.ndarray:
+        """world_to_screen for drawing: clipped to +-30000 px, non-finite -> far off-screen
+        (pygame wants finite, moderately sized coordinates)."""
+        return np.clip(np.nan_to_num(self.world_to_screen(z), nan=-_FAR, posinf=_FAR,
+                                     neginf=-_FAR), -_FAR, _FAR)
 
     @property
     def pixels_per_metre(self) -> float:
@@ -577,6 +591,16 @@ class Renderer:
             self.reset()
         dt = None if self._last_t is None else t - self._last_t
         self._last_t = t
+        # a diverging run may hand over non-finite or absurd poses: those agents are not
+        # drawn (the rest is), and the camera ignores them
+        ok = np.isfinite(frame.p) & np.isfinite(frame.phi) & (np.abs(frame.p) < _WORLD_MAX)
+        self._ok = ok
+        if not ok.all():
+            frame = replace(frame, p=np.where(ok, frame.p, np.nan),
+                            phi=np.where(ok, frame.phi, 0.0),
+                            avoid_active=frame.avoid_active & ok)
+        if frame.contacts.size and not np.isfinite(frame.contacts).all():
+            frame = replace(frame, contacts=frame.contacts[np.isfinite(frame.contacts)])
         self._update_camera(frame, dt)
 
         # state: trails and contact flashes
@@ -590,19 +614,19 @@ class Renderer:
 
         rot = np.exp(1j * frame.phi)
         boxes_w = frame.p[:, None] + rot[:, None] * self._box_body  # (n, 4)
-        boxes = self.world_to_screen(boxes_w)
-        centres = self.world_to_screen(frame.p)
+        boxes = self._px(boxes_w)
+        centres = self._px(frame.p)
 
         surf.fill(BACKGROUND)
         self._draw_grid(surf)
         act = np.flatnonzero(frame.avoid_active)
-        avoid_polys = [self.world_to_screen(frame.p[i] + rot[i] * self._avoid_body[i]).tolist()
+        avoid_polys = [self._px(frame.p[i] + rot[i] * self._avoid_body[i]).tolist()
                        for i in act]
         for i, poly in zip(act, avoid_polys, strict=True):
             pg.draw.polygon(surf, self._col_avoid_fill[i], poly)
         self._draw_trails(surf)
         self._draw_links(surf, frame, centres)
-        for poly in self.world_to_screen(self._obst):
+        for poly in self._px(self._obst):
             pts = poly.tolist()
             pg.draw.polygon(surf, OBSTACLE, pts)
             pg.draw.aalines(surf, OBSTACLE_EDGE, True, pts)
@@ -628,10 +652,10 @@ class Renderer:
         z1 = self.screen_to_world(np.array([W, 0.0]))
         s = self._cam_s
         for k in range(math.ceil(z0.real / step), math.floor(z1.real / step) + 1):
-            x = round(self.world_to_screen(complex(k * step, 0.0))[0])
+            x = round(self._px(complex(k * step, 0.0))[0])
             pg.draw.line(surf, GRID_AXIS if k == 0 else GRID, (x, 0), (x, H))
         for k in range(math.ceil(z0.imag / step), math.floor(z1.imag / step) + 1):
-            y = round(self.world_to_screen(complex(0.0, k * step))[1])
+            y = round(self._px(complex(0.0, k * step))[1])
             pg.draw.line(surf, GRID_AXIS if k == 0 else GRID, (0, y), (W, y))
         self._grid_px = step * s
 
@@ -640,7 +664,9 @@ class Renderer:
             return
         pg = self._pg
         ts = np.array([h[0] for h in self._history])
-        P = self.world_to_screen(np.stack([h[1] for h in self._history]))  # (T, n, 2)
+        Pw = np.stack([h[1] for h in self._history])  # (T, n) complex, nan = not drawn
+        P = self._px(Pw)  # (T, n, 2)
+        fin = np.isfinite(Pw)
         T = ts.size
         B = self._n_trail_buckets
         # bucket edges by age: oldest bucket 0 .. newest B-1, consecutive buckets share a point
@@ -653,7 +679,8 @@ class Renderer:
             if e - a < 2:
                 continue
             seg = P[a:e]
-            for i in range(self.scene.n):
+            good = fin[a:e].all(axis=0)
+            for i in np.flatnonzero(good).tolist():
                 pts = seg[:, i].tolist()
                 if w > 1:
                     pg.draw.lines(surf, self._col_trail[i][b], False, pts, w)
@@ -671,8 +698,10 @@ class Renderer:
             cols = np.tile(_mix(GRID_AXIS, BACKGROUND, 0.2), (sc.links.shape[0], 1))
         a = centres[sc.links[:, 0]].tolist()
         b = centres[sc.links[:, 1]].tolist()
-        for col, pa, pb in zip(cols.tolist(), a, b, strict=True):
-            pg.draw.aaline(surf, col, pa, pb, w)
+        good = (self._ok[sc.links[:, 0]] & self._ok[sc.links[:, 1]]).tolist()
+        for col, pa, pb, g in zip(cols.tolist(), a, b, good, strict=True):
+            if g:
+                pg.draw.aaline(surf, col, pa, pb, w)
 
     def _draw_sensing(self, surf, frame: Frame, rot, centres):
         sc = self.scene
@@ -695,8 +724,8 @@ class Renderer:
         if not ok.any():
             return
         e, tj, ti = e[ok], tj[ok], ti[ok]
-        A = self.world_to_screen(frame.p[j[ok]] + (tj + gap) * e)
-        B = self.world_to_screen(frame.p[i[ok]] - (ti + gap) * e)
+        A = self._px(frame.p[j[ok]] + (tj + gap) * e)
+        B = self._px(frame.p[i[ok]] - (ti + gap) * e)
         d = B - A
         Ls = np.hypot(d[:, 0], d[:, 1])
         keep = Ls >= 1.0
@@ -726,12 +755,15 @@ class Renderer:
         base = np.maximum(tip - 0.55 * m, 0.15 * sc.lengths)
         hw = 0.28 * sc.widths
         tri_b = np.stack([tip + 0j, base + 1j * hw, base - 1j * hw], 1)
-        tris = self.world_to_screen(frame.p[:, None] + rot[:, None] * tri_b).tolist()
-        fronts = self.world_to_screen(frame.p + rot * 0.5 * sc.lengths).tolist()
+        tris = self._px(frame.p[:, None] + rot[:, None] * tri_b).tolist()
+        fronts = self._px(frame.p + rot * 0.5 * sc.lengths).tolist()
         big = (m * s >= 6).tolist()
-        rears = self.world_to_screen(frame.p - rot * 0.25 * sc.lengths).tolist()
+        rears = self._px(frame.p - rot * 0.25 * sc.lengths).tolist()
         cen = centres.tolist()
+        ok = self._ok.tolist()
         for i, pts in enumerate(boxes.tolist()):
+            if not ok[i]:
+                continue
             pg.draw.polygon(surf, self._col[i], pts)
             if self._leader[i]:
                 pg.draw.polygon(surf, (20, 20, 24), pts, lw_lead)
@@ -756,7 +788,7 @@ class Renderer:
             age = (t - t0) / CONTACT_FLASH_S
             col = _mix(CONTACT, BACKGROUND, 0.75 * age)
             r = (5 + 9 * age) * u
-            xy = np.unique(np.round(self.world_to_screen(pts) / 3.0), axis=0) * 3.0
+            xy = np.unique(np.round(self._px(pts) / 3.0), axis=0) * 3.0
             for x, y in xy[: max(0, 300 - drawn)].tolist():
                 pg.draw.circle(surf, col, (x, y), r, max(1, round(2 * u)))
                 if age < 0.3:
@@ -814,9 +846,10 @@ class Renderer:
             clip = surf.get_clip()
             surf.set_clip(pg.Rect(ox, oy, mini.get_width(), mini.get_height()))
             pg.draw.lines(surf, TEXT_DIM, True, view.tolist(), 1)
-            for (x, y), c in zip((to_mini(frame.p) + o).tolist(), self._col,
-                                 strict=True):
-                pg.draw.circle(surf, c, (x, y), max(1.5, 2 * u))
+            for (x, y), c, g in zip((to_mini(frame.p) + o).tolist(), self._col,
+                                    self._ok.tolist(), strict=True):
+                if g:
+                    pg.draw.circle(surf, c, (x, y), max(1.5, 2 * u))
             surf.set_clip(clip)
 
     def reset(self):

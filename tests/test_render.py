@@ -312,3 +312,20 @@ def test_plot_run_writes_png(tmp_path, variant):
     data = out.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
     assert sorted(os.listdir(out.parent)) == ["run.png"]
+
+
+@pytest.mark.parametrize("camera", ["fit", "follow"])
+def test_non_finite_or_huge_poses_do_not_crash(camera):
+    scene, beta = make_scene(camera=camera)
+    r = Renderer(scene, (320, 240))
+    r.draw(make_frame(scene, beta, 0.0))
+    for k, bad in enumerate([np.nan, np.inf, 1e300, 1e12]):
+        p = beta.astype(complex).copy()
+        p[0] = bad
+        img = r.draw(Frame(t=0.1 * (k + 1), p=p, phi=np.zeros(3),
+                           link_d=np.array([np.nan, 1.0, 1e300]),
+                           avoid_active=np.ones(3, bool), contacts=np.array([np.inf + 0j])))
+        assert img.shape == (240, 320, 3)
+    x, y = np.round(r.world_to_screen(p[1])).astype(int)
+    if 0 <= x < 320 and 0 <= y < 240:
+        assert tuple(img[y, x]) == tuple(scene.colours[1])
