@@ -1,4 +1,8 @@
-"""Run metrics (SPEC §5): the pass/fail ones are taken every control step."""
+"""Run metrics (SPEC §5).
+
+Clearance, contacts and links decide pass/fail and are taken every control step; the
+formation error is a smooth quantity and is computed on the sampled trajectory.
+"""
 
 from __future__ import annotations
 
@@ -6,19 +10,6 @@ import numpy as np
 
 from controllers.composite import Diagnostics
 from sim.world import Clearance
-
-
-def formation_basis(beta: np.ndarray) -> np.ndarray:
-    """Orthonormal basis (n, 2) of span{1, beta}: Pi p = Q (Q^H p)."""
-    q, _ = np.linalg.qr(np.stack([np.ones(len(beta), complex), np.asarray(beta, complex)], 1))
-    return q
-
-
-def formation_error(p: np.ndarray, basis: np.ndarray) -> float:
-    """SPEC §5: |p - Pi p| / |Pi p - mean(p) 1|, Pi the projection onto span{1, beta}."""
-    proj = basis @ (basis.conj().T @ p)
-    spread = np.linalg.norm(proj - p.mean())
-    return float(np.linalg.norm(p - proj) / spread) if spread > 0 else float("inf")
 
 
 def settle_time(t: np.ndarray, err: np.ndarray, tol: float) -> float | None:
@@ -56,7 +47,7 @@ class StepRecorder:
     """Per-control-step series, preallocated for ``steps`` steps."""
 
     series = ("tc", "min_clear_agents", "min_clear_obstacles", "pm_clear_agents",
-              "pm_clear_obstacles", "max_link_d", "formation_error", "audit_gap")
+              "pm_clear_obstacles", "max_link_d", "audit_gap")
 
     def __init__(self, steps: int, n: int, links: np.ndarray, R_a: float, R_m: float) -> None:
         self.n = n
@@ -76,7 +67,7 @@ class StepRecorder:
         self._inside_obs = np.zeros(0, np.int64)
 
     def record(self, t: float, p: np.ndarray, v: np.ndarray, a: np.ndarray,
-               diag: Diagnostics, clr: Clearance, basis: np.ndarray, dt: float) -> None:
+               diag: Diagnostics, clr: Clearance, dt: float) -> None:
         k, d, n = self.k, self.data, self.n
         d["tc"][k] = t
         d["min_clear_agents"][k] = diag.pair_d.min(initial=np.inf)
@@ -84,10 +75,10 @@ class StepRecorder:
         d["pm_clear_agents"][k] = clr.d.min(initial=np.inf)
         d["pm_clear_obstacles"][k] = clr.od.min(initial=np.inf)
         d["max_link_d"][k] = diag.link_d.max(initial=-np.inf)
-        d["formation_error"][k] = formation_error(p, basis)
-        gap, cnt = agreement(diag.pair_i, diag.pair_j, diag.pair_d, clr, n)
-        d["audit_gap"][k] = gap
-        self.audit_pairs += cnt
+        if clr.exhaustive:
+            gap, cnt = agreement(diag.pair_i, diag.pair_j, diag.pair_d, clr, n)
+            d["audit_gap"][k] = gap
+            self.audit_pairs += cnt
         self.lost |= diag.link_d >= self.R_m
         if self.prev_a is not None:
             self.tv += np.abs(a - self.prev_a)

@@ -320,7 +320,8 @@ class Renderer:
     resets that state.
     """
 
-    def __init__(self, scene: Scene, size: tuple[int, int] = (1280, 720)):
+    def __init__(self, scene: Scene, size: tuple[int, int] = (1280, 720), *,
+                 legend: bool = True):
         pg = _pygame()
         self._pg = pg
         self.scene = scene
@@ -371,6 +372,9 @@ class Renderer:
         self._cam_s = self._fit_scale(scene.bounds)
         self.mode: str | None = None if scene.camera == "auto" else scene.camera
         self._legend = self._make_legend()
+        # the legend is left out where it would cover much of a small frame (thumbnails)
+        lw_, lh_ = self._legend.get_size()
+        self.show_legend = legend and lh_ <= 0.45 * H and lw_ <= 0.4 * W
         self._labels = [self._font_small.render(str(i), True, self._col_head[i])
                         if n <= 40 else None for i in range(n)]
         self._minimap = None
@@ -816,7 +820,8 @@ class Renderer:
             surf.blit(s, (2 * pad, y))
             y += s.get_height()
         # legend, bottom-left
-        surf.blit(self._legend, (pad, H - pad - self._legend.get_height()))
+        if self.show_legend:
+            surf.blit(self._legend, (pad, H - pad - self._legend.get_height()))
         # scale bar, bottom-right
         step = self.grid_step
         px = step * self._cam_s

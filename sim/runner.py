@@ -15,7 +15,7 @@ import numpy as np
 from controllers.avoidance import mu3_bound
 from controllers.composite import CompositeController
 from controllers.laplacian import fit_formation, left_null_vector
-from sim.metrics import StepRecorder, formation_basis, settle_time
+from sim.metrics import StepRecorder, settle_time
 from sim.results import write_npz, write_summary
 from sim.scenario import Scenario, Setup, load
 from sim.world import AGENT_AGENT, Contact, World
@@ -123,8 +123,7 @@ class _Loop:
         self.stride = max(1, round(1.0 / (s.sample_hz * s.dt)))
         n = s.law.n
         self.rec = StepRecorder(self.steps + 1, n, s.links, s.gains.R_a, s.gains.R_m)
-        self.basis = formation_basis(s.law.beta)
-        m = self.steps // self.stride + 1
+        m = self.steps // self.stride + 2  # every stride-th step, and the last
         self.samples = 0
         self.traj = {"t": np.full(m, np.nan), "phi": np.zeros((m, n))}
         for key in ("p", "v", "p_tilde", "v_tilde", "u"):
@@ -147,9 +146,12 @@ class _Loop:
                 pt, vt = ctrl.p_tilde, ctrl.v_tilde
                 a, diag = ctrl.step(p, phi, v, s.dt, self.leader_ref(t))
                 _check_finite(t, "control", a)
-                clr = world.clearance(s.clearance_radius)
-                rec.record(t, p, v, a, diag, clr, self.basis, s.dt)
-                if k % self.stride == 0:
+                sample = k % self.stride == 0 or k == self.steps
+                # Every step: pymunk's exact minimum clearance; at the sample rate: every
+                # pair, compared with the controllers' geometry.
+                clr = world.clearance(p, phi, s.clearance_radius, exhaustive=sample)
+                rec.record(t, p, v, a, diag, clr, s.dt)
+                if sample:
                     self._sample(t, p, phi, v, pt, vt, a)
                 if frames is not None:
                     frames.advance(t, p, phi, diag, world, rec)
@@ -172,6 +174,7 @@ class _Loop:
     def trajectory(self) -> dict[str, np.ndarray]:
         m = self.samples
         out = {k: x[:m] for k, x in self.traj.items()}
+        out["formation_error"] = np.asarray(fit_formation(out["p"], self.setup.law.beta)[2])
         out.update(self.rec.trimmed())
         c = self.world.contacts
         out["contact_t"] = np.array([x.t for x in c], float)
@@ -269,7 +272,7 @@ class _Frames:
             self.seen_contacts = len(world.contacts)
             k = rec.k - 1
             hud = {
-                "formation error": f"{rec.data['formation_error'][k]:.3g}",
+                "formation error": f"{float(fit_formation(pf, self.setup.law.beta)[2]):.3g}",
                 "min clearance": f"{np.nanmin(rec.data['pm_clear_agents'][: k + 1]):.3f} m",
                 "contacts": str(len(world.contacts)),
                 "links lost": str(int(rec.lost.sum())),
@@ -311,10 +314,9 @@ def _summary(s: Setup, loop: _Loop, traj: dict[str, np.ndarray], status: str,
     contacts = loop.world.contacts
     n_steps = rec.k
     final_p = traj["p"][-1] if len(traj["p"]) else s.p0
-    final_err = float(series["formation_error"][-1]) if n_steps else float("nan")
-    w1, _, _ = fit_formation(final_p, law.beta)
+    w1, _, final_err = fit_formation(final_p, law.beta)
     tol = s.expect.settle_tolerance
-    settle = settle_time(series["tc"], series["formation_error"], tol) if n_steps else None
+    settle = settle_time(traj["t"], traj["formation_error"], tol) if len(traj["t"]) else None
     duration = float(series["tc"][-1]) if n_steps else 0.0
     v_final = traj["v"][-1] if len(traj["v"]) else s.v0
     worst = rec.worst_entry
@@ -354,7 +356,7 @@ def _summary(s: Setup, loop: _Loop, traj: dict[str, np.ndarray], status: str,
         "links": {"max_distance": _nanmax(series["max_link_d"]), "R_m": g.R_m,
                   "lost": len(lost_pairs), "lost_pairs": lost_pairs},
         "formation": {
-            "final_error": final_err, "w1": complex(w1), "abs_w1": abs(complex(w1)),
+            "final_error": float(final_err), "w1": complex(w1), "abs_w1": abs(complex(w1)),
             "arg_w1": float(np.angle(w1)), "settle_time": settle, "settle_tolerance": tol,
             "velocity_consensus_error": float(np.max(np.abs(v_final - v_final.mean()))),
         },

@@ -17,6 +17,9 @@ from controllers.geometry import box_vertices
 
 AGENT = 1
 OBSTACLE = 2
+_AGENT_CATEGORY = 0b01
+_OBSTACLE_CATEGORY = 0b10
+_AGENTS_ONLY = pymunk.ShapeFilter(mask=_AGENT_CATEGORY)
 AGENT_AGENT = 0
 AGENT_OBSTACLE = 1
 
@@ -43,9 +46,9 @@ class Clearance:
 
     ``i``/``j`` agent pairs (i < j) and ``d`` the minimum over both boxes' vertices of
     pymunk's signed point-to-shape distance; ``oi``/``ok``/``od`` the same for agents
-    against obstacles (agent vertices only: obstacles do not move). For disjoint convex
-    boxes this is the exact distance (SPEC §2); only pairs closer than the query radius
-    appear.
+    against obstacles. For disjoint convex boxes this is the exact distance (SPEC §2); only
+    pairs closer than the query radius appear. When ``exhaustive`` is False a row is an
+    upper bound and only the minimum over all rows is exact (see ``World.clearance``).
     """
 
     i: np.ndarray
@@ -54,6 +57,7 @@ class Clearance:
     oi: np.ndarray
     ok: np.ndarray
     od: np.ndarray
+    exhaustive: bool = True
 
 
 class World:
@@ -81,7 +85,7 @@ class World:
         self.time = 0.0
         self.contacts: list[Contact] = []
         self.bodies: list[pymunk.Body] = []
-        self._shape_id: dict[pymunk.Shape, int] = {}
+        self._shape_key: dict[pymunk.Shape, tuple[bool, int]] = {}  # shape -> (obstacle?, id)
         self._filters: list[pymunk.ShapeFilter] = []
         for k in range(len(self.masses)):
             m, size = float(self.masses[k]), (float(self.lengths[k]), float(self.widths[k]))
@@ -94,11 +98,11 @@ class World:
             shape.friction = 0.0
             shape.elasticity = 0.0
             # Each agent its own group: queries from its own vertices skip its own shape.
-            shape.filter = pymunk.ShapeFilter(group=k + 1)
+            shape.filter = pymunk.ShapeFilter(group=k + 1, categories=_AGENT_CATEGORY)
             self._filters.append(shape.filter)
             self.space.add(body, shape)
             self.bodies.append(body)
-            self._shape_id[shape] = k
+            self._shape_key[shape] = (False, k)
         for k in range(len(obstacles)):
             body = pymunk.Body(body_type=pymunk.Body.STATIC)
             body.position = (float(obstacles.c[k].real), float(obstacles.c[k].imag))
@@ -106,8 +110,12 @@ class World:
             shape = pymunk.Poly.create_box(body, (float(obstacles.l[k]), float(obstacles.w[k])))
             shape.collision_type = OBSTACLE
             shape.friction = 0.0
+            shape.filter = pymunk.ShapeFilter(categories=_OBSTACLE_CATEGORY)
             self.space.add(body, shape)
-            self._shape_id[shape] = k
+            self._shape_key[shape] = (True, k)
+        self._obstacle_vertices = [
+            [(z.real, z.imag) for z in row] for row in
+            box_vertices(obstacles.c, obstacles.phi, obstacles.l, obstacles.w).tolist()]
         # Exactly one handler per counted category: wildcard handlers would stack and
         # double-count (TOOLCHAIN.md).
         self.space.on_collision(AGENT, AGENT, begin=self._begin, data=AGENT_AGENT)
@@ -120,7 +128,7 @@ class World:
 
     def _begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, kind: int) -> None:
         a, b = arbiter.shapes
-        i, j = self._shape_id[a], self._shape_id[b]
+        i, j = self._shape_key[a][1], self._shape_key[b][1]
         if kind == AGENT_AGENT and i > j:
             i, j = j, i
         if kind == AGENT_OBSTACLE and a.collision_type == OBSTACLE:
@@ -155,27 +163,49 @@ class World:
             self.space.step(h)
             self.time += h
 
-    def clearance(self, radius: float) -> Clearance:
-        """Clearance measured by pymunk: point queries at every agent vertex.
+    def clearance(self, p: np.ndarray, phi: np.ndarray, radius: float,
+                  exhaustive: bool = True) -> Clearance:
+        """Clearance measured by pymunk: point queries at every box vertex.
 
-        A query from agent i's vertex returns every other shape within ``radius`` with
-        pymunk's signed distance (negative inside). The minimum over both boxes' vertices
-        is the pair's clearance (exact for disjoint convex boxes).
+        ``p``, ``phi`` are the poses just read by ``state()`` (they only place the query
+        points; every distance is pymunk's).
+
+        A query from a vertex of agent i returns the other shapes within ``radius`` with
+        pymunk's signed distance (negative inside); obstacle vertices are queried against
+        agents. For disjoint convex boxes the closest pair always has a vertex at one end,
+        so the minimum over both boxes' vertices is the pair's exact clearance.
+
+        ``exhaustive=False`` asks each vertex for its nearest shape only: about 3x cheaper
+        in a crowd, and the smallest clearance over all pairs is still exact, but a pair's
+        row is then an upper bound (its closest vertex may be nearer to a third box).
         """
-        p, phi, _ = self.state()
-        verts = box_vertices(p, phi, self.lengths, self.widths)
+        verts = box_vertices(p, phi, self.lengths, self.widths).tolist()
+        space, key = self.space, self._shape_key
+        if exhaustive:
+            query = space.point_query
+        else:
+            def query(z: tuple[float, float], r: float, flt: pymunk.ShapeFilter) -> list:
+                hit = space.point_query_nearest(z, r, flt)
+                return [] if hit is None else [hit]
         qa: list[int] = []
         qb: list[int] = []
         qd: list[float] = []
         qobs: list[bool] = []
-        space, shape_id = self.space, self._shape_id
-        for k, (row, flt) in enumerate(zip(verts.tolist(), self._filters, strict=True)):
+        for k, (row, flt) in enumerate(zip(verts, self._filters, strict=True)):
             for z in row:
-                for info in space.point_query((z.real, z.imag), radius, flt):
+                for info in query((z.real, z.imag), radius, flt):
+                    is_obs, j = key[info.shape]
                     qa.append(k)
-                    qb.append(shape_id[info.shape])
+                    qb.append(j)
                     qd.append(info.distance)
-                    qobs.append(info.shape.collision_type == OBSTACLE)
+                    qobs.append(is_obs)
+        for k, row in enumerate(self._obstacle_vertices):
+            for z in row:
+                for info in query(z, radius, _AGENTS_ONLY):
+                    qa.append(key[info.shape][1])
+                    qb.append(k)
+                    qd.append(info.distance)
+                    qobs.append(True)
         a = np.asarray(qa, np.int64)
         b = np.asarray(qb, np.int64)
         d = np.asarray(qd, float)
@@ -183,8 +213,8 @@ class World:
         ag = ~obs
         lo, hi = np.minimum(a[ag], b[ag]), np.maximum(a[ag], b[ag])
         i, j, dd = _min_per_key(lo, hi, d[ag], self.n)
-        oi, ok, od = _min_per_key(a[obs], b[obs], d[obs], max(len(shape_id), 1))
-        return Clearance(i, j, dd, oi, ok, od)
+        oi, ok, od = _min_per_key(a[obs], b[obs], d[obs], max(len(self._obstacle_vertices), 1))
+        return Clearance(i, j, dd, oi, ok, od, exhaustive)
 
     def total_energy(self) -> float:
         return float(sum(b.kinetic_energy for b in self.bodies))
