@@ -151,6 +151,7 @@ def test_agent_colour_at_centre_and_background_far_away(size, camera):
     last = fs[-1]
     assert img.shape == (size[1], size[0], 3) and img.dtype == np.uint8
     assert img.flags.c_contiguous
+    assert r.show_legend  # readable sizes keep the legend (a 320x240 thumbnail drops it)
     for i in range(scene.n):
         x, y = np.round(r.world_to_screen(last.p[i])).astype(int)
         assert 0 <= x < size[0] and 0 <= y < size[1]
