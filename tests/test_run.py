@@ -1,0 +1,157 @@
+"""Closed-loop runs: every scenario's expect block (CI's collision-free gate), the negative
+controls, the pymunk/controllers agreement, determinism, divergence and interruption."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.runner import Result, run
+from sim.scenario import load
+from sim.world import World
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
+HEXAGON = ROOT / "tests" / "data" / "hexagon.yaml"
+
+
+@cache
+def scenario_result(name: str) -> Result:
+    return run(ROOT / "scenarios" / f"{name}.yaml")
+
+
+def short(path: Path, duration: float):
+    return dataclasses.replace(load(path).build(), duration=duration)
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+def test_scenario_meets_its_expectations(path):
+    res = scenario_result(path.stem)
+    failed = [e for e in res.summary["expectations"] if not e["passed"]]
+    assert res.status == "completed"
+    assert res.summary["expectations"], "every shipped scenario states what it must show"
+    assert not failed, failed
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+def test_collision_free_claims_rest_on_pymunk(path):
+    s = scenario_result(path.stem).summary
+    if not s["collision_free"]:
+        pytest.skip("not a collision-free run")
+    assert s["contact_count"] == 0
+    clr = s["min_clearance"]
+    for kind in ("agents", "obstacles"):
+        pm, ctl = clr[kind]["pymunk"], clr[kind]["controllers"]
+        if pm is not None:
+            assert pm > 0 and ctl > 0
+            assert pm == pytest.approx(ctl, abs=1e-9)
+    assert clr["pairs_compared"] > 0
+    assert clr["max_disagreement"] < 1e-9
+
+
+def test_avoidance_off_lets_pymunk_see_the_collision():
+    on = scenario_result("theorem1_swap").summary
+    off = scenario_result("theorem1_swap_no_avoidance").summary
+    assert on["contact_count"] == 0
+    assert off["contact_count"] >= 1 and not off["collision_free"]
+    first = off["contacts"][0]
+    assert first["kind"] == "agent-agent" and first["t"] > 0
+
+
+def test_maintenance_off_loses_links_that_maintenance_keeps():
+    on = scenario_result("theorem2_connectivity").summary
+    off = scenario_result("theorem2_connectivity_no_maintenance").summary
+    assert on["links"]["lost"] == 0 and on["links"]["max_distance"] < on["links"]["R_m"]
+    assert off["links"]["lost"] >= 1 and off["links"]["max_distance"] >= off["links"]["R_m"]
+
+
+def test_leaders_fix_the_formation():
+    res = scenario_result("leader_follower")
+    law = res.setup.law
+    p_end = res.trajectory["p"][-1]
+    target = law.follower_formation(p_end[law.leaders])
+    assert np.max(np.abs(p_end[law.followers] - target)) < 0.05
+
+
+def test_same_seed_same_bytes(tmp_path):
+    setup = short(HEXAGON, 3.0)
+    run(setup, out=tmp_path / "a")
+    run(setup, out=tmp_path / "b")
+    a = (tmp_path / "a" / "trajectory.npz").read_bytes()
+    b = (tmp_path / "b" / "trajectory.npz").read_bytes()
+    assert a == b
+    with np.load(tmp_path / "a" / "trajectory.npz") as z:
+        assert {"t", "p", "phi", "v", "p_tilde", "v_tilde", "u", "tc",
+                "min_clear_agents", "pm_clear_agents", "max_link_d"} <= set(z.files)
+        assert z["tc"].size == 301  # every control step, t = 0 .. 3 s
+
+
+def test_video_on_or_off_gives_the_same_trajectory(tmp_path):
+    setup = short(HEXAGON, 1.0)
+    run(setup, out=tmp_path / "plain")
+    run(setup, out=tmp_path / "video", video=tmp_path / "v.mp4")
+    assert (tmp_path / "v.mp4").stat().st_size > 0
+    assert ((tmp_path / "plain" / "trajectory.npz").read_bytes()
+            == (tmp_path / "video" / "trajectory.npz").read_bytes())
+
+
+def test_non_finite_state_stops_the_run_and_keeps_the_record(tmp_path, monkeypatch):
+    real_step = World.step
+
+    def poisoned(self, accel, dt, substeps):
+        real_step(self, accel, dt, substeps)
+        if self.time > 0.5:
+            self.bodies[2].velocity = (float("nan"), 0.0)
+
+    monkeypatch.setattr(World, "step", poisoned)
+    res = run(short(HEXAGON, 2.0), out=tmp_path)
+    assert res.status == "diverged" and not res.passed
+    assert "non-finite state" in res.summary["reason"] and "agent 2" in res.summary["reason"]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "diverged"
+    assert 0.45 <= summary["steps"] * 0.01 <= 0.6
+
+
+def test_interrupt_keeps_partial_results_and_no_partial_video(tmp_path, monkeypatch):
+    real_step = World.step
+
+    def interrupted(self, accel, dt, substeps):
+        if self.time > 0.3:
+            raise KeyboardInterrupt
+        real_step(self, accel, dt, substeps)
+
+    monkeypatch.setattr(World, "step", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run(short(HEXAGON, 2.0), out=tmp_path / "out", video=tmp_path / "v.mp4")
+    assert not (tmp_path / "v.mp4").exists()
+    assert not list(tmp_path.glob("*.mp4"))
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["steps"] > 0
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "sim.cli", *args], capture_output=True,
+                          text=True, cwd=ROOT, check=False)
+
+
+def test_cli_exit_codes(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(HEXAGON.read_text().replace("mu3: 5.0", "mu3: -1"))
+    out = _cli("run", str(bad), "--no-video")
+    assert out.returncode == 2 and "gains.mu3" in out.stderr
+    failing = tmp_path / "failing.yaml"
+    failing.write_text(HEXAGON.read_text().replace("duration: 60.0", "duration: 1.0"))
+    out = _cli("run", str(failing), "--no-video", "--out", str(tmp_path / "o"))
+    assert out.returncode == 1 and "formation_error_below failed" in out.stderr
+    assert (tmp_path / "o" / "hexagon_swap" / "summary.json").exists()
+    out = _cli("validate", str(HEXAGON))
+    assert out.returncode == 0 and "alpha" in out.stdout
+    out = _cli("schema")
+    assert out.returncode == 0 and "properties" in json.loads(out.stdout)
