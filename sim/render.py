@@ -379,6 +379,8 @@ class Renderer:
                         if n <= 40 else None for i in range(n)]
         self._minimap = None
         self._hud_w = 0
+        self._zooming = False
+        self._cam_smooth = self._cam_c
         self._closed = False
 
     # --- camera ---------------------------------------------------------------------------
@@ -410,11 +412,26 @@ class Renderer:
         # the formation's bounding disc fills ~60 % of the shorter side (rotation-invariant)
         s = 0.6 * min(self.size) / (2 * r)
         if dt is None:
-            self._cam_c, self._cam_s = c, s
+            self._cam_smooth, self._cam_s = c, s
+            self._zooming = False
         else:
-            k = 1.0 - math.exp(-max(dt, 0.0) / 0.6)
-            self._cam_c += k * (c - self._cam_c)
-            self._cam_s *= math.exp(k * math.log(s / self._cam_s))
+            self._follow_step(c, s, dt)
+        # pan in whole pixels: the background (grid, obstacles) then moves rigidly by an
+        # integer offset, which the encoder matches exactly
+        cs = self._cam_smooth
+        self._cam_c = complex(round(cs.real * self._cam_s) / self._cam_s,
+                              round(cs.imag * self._cam_s) / self._cam_s)
+
+    def _follow_step(self, c: complex, s: float, dt: float):
+        k = 1.0 - math.exp(-max(dt, 0.0) / 0.6)
+        self._cam_smooth += k * (c - self._cam_smooth)
+        # Zoom with hysteresis: hold the scale while the formation fills 48-75 % of the
+        # shorter side, then zoom smoothly to 60 %. A held scale makes the picture a pure
+        # pan, which H.264 codes at a fraction of the bits and CPU of a continuous zoom.
+        lr = math.log(s / self._cam_s)
+        if self._zooming or abs(lr) > math.log(1.25):
+            self._zooming = abs(lr) > 0.02
+            self._cam_s *= math.exp(k * lr)
 
     def world_to_screen(self, z) -> np.ndarray:
         """Complex world point(s) -> (..., 2) float pixel coordinates (x right, y down)."""
