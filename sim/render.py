@@ -160,7 +160,17 @@ def _arr(x, dtype, shape_tail=(), name="array") -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Scene:
-    """Everything about a run that is known before it starts (see docs/design.md)."""
+    """Everything about a run that is known before it starts (see docs/design.md).
+
+    ``sensing`` rows (i, j) mean "i senses j" and are drawn as arrows j -> i; ``links`` are
+    the maintained (communication) pairs, coloured by their distance against r_m, R_m.
+    ``bounds`` (xmin, ymin, xmax, ymax) is the world box the run is expected to cover.
+    ``camera``: "fit" shows ``bounds``; "follow" centres on the agents' centroid with the
+    formation's bounding disc at ~60 % of the frame's shorter side (zoom held while it is
+    within 48-75 %); "auto" follows when, under "fit", the formation would span less than
+    30 % of the shorter side on the first frame, and fits otherwise. ``leaders`` (optional)
+    get a dark outline.
+    """
 
     name: str
     lengths: np.ndarray
@@ -367,9 +377,10 @@ class Renderer:
         self._history: deque[tuple[float, np.ndarray]] = deque()
         self._contacts: deque[tuple[float, np.ndarray]] = deque()
         self._last_t: float | None = None
-        self._cam_c = complex(0.5 * (scene.bounds[0] + scene.bounds[2]),
+        self._fit_c = complex(0.5 * (scene.bounds[0] + scene.bounds[2]),
                               0.5 * (scene.bounds[1] + scene.bounds[3]))
-        self._cam_s = self._fit_scale(scene.bounds)
+        self._fit_s = self._fit_scale(scene.bounds)
+        self._cam_c, self._cam_s = self._fit_c, self._fit_s
         self.mode: str | None = None if scene.camera == "auto" else scene.camera
         self._legend = self._make_legend()
         # the legend is left out where it would cover much of a small frame (thumbnails)
@@ -394,8 +405,8 @@ class Renderer:
         rb = 0.5 * np.hypot(self.scene.lengths, self.scene.widths)
         ok = np.isfinite(p)
         p, rb_all, rb = p[ok], rb, rb[ok]
-        if not p.size:
-            return self._cam_c, 0.5 * min(self.size) / self._cam_s
+        if not p.size:  # nothing to follow: keep the camera where it is
+            return self._cam_smooth, 0.3 * min(self.size) / self._cam_s
         c = complex(p.mean())
         r = float(np.max(np.abs(p - c) + rb))
         r = max(r, 3.0 * float(rb_all.max()), 1e-6)
@@ -404,9 +415,10 @@ class Renderer:
     def _update_camera(self, frame: Frame, dt: float | None):
         if self.mode is None:  # "auto": decided once, on the first frame
             _, r = self._formation_radius(frame.p)
-            frac = 2 * r * self._fit_scale(self.scene.bounds) / min(self.size)
+            frac = 2 * r * self._fit_s / min(self.size)
             self.mode = "follow" if frac < 0.3 else "fit"
         if self.mode == "fit":
+            self._cam_c, self._cam_s = self._fit_c, self._fit_s
             return
         c, r = self._formation_radius(frame.p)
         # the formation's bounding disc fills ~60 % of the shorter side (rotation-invariant)

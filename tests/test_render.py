@@ -190,9 +190,10 @@ def test_draw_is_deterministic_and_keeps_trails():
     a.close()
 
 
-def test_time_going_backwards_resets_state():
-    scene, beta = make_scene()
-    fs = frames(scene, beta, 10)
+@pytest.mark.parametrize("camera", ["fit", "follow", "auto"])
+def test_time_going_backwards_resets_state(camera):
+    scene, beta = make_scene(camera=camera)
+    fs = frames(scene, beta, 10, dt=0.2, speed=2.0)
     r = Renderer(scene, (320, 240))
     for f in fs:
         r.draw(f)
