@@ -136,6 +136,29 @@ class CompositeController:
         self.p_tilde = np.zeros(n, complex) if p_tilde0 is None else np.array(p_tilde0, complex)
         self.v_tilde = np.zeros(n, complex) if v_tilde0 is None else np.array(v_tilde0, complex)
 
+    def _distances(self, p: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Signed distances of close agent pairs, close agent-obstacle pairs and links.
+
+        One ``signed_distance`` call for all three sets: per-call numpy overhead, not
+        arithmetic, dominates at small N.
+        """
+        L, W, obs = self.lengths, self.widths, self.obstacles
+        i, j = candidate_pairs(p, self.radius, self.cutoff)
+        oi, ok = candidate_pairs_between(p, self.radius, obs.c, self.obs_radius, self.cutoff)
+        li, lj = self.links[:, 0], self.links[:, 1]
+        e = np.exp(1j * phi)  # one rotation per box, shared by all its pairs
+        a = np.concatenate([i, oi, li])
+        cut = (len(i), len(i) + len(oi))
+        cat = np.concatenate
+        sd, nvec = signed_distance(
+            p[a], phi[a], L[a], W[a],
+            cat([p[j], obs.c[ok], p[lj]]), cat([phi[j], obs.phi[ok], phi[lj]]),
+            cat([L[j], obs.l[ok], L[lj]]), cat([W[j], obs.w[ok], W[lj]]),
+            ea=e[a], eb=cat([e[j], self.obs_e[ok], e[lj]]))
+        sd_p, sd_o, sd_l = np.split(sd, cut)
+        n_p, n_o, n_l = np.split(nvec, cut)
+        return i, j, sd_p, n_p, oi, ok, sd_o, n_o, sd_l, n_l
+
     def step(self, p: np.ndarray, phi: np.ndarray, v: np.ndarray, dt: float,
              leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
              ) -> tuple[np.ndarray, Diagnostics]:
@@ -156,20 +179,7 @@ class CompositeController:
             u_f[lead] = leader_tracking(p[lead], v[lead], p_ref, v_ref, a_ref,
                                         self.leader_kp, self.leader_kd)
 
-        L, W = self.lengths, self.widths
-        e = np.exp(1j * phi)  # one rotation per box, shared by all its pairs
-        i, j = candidate_pairs(p, self.radius, self.cutoff)
-        sd, nij = signed_distance(p[i], phi[i], L[i], W[i], p[j], phi[j], L[j], W[j],
-                                  ea=e[i], eb=e[j])
-        obs = self.obstacles
-        oi, ok = candidate_pairs_between(p, self.radius, obs.c, self.obs_radius, self.cutoff)
-        osd, on = signed_distance(p[oi], phi[oi], L[oi], W[oi],
-                                  obs.c[ok], obs.phi[ok], obs.l[ok], obs.w[ok],
-                                  ea=e[oi], eb=self.obs_e[ok])
-        li, lj = self.links[:, 0], self.links[:, 1]
-        ld, ln = signed_distance(p[li], phi[li], L[li], W[li], p[lj], phi[lj], L[lj], W[lj],
-                                 ea=e[li], eb=e[lj])
-
+        i, j, sd, nij, oi, ok, osd, on, ld, ln = self._distances(p, phi)
         zero = np.zeros(n, complex)
         G, u_c, avoid_active, avoid_viol = zero, zero, np.zeros(n, bool), 0
         if g.avoidance:  # eq. (5)
@@ -179,6 +189,7 @@ class CompositeController:
             avoid_viol = int(rep.violations + rep.obstacle_violations)
             u_c = avoidance_control(u_f, G, g.mu3, g.eps)
         zeta, u_a, maint_active, maint_viol = zero, zero, np.zeros(n, bool), 0
+        li, lj = self.links[:, 0], self.links[:, 1]
         if g.maintenance and len(li):  # eq. (7)
             att = attraction(n, li, lj, ld, ln, g.r_m, g.R_m, g.mu2, g.delta)
             zeta, maint_active, maint_viol = att.zeta, att.active, int(att.violations)

@@ -20,6 +20,9 @@ OBSTACLE = 2
 _AGENT_CATEGORY = 0b01
 _OBSTACLE_CATEGORY = 0b10
 _AGENTS_ONLY = pymunk.ShapeFilter(mask=_AGENT_CATEGORY)
+# The property's setter itself: half the cost of ``body.force = f``, which goes through
+# pymunk's attribute-checking __setattr__ (measured 1.1 vs 2.2 us per body here).
+_SET_FORCE = pymunk.Body.force.fset
 AGENT_AGENT = 0
 AGENT_OBSTACLE = 1
 
@@ -157,9 +160,10 @@ class World:
         force = self.masses * accel
         forces = list(zip(force.real.tolist(), force.imag.tolist(), strict=True))
         h = dt / substeps
+        set_force = _SET_FORCE
         for _ in range(substeps):
             for body, f in zip(self.bodies, forces, strict=True):
-                body.force = f
+                set_force(body, f)
             self.space.step(h)
             self.time += h
 

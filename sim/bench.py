@@ -1,0 +1,92 @@
+"""``rectform bench``: where a closed-loop step spends its time, per agent-step.
+
+Agents sit on a unit grid (constant density) in a formation of the same shape, boxes
+0.6 x 0.3 with small random headings, R_a = 0.6: row neighbours are 0.4 apart, so the
+avoidance term acts on those pairs. Each size is timed in the same process against a bare
+pymunk step of the same bodies.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from controllers.composite import CompositeController, Rectangles, SafetyGains
+from controllers.formation import FormationLaw
+from sim.world import World
+
+GAINS = SafetyGains(r_a=0.1, R_a=0.6, mu1=4.0392, mu3=5.0, r_m=4.5, R_m=6.0, mu2=0.099633,
+                    mu4=1.0, eps=0.2)
+DT, SUBSTEPS = 0.01, 10
+
+
+def grid_controller(n: int, seed: int = 0
+                    ) -> tuple[CompositeController, np.ndarray, np.ndarray]:
+    """A composite controller for n agents on a unit grid, and their noisy poses."""
+    cols = int(np.ceil(np.sqrt(n)))
+    k = np.arange(n)
+    beta = (k % cols) + 1j * (k // cols)
+    sensing = np.array([(i, (i + o) % n) for i in range(n) for o in (1, 2)], np.int64)
+    law = FormationLaw.build(beta, sensing, rng=np.random.default_rng(seed))
+    links = np.unique(np.sort(sensing, axis=1), axis=0)
+    ctrl = CompositeController(law, GAINS, np.full(n, 0.6), np.full(n, 0.3), links=links,
+                               report_radius=2 * GAINS.R_a)
+    ctrl.reset(v_tilde0=np.full(n, 0.3 + 0j))
+    rng = np.random.default_rng(seed)
+    p = beta + 0.02 * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
+    phi = 0.05 * rng.standard_normal(n)
+    return ctrl, p, phi
+
+
+def measure(n: int, steps: int) -> dict[str, Any]:
+    """Time ``steps`` closed-loop control steps of n agents, split by stage."""
+    ctrl, p0, phi0 = grid_controller(n)
+    world = World(p0, phi0, np.zeros(n, complex), ctrl.lengths, ctrl.widths, np.ones(n),
+                  Rectangles())
+    acc = dict.fromkeys(("state", "controller", "audit", "physics"), 0.0)
+    for k in range(steps + 1):
+        t0 = time.perf_counter()
+        p, phi, v = world.state()
+        t1 = time.perf_counter()
+        a, _ = ctrl.step(p, phi, v, DT)
+        t2 = time.perf_counter()
+        world.clearance(p, phi, 2 * GAINS.R_a, exhaustive=False)
+        t3 = time.perf_counter()
+        world.step(a, DT, SUBSTEPS)
+        t4 = time.perf_counter()
+        if k:  # the first step warms caches up
+            for key, dt in zip(acc, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
+                acc[key] += dt
+    bare = World(p0, phi0, np.zeros(n, complex), ctrl.lengths, ctrl.widths, np.ones(n),
+                 Rectangles())
+    t0 = time.perf_counter()
+    for _ in range(steps * SUBSTEPS):
+        bare.space.step(DT / SUBSTEPS)
+    bare_step = (time.perf_counter() - t0) / steps  # per control step (SUBSTEPS steps)
+    per = {key: 1e6 * x / steps / n for key, x in acc.items()}
+    total = sum(acc.values()) / steps
+    return {
+        "n": n, "steps": steps, "substeps": SUBSTEPS, "contacts": len(world.contacts),
+        "us_per_agent_step": {**per, "total": 1e6 * total / n,
+                              "bare_pymunk": 1e6 * bare_step / n},
+        "ratio_to_bare_pymunk": total / bare_step,
+    }
+
+
+def bench(sizes: list[int], steps: int = 50) -> dict[str, Any]:
+    """Figures for each size (same process, same bodies for the bare pymunk step)."""
+    return {"dt": DT, "substeps": SUBSTEPS,
+            "sizes": [measure(n, max(steps, 2000 // n)) for n in sizes]}
+
+
+def print_bench(figures: dict[str, Any]) -> None:
+    print(f"microseconds per agent-step (control dt {figures['dt']} s, "
+          f"{figures['substeps']} physics substeps)")
+    cols = ("state", "controller", "audit", "physics", "total", "bare_pymunk")
+    print(f"{'N':>6} " + " ".join(f"{c:>11}" for c in cols) + f" {'x bare':>7}")
+    for r in figures["sizes"]:
+        us = r["us_per_agent_step"]
+        print(f"{r['n']:>6} " + " ".join(f"{us[c]:>11.2f}" for c in cols)
+              + f" {r['ratio_to_bare_pymunk']:>7.1f}")
