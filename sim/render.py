@@ -465,8 +465,11 @@ class Renderer:
     def _px(self, z) -> np.ndarray:
         """world_to_screen for drawing: clipped to +-30000 px, non-finite -> far off-screen
         (pygame wants finite, moderately sized coordinates)."""
-        return np.clip(np.nan_to_num(self.world_to_screen(z), nan=-_FAR, posinf=_FAR,
-                                     neginf=-_FAR), -_FAR, _FAR)
+        xy = self.world_to_screen(z)
+        np.clip(xy, -_FAR, _FAR, out=xy)  # +-inf are clipped too
+        if np.isnan(xy).any():
+            xy[np.isnan(xy)] = -_FAR
+        return xy
 
     @property
     def pixels_per_metre(self) -> float:
@@ -684,14 +687,14 @@ class Renderer:
         step = self.grid_step
         z0 = self.screen_to_world(np.array([0.0, H]))
         z1 = self.screen_to_world(np.array([W, 0.0]))
-        s = self._cam_s
+        s, c = self._cam_s, self._cam_c
+        line = pg.draw.line
         for k in range(math.ceil(z0.real / step), math.floor(z1.real / step) + 1):
-            x = round(self._px(complex(k * step, 0.0))[0])
-            pg.draw.line(surf, GRID_AXIS if k == 0 else GRID, (x, 0), (x, H))
+            x = round(0.5 * W + s * (k * step - c.real))
+            line(surf, GRID_AXIS if k == 0 else GRID, (x, 0), (x, H))
         for k in range(math.ceil(z0.imag / step), math.floor(z1.imag / step) + 1):
-            y = round(self._px(complex(0.0, k * step))[1])
-            pg.draw.line(surf, GRID_AXIS if k == 0 else GRID, (0, y), (W, y))
-        self._grid_px = step * s
+            y = round(0.5 * H - s * (k * step - c.imag))
+            line(surf, GRID_AXIS if k == 0 else GRID, (0, y), (W, y))
 
     def _draw_trails(self, surf):
         if len(self._history) < 2 or self.scene.n == 0:
