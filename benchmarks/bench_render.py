@@ -1,6 +1,7 @@
 """Render benchmark: frames/s of draw only and draw + encode (issue 4). Prints figures.
 
     .venv/bin/python benchmarks/bench_render.py [--frames 150] [--sample DIR]
+        [--scenario FILE.yaml]   # also: wall time of sim.runner.run with and without video
 
 A synthetic moving formation: n boxes on a grid, translating and slowly rotating, each
 sensing two neighbours (so ~2n arrows), maintained links on the sensing pairs, a few
@@ -81,6 +82,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=150)
     ap.add_argument("--sample", type=Path, default=None, help="write a PNG of the last frame")
+    ap.add_argument("--scenario", type=Path, default=None,
+                    help="time sim.runner.run on this scenario with and without video")
     a = ap.parse_args()
     print(f"{'size':>9} {'agents':>6} {'draw fps':>9} {'draw+encode fps':>16} "
           f"{'(serial encode)':>16} {'MB per 10 s':>11}")
@@ -91,6 +94,35 @@ def main():
             s, _ = bench(n, size, a.frames, True, threaded=False)
             print(f"{size[0]:>4}x{size[1]:<4} {n:>6} {d:>9.1f} {e:>16.1f} {s:>16.1f} "
                   f"{mb * 300 / a.frames:>11.2f}", flush=True)
+    if a.scenario is not None:
+        run_wall(a.scenario)
+
+
+def run_wall(path: Path):
+    """Wall and CPU time of one run without and with video (the issue's <= 1x target)."""
+    import resource
+
+    from sim.runner import run
+
+    def cpu():
+        s = resource.getrusage(resource.RUSAGE_SELF)
+        c = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return s.ru_utime + s.ru_stime, c.ru_utime + c.ru_stime
+
+    with tempfile.TemporaryDirectory() as d:
+        c0, t0 = cpu(), time.perf_counter()
+        run(path)
+        c1, t1 = cpu(), time.perf_counter()
+        res = run(path, video=Path(d) / "v.mp4")
+        c2, t2 = cpu(), time.perf_counter()
+        mb = (Path(d) / "v.mp4").stat().st_size / 1e6
+    v = res.setup.video
+    print(f"\n{path}: {res.setup.duration:g} s, {res.setup.law.n} agents, video "
+          f"{v.size[0]}x{v.size[1]} at {v.fps} fps ({mb:.2f} MB)")
+    print(f"  without video: wall {t1 - t0:6.1f} s  (python CPU {c1[0] - c0[0]:.1f} s)")
+    print(f"  with video:    wall {t2 - t1:6.1f} s  (python CPU {c2[0] - c1[0]:.1f} s, "
+          f"ffmpeg CPU {c2[1] - c1[1]:.1f} s)  -> video adds "
+          f"{(t2 - t1) / (t1 - t0) - 1:.2f}x")
 
 
 if __name__ == "__main__":
