@@ -256,6 +256,7 @@ class _Frames:
         self.m = 0
         self.prev: tuple[float, np.ndarray, np.ndarray] | None = None
         self.seen_contacts = 0
+        self.min_clear = np.inf  # pymunk's, agents and obstacles, so far
 
     def advance(self, t: float, p: np.ndarray, phi: np.ndarray, diag: Any, world: World,
                 rec: StepRecorder) -> None:
@@ -271,9 +272,12 @@ class _Frames:
             new = world.contacts[self.seen_contacts:]
             self.seen_contacts = len(world.contacts)
             k = rec.k - 1
+            self.min_clear = min(self.min_clear, rec.data["pm_clear_agents"][k],
+                                 rec.data["pm_clear_obstacles"][k])
             hud = {
                 "formation error": f"{float(fit_formation(pf, self.setup.law.beta)[2]):.3g}",
-                "min clearance": f"{np.nanmin(rec.data['pm_clear_agents'][: k + 1]):.3f} m",
+                "min clearance": (f"{self.min_clear:.3f} m" if np.isfinite(self.min_clear)
+                                  else f"> {self.setup.clearance_radius:g} m"),
                 "contacts": str(len(world.contacts)),
                 "links lost": str(int(rec.lost.sum())),
             }
@@ -290,7 +294,8 @@ def _video(stack: contextlib.ExitStack, setup: Setup, path: str | Path) -> _Fram
     size = tuple(setup.video.size)
     renderer = Renderer(scene(setup), size=size)
     stack.callback(renderer.close)
-    writer = stack.enter_context(VideoWriter(path, fps=setup.video.fps, size=size))
+    writer = stack.enter_context(VideoWriter(path, fps=setup.video.fps, size=size,
+                                             quality=setup.video.quality))
     return _Frames(setup, renderer, writer)
 
 
