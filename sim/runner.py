@@ -261,6 +261,9 @@ class _Frames:
     def advance(self, t: float, p: np.ndarray, phi: np.ndarray, diag: Any, world: World,
                 rec: StepRecorder) -> None:
         from sim.render import Frame
+        k = rec.k - 1
+        self.min_clear = min(self.min_clear, rec.data["pm_clear_agents"][k],
+                             rec.data["pm_clear_obstacles"][k])
         while self.m < self.count and self.m / self.fps <= t + 1e-9:
             tf = self.m / self.fps
             if self.prev is None or t == self.prev[0]:
@@ -271,9 +274,6 @@ class _Frames:
                 pf, phif = p0 + w * (p - p0), phi0 + w * (phi - phi0)
             new = world.contacts[self.seen_contacts:]
             self.seen_contacts = len(world.contacts)
-            k = rec.k - 1
-            self.min_clear = min(self.min_clear, rec.data["pm_clear_agents"][k],
-                                 rec.data["pm_clear_obstacles"][k])
             hud = {
                 "formation error": f"{float(fit_formation(pf, self.setup.law.beta)[2]):.3g}",
                 "min clearance": (f"{self.min_clear:.3f} m" if np.isfinite(self.min_clear)
