@@ -62,6 +62,7 @@ from collections import Counter, deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
+from multiprocessing.connection import wait as wait_for
 from pathlib import Path
 from typing import Any, Literal, Protocol
 
@@ -414,11 +415,16 @@ def replay_command(path: str | os.PathLike[str], seed: int) -> str:
     return f"rectform run {shlex.quote(str(path))} --seed {int(seed)}"
 
 
+#: Statuses of runs that simulated (their None metrics mean "beyond the audit radius" or
+#: "never settled", not "unknown").
+_RAN = ("completed", "diverged")
+
+
 def _severity(row: Mapping[str, Any]) -> tuple[bool, float, int]:
     """Sort key, worst first: not collision-free before collision-free, then by minimum
     clearance; runs without any result (error, invalid, crashed) first of all."""
     clr = row["min_clearance"]
-    if row["status"] not in ("completed", "diverged"):
+    if row["status"] not in _RAN:
         key = -math.inf
     else:
         key = math.inf if clr is None else float(clr)
@@ -441,13 +447,16 @@ def _aggregate(rows: Sequence[Mapping[str, Any]], tolerance: float,
         lo, hi = wilson(k, n)
         rates[name] = {"count": k, "runs": n, "rate": k / n, "ci95": [lo, hi]}
     failing = sorted((r for r in rows if not r["passed"]), key=_severity)
+    dists = {}
+    for key, none_means in (("min_clearance", "beyond_audit_radius"),
+                            ("settle_time", "never_settled")):
+        dist = distribution(r[key] for r in rows)
+        ran = sum(1 for r in rows if r[key] is None and r["status"] in _RAN)
+        dists[key] = {**dist, none_means: ran, "no_result": dist["missing"] - ran}
     return {
         "rates": rates,
         "statuses": dict(Counter(r["status"] for r in rows).most_common()),
-        "distributions": {
-            "min_clearance": distribution(r["min_clearance"] for r in rows),
-            "settle_time": distribution(r["settle_time"] for r in rows),
-        },
+        "distributions": dists,
         "failing": [{**{k: r[k] for k in ("index", "seed", "status", "collision_free",
                                           "min_clearance", "contacts", "links_lost",
                                           "final_error", "reason")},
@@ -520,13 +529,16 @@ class SweepReport:
         lines.append("")
         heads = ("min", "p5", "median", "p95", "max")
         lines.append(f"{'':<30}" + "".join(f"{h:>10}" for h in heads))
-        for name, label, missing in (("min_clearance", "min clearance (m)", "no result"),
-                                     ("settle_time", "settle time (s)", "never settled")):
+        notes = {"beyond_audit_radius": f"beyond the audit radius {d['audit_radius']:g} m",
+                 "never_settled": "never settled", "no_result": "no result"}
+        for name, label in (("min_clearance", "min clearance (m, pymunk)"),
+                            ("settle_time", "settle time (s)")):
             dist = d["distributions"][name]
             cells = "".join(f"{dist[h]:>10.4g}" if dist[h] is not None else f"{'-':>10}"
                             for h in heads)
-            extra = f"  ({missing}: {dist['missing']})" if dist["missing"] else ""
-            lines.append(f"{label:<30}{cells}{extra}")
+            extra = "; ".join(f"{text}: {dist[k]}" for k, text in notes.items()
+                              if dist.get(k))
+            lines.append(f"{label:<30}{cells}" + (f"  ({extra})" if extra else ""))
         lines.append("")
         fails = d["failing"]
         if not fails:
@@ -556,9 +568,9 @@ def _plot(path: Path, rows: Sequence[Mapping[str, Any]], name: str, r_a: float) 
     ax1, ax2 = fig.subplots(1, 2)
     clr = [r["min_clearance"] for r in rows if r["min_clearance"] is not None]
     settle = [r["settle_time"] for r in rows if r["settle_time"] is not None]
-    for ax, vals, label, missing in (
-        (ax1, clr, "minimum clearance (m, pymunk)", "no result"),
-        (ax2, settle, "settle time (s)", "never settled"),
+    for ax, vals, label, title in (
+        (ax1, clr, "minimum clearance (m, pymunk)", "minimum clearance"),
+        (ax2, settle, "settle time (s)", "settle time (runs that settled)"),
     ):
         if vals:
             ax.hist(vals, bins=min(30, max(5, len(vals) // 3)), color="#1f77b4")
@@ -566,8 +578,7 @@ def _plot(path: Path, rows: Sequence[Mapping[str, Any]], name: str, r_a: float) 
             ax.text(0.5, 0.5, "no value", ha="center", va="center", transform=ax.transAxes)
         ax.set_xlabel(label)
         ax.set_ylabel("runs")
-        ax.set_title(f"{label.split(' (')[0]}: {len(vals)} runs, {missing}: "
-                     f"{len(rows) - len(vals)}", fontsize=10)
+        ax.set_title(f"{title}: {len(vals)} of {len(rows)} runs", fontsize=10)
     ax1.axvline(0.0, color="#d62728", lw=1.0, label="contact")
     ax1.axvline(r_a, color="#ff7f0e", lw=1.0, ls="--", label="r_a")
     ax1.legend(fontsize=8)
@@ -607,25 +618,23 @@ class _Backend(Protocol):
     def close(self, kill: bool) -> None: ...
 
 
-def _watch_parent(parent: int, ppid: int) -> None:
-    """Exit the worker when the sweep process is gone (e.g. killed with SIGKILL)."""
-    while True:
-        time.sleep(1.0)
-        try:
-            os.kill(parent, 0)
-        except ProcessLookupError:
-            os._exit(1)
-        except PermissionError:
-            pass
-        if os.getppid() != ppid:
-            os._exit(1)
+def _watch_parent() -> None:
+    """Exit the worker as soon as the sweep process is gone (even killed with SIGKILL).
+
+    ``multiprocessing.parent_process().sentinel`` (spawn and forkserver children) becomes
+    ready when the parent's end of the pipe closes, i.e. when the parent dies.
+    """
+    parent = mp.parent_process()
+    if parent is None:  # pragma: no cover - pool workers always have one
+        return
+    wait_for([parent.sentinel])
+    os._exit(1)
 
 
-def _worker_init(parent: int) -> None:
+def _worker_init() -> None:
     """Pool worker setup: Ctrl-C is the parent's business; die with the parent."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_watch_parent, args=(parent, os.getppid()), daemon=True,
-                     name="rectform-watch-parent").start()
+    threading.Thread(target=_watch_parent, daemon=True, name="rectform-watch-parent").start()
 
 
 def _ping() -> None:
@@ -656,7 +665,7 @@ class _PoolBackend:
         (e.g. a script without ``if __name__ == "__main__":``) aborts the sweep instead of
         marking every run as crashed."""
         pool = cf.ProcessPoolExecutor(self.slots, mp_context=self._ctx,
-                                      initializer=_worker_init, initargs=(os.getpid(),))
+                                      initializer=_worker_init)
         try:
             pool.submit(_ping).result()
         except BrokenProcessPool:
@@ -717,7 +726,7 @@ class _DaskBackend:
         except (OSError, TimeoutError, ValueError) as exc:
             raise SweepError(f"cannot connect to the Dask scheduler at {address!r}: "
                              f"{exc}") from None
-        self._done = as_completed()
+        self._done = as_completed(loop=self._client.loop)
         self._futures: list[Any] = []
         self.slots = workers if workers is not None else runs
         self.description = f"Dask scheduler {address}" + (
@@ -868,9 +877,10 @@ def _probe(scenario: Scenario, base: int, runs: int,
     return first
 
 
-def _prepare_out(out: Path, meta: dict[str, Any], base: int,
-                 log: Callable[[str], None]) -> dict[int, dict[str, Any]]:
-    """Create ``out``, check it belongs to this sweep, and return the rows already done."""
+def _existing_rows(out: Path, meta: Mapping[str, Any],
+                   base: int) -> tuple[dict[int, dict[str, Any]], int]:
+    """Check (reading only) that ``out`` can hold this sweep; the rows already done there
+    and the number of damaged lines of its ``runs.jsonl``."""
     if out.exists() and not out.is_dir():
         raise SweepError(f"--out {out}: exists and is not a folder")
     meta_path, rows_path = out / META_FILE, out / ROWS_FILE
@@ -885,20 +895,29 @@ def _prepare_out(out: Path, meta: dict[str, Any], base: int,
                 f"{out} holds runs of a different scenario ({old.get('source')!r}, seed "
                 f"{old.get('seed')}; the content differs from {meta['source']!r}); use "
                 "another --out or remove the folder")
-    rows, dropped = read_rows(rows_path)
+    try:
+        rows, dropped = read_rows(rows_path)
+    except OSError as exc:
+        raise SweepError(f"{rows_path}: unreadable ({exc})") from None
     for k, r in rows.items():
         if r["seed"] != run_seed(base, k):
             raise SweepError(
                 f"{rows_path}: run {k} has seed {r['seed']}, but this sweep gives it "
                 f"{run_seed(base, k)} (another scenario seed?); use another --out")
+    return rows, dropped
+
+
+def _commit_out(out: Path, meta: Mapping[str, Any], rows: Mapping[int, Mapping[str, Any]],
+                dropped: int, log: Callable[[str], None]) -> None:
+    """Write ``meta.json`` (first time) and drop the damaged lines of ``runs.jsonl``."""
+    rows_path = out / ROWS_FILE
     if dropped:
         log(f"note: {rows_path}: ignored {dropped} truncated or damaged line(s); those runs "
             "are done again")
         _rewrite_rows(rows_path, sorted(rows.values(), key=lambda r: r["index"]))
-    if not meta_path.exists():
-        with atomic_path(meta_path) as tmp:
+    if not (out / META_FILE).exists():
+        with atomic_path(out / META_FILE) as tmp:
             tmp.write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
-    return rows
 
 
 def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None,
@@ -941,7 +960,13 @@ def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None
     SweepInterrupted
         Ctrl-C; the finished rows are kept.
     SweepAborted
-        The Dask cluster lost runs; the finished rows are kept.
+        The Dask cluster lost runs, or local workers cannot start; the finished rows are
+        kept.
+
+    Notes
+    -----
+    The local pool starts worker processes (forkserver or spawn): a script calling
+    :func:`sweep` needs the usual ``if __name__ == "__main__":`` guard.
     """
     wall0 = time.perf_counter()
     say = log or (lambda _msg: None)
@@ -971,39 +996,43 @@ def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None
     out_dir = Path(out) if out is not None else Path("sweeps") / first.name
     meta = {"scenario": first.name, "source": src, "seed": base,
             "scenario_sha256": _digest(scenario)}
-    rows = _prepare_out(out_dir, meta, base, say)
+    rows, dropped = _existing_rows(out_dir, meta, base)
     extra = sum(1 for k in rows if k >= runs)
-    if extra:
-        say(f"note: {out_dir / ROWS_FILE} has {extra} row(s) of runs >= {runs}; they are kept "
-            "there but not in this report")
     resumed = sum(1 for k in rows if k < runs)
-    if resumed:
-        say(f"note: resuming: {resumed} of {runs} runs already done in {out_dir / ROWS_FILE}")
     todo = [_Task(text, src, k, run_seed(base, k), faults.get(k))
             for k in range(runs) if k not in rows]
-
     backend: _Backend | None = None
-    if todo:
+    if todo:  # the last check of the input: the cluster must answer
         if scheduler is not None:
             backend = _DaskBackend(scheduler, workers, len(todo))
         else:
             backend = _PoolBackend(min(workers or os.cpu_count() or 1, len(todo)))
     description = backend.description if backend is not None else "nothing to run"
-    bar = _bar(progress, runs, resumed, first.name)
-    writer = _RowWriter(out_dir / ROWS_FILE)
-    failures = sum(1 for k, r in rows.items() if k < runs and not r["passed"])
-
-    def on_row(row: dict[str, Any]) -> None:
-        nonlocal failures
-        writer.write(row)
-        rows[row["index"]] = row
-        failures += not row["passed"]
-        if bar is not None:
-            bar.set_postfix(failed=failures, refresh=False)
-            bar.update(1)
-
     clean = False
+    writer: _RowWriter | None = None
+    bar = None
     try:
+        _commit_out(out_dir, meta, rows, dropped, say)
+        if extra:
+            say(f"note: {out_dir / ROWS_FILE} has {extra} row(s) of runs >= {runs}; they stay "
+                "there but are not in this report")
+        if resumed:
+            say(f"note: resuming: {resumed} of {runs} runs already done in "
+                f"{out_dir / ROWS_FILE}")
+        writer = _RowWriter(out_dir / ROWS_FILE)
+        bar = _bar(progress, runs, resumed, first.name)
+        failures = sum(1 for k, r in rows.items() if k < runs and not r["passed"])
+
+        def on_row(row: dict[str, Any]) -> None:
+            nonlocal failures
+            assert writer is not None
+            writer.write(row)
+            rows[row["index"]] = row
+            failures += not row["passed"]
+            if bar is not None:
+                bar.set_postfix(failed=failures, refresh=False)
+                bar.update(1)
+
         if backend is not None:
             _execute(backend, todo, on_row)
         clean = True
@@ -1011,7 +1040,8 @@ def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None
         done = sum(1 for k in rows if k < runs)
         raise SweepInterrupted(out_dir / ROWS_FILE, done, runs) from None
     finally:
-        writer.close()
+        if writer is not None:
+            writer.close()
         if bar is not None:
             bar.close()
         if backend is not None:
@@ -1027,6 +1057,7 @@ def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None
         "resumed": resumed,
         "backend": description,
         "formation_tolerance": tolerance,
+        "audit_radius": first.clearance_radius,
         **_aggregate(final, tolerance, src),
         "wall_time": time.perf_counter() - wall0,
         "files": {"rows": ROWS_FILE, "histogram": PLOT_FILE},
@@ -1072,6 +1103,9 @@ def main(args: argparse.Namespace) -> int:
         return EXIT_INVALID
     except SweepInterrupted as exc:
         log(f"{exc}; rerun the same command to resume")
+        return EXIT_INTERRUPTED
+    except KeyboardInterrupt:
+        log("interrupted before any run")
         return EXIT_INTERRUPTED
     except SweepAborted as exc:
         log(f"error: {exc}; the finished runs are kept, rerun the same command to resume")
