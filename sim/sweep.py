@@ -718,9 +718,16 @@ class _DaskBackend:
     def __init__(self, address: str, workers: int | None, runs: int) -> None:
         try:
             from distributed import Client, as_completed
+            from distributed.comm import parse_address
+            from distributed.comm.registry import get_backend
         except ImportError:
             raise SweepError("--scheduler needs dask.distributed: pip install "
                              "'rectform[cluster]'") from None
+        try:
+            get_backend(parse_address(address)[0])
+        except ValueError as exc:
+            raise SweepError(f"--scheduler: got {address!r}; allowed: an address such as "
+                             f"tcp://host:8786 ({exc})") from None
         try:
             self._client = Client(address, timeout="20s", set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:

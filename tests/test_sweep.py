@@ -131,6 +131,13 @@ def test_dask_cluster_rows_match(pooled: SweepReport, tmp_path: Path) -> None:
     assert len(_file_rows(tmp_path)) == RUNS
 
 
+def test_bad_scheduler_address_is_refused(tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    with pytest.raises(SweepError, match="unknown address scheme"):
+        sweep(SMALL, 2, scheduler="foo://host:8786", out=tmp_path / "o")
+    assert not (tmp_path / "o").exists()
+
+
 # ------------------------------------------------------------------ resume ------------------
 
 
