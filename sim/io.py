@@ -24,6 +24,9 @@ def atomic_path(final: str | os.PathLike[str]) -> Iterator[Path]:
                                dir=final.parent)
     os.close(fd)
     tmp_path = Path(tmp)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp_path, 0o666 & ~umask)  # mkstemp's 0600 would survive the rename
     try:
         yield tmp_path
         os.replace(tmp_path, final)

@@ -42,7 +42,8 @@ def plot_run(path: str | os.PathLike[str], scene: Scene, traj: Mapping[str, np.n
     formation error vs t, with contacts marked on the time axes.
 
     ``traj`` keys: "t" (T,), "p" (T, n) complex, "phi" (T, n); "tc" (S,),
-    "min_clear_agents", "min_clear_obstacles", "max_link_d", "formation_error" (S,);
+    "min_clear_agents", "min_clear_obstacles", "max_link_d" (S,); "formation_error" (T,),
+    on the sample times "t";
     "contact_t" (k,), "contact_kind" (k,) (0 agent-agent, 1 agent-obstacle). Missing
     series, k = 0, no obstacles and no links are all fine.
     """
@@ -60,7 +61,7 @@ def plot_run(path: str | os.PathLike[str], scene: Scene, traj: Mapping[str, np.n
     clear_a = _series(traj, "min_clear_agents", S)
     clear_o = _series(traj, "min_clear_obstacles", S)
     link_d = _series(traj, "max_link_d", S)
-    ferr = _series(traj, "formation_error", S)
+    ferr = _series(traj, "formation_error", t.size)
     ct = np.asarray(traj.get("contact_t", np.zeros(0)), float).reshape(-1)
     ck = np.asarray(traj.get("contact_kind", np.zeros(ct.size)), int).reshape(-1)
     if ck.size != ct.size:
@@ -165,7 +166,7 @@ def plot_run(path: str | os.PathLike[str], scene: Scene, traj: Mapping[str, np.n
 
     fe = np.where(ferr > 0, ferr, np.nan)
     if np.isfinite(fe).any():
-        ax_f.semilogy(tc, fe, lw=1.2, color="C4", label="formation error")
+        ax_f.semilogy(t, fe, lw=1.2, color="C4", label="formation error")
     else:
         empty(ax_f, "formation error = 0 throughout" if (ferr == 0).any()
               else "no formation error samples")

@@ -295,7 +295,7 @@ def _traj(n, T=60, S=200, contacts=True):
     tc = np.linspace(0, 6, S)
     out = dict(t=t, p=p, phi=np.zeros((T, n)) + 0.1 * t[:, None], tc=tc,
                min_clear_agents=0.4 + 0.3 * np.exp(-tc), min_clear_obstacles=np.full(S, np.nan),
-               max_link_d=1.5 + 0 * tc, formation_error=0.3 * np.exp(-tc))
+               max_link_d=1.5 + 0 * tc, formation_error=0.3 * np.exp(-t))
     if contacts:
         out.update(contact_t=np.array([1.0, 2.5]), contact_kind=np.array([0, 1]))
     else:
