@@ -38,6 +38,20 @@ Files in ``out`` (default ``sweeps/<scenario name>``)
 ``sweep.json``, ``sweep.png``
     The aggregate report and its histograms (atomic).
 
+Report
+------
+Rates over all ``N`` runs, each with its Wilson 95% interval: collision-free (pymunk saw no
+contact and the run completed), connectivity kept (``links_lost == 0``), formation reached
+(final error below the scenario's ``expect.formation_error_below``, else 0.05) and passed
+(every expectation of the scenario). A run without a result (error, invalid, crashed)
+counts as a failure in every rate. Distributions (min, p5, median, p95, max) of pymunk's
+minimum clearance and of the settle time, over the runs that have one. Failing runs, worst
+first (no result, then not collision-free, then by minimum clearance), each with the
+``rectform run FILE --seed S`` that replays it.
+
+Ctrl-C stops the sweep at once (local workers ignore SIGINT and are terminated; they also
+exit by themselves if the sweep process dies); the finished rows stay in ``runs.jsonl``.
+
 Exit codes of :func:`main`: 0 every run passed, 1 some run failed, 2 invalid input (nothing
 was run), 130 interrupted (finished rows are kept; rerun to resume).
 """
@@ -61,7 +75,7 @@ import warnings
 from collections import Counter, deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from multiprocessing.connection import wait as wait_for
 from pathlib import Path
 from typing import Any, Literal, Protocol
@@ -493,7 +507,6 @@ class SweepReport:
     data: dict[str, Any]
     rows: tuple[dict[str, Any], ...]
     out: Path
-    notes: tuple[str, ...] = field(default=())
 
     @property
     def passed(self) -> bool:
@@ -507,10 +520,12 @@ class SweepReport:
 
     @property
     def rates(self) -> dict[str, dict[str, Any]]:
+        """``data["rates"]``: count, runs, rate and ci95 of each rate."""
         return self.data["rates"]
 
     @property
     def failing(self) -> list[dict[str, Any]]:
+        """``data["failing"]``: the failing runs, worst first, with their replay commands."""
         return self.data["failing"]
 
     def table(self) -> str:
@@ -874,7 +889,8 @@ def _probe(scenario: Scenario, base: int, runs: int,
             if issubclass(w.category, ScenarioWarning) and str(w.message) not in seen:
                 seen.add(str(w.message))
                 log(f"warning: {scenario.source}: {w.message} (run {k})")
-        first = first or setup
+        if first is None:
+            first = setup
     if first is None:
         raise SweepError(f"{errors[0]}\n(none of the first {len(errors)} runs gives a valid "
                          "scenario; no run was started)")
