@@ -136,6 +136,7 @@ timing:
   dt: 0.01
   substeps: 5
 video:
+  quality: 5
   camera: follow
 expect:
   collision_free: true

@@ -40,6 +40,8 @@ timing:
   duration: 50.0
   dt: 0.01
   substeps: 10
+video:
+  quality: 5
 expect:
   collision_free: true
   connectivity_maintained: true
