@@ -6,7 +6,10 @@ worker processes, and on a 2-worker Dask LocalCluster; prints the 1 -> 2 worker 
 Each figure is the wall time (best of ``--repeat``) of the whole ``sweep()`` call (pool
 start, probe, runs, report), as a user sees it; the LocalCluster is started before the
 clock (a cluster is started once, not per sweep) and its start-up is printed apart. The
-load average is printed before and after: the machine may be shared.
+load average is printed before and after: the machine may be shared. "mean run" is the
+wall time of one run inside its worker (it grows when the cores are shared with other
+work), "runs in flight" the sum of the runs' wall times over the sweep's (how well the pool
+is kept busy, start-up and report included).
 """
 
 from __future__ import annotations
@@ -39,8 +42,9 @@ def _timed(label: str, runs: int, repeat: int,
     assert best is not None
     wall, per_run, report = best
     rpm = runs / wall * 60.0
+    busy = per_run * runs / wall  # runs in flight on average, over the whole sweep
     print(f"{label:<28}{runs:>5} runs {wall:8.2f} s {rpm:10.1f} runs/min   "
-          f"mean run {per_run:.3f} s", flush=True)
+          f"mean run {per_run:.3f} s   runs in flight {busy:.2f}", flush=True)
     return rpm, [{k: v for k, v in r.items() if k != "wall_time"} for r in report.rows]
 
 
