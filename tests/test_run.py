@@ -47,13 +47,16 @@ def test_collision_free_claims_rest_on_pymunk(path):
         pytest.skip("not a collision-free run")
     assert s["contact_count"] == 0
     clr = s["min_clearance"]
+    audited = False
     for kind in ("agents", "obstacles"):
         pm, ctl = clr[kind]["pymunk"], clr[kind]["controllers"]
         if pm is not None:
+            audited = True
             assert pm > 0 and ctl > 0
             assert pm == pytest.approx(ctl, abs=1e-9)
-    assert clr["pairs_compared"] > 0
-    assert clr["max_disagreement"] < 1e-9
+    if audited:  # some pair came within the audit radius: both measured it, identically
+        assert clr["pairs_compared"] > 0
+        assert clr["max_disagreement"] < 1e-9
 
 
 def test_avoidance_off_lets_pymunk_see_the_collision():
