@@ -31,6 +31,13 @@ _SY = np.array([-1.0, 1.0, 1.0, -1.0])
 # Below this many candidate pairs, brute force beats building a k-d tree.
 _BRUTE_MAX = 4096
 
+# signed_distance, chosen by measurement: pairs per block of the vectorized core, and the
+# batch size up to which both argument orders go through one pass (see signed_distance).
+# Both keep the stacked temporaries small: larger ones page-faulted on every call (glibc
+# returns freed memory above ~128 kB to the OS), which cost more than the per-call overhead.
+_BLOCK = 2048
+_PAIRED_MAX = 300
+
 
 def _scalar(x: NDArray) -> NDArray:
     """Return a numpy scalar for 0-d input, the array itself otherwise."""
@@ -120,116 +127,121 @@ def point_box_distance(
     return _scalar(np.hypot(dx, dy))
 
 
-_Arrays = list[NDArray]
+# The pair array from _prepare has 12 rows per pair: 0-1 centre of a (x, y), 2-3 centre of
+# b, 4-7 cos a, cos b, sin a, sin b, 8-11 la, lb, wa, wb. Rows 4-11 reshape to [quantity,
+# box] blocks, so that one quantity of both boxes is one contiguous operand and both boxes
+# (both frames, both vertex groups) go through the same numpy call.
+_SWAP = np.array([2, 3, 0, 1, 5, 4, 7, 6, 9, 8, 11, 10])  # the rows of (b, a)
+_KEY = ((0, 2), (1, 3), (4, 5), (6, 7), (8, 9), (10, 11))  # a's and b's x, y, cos, sin, l, w
+
+# Products of rc or rs with the half sizes of the other box, indexed [ux/uy, x/y, group]:
+# _U_ROW picks rc or rs from R = [rc, rs], _U_SIGN[0] gives the sign. Signed, they are the
+# half axes of the box owning each vertex group, g0 ux = (rc, rs) hlb, uy = (-rs, rc) hwb,
+# g1 ux = (rc, -rs) hla, uy = (rs, rc) hwa; from |rc|, |rs| (_U_SIGN[1]), ux + uy is that
+# box's half extent on the other box's axes, [x/y, box], as the SAT needs it.
+_U_ROW = np.array([[[0, 0], [1, 1]], [[1, 1], [0, 0]]])
+_U_SIGN = np.array([[[[1.0, 1.0], [1.0, -1.0]], [[-1.0, 1.0], [1.0, 1.0]]],
+                    np.ones((2, 2, 2))])[..., None]  # signed, absolute
+_GROUP_SIGN = np.array([[-1.0], [1.0]])  # group 0 sees c_b - c_a = -dA, group 1 sees +dB
 
 
 def _prepare(
     ca: ArrayLike, phia: ArrayLike, la: ArrayLike, wa: ArrayLike,
     cb: ArrayLike, phib: ArrayLike, lb: ArrayLike, wb: ArrayLike,
     ea: ArrayLike | None, eb: ArrayLike | None,
-) -> _Arrays:
-    """Broadcast the inputs to one shape: 12 real arrays, box a then box b.
+) -> NDArray[np.float64]:
+    """The inputs broadcast into one real array of shape ``(12, *shape)`` (rows above).
 
-    The order is ``ax, ay, cos_a, sin_a, la, wa, bx, by, cos_b, sin_b, lb, wb``; the heading
-    enters through ``e = exp(1j*phi)``, evaluated once per box (or given by the caller).
+    The heading enters through ``e = exp(1j*phi)``, evaluated once per box (or given by the
+    caller). One array lets the swap of a and b and the selection of ties act on all
+    quantities at once.
     """
     ca = np.asarray(ca, dtype=complex)
     cb = np.asarray(cb, dtype=complex)
     ea = np.exp(1j * np.asarray(phia, dtype=float)) if ea is None else np.asarray(ea, complex)
     eb = np.exp(1j * np.asarray(phib, dtype=float)) if eb is None else np.asarray(eb, complex)
-    arrs = [
-        ca.real, ca.imag, ea.real, ea.imag, np.asarray(la, float), np.asarray(wa, float),
-        cb.real, cb.imag, eb.real, eb.imag, np.asarray(lb, float), np.asarray(wb, float),
-    ]
-    return list(np.broadcast_arrays(*arrs))
+    cols = (
+        ca.real, ca.imag, cb.real, cb.imag, ea.real, eb.real, ea.imag, eb.imag,
+        np.asarray(la, float), np.asarray(lb, float), np.asarray(wa, float), np.asarray(wb, float),
+    )
+    shape = ca.shape
+    if shape and all(x.shape == shape for x in cols):  # one pair per element: one copy
+        return np.concatenate(cols).reshape(12, *shape)
+    Q = np.empty((12, *np.broadcast(*cols).shape))
+    for k, x in enumerate(cols):
+        Q[k] = x  # assignment broadcasts: no broadcast_to views
+    return Q
 
 
-def _canonical(arrs: _Arrays) -> tuple[NDArray[np.bool_], _Arrays]:
-    """Swap a and b where a sorts after b (lexicographically on x, y, cos, sin, l, w)."""
-    a, b = arrs[:6], arrs[6:]
-    swap = np.zeros(a[0].shape, dtype=bool)
-    eq = np.ones(a[0].shape, dtype=bool)
-    for ka, kb in zip(a, b, strict=True):
-        swap |= eq & (ka > kb)
-        eq &= ka == kb
-        if not eq.any():
+def _swap_mask(Q: NDArray) -> NDArray[np.bool_]:
+    """Where box a sorts after box b (lexicographically on x, y, cos, sin, l, w)."""
+    swap = Q[0] > Q[2]
+    eq = Q[0] == Q[2]
+    for i, j in _KEY[1:]:
+        if not eq.any():  # usually decided by x alone
             break
-    new_a = [np.where(swap, y, x) for x, y in zip(a, b, strict=True)]
-    new_b = [np.where(swap, x, y) for x, y in zip(a, b, strict=True)]
-    return swap, new_a + new_b
+        swap |= eq & (Q[i] > Q[j])
+        eq &= Q[i] == Q[j]
+    return swap
 
 
-class _Pair:
-    """Relative frames of a pair of boxes (shared by both distances).
+def _canonical(Q: NDArray) -> tuple[NDArray[np.bool_], NDArray]:
+    """Swap a and b where a sorts after b: the mask and the pairs in canonical order."""
+    swap = _swap_mask(Q)
+    return swap, np.where(swap, Q.take(_SWAP, axis=0), Q)
 
-    Written in real arithmetic, one rounding per operation, so that exchanging a and b
-    reproduces every quantity exactly (negated or permuted): dA <-> -dB, rs -> -rs, and
-    the two vertex groups trade places.
+
+def _frames(Q: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Relative frames of the pairs in ``Q`` (shape ``(12, M)``).
+
+    Returns ``T, H, u, proj``. ``T[:, k]`` is ``c_a - c_b`` in box k's frame (eq. 1):
+    ``T = [[dA_x, dB_x], [dA_y, dB_y]]``; ``H = [[hla, hlb], [hwa, hwb]]`` the half sizes;
+    ``u`` the half axes of the box owning each vertex group in the frame of the other, and
+    ``proj`` the half extents of each box on the other's axes (see ``_U_ROW``), both from
+    ``rc + 1j*rs = exp(1j*(phib - phia))`` (b's axes seen from a).
+
+    Real arithmetic, one rounding per operation (the signs are exact), so that exchanging
+    a and b reproduces every quantity exactly (negated or permuted): dA <-> -dB, rs -> -rs,
+    and the two vertex groups trade places.
     """
-
-    __slots__ = ("ca", "cb", "dA", "dB", "hla", "hlb", "hwa", "hwb", "rc", "rs", "sa", "sb")
-
-    def __init__(self, arrs: _Arrays) -> None:
-        ax, ay, self.ca, self.sa, la, wa, bx, by, self.cb, self.sb, lb, wb = arrs
-        self.hla, self.hwa, self.hlb, self.hwb = 0.5 * la, 0.5 * wa, 0.5 * lb, 0.5 * wb
-        dx, dy = ax - bx, ay - by
-        # eq. (1): c_a - c_b in a's frame (dA) and in b's frame (dB)
-        self.dA = (self.ca * dx + self.sa * dy, self.ca * dy - self.sa * dx)
-        self.dB = (self.cb * dx + self.sb * dy, self.cb * dy - self.sb * dx)
-        # exp(1j*(phib - phia)): b's axes seen from a
-        self.rc = self.cb * self.ca + self.sb * self.sa
-        self.rs = self.sb * self.ca - self.cb * self.sa
-
-    def groups(self) -> tuple[tuple, tuple]:
-        """The two vertex groups: (centre, ux, uy, hl, hw) of box 2 in box 1's frame.
-
-        Group 0: vertices of b against a (a's frame); group 1: vertices of a against b.
-        A vertex is ``centre + sx*ux + sy*uy`` (sx, sy = +-1).
-        """
-        rc, rs = self.rc, self.rs
-        g0 = (
-            (-self.dA[0], -self.dA[1]),
-            (rc * self.hlb, rs * self.hlb),
-            (-rs * self.hwb, rc * self.hwb),
-            self.hla,
-            self.hwa,
-        )
-        g1 = (
-            self.dB,
-            (rc * self.hla, -rs * self.hla),
-            (rs * self.hwa, rc * self.hwa),
-            self.hlb,
-            self.hwb,
-        )
-        return g0, g1
+    m = Q.shape[1]
+    d = Q[0:2] - Q[2:4]  # [dx, dy]
+    e = Q[4:8].reshape(2, 2, m)  # [[ca, cb], [sa, sb]]
+    p, q = e * d[:, None], e * d[::-1, None]  # [[c dx], [s dy]], [[c dy], [s dx]]
+    T = np.empty((2, 2, m))
+    np.add(p[0], p[1], out=T[0])  # c dx + s dy
+    np.subtract(q[0], q[1], out=T[1])  # c dy - s dx
+    p, q = e[:, 0] * e[:, 1], e[:, 0] * e[::-1, 1]  # [ca cb, sa sb], [ca sb, sa cb]
+    R = np.empty((2, 2, m))  # [[rc, rs], [|rc|, |rs|]]
+    np.add(p[0], p[1], out=R[0, 0])
+    np.subtract(q[0], q[1], out=R[0, 1])
+    np.abs(R[0], out=R[1])
+    H = 0.5 * Q[8:12].reshape(2, 2, m)
+    u = R.take(_U_ROW, axis=1) * (H[:, None, ::-1] * _U_SIGN)  # (-rs) hwb = -(rs hwb): exact
+    return T, H, u[0], u[1, 0] + u[1, 1]
 
 
-def _closest_in_group(
-    centre: tuple, ux: tuple, uy: tuple, hl: NDArray, hw: NDArray, need_gap: bool = True
-) -> tuple[NDArray, NDArray | None, NDArray | None]:
-    """Smallest vertex gap of one group: (g2, gx, gy), gap = vertex - clamp(vertex).
+def _vertex_gaps(T: NDArray, H: NDArray, u: NDArray) -> tuple[NDArray, NDArray]:
+    """Gaps ``vertex - clamp(vertex, box)`` of the 8 vertex-box candidates and their squares.
 
-    |gap| is the paper's d_1(vertex) (§2.2). Ties go to the first vertex (CCW order).
+    Returns ``gap`` of shape ``(4, 2, 2, M)`` (vertex, x/y, group) and ``gap2`` of shape
+    ``(4, 2, M)``; group k is measured in box k's frame (group 0: b's vertices against a,
+    group 1: a's against b). The vertices are stored in the order (+-) (-+) (++) (--), i.e.
+    CCW vertices 0, 2, 1, 3: the halves ``[:2]`` and ``[2:]`` pair 0 with 1 and 2 with 3.
+    |gap| is the paper's d_1(vertex) (§2.2).
     """
-    px, py = ux[0] + uy[0], ux[1] + uy[1]  # corner (+, +)
-    mx, my = ux[0] - uy[0], ux[1] - uy[1]  # corner (+, -)
-    nhl, nhw = -hl, -hw
-    g2_min = gx_min = gy_min = None
-    for sx, sy in ((mx, my), (px, py), (-mx, -my), (-px, -py)):  # CCW: (+-) (++) (-+) (--)
-        vx, vy = centre[0] + sx, centre[1] + sy
-        gx = vx - np.minimum(np.maximum(vx, nhl), hl)  # vertex - clamp(vertex, box)
-        gy = vy - np.minimum(np.maximum(vy, nhw), hw)
-        g2 = gx * gx + gy * gy
-        if g2_min is None:
-            g2_min, gx_min, gy_min = g2, gx, gy
-        elif need_gap:
-            better = g2 < g2_min
-            g2_min = np.minimum(g2, g2_min)
-            gx_min = np.where(better, gx, gx_min)
-            gy_min = np.where(better, gy, gy_min)
-        else:
-            g2_min = np.minimum(g2, g2_min)
-    return g2_min, gx_min, gy_min
+    corner_m, corner_p = u[0] - u[1], u[0] + u[1]  # corners (+, -) and (+, +)
+    centre = T * _GROUP_SIGN  # the owner's centre: -dA (group 0), +dB (group 1)
+    v = np.empty((4, *T.shape))
+    np.add(centre, corner_m, out=v[0])
+    np.subtract(centre, corner_m, out=v[1])
+    np.add(centre, corner_p, out=v[2])
+    np.subtract(centre, corner_p, out=v[3])
+    clamp = np.maximum(v, -H)
+    np.minimum(clamp, H, out=clamp)
+    gap = np.subtract(v, clamp, out=v)  # in place: fewer large temporaries
+    gap2 = np.multiply(gap, gap, out=clamp)
+    return gap, gap2[:, 0] + gap2[:, 1]
 
 
 def paper_distance(
@@ -261,56 +273,111 @@ def paper_distance(
     numpy.ndarray of float
         d_ab, broadcast shape; exactly symmetric in a and b.
     """
-    g0, g1 = _Pair(_prepare(ca, phia, la, wa, cb, phib, lb, wb, ea, eb)).groups()
-    d2 = np.minimum(_closest_in_group(*g0, need_gap=False)[0],
-                    _closest_in_group(*g1, need_gap=False)[0])
-    return _scalar(np.sqrt(d2))
+    Q = _prepare(ca, phia, la, wa, cb, phib, lb, wb, ea, eb)
+    shape = Q.shape[1:]
+    Q = Q.reshape(12, -1)
+    d2 = np.empty(Q.shape[1])
+    for start in range(0, len(d2), _BLOCK):  # blocks: see _signed_blocks
+        b = slice(start, start + _BLOCK)
+        T, H, u, _ = _frames(Q[:, b])
+        d2[b] = _vertex_gaps(T, H, u)[1].min(axis=(0, 1))
+    return _scalar(np.sqrt(d2).reshape(shape))
 
 
-def _signed_core(arrs: _Arrays) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """sd, n (as nx, ny) in the given order, and where a tie made the order matter."""
-    p = _Pair(arrs)
+def _sat_axis(
+    T: NDArray, e: NDArray, o: NDArray, o_min: NDArray
+) -> tuple[NDArray, NDArray]:
+    """The SAT push-out axis ``[ux, uy]`` and where a tie made the order of a and b matter.
 
-    # SAT on the axes e_a, i e_a, e_b, i e_b: o = h_a + h_b - |t|; ties -> first axis.
-    cr, sr = np.abs(p.rc), np.abs(p.rs)
-    axes = (
-        (p.hla + (p.hlb * cr + p.hwb * sr), p.dA[0], p.ca, p.sa),
-        (p.hwa + (p.hlb * sr + p.hwb * cr), p.dA[1], -p.sa, p.ca),
-        (p.hlb + (p.hla * cr + p.hwa * sr), p.dB[0], p.cb, p.sb),
-        (p.hwb + (p.hla * sr + p.hwa * cr), p.dB[1], -p.sb, p.cb),
-    )
-    os = [h - np.abs(t) for h, t, _, _ in axes]
-    o_min = np.minimum(np.minimum(os[0], os[1]), np.minimum(os[2], os[3]))
-    t_min, ux, uy = axes[3][1:]
-    for o, (_, t, axx, axy) in zip(os[2::-1], axes[2::-1], strict=True):  # first wins
-        at = o == o_min
-        t_min = np.where(at, t, t_min)
-        ux = np.where(at, axx, ux)
-        uy = np.where(at, axy, uy)
-    flip = t_min < 0  # orient the axis to push a out of b
-    ux = np.where(flip, -ux, ux)
-    uy = np.where(flip, -uy, uy)
-    n_min = sum((o == o_min).view(np.int8) for o in os)
-    sat_tie = (n_min > 1) | (t_min == 0)
+    The axis is the first of e_a, i e_a, e_b, i e_b with ``o == o_min``, oriented to push a
+    out of b. ``T``, ``o`` are stacked [x/y, box], ``e = [[ca, cb], [sa, sb]]``. Per axis,
+    the offset t and the unit axis sit in one array, so that one np.where per axis picks
+    all three.
+    """
+    z = np.empty((3, *T.shape))  # [t / ux / uy, x/y, box]
+    z[0] = T
+    z[1, 0] = e[0]
+    np.negative(e[1], out=z[1, 1])
+    z[2] = e[::-1]
+    at = o == o_min
+    sel = z[:, 1, 1]  # the axes in order: (x, a), (y, a), (x, b), (y, b); ties -> first
+    for j, k in ((0, 1), (1, 0), (0, 0)):
+        sel = np.where(at[j, k], z[:, j, k], sel)
+    t_min, axis = sel[0], sel[1:]
+    np.negative(axis, out=axis, where=t_min < 0)
+    n_min = at.view(np.int8)  # how many axes attain o_min
+    n_min = n_min[0] + n_min[1]
+    return axis, (n_min[0] + n_min[1] > 1) | (t_min == 0)
 
-    # Closest points among the 8 vertex-box candidates. The vector from b's point to a's
-    # point is -gap in a's frame (vertex of b) or +gap in b's frame (vertex of a).
-    g0, g1 = p.groups()
-    d2_0, gx0, gy0 = _closest_in_group(*g0)
-    d2_1, gx1, gy1 = _closest_in_group(*g1)
-    use1 = d2_1 < d2_0
+
+def _signed_block(Q: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """sd, n = [nx, ny] and tie for the pairs in ``Q`` (shape ``(12, M)``), in given order.
+
+    ``tie`` marks where a tie made the order of a and b matter.
+    """
+    m = Q.shape[1]
+    e = Q[4:8].reshape(2, 2, m)  # [[ca, cb], [sa, sb]]
+    T, H, u, proj = _frames(Q)
+    # SAT on the axes e_a, i e_a, e_b, i e_b: o = h_a + h_b - |t|, stacked [x/y, box]
+    o = (H + proj) - np.abs(T)
+    o_min = np.minimum(o[0], o[1])  # [min(o0, o1), min(o2, o3)]
+    o_min = np.minimum(o_min[0], o_min[1])
+
+    # Closest points among the 8 vertex-box candidates: the first smallest gap per group, by
+    # a two-round tournament (strict <, so ties go to the earlier CCW vertex).
+    gap, gap2 = _vertex_gaps(T, H, u)
+    better = gap2[2:] < gap2[:2]  # vertex 1 vs 0 and 3 vs 2
+    d2 = np.minimum(gap2[2:], gap2[:2])
+    g = np.where(better[:, None], gap[2:], gap[:2])
+    better = d2[1] < d2[0]  # {2, 3} vs {0, 1}
+    d2 = np.minimum(d2[1], d2[0])
+    g = np.where(better, g[1], g[0])  # [gx, gy] per group
+    # The vector from b's point to a's point, in the world frame: -gap rotated by e_a
+    # (group 0) or +gap rotated by e_b (group 1), term by term as in w[x/y, group].
+    cg, cg_swap = e * g, e * g[::-1]  # [[c gx], [s gy]], [[c gy], [s gx]]
+    w = np.empty((2, 2, m))
+    np.subtract(cg[1, 0], cg[0, 0], out=w[0, 0])  # sa gy0 - ca gx0
+    np.subtract(cg[0, 1], cg[1, 1], out=w[0, 1])  # cb gx1 - sb gy1
+    wy = cg_swap[1] + cg_swap[0]  # s gx + c gy
+    np.negative(wy[0], out=w[1, 0])
+    w[1, 1] = wy[1]
+    d2_0, d2_1 = d2[0], d2[1]
+    w = np.where(d2_1 < d2_0, w[:, 1], w[:, 0])
     dist = np.sqrt(np.minimum(d2_0, d2_1))
-    wx = np.where(use1, p.cb * gx1 - p.sb * gy1, p.sa * gy0 - p.ca * gx0)
-    wy = np.where(use1, p.sb * gx1 + p.cb * gy1, -(p.sa * gx0 + p.ca * gy0))
 
     disjoint = o_min < 0
     closest = disjoint & (dist > 0)
+    if closest.all():  # the usual case (separated boxes): no SAT axis needed
+        return dist, w * (1.0 / dist), d2_0 == d2_1
+    axis, sat_tie = _sat_axis(T, e, o, o_min)
     sd = np.where(disjoint, dist, 0.0 - o_min)  # 0.0 - x: touching gives +0.0, not -0.0
     inv = 1.0 / np.where(closest, dist, 1.0)
-    nx = np.where(closest, wx * inv, ux)
-    ny = np.where(closest, wy * inv, uy)
+    n = np.where(closest, w * inv, axis)
     tie = np.where(closest, d2_0 == d2_1, sat_tie)
-    return sd, nx, ny, tie
+    return sd, n, tie
+
+
+def _signed_blocks(Q: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """:func:`_signed_block` over blocks of at most ``_BLOCK`` pairs.
+
+    The stacked temporaries hold up to 16 values per pair; blocks keep them in cache and out
+    of the allocator's mmap path (whole-array temporaries made 10,000 pairs ~40% slower).
+    """
+    m = Q.shape[1]
+    if m <= _BLOCK:
+        return _signed_block(Q)
+    sd, n, tie = np.empty(m), np.empty((2, m)), np.empty(m, dtype=bool)
+    for start in range(0, m, _BLOCK):
+        b = slice(start, start + _BLOCK)
+        sd[b], n[:, b], tie[b] = _signed_block(Q[:, b])
+    return sd, n, tie
+
+
+def _signed_core(Q: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """sd, n (as nx, ny) in the given order, and where a tie made the order matter."""
+    shape = Q.shape[1:]
+    sd, n, tie = _signed_blocks(Q.reshape(12, -1))
+    return sd.reshape(shape), n[0].reshape(shape), n[1].reshape(shape), tie.reshape(shape)
 
 
 def signed_distance(
@@ -354,15 +421,24 @@ def signed_distance(
     n : numpy.ndarray of complex
         Unit gradient ``d sd / d ca`` (``d sd / d cb = -n``).
     """
-    arrs = _prepare(ca, phia, la, wa, cb, phib, lb, wb, ea, eb)
-    sd, nx, ny, tie = _signed_core(arrs)
-    if tie.any():
-        # Re-evaluate the ties in canonical order (a <= b), negating n where swapped.
-        swap, sub = _canonical([x[tie] for x in arrs])
-        _, nxk, nyk, _ = _signed_core(sub)
-        nx[tie] = np.where(swap, -nxk, nxk)
-        ny[tie] = np.where(swap, -nyk, nyk)
-    return _scalar(sd), _scalar(nx + 1j * ny)
+    Q = _prepare(ca, phia, la, wa, cb, phib, lb, wb, ea, eb)
+    shape = Q.shape[1:]
+    Q = Q.reshape(12, -1)
+    m = Q.shape[1]
+    # Ties are re-evaluated in canonical order (a <= b), negating n where that swaps a and b.
+    if m <= _PAIRED_MAX:
+        # Few pairs: call overhead, not arithmetic, dominates and most batches hold a tie, so
+        # evaluate the swapped order alongside in the same calls rather than in a second pass.
+        sd, both, tie = _signed_block(np.concatenate([Q, Q.take(_SWAP, axis=0)], axis=1))
+        sd, n = sd[:m], both[:, :m]
+        np.negative(both[:, m:], out=n, where=tie[:m] & _swap_mask(Q))
+    else:
+        sd, n, tie = _signed_blocks(Q)
+        if tie.any():
+            swap, sub = _canonical(Q[:, tie])
+            nk = _signed_blocks(sub)[1]
+            n[:, tie] = np.where(swap, -nk, nk)
+    return _scalar(sd.reshape(shape)), _scalar((n[0] + 1j * n[1]).reshape(shape))
 
 
 def bounding_radius(l: ArrayLike, w: ArrayLike) -> NDArray[np.float64]:  # noqa: E741
