@@ -10,11 +10,11 @@ from controllers.geometry import signed_distance
 from sim.world import AGENT_AGENT, AGENT_OBSTACLE, World
 
 
-def _world(p, phi, l, w, obstacles=None, v=None):
+def _world(p, phi, lengths, widths, obstacles=None, v=None):
     n = len(p)
     return World(np.asarray(p, complex), np.asarray(phi, float),
                  np.zeros(n, complex) if v is None else np.asarray(v, complex),
-                 np.asarray(l, float), np.asarray(w, float), np.ones(n),
+                 np.asarray(lengths, float), np.asarray(widths, float), np.ones(n),
                  obstacles if obstacles is not None else Rectangles())
 
 
@@ -48,18 +48,18 @@ def test_pymunk_clearance_matches_signed_distance():
     n = 12
     p = 4 * (rng.random(n) + 1j * rng.random(n))
     phi = rng.uniform(-np.pi, np.pi, n)
-    l, w = rng.uniform(0.3, 1.0, n), rng.uniform(0.1, 0.5, n)
+    L, W = rng.uniform(0.3, 1.0, n), rng.uniform(0.1, 0.5, n)
     obs = Rectangles(np.array([2 + 2j, 6 + 1j]), np.array([0.3, -0.8]),
                      np.array([1.0, 0.4]), np.array([0.3, 1.5]))
-    world = _world(p, phi, l, w, obstacles=obs)
+    world = _world(p, phi, L, W, obstacles=obs)
     p_w, phi_w, _ = world.state()
     clr = world.clearance(p_w, phi_w, radius=1.5)
-    sd, _ = signed_distance(p[clr.i], phi[clr.i], l[clr.i], w[clr.i],
-                            p[clr.j], phi[clr.j], l[clr.j], w[clr.j])
+    sd, _ = signed_distance(p[clr.i], phi[clr.i], L[clr.i], W[clr.i],
+                            p[clr.j], phi[clr.j], L[clr.j], W[clr.j])
     sep = sd > 0
     assert sep.sum() >= 5
     np.testing.assert_allclose(clr.d[sep], sd[sep], atol=1e-9)
-    osd, _ = signed_distance(p[clr.oi], phi[clr.oi], l[clr.oi], w[clr.oi], obs.c[clr.ok],
+    osd, _ = signed_distance(p[clr.oi], phi[clr.oi], L[clr.oi], W[clr.oi], obs.c[clr.ok],
                              obs.phi[clr.ok], obs.l[clr.ok], obs.w[clr.ok])
     assert len(osd) >= 1
     np.testing.assert_allclose(clr.od[osd > 0], osd[osd > 0], atol=1e-9)
