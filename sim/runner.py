@@ -15,6 +15,7 @@ import numpy as np
 from controllers.avoidance import mu3_bound
 from controllers.composite import CompositeController
 from controllers.laplacian import fit_formation, left_null_vector
+from sim.io import atomic_path
 from sim.metrics import StepRecorder, settle_time
 from sim.results import write_npz, write_summary
 from sim.scenario import Scenario, Setup, load
@@ -88,6 +89,8 @@ def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
         with contextlib.ExitStack() as stack:
             frames = _video(stack, setup, video) if video is not None else None
             loop.run(frames, progress)
+        if frames is not None and frames.poster is not None:
+            _write_png(Path(video).with_suffix(".poster.png"), frames.poster)
     except SimulationError as exc:
         status, reason = "diverged", str(exc)
     except KeyboardInterrupt:
@@ -257,6 +260,8 @@ class _Frames:
         self.prev: tuple[float, np.ndarray, np.ndarray] | None = None
         self.seen_contacts = 0
         self.min_clear = np.inf  # pymunk's, agents and obstacles, so far
+        self.poster_index = (2 * self.count) // 3  # README picture: well into the run
+        self.poster: np.ndarray | None = None
 
     def advance(self, t: float, p: np.ndarray, phi: np.ndarray, diag: Any, world: World,
                 rec: StepRecorder) -> None:
@@ -284,9 +289,18 @@ class _Frames:
             frame = Frame(t=tf, p=pf, phi=phif, link_d=diag.link_d,
                           avoid_active=diag.avoid_active,
                           contacts=np.array([c.point for c in new], complex), hud=hud)
-            self.writer.append(self.renderer.draw(frame))
+            image = self.renderer.draw(frame)
+            self.writer.append(image)
+            if self.m == self.poster_index:
+                self.poster = image
             self.m += 1
         self.prev = (t, p, phi)
+
+
+def _write_png(path: Path, image: np.ndarray) -> None:
+    import imageio.v3 as iio
+    with atomic_path(path) as tmp:
+        iio.imwrite(tmp, image, extension=".png")
 
 
 def _video(stack: contextlib.ExitStack, setup: Setup, path: str | Path) -> _Frames:

@@ -101,6 +101,7 @@ def test_video_on_or_off_gives_the_same_trajectory(tmp_path):
     run(setup, out=tmp_path / "plain")
     run(setup, out=tmp_path / "video", video=tmp_path / "v.mp4")
     assert (tmp_path / "v.mp4").stat().st_size > 0
+    assert (tmp_path / "v.poster.png").stat().st_size > 0
     assert ((tmp_path / "plain" / "trajectory.npz").read_bytes()
             == (tmp_path / "video" / "trajectory.npz").read_bytes())
 
@@ -134,7 +135,7 @@ def test_interrupt_keeps_partial_results_and_no_partial_video(tmp_path, monkeypa
     with pytest.raises(KeyboardInterrupt):
         run(short(HEXAGON, 2.0), out=tmp_path / "out", video=tmp_path / "v.mp4")
     assert not (tmp_path / "v.mp4").exists()
-    assert not list(tmp_path.glob("*.mp4"))
+    assert not list(tmp_path.glob("*.mp4")) and not list(tmp_path.glob("*.png"))
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] > 0
 
