@@ -22,6 +22,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from controllers.barrier import (
+    BarrierNames,
+    as_pairs,
+    auto_mu,
+    check_barrier,
+    check_delta,
+    pair_sum,
+    scalar_or_array,
+    stopping_bound,
+    touched,
+)
 from controllers.switching import switched_term
 
 __all__ = [
@@ -39,10 +50,7 @@ __all__ = [
 #: ``mu1_auto`` is this fraction of the upper bound ``pi / (2 (R_a**2 - r_a**2))``.
 MU1_FRACTION = 0.9
 
-
-def _scalar_or_array(x: np.ndarray) -> np.ndarray | float:
-    """Return a Python float for 0-d results, the array otherwise."""
-    return float(x) if x.ndim == 0 else x
+_NAMES = BarrierNames(region="avoidance", inner="r_a", outer="R_a", mu="mu1")
 
 
 def check_mu1(r_a: float, R_a: float, mu1: float) -> None:
@@ -61,14 +69,7 @@ def check_mu1(r_a: float, R_a: float, mu1: float) -> None:
         Unless ``0 < r_a < R_a`` and ``0 < mu1 < pi / (2 (R_a**2 - r_a**2))``; the message
         prints the allowed range.
     """
-    if not (np.isfinite(r_a) and np.isfinite(R_a) and 0 < r_a < R_a):
-        raise ValueError(f"avoidance region needs 0 < r_a < R_a, got r_a={r_a!r}, R_a={R_a!r}")
-    upper = np.pi / (2 * (R_a**2 - r_a**2))
-    if not (np.isfinite(mu1) and 0 < mu1 < upper):
-        raise ValueError(
-            f"mu1={mu1!r} out of range: need 0 < mu1 < pi/(2(R_a^2 - r_a^2)) = {upper:.7g} "
-            f"for r_a={r_a!r}, R_a={R_a!r} (mu1_auto gives {MU1_FRACTION * upper:.7g})"
-        )
+    check_barrier(r_a, R_a, mu1, _NAMES, MU1_FRACTION)
 
 
 def mu1_auto(r_a: float, R_a: float) -> float:
@@ -84,15 +85,7 @@ def mu1_auto(r_a: float, R_a: float) -> float:
     float
         A valid ``mu1`` (it passes :func:`check_mu1`).
     """
-    check_mu1(r_a, R_a, np.finfo(float).tiny)
-    return MU1_FRACTION * np.pi / (2 * (R_a**2 - r_a**2))
-
-
-def _check_delta(delta: float, r_a: float, R_a: float) -> None:
-    if not (np.isfinite(delta) and 0 < delta < R_a - r_a):
-        raise ValueError(
-            f"delta={delta!r} out of range: need 0 < delta < R_a - r_a = {R_a - r_a:.7g}"
-        )
+    return auto_mu(r_a, R_a, _NAMES, MU1_FRACTION)
 
 
 def theta(d: ArrayLike, r_a: float, R_a: float, mu1: float) -> np.ndarray | float:
@@ -126,7 +119,7 @@ def theta(d: ArrayLike, r_a: float, R_a: float, mu1: float) -> np.ndarray | floa
     out[np.isnan(d)] = np.nan
     T = np.tan(arg[inside])  # arg in (0, pi/2) here
     out[inside] = (R_a**2 - s[inside]) ** 1.4 / T**0.7  # eq. (5), Theta_ij
-    return _scalar_or_array(out)
+    return scalar_or_array(out)
 
 
 def dtheta_dd(
@@ -154,7 +147,7 @@ def dtheta_dd(
         A float for scalar ``d``.
     """
     check_mu1(r_a, R_a, mu1)
-    _check_delta(delta, r_a, R_a)
+    check_delta(delta, r_a, R_a, _NAMES)
     d = np.asarray(d, dtype=float)
     out = np.zeros(d.shape)
     out[np.isnan(d)] = np.nan
@@ -165,7 +158,7 @@ def dtheta_dd(
     T = np.tan(mu1 * (s - r_a**2))  # argument in (0, pi/2): dc >= r_a + delta > r_a
     dth_ds = -1.4 * v**0.4 * T**-0.7 - 0.7 * v**1.4 * T**-1.7 * mu1 * (1 + T**2)
     out[on] = 2 * dc * dth_ds  # eq. (5), dTheta_ij/dd
-    return _scalar_or_array(out)
+    return scalar_or_array(out)
 
 
 def mu3_bound(v_n: ArrayLike, r_a: float, R_a: float) -> np.ndarray | float:
@@ -189,64 +182,7 @@ def mu3_bound(v_n: ArrayLike, r_a: float, R_a: float) -> np.ndarray | float:
     numpy.ndarray or float
         ``v_n**2 / (4 (R_a - r_a))``.
     """
-    if not (0 < r_a < R_a):
-        raise ValueError(f"avoidance region needs 0 < r_a < R_a, got r_a={r_a!r}, R_a={R_a!r}")
-    v_n = np.asarray(v_n, dtype=float)
-    return _scalar_or_array(v_n**2 / (4 * (R_a - r_a)))
-
-
-def _as_pairs(
-    n: int, i: ArrayLike, j: ArrayLike | None, d: ArrayLike, nij: ArrayLike, what: str
-) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
-    """Validate pair arrays: equal 1-d lengths, indices in ``[0, n)``, finite values."""
-    i = np.asarray(i, dtype=np.int64).reshape(-1)
-    jj = None if j is None else np.asarray(j, dtype=np.int64).reshape(-1)
-    d = np.asarray(d, dtype=float).reshape(-1)
-    nij = np.asarray(nij, dtype=complex).reshape(-1)
-    m = len(i)
-    if (jj is not None and len(jj) != m) or len(d) != m or len(nij) != m:
-        lens = f"i={m}, j={'-' if jj is None else len(jj)}, d={len(d)}, n={len(nij)}"
-        raise ValueError(f"{what}: pair arrays differ in length ({lens})")
-    for name, idx in (("i", i), ("j", jj)):
-        if idx is not None and m and (idx.min() < 0 or idx.max() >= n):
-            raise ValueError(
-                f"{what}: index {name} out of range [0, {n}): {idx.min()}..{idx.max()}"
-            )
-    if not (np.all(np.isfinite(d)) and np.all(np.isfinite(nij))):
-        raise ValueError(f"{what}: distances and gradients must be finite")
-    return i, jj, d, nij
-
-
-def pair_sum(n: int, i: np.ndarray, j: np.ndarray | None, w: np.ndarray) -> np.ndarray:
-    """Scatter complex pair terms: ``out[i] += w`` and ``out[j] -= w`` (antisymmetric pairs).
-
-    Parameters
-    ----------
-    n : int
-        Number of agents.
-    i, j : numpy.ndarray of int64
-        Pair ends (``j=None``: one-sided, e.g. agent-obstacle pairs).
-    w : numpy.ndarray of complex
-        Term for end ``i``; end ``j`` gets ``-w`` (``n_ji = -n_ij``).
-
-    Returns
-    -------
-    numpy.ndarray of complex, shape (n,)
-        Sums in index order (``np.bincount``: deterministic).
-    """
-    out = np.bincount(i, weights=w.real, minlength=n) + 1j * np.bincount(
-        i, weights=w.imag, minlength=n
-    )
-    if j is not None:
-        out -= np.bincount(j, weights=w.real, minlength=n) + 1j * np.bincount(
-            j, weights=w.imag, minlength=n
-        )
-    return out
-
-
-def _touched(n: int, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """Boolean (n,): agents appearing in ``idx[mask]``."""
-    return np.bincount(idx[mask], minlength=n) > 0
+    return stopping_bound(v_n, r_a, R_a, _NAMES)
 
 
 @dataclass(frozen=True)
@@ -321,12 +257,12 @@ def repulsion(
     Repulsion
         ``G``, activity masks and violation counts.
     """
-    i, j, d, nij = _as_pairs(n, i, j, d, nij, "repulsion")
+    i, j, d, nij = as_pairs(n, i, j, d, nij, "repulsion")
     if obs_i is None:
         obs_i, obs_d, obs_n = [], [], []
     elif obs_d is None or obs_n is None:
         raise ValueError("repulsion: obs_i, obs_d and obs_n must be given together")
-    oi, _, od, on = _as_pairs(n, obs_i, None, obs_d, obs_n, "repulsion (obstacles)")
+    oi, _, od, on = as_pairs(n, obs_i, None, obs_d, obs_n, "repulsion (obstacles)")
 
     pair_active = d < R_a
     obstacle_active = od < R_a
@@ -335,7 +271,7 @@ def repulsion(
     wo = -dtheta_dd(od, r_a, R_a, mu1, delta) * on
     G = pair_sum(n, i, j, w) + pair_sum(n, oi, None, wo)
     active = (
-        _touched(n, i, pair_active) | _touched(n, j, pair_active) | _touched(n, oi, obstacle_active)
+        touched(n, i, pair_active) | touched(n, j, pair_active) | touched(n, oi, obstacle_active)
     )
     return Repulsion(
         G=G,

@@ -19,7 +19,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from controllers.avoidance import _as_pairs, _scalar_or_array, _touched, pair_sum
+from controllers.barrier import (
+    BarrierNames,
+    as_pairs,
+    auto_mu,
+    check_barrier,
+    check_delta,
+    pair_sum,
+    scalar_or_array,
+    stopping_bound,
+    touched,
+)
 from controllers.switching import switched_term
 
 __all__ = [
@@ -36,6 +46,8 @@ __all__ = [
 #: ``mu2_auto`` is this fraction of the upper bound ``pi / (2 (R_m**2 - r_m**2))``
 #: (reproduces SPEC §6: 0.0996334 for r_m = 4.5, R_m = 6).
 MU2_FRACTION = 0.999
+
+_NAMES = BarrierNames(region="maintenance", inner="r_m", outer="R_m", mu="mu2")
 
 
 def check_mu2(r_m: float, R_m: float, mu2: float) -> None:
@@ -54,14 +66,7 @@ def check_mu2(r_m: float, R_m: float, mu2: float) -> None:
         Unless ``0 < r_m < R_m`` and ``0 < mu2 < pi / (2 (R_m**2 - r_m**2))``; the message
         prints the allowed range.
     """
-    if not (np.isfinite(r_m) and np.isfinite(R_m) and 0 < r_m < R_m):
-        raise ValueError(f"maintenance region needs 0 < r_m < R_m, got r_m={r_m!r}, R_m={R_m!r}")
-    upper = np.pi / (2 * (R_m**2 - r_m**2))
-    if not (np.isfinite(mu2) and 0 < mu2 < upper):
-        raise ValueError(
-            f"mu2={mu2!r} out of range: need 0 < mu2 < pi/(2(R_m^2 - r_m^2)) = {upper:.7g} "
-            f"for r_m={r_m!r}, R_m={R_m!r} (mu2_auto gives {MU2_FRACTION * upper:.7g})"
-        )
+    check_barrier(r_m, R_m, mu2, _NAMES, MU2_FRACTION)
 
 
 def mu2_auto(r_m: float, R_m: float) -> float:
@@ -77,15 +82,7 @@ def mu2_auto(r_m: float, R_m: float) -> float:
     float
         A valid ``mu2`` (it passes :func:`check_mu2`).
     """
-    check_mu2(r_m, R_m, np.finfo(float).tiny)
-    return MU2_FRACTION * np.pi / (2 * (R_m**2 - r_m**2))
-
-
-def _check_delta(delta: float, r_m: float, R_m: float) -> None:
-    if not (np.isfinite(delta) and 0 < delta < R_m - r_m):
-        raise ValueError(
-            f"delta={delta!r} out of range: need 0 < delta < R_m - r_m = {R_m - r_m:.7g}"
-        )
+    return auto_mu(r_m, R_m, _NAMES, MU2_FRACTION)
 
 
 def lam(d: ArrayLike, r_m: float, R_m: float, mu2: float) -> np.ndarray | float:
@@ -118,7 +115,7 @@ def lam(d: ArrayLike, r_m: float, R_m: float, mu2: float) -> np.ndarray | float:
     out[np.isnan(d)] = np.nan
     T = np.tan(arg[inside])  # arg in (0, pi/2) here
     out[inside] = (s[inside] - r_m**2) ** 2 / T  # eq. (7), Lambda_ij
-    return _scalar_or_array(out)
+    return scalar_or_array(out)
 
 
 def dlambda_dd(
@@ -146,7 +143,7 @@ def dlambda_dd(
         A float for scalar ``d``.
     """
     check_mu2(r_m, R_m, mu2)
-    _check_delta(delta, r_m, R_m)
+    check_delta(delta, r_m, R_m, _NAMES)
     d = np.asarray(d, dtype=float)
     out = np.zeros(d.shape)
     out[np.isnan(d)] = np.nan
@@ -157,7 +154,7 @@ def dlambda_dd(
     T = np.tan(mu2 * (R_m**2 - s))  # argument in (0, pi/2): dc <= R_m - delta < R_m
     dlam_ds = 2 * u / T + u**2 * mu2 * (1 + T**2) / T**2
     out[on] = 2 * dc * dlam_ds  # eq. (7), dLambda_ij/dd
-    return _scalar_or_array(out)
+    return scalar_or_array(out)
 
 
 def mu4_bound(v_n: ArrayLike, r_m: float, R_m: float) -> np.ndarray | float:
@@ -178,10 +175,7 @@ def mu4_bound(v_n: ArrayLike, r_m: float, R_m: float) -> np.ndarray | float:
     numpy.ndarray or float
         ``v_n**2 / (4 (R_m - r_m))``.
     """
-    if not (0 < r_m < R_m):
-        raise ValueError(f"maintenance region needs 0 < r_m < R_m, got r_m={r_m!r}, R_m={R_m!r}")
-    v_n = np.asarray(v_n, dtype=float)
-    return _scalar_or_array(v_n**2 / (4 * (R_m - r_m)))
+    return stopping_bound(v_n, r_m, R_m, _NAMES)
 
 
 @dataclass(frozen=True)
@@ -241,12 +235,12 @@ def attraction(
     Attraction
         ``zeta``, activity masks and the lost-link count.
     """
-    i, j, d, nij = _as_pairs(n, i, j, d, nij, "attraction")
+    i, j, d, nij = as_pairs(n, i, j, d, nij, "attraction")
     pair_active = d > r_m
     # eq. (7): zeta_i = -sum Lambda'(d_ij) dd_ij/dp_i; Lambda' = 0 at or below r_m
     w = -dlambda_dd(d, r_m, R_m, mu2, delta) * nij
     zeta = pair_sum(n, i, j, w)
-    active = _touched(n, i, pair_active) | _touched(n, j, pair_active)
+    active = touched(n, i, pair_active) | touched(n, j, pair_active)
     return Attraction(
         zeta=zeta,
         active=active,
