@@ -220,9 +220,6 @@ class World:
         oi, ok, od = _min_per_key(a[obs], b[obs], d[obs], max(len(self._obstacle_vertices), 1))
         return Clearance(i, j, dd, oi, ok, od, exhaustive)
 
-    def total_energy(self) -> float:
-        return float(sum(b.kinetic_energy for b in self.bodies))
-
 
 def _min_per_key(a: np.ndarray, b: np.ndarray, d: np.ndarray, base: int
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

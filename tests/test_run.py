@@ -159,3 +159,9 @@ def test_cli_exit_codes(tmp_path):
     assert out.returncode == 0 and "alpha" in out.stdout
     out = _cli("schema")
     assert out.returncode == 0 and "properties" in json.loads(out.stdout)
+
+
+def test_sim_run_is_the_notebook_entry_point():
+    import sim
+    res = sim.run(short(HEXAGON, 0.5))
+    assert isinstance(res, sim.Result) and res.summary["steps"] == 51
