@@ -101,6 +101,9 @@ PALETTE = (
 )
 #: Tries per agent of the ``random`` generator's rejection sampling.
 RANDOM_TRIES = 2000
+#: The two tan barriers' constants: default, range check, default's fraction of the bound.
+_BARRIERS = {"mu1": (mu1_auto, check_mu1, MU1_FRACTION),
+             "mu2": (mu2_auto, check_mu2, MU2_FRACTION)}
 
 
 # --------------------------------------------------------------------------------------
@@ -1237,31 +1240,25 @@ class Scenario(_Model):
         if not g.R_a < g.r_m:
             bad("R_a", f"R_a < r_m (r_m = {_fmt(g.r_m)}): avoidance must switch off before "
                 "maintenance switches on (SPEC §4)")
-        mu1 = mu2 = math.nan
-        if g.r_a < g.R_a:
-            if g.mu1 == "auto":
-                mu1 = mu1_auto(g.r_a, g.R_a)
-            else:
-                try:
-                    check_mu1(g.r_a, g.R_a, g.mu1)
-                    mu1 = float(g.mu1)
-                except ValueError:
-                    upper = mu1_auto(g.r_a, g.R_a) / MU1_FRACTION
-                    bad("mu1", f"0 < mu1 < {_g(upper)} (pi / (2 (R_a^2 - r_a^2)) with "
-                        f"r_a = {_fmt(g.r_a)}, R_a = {_fmt(g.R_a)}; 'auto' gives "
-                        f"{_g(mu1_auto(g.r_a, g.R_a))})")
-        if g.r_m < g.R_m:
-            if g.mu2 == "auto":
-                mu2 = mu2_auto(g.r_m, g.R_m)
-            else:
-                try:
-                    check_mu2(g.r_m, g.R_m, g.mu2)
-                    mu2 = float(g.mu2)
-                except ValueError:
-                    upper = mu2_auto(g.r_m, g.R_m) / MU2_FRACTION
-                    bad("mu2", f"0 < mu2 < {_g(upper)} (pi / (2 (R_m^2 - r_m^2)) with "
-                        f"r_m = {_fmt(g.r_m)}, R_m = {_fmt(g.R_m)}; 'auto' gives "
-                        f"{_g(mu2_auto(g.r_m, g.R_m))})")
+        def barrier_mu(mu: str, inner: str, outer: str) -> float:
+            """The barrier constant (mu1 or mu2): 'auto' or checked against its range."""
+            lo, hi, value = getattr(g, inner), getattr(g, outer), getattr(g, mu)
+            if not lo < hi:
+                return math.nan  # already reported above
+            auto, check, fraction = _BARRIERS[mu]
+            if value == "auto":
+                return auto(lo, hi)
+            try:
+                check(lo, hi, value)
+                return float(value)
+            except ValueError:
+                bad(mu, f"0 < {mu} < {_g(auto(lo, hi) / fraction)} (pi / (2 ({outer}^2 - "
+                    f"{inner}^2)) with {inner} = {_fmt(lo)}, {outer} = {_fmt(hi)}; 'auto' "
+                    f"gives {_g(auto(lo, hi))})")
+                return math.nan
+
+        mu1 = barrier_mu("mu1", "r_a", "R_a")
+        mu2 = barrier_mu("mu2", "r_m", "R_m")
         if g.r_a < g.R_a and g.r_m < g.R_m:
             room = min(g.R_a - g.r_a, g.R_m - g.r_m)
             if not g.delta < room:
