@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pymunk
+import pymunk.batch as batch
 
 from controllers.composite import Rectangles
 from controllers.geometry import box_vertices
@@ -20,9 +21,15 @@ OBSTACLE = 2
 _AGENT_CATEGORY = 0b01
 _OBSTACLE_CATEGORY = 0b10
 _AGENTS_ONLY = pymunk.ShapeFilter(mask=_AGENT_CATEGORY)
-# The property's setter itself: half the cost of ``body.force = f``, which goes through
-# pymunk's attribute-checking __setattr__ (measured 1.1 vs 2.2 us per body here).
-_SET_FORCE = pymunk.Body.force.fset
+# pymunk.batch reads and writes every body in one C call: per-body Python access cost
+# 1.1-2.2 us per body and dominated the loop. Records follow chipmunk's iteration order.
+_STATE = batch.BodyFields.POSITION | batch.BodyFields.ANGLE | batch.BodyFields.VELOCITY
+_STATE_LAYOUT = batch.get_body_layout(_STATE)
+_FORCE_LAYOUT = batch.get_body_layout(batch.BodyFields.FORCE)
+_POS = _STATE_LAYOUT[batch.BodyFields.POSITION][0]  # column of x (y follows)
+_ANG = _STATE_LAYOUT[batch.BodyFields.ANGLE][0]
+_VEL = _STATE_LAYOUT[batch.BodyFields.VELOCITY][0]
+_FX = _FORCE_LAYOUT[batch.BodyFields.FORCE][0]
 AGENT_AGENT = 0
 AGENT_OBSTACLE = 1
 
@@ -124,6 +131,8 @@ class World:
         self.space.on_collision(AGENT, AGENT, begin=self._begin, data=AGENT_AGENT)
         self.space.on_collision(AGENT, OBSTACLE, begin=self._begin, data=AGENT_OBSTACLE)
         self.space.reindex_static()
+        self._rows = self._batch_order()
+        self._state_buf = batch.Buffer()
 
     @property
     def n(self) -> int:
@@ -144,26 +153,39 @@ class World:
             point, depth = complex(np.nan, np.nan), 0.0
         self.contacts.append(Contact(self.time, kind, i, j, point, depth))
 
+    def _batch_order(self) -> np.ndarray:
+        """Row of each agent in pymunk.batch records (chipmunk's body iteration order)."""
+        buf = batch.Buffer()
+        batch.get_space_bodies(self.space, batch.BodyFields.BODY_ID, buf)
+        ids = np.frombuffer(buf.int_buf(), dtype=np.uintp)
+        row = {int(body_id): r for r, body_id in enumerate(ids)}
+        self._records = len(ids)  # agents and the obstacles' static bodies
+        return np.array([row[b.id] for b in self.bodies], np.int64)
+
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Poses read back from the bodies: centres (complex), headings, velocities."""
-        pos = np.array([b.position for b in self.bodies], float).reshape(-1, 2)
-        vel = np.array([b.velocity for b in self.bodies], float).reshape(-1, 2)
-        phi = np.array([b.angle for b in self.bodies], float)
-        return pos[:, 0] + 1j * pos[:, 1], phi, vel[:, 0] + 1j * vel[:, 1]
+        self._state_buf.clear()
+        batch.get_space_bodies(self.space, _STATE, self._state_buf)
+        rec = np.frombuffer(self._state_buf.float_buf(), float).reshape(
+            -1, _STATE_LAYOUT.float_stride)[self._rows]
+        p = rec[:, _POS] + 1j * rec[:, _POS + 1]
+        return p, rec[:, _ANG].copy(), rec[:, _VEL] + 1j * rec[:, _VEL + 1]
 
     def step(self, accel: np.ndarray, dt: float, substeps: int) -> None:
         """Hold ``accel`` (complex, per agent) for ``dt``, over ``substeps`` physics steps.
 
         pymunk clears forces after every ``space.step``, so the force F = m a is set again
-        before each substep (zero-order hold).
+        before each substep (zero-order hold); static bodies get 0.
         """
         force = self.masses * accel
-        forces = list(zip(force.real.tolist(), force.imag.tolist(), strict=True))
+        rec = np.zeros((self._records, _FORCE_LAYOUT.float_stride))
+        rec[self._rows, _FX] = force.real
+        rec[self._rows, _FX + 1] = force.imag
+        buf = batch.Buffer()
+        buf.set_float_buf(rec.ravel())
         h = dt / substeps
-        set_force = _SET_FORCE
         for _ in range(substeps):
-            for body, f in zip(self.bodies, forces, strict=True):
-                set_force(body, f)
+            batch.set_space_bodies(self.space, batch.BodyFields.FORCE, buf)
             self.space.step(h)
             self.time += h
 
