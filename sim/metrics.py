@@ -93,20 +93,23 @@ class StepRecorder:
         """Closing speed of pairs that enter Psi^a (d < R_a) this step (SPEC §4)."""
         inside = diag.pair_d < self.R_a
         i, j = diag.pair_i[inside], diag.pair_j[inside]
-        keys = i * self.n + j
-        new = ~np.isin(keys, self._inside, assume_unique=True)
-        if new.any():
-            vn = closing_speed(diag.pair_n[inside][new], v[i[new]] - v[j[new]])
-            self.worst_entry = max(self.worst_entry, float(vn.max()))
-        self._inside = keys
+        speed, self._inside = _entry_speed(i * self.n + j, self._inside,
+                                           diag.pair_n[inside], v[i] - v[j])
+        self.worst_entry = max(self.worst_entry, speed)
         inside = diag.obs_d < self.R_a
         oi, ok = diag.obs_i[inside], diag.obs_k[inside]
-        keys = ok * self.n + oi
-        new = ~np.isin(keys, self._inside_obs, assume_unique=True)
-        if new.any():
-            vn = closing_speed(diag.obs_n[inside][new], v[oi[new]])
-            self.worst_entry_obstacle = max(self.worst_entry_obstacle, float(vn.max()))
-        self._inside_obs = keys
+        speed, self._inside_obs = _entry_speed(ok * self.n + oi, self._inside_obs,
+                                               diag.obs_n[inside], v[oi])
+        self.worst_entry_obstacle = max(self.worst_entry_obstacle, speed)
 
     def trimmed(self) -> dict[str, np.ndarray]:
         return {k: x[: self.k] for k, x in self.data.items()}
+
+
+def _entry_speed(keys: np.ndarray, before: np.ndarray, nvec: np.ndarray, dv: np.ndarray
+                 ) -> tuple[float, np.ndarray]:
+    """Largest closing speed among pairs (``keys``) not inside the region before (0 if none),
+    and the keys to remember for the next step."""
+    new = ~np.isin(keys, before, assume_unique=True)
+    speed = float(closing_speed(nvec[new], dv[new]).max(initial=0.0))
+    return speed, keys
