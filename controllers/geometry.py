@@ -14,10 +14,12 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 __all__ = [
+    "NeighbourList",
     "bounding_radius",
     "box_vertices",
     "candidate_pairs",
     "candidate_pairs_between",
+    "centre_line_gap",
     "paper_distance",
     "point_box_distance",
     "signed_distance",
@@ -446,6 +448,35 @@ def bounding_radius(l: ArrayLike, w: ArrayLike) -> NDArray[np.float64]:  # noqa:
     return _scalar(0.5 * np.hypot(np.asarray(l, dtype=float), np.asarray(w, dtype=float)))
 
 
+def centre_line_gap(
+    ca: ArrayLike, ea: ArrayLike, la: ArrayLike, wa: ArrayLike,
+    cb: ArrayLike, eb: ArrayLike, lb: ArrayLike, wb: ArrayLike,
+) -> NDArray[np.float64]:
+    """A lower bound on the distance between boxes: the gap of their shadows on the line
+    through both centres (a separating-axis test; ``-inf`` for coincident centres).
+
+    Cheaper than :func:`signed_distance` by an order of magnitude: a broad phase that drops
+    pairs whose bounding circles are close but whose boxes are not (e.g. side by side).
+
+    Parameters
+    ----------
+    ca, cb : array_like of complex
+        Centres.
+    ea, eb : array_like of complex
+        ``exp(1j*phi)`` of each box.
+    la, wa, lb, wb : array_like of float
+        Lengths and widths.
+    """
+    d = np.asarray(cb, dtype=complex) - np.asarray(ca, dtype=complex)
+    r = np.abs(d)
+    u = np.divide(d, r, out=np.zeros_like(d), where=r > 0)
+    ua = u * np.conj(ea)  # the centre line in each box's frame
+    ub = u * np.conj(eb)
+    shadow = (np.asarray(la, float) * np.abs(ua.real) + np.asarray(wa, float) * np.abs(ua.imag)
+              + np.asarray(lb, float) * np.abs(ub.real) + np.asarray(wb, float) * np.abs(ub.imag))
+    return _scalar(np.where(r > 0, r - 0.5 * shadow, -np.inf))
+
+
 def _sort_pairs(i: NDArray, j: NDArray) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     i = i.astype(np.int64, copy=False)
     j = j.astype(np.int64, copy=False)
@@ -499,8 +530,55 @@ def candidate_pairs(
         lo = np.minimum(i, j)
         j = np.maximum(i, j)
         i = lo
-    keep = np.abs(c[i] - c[j]) - r[i] - r[j] <= cutoff
+    keep = _within(c, r, i, j, cutoff)
     return _sort_pairs(i[keep], j[keep])
+
+
+def _within(c: NDArray, r: NDArray, i: NDArray, j: NDArray, cutoff: float) -> NDArray:
+    """The exact candidate test: bounding circles of i and j within ``cutoff``."""
+    return np.abs(c[i] - c[j]) - r[i] - r[j] <= cutoff
+
+
+class NeighbourList:
+    """:func:`candidate_pairs` for boxes that move a little between calls (a Verlet list).
+
+    The k-d tree runs, with ``cutoff + skin``, only when some box has moved more than
+    ``skin / 2`` since the last build, so no pair within ``cutoff`` can be missing from the
+    stored list; every call applies the exact test of :func:`candidate_pairs` to it. The
+    result is always exactly ``candidate_pairs(c, radius, cutoff)``, in the same order.
+
+    Parameters
+    ----------
+    radius : array_like of float, shape (N,) or scalar
+        Bounding radii (:func:`bounding_radius`).
+    cutoff : float
+        Gap between circles below which a pair is a candidate.
+    skin : float
+        Extra reach of the stored list (> 0): larger means fewer builds, longer lists.
+    """
+
+    def __init__(self, radius: ArrayLike, cutoff: float, skin: float) -> None:
+        if not skin > 0:
+            raise ValueError(f"NeighbourList skin must be > 0, got {skin!r}")
+        self.radius = np.asarray(radius, dtype=float)
+        self.cutoff = float(cutoff)
+        self.skin = float(skin)
+        self.builds = 0
+        self._c0: NDArray[np.complex128] | None = None
+        self._i, self._j = _empty_pairs()
+
+    def __call__(self, c: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """Pairs ``i < j`` within ``cutoff`` at centres ``c``, sorted lexicographically."""
+        c = np.asarray(c, dtype=complex).ravel()
+        # The 1e-6 margin keeps rounding in the displacement from ever deciding a build.
+        if (self._c0 is None or self._c0.shape != c.shape
+                or 2.0 * np.abs(c - self._c0).max(initial=0.0) > self.skin * (1 - 1e-6)):
+            self._i, self._j = candidate_pairs(c, self.radius, self.cutoff + self.skin)
+            self._c0 = c.copy()
+            self.builds += 1
+        r = np.broadcast_to(self.radius, c.shape)
+        keep = _within(c, r, self._i, self._j, self.cutoff)
+        return self._i[keep], self._j[keep]
 
 
 def candidate_pairs_between(
@@ -554,5 +632,5 @@ def candidate_pairs_between(
             return _empty_pairs()
         i = np.concatenate([np.asarray(h, dtype=np.int64) for h in hits if h])
         k = np.repeat(ok, counts)
-    keep = np.abs(ca[i] - cb[k]) - ra[i] - rb[k] <= cutoff
+    keep = np.abs(ca[i] - cb[k]) - ra[i] - rb[k] <= cutoff  # as _within, across two sets
     return _sort_pairs(i[keep], k[keep])

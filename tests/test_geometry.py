@@ -8,10 +8,12 @@ import pytest
 
 from controllers import geometry
 from controllers.geometry import (
+    NeighbourList,
     bounding_radius,
     box_vertices,
     candidate_pairs,
     candidate_pairs_between,
+    centre_line_gap,
     paper_distance,
     point_box_distance,
     signed_distance,
@@ -473,3 +475,46 @@ def test_candidate_pairs_cover_signed_distance():
     sd, _ = signed_distance(c[ii], phi[ii], l[ii], w[ii], c[jj], phi[jj], l[jj], w[jj])
     close = set(zip(ii[sd <= cutoff].tolist(), jj[sd <= cutoff].tolist(), strict=True))
     assert close <= set(zip(i.tolist(), j.tolist(), strict=True))
+
+
+def test_neighbour_list_equals_candidate_pairs_along_a_random_walk():
+    rng = np.random.default_rng(8)
+    n = 200
+    c = rng.uniform(0, 20, n) + 1j * rng.uniform(0, 20, n)
+    r = bounding_radius(rng.uniform(0.2, 1.0, n), rng.uniform(0.1, 0.5, n))
+    nl = NeighbourList(r, 0.6, skin=0.3)
+    for step in range(150):
+        c = c + 0.01 * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
+        if step == 100:
+            c[7] += 0.2  # one jump beyond skin / 2 forces a rebuild
+        builds = nl.builds
+        i, j = nl(c)
+        ri, rj = candidate_pairs(c, r, 0.6)
+        np.testing.assert_array_equal(i, ri)
+        np.testing.assert_array_equal(j, rj)
+        if step == 100:
+            assert nl.builds == builds + 1
+    assert 2 <= nl.builds < 50  # the list is reused across many calls
+
+
+def test_neighbour_list_rejects_a_non_positive_skin():
+    with pytest.raises(ValueError, match="skin must be > 0"):
+        NeighbourList(0.5, 0.6, skin=0.0)
+
+
+def test_centre_line_gap_is_a_lower_bound_on_signed_distance():
+    rng = np.random.default_rng(9)
+    a, b = random_boxes(rng, 4000), random_boxes(rng, 4000)
+    sd, _ = signed_distance(*a, *b)
+    gap = centre_line_gap(a[0], np.exp(1j * a[1]), a[2], a[3],
+                          b[0], np.exp(1j * b[1]), b[2], b[3])
+    assert (sd < 0).sum() > 100 and (sd > 0).sum() > 100
+    assert np.all(gap <= sd + 1e-12)
+
+
+def test_centre_line_gap_exact_cases():
+    # Side by side along x: the shadows on the centre line are the boxes' lengths.
+    assert centre_line_gap(0j, 1, 2.0, 1.0, 3 + 0j, 1, 2.0, 1.0) == pytest.approx(1.0)
+    # Stacked along y, one turned by 90 degrees: shadows 1 (width) and 2 (length).
+    assert centre_line_gap(0j, 1, 2.0, 1.0, 4j, 1j, 2.0, 1.0) == pytest.approx(2.5)
+    assert centre_line_gap(1j, 1, 2.0, 1.0, 1j, 1, 2.0, 1.0) == -np.inf  # same centre
