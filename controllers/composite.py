@@ -10,9 +10,10 @@ from controllers.avoidance import avoidance_control, repulsion
 from controllers.connectivity import attraction, maintenance_control
 from controllers.formation import FormationLaw, formation_rates, leader_tracking
 from controllers.geometry import (
+    NeighbourList,
     bounding_radius,
-    candidate_pairs,
     candidate_pairs_between,
+    centre_line_gap,
     signed_distance,
 )
 
@@ -56,8 +57,9 @@ class Rectangles:
 class Diagnostics:
     """What one control step computed, for metrics and rendering.
 
-    Pair arrays (``pair_i``, ``pair_j``, ``pair_d``, ``pair_n``) cover every agent pair whose
-    bounding circles are within ``report_radius`` (a superset of the avoidance pairs);
+    Pair arrays (``pair_i``, ``pair_j``, ``pair_d``, ``pair_n``) cover every agent pair that
+    the broad phase cannot rule out within ``report_radius`` (a superset of the pairs with
+    ``sd < report_radius``, hence of the avoidance pairs);
     ``obs_i``, ``obs_k``, ``obs_d``, ``obs_n`` the same for agents against obstacles;
     ``link_d`` the signed distance of every maintained link.
     """
@@ -103,8 +105,8 @@ class CompositeController:
     links : (K, 2) int array
         Maintained pairs i < j (eq. 7 acts on these).
     report_radius : float
-        Pairs whose bounding circles are within this are reported in ``Diagnostics`` (for
-        clearance metrics); at least ``gains.R_a``.
+        Every pair with ``sd`` below this is reported in ``Diagnostics`` (for clearance
+        metrics); at least ``gains.R_a``.
     leader_kp, leader_kd : float
         Tracking gains of the leaders in leader-follower mode.
     """
@@ -124,6 +126,10 @@ class CompositeController:
         self.links = (np.zeros((0, 2), np.int64) if links is None
                       else np.asarray(links, np.int64).reshape(-1, 2))
         self.cutoff = max(float(report_radius), gains.R_a)
+        # Verlet skin: agents move ~0.01-0.02 m per step, so a list lasts many steps.
+        self.neighbours = NeighbourList(self.radius, self.cutoff, skin=0.5 * self.cutoff)
+        n = law.n
+        self._link_key = self.links[:, 0] * n + self.links[:, 1]
         self.leader_kp = leader_kp
         self.leader_kd = leader_kd
         self.p_tilde = np.zeros(law.n, complex)
@@ -139,14 +145,20 @@ class CompositeController:
     def _distances(self, p: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, ...]:
         """Signed distances of close agent pairs, close agent-obstacle pairs and links.
 
-        One ``signed_distance`` call for all three sets: per-call numpy overhead, not
-        arithmetic, dominates at small N.
+        One ``signed_distance`` call for all three sets (per-call numpy overhead, not
+        arithmetic, dominates at small N); a link that is also a close pair is computed once.
         """
         L, W, obs = self.lengths, self.widths, self.obstacles
-        i, j = candidate_pairs(p, self.radius, self.cutoff)
-        oi, ok = candidate_pairs_between(p, self.radius, obs.c, self.obs_radius, self.cutoff)
-        li, lj = self.links[:, 0], self.links[:, 1]
         e = np.exp(1j * phi)  # one rotation per box, shared by all its pairs
+        i, j = self.neighbours(p)
+        near = centre_line_gap(p[i], e[i], L[i], W[i], p[j], e[j], L[j], W[j]) <= self.cutoff
+        i, j = i[near], j[near]
+        oi, ok = candidate_pairs_between(p, self.radius, obs.c, self.obs_radius, self.cutoff)
+        # Pairs are sorted, so their keys are too: find the links among them.
+        key = i * self.law.n + j
+        at = np.minimum(np.searchsorted(key, self._link_key), max(len(key) - 1, 0))
+        shared = key[at] == self._link_key if len(key) else np.zeros(len(self.links), bool)
+        li, lj = self.links[~shared, 0], self.links[~shared, 1]
         a = np.concatenate([i, oi, li])
         cut = (len(i), len(i) + len(oi))
         cat = np.concatenate
@@ -155,8 +167,11 @@ class CompositeController:
             cat([p[j], obs.c[ok], p[lj]]), cat([phi[j], obs.phi[ok], phi[lj]]),
             cat([L[j], obs.l[ok], L[lj]]), cat([W[j], obs.w[ok], W[lj]]),
             ea=e[a], eb=cat([e[j], self.obs_e[ok], e[lj]]))
-        sd_p, sd_o, sd_l = np.split(sd, cut)
-        n_p, n_o, n_l = np.split(nvec, cut)
+        sd_p, sd_o, sd_x = np.split(sd, cut)
+        n_p, n_o, n_x = np.split(nvec, cut)
+        sd_l, n_l = np.empty(len(shared)), np.empty(len(shared), complex)
+        sd_l[shared], n_l[shared] = sd_p[at[shared]], n_p[at[shared]]
+        sd_l[~shared], n_l[~shared] = sd_x, n_x
         return i, j, sd_p, n_p, oi, ok, sd_o, n_o, sd_l, n_l
 
     def step(self, p: np.ndarray, phi: np.ndarray, v: np.ndarray, dt: float,
