@@ -31,16 +31,18 @@ def closing_speed(nij: np.ndarray, dv: np.ndarray) -> np.ndarray:
     return -(nij.conj() * dv).real
 
 
-def agreement(ci: np.ndarray, cj: np.ndarray, cd: np.ndarray, clr: Clearance,
-              n: int) -> tuple[float, int]:
-    """Largest |sd - pymunk d| over separated agent pairs seen by both, and how many."""
-    key_c = ci * n + cj
-    key_p = clr.i * n + clr.j
-    _, a, b = np.intersect1d(key_c, key_p, assume_unique=True, return_indices=True)
-    sep = (cd[a] > 0) & (clr.d[b] > 0)
+def agreement(ci: np.ndarray, cj: np.ndarray, cd: np.ndarray, pi: np.ndarray,
+              pj: np.ndarray, pd: np.ndarray, base: int) -> tuple[float, int]:
+    """Largest |controllers' sd - pymunk's d| over separated pairs seen by both, and how many.
+
+    ``(ci, cj, cd)`` and ``(pi, pj, pd)`` are pair rows sorted by ``(i, j)``, ``j < base``.
+    """
+    _, a, b = np.intersect1d(ci * base + cj, pi * base + pj, assume_unique=True,
+                             return_indices=True)
+    sep = (cd[a] > 0) & (pd[b] > 0)
     if not sep.any():
         return 0.0, 0
-    return float(np.max(np.abs(cd[a][sep] - clr.d[b][sep]))), int(sep.sum())
+    return float(np.max(np.abs(cd[a][sep] - pd[b][sep]))), int(sep.sum())
 
 
 class StepRecorder:
@@ -49,8 +51,10 @@ class StepRecorder:
     series = ("tc", "min_clear_agents", "min_clear_obstacles", "pm_clear_agents",
               "pm_clear_obstacles", "max_link_d", "audit_gap")
 
-    def __init__(self, steps: int, n: int, links: np.ndarray, R_a: float, R_m: float) -> None:
+    def __init__(self, steps: int, n: int, links: np.ndarray, R_a: float, R_m: float,
+                 obstacles: int = 0) -> None:
         self.n = n
+        self.obstacles = obstacles
         self.R_a, self.R_m = R_a, R_m
         self.data = {k: np.full(steps, np.nan) for k in self.series}
         self.k = 0
@@ -75,10 +79,11 @@ class StepRecorder:
         d["pm_clear_agents"][k] = clr.d.min(initial=np.inf)
         d["pm_clear_obstacles"][k] = clr.od.min(initial=np.inf)
         d["max_link_d"][k] = diag.link_d.max(initial=-np.inf)
-        if clr.exhaustive:
-            gap, cnt = agreement(diag.pair_i, diag.pair_j, diag.pair_d, clr, n)
-            d["audit_gap"][k] = gap
-            self.audit_pairs += cnt
+        gap, cnt = agreement(diag.pair_i, diag.pair_j, diag.pair_d, clr.i, clr.j, clr.d, n)
+        ogap, ocnt = agreement(diag.obs_i, diag.obs_k, diag.obs_d, clr.oi, clr.ok, clr.od,
+                               max(self.obstacles, 1))
+        d["audit_gap"][k] = max(gap, ogap)
+        self.audit_pairs += cnt + ocnt
         self.lost |= diag.link_d >= self.R_m
         if self.prev_a is not None:
             self.tv += np.abs(a - self.prev_a)

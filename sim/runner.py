@@ -117,7 +117,8 @@ class _Loop:
     def __init__(self, setup: Setup) -> None:
         s = setup
         self.setup = s
-        self.world = World(s.p0, s.phi0, s.v0, s.lengths, s.widths, s.masses, s.obstacles)
+        self.world = World(s.p0, s.phi0, s.v0, s.lengths, s.widths, s.masses, s.obstacles,
+                           clearance_radius=s.clearance_radius)
         self.ctrl = CompositeController(
             s.law, s.gains, s.lengths, s.widths, s.obstacles, s.links,
             report_radius=s.clearance_radius, leader_kp=s.leader_kp, leader_kd=s.leader_kd)
@@ -125,7 +126,8 @@ class _Loop:
         self.steps = round(s.duration / s.dt)
         self.stride = max(1, round(1.0 / (s.sample_hz * s.dt)))
         n = s.law.n
-        self.rec = StepRecorder(self.steps + 1, n, s.links, s.gains.R_a, s.gains.R_m)
+        self.rec = StepRecorder(self.steps + 1, n, s.links, s.gains.R_a, s.gains.R_m,
+                                len(s.obstacles))
         m = self.steps // self.stride + 2  # every stride-th step, and the last
         self.samples = 0
         self.traj = {"t": np.full(m, np.nan), "phi": np.zeros((m, n))}
@@ -149,12 +151,10 @@ class _Loop:
                 pt, vt = ctrl.p_tilde, ctrl.v_tilde
                 a, diag = ctrl.step(p, phi, v, s.dt, self.leader_ref(t))
                 _check_finite(t, "control", a)
-                sample = k % self.stride == 0 or k == self.steps
-                # Every step: pymunk's exact minimum clearance; at the sample rate: every
-                # pair, compared with the controllers' geometry.
-                clr = world.clearance(p, phi, s.clearance_radius, exhaustive=sample)
-                rec.record(t, p, v, a, diag, clr, s.dt)
-                if sample:
+                # Every step: pymunk's clearance of every close pair, compared with the
+                # controllers' geometry.
+                rec.record(t, p, v, a, diag, world.clearance(p, phi), s.dt)
+                if k % self.stride == 0 or k == self.steps:
                     self._sample(t, p, phi, v, pt, vt, a)
                 if frames is not None:
                     frames.advance(t, p, phi, diag, world, rec)

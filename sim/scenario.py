@@ -654,7 +654,8 @@ class Audit(_Model):
     """Independent clearance audit."""
 
     clearance_radius: Pos | None = Field(
-        None, description="Pairs closer than this are audited for clearance (default 2 R_a)."
+        None, description="pymunk measures the clearance of every pair closer than this "
+        "(default R_a); the audit's cost grows with the number of such pairs."
     )
 
 
@@ -979,7 +980,7 @@ class Scenario(_Model):
             sample_hz=timing.sample_hz,
             clearance_radius=(
                 self.audit.clearance_radius
-                if self.audit.clearance_radius is not None else 2.0 * safety.R_a
+                if self.audit.clearance_radius is not None else safety.R_a
             ),
             expect=self.expect,
             video=self.video,

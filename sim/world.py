@@ -1,12 +1,13 @@
 """The pymunk world: one dynamic box per agent, static boxes for obstacles, and the audit.
 
 pymunk is the independent judge of "no collision": its own collision detection records every
-contact (``begin`` events), and its own point queries measure clearance. Neither uses the
-geometry of ``controllers/``.
+contact (``begin`` events) and, in a second space of rounded copies of the boxes, measures
+the clearance of every close pair. Neither uses the geometry of ``controllers/``.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,13 +15,9 @@ import pymunk
 import pymunk.batch as batch
 
 from controllers.composite import Rectangles
-from controllers.geometry import box_vertices
 
 AGENT = 1
 OBSTACLE = 2
-_AGENT_CATEGORY = 0b01
-_OBSTACLE_CATEGORY = 0b10
-_AGENTS_ONLY = pymunk.ShapeFilter(mask=_AGENT_CATEGORY)
 # pymunk.batch reads and writes every body in one C call: per-body Python access cost
 # 1.1-2.2 us per body and dominated the loop. Records follow chipmunk's iteration order.
 _STATE = batch.BodyFields.POSITION | batch.BodyFields.ANGLE | batch.BodyFields.VELOCITY
@@ -30,6 +27,20 @@ _POS = _STATE_LAYOUT[batch.BodyFields.POSITION][0]  # column of x (y follows)
 _ANG = _STATE_LAYOUT[batch.BodyFields.ANGLE][0]
 _VEL = _STATE_LAYOUT[batch.BodyFields.VELOCITY][0]
 _FX = _FORCE_LAYOUT[batch.BodyFields.FORCE][0]
+# The probe's placement: every field a step integrates, so nothing moves.
+_PLACE = _STATE | batch.BodyFields.ANGULAR_VELOCITY
+_PLACE_LAYOUT = batch.get_body_layout(_PLACE)
+_PLACE_POS = _PLACE_LAYOUT[batch.BodyFields.POSITION][0]
+_PLACE_ANG = _PLACE_LAYOUT[batch.BodyFields.ANGLE][0]
+_NEAR = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
+         | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.DISTANCE_1
+         | batch.ArbiterFields.DISTANCE_2)
+_NEAR_LAYOUT = batch.get_arbiter_layout(_NEAR)
+_BODY_A = _NEAR_LAYOUT[batch.ArbiterFields.BODY_A_ID][0]
+_BODY_B = _NEAR_LAYOUT[batch.ArbiterFields.BODY_B_ID][0]
+_COUNT = _NEAR_LAYOUT[batch.ArbiterFields.CONTACT_COUNT][0]
+_D1 = _NEAR_LAYOUT[batch.ArbiterFields.DISTANCE_1][0]
+_D2 = _NEAR_LAYOUT[batch.ArbiterFields.DISTANCE_2][0]
 AGENT_AGENT = 0
 AGENT_OBSTACLE = 1
 
@@ -52,13 +63,11 @@ class Contact:
 
 @dataclass(frozen=True)
 class Clearance:
-    """Vertex point queries of one instant, reduced to one row per pair.
+    """pymunk's clearance of every pair closer than the audit radius, at one instant.
 
-    ``i``/``j`` agent pairs (i < j) and ``d`` the minimum over both boxes' vertices of
-    pymunk's signed point-to-shape distance; ``oi``/``ok``/``od`` the same for agents
-    against obstacles. For disjoint convex boxes this is the exact distance (SPEC §2); only
-    pairs closer than the query radius appear. When ``exhaustive`` is False a row is an
-    upper bound and only the minimum over all rows is exact (see ``World.clearance``).
+    ``i``/``j`` agent pairs (i < j) and ``d`` their clearance; ``oi``/``ok``/``od`` agents
+    against obstacles. Rows are sorted by pair. For disjoint boxes ``d`` is the exact
+    distance; for overlapping ones minus the penetration depth (SPEC §2).
     """
 
     i: np.ndarray
@@ -67,7 +76,6 @@ class Clearance:
     oi: np.ndarray
     ok: np.ndarray
     od: np.ndarray
-    exhaustive: bool = True
 
 
 class World:
@@ -81,11 +89,13 @@ class World:
         Box sizes along body x and y, and masses (moment from ``moment_for_box``).
     obstacles : Rectangles
         Static boxes.
+    clearance_radius : float
+        :meth:`clearance` measures every pair closer than this.
     """
 
     def __init__(self, p0: np.ndarray, phi0: np.ndarray, v0: np.ndarray,
                  lengths: np.ndarray, widths: np.ndarray, masses: np.ndarray,
-                 obstacles: Rectangles) -> None:
+                 obstacles: Rectangles, *, clearance_radius: float) -> None:
         self.space = pymunk.Space()
         self.space.gravity = (0.0, 0.0)
         self.space.damping = 1.0
@@ -94,45 +104,22 @@ class World:
         self.masses = np.asarray(masses, float)
         self.time = 0.0
         self.contacts: list[Contact] = []
-        self.bodies: list[pymunk.Body] = []
-        self._shape_key: dict[pymunk.Shape, tuple[bool, int]] = {}  # shape -> (obstacle?, id)
-        self._filters: list[pymunk.ShapeFilter] = []
-        for k in range(len(self.masses)):
-            m, size = float(self.masses[k]), (float(self.lengths[k]), float(self.widths[k]))
-            body = pymunk.Body(m, pymunk.moment_for_box(m, size))
-            body.position = (float(p0[k].real), float(p0[k].imag))
-            body.angle = float(phi0[k])
-            body.velocity = (float(v0[k].real), float(v0[k].imag))
-            shape = pymunk.Poly.create_box(body, size)
-            shape.collision_type = AGENT
-            shape.friction = 0.0
-            shape.elasticity = 0.0
-            # Each agent its own group: queries from its own vertices skip its own shape.
-            shape.filter = pymunk.ShapeFilter(group=k + 1, categories=_AGENT_CATEGORY)
-            self._filters.append(shape.filter)
-            self.space.add(body, shape)
-            self.bodies.append(body)
-            self._shape_key[shape] = (False, k)
-        for k in range(len(obstacles)):
-            body = pymunk.Body(body_type=pymunk.Body.STATIC)
-            body.position = (float(obstacles.c[k].real), float(obstacles.c[k].imag))
-            body.angle = float(obstacles.phi[k])
-            shape = pymunk.Poly.create_box(body, (float(obstacles.l[k]), float(obstacles.w[k])))
-            shape.collision_type = OBSTACLE
-            shape.friction = 0.0
-            shape.filter = pymunk.ShapeFilter(categories=_OBSTACLE_CATEGORY)
-            self.space.add(body, shape)
-            self._shape_key[shape] = (True, k)
-        self._obstacle_vertices = [
-            [(z.real, z.imag) for z in row] for row in
-            box_vertices(obstacles.c, obstacles.phi, obstacles.l, obstacles.w).tolist()]
+        agent_shapes, obstacle_shapes = _add_boxes(
+            self.space, p0, phi0, v0, self.lengths, self.widths, self.masses, obstacles)
+        self.bodies = [s.body for s in agent_shapes]
+        self._shape_key: dict[pymunk.Shape, int] = {}  # shape -> agent or obstacle index
+        for kind, shapes in ((AGENT, agent_shapes), (OBSTACLE, obstacle_shapes)):
+            for k, shape in enumerate(shapes):
+                shape.collision_type = kind
+                self._shape_key[shape] = k
         # Exactly one handler per counted category: wildcard handlers would stack and
         # double-count (TOOLCHAIN.md).
         self.space.on_collision(AGENT, AGENT, begin=self._begin, data=AGENT_AGENT)
         self.space.on_collision(AGENT, OBSTACLE, begin=self._begin, data=AGENT_OBSTACLE)
-        self.space.reindex_static()
-        self._rows = self._batch_order()
+        self._records, self._rows = _batch_rows(self.space, self.bodies)
         self._state_buf = batch.Buffer()
+        self._probe = _ClearanceProbe(p0, phi0, self.lengths, self.widths, obstacles,
+                                      clearance_radius)
 
     @property
     def n(self) -> int:
@@ -140,7 +127,7 @@ class World:
 
     def _begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, kind: int) -> None:
         a, b = arbiter.shapes
-        i, j = self._shape_key[a][1], self._shape_key[b][1]
+        i, j = self._shape_key[a], self._shape_key[b]
         if kind == AGENT_AGENT and i > j:
             i, j = j, i
         if kind == AGENT_OBSTACLE and a.collision_type == OBSTACLE:
@@ -152,15 +139,6 @@ class World:
         else:
             point, depth = complex(np.nan, np.nan), 0.0
         self.contacts.append(Contact(self.time, kind, i, j, point, depth))
-
-    def _batch_order(self) -> np.ndarray:
-        """Row of each agent in pymunk.batch records (chipmunk's body iteration order)."""
-        buf = batch.Buffer()
-        batch.get_space_bodies(self.space, batch.BodyFields.BODY_ID, buf)
-        ids = np.frombuffer(buf.int_buf(), dtype=np.uintp)
-        row = {int(body_id): r for r, body_id in enumerate(ids)}
-        self._records = len(ids)  # agents and the obstacles' static bodies
-        return np.array([row[b.id] for b in self.bodies], np.int64)
 
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Poses read back from the bodies: centres (complex), headings, velocities."""
@@ -189,69 +167,137 @@ class World:
             self.space.step(h)
             self.time += h
 
-    def clearance(self, p: np.ndarray, phi: np.ndarray, radius: float,
-                  exhaustive: bool = True) -> Clearance:
-        """Clearance measured by pymunk: point queries at every box vertex.
+    def clearance(self, p: np.ndarray, phi: np.ndarray) -> Clearance:
+        """pymunk's clearance of every pair closer than ``clearance_radius``.
 
-        ``p``, ``phi`` are the poses just read by ``state()`` (they only place the query
-        points; every distance is pymunk's).
-
-        A query from a vertex of agent i returns the other shapes within ``radius`` with
-        pymunk's signed distance (negative inside); obstacle vertices are queried against
-        agents. For disjoint convex boxes the closest pair always has a vertex at one end,
-        so the minimum over both boxes' vertices is the pair's exact clearance.
-
-        ``exhaustive=False`` asks each vertex for its nearest shape only: about 3x cheaper
-        in a crowd, and the smallest clearance over all pairs is still exact, but a pair's
-        row is then an upper bound (its closest vertex may be nearer to a third box).
+        ``p``, ``phi`` are the poses just read by :meth:`state`; they only place the rounded
+        copies (see :class:`_ClearanceProbe`), every distance is chipmunk's.
         """
-        verts = box_vertices(p, phi, self.lengths, self.widths).tolist()
-        space, key = self.space, self._shape_key
-        if exhaustive:
-            query = space.point_query
-        else:
-            def query(z: tuple[float, float], r: float, flt: pymunk.ShapeFilter) -> list:
-                hit = space.point_query_nearest(z, r, flt)
-                return [] if hit is None else [hit]
-        qa: list[int] = []
-        qb: list[int] = []
-        qd: list[float] = []
-        qobs: list[bool] = []
-        for k, (row, flt) in enumerate(zip(verts, self._filters, strict=True)):
-            for z in row:
-                for info in query((z.real, z.imag), radius, flt):
-                    is_obs, j = key[info.shape]
-                    qa.append(k)
-                    qb.append(j)
-                    qd.append(info.distance)
-                    qobs.append(is_obs)
-        for k, row in enumerate(self._obstacle_vertices):
-            for z in row:
-                for info in query(z, radius, _AGENTS_ONLY):
-                    qa.append(key[info.shape][1])
-                    qb.append(k)
-                    qd.append(info.distance)
-                    qobs.append(True)
-        a = np.asarray(qa, np.int64)
-        b = np.asarray(qb, np.int64)
-        d = np.asarray(qd, float)
-        obs = np.asarray(qobs, bool)
-        ag = ~obs
-        lo, hi = np.minimum(a[ag], b[ag]), np.maximum(a[ag], b[ag])
-        i, j, dd = _min_per_key(lo, hi, d[ag], self.n)
-        oi, ok, od = _min_per_key(a[obs], b[obs], d[obs], max(len(self._obstacle_vertices), 1))
-        return Clearance(i, j, dd, oi, ok, od, exhaustive)
+        return self._probe.measure(p, phi)
 
 
-def _min_per_key(a: np.ndarray, b: np.ndarray, d: np.ndarray, base: int
+def _add_boxes(space: pymunk.Space, p0: np.ndarray, phi0: np.ndarray, v0: np.ndarray,
+               lengths: np.ndarray, widths: np.ndarray, masses: np.ndarray,
+               obstacles: Rectangles, radius: float = 0.0
+               ) -> tuple[list[pymunk.Poly], list[pymunk.Poly]]:
+    """One dynamic box per agent and one static box (own body) per obstacle, frictionless.
+
+    ``radius`` rounds the corners (pymunk's ``Poly`` radius). Returns the agents' shapes
+    and the obstacles' shapes, in index order.
+    """
+    shapes, obstacle_shapes = [], []
+    for k in range(len(masses)):
+        m, size = float(masses[k]), (float(lengths[k]), float(widths[k]))
+        body = pymunk.Body(m, pymunk.moment_for_box(m, size))
+        body.position = (float(p0[k].real), float(p0[k].imag))
+        body.angle = float(phi0[k])
+        body.velocity = (float(v0[k].real), float(v0[k].imag))
+        shape = pymunk.Poly.create_box(body, size, radius=radius)
+        shape.friction = 0.0
+        shape.elasticity = 0.0
+        space.add(body, shape)
+        shapes.append(shape)
+    for k in range(len(obstacles)):
+        body = pymunk.Body(body_type=pymunk.Body.STATIC)
+        body.position = (float(obstacles.c[k].real), float(obstacles.c[k].imag))
+        body.angle = float(obstacles.phi[k])
+        shape = pymunk.Poly.create_box(body, (float(obstacles.l[k]), float(obstacles.w[k])),
+                                       radius=radius)
+        shape.friction = 0.0
+        space.add(body, shape)
+        obstacle_shapes.append(shape)
+    space.reindex_static()
+    return shapes, obstacle_shapes
+
+
+def _batch_ids(space: pymunk.Space) -> np.ndarray:
+    """Body ids in pymunk.batch record order (chipmunk's body iteration order)."""
+    buf = batch.Buffer()
+    batch.get_space_bodies(space, batch.BodyFields.BODY_ID, buf)
+    return np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
+
+
+def _batch_rows(space: pymunk.Space, bodies: list[pymunk.Body]) -> tuple[int, np.ndarray]:
+    """How many records pymunk.batch holds (static bodies included) and each body's row."""
+    ids = _batch_ids(space)
+    row = {int(body_id): r for r, body_id in enumerate(ids)}
+    return len(ids), np.array([row[b.id] for b in bodies], np.int64)
+
+
+class _ClearanceProbe:
+    """pymunk's own collision detection as a distance sensor.
+
+    A second space holds a copy of every box with its corners rounded by ``h = radius / 2``.
+    Two copies touch exactly when the boxes are closer than ``radius``, and chipmunk's
+    narrow phase (GJK, or EPA when the boxes overlap) reports each touching pair with
+    ``distance = clearance - 2 h``. Every control step the copies are placed at the agents'
+    poses with zero velocity and the space is stepped once; all pairs come back in one
+    ``pymunk.batch`` call, so the audit costs no Python per pair.
+
+    Nothing in this space moves: ``collision_slop = inf`` turns position correction off,
+    and the solver's impulses only reach velocities, which the next placement zeroes.
+    ``collision_persistence = 1`` drops every pair that did not touch in this step.
+    """
+
+    def __init__(self, p0: np.ndarray, phi0: np.ndarray, lengths: np.ndarray,
+                 widths: np.ndarray, obstacles: Rectangles, radius: float) -> None:
+        if not radius > 0:
+            raise ValueError(f"clearance radius must be > 0, got {radius!r}")
+        self.h = 0.5 * float(radius)
+        n = len(lengths)
+        self.space = pymunk.Space()
+        self.space.collision_slop = math.inf
+        self.space.collision_persistence = 1
+        self.space.iterations = 1
+        agents, obstacle_shapes = _add_boxes(self.space, p0, phi0, np.zeros(n, complex),
+                                             lengths, widths, np.ones(n), obstacles, self.h)
+        records, self._rows = _batch_rows(self.space, [s.body for s in agents])
+        _, obstacle_rows = _batch_rows(self.space, [s.body for s in obstacle_shapes])
+        # Static rows keep the obstacles' poses and every velocity stays 0; the agents'
+        # poses are written each step.
+        buf = batch.Buffer()
+        batch.get_space_bodies(self.space, _PLACE, buf)
+        self._record = np.frombuffer(buf.float_buf(), float).reshape(records, -1).copy()
+        # Body id -> code: agent k -> k, obstacle k -> n + k.
+        code = np.empty(records, np.int64)
+        code[self._rows] = np.arange(n)
+        code[obstacle_rows] = n + np.arange(len(obstacle_rows))
+        ids = _batch_ids(self.space)
+        order = np.argsort(ids)
+        self._ids, self._code = ids[order], code[order]
+        self._n, self._k = n, len(obstacle_shapes)
+
+    def measure(self, p: np.ndarray, phi: np.ndarray) -> Clearance:
+        """Place the copies at ``p``, ``phi`` and collect every touching pair."""
+        rec = self._record
+        rec[self._rows, _PLACE_POS] = p.real
+        rec[self._rows, _PLACE_POS + 1] = p.imag
+        rec[self._rows, _PLACE_ANG] = phi
+        buf = batch.Buffer()
+        buf.set_float_buf(rec.ravel())
+        batch.set_space_bodies(self.space, _PLACE, buf)
+        self.space.step(1.0)  # nothing moves; the step only runs collision detection
+        buf = batch.Buffer()
+        batch.get_space_arbiters(self.space, _NEAR, buf)
+        ints = np.frombuffer(buf.int_buf() or b"", np.uintp).reshape(-1, _NEAR_LAYOUT.int_stride)
+        flts = np.frombuffer(buf.float_buf() or b"", float).reshape(
+            -1, _NEAR_LAYOUT.float_stride)
+        count = ints[:, _COUNT].astype(np.int64)
+        touch = count > 0
+        a = self._code[np.searchsorted(self._ids, ints[touch, _BODY_A])]
+        b = self._code[np.searchsorted(self._ids, ints[touch, _BODY_B])]
+        d = flts[touch, _D1]
+        d = np.where(count[touch] > 1, np.minimum(d, flts[touch, _D2]), d) + 2.0 * self.h
+        n = self._n
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        ag = hi < n  # both agents; otherwise lo is the agent and hi - n the obstacle
+        i, j, dd = _sorted_rows(lo[ag], hi[ag], d[ag], n)
+        oi, ok, od = _sorted_rows(lo[~ag], hi[~ag] - n, d[~ag], max(self._k, 1))
+        return Clearance(i, j, dd, oi, ok, od)
+
+
+def _sorted_rows(a: np.ndarray, b: np.ndarray, d: np.ndarray, base: int
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Minimum of ``d`` per distinct (a, b), keys sorted."""
-    if len(d) == 0:
-        e = np.zeros(0, np.int64)
-        return e, e.copy(), np.zeros(0)
-    key = a * base + b
-    order = np.lexsort((d, key))
-    key, d = key[order], d[order]
-    first = np.r_[True, key[1:] != key[:-1]]
-    key = key[first]
-    return key // base, key % base, d[first]
+    """Rows ``(a, b, d)`` sorted by ``(a, b)`` (one row per pair)."""
+    order = np.argsort(a * base + b)
+    return a[order], b[order], d[order]

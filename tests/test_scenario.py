@@ -110,7 +110,7 @@ def test_hexagon_file_builds():
     assert setup.colours.dtype == np.uint8 and setup.colours.shape == (6, 3)
     assert setup.colours[0].tolist() == [0x1F, 0x77, 0xB4]
     assert (setup.duration, setup.dt, setup.substeps, setup.sample_hz) == (60.0, 0.01, 10, 30.0)
-    assert setup.clearance_radius == pytest.approx(1.2)  # default 2 R_a
+    assert setup.clearance_radius == pytest.approx(0.6)  # default R_a
     assert isinstance(setup.expect, Expect) and setup.expect.collision_free is True
     assert setup.expect.formation_error_below == 0.05 and setup.expect.settle_tolerance == 0.05
     assert isinstance(setup.video, Video) and setup.video.size == (1280, 720)

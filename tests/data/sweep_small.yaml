@@ -24,6 +24,8 @@ timing:
   duration: 2.0
   dt: 0.01
   substeps: 4
+audit:
+  clearance_radius: 1.2  # 2 R_a: every run then has a measured clearance to aggregate
 expect:
   collision_free: true
 randomize:
