@@ -2,8 +2,8 @@
 
 Agents sit on a unit grid (constant density) in a formation of the same shape, boxes
 0.6 x 0.3 with small random headings, R_a = 0.6: row neighbours are 0.4 apart, so the
-avoidance term acts on those pairs. Each size is timed in the same process against a bare
-pymunk step of the same bodies.
+avoidance term acts on those pairs. The audit radius is the scenario default, R_a. Each size
+is timed in the same process against a bare pymunk step of the same bodies.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def grid_controller(n: int, seed: int = 0
     law = FormationLaw.build(beta, sensing, rng=np.random.default_rng(seed))
     links = np.unique(np.sort(sensing, axis=1), axis=0)
     ctrl = CompositeController(law, GAINS, np.full(n, 0.6), np.full(n, 0.3), links=links,
-                               report_radius=2 * GAINS.R_a)
+                               report_radius=GAINS.R_a)
     ctrl.reset(v_tilde0=np.full(n, 0.3 + 0j))
     rng = np.random.default_rng(seed)
     p = beta + 0.02 * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
@@ -40,38 +40,47 @@ def grid_controller(n: int, seed: int = 0
     return ctrl, p, phi
 
 
-def measure(n: int, steps: int) -> dict[str, Any]:
-    """Time ``steps`` closed-loop control steps of n agents, split by stage."""
+def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
+    """Time ``steps`` closed-loop control steps of n agents, split by stage.
+
+    Each figure is the best of ``repeats`` rounds (the ``timeit`` convention), and rounds of
+    the bare pymunk step are interleaved with the closed-loop rounds, so that load from other
+    processes on a shared machine inflates neither side. The total is the best round's total,
+    not the sum of per-stage bests.
+    """
     ctrl, p0, phi0 = grid_controller(n)
     world = World(p0, phi0, np.zeros(n, complex), ctrl.lengths, ctrl.widths, np.ones(n),
-                  Rectangles())
-    acc = dict.fromkeys(("state", "controller", "audit", "physics"), 0.0)
-    for k in range(steps + 1):
-        t0 = time.perf_counter()
-        p, phi, v = world.state()
-        t1 = time.perf_counter()
-        a, _ = ctrl.step(p, phi, v, DT)
-        t2 = time.perf_counter()
-        world.clearance(p, phi, 2 * GAINS.R_a, exhaustive=False)
-        t3 = time.perf_counter()
-        world.step(a, DT, SUBSTEPS)
-        t4 = time.perf_counter()
-        if k:  # the first step warms caches up
-            for key, dt in zip(acc, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
-                acc[key] += dt
+                  Rectangles(), clearance_radius=GAINS.R_a)
     bare = World(p0, phi0, np.zeros(n, complex), ctrl.lengths, ctrl.widths, np.ones(n),
-                 Rectangles())
-    t0 = time.perf_counter()
-    for _ in range(steps * SUBSTEPS):
-        bare.space.step(DT / SUBSTEPS)
-    bare_step = (time.perf_counter() - t0) / steps  # per control step (SUBSTEPS steps)
-    per = {key: 1e6 * x / steps / n for key, x in acc.items()}
-    total = sum(acc.values()) / steps
+                 Rectangles(), clearance_radius=GAINS.R_a)
+    stages = ("state", "controller", "audit", "physics")
+    best = dict.fromkeys((*stages, "total", "bare_pymunk"), np.inf)
+    for r in range(repeats + 1):  # round 0 warms caches up
+        acc = dict.fromkeys(stages, 0.0)
+        for _ in range(steps):
+            t0 = time.perf_counter()
+            p, phi, v = world.state()
+            t1 = time.perf_counter()
+            a, _ = ctrl.step(p, phi, v, DT)
+            t2 = time.perf_counter()
+            world.clearance(p, phi)
+            t3 = time.perf_counter()
+            world.step(a, DT, SUBSTEPS)
+            t4 = time.perf_counter()
+            for key, dt in zip(stages, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
+                acc[key] += dt
+        acc["total"] = sum(acc.values())
+        t0 = time.perf_counter()
+        for _ in range(steps * SUBSTEPS):
+            bare.space.step(DT / SUBSTEPS)
+        acc["bare_pymunk"] = time.perf_counter() - t0  # per control step: SUBSTEPS steps
+        if r:
+            best = {key: min(best[key], acc[key]) for key in best}
+    per = {key: 1e6 * x / steps / n for key, x in best.items()}
     return {
-        "n": n, "steps": steps, "substeps": SUBSTEPS, "contacts": len(world.contacts),
-        "us_per_agent_step": {**per, "total": 1e6 * total / n,
-                              "bare_pymunk": 1e6 * bare_step / n},
-        "ratio_to_bare_pymunk": total / bare_step,
+        "n": n, "steps": steps, "repeats": repeats, "substeps": SUBSTEPS,
+        "contacts": len(world.contacts), "us_per_agent_step": per,
+        "ratio_to_bare_pymunk": best["total"] / best["bare_pymunk"],
     }
 
 
@@ -82,7 +91,9 @@ def bench(sizes: list[int], steps: int = 50) -> dict[str, Any]:
 
 
 def print_bench(figures: dict[str, Any]) -> None:
-    print(f"microseconds per agent-step (control dt {figures['dt']} s, "
+    repeats = figures["sizes"][0]["repeats"] if figures["sizes"] else 0
+    print(f"microseconds per agent-step, best of {repeats} rounds "
+          f"(control dt {figures['dt']} s, "
           f"{figures['substeps']} physics substeps)")
     cols = ("state", "controller", "audit", "physics", "total", "bare_pymunk")
     print(f"{'N':>6} " + " ".join(f"{c:>11}" for c in cols) + f" {'x bare':>7}")
