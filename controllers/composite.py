@@ -12,9 +12,10 @@ from controllers.formation import FormationLaw, formation_rates, leader_tracking
 from controllers.geometry import (
     NeighbourList,
     bounding_radius,
+    box_table,
     candidate_pairs_between,
     centre_line_gap,
-    signed_distance,
+    signed_distance_indexed,
 )
 
 
@@ -122,7 +123,9 @@ class CompositeController:
         self.radius = bounding_radius(self.lengths, self.widths)
         self.obstacles = obstacles if obstacles is not None else Rectangles()
         self.obs_radius = bounding_radius(self.obstacles.l, self.obstacles.w)
-        self.obs_e = np.exp(1j * self.obstacles.phi)
+        obs_rows = box_table(self.obstacles.c, np.exp(1j * self.obstacles.phi),
+                             self.obstacles.l, self.obstacles.w)
+        self._boxes = np.concatenate([np.zeros((len(self.lengths), 6)), obs_rows])
         self.links = (np.zeros((0, 2), np.int64) if links is None
                       else np.asarray(links, np.int64).reshape(-1, 2))
         self.cutoff = max(float(report_radius), gains.R_a)
@@ -145,28 +148,26 @@ class CompositeController:
     def _distances(self, p: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, ...]:
         """Signed distances of close agent pairs, close agent-obstacle pairs and links.
 
-        One ``signed_distance`` call for all three sets (per-call numpy overhead, not
-        arithmetic, dominates at small N); a link that is also a close pair is computed once.
+        One ``signed_distance_indexed`` call for all three sets (per-call numpy overhead,
+        not arithmetic, dominates at small N); a link that is also a close pair is computed
+        once.
         """
-        L, W, obs = self.lengths, self.widths, self.obstacles
+        L, W, obs, n = self.lengths, self.widths, self.obstacles, self.law.n
         e = np.exp(1j * phi)  # one rotation per box, shared by all its pairs
         i, j = self.neighbours(p)
         near = centre_line_gap(p[i], e[i], L[i], W[i], p[j], e[j], L[j], W[j]) <= self.cutoff
         i, j = i[near], j[near]
         oi, ok = candidate_pairs_between(p, self.radius, obs.c, self.obs_radius, self.cutoff)
         # Pairs are sorted, so their keys are too: find the links among them.
-        key = i * self.law.n + j
+        key = i * n + j
         at = np.minimum(np.searchsorted(key, self._link_key), max(len(key) - 1, 0))
         shared = key[at] == self._link_key if len(key) else np.zeros(len(self.links), bool)
         li, lj = self.links[~shared, 0], self.links[~shared, 1]
-        a = np.concatenate([i, oi, li])
+        # Agents in rows 0..n-1 of the table, obstacles after them.
+        self._boxes[:n] = box_table(p, e, L, W)
+        sd, nvec = signed_distance_indexed(self._boxes, np.concatenate([i, oi, li]),
+                                           np.concatenate([j, n + ok, lj]))
         cut = (len(i), len(i) + len(oi))
-        cat = np.concatenate
-        sd, nvec = signed_distance(
-            p[a], phi[a], L[a], W[a],
-            cat([p[j], obs.c[ok], p[lj]]), cat([phi[j], obs.phi[ok], phi[lj]]),
-            cat([L[j], obs.l[ok], L[lj]]), cat([W[j], obs.w[ok], W[lj]]),
-            ea=e[a], eb=cat([e[j], self.obs_e[ok], e[lj]]))
         sd_p, sd_o, sd_x = np.split(sd, cut)
         n_p, n_o, n_x = np.split(nvec, cut)
         sd_l, n_l = np.empty(len(shared)), np.empty(len(shared), complex)

@@ -16,6 +16,7 @@ from scipy.spatial import cKDTree
 __all__ = [
     "NeighbourList",
     "bounding_radius",
+    "box_table",
     "box_vertices",
     "candidate_pairs",
     "candidate_pairs_between",
@@ -23,6 +24,7 @@ __all__ = [
     "paper_distance",
     "point_box_distance",
     "signed_distance",
+    "signed_distance_indexed",
     "to_body",
 ]
 
@@ -145,6 +147,10 @@ _U_ROW = np.array([[[0, 0], [1, 1]], [[1, 1], [0, 0]]])
 _U_SIGN = np.array([[[[1.0, 1.0], [1.0, -1.0]], [[-1.0, 1.0], [1.0, 1.0]]],
                     np.ones((2, 2, 2))])[..., None]  # signed, absolute
 _GROUP_SIGN = np.array([[-1.0], [1.0]])  # group 0 sees c_b - c_a = -dA, group 1 sees +dB
+# Where the columns x, y, cos, sin, l, w of a box_table row go in the pair array, for box a
+# and for box b.
+_A_ROWS = np.array([0, 1, 4, 6, 8, 10])
+_B_ROWS = np.array([2, 3, 5, 7, 9, 11])
 
 
 def _prepare(
@@ -424,8 +430,45 @@ def signed_distance(
         Unit gradient ``d sd / d ca`` (``d sd / d cb = -n``).
     """
     Q = _prepare(ca, phia, la, wa, cb, phib, lb, wb, ea, eb)
-    shape = Q.shape[1:]
-    Q = Q.reshape(12, -1)
+    sd, n = _signed_pairs(Q.reshape(12, -1))
+    return _scalar(sd.reshape(Q.shape[1:])), _scalar(n.reshape(Q.shape[1:]))
+
+
+def box_table(c: ArrayLike, e: ArrayLike, l: ArrayLike, w: ArrayLike  # noqa: E741
+              ) -> NDArray[np.float64]:
+    """One row ``x, y, cos, sin, l, w`` per box, for :func:`signed_distance_indexed`.
+
+    Parameters
+    ----------
+    c : array_like of complex, shape (N,)
+        Centres.
+    e : array_like of complex, shape (N,)
+        ``exp(1j*phi)``.
+    l, w : array_like of float, shape (N,)
+        Lengths and widths.
+    """
+    c, e = np.asarray(c, dtype=complex), np.asarray(e, dtype=complex)
+    return np.stack([c.real, c.imag, e.real, e.imag, np.asarray(l, dtype=float),
+                     np.asarray(w, dtype=float)], axis=1)
+
+
+def signed_distance_indexed(
+    boxes: NDArray[np.float64], a: ArrayLike, b: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    """:func:`signed_distance` of the boxes in rows ``a[k]`` and ``b[k]`` of ``boxes``.
+
+    ``boxes`` is a :func:`box_table`. The same numbers bit for bit: gathering two table rows
+    per pair costs a fraction of gathering eight arrays per side and stacking them.
+    """
+    a, b = np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64)
+    Q = np.empty((12, len(a)))
+    Q[_A_ROWS] = boxes.take(a, axis=0).T
+    Q[_B_ROWS] = boxes.take(b, axis=0).T
+    return _signed_pairs(Q)
+
+
+def _signed_pairs(Q: NDArray) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    """sd and n (complex) of the pairs in ``Q`` (shape ``(12, M)``), in the given order."""
     m = Q.shape[1]
     # Ties are re-evaluated in canonical order (a <= b), negating n where that swaps a and b.
     if m <= _PAIRED_MAX:
@@ -440,7 +483,7 @@ def signed_distance(
             swap, sub = _canonical(Q[:, tie])
             nk = _signed_blocks(sub)[1]
             n[:, tie] = np.where(swap, -nk, nk)
-    return _scalar(sd.reshape(shape)), _scalar((n[0] + 1j * n[1]).reshape(shape))
+    return sd, n[0] + 1j * n[1]
 
 
 def bounding_radius(l: ArrayLike, w: ArrayLike) -> NDArray[np.float64]:  # noqa: E741

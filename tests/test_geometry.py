@@ -10,6 +10,7 @@ from controllers import geometry
 from controllers.geometry import (
     NeighbourList,
     bounding_radius,
+    box_table,
     box_vertices,
     candidate_pairs,
     candidate_pairs_between,
@@ -17,6 +18,7 @@ from controllers.geometry import (
     paper_distance,
     point_box_distance,
     signed_distance,
+    signed_distance_indexed,
     to_body,
 )
 
@@ -518,3 +520,16 @@ def test_centre_line_gap_exact_cases():
     # Stacked along y, one turned by 90 degrees: shadows 1 (width) and 2 (length).
     assert centre_line_gap(0j, 1, 2.0, 1.0, 4j, 1j, 2.0, 1.0) == pytest.approx(2.5)
     assert centre_line_gap(1j, 1, 2.0, 1.0, 1j, 1, 2.0, 1.0) == -np.inf  # same centre
+
+
+@pytest.mark.parametrize("m", [40, 3000])  # both the paired path and the blocked path
+def test_signed_distance_indexed_is_signed_distance_bit_for_bit(m):
+    rng = np.random.default_rng(m)
+    c, phi, l, w = random_boxes(rng, 300)  # noqa: E741
+    phi[:100] = 0.0  # aligned boxes: ties between vertex groups
+    a, b = rng.integers(0, 300, m), rng.integers(0, 300, m)
+    sd, n = signed_distance_indexed(box_table(c, np.exp(1j * phi), l, w), a, b)
+    ref_sd, ref_n = signed_distance(c[a], phi[a], l[a], w[a], c[b], phi[b], l[b], w[b])
+    assert (sd < 0).any() and (sd > 0).any()
+    np.testing.assert_array_equal(sd, ref_sd)
+    np.testing.assert_array_equal(n, ref_n)
