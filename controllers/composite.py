@@ -162,18 +162,16 @@ class CompositeController:
         key = i * n + j
         at = np.minimum(np.searchsorted(key, self._link_key), max(len(key) - 1, 0))
         shared = key[at] == self._link_key if len(key) else np.zeros(len(self.links), bool)
-        li, lj = self.links[~shared, 0], self.links[~shared, 1]
+        own = np.flatnonzero(~shared)  # links that are not close pairs: computed after them
+        cut = len(i) + len(oi)
+        at[own] = cut + np.arange(len(own))  # where each link's distance lands
         # Agents in rows 0..n-1 of the table, obstacles after them.
         self._boxes[:n] = box_table(p, e, L, W)
+        li, lj = self.links[own, 0], self.links[own, 1]
         sd, nvec = signed_distance_indexed(self._boxes, np.concatenate([i, oi, li]),
                                            np.concatenate([j, n + ok, lj]))
-        cut = (len(i), len(i) + len(oi))
-        sd_p, sd_o, sd_x = np.split(sd, cut)
-        n_p, n_o, n_x = np.split(nvec, cut)
-        sd_l, n_l = np.empty(len(shared)), np.empty(len(shared), complex)
-        sd_l[shared], n_l[shared] = sd_p[at[shared]], n_p[at[shared]]
-        sd_l[~shared], n_l[~shared] = sd_x, n_x
-        return i, j, sd_p, n_p, oi, ok, sd_o, n_o, sd_l, n_l
+        k = len(i)
+        return (i, j, sd[:k], nvec[:k], oi, ok, sd[k:cut], nvec[k:cut], sd[at], nvec[at])
 
     def step(self, p: np.ndarray, phi: np.ndarray, v: np.ndarray, dt: float,
              leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
