@@ -35,12 +35,10 @@ _SY = np.array([-1.0, 1.0, 1.0, -1.0])
 # Below this many candidate pairs, brute force beats building a k-d tree.
 _BRUTE_MAX = 4096
 
-# signed_distance, chosen by measurement: pairs per block of the vectorized core, and the
-# batch size up to which both argument orders go through one pass (see signed_distance).
-# Both keep the stacked temporaries small: larger ones page-faulted on every call (glibc
-# returns freed memory above ~128 kB to the OS), which cost more than the per-call overhead.
+# signed_distance, chosen by measurement: pairs per block of the vectorized core. It keeps
+# the stacked temporaries small: larger ones page-faulted on every call (glibc returns freed
+# memory above ~128 kB to the OS), which cost more than the per-call overhead.
 _BLOCK = 2048
-_PAIRED_MAX = 300
 
 
 def _scalar(x: NDArray) -> NDArray:
@@ -321,7 +319,8 @@ def _sat_axis(
 def _signed_block(Q: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     """sd, n = [nx, ny] and tie for the pairs in ``Q`` (shape ``(12, M)``), in given order.
 
-    ``tie`` marks where a tie made the order of a and b matter.
+    ``tie`` marks where a tie between SAT axes made the order of a and b matter (touching
+    or overlapping boxes only); ties between closest points are settled here.
     """
     m = Q.shape[1]
     e = Q[4:8].reshape(2, 2, m)  # [[ca, cb], [sa, sb]]
@@ -350,19 +349,26 @@ def _signed_block(Q: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     np.negative(wy[0], out=w[1, 0])
     w[1, 1] = wy[1]
     d2_0, d2_1 = d2[0], d2[1]
-    w = np.where(d2_1 < d2_0, w[:, 1], w[:, 0])
+    group1 = d2_1 < d2_0
+    tie = d2_0 == d2_1
+    if tie.any():
+        # Both groups attain the distance: take the group that the canonical order (a
+        # sorts before b) takes, group 1 where a sorts after b. Exchanging a and b swaps
+        # the groups exactly (see _frames), so this equals evaluating (b, a) and negating.
+        at = np.flatnonzero(tie)
+        group1[at] = _swap_mask(Q[:, at])
+    w = np.where(group1, w[:, 1], w[:, 0])
     dist = np.sqrt(np.minimum(d2_0, d2_1))
 
     disjoint = o_min < 0
     closest = disjoint & (dist > 0)
     if closest.all():  # the usual case (separated boxes): no SAT axis needed
-        return dist, w * (1.0 / dist), d2_0 == d2_1
+        return dist, w * (1.0 / dist), np.zeros(m, dtype=bool)
     axis, sat_tie = _sat_axis(T, e, o, o_min)
     sd = np.where(disjoint, dist, 0.0 - o_min)  # 0.0 - x: touching gives +0.0, not -0.0
     inv = 1.0 / np.where(closest, dist, 1.0)
     n = np.where(closest, w * inv, axis)
-    tie = np.where(closest, d2_0 == d2_1, sat_tie)
-    return sd, n, tie
+    return sd, n, ~closest & sat_tie
 
 
 def _signed_blocks(Q: NDArray) -> tuple[NDArray, NDArray, NDArray]:
@@ -408,9 +414,9 @@ def signed_distance(
       of b.
 
     Headings are held fixed. Swapping a and b gives exactly the same ``sd`` and exactly
-    ``-n``: where a tie makes the choice depend on the argument order, the pair is
-    re-evaluated in a canonical order (only bit-identical boxes, whose gradient is undefined,
-    get the same ``n`` both ways).
+    ``-n``: where a tie makes the choice depend on the argument order, the choice is the
+    one of a canonical order (only bit-identical boxes, whose gradient is undefined, get the
+    same ``n`` both ways).
 
     Parameters
     ----------
@@ -469,20 +475,13 @@ def signed_distance_indexed(
 
 def _signed_pairs(Q: NDArray) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
     """sd and n (complex) of the pairs in ``Q`` (shape ``(12, M)``), in the given order."""
-    m = Q.shape[1]
-    # Ties are re-evaluated in canonical order (a <= b), negating n where that swaps a and b.
-    if m <= _PAIRED_MAX:
-        # Few pairs: call overhead, not arithmetic, dominates and most batches hold a tie, so
-        # evaluate the swapped order alongside in the same calls rather than in a second pass.
-        sd, both, tie = _signed_block(np.concatenate([Q, Q.take(_SWAP, axis=0)], axis=1))
-        sd, n = sd[:m], both[:, :m]
-        np.negative(both[:, m:], out=n, where=tie[:m] & _swap_mask(Q))
-    else:
-        sd, n, tie = _signed_blocks(Q)
-        if tie.any():
-            swap, sub = _canonical(Q[:, tie])
-            nk = _signed_blocks(sub)[1]
-            n[:, tie] = np.where(swap, -nk, nk)
+    # A tie between SAT axes (touching or overlapping boxes) is re-evaluated in canonical
+    # order (a <= b), negating n where that swaps a and b.
+    sd, n, tie = _signed_blocks(Q)
+    if tie.any():
+        swap, sub = _canonical(Q[:, tie])
+        nk = _signed_blocks(sub)[1]
+        n[:, tie] = np.where(swap, -nk, nk)
     return sd, n[0] + 1j * n[1]
 
 

@@ -522,7 +522,7 @@ def test_centre_line_gap_exact_cases():
     assert centre_line_gap(1j, 1, 2.0, 1.0, 1j, 1, 2.0, 1.0) == -np.inf  # same centre
 
 
-@pytest.mark.parametrize("m", [40, 3000])  # both the paired path and the blocked path
+@pytest.mark.parametrize("m", [40, 3000])  # one block and several
 def test_signed_distance_indexed_is_signed_distance_bit_for_bit(m):
     rng = np.random.default_rng(m)
     c, phi, l, w = random_boxes(rng, 300)  # noqa: E741
