@@ -43,10 +43,9 @@ def grid_controller(n: int, seed: int = 0
 def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
     """Time ``steps`` closed-loop control steps of n agents, split by stage.
 
-    Each figure is the best of ``repeats`` rounds (the ``timeit`` convention), and rounds of
-    the bare pymunk step are interleaved with the closed-loop rounds, so that load from other
-    processes on a shared machine inflates neither side. The total is the best round's total,
-    not the sum of per-stage bests.
+    The figures come from the fastest of ``repeats`` rounds (the ``timeit`` convention) and
+    the bare pymunk step from the fastest of its rounds, interleaved with the closed-loop
+    rounds, so that load from other processes on a shared machine inflates neither side.
     """
     ctrl, p0, phi0 = grid_controller(n)
     world = World(p0, phi0, np.zeros(n, complex), ctrl.lengths, ctrl.widths, np.ones(n),
@@ -54,7 +53,8 @@ def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
     bare = World(p0, phi0, np.zeros(n, complex), ctrl.lengths, ctrl.widths, np.ones(n),
                  Rectangles(), clearance_radius=GAINS.R_a)
     stages = ("state", "controller", "audit", "physics")
-    best = dict.fromkeys((*stages, "total", "bare_pymunk"), np.inf)
+    best: dict[str, float] = {"total": np.inf}
+    bare_best = np.inf
     for r in range(repeats + 1):  # round 0 warms caches up
         acc = dict.fromkeys(stages, 0.0)
         for _ in range(steps):
@@ -73,9 +73,10 @@ def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
         t0 = time.perf_counter()
         for _ in range(steps * SUBSTEPS):
             bare.space.step(DT / SUBSTEPS)
-        acc["bare_pymunk"] = time.perf_counter() - t0  # per control step: SUBSTEPS steps
         if r:
-            best = {key: min(best[key], acc[key]) for key in best}
+            bare_best = min(bare_best, time.perf_counter() - t0)  # SUBSTEPS steps each
+            best = min(best, acc, key=lambda x: x["total"])
+    best["bare_pymunk"] = bare_best
     per = {key: 1e6 * x / steps / n for key, x in best.items()}
     return {
         "n": n, "steps": steps, "repeats": repeats, "substeps": SUBSTEPS,

@@ -165,3 +165,16 @@ def test_sim_run_is_the_notebook_entry_point():
     import sim
     res = sim.run(short(HEXAGON, 0.5))
     assert isinstance(res, sim.Result) and res.summary["steps"] == 51
+
+
+def test_cli_bench_json_reports_every_stage():
+    # What the figures are made of, not how fast they are (no test times anything).
+    out = _cli("bench", "--sizes", "10", "--steps", "3", "--json")
+    assert out.returncode == 0, out.stderr
+    (row,) = json.loads(out.stdout)["sizes"]
+    us = row["us_per_agent_step"]
+    assert set(us) == {"state", "controller", "audit", "physics", "total", "bare_pymunk"}
+    assert all(x > 0 for x in us.values())
+    assert us["total"] == pytest.approx(
+        us["state"] + us["controller"] + us["audit"] + us["physics"])
+    assert row["ratio_to_bare_pymunk"] == pytest.approx(us["total"] / us["bare_pymunk"])
