@@ -1,8 +1,8 @@
 """Headless pygame-ce rendering of a run, and a streamed, atomic MP4 writer (issue 4).
 
 ``import sim.render`` is cheap: pygame is imported (after setting the SDL dummy drivers)
-only when a :class:`Renderer` is constructed, and imageio only when a :class:`VideoWriter`
-is opened.
+only when a :class:`Renderer` is constructed, and imageio-ffmpeg only when a
+:class:`VideoWriter` gets its first frame.
 
 Drawing, back to front: background, metre grid, faint avoidance regions, fading trails,
 communication links (coloured by distance against ``R_m``), obstacles, avoidance-region
@@ -345,6 +345,7 @@ class Renderer:
         # A 24-bit surface whose bytes are R, G, B in memory: one SDL blit converts the
         # frame and its buffer is the numpy frame (about 1 ms at 720p, tobytes about 7 ms).
         self._rgb = pg.Surface(self.size, 0, 24, (0xFF, 0xFF00, 0xFF0000, 0))
+        self._bgr = None  # the same for B, G, R (the video's input), made when first asked
         self.u = H / 720.0  # scale of fonts and line widths
         u = self.u
         self.lw = max(1, round(2 * u))  # standard line width
@@ -612,10 +613,16 @@ class Renderer:
 
     # --- the frame --------------------------------------------------------------------------
 
-    def draw(self, frame: Frame) -> np.ndarray:
-        """Draw one frame; returns a new (h, w, 3) uint8 C-contiguous array."""
+    def draw(self, frame: Frame, order: str = "rgb") -> np.ndarray:
+        """Draw one frame; returns a new (h, w, 3) uint8 C-contiguous array.
+
+        ``order`` "rgb" (default) or "bgr": the channel order of the array. The video uses
+        "bgr": ffmpeg converts BGR to yuv420p in about 2/3 of the time it takes from RGB.
+        """
         if self._closed:
             raise RuntimeError("Renderer.draw after close()")
+        if order not in ("rgb", "bgr"):
+            raise ValueError(f"Renderer.draw: order must be 'rgb' or 'bgr', got {order!r}")
         pg, sc, surf = self._pg, self.scene, self._surf
         n = sc.n
         if frame.p.size != n:
@@ -674,12 +681,18 @@ class Renderer:
         self._draw_contacts(surf, t)
         self._draw_overlays(surf, frame)
 
-        # frame -> numpy through the RGB-ordered 24-bit surface
-        self._rgb.blit(surf, (0, 0))
+        # frame -> numpy through a 24-bit surface whose bytes are in the wanted order
+        out = self._rgb if order == "rgb" else self._bgr_surface()
+        out.blit(surf, (0, 0))
         W, H = self.size
-        buf = np.frombuffer(self._rgb.get_buffer(), np.uint8)
-        pitch = self._rgb.get_pitch()
+        buf = np.frombuffer(out.get_buffer(), np.uint8)
+        pitch = out.get_pitch()
         return np.array(buf.reshape(H, pitch)[:, : 3 * W].reshape(H, W, 3))
+
+    def _bgr_surface(self):
+        if self._bgr is None:
+            self._bgr = self._pg.Surface(self.size, 0, 24, (0xFF0000, 0xFF00, 0xFF, 0))
+        return self._bgr
 
     def _draw_grid(self, surf):
         pg = self._pg
@@ -920,6 +933,31 @@ class Renderer:
 _SENTINEL = object()
 
 
+class _FFmpegPipe:
+    """imageio-ffmpeg's raw-frame pipe into an ffmpeg process (started at the first frame,
+    as imageio's own writer does), with the input pixel format ours to choose."""
+
+    def __init__(self, path: Path, size: tuple[int, int], fps: int, pix_fmt_in: str,
+                 quality: float, params: list[str]):
+        self._kw = dict(path=str(path), size=size, fps=fps, pix_fmt_in=pix_fmt_in,
+                        pix_fmt_out="yuv420p", codec="libx264", quality=quality,
+                        macro_block_size=16, ffmpeg_log_level="error", output_params=params)
+        self._gen = None
+
+    def append_data(self, frame: np.ndarray) -> None:
+        if self._gen is None:
+            import imageio_ffmpeg
+
+            self._gen = imageio_ffmpeg.write_frames(**self._kw)
+            self._gen.send(None)  # starts ffmpeg
+        self._gen.send(frame)  # a C-contiguous array is written as is (GIL released)
+
+    def close(self) -> None:
+        g, self._gen = self._gen, None
+        if g is not None:
+            g.close()  # closes ffmpeg's stdin and waits for it to finish the file
+
+
 class VideoWriter:
     """Streamed H.264 MP4 writer (libx264, yuv420p), atomic: nothing under ``path`` unless
     the ``with`` block completes.
@@ -928,11 +966,16 @@ class VideoWriter:
     drawing overlaps encoding; frame order is kept). An error in the encoder is re-raised in
     the caller at the next :meth:`append` or at exit; an exception in the ``with`` block
     (KeyboardInterrupt included) deletes the temporary file and propagates.
+
+    ``channels`` is the order of the frames' three channels, "rgb" or "bgr" (what
+    ``Renderer.draw(frame, order="bgr")`` returns: ffmpeg's BGR -> yuv420p conversion is
+    the cheaper one). ``quality`` 1..10 is imageio's: CRF = int((1 - quality / 10) 51).
     """
 
     def __init__(self, path, fps: int = 30, size: tuple[int, int] = (1280, 720), *,
                  quality: float = 7, preset: str = "veryfast", threaded: bool = True,
-                 queue_frames: int = 6, encoder_threads: int | None = None):
+                 queue_frames: int = 6, encoder_threads: int | None = None,
+                 channels: str = "rgb"):
         w, h = (int(size[0]), int(size[1]))
         if w <= 0 or h <= 0 or w % 16 or h % 16:
             sug = f"{max(16, round(w / 16) * 16)}x{max(16, round(h / 16) * 16)}"
@@ -941,7 +984,10 @@ class VideoWriter:
                              f"1280x720 or 640x480")
         if not (fps > 0 and float(fps) == int(fps)):
             raise ValueError(f"video fps must be a positive integer, got {fps!r}")
+        if channels not in ("rgb", "bgr"):
+            raise ValueError(f"VideoWriter: channels must be 'rgb' or 'bgr', got {channels!r}")
         self.path = Path(path)
+        self.channels = channels
         self.fps = int(fps)
         self.size = (w, h)
         self.quality = quality
@@ -963,23 +1009,13 @@ class VideoWriter:
     def open(self) -> VideoWriter:
         if self._ctx is not None:
             raise RuntimeError("VideoWriter is already open")
-        import imageio.v2 as imageio
-
         params = ["-preset", self.preset, "-movflags", "+faststart"]
         if self.encoder_threads:
             params += ["-threads", str(int(self.encoder_threads))]
         self._ctx = atomic_path(self.path)
         self._tmp = self._ctx.__enter__()
-        try:
-            self._writer = imageio.get_writer(
-                self._tmp, format="FFMPEG", mode="I", fps=self.fps, codec="libx264",
-                quality=self.quality, pixelformat="yuv420p", macro_block_size=16,
-                ffmpeg_log_level="error",
-                ffmpeg_params=params)
-        except BaseException as e:
-            self._ctx.__exit__(type(e), e, e.__traceback__)
-            self._ctx = None
-            raise
+        self._writer = _FFmpegPipe(self._tmp, self.size, self.fps, self.channels + "24",
+                                   self.quality, params)
         if self.threaded:
             self._queue = queue.Queue(self._qsize)
             self._thread = threading.Thread(target=self._work, name="rectform-video",

@@ -289,10 +289,11 @@ class _Frames:
             frame = Frame(t=tf, p=pf, phi=phif, link_d=diag.link_d,
                           avoid_active=diag.avoid_active,
                           contacts=np.array([c.point for c in new], complex), hud=hud)
-            image = self.renderer.draw(frame)
+            image = self.renderer.draw(frame, order=self.writer.channels)
             self.writer.append(image)
             if self.m == self.poster_index:
-                self.poster = image
+                self.poster = (image if self.writer.channels == "rgb"
+                               else np.ascontiguousarray(image[:, :, ::-1]))
             self.m += 1
         self.prev = (t, p, phi)
 
@@ -309,7 +310,7 @@ def _video(stack: contextlib.ExitStack, setup: Setup, path: str | Path) -> _Fram
     renderer = Renderer(scene(setup), size=size)
     stack.callback(renderer.close)
     writer = stack.enter_context(VideoWriter(path, fps=setup.video.fps, size=size,
-                                             quality=setup.video.quality))
+                                             quality=setup.video.quality, channels="bgr"))
     return _Frames(setup, renderer, writer)
 
 
