@@ -137,6 +137,32 @@ def test_unthreaded_writer(tmp_path):
     rd.close()
 
 
+@pytest.mark.parametrize("channels", ["rgb", "bgr"])
+def test_decoded_video_has_the_drawn_colours(tmp_path, channels):
+    import imageio.v2 as imageio
+
+    scene, beta = make_scene()
+    r = Renderer(scene, (320, 240))
+    out = tmp_path / "c.mp4"
+    fr = frames(scene, beta, 8)
+    with VideoWriter(out, fps=30, size=(320, 240), channels=channels) as vw:
+        for f in fr:
+            vw.append(r.draw(f, order=channels))
+    ref = Renderer(scene, (320, 240))
+    for f in fr:
+        want = ref.draw(f)
+    got = imageio.get_reader(out).get_data(7)
+    # H.264 4:2:0 is lossy at edges; the colour of agents and ground must survive
+    for i, z in enumerate(beta[:3] + 0.3 * fr[-1].t):
+        x, y = np.rint(ref.world_to_screen(z)).astype(int)
+        assert np.abs(got[y, x].astype(int) - want[y, x]).max() <= 12, (i, got[y, x])
+    assert np.abs(got.astype(int) - want).mean() < 3
+    with pytest.raises(ValueError, match="channels"):
+        VideoWriter(tmp_path / "x.mp4", channels="yuv")
+    with pytest.raises(ValueError, match="order"):
+        r.draw(fr[0], order="yuv")
+
+
 # --- drawing -----------------------------------------------------------------------------
 
 
