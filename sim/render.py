@@ -970,12 +970,20 @@ class VideoWriter:
     ``channels`` is the order of the frames' three channels, "rgb" or "bgr" (what
     ``Renderer.draw(frame, order="bgr")`` returns: ffmpeg's BGR -> yuv420p conversion is
     the cheaper one). ``quality`` 1..10 is imageio's: CRF = int((1 - quality / 10) 51).
+
+    ``x264_params`` (``-x264-params``, on top of ``preset``; "" for the bare preset): the
+    default suits these mostly flat, slowly moving pictures. Against bare veryfast at the
+    same CRF it takes about 1/3 less encoder CPU and gives 5-10 % smaller files: weighted
+    P-frame prediction (for fades) finds nothing here and costs time, ``subme=1`` (faster
+    sub-pixel refinement) costs ~4 % in size, which up to 5 B-frames with a 5-frame
+    lookahead (the background is static, so long B-runs are cheap) more than win back.
     """
 
     def __init__(self, path, fps: int = 30, size: tuple[int, int] = (1280, 720), *,
-                 quality: float = 7, preset: str = "veryfast", threaded: bool = True,
-                 queue_frames: int = 6, encoder_threads: int | None = None,
-                 channels: str = "rgb"):
+                 quality: float = 7, preset: str = "veryfast",
+                 x264_params: str = "subme=1:weightp=0:bframes=5:rc-lookahead=5",
+                 threaded: bool = True, queue_frames: int = 6,
+                 encoder_threads: int | None = None, channels: str = "rgb"):
         w, h = (int(size[0]), int(size[1]))
         if w <= 0 or h <= 0 or w % 16 or h % 16:
             sug = f"{max(16, round(w / 16) * 16)}x{max(16, round(h / 16) * 16)}"
@@ -992,6 +1000,7 @@ class VideoWriter:
         self.size = (w, h)
         self.quality = quality
         self.preset = preset
+        self.x264_params = x264_params
         self.threaded = threaded
         self.encoder_threads = encoder_threads
         self.frames = 0
@@ -1010,6 +1019,8 @@ class VideoWriter:
         if self._ctx is not None:
             raise RuntimeError("VideoWriter is already open")
         params = ["-preset", self.preset, "-movflags", "+faststart"]
+        if self.x264_params:
+            params += ["-x264-params", self.x264_params]
         if self.encoder_threads:
             params += ["-threads", str(int(self.encoder_threads))]
         self._ctx = atomic_path(self.path)
