@@ -933,6 +933,13 @@ class Renderer:
 _SENTINEL = object()
 
 
+def _cpu_count() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
 class _FFmpegPipe:
     """imageio-ffmpeg's raw-frame pipe into an ffmpeg process (started at the first frame,
     as imageio's own writer does), with the input pixel format ours to choose."""
@@ -977,6 +984,11 @@ class VideoWriter:
     P-frame prediction (for fades) finds nothing here and costs time, ``subme=1`` (faster
     sub-pixel refinement) costs ~4 % in size, which up to 5 B-frames with a 5-frame
     lookahead (the background is static, so long B-runs are cheap) more than win back.
+
+    ``encoder_threads`` (x264's): by default one core fewer than the process may use,
+    at least 1, leaving a core to the simulation that produces the frames (on 2 cores a
+    single-threaded x264 makes a 6-agent run with video about 15 % faster than x264's own
+    choice of 3 threads, for the same file).
     """
 
     def __init__(self, path, fps: int = 30, size: tuple[int, int] = (1280, 720), *,
@@ -1021,8 +1033,8 @@ class VideoWriter:
         params = ["-preset", self.preset, "-movflags", "+faststart"]
         if self.x264_params:
             params += ["-x264-params", self.x264_params]
-        if self.encoder_threads:
-            params += ["-threads", str(int(self.encoder_threads))]
+        threads = self.encoder_threads or max(1, _cpu_count() - 1)
+        params += ["-threads", str(int(threads))]
         self._ctx = atomic_path(self.path)
         self._tmp = self._ctx.__enter__()
         self._writer = _FFmpegPipe(self._tmp, self.size, self.fps, self.channels + "24",
