@@ -63,9 +63,10 @@ def bench(n, size, frames, encode, threaded=True, sample=None):
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
         if encode:
-            with VideoWriter(Path(d) / "b.mp4", 30, size, threaded=threaded) as vw:
+            with VideoWriter(Path(d) / "b.mp4", 30, size, threaded=threaded,
+                             channels="bgr") as vw:  # as sim.runner feeds it
                 for f in fr:
-                    vw.append(r.draw(f))
+                    vw.append(r.draw(f, order="bgr"))
             mb = (Path(d) / "b.mp4").stat().st_size / 1e6
         else:
             for f in fr:
