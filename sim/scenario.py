@@ -696,8 +696,8 @@ class Video(_Model):
     )
     trail: NonNeg = Field(3.0, description="Length of the drawn trails (s).")
     quality: Annotated[int, Strict(), Ge(1), Le(10)] = Field(
-        6, description="H.264 quality 1..10 (imageio; CRF = (1 - q/10) 51): 6 keeps a "
-        "30 s 720p video near 2 MB, 7 is about 1.7x larger.")
+        6, description="H.264 quality 1..10 (imageio; CRF = (1 - q/10) 51): 6 keeps the "
+        "30 s 720p theorem1_swap video near 1.6 MB; higher is larger.")
 
 
 # --------------------------------------------------------------------------------------
