@@ -572,13 +572,14 @@ def candidate_pairs(
         lo = np.minimum(i, j)
         j = np.maximum(i, j)
         i = lo
-    keep = _within(c, r, i, j, cutoff)
+    keep = _within(c, r, i, c, r, j, cutoff)
     return _sort_pairs(i[keep], j[keep])
 
 
-def _within(c: NDArray, r: NDArray, i: NDArray, j: NDArray, cutoff: float) -> NDArray:
-    """The exact candidate test: bounding circles of i and j within ``cutoff``."""
-    return np.abs(c[i] - c[j]) - r[i] - r[j] <= cutoff
+def _within(ca: NDArray, ra: NDArray, i: NDArray, cb: NDArray, rb: NDArray, j: NDArray,
+            cutoff: float) -> NDArray:
+    """The exact candidate test: bounding circles of a[i] and b[j] within ``cutoff``."""
+    return np.abs(ca[i] - cb[j]) - ra[i] - rb[j] <= cutoff
 
 
 class NeighbourList:
@@ -619,7 +620,7 @@ class NeighbourList:
             self._c0 = c.copy()
             self.builds += 1
         r = np.broadcast_to(self.radius, c.shape)
-        keep = _within(c, r, self._i, self._j, self.cutoff)
+        keep = _within(c, r, self._i, c, r, self._j, self.cutoff)
         return self._i[keep], self._j[keep]
 
 
@@ -674,5 +675,5 @@ def candidate_pairs_between(
             return _empty_pairs()
         i = np.concatenate([np.asarray(h, dtype=np.int64) for h in hits if h])
         k = np.repeat(ok, counts)
-    keep = np.abs(ca[i] - cb[k]) - ra[i] - rb[k] <= cutoff  # as _within, across two sets
+    keep = _within(ca, ra, i, cb, rb, k, cutoff)
     return _sort_pairs(i[keep], k[keep])

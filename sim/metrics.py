@@ -32,11 +32,12 @@ def closing_speed(nij: np.ndarray, dv: np.ndarray) -> np.ndarray:
 
 
 def agreement(ci: np.ndarray, cj: np.ndarray, cd: np.ndarray, pi: np.ndarray,
-              pj: np.ndarray, pd: np.ndarray, base: int) -> tuple[float, int]:
+              pj: np.ndarray, pd: np.ndarray) -> tuple[float, int]:
     """Largest |controllers' sd - pymunk's d| over separated pairs seen by both, and how many.
 
-    ``(ci, cj, cd)`` and ``(pi, pj, pd)`` are pair rows sorted by ``(i, j)``, ``j < base``.
+    ``(ci, cj, cd)`` and ``(pi, pj, pd)`` are pair rows, one row per pair ``(i, j)``.
     """
+    base = int(max(cj.max(initial=0), pj.max(initial=0))) + 1  # keys i * base + j unique
     _, a, b = np.intersect1d(ci * base + cj, pi * base + pj, assume_unique=True,
                              return_indices=True)
     sep = (cd[a] > 0) & (pd[b] > 0)
@@ -51,10 +52,8 @@ class StepRecorder:
     series = ("tc", "min_clear_agents", "min_clear_obstacles", "pm_clear_agents",
               "pm_clear_obstacles", "max_link_d", "audit_gap")
 
-    def __init__(self, steps: int, n: int, links: np.ndarray, R_a: float, R_m: float,
-                 obstacles: int = 0) -> None:
+    def __init__(self, steps: int, n: int, links: np.ndarray, R_a: float, R_m: float) -> None:
         self.n = n
-        self.obstacles = obstacles
         self.R_a, self.R_m = R_a, R_m
         self.data = {k: np.full(steps, np.nan) for k in self.series}
         self.k = 0
@@ -79,9 +78,8 @@ class StepRecorder:
         d["pm_clear_agents"][k] = clr.d.min(initial=np.inf)
         d["pm_clear_obstacles"][k] = clr.od.min(initial=np.inf)
         d["max_link_d"][k] = diag.link_d.max(initial=-np.inf)
-        gap, cnt = agreement(diag.pair_i, diag.pair_j, diag.pair_d, clr.i, clr.j, clr.d, n)
-        ogap, ocnt = agreement(diag.obs_i, diag.obs_k, diag.obs_d, clr.oi, clr.ok, clr.od,
-                               max(self.obstacles, 1))
+        gap, cnt = agreement(diag.pair_i, diag.pair_j, diag.pair_d, clr.i, clr.j, clr.d)
+        ogap, ocnt = agreement(diag.obs_i, diag.obs_k, diag.obs_d, clr.oi, clr.ok, clr.od)
         d["audit_gap"][k] = max(gap, ogap)
         self.audit_pairs += cnt + ocnt
         self.lost |= diag.link_d >= self.R_m

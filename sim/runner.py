@@ -126,8 +126,7 @@ class _Loop:
         self.steps = round(s.duration / s.dt)
         self.stride = max(1, round(1.0 / (s.sample_hz * s.dt)))
         n = s.law.n
-        self.rec = StepRecorder(self.steps + 1, n, s.links, s.gains.R_a, s.gains.R_m,
-                                len(s.obstacles))
+        self.rec = StepRecorder(self.steps + 1, n, s.links, s.gains.R_a, s.gains.R_m)
         m = self.steps // self.stride + 2  # every stride-th step, and the last
         self.samples = 0
         self.traj = {"t": np.full(m, np.nan), "phi": np.zeros((m, n))}

@@ -116,7 +116,8 @@ class World:
         # double-count (TOOLCHAIN.md).
         self.space.on_collision(AGENT, AGENT, begin=self._begin, data=AGENT_AGENT)
         self.space.on_collision(AGENT, OBSTACLE, begin=self._begin, data=AGENT_OBSTACLE)
-        self._records, self._rows = _batch_rows(self.space, self.bodies)
+        ids = _batch_ids(self.space)
+        self._records, self._rows = len(ids), _rows_of(ids, self.bodies)
         self._state_buf = batch.Buffer()
         self._probe = _ClearanceProbe(p0, phi0, self.lengths, self.widths, obstacles,
                                       clearance_radius)
@@ -217,11 +218,10 @@ def _batch_ids(space: pymunk.Space) -> np.ndarray:
     return np.frombuffer(buf.int_buf(), dtype=np.uintp).copy()
 
 
-def _batch_rows(space: pymunk.Space, bodies: list[pymunk.Body]) -> tuple[int, np.ndarray]:
-    """How many records pymunk.batch holds (static bodies included) and each body's row."""
-    ids = _batch_ids(space)
+def _rows_of(ids: np.ndarray, bodies: list[pymunk.Body]) -> np.ndarray:
+    """Each body's row in pymunk.batch records whose body ids are ``ids``."""
     row = {int(body_id): r for r, body_id in enumerate(ids)}
-    return len(ids), np.array([row[b.id] for b in bodies], np.int64)
+    return np.array([row[b.id] for b in bodies], np.int64)
 
 
 class _ClearanceProbe:
@@ -251,8 +251,10 @@ class _ClearanceProbe:
         self.space.iterations = 1
         agents, obstacle_shapes = _add_boxes(self.space, p0, phi0, np.zeros(n, complex),
                                              lengths, widths, np.ones(n), obstacles, self.h)
-        records, self._rows = _batch_rows(self.space, [s.body for s in agents])
-        _, obstacle_rows = _batch_rows(self.space, [s.body for s in obstacle_shapes])
+        ids = _batch_ids(self.space)
+        records = len(ids)
+        self._rows = _rows_of(ids, [s.body for s in agents])
+        obstacle_rows = _rows_of(ids, [s.body for s in obstacle_shapes])
         # Static rows keep the obstacles' poses and every velocity stays 0; the agents'
         # poses are written each step.
         buf = batch.Buffer()
@@ -262,7 +264,6 @@ class _ClearanceProbe:
         code = np.empty(records, np.int64)
         code[self._rows] = np.arange(n)
         code[obstacle_rows] = n + np.arange(len(obstacle_rows))
-        ids = _batch_ids(self.space)
         order = np.argsort(ids)
         self._ids, self._code = ids[order], code[order]
         self._n, self._k = n, len(obstacle_shapes)
