@@ -54,7 +54,9 @@ CONTACT = (225, 20, 30)
 LINK_OK = (44, 160, 70)
 LINK_NEAR = (245, 160, 0)
 LINK_LOST = (215, 35, 40)
-PANEL = (255, 255, 255, 222)
+# Opaque (white at 87 % over the background): per-pixel alpha blits onto the 24-bit frame
+# take SDL's slow path, so text is composed on 32-bit panels and each panel blitted once.
+PANEL = (254, 254, 254)
 PANEL_EDGE = (200, 200, 195)
 
 # tab10 without grey, then golden-angle hues
@@ -341,9 +343,8 @@ class Renderer:
         if W < 64 or H < 48:
             raise ValueError(f"Renderer: frame size {W}x{H} is too small (min 64x48)")
         self.background = BACKGROUND
-        self._surf = pg.Surface(self.size, 0, 32)
-        # A 24-bit surface whose bytes are R, G, B in memory: one SDL blit converts the
-        # frame and its buffer is the numpy frame (about 1 ms at 720p, tobytes about 7 ms).
+        # Frames are drawn on a 24-bit surface whose bytes are R, G, B in memory, so its
+        # buffer is the numpy frame: no conversion blit (1-1.8 ms at 720p; tobytes ~7 ms).
         self._rgb = pg.Surface(self.size, 0, 24, (0xFF, 0xFF00, 0xFF0000, 0))
         self._bgr = None  # the same for B, G, R (the video's input), made when first asked
         self.u = H / 720.0  # scale of fonts and line widths
@@ -518,7 +519,7 @@ class Renderer:
         pad = round(8 * u)
         tw = max(f.size(s)[0] for _, s in items)
         wpx, hpx = pad * 3 + sw + tw, pad * 2 + lh * len(items) - round(3 * u)
-        leg = pg.Surface((wpx, hpx), pg.SRCALPHA)
+        leg = pg.Surface((wpx, hpx))
         leg.fill(PANEL)
         pg.draw.rect(leg, PANEL_EDGE, leg.get_rect(), 1)
         c0 = self._col[0] if self._col else (31, 119, 180)
@@ -582,7 +583,7 @@ class Renderer:
             q = off + s * (z - mid).conjugate()
             return np.stack([q.real, q.imag], -1)
 
-        surf = pg.Surface((mw, mh), pg.SRCALPHA)
+        surf = pg.Surface((mw, mh))
         surf.fill(PANEL)
         pg.draw.rect(surf, PANEL_EDGE, surf.get_rect(), 1)
         for poly in self._obst:
@@ -623,7 +624,8 @@ class Renderer:
             raise RuntimeError("Renderer.draw after close()")
         if order not in ("rgb", "bgr"):
             raise ValueError(f"Renderer.draw: order must be 'rgb' or 'bgr', got {order!r}")
-        pg, sc, surf = self._pg, self.scene, self._surf
+        pg, sc = self._pg, self.scene
+        surf = self._rgb if order == "rgb" else self._bgr_surface()
         n = sc.n
         if frame.p.size != n:
             raise ValueError(f"Frame has {frame.p.size} agents, the scene has {n}")
@@ -681,12 +683,9 @@ class Renderer:
         self._draw_contacts(surf, t)
         self._draw_overlays(surf, frame)
 
-        # frame -> numpy through a 24-bit surface whose bytes are in the wanted order
-        out = self._rgb if order == "rgb" else self._bgr_surface()
-        out.blit(surf, (0, 0))
         W, H = self.size
-        buf = np.frombuffer(out.get_buffer(), np.uint8)
-        pitch = out.get_pitch()
+        buf = np.frombuffer(surf.get_buffer(), np.uint8)
+        pitch = surf.get_pitch()
         return np.array(buf.reshape(H, pitch)[:, : 3 * W].reshape(H, W, 3))
 
     def _bgr_surface(self):
@@ -857,14 +856,14 @@ class Renderer:
         # the panel only grows (no jitter as the numbers change width)
         hw = self._hud_w = max(self._hud_w, max(s.get_width() for s in lines) + 2 * pad)
         hh = sum(s.get_height() for s in lines) + 2 * pad
-        panel = pg.Surface((hw, hh), pg.SRCALPHA)
+        panel = pg.Surface((hw, hh))
         panel.fill(PANEL)
         pg.draw.rect(panel, PANEL_EDGE, panel.get_rect(), 1)
-        surf.blit(panel, (pad, pad))
-        y = 2 * pad
+        y = pad
         for s in lines:
-            surf.blit(s, (2 * pad, y))
+            panel.blit(s, (pad, y))
             y += s.get_height()
+        surf.blit(panel, (pad, pad))
         # legend, bottom-left
         if self.show_legend:
             surf.blit(self._legend, (pad, H - pad - self._legend.get_height()))
@@ -876,14 +875,16 @@ class Renderer:
         lbl = self._text(f"{_fmt_len(step)}  (grid)", TEXT, self._font_small)
         bw = max(px, lbl.get_width()) + 2 * pad
         bh = lbl.get_height() + round(14 * u) + pad
-        panel = pg.Surface((round(bw), round(bh)), pg.SRCALPHA)
+        panel = pg.Surface((round(bw), round(bh)))
         panel.fill(PANEL)
-        surf.blit(panel, (x1 + pad - bw, y1 + pad - bh))
+        px0, py0 = x1 + pad - bw, y1 + pad - bh
+        panel.blit(lbl, (round(x1 - lbl.get_width() - px0),
+                         round(y1 - round(7 * u) - lbl.get_height() - py0)))
+        surf.blit(panel, (px0, py0))
         lw = max(2, round(3 * u))
         pg.draw.line(surf, TEXT, (x0, y1), (x1, y1), lw)
         for x in (x0, x1):
             pg.draw.line(surf, TEXT, (x, y1 - round(5 * u)), (x, y1 + lw // 2), max(1, lw - 1))
-        surf.blit(lbl, (x1 - lbl.get_width(), y1 - round(7 * u) - lbl.get_height()))
         # minimap, top-right (camera following the formation only)
         if self.mode == "follow":
             if self._minimap is None:

@@ -216,6 +216,19 @@ def test_draw_is_deterministic_and_keeps_trails():
     a.close()
 
 
+def test_bgr_frames_are_the_rgb_frames_with_channels_swapped():
+    # Each order is drawn on its own 24-bit surface; anti-aliasing, alpha panels and text
+    # must come out the same in both.
+    scene, beta = make_scene(camera="follow")
+    fs = frames(scene, beta, 12, dt=0.1, speed=1.0)
+    a, b = Renderer(scene, (640, 480)), Renderer(scene, (640, 480))
+    for f in fs:
+        rgb, bgr = a.draw(f), b.draw(f, order="bgr")
+        assert bgr.flags.c_contiguous and bgr.shape == (480, 640, 3)
+        assert np.array_equal(rgb, bgr[:, :, ::-1])
+    assert len(np.unique(rgb.reshape(-1, 3), axis=0)) > 50  # anti-aliased, not flat
+
+
 @pytest.mark.parametrize("camera", ["fit", "follow", "auto"])
 def test_time_going_backwards_resets_state(camera):
     scene, beta = make_scene(camera=camera)
