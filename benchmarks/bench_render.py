@@ -1,7 +1,11 @@
 """Render benchmark: frames/s of draw only and draw + encode (issue 4). Prints figures.
 
     .venv/bin/python benchmarks/bench_render.py [--frames 150] [--sample DIR]
-        [--scenario FILE.yaml]   # also: wall time of sim.runner.run with and without video
+        [--scenario FILE.yaml]   # wall time of sim.runner.run with and without video
+        [--no-scenario]
+
+The wall-time run defaults to ``benchmarks/formation_10.yaml``, the issue's 20 s, 10-agent
+scenario (``--no-scenario`` skips it).
 
 A synthetic moving formation: n boxes on a grid, translating and slowly rotating, each
 sensing two neighbours (so ~2n arrows), maintained links on the sensing pairs, a few
@@ -83,8 +87,9 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=150)
     ap.add_argument("--sample", type=Path, default=None, help="write a PNG of the last frame")
-    ap.add_argument("--scenario", type=Path, default=None,
+    ap.add_argument("--scenario", type=Path, default=Path(__file__).with_name("formation_10.yaml"),
                     help="time sim.runner.run on this scenario with and without video")
+    ap.add_argument("--no-scenario", action="store_true", help="skip the wall-time run")
     a = ap.parse_args()
     print(f"{'size':>9} {'agents':>6} {'draw fps':>9} {'draw+encode fps':>16} "
           f"{'(serial encode)':>16} {'MB per 10 s':>11}")
@@ -95,7 +100,7 @@ def main():
             s, _ = bench(n, size, a.frames, True, threaded=False)
             print(f"{size[0]:>4}x{size[1]:<4} {n:>6} {d:>9.1f} {e:>16.1f} {s:>16.1f} "
                   f"{mb * 300 / a.frames:>11.2f}", flush=True)
-    if a.scenario is not None:
+    if not a.no_scenario:
         run_wall(a.scenario)
 
 

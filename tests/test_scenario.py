@@ -122,6 +122,16 @@ def test_hexagon_file_builds():
         setup.dt = 1.0  # type: ignore[misc]
 
 
+def test_video_benchmark_scenario_is_the_issues_run():
+    # benchmarks/bench_render.py times this run with and without video (issue 4: "a 20 s,
+    # 10-agent scenario"); it must stay valid and overlap-free as the schema evolves.
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "formation_10.yaml"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ScenarioWarning)
+        setup = load(path).build()
+    assert setup.n == 10 and setup.duration == 20.0
+
+
 def test_leaders_file_builds():
     setup = load(DATA / "leaders.yaml").build()
     assert setup.name == "leaders"  # the file stem
