@@ -58,6 +58,9 @@ LINK_LOST = (215, 35, 40)
 # take SDL's slow path, so text is composed on 32-bit panels and each panel blitted once.
 PANEL = (254, 254, 254)
 PANEL_EDGE = (200, 200, 195)
+# Frames are drawn on 24-bit surfaces whose bytes are in the frame's channel order, so a
+# surface's buffer is the numpy frame: no conversion blit (1-1.8 ms at 720p; tobytes ~7 ms).
+_ORDER_MASKS = {"rgb": (0xFF, 0xFF00, 0xFF0000, 0), "bgr": (0xFF0000, 0xFF00, 0xFF, 0)}
 
 # tab10 without grey, then golden-angle hues
 _TAB = np.array([
@@ -343,10 +346,7 @@ class Renderer:
         if W < 64 or H < 48:
             raise ValueError(f"Renderer: frame size {W}x{H} is too small (min 64x48)")
         self.background = BACKGROUND
-        # Frames are drawn on a 24-bit surface whose bytes are R, G, B in memory, so its
-        # buffer is the numpy frame: no conversion blit (1-1.8 ms at 720p; tobytes ~7 ms).
-        self._rgb = pg.Surface(self.size, 0, 24, (0xFF, 0xFF00, 0xFF0000, 0))
-        self._bgr = None  # the same for B, G, R (the video's input), made when first asked
+        self._frame_surfaces: dict[str, Any] = {}  # per channel order, made when first asked
         self.u = H / 720.0  # scale of fonts and line widths
         u = self.u
         self.lw = max(1, round(2 * u))  # standard line width
@@ -622,10 +622,13 @@ class Renderer:
         """
         if self._closed:
             raise RuntimeError("Renderer.draw after close()")
-        if order not in ("rgb", "bgr"):
+        if order not in _ORDER_MASKS:
             raise ValueError(f"Renderer.draw: order must be 'rgb' or 'bgr', got {order!r}")
         pg, sc = self._pg, self.scene
-        surf = self._rgb if order == "rgb" else self._bgr_surface()
+        surf = self._frame_surfaces.get(order)
+        if surf is None:
+            surf = self._frame_surfaces[order] = pg.Surface(self.size, 0, 24,
+                                                            _ORDER_MASKS[order])
         n = sc.n
         if frame.p.size != n:
             raise ValueError(f"Frame has {frame.p.size} agents, the scene has {n}")
@@ -687,11 +690,6 @@ class Renderer:
         buf = np.frombuffer(surf.get_buffer(), np.uint8)
         pitch = surf.get_pitch()
         return np.array(buf.reshape(H, pitch)[:, : 3 * W].reshape(H, W, 3))
-
-    def _bgr_surface(self):
-        if self._bgr is None:
-            self._bgr = self._pg.Surface(self.size, 0, 24, (0xFF0000, 0xFF00, 0xFF, 0))
-        return self._bgr
 
     def _draw_grid(self, surf):
         pg = self._pg
@@ -918,6 +916,7 @@ class Renderer:
         self._history.clear()
         self._contacts.clear()
         self._text_cache.clear()
+        self._frame_surfaces.clear()
 
     def __enter__(self):
         return self
@@ -1005,7 +1004,7 @@ class VideoWriter:
                              f"1280x720 or 640x480")
         if not (fps > 0 and float(fps) == int(fps)):
             raise ValueError(f"video fps must be a positive integer, got {fps!r}")
-        if channels not in ("rgb", "bgr"):
+        if channels not in _ORDER_MASKS:
             raise ValueError(f"VideoWriter: channels must be 'rgb' or 'bgr', got {channels!r}")
         self.path = Path(path)
         self.channels = channels
