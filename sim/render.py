@@ -731,7 +731,12 @@ class Renderer:
                 pts = seg[:, i].tolist()
                 if w > 1:
                     pg.draw.lines(surf, self._col_trail[i][b], False, pts, w)
-                pg.draw.aalines(surf, self._col_trail[i][b], False, pts)
+                if len(pts) == 2:
+                    # pygame-ce 2.5.8's open aalines of exactly 2 points gives edge pixels
+                    # that vary between processes; aaline's are reproducible
+                    pg.draw.aaline(surf, self._col_trail[i][b], pts[0], pts[1])
+                else:
+                    pg.draw.aalines(surf, self._col_trail[i][b], False, pts)
 
     def _draw_links(self, surf, frame: Frame, centres):
         sc = self.scene

@@ -216,6 +216,49 @@ def test_draw_is_deterministic_and_keeps_trails():
     a.close()
 
 
+_SPARSE_TRAILS = """
+import hashlib, sys
+sys.path.insert(0, {tests!r})
+from test_render import Renderer, frames, make_scene
+scene, beta = make_scene(n=5)
+r = Renderer(scene, (640, 480))
+h = hashlib.sha1()
+for f in frames(scene, beta, 24, dt=0.75, speed=0.4 + 1.5j):  # steep; 2 points a bucket
+    h.update(r.draw(f).tobytes())
+print(h.hexdigest())
+"""
+
+
+def test_frames_are_the_same_in_separate_processes():
+    # pygame-ce 2.5.8 draws an open 2-point aalines with edge pixels that depend on the
+    # process's memory layout; the renderer must not use it, so that a video made twice
+    # is the same file.
+    code = _SPARSE_TRAILS.format(tests=str(ROOT / "tests"))
+    procs = [subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE,
+                              stderr=subprocess.DEVNULL, text=True) for _ in range(4)]
+    digests = {p.communicate(timeout=120)[0].split()[-1] for p in procs}
+    assert all(p.returncode == 0 for p in procs)
+    assert len(digests) == 1, digests
+
+
+def test_no_open_two_point_aalines(monkeypatch):
+    import pygame
+
+    calls = []
+    aalines = pygame.draw.aalines
+
+    def spy(surf, colour, closed, points, *a):
+        calls.append((bool(closed), len(points)))
+        return aalines(surf, colour, closed, points, *a)
+
+    monkeypatch.setattr(pygame.draw, "aalines", spy)
+    scene, beta = make_scene(n=5)
+    r = Renderer(scene, (640, 480))
+    for f in frames(scene, beta, 24, dt=0.75, speed=1.0):
+        r.draw(f)
+    assert calls and (False, 2) not in calls
+
+
 def test_bgr_frames_are_the_rgb_frames_with_channels_swapped():
     # Each order is drawn on its own 24-bit surface; anti-aliasing, alpha panels and text
     # must come out the same in both.
