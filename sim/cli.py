@@ -47,8 +47,11 @@ def _print_table(rows: list[list[str]]) -> None:
 def _cmd_run(args: argparse.Namespace) -> int:
     from sim.runner import run
     files = _scenario_files(args.files)
+    video = {k: v for k, v in (("fps", args.fps), ("size", args.size)) if v is not None}
     try:  # validate everything before running anything
         scenarios = [load(f) for f in files]
+        if video:
+            scenarios = [sc.with_video(**video) for sc in scenarios]
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
@@ -129,6 +132,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return sweep_main(args)
 
 
+def _size(text: str) -> tuple[int, int]:
+    w, sep, h = text.lower().partition("x")
+    if not (sep and w.strip().isdigit() and h.strip().isdigit()):
+        raise argparse.ArgumentTypeError(f"got {text!r}; allowed: WIDTHxHEIGHT, e.g. 640x480")
+    return int(w), int(h)
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="rectform", description=(
         "Formation control of rectangular agents (Li, Jia, Hu) in pymunk."))
@@ -141,6 +151,9 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--video", help="MP4 path (one scenario only)")
     r.add_argument("--video-dir", default="videos", help="folder for <scenario>.mp4")
     r.add_argument("--no-video", action="store_true", help="no MP4 (and no plot)")
+    r.add_argument("--fps", type=int, help="video frames per second (instead of video.fps)")
+    r.add_argument("--size", type=_size, metavar="WxH",
+                   help="video size in pixels, e.g. 640x480 (instead of video.size)")
     r.add_argument("--no-plot", action="store_true", help="no PNG beside the MP4")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)

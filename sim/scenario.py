@@ -847,6 +847,30 @@ class Scenario(_Model):
         """YAML line of a field (or of its nearest enclosing block), if known."""
         return self._where().line(path)
 
+    def with_video(self, source: str = "command line", **changes: Any) -> Scenario:
+        """This scenario with fields of its ``video:`` block replaced (``rectform run
+        --fps/--size``), checked by the same model as the file's own block.
+
+        Parameters
+        ----------
+        source : str
+            Where the changes come from, for error messages.
+        **changes
+            ``Video`` fields: ``fps``, ``size``, ``camera``, ``trail``, ``quality``.
+
+        Raises
+        ------
+        ScenarioError
+            A value the ``video:`` block does not allow (named as ``video.<field>``).
+        """
+        data = {**self.video.model_dump(), **changes}
+        try:
+            video = Video.model_validate(data)
+        except ValidationError as e:
+            raise ScenarioError(_issues(e, {"video": data}, _Where(source, {}),
+                                        prefix=("video",))) from None
+        return self.model_copy(update={"video": video})
+
     def build(self, seed: int | None = None) -> Setup:
         """Resolve the scenario into arrays, the law and the gains, after every check.
 
@@ -1790,10 +1814,14 @@ def _allowed_text(msg: str) -> str:
     return msg
 
 
-def _issues(err: ValidationError, data: Any, at: _Where) -> list[Issue]:
+def _issues(err: ValidationError, data: Any, at: _Where,
+            prefix: tuple[str, ...] = ()) -> list[Issue]:
+    """One Issue per pydantic error; ``prefix`` is the path of the validated model under a
+    scenario (``("video",)`` for a ``Video``), and ``data`` what the scenario holds."""
     issues: list[Issue] = []
     for e in err.errors(include_url=False):
-        path, parent, tp = _walk(e["loc"])
+        loc = prefix + tuple(e["loc"])
+        path, parent, tp = _walk(loc)
         kind, ctx, value = e["type"], e.get("ctx") or {}, e.get("input")
         if kind == "rectform":
             path = path + tuple(ctx.get("at", ()))
@@ -1805,7 +1833,7 @@ def _issues(err: ValidationError, data: Any, at: _Where) -> list[Issue]:
             message = f"got key {_fmt(value)}; allowed: string keys"
         elif kind == "missing" and path and isinstance(path[-1], int):
             seq = _lookup(data, path[:-1])
-            want = len(get_args(_strip(_walk(e["loc"][:-1])[2]) or ())) or "more"
+            want = len(get_args(_strip(_walk(loc[:-1])[2]) or ())) or "more"
             path = path[:-1]
             message = f"got {_fmt(seq)}; allowed: a list of {want} items"
         elif kind == "missing":

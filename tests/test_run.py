@@ -161,6 +161,25 @@ def test_cli_exit_codes(tmp_path):
     assert out.returncode == 0 and "properties" in json.loads(out.stdout)
 
 
+def test_cli_video_size_and_fps_override_the_scenario(tmp_path):
+    import imageio.v3 as iio
+
+    short_run = tmp_path / "short.yaml"
+    short_run.write_text(HEXAGON.read_text().replace("duration: 60.0", "duration: 1.0"))
+    mp4 = tmp_path / "v.mp4"
+    out = _cli("run", str(short_run), "--video", str(mp4), "--size", "320x240", "--fps", "12",
+               "--no-plot", "--no-progress")
+    assert out.returncode == 1, out.stderr  # 1 s is too short to settle; the video is made
+    frames = iio.imread(mp4)
+    assert frames.shape == (12, 240, 320, 3)
+    bad = tmp_path / "bad.mp4"
+    out = _cli("run", str(short_run), "--video", str(bad), "--size", "330x240")
+    assert out.returncode == 2 and not bad.exists()
+    assert "command line: video.size[0]: got 330; allowed: a multiple of 16" in out.stderr
+    out = _cli("run", str(short_run), "--no-video", "--size", "640")
+    assert out.returncode == 2 and "allowed: WIDTHxHEIGHT" in out.stderr
+
+
 def test_sim_run_is_the_notebook_entry_point():
     import sim
     res = sim.run(short(HEXAGON, 0.5))

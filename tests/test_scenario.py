@@ -132,6 +132,21 @@ def test_video_benchmark_scenario_is_the_issues_run():
     assert setup.n == 10 and setup.duration == 20.0
 
 
+def test_with_video_replaces_fields_checked_like_the_file():
+    sc = load(DATA / "hexagon.yaml")
+    small = sc.with_video(size=(640, 480), fps=24)
+    assert small.video.size == (640, 480) and small.video.fps == 24
+    assert sc.video.size == (1280, 720)  # the loaded scenario is unchanged
+    assert small.source == sc.source and small.build().video.fps == 24
+    with pytest.raises(ScenarioError) as e:
+        sc.with_video(size=(640, 470), fps=0)
+    assert str(e.value).splitlines() == [
+        "command line: video.fps: got 0; allowed: greater than or equal to 1",
+        "command line: video.size[1]: got 470; allowed: a multiple of 16"]
+    with pytest.raises(ScenarioError, match=r"unknown key 'colour'; allowed keys: fps, size"):
+        sc.with_video(colour="red")
+
+
 def test_leaders_file_builds():
     setup = load(DATA / "leaders.yaml").build()
     assert setup.name == "leaders"  # the file stem
