@@ -5,7 +5,7 @@
         [--no-scenario]
 
 The wall-time run defaults to ``benchmarks/formation_10.yaml``, the issue's 20 s, 10-agent
-scenario (``--no-scenario`` skips it).
+scenario, at 1280x720 and at 640x480 (``--no-scenario`` skips it).
 
 A synthetic moving formation: n boxes on a grid, translating and slowly rotating, each
 sensing two neighbours (so ~2n arrows), maintained links on the sensing pairs, a few
@@ -104,31 +104,34 @@ def main():
         run_wall(a.scenario)
 
 
-def run_wall(path: Path):
-    """Wall and CPU time of one run without and with video (the issue's <= 1x target)."""
+def run_wall(path: Path, sizes=((1280, 720), (640, 480))):
+    """Wall and CPU time of one run without and with video (the issue's <= 1x target), at
+    each video size (the scenario's ``video.fps``; each size its own pair of runs)."""
     import resource
 
     from sim.runner import run
+    from sim.scenario import load
 
     def cpu():
         s = resource.getrusage(resource.RUSAGE_SELF)
         c = resource.getrusage(resource.RUSAGE_CHILDREN)
         return s.ru_utime + s.ru_stime, c.ru_utime + c.ru_stime
 
-    with tempfile.TemporaryDirectory() as d:
-        c0, t0 = cpu(), time.perf_counter()
-        run(path)
-        c1, t1 = cpu(), time.perf_counter()
-        res = run(path, video=Path(d) / "v.mp4")
-        c2, t2 = cpu(), time.perf_counter()
-        mb = (Path(d) / "v.mp4").stat().st_size / 1e6
-    v = res.setup.video
-    print(f"\n{path}: {res.setup.duration:g} s, {res.setup.law.n} agents, video "
-          f"{v.size[0]}x{v.size[1]} at {v.fps} fps ({mb:.2f} MB)")
-    print(f"  without video: wall {t1 - t0:6.1f} s  (python CPU {c1[0] - c0[0]:.1f} s)")
-    print(f"  with video:    wall {t2 - t1:6.1f} s  (python CPU {c2[0] - c1[0]:.1f} s, "
-          f"ffmpeg CPU {c2[1] - c1[1]:.1f} s)  -> video adds "
-          f"{(t2 - t1) / (t1 - t0) - 1:.2f}x")
+    base = load(path)
+    print(f"\n{path}: {base.timing.duration:g} s, video at {base.video.fps} fps")
+    for size in sizes:
+        sc = base.with_video(source="bench_render", size=size)
+        with tempfile.TemporaryDirectory() as d:
+            c0, t0 = cpu(), time.perf_counter()
+            run(sc)
+            c1, t1 = cpu(), time.perf_counter()
+            run(sc, video=Path(d) / "v.mp4")
+            c2, t2 = cpu(), time.perf_counter()
+            mb = (Path(d) / "v.mp4").stat().st_size / 1e6
+        print(f"  {size[0]}x{size[1]}: without video {t1 - t0:5.1f} s "
+              f"(python CPU {c1[0] - c0[0]:.1f} s); with video {t2 - t1:5.1f} s "
+              f"(python CPU {c2[0] - c1[0]:.1f} s, ffmpeg CPU {c2[1] - c1[1]:.1f} s, "
+              f"{mb:.2f} MB) -> video adds {(t2 - t1) / (t1 - t0) - 1:.2f}x", flush=True)
 
 
 if __name__ == "__main__":
