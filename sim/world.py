@@ -285,8 +285,8 @@ class _ClearanceProbe:
             -1, _NEAR_LAYOUT.float_stride)
         count = ints[:, _COUNT].astype(np.int64)
         touch = count > 0
-        a = self._code[np.searchsorted(self._ids, ints[touch, _BODY_A])]
-        b = self._code[np.searchsorted(self._ids, ints[touch, _BODY_B])]
+        ab = self._code[np.searchsorted(self._ids, ints[touch][:, (_BODY_A, _BODY_B)])]
+        a, b = ab[:, 0], ab[:, 1]
         d = flts[touch, _D1]
         d = np.where(count[touch] > 1, np.minimum(d, flts[touch, _D2]), d) + 2.0 * self.h
         n = self._n
