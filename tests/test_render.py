@@ -216,14 +216,20 @@ def test_draw_is_deterministic_and_keeps_trails():
     a.close()
 
 
+def sparse_trails():
+    """A scene and 24 frames 0.75 s apart: 2 points per trail bucket, steep trails."""
+    scene, beta = make_scene(n=5)
+    return scene, frames(scene, beta, 24, dt=0.75, speed=0.4 + 1.5j)
+
+
 _SPARSE_TRAILS = """
 import hashlib, sys
 sys.path.insert(0, {tests!r})
-from test_render import Renderer, frames, make_scene
-scene, beta = make_scene(n=5)
+from test_render import Renderer, sparse_trails
+scene, fs = sparse_trails()
 r = Renderer(scene, (640, 480))
 h = hashlib.sha1()
-for f in frames(scene, beta, 24, dt=0.75, speed=0.4 + 1.5j):  # steep; 2 points a bucket
+for f in fs:
     h.update(r.draw(f).tobytes())
 print(h.hexdigest())
 """
@@ -252,9 +258,9 @@ def test_no_open_two_point_aalines(monkeypatch):
         return aalines(surf, colour, closed, points, *a)
 
     monkeypatch.setattr(pygame.draw, "aalines", spy)
-    scene, beta = make_scene(n=5)
+    scene, fs = sparse_trails()
     r = Renderer(scene, (640, 480))
-    for f in frames(scene, beta, 24, dt=0.75, speed=1.0):
+    for f in fs:
         r.draw(f)
     assert calls and (False, 2) not in calls
 
