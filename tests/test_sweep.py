@@ -161,8 +161,15 @@ def test_interrupted_cli_sweep_resumes(tmp_path: Path) -> None:
     rows_path = tmp_path / "runs.jsonl"
     cmd = [str(RECTFORM), "sweep", str(SMALL), "--runs", "40", "--workers", "2", "--out",
            str(tmp_path), "--no-progress"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+    # Ctrl-C at a terminal: the sweep must not inherit an ignored SIGINT (as a test run
+    # started as a background job, `make test &`, would pass on; Python then installs no
+    # KeyboardInterrupt handler). A handled signal is reset to the default across exec.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, start_new_session=True)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     try:
         deadline = time.monotonic() + 90
         while not (rows_path.exists() and rows_path.read_text().count("\n") >= 2):
