@@ -38,6 +38,7 @@ _NEAR = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
 _NEAR_LAYOUT = batch.get_arbiter_layout(_NEAR)
 _BODY_A = _NEAR_LAYOUT[batch.ArbiterFields.BODY_A_ID][0]
 _BODY_B = _NEAR_LAYOUT[batch.ArbiterFields.BODY_B_ID][0]
+assert _BODY_B == _BODY_A + 1  # read as one slice
 _COUNT = _NEAR_LAYOUT[batch.ArbiterFields.CONTACT_COUNT][0]
 _D1 = _NEAR_LAYOUT[batch.ArbiterFields.DISTANCE_1][0]
 _D2 = _NEAR_LAYOUT[batch.ArbiterFields.DISTANCE_2][0]
@@ -283,14 +284,15 @@ class _ClearanceProbe:
         ints = np.frombuffer(buf.int_buf() or b"", np.uintp).reshape(-1, _NEAR_LAYOUT.int_stride)
         flts = np.frombuffer(buf.float_buf() or b"", float).reshape(
             -1, _NEAR_LAYOUT.float_stride)
-        count = ints[:, _COUNT].astype(np.int64)
+        count = ints[:, _COUNT]
         touch = count > 0
-        ab = self._code[np.searchsorted(self._ids, ints[touch][:, (_BODY_A, _BODY_B)])]
-        a, b = ab[:, 0], ab[:, 1]
-        d = flts[touch, _D1]
-        d = np.where(count[touch] > 1, np.minimum(d, flts[touch, _D2]), d) + 2.0 * self.h
+        if not touch.all():
+            ints, flts, count = ints[touch], flts[touch], count[touch]
+        ab = self._code[np.searchsorted(self._ids, ints[:, _BODY_A:_BODY_A + 2])]
+        d = np.minimum(flts[:, _D1], np.where(count > 1, flts[:, _D2], np.inf)) + 2.0 * self.h
+        ab.sort(axis=1)
+        lo, hi = ab[:, 0], ab[:, 1]
         n = self._n
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
         ag = hi < n  # both agents; otherwise lo is the agent and hi - n the obstacle
         i, j, dd = _sorted_rows(lo[ag], hi[ag], d[ag], n)
         oi, ok, od = _sorted_rows(lo[~ag], hi[~ag] - n, d[~ag], max(self._k, 1))
