@@ -3,11 +3,13 @@
 Agents sit on a unit grid (constant density) in a formation of the same shape, boxes
 0.6 x 0.3 with small random headings, R_a = 0.6: row neighbours are 0.4 apart, so the
 avoidance term acts on those pairs. The audit radius is the scenario default, R_a. Each size
-is timed in the same process against a bare pymunk step of the same bodies.
+is timed in the same process against a bare pymunk step of the same bodies, in the same
+motion and at rest (:func:`measure`).
 """
 
 from __future__ import annotations
 
+import copy
 import time
 from typing import Any
 
@@ -43,46 +45,65 @@ def grid_controller(n: int, seed: int = 0
 def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
     """Time ``steps`` closed-loop control steps of n agents, split by stage.
 
-    The figures come from the fastest of ``repeats`` rounds (the ``timeit`` convention) and
-    the bare pymunk step from the fastest of its rounds, interleaved with the closed-loop
-    rounds, so that load from other processes on a shared machine inflates neither side.
+    A first ``steps`` steps set the agents in motion; every round then replays the next
+    ``steps`` from that same state (world and controller), so that all rounds do the same
+    work and the fastest one is the figure (the ``timeit`` convention). After each
+    closed-loop round pymunk alone steps the same bodies for as long: coasting from that
+    state (``bare_pymunk``, the ratio's reference) and at rest (``bare_pymunk_at_rest``).
+    Bodies in relative motion cost chipmunk more per step than bodies at rest, so only the
+    first is the cost of these bodies' physics. The bare rounds interleave with the
+    closed-loop rounds, so that load from other processes inflates no side alone.
     """
     ctrl, p0, phi0 = grid_controller(n)
-    world = World(p0, phi0, np.zeros(n, complex), ctrl.lengths, ctrl.widths, np.ones(n),
-                  Rectangles(), clearance_radius=GAINS.R_a)
-    bare = World(p0, phi0, np.zeros(n, complex), ctrl.lengths, ctrl.widths, np.ones(n),
-                 Rectangles(), clearance_radius=GAINS.R_a)
+
+    def make() -> World:
+        return World(p0, phi0, np.zeros(n, complex), ctrl.lengths, ctrl.widths, np.ones(n),
+                     Rectangles(), clearance_radius=GAINS.R_a)
+
+    world, start, coast, rest = make(), make(), make(), make()
     stages = ("state", "controller", "audit", "physics")
+    _loop(world, ctrl, steps, dict.fromkeys(stages, 0.0))  # into motion, caches warm
+    start.take_motion(world)
+    ctrl0 = copy.deepcopy(ctrl)
     best: dict[str, float] = {"total": np.inf}
-    bare_best = np.inf
-    for r in range(repeats + 1):  # round 0 warms caches up
-        acc = dict.fromkeys(stages, 0.0)
-        for _ in range(steps):
-            t0 = time.perf_counter()
-            p, phi, v = world.state()
-            t1 = time.perf_counter()
-            a, _ = ctrl.step(p, phi, v, DT)
-            t2 = time.perf_counter()
-            world.clearance(p, phi)
-            t3 = time.perf_counter()
-            world.step(a, DT, SUBSTEPS)
-            t4 = time.perf_counter()
-            for key, dt in zip(stages, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
-                acc[key] += dt
+    bare = {"bare_pymunk": np.inf, "bare_pymunk_at_rest": np.inf}
+    for _ in range(repeats):
+        world.take_motion(start)
+        coast.take_motion(start)
+        acc = _loop(world, copy.deepcopy(ctrl0), steps, dict.fromkeys(stages, 0.0))
         acc["total"] = sum(acc.values())
-        t0 = time.perf_counter()
-        for _ in range(steps * SUBSTEPS):
-            bare.space.step(DT / SUBSTEPS)
-        if r:
-            bare_best = min(bare_best, time.perf_counter() - t0)  # SUBSTEPS steps each
-            best = min(best, acc, key=lambda x: x["total"])
-    best["bare_pymunk"] = bare_best
+        best = min(best, acc, key=lambda x: x["total"])
+        for key, w in (("bare_pymunk", coast), ("bare_pymunk_at_rest", rest)):
+            t0 = time.perf_counter()
+            for _ in range(steps * SUBSTEPS):
+                w.space.step(DT / SUBSTEPS)
+            bare[key] = min(bare[key], time.perf_counter() - t0)  # SUBSTEPS steps each
+    best |= bare
     per = {key: 1e6 * x / steps / n for key, x in best.items()}
     return {
         "n": n, "steps": steps, "repeats": repeats, "substeps": SUBSTEPS,
         "contacts": len(world.contacts), "us_per_agent_step": per,
         "ratio_to_bare_pymunk": best["total"] / best["bare_pymunk"],
+        "ratio_to_bare_pymunk_at_rest": best["total"] / best["bare_pymunk_at_rest"],
     }
+
+
+def _loop(world: World, ctrl: CompositeController, steps: int, acc: dict[str, float]
+          ) -> dict[str, float]:
+    """``steps`` closed-loop steps; adds each stage's seconds to ``acc``."""
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        p, phi, v = world.state()
+        t1 = time.perf_counter()
+        a, _ = ctrl.step(p, phi, v, DT)
+        t2 = time.perf_counter()
+        world.clearance(p, phi)
+        t3 = time.perf_counter()
+        world.step(a, DT, SUBSTEPS)
+        t4 = time.perf_counter()
+        for key, dt in zip(acc, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
+            acc[key] += dt
+    return acc
 
 
 def bench(sizes: list[int], steps: int = 50) -> dict[str, Any]:
@@ -96,9 +117,14 @@ def print_bench(figures: dict[str, Any]) -> None:
     print(f"microseconds per agent-step, best of {repeats} rounds "
           f"(control dt {figures['dt']} s, "
           f"{figures['substeps']} physics substeps)")
-    cols = ("state", "controller", "audit", "physics", "total", "bare_pymunk")
-    print(f"{'N':>6} " + " ".join(f"{c:>11}" for c in cols) + f" {'x bare':>7}")
+    cols = ("state", "controller", "audit", "physics", "total", "bare_pymunk",
+            "bare_pymunk_at_rest")
+    heads = ("state", "controller", "audit", "physics", "total", "bare", "bare@rest")
+    print(f"{'N':>6} " + " ".join(f"{c:>10}" for c in heads)
+          + f" {'x bare':>7} {'x @rest':>7}")
     for r in figures["sizes"]:
         us = r["us_per_agent_step"]
-        print(f"{r['n']:>6} " + " ".join(f"{us[c]:>11.2f}" for c in cols)
-              + f" {r['ratio_to_bare_pymunk']:>7.1f}")
+        print(f"{r['n']:>6} " + " ".join(f"{us[c]:>10.2f}" for c in cols)
+              + f" {r['ratio_to_bare_pymunk']:>7.1f} {r['ratio_to_bare_pymunk_at_rest']:>7.1f}")
+    print("bare: pymunk alone, the same bodies coasting from the same poses and velocities;"
+          " bare@rest: the same bodies at rest")

@@ -27,7 +27,7 @@ _POS = _STATE_LAYOUT[batch.BodyFields.POSITION][0]  # column of x (y follows)
 _ANG = _STATE_LAYOUT[batch.BodyFields.ANGLE][0]
 _VEL = _STATE_LAYOUT[batch.BodyFields.VELOCITY][0]
 _FX = _FORCE_LAYOUT[batch.BodyFields.FORCE][0]
-# The probe's placement: every field a step integrates, so nothing moves.
+# Every field a step integrates: the probe's placement (so nothing moves) and a motion copy.
 _PLACE = _STATE | batch.BodyFields.ANGULAR_VELOCITY
 _PLACE_LAYOUT = batch.get_body_layout(_PLACE)
 _PLACE_POS = _PLACE_LAYOUT[batch.BodyFields.POSITION][0]
@@ -168,6 +168,22 @@ class World:
             batch.set_space_bodies(self.space, batch.BodyFields.FORCE, buf)
             self.space.step(h)
             self.time += h
+
+    def take_motion(self, other: World) -> None:
+        """Give the agents the poses and velocities (linear, angular) of ``other``'s agents.
+
+        ``other`` holds the same agents (``rectform bench`` times a bare pymunk step of the
+        bodies in the motion the closed loop gave them).
+        """
+        mine, theirs = batch.Buffer(), batch.Buffer()
+        batch.get_space_bodies(self.space, _PLACE, mine)
+        batch.get_space_bodies(other.space, _PLACE, theirs)
+        stride = _PLACE_LAYOUT.float_stride
+        rec = np.frombuffer(mine.float_buf(), float).reshape(-1, stride).copy()
+        rec[self._rows] = np.frombuffer(theirs.float_buf(), float).reshape(-1, stride)[other._rows]
+        buf = batch.Buffer()
+        buf.set_float_buf(rec.ravel())
+        batch.set_space_bodies(self.space, _PLACE, buf)
 
     def clearance(self, p: np.ndarray, phi: np.ndarray) -> Clearance:
         """pymunk's clearance of every pair closer than ``clearance_radius``.

@@ -130,3 +130,23 @@ def test_force_is_held_over_substeps():
     p, _, v = world.state()
     assert v[0] == pytest.approx(1.0 + 0.5j, abs=1e-12)
     assert p[0] == pytest.approx(0.5 * (1.0 + 0.5j), rel=2e-3)  # 0.5 a t^2, t = 1
+
+
+def test_take_motion_copies_poses_and_velocities_and_the_copy_moves_alike():
+    # rectform bench times a bare pymunk step of the bodies in the closed loop's motion.
+    obs = Rectangles(np.array([0 - 5j]), np.zeros(1), np.array([1.0]), np.array([1.0]))
+    src = _world([0, 3], [0.1, -0.2], [1, 2], [0.5, 1], obstacles=obs, v=[1 + 1j, -0.5])
+    src.bodies[1].angular_velocity = 0.7
+    dst = _world([10, 20], [0, 0], [1, 2], [0.5, 1], obstacles=obs)
+    for _ in range(3):
+        src.step(np.array([0.2j, -0.1]), 0.01, 4)
+    dst.take_motion(src)
+    for a, b in zip(src.state(), dst.state(), strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert dst.bodies[1].angular_velocity == src.bodies[1].angular_velocity == 0.7
+    for w in (src, dst):
+        w.step(np.zeros(2, complex), 0.5, 5)
+    for a, b in zip(src.state(), dst.state(), strict=True):
+        np.testing.assert_array_equal(a, b)
+    (static,) = [b for b in dst.space.bodies if b.body_type == b.STATIC]
+    assert static.position == (0, -5)  # the obstacle's row is left as it was
