@@ -67,10 +67,13 @@ def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
     ctrl0 = copy.deepcopy(ctrl)
     best: dict[str, float] = {"total": np.inf}
     bare = {"bare_pymunk": np.inf, "bare_pymunk_at_rest": np.inf}
+    contacts = 0
     for _ in range(repeats):
         world.take_motion(start)
         coast.take_motion(start)
+        before = len(world.contacts)
         acc = _loop(world, copy.deepcopy(ctrl0), steps, dict.fromkeys(stages, 0.0))
+        contacts = len(world.contacts) - before  # the same in every round
         acc["total"] = sum(acc.values())
         best = min(best, acc, key=lambda x: x["total"])
         for key, w in (("bare_pymunk", coast), ("bare_pymunk_at_rest", rest)):
@@ -82,7 +85,7 @@ def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
     per = {key: 1e6 * x / steps / n for key, x in best.items()}
     return {
         "n": n, "steps": steps, "repeats": repeats, "substeps": SUBSTEPS,
-        "contacts": len(world.contacts), "us_per_agent_step": per,
+        "contacts": contacts, "us_per_agent_step": per,
         "ratio_to_bare_pymunk": best["total"] / best["bare_pymunk"],
         "ratio_to_bare_pymunk_at_rest": best["total"] / best["bare_pymunk_at_rest"],
     }
