@@ -22,6 +22,7 @@ from sim.world import World
 GAINS = SafetyGains(r_a=0.1, R_a=0.6, mu1=4.0392, mu3=5.0, r_m=4.5, R_m=6.0, mu2=0.099633,
                     mu4=1.0, eps=0.2)
 DT, SUBSTEPS = 0.01, 10
+STAGES = ("state", "controller", "audit", "physics")  # the parts of a closed-loop step
 
 
 def grid_controller(n: int, seed: int = 0
@@ -61,8 +62,7 @@ def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
                      Rectangles(), clearance_radius=GAINS.R_a)
 
     world, start, coast, rest = make(), make(), make(), make()
-    stages = ("state", "controller", "audit", "physics")
-    _loop(world, ctrl, steps, dict.fromkeys(stages, 0.0))  # into motion, caches warm
+    _loop(world, ctrl, steps)  # into motion, caches warm
     start.take_motion(world)
     ctrl0 = copy.deepcopy(ctrl)
     best: dict[str, float] = {"total": np.inf}
@@ -72,7 +72,7 @@ def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
         world.take_motion(start)
         coast.take_motion(start)
         before = len(world.contacts)
-        acc = _loop(world, copy.deepcopy(ctrl0), steps, dict.fromkeys(stages, 0.0))
+        acc = _loop(world, copy.deepcopy(ctrl0), steps)
         contacts = len(world.contacts) - before  # the same in every round
         acc["total"] = sum(acc.values())
         best = min(best, acc, key=lambda x: x["total"])
@@ -91,9 +91,9 @@ def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
     }
 
 
-def _loop(world: World, ctrl: CompositeController, steps: int, acc: dict[str, float]
-          ) -> dict[str, float]:
-    """``steps`` closed-loop steps; adds each stage's seconds to ``acc``."""
+def _loop(world: World, ctrl: CompositeController, steps: int) -> dict[str, float]:
+    """``steps`` closed-loop steps: seconds spent in each of ``STAGES``."""
+    acc = dict.fromkeys(STAGES, 0.0)
     for _ in range(steps):
         t0 = time.perf_counter()
         p, phi, v = world.state()
@@ -104,7 +104,7 @@ def _loop(world: World, ctrl: CompositeController, steps: int, acc: dict[str, fl
         t3 = time.perf_counter()
         world.step(a, DT, SUBSTEPS)
         t4 = time.perf_counter()
-        for key, dt in zip(acc, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
+        for key, dt in zip(STAGES, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
             acc[key] += dt
     return acc
 
@@ -120,9 +120,8 @@ def print_bench(figures: dict[str, Any]) -> None:
     print(f"microseconds per agent-step, best of {repeats} rounds "
           f"(control dt {figures['dt']} s, "
           f"{figures['substeps']} physics substeps)")
-    cols = ("state", "controller", "audit", "physics", "total", "bare_pymunk",
-            "bare_pymunk_at_rest")
-    heads = ("state", "controller", "audit", "physics", "total", "bare", "bare@rest")
+    cols = (*STAGES, "total", "bare_pymunk", "bare_pymunk_at_rest")
+    heads = (*STAGES, "total", "bare", "bare@rest")
     print(f"{'N':>6} " + " ".join(f"{c:>10}" for c in heads)
           + f" {'x bare':>7} {'x @rest':>7}")
     for r in figures["sizes"]:
