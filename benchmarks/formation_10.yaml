@@ -1,5 +1,5 @@
 # The video benchmark's run (issue 4): 20 s, 10 agents. theorem1_swap's parameter set
-# (SPEC §7) with ten boxes reaching a decagon from a rotated, noisy start.
+# (docs/paper.md §7) with ten boxes reaching a decagon from a rotated, noisy start.
 name: formation_10
 description: Ten boxes reach a decagon in 20 s (the video benchmark's run).
 seed: 3

@@ -1,7 +1,7 @@
-"""Collision avoidance, eq. (5), written in the signed rectangle distance (SPEC §4).
+"""Collision avoidance, eq. (5), written in the signed rectangle distance (docs/paper.md §4).
 
 The paper's potential uses centre distances and does not vanish at ``R_a``. rectform writes
-it in ``d = sd_ij`` (SPEC §2) and ``s = d**2``::
+it in ``d = sd_ij`` (docs/paper.md §2) and ``s = d**2``::
 
     Theta(d) = (R_a**2 - s)**1.4 / tan(mu1 (s - r_a**2))**0.7     for r_a < d < R_a
     G_i      = -sum_{d_ij < R_a} Theta'(d_ij) n_ij                 (agents and obstacles)
@@ -54,7 +54,7 @@ _NAMES = BarrierNames(region="avoidance", inner="r_a", outer="R_a", mu="mu1")
 
 
 def check_mu1(r_a: float, R_a: float, mu1: float) -> None:
-    """Validate the avoidance region and ``mu1`` (SPEC §4).
+    """Validate the avoidance region and ``mu1`` (docs/paper.md §4).
 
     Parameters
     ----------
@@ -73,7 +73,8 @@ def check_mu1(r_a: float, R_a: float, mu1: float) -> None:
 
 
 def mu1_auto(r_a: float, R_a: float) -> float:
-    """Default ``mu1``: ``0.9 * pi / (2 (R_a**2 - r_a**2))`` (SPEC §6: 4.039191 for 0.1, 0.6).
+    """Default ``mu1``: ``0.9 * pi / (2 (R_a**2 - r_a**2))`` (docs/paper.md §6:
+    4.039191 for 0.1, 0.6).
 
     Parameters
     ----------
@@ -89,7 +90,7 @@ def mu1_auto(r_a: float, R_a: float) -> float:
 
 
 def theta(d: ArrayLike, r_a: float, R_a: float, mu1: float) -> np.ndarray | float:
-    """Avoidance potential ``Theta(d)`` of eq. (5), in signed distance (SPEC §4).
+    """Avoidance potential ``Theta(d)`` of eq. (5), in signed distance (docs/paper.md §4).
 
     Parameters
     ----------
@@ -125,7 +126,7 @@ def theta(d: ArrayLike, r_a: float, R_a: float, mu1: float) -> np.ndarray | floa
 def dtheta_dd(
     d: ArrayLike, r_a: float, R_a: float, mu1: float, delta: float = 1e-3
 ) -> np.ndarray | float:
-    """Derivative ``dTheta/dd = 2 d dTheta/ds``, clamped away from the pole (SPEC §4).
+    """Derivative ``dTheta/dd = 2 d dTheta/ds``, clamped away from the pole (docs/paper.md §4).
 
     ``dTheta/ds = -1.4 (R_a**2-s)**0.4 T**-0.7 - 0.7 (R_a**2-s)**1.4 T**-1.7 mu1 (1+T**2)``
     with ``T = tan(mu1 (s - r_a**2))``.
@@ -162,7 +163,7 @@ def dtheta_dd(
 
 
 def mu3_bound(v_n: ArrayLike, r_a: float, R_a: float) -> np.ndarray | float:
-    """Smallest ``mu3`` that stops a head-on pair with closing speed ``v_n`` (SPEC §4).
+    """Smallest ``mu3`` that stops a head-on pair with closing speed ``v_n`` (docs/paper.md §4).
 
     With ``eps = 0`` each agent of a head-on pair inside ``Psi^a`` is pushed apart with at
     least ``mu3`` along ``n`` (``u_ic`` cancels ``u_if``), so the relative deceleration is

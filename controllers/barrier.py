@@ -1,4 +1,4 @@
-"""What the tan barriers of eqs. (5) and (7) share (SPEC §4).
+"""What the tan barriers of eqs. (5) and (7) share (docs/paper.md §4).
 
 ``Theta`` (eq. 5, :mod:`controllers.avoidance`) and ``Lambda`` (eq. 7,
 :mod:`controllers.connectivity`) both live on a band ``inner < d < outer`` of the signed

@@ -21,10 +21,11 @@ from controllers.geometry import (
 
 @dataclass(frozen=True)
 class SafetyGains:
-    """Parameters of the avoidance (eq. 5) and maintenance (eq. 7) terms (SPEC §4).
+    """Parameters of the avoidance (eq. 5) and maintenance (eq. 7) terms (docs/paper.md §4).
 
-    Distances are signed rectangle distances ``sd`` (SPEC §2). ``eps`` is the boundary layer
-    of ``sgn_eps`` (0 = the paper's sgn); ``delta`` keeps the barriers away from their poles.
+    Distances are signed rectangle distances ``sd`` (docs/paper.md §2). ``eps`` is the
+    boundary layer of ``sgn_eps`` (0 = the paper's sgn); ``delta`` keeps the barriers away
+    from their poles.
     """
 
     r_a: float

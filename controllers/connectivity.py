@@ -1,4 +1,4 @@
-"""Communication maintenance, eq. (7), written in the signed rectangle distance (SPEC §4).
+"""Communication maintenance, eq. (7), written in the signed rectangle distance (docs/paper.md §4).
 
 On every maintained link (each pair joined by a sensing or communication edge), with
 ``d = sd_ij`` and ``s = d**2``::
@@ -44,14 +44,14 @@ __all__ = [
 ]
 
 #: ``mu2_auto`` is this fraction of the upper bound ``pi / (2 (R_m**2 - r_m**2))``
-#: (reproduces SPEC §6: 0.0996334 for r_m = 4.5, R_m = 6).
+#: (reproduces docs/paper.md §6: 0.0996334 for r_m = 4.5, R_m = 6).
 MU2_FRACTION = 0.999
 
 _NAMES = BarrierNames(region="maintenance", inner="r_m", outer="R_m", mu="mu2")
 
 
 def check_mu2(r_m: float, R_m: float, mu2: float) -> None:
-    """Validate the maintenance region and ``mu2`` (SPEC §4).
+    """Validate the maintenance region and ``mu2`` (docs/paper.md §4).
 
     Parameters
     ----------
@@ -70,7 +70,7 @@ def check_mu2(r_m: float, R_m: float, mu2: float) -> None:
 
 
 def mu2_auto(r_m: float, R_m: float) -> float:
-    """Default ``mu2``: ``0.999 * pi / (2 (R_m**2 - r_m**2))`` (SPEC §6: 0.0996334).
+    """Default ``mu2``: ``0.999 * pi / (2 (R_m**2 - r_m**2))`` (docs/paper.md §6: 0.0996334).
 
     Parameters
     ----------
@@ -86,7 +86,7 @@ def mu2_auto(r_m: float, R_m: float) -> float:
 
 
 def lam(d: ArrayLike, r_m: float, R_m: float, mu2: float) -> np.ndarray | float:
-    """Maintenance potential ``Lambda(d)`` of eq. (7), in signed distance (SPEC §4).
+    """Maintenance potential ``Lambda(d)`` of eq. (7), in signed distance (docs/paper.md §4).
 
     Parameters
     ----------
@@ -121,7 +121,7 @@ def lam(d: ArrayLike, r_m: float, R_m: float, mu2: float) -> np.ndarray | float:
 def dlambda_dd(
     d: ArrayLike, r_m: float, R_m: float, mu2: float, delta: float = 1e-3
 ) -> np.ndarray | float:
-    """Derivative ``dLambda/dd = 2 d dLambda/ds``, clamped away from the pole (SPEC §4).
+    """Derivative ``dLambda/dd = 2 d dLambda/ds``, clamped away from the pole (docs/paper.md §4).
 
     ``dLambda/ds = 2 (s - r_m**2) / T + (s - r_m**2)**2 mu2 (1 + T**2) / T**2`` with
     ``T = tan(mu2 (R_m**2 - s))``.
@@ -158,7 +158,7 @@ def dlambda_dd(
 
 
 def mu4_bound(v_n: ArrayLike, r_m: float, R_m: float) -> np.ndarray | float:
-    """Smallest ``mu4`` that stops a separating pair with opening speed ``v_n`` (SPEC §4).
+    """Smallest ``mu4`` that stops a separating pair with opening speed ``v_n`` (docs/paper.md §4).
 
     The maintenance analogue of :func:`controllers.avoidance.mu3_bound`:
     ``v_n**2 / (4 (R_m - r_m))``, under the same caveats (one link, ``eps = 0``).

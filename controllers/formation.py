@@ -1,6 +1,6 @@
-"""Formation maneuvering law, eq. (4) (SPEC §3), vectorized and per agent.
+"""Formation maneuvering law, eq. (4) (docs/paper.md §3), vectorized and per agent.
 
-Per agent ``i`` (SPEC §3, with the sign that makes the loop converge)::
+Per agent ``i`` (docs/paper.md §3, with the sign that makes the loop converge)::
 
     dv~_i = sum_{j in M_i} a_ij (v~_j - v~_i)
     dp~_i = sum_{j in N_i+} s_ij (p_i - p_j) - alpha p~_i
@@ -53,7 +53,8 @@ __all__ = [
     "local_rates",
 ]
 
-#: ``alpha="auto"`` is this multiple of the stability bound (SPEC §3: 1.5-2x converges well).
+#: ``alpha="auto"`` is this multiple of the stability bound (docs/paper.md §3: 1.5-2x
+#: converges well).
 AUTO_ALPHA_FACTOR = 1.5
 
 
@@ -285,7 +286,8 @@ class FormationLaw:
             if not np.isfinite(value) or value <= bound or value <= 0:
                 raise ValueError(
                     f"alpha = {value:g} must exceed the stability bound {bound:.6f} = "
-                    "(sqrt(1 + 4 lambda_max(L^H L)) - 1) / 2 (SPEC §3); alpha='auto' gives "
+                    "(sqrt(1 + 4 lambda_max(L^H L)) - 1) / 2 (docs/paper.md §3); "
+                    "alpha='auto' gives "
                     f"{auto:.6f}"
                 )
         object.__setattr__(law, "alpha", value)

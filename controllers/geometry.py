@@ -1,4 +1,4 @@
-"""Rectangle geometry: body frames, distances and neighbour search (paper §2.2, SPEC §2).
+"""Rectangle geometry: body frames, distances and neighbour search (paper §2.2, docs/paper.md §2).
 
 A box is ``(c, phi, l, w)``: centre ``c`` (complex ``x + 1j*y``), heading ``phi`` (radians,
 angle of the body x-axis, counter-clockwise), length ``l`` along body x, width ``w`` along
@@ -401,7 +401,8 @@ def signed_distance(
 ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
     """Signed distance between boxes a and b and its gradient with respect to ``ca``.
 
-    SPEC §2. Separating axes are the edge normals of both boxes; on each axis the push-out is
+    docs/paper.md §2. Separating axes are the edge normals of both boxes; on each axis the
+    push-out is
     ``o = min(max_b - min_a, max_a - min_b) = h_a + h_b - |t|`` (``h`` the projected
     half-extents, ``t`` the projected offset of the centres).
 

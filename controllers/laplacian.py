@@ -1,11 +1,11 @@
-"""Graphs, complex Laplacians and the linear closed loop of eq. (4) (paper §2.1, SPEC §3).
+"""Graphs, complex Laplacians and the linear closed loop of eq. (4) (paper §2.1, docs/paper.md §3).
 
 Conventions (docs/design.md): ``n`` agents; a sensing row ``(i, j)`` of an ``int64 (E, 2)``
 array means agent ``i`` senses agent ``j`` (``j`` in ``N_i+``), so information flows
 ``j -> i``; a communication row ``(i, j)`` means ``j`` is in ``M_i`` with weight
 ``a[e] > 0``. The desired formation ``beta`` is a complex ``(n,)`` array of distinct points.
 
-Linear closed loop (SPEC §3; state order ``[p, v, p~, v~]``)::
+Linear closed loop (docs/paper.md §3; state order ``[p, v, p~, v~]``)::
 
     dp/dt  = v
     dv/dt  = -v - L_s^H p~ + v~
@@ -409,7 +409,8 @@ def complex_weights(
     *,
     normalise: bool = True,
 ) -> NDArray[np.complex128]:
-    """Complex weights ``s_ij`` with ``sum_{j in N_i+} s_ij (beta_j - beta_i) = 0`` (SPEC §3).
+    """Complex weights ``s_ij`` with ``sum_{j in N_i+} s_ij (beta_j - beta_i) = 0``
+    (docs/paper.md §3).
 
     Parameters
     ----------
@@ -423,7 +424,7 @@ def complex_weights(
         ``np.random.default_rng(0)``; it is not consulted when every agent has 0 or 2
         in-neighbours.
     normalise : bool
-        Scale each row to ``sum_j |s_ij| = 1`` (default). The SPEC §6 worked example is
+        Scale each row to ``sum_j |s_ij| = 1`` (default). The docs/paper.md §6 worked example is
         unnormalised.
 
     Returns
@@ -475,7 +476,7 @@ def complex_weights(
 
 
 def sensing_laplacian(n: int, sensing: ArrayLike, s: ArrayLike) -> NDArray[np.complex128]:
-    """``L_s = diag(sum_j s_ij) - [s_ij]`` (dense ``(n, n)`` complex; SPEC §3).
+    """``L_s = diag(sum_j s_ij) - [s_ij]`` (dense ``(n, n)`` complex; docs/paper.md §3).
 
     ``(L_s x)_i = sum_{j in N_i+} s_ij (x_i - x_j)``, so ``L_s 1 = 0`` always and
     ``L_s beta = 0`` when ``s`` comes from :func:`complex_weights`.
@@ -502,7 +503,7 @@ def kernel_dimension(M: ArrayLike, rtol: float = KERNEL_RTOL) -> int:
 def check_formation(
     n: int, sensing: ArrayLike, L_s: ArrayLike, *, rtol: float = KERNEL_RTOL
 ) -> None:
-    """Refuse a sensing graph / Laplacian that cannot reach the formation (SPEC §3).
+    """Refuse a sensing graph / Laplacian that cannot reach the formation (docs/paper.md §3).
 
     Two independent tests: the sensing graph must be 2-rooted (graph theory, see
     :func:`two_roots`), and ``ker L_s`` must be 2-dimensional (``span{1, beta}``; SVD rank
@@ -535,7 +536,7 @@ def check_formation(
 
 
 def alpha_bound(L: ArrayLike) -> float:
-    """Stability bound ``(sqrt(1 + 4 lambda_max(L^H L)) - 1) / 2`` (paper eq. 4, SPEC §3).
+    """Stability bound ``(sqrt(1 + 4 lambda_max(L^H L)) - 1) / 2`` (paper eq. 4, docs/paper.md §3).
 
     ``lambda_max(L^H L) = sigma_max(L)^2``. The linear loop is stable iff alpha exceeds it
     (Routh-Hurwitz on ``lambda^3 + (1 + alpha) lambda^2 + alpha lambda + sigma^2``).
@@ -568,7 +569,7 @@ def communication_laplacian(n: int, comm: ArrayLike, a: ArrayLike) -> NDArray[np
 
 
 def left_null_vector(L_c: ArrayLike) -> NDArray[np.float64]:
-    """``c`` with ``c^T L_c = 0`` and ``c^T 1 = 1`` (velocity consensus weights, SPEC §3).
+    """``c`` with ``c^T L_c = 0`` and ``c^T 1 = 1`` (velocity consensus weights, docs/paper.md §3).
 
     Raises
     ------
@@ -609,7 +610,8 @@ def left_null_vector(L_c: ArrayLike) -> NDArray[np.float64]:
 
 
 def closed_loop_matrix(L_s: ArrayLike, L_c: ArrayLike, alpha: float) -> NDArray[np.complex128]:
-    """The ``4n x 4n`` matrix of the linear closed loop, state ``[p, v, p~, v~]`` (SPEC §3).
+    """The ``4n x 4n`` matrix of the linear closed loop, state ``[p, v, p~, v~]``
+    (docs/paper.md §3).
 
     ``[[0, I, 0, 0], [0, -I, -L_s^H, I], [L_s, 0, -alpha I, 0], [0, 0, 0, -L_c]]``. The
     paper prints ``+L_c`` in the last row; that diverges (``L_c`` has eigenvalues with
@@ -640,7 +642,8 @@ def predicted_formation(
     """Final formation of the linear closed loop: ``p(t) -> w1 beta + w2 1 + vbar t 1``.
 
     ``vbar = c^T v~(0)``, ``q = p(0) + (v(0) - vbar 1) + (L_c + 1 c^T)^-1 (v~(0) - vbar 1)``,
-    and ``(w1, w2)`` is the orthogonal projection of ``q`` onto ``span{beta, 1}`` (SPEC §3).
+    and ``(w1, w2)`` is the orthogonal projection of ``q`` onto ``span{beta, 1}``
+    (docs/paper.md §3).
 
     Parameters
     ----------
@@ -681,7 +684,7 @@ def predicted_formation(
 def fit_formation(
     p: ArrayLike, beta: ArrayLike
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.float64]]:
-    """Least squares ``p ~ w1 beta + w2 1`` and the SPEC §5 formation error.
+    """Least squares ``p ~ w1 beta + w2 1`` and the docs/paper.md §5 formation error.
 
     Parameters
     ----------

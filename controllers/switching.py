@@ -1,4 +1,4 @@
-"""The sign function of eqs. (5) and (7) and its boundary-layer variant (SPEC §4).
+"""The sign function of eqs. (5) and (7) and its boundary-layer variant (docs/paper.md §4).
 
 The paper's switched terms ``u_ic = (|u_if| + mu3) sgn(G_i)`` (eq. 5) and
 ``u_ia = (|u_if| + mu4) sgn(zeta_i)`` (eq. 7) share one form, :func:`switched_term`.

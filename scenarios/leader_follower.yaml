@@ -1,4 +1,4 @@
-# Leader-follower mode (beyond the paper, SPEC §3): agents 0 and 1 track prescribed paths
+# Leader-follower mode (beyond the paper, docs/paper.md §3): agents 0 and 1 track prescribed paths
 # (the same S-curve, offset by beta_1 - beta_0), which fixes the formation's scale, rotation
 # and path. Followers use only their own rows of L_s and converge to -L_ff^-1 L_fl p_l.
 name: leader_follower

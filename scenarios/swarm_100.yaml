@@ -3,7 +3,7 @@
 # so the avoidance term works on dozens of pairs at once. Each agent senses its left and
 # lower neighbours (agents 0 and 1 are the roots). This graph is 2-rooted but its smallest
 # nonzero singular value is 1.5e-3, so the formation law recovers the grid only on a time
-# scale of days (SPEC §3: rate ~ sigma^2 / alpha): the scenario checks safety at scale.
+# scale of days (docs/paper.md §3: rate ~ sigma^2 / alpha): the scenario checks safety at scale.
 name: swarm_100
 description: 100 boxes with random headings in a noisy 10 x 10 grid drift together; nobody touches.
 seed: 100

@@ -1,5 +1,5 @@
 # Theorem 1 with rectangular obstacles (eq. 5, agent-obstacle terms): the hexagon drifts at
-# v~ = (0.4, 0) m/s through two obstacle rows. Each row leaves a way through (SPEC §7: the
+# v~ = (0.4, 0) m/s through two obstacle rows. Each row leaves a way through (docs/paper.md §7: the
 # law promises neither passing an obstacle across the path nor recovering the formation),
 # but passes close enough that the avoidance term acts against the obstacles.
 name: theorem1_obstacles

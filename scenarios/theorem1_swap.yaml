@@ -1,4 +1,4 @@
-# Theorem 1 (eq. 3-5): formation + collision avoidance. SPEC §7 parameter set; agents 0 and
+# Theorem 1 (eq. 3-5): formation + collision avoidance. docs/paper.md §7 parameter set; agents 0 and
 # 1 start swapped, so they must pass each other to reach the hexagon.
 name: theorem1_swap
 description: Six boxes reach a hexagon; agents 0 and 1 start swapped and must pass each other.

@@ -1,4 +1,4 @@
-"""Run metrics (SPEC §5).
+"""Run metrics (docs/paper.md §5).
 
 Clearance, contacts and links decide pass/fail and are taken every control step; the
 formation error is a smooth quantity and is computed on the sampled trajectory.
@@ -93,7 +93,7 @@ class StepRecorder:
         self.k += 1
 
     def _entries(self, diag: Diagnostics, v: np.ndarray) -> None:
-        """Closing speed of pairs that enter Psi^a (d < R_a) this step (SPEC §4)."""
+        """Closing speed of pairs that enter Psi^a (d < R_a) this step (docs/paper.md §4)."""
         inside = diag.pair_d < self.R_a
         i, j = diag.pair_i[inside], diag.pair_j[inside]
         speed, self._inside = _entry_speed(i * self.n + j, self._inside,

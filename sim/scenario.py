@@ -5,7 +5,7 @@ A scenario file is YAML validated by :class:`Scenario` (every block ``extra="for
 that errors name it) and :meth:`Scenario.build` resolves it into a :class:`Setup`: numpy
 arrays, the :class:`~controllers.formation.FormationLaw`, the
 :class:`~controllers.composite.SafetyGains` and the obstacles, after the semantic checks
-(SPEC §3, §4). Every problem is a :class:`ScenarioError` whose lines read
+(docs/paper.md §3, §4). Every problem is a :class:`ScenarioError` whose lines read
 ``file:line: field.path: got VALUE; allowed: WHAT``.
 
 Randomness: the ``seed`` (or the ``seed`` argument of :meth:`Scenario.build`) governs every
@@ -163,7 +163,7 @@ class ScenarioError(ValueError):
 
 
 class ScenarioWarning(UserWarning):
-    """A valid scenario whose parameters do not give the guarantees of SPEC §4."""
+    """A valid scenario whose parameters do not give the guarantees of docs/paper.md §4."""
 
 
 def _fmt(v: Any, limit: int = 80) -> str:
@@ -578,10 +578,11 @@ class LeaderSpec(_Model):
 
 
 class GainsSpec(_Model):
-    """Gains of the law (SPEC §3, §4). Distances are signed rectangle distances."""
+    """Gains of the law (docs/paper.md §3, §4). Distances are signed rectangle distances."""
 
     alpha: _auto("1.5x the stability bound") = Field(  # type: ignore[valid-type]
-        "auto", description="p~ damping; must exceed the stability bound (SPEC §3); 'auto' = "
+        "auto", description="p~ damping; must exceed the stability bound (docs/paper.md §3); "
+        "'auto' = "
         "1.5x the bound."
     )
     mu1: _auto("0.9 pi / (2 (R_a^2 - r_a^2))") = Field(  # type: ignore[valid-type]
@@ -594,7 +595,7 @@ class GainsSpec(_Model):
     )
     mu3: NonNeg = Field(
         description="Avoidance push; collision-free needs mu3 > v_n^2 / (4 (R_a - r_a)) for the "
-        "closing speeds v_n (SPEC §4)."
+        "closing speeds v_n (docs/paper.md §4)."
     )
     mu4: NonNeg = Field(description="Maintenance pull.")
     r_a: Pos = Field(description="Avoidance: collision distance (barrier pole), r_a < R_a.")
@@ -667,7 +668,7 @@ class Expect(_Model):
         None, description="No maintained link ever reaches R_m."
     )
     formation_error_below: Pos | None = Field(
-        None, description="Final formation error (SPEC §5) below this."
+        None, description="Final formation error (docs/paper.md §5) below this."
     )
     settle_time_below: Pos | None = Field(
         None, description="The formation error settles below settle_tolerance before this (s)."
@@ -893,8 +894,8 @@ class Scenario(_Model):
         Warns
         -----
         ScenarioWarning
-            When mu3 is below the safety bound of SPEC §4 for the initial closing speeds, or
-            when two boxes start within r_a of each other.
+            When mu3 is below the safety bound of docs/paper.md §4 for the initial closing speeds,
+            or when two boxes start within r_a of each other.
         """
         at = self._where()
         if seed is None:
@@ -1192,7 +1193,7 @@ class Scenario(_Model):
             path = ("communication",) if "communication" in text else (
                 ("leaders",) if "leader" in text else ("sensing",))
             return at.error(path, f"{text}; allowed: a 2-rooted sensing graph whose formation "
-                            "is reachable, and velocity consensus (SPEC §3)", "graph")
+                            "is reachable, and velocity consensus (docs/paper.md §3)", "graph")
 
         try:
             return build(alpha)
@@ -1207,7 +1208,7 @@ class Scenario(_Model):
                 raise graph_error(e2) from None
             raise at.error(("gains", "alpha"), f"got {_fmt(alpha)}; allowed: alpha > {_g(bound)} "
                            "(the stability bound (sqrt(1 + 4 lambda_max(L^H L)) - 1) / 2, "
-                           f"SPEC §3; 'auto' gives {_g(AUTO_ALPHA_FACTOR * bound)})",
+                           f"docs/paper.md §3; 'auto' gives {_g(AUTO_ALPHA_FACTOR * bound)})",
                            "alpha") from None
 
     @staticmethod
@@ -1264,7 +1265,7 @@ class Scenario(_Model):
             bad("r_m", f"r_m < R_m (R_m = {_fmt(g.R_m)})")
         if not g.R_a < g.r_m:
             bad("R_a", f"R_a < r_m (r_m = {_fmt(g.r_m)}): avoidance must switch off before "
-                "maintenance switches on (SPEC §4)")
+                "maintenance switches on (docs/paper.md §4)")
         def barrier_mu(mu: str, inner: str, outer: str) -> float:
             """The barrier constant (mu1 or mu2): 'auto' or checked against its range."""
             lo, hi, value = getattr(g, inner), getattr(g, outer), getattr(g, mu)
@@ -1357,7 +1358,7 @@ class Scenario(_Model):
                     warnings.warn(ScenarioWarning(str(at.issue(
                         ("gains", "mu3"), f"got {_fmt(safety.mu3)}; below the safety bound "
                         f"v_n^2 / (4 (R_a - r_a)) = {_g(bound)} for the initial closing speed "
-                        f"v_n = {_g(speed)} of {what} (SPEC §4): collision-free is not "
+                        f"v_n = {_g(speed)} of {what} (docs/paper.md §4): collision-free is not "
                         "guaranteed", "mu3"))), stacklevel=3)
         r = bounding_radius(ag.l, ag.w)
         a_, b_ = candidate_pairs(ag.p, r, safety.r_a)
@@ -1371,7 +1372,7 @@ class Scenario(_Model):
                 warnings.warn(ScenarioWarning(str(at.issue(
                     ("agents",), f"agents[{int(a_[m])}] and agents[{int(b_[m])}] start at "
                     f"distance {_g(float(sd[m]))} <= r_a = {_fmt(safety.r_a)}, inside the "
-                    "avoidance barrier's pole (SPEC §4)", "barrier"))), stacklevel=3)
+                    "avoidance barrier's pole (docs/paper.md §4)", "barrier"))), stacklevel=3)
 
     @staticmethod
     def _trajectory(spec: LinearSpec | WaypointsSpec, p0: complex) -> Trajectory:

@@ -1,4 +1,4 @@
-"""Reference trajectories for the leaders of leader-follower mode (SPEC §3).
+"""Reference trajectories for the leaders of leader-follower mode (docs/paper.md §3).
 
 A trajectory maps time to a reference position, velocity and acceleration (complex, world
 frame), which ``controllers.formation.leader_tracking`` turns into the leader's control.

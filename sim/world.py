@@ -68,7 +68,7 @@ class Clearance:
 
     ``i``/``j`` agent pairs (i < j) and ``d`` their clearance; ``oi``/``ok``/``od`` agents
     against obstacles. Rows are sorted by pair. For disjoint boxes ``d`` is the exact
-    distance; for overlapping ones minus the penetration depth (SPEC §2).
+    distance; for overlapping ones minus the penetration depth (docs/paper.md §2).
     """
 
     i: np.ndarray
@@ -114,7 +114,7 @@ class World:
                 shape.collision_type = kind
                 self._shape_key[shape] = k
         # Exactly one handler per counted category: wildcard handlers would stack and
-        # double-count (TOOLCHAIN.md).
+        # double-count (pymunk 7 behaviour).
         self.space.on_collision(AGENT, AGENT, begin=self._begin, data=AGENT_AGENT)
         self.space.on_collision(AGENT, OBSTACLE, begin=self._begin, data=AGENT_OBSTACLE)
         ids = _batch_ids(self.space)

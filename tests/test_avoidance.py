@@ -1,4 +1,5 @@
-"""Tests for controllers/switching.py and controllers/avoidance.py (eq. 5, SPEC §4 and §6)."""
+"""Tests for controllers/switching.py and controllers/avoidance.py (eq. 5, docs/paper.md §4
+and §6)."""
 
 from __future__ import annotations
 
@@ -21,9 +22,9 @@ from controllers.switching import sgn_eps, switched_term
 pytestmark = pytest.mark.filterwarnings("error")
 
 R_A_IN, R_A_OUT = 0.1, 0.6
-MU1 = 4.039191  # SPEC §6
+MU1 = 4.039191  # docs/paper.md §6
 DELTA = 1e-3
-# SPEC §6 prints 6 decimals: compare to half a unit of the last printed digit.
+# docs/paper.md §6 prints 6 decimals: compare to half a unit of the last printed digit.
 PRINTED = 5e-7
 
 
@@ -288,7 +289,7 @@ def _head_on_min_gap(v_n, mu3, eps=0.0, dt=1e-4):
 
 
 def test_head_on_gap_closed_form():
-    """SPEC §4: with eps = 0 a head-on pair keeps a gap R_a - v_n^2 / (4 mu3) (tight)."""
+    """docs/paper.md §4: with eps = 0 a head-on pair keeps a gap R_a - v_n^2 / (4 mu3) (tight)."""
     v_n = 1.99
     for mu3 in (5.0, 10.0):
         bound = R_A_OUT - v_n**2 / (4 * mu3)

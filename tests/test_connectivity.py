@@ -1,4 +1,4 @@
-"""Tests for controllers/connectivity.py (eq. 7, SPEC §4 and §6)."""
+"""Tests for controllers/connectivity.py (eq. 7, docs/paper.md §4 and §6)."""
 
 from __future__ import annotations
 
@@ -21,9 +21,9 @@ from controllers.connectivity import (
 pytestmark = pytest.mark.filterwarnings("error")
 
 R_M_IN, R_M_OUT = 4.5, 6.0
-MU2 = 0.0996334  # SPEC §6
+MU2 = 0.0996334  # docs/paper.md §6
 DELTA = 1e-3
-PRINTED = 5e-7  # half a unit of SPEC §6's last printed digit
+PRINTED = 5e-7  # half a unit of docs/paper.md §6's last printed digit
 
 
 def test_spec_values_lambda():

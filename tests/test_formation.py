@@ -1,4 +1,4 @@
-"""Tests of controllers.formation (eq. 4; SPEC §3)."""
+"""Tests of controllers.formation (eq. 4; docs/paper.md §3)."""
 
 from __future__ import annotations
 
@@ -103,7 +103,7 @@ def test_build_hexagon_defaults():
     np.testing.assert_allclose(law.s, complex_weights(HEX, HEX_SENSING))
     assert law.alpha_bound == pytest.approx(0.862973, abs=1e-6)
     assert law.alpha == pytest.approx(AUTO_ALPHA_FACTOR * law.alpha_bound)
-    assert law.alpha == pytest.approx(1.2945, abs=1e-4)  # SPEC §7
+    assert law.alpha == pytest.approx(1.2945, abs=1e-4)  # docs/paper.md §7
     closure = np.unique(np.concatenate([HEX_SENSING, HEX_SENSING[:, ::-1]]), axis=0)
     np.testing.assert_array_equal(law.comm, closure)
     np.testing.assert_array_equal(law.a, 1.0)

@@ -1,4 +1,4 @@
-"""Tests of controllers.geometry (paper §2.2, eq. 1; SPEC §2 and §6)."""
+"""Tests of controllers.geometry (paper §2.2, eq. 1; docs/paper.md §2 and §6)."""
 
 from __future__ import annotations
 
@@ -180,7 +180,7 @@ def test_bounding_radius():
 
 
 # ---------------------------------------------------------------------------------------
-# SPEC §6 worked values
+# docs/paper.md §6 worked values
 # ---------------------------------------------------------------------------------------
 
 

@@ -1,4 +1,4 @@
-"""Tests of controllers.laplacian (paper §2.1, eq. 4; SPEC §3 and §6)."""
+"""Tests of controllers.laplacian (paper §2.1, eq. 4; docs/paper.md §3 and §6)."""
 
 from __future__ import annotations
 
@@ -106,7 +106,7 @@ def random_digraph(rng: np.random.Generator, n: int) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------
-# SPEC §6 worked values
+# docs/paper.md §6 worked values
 # ---------------------------------------------------------------------------------------
 
 

@@ -97,7 +97,7 @@ def test_hexagon_file_builds():
     assert np.all(setup.law.a == 1.0)
     pairs = sorted({(min(i, j), max(i, j)) for i, j in edges})
     assert setup.links.tolist() == [list(q) for q in pairs] and setup.links.dtype == np.int64
-    # alpha auto = 1.5x the bound (SPEC §6: 0.862973)
+    # alpha auto = 1.5x the bound (docs/paper.md §6: 0.862973)
     assert setup.law.alpha_bound == pytest.approx(0.862973, abs=1e-6)
     assert setup.law.alpha == pytest.approx(1.5 * setup.law.alpha_bound)
     assert setup.gains == SafetyGains(r_a=0.1, R_a=0.6, mu1=4.0392, mu3=5.0, r_m=4.5, R_m=6.0,
@@ -404,7 +404,7 @@ timing: {duration: 5}
 
 
 def test_mu3_below_the_safety_bound_warns():
-    # SPEC §6/§7: closing speed 1.99, bound v_n^2 / (4 (R_a - r_a)) = 1.98005
+    # docs/paper.md §6/§7: closing speed 1.99, bound v_n^2 / (4 (R_a - r_a)) = 1.98005
     with pytest.warns(ScenarioWarning) as record:
         loads(HEAD_ON.replace("MU3", "1"), source="w.yaml").build()
     msg = str(record[0].message)

@@ -69,7 +69,8 @@ def _all_pairs(p, phi, L, W, obs):
 @pytest.mark.parametrize("seed", range(8))
 def test_pymunk_clearance_reports_exactly_the_close_pairs_and_their_distance(seed):
     # pymunk's pair set is {signed distance < radius}, overlapping pairs included, and its
-    # distance is the controllers' signed distance (SPEC §2: minus the depth when overlapping).
+    # distance is the controllers' signed distance (docs/paper.md §2:
+    # minus the depth when overlapping).
     p, phi, L, W = _random_boxes(seed)
     radius = 1.0
     world = _world(p, phi, L, W, obstacles=OBSTACLES, radius=radius)

@@ -1,4 +1,4 @@
-# SPEC §7: six boxes, unit hexagon, N_i+ = {i+1, i+2 mod 6}; agents 0 and 1 swapped.
+# docs/paper.md §7: six boxes, unit hexagon, N_i+ = {i+1, i+2 mod 6}; agents 0 and 1 swapped.
 name: hexagon_swap
 description: Six agents reach a hexagon; agents 0 and 1 start swapped.
 seed: 7

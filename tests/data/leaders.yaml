@@ -1,4 +1,4 @@
-# Leader-follower square (SPEC §6 graph): agents 0 and 1 are the roots and lead.
+# Leader-follower square (docs/paper.md §6 graph): agents 0 and 1 are the roots and lead.
 description: Explicit agents, points, in-neighbour lists, weighted communication, leaders.
 seed: 3
 agents:
