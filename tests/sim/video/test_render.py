@@ -21,7 +21,7 @@ from sim.render import (
     rounded_box,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def make_scene(camera="fit", n=3, obstacles=True, links=True, name="test scene"):

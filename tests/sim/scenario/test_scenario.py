@@ -31,7 +31,7 @@ from sim.scenario import (
 )
 from sim.trajectory import Linear, Waypoints
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).resolve().parents[2] / "data"
 HEX = (DATA / "hexagon.yaml").read_text()
 LEAD = (DATA / "leaders.yaml").read_text()
 RAND = (DATA / "randomized.yaml").read_text()
@@ -125,7 +125,7 @@ def test_hexagon_file_builds():
 def test_video_benchmark_scenario_is_the_issues_run():
     # benchmarks/bench_render.py times this run with and without video (issue 4: "a 20 s,
     # 10-agent scenario"); it must stay valid and overlap-free as the schema evolves.
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "formation_10.yaml"
+    path = Path(__file__).resolve().parents[3] / "benchmarks" / "formation_10.yaml"
     with warnings.catch_warnings():
         warnings.simplefilter("error", ScenarioWarning)
         setup = load(path).build()

@@ -37,7 +37,7 @@ from sim.sweep import (
     wilson,
 )
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).resolve().parents[2] / "data"
 SMALL = DATA / "sweep_small.yaml"
 OVERLAP = DATA / "sweep_overlap.yaml"
 RUNS = 16

@@ -17,7 +17,7 @@ from sim.runner import Result, run
 from sim.scenario import load
 from sim.world import World
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
 HEXAGON = ROOT / "tests" / "data" / "hexagon.yaml"
 
