@@ -14,11 +14,11 @@ import numpy as np
 
 from controllers.avoidance import mu3_bound
 from controllers.composite import CompositeController
-from controllers.laplacian import fit_formation, left_null_vector
-from sim.io import atomic_path
+from controllers.laplacian import fit_formation
 from sim.metrics import StepRecorder, settle_time
 from sim.results import write_npz, write_summary
 from sim.scenario import Scenario, Setup, load
+from sim.video.frames import Frames, open_video, scene, write_png
 from sim.world import AGENT_AGENT, Contact, World
 
 
@@ -87,10 +87,10 @@ def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
     status, reason = "completed", None
     try:
         with contextlib.ExitStack() as stack:
-            frames = _video(stack, setup, video) if video is not None else None
+            frames = open_video(stack, setup, video) if video is not None else None
             loop.run(frames, progress)
         if frames is not None and frames.poster is not None:
-            _write_png(Path(video).with_suffix(".poster.png"), frames.poster)
+            write_png(Path(video).with_suffix(".poster.png"), frames.poster)
     except SimulationError as exc:
         status, reason = "diverged", str(exc)
     except KeyboardInterrupt:
@@ -139,7 +139,7 @@ class _Loop:
         refs = [traj.reference(t) for _, traj in self.setup.leaders]
         return tuple(np.array([r[q] for r in refs], complex) for q in range(3))
 
-    def run(self, frames: _Frames | None, progress: bool) -> None:
+    def run(self, frames: Frames | None, progress: bool) -> None:
         s, world, ctrl, rec = self.setup, self.world, self.ctrl, self.rec
         bar = _progress(self.steps, s.name) if progress else None
         try:
@@ -211,106 +211,6 @@ def _progress(total: int, name: str) -> Any:
     except ImportError:
         return None
     return tqdm(total=total + 1, desc=name, unit="step", leave=False)
-
-
-# ---------------------------------------------------------------- video ---------------------
-
-
-def scene(setup: Setup) -> Any:
-    """The static picture of a scenario, for the renderer and the plots."""
-    from sim.render import Scene
-    s, g, o = setup, setup.gains, setup.obstacles
-    return Scene(name=s.name, lengths=s.lengths, widths=s.widths, colours=s.colours,
-                 obstacles_c=o.c, obstacles_phi=o.phi, obstacles_l=o.l, obstacles_w=o.w,
-                 sensing=s.law.sensing, links=s.links, r_a=g.r_a, R_a=g.R_a, r_m=g.r_m,
-                 R_m=g.R_m, bounds=_bounds(s), camera=s.video.camera,
-                 trail_seconds=s.video.trail)
-
-
-def _bounds(s: Setup) -> tuple[float, float, float, float]:
-    """World box the run is expected to cover: starts, obstacles, leader paths, drift."""
-    pts = [s.p0, s.obstacles.c]
-    ts = np.linspace(0.0, s.duration, 50)
-    for _, traj in s.leaders:
-        pts.append(np.array([traj.reference(t)[0] for t in ts], complex))
-    if not len(s.law.leaders):
-        with contextlib.suppress(Exception):
-            c = left_null_vector(s.law.L_c)
-            vbar = complex(c @ s.v_tilde0)
-            pts.append(s.p0 + vbar * s.duration)
-    z = np.concatenate([np.ravel(x) for x in pts])
-    r = float(np.max(np.hypot(s.lengths, s.widths), initial=0.0))
-    if len(s.obstacles):
-        r = max(r, float(np.max(np.hypot(s.obstacles.l, s.obstacles.w))))
-    return (float(z.real.min() - r), float(z.imag.min() - r),
-            float(z.real.max() + r), float(z.imag.max() + r))
-
-
-class _Frames:
-    """Video frames at exact times m / fps, interpolated between control steps."""
-
-    def __init__(self, setup: Setup, renderer: Any, writer: Any) -> None:
-        self.setup = setup
-        self.renderer = renderer
-        self.writer = writer
-        self.fps = setup.video.fps
-        self.count = int(np.floor(setup.duration * self.fps + 1e-9))
-        self.m = 0
-        self.prev: tuple[float, np.ndarray, np.ndarray] | None = None
-        self.seen_contacts = 0
-        self.min_clear = np.inf  # pymunk's, agents and obstacles, so far
-        self.poster_index = (2 * self.count) // 3  # README picture: well into the run
-        self.poster: np.ndarray | None = None
-
-    def advance(self, t: float, p: np.ndarray, phi: np.ndarray, diag: Any, world: World,
-                rec: StepRecorder) -> None:
-        from sim.render import Frame
-        k = rec.k - 1
-        self.min_clear = min(self.min_clear, rec.data["pm_clear_agents"][k],
-                             rec.data["pm_clear_obstacles"][k])
-        while self.m < self.count and self.m / self.fps <= t + 1e-9:
-            tf = self.m / self.fps
-            if self.prev is None or t == self.prev[0]:
-                pf, phif = p, phi
-            else:
-                t0, p0, phi0 = self.prev
-                w = (tf - t0) / (t - t0)
-                pf, phif = p0 + w * (p - p0), phi0 + w * (phi - phi0)
-            new = world.contacts[self.seen_contacts:]
-            self.seen_contacts = len(world.contacts)
-            hud = {
-                "formation error": f"{float(fit_formation(pf, self.setup.law.beta)[2]):.3g}",
-                "min clearance": (f"{self.min_clear:.3f} m" if np.isfinite(self.min_clear)
-                                  else f"> {self.setup.clearance_radius:g} m"),
-                "contacts": str(len(world.contacts)),
-                "links lost": str(int(rec.lost.sum())),
-            }
-            frame = Frame(t=tf, p=pf, phi=phif, link_d=diag.link_d,
-                          avoid_active=diag.avoid_active,
-                          contacts=np.array([c.point for c in new], complex), hud=hud)
-            image = self.renderer.draw(frame, order=self.writer.channels)
-            self.writer.append(image)
-            if self.m == self.poster_index:
-                self.poster = (image if self.writer.channels == "rgb"
-                               else np.ascontiguousarray(image[:, :, ::-1]))
-            self.m += 1
-        self.prev = (t, p, phi)
-
-
-def _write_png(path: Path, image: np.ndarray) -> None:
-    import imageio.v3 as iio
-    with atomic_path(path) as tmp:
-        iio.imwrite(tmp, image, extension=".png")
-
-
-def _video(stack: contextlib.ExitStack, setup: Setup, path: str | Path) -> _Frames:
-    from sim.render import Renderer, VideoWriter
-    size = tuple(setup.video.size)
-    renderer = Renderer(scene(setup), size=size)
-    stack.callback(renderer.close)
-    writer = stack.enter_context(VideoWriter(path, fps=setup.video.fps, size=size,
-                                             quality=setup.video.quality, channels="bgr"))
-    return _Frames(setup, renderer, writer)
 
 
 # ---------------------------------------------------------------- summary -------------------
