@@ -12,6 +12,7 @@ stopping bound behind ``mu3_bound`` / ``mu4_bound``, and the pair helpers of
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import overload
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -110,6 +111,18 @@ def stopping_bound(
         raise _region_error(inner, outer, names)
     v_n = np.asarray(v_n, dtype=float)
     return scalar_or_array(v_n**2 / (4 * (outer - inner)))
+
+
+@overload
+def as_pairs(
+    n: int, i: ArrayLike, j: None, d: ArrayLike, nij: ArrayLike, what: str
+) -> tuple[np.ndarray, None, np.ndarray, np.ndarray]: ...
+
+
+@overload
+def as_pairs(
+    n: int, i: ArrayLike, j: ArrayLike, d: ArrayLike, nij: ArrayLike, what: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
 
 
 def as_pairs(

@@ -2,21 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from controllers.avoidance import avoidance_control, repulsion
 from controllers.connectivity import attraction, maintenance_control
 from controllers.formation import FormationLaw, formation_rates, leader_tracking
-from controllers.geometry import (
-    NeighbourList,
-    bounding_radius,
-    box_table,
-    candidate_pairs_between,
-    centre_line_gap,
-    signed_distance_indexed,
-)
+from controllers.sensing import Near, Proximity, Rectangles
+
+__all__ = ["CompositeController", "Diagnostics", "Rectangles", "SafetyGains"]
 
 
 @dataclass(frozen=True)
@@ -40,19 +35,6 @@ class SafetyGains:
     delta: float = 1e-3
     avoidance: bool = True
     maintenance: bool = True
-
-
-@dataclass(frozen=True)
-class Rectangles:
-    """Static rectangles (obstacles): centres (complex), headings, lengths, widths."""
-
-    c: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
-    phi: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    l: np.ndarray = field(default_factory=lambda: np.zeros(0))  # noqa: E741
-    w: np.ndarray = field(default_factory=lambda: np.zeros(0))
-
-    def __len__(self) -> int:
-        return len(self.c)
 
 
 @dataclass(frozen=True)
@@ -121,19 +103,12 @@ class CompositeController:
         self.gains = gains
         self.lengths = np.asarray(lengths, float)
         self.widths = np.asarray(widths, float)
-        self.radius = bounding_radius(self.lengths, self.widths)
         self.obstacles = obstacles if obstacles is not None else Rectangles()
-        self.obs_radius = bounding_radius(self.obstacles.l, self.obstacles.w)
-        obs_rows = box_table(self.obstacles.c, np.exp(1j * self.obstacles.phi),
-                             self.obstacles.l, self.obstacles.w)
-        self._boxes = np.concatenate([np.zeros((len(self.lengths), 6)), obs_rows])
         self.links = (np.zeros((0, 2), np.int64) if links is None
                       else np.asarray(links, np.int64).reshape(-1, 2))
         self.cutoff = max(float(report_radius), gains.R_a)
-        # Verlet skin: agents move ~0.01-0.02 m per step, so a list lasts many steps.
-        self.neighbours = NeighbourList(self.radius, self.cutoff, skin=0.5 * self.cutoff)
-        n = law.n
-        self._link_key = self.links[:, 0] * n + self.links[:, 1]
+        self.proximity = Proximity(self.lengths, self.widths, self.obstacles, self.links,
+                                   self.cutoff)
         self.leader_kp = leader_kp
         self.leader_kd = leader_kd
         self.p_tilde = np.zeros(law.n, complex)
@@ -146,40 +121,23 @@ class CompositeController:
         self.p_tilde = np.zeros(n, complex) if p_tilde0 is None else np.array(p_tilde0, complex)
         self.v_tilde = np.zeros(n, complex) if v_tilde0 is None else np.array(v_tilde0, complex)
 
-    def _distances(self, p: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Signed distances of close agent pairs, close agent-obstacle pairs and links.
-
-        One ``signed_distance_indexed`` call for all three sets (per-call numpy overhead,
-        not arithmetic, dominates at small N); a link that is also a close pair is computed
-        once.
-        """
-        L, W, obs, n = self.lengths, self.widths, self.obstacles, self.law.n
-        e = np.exp(1j * phi)  # one rotation per box, shared by all its pairs
-        i, j = self.neighbours(p)
-        near = centre_line_gap(p[i], e[i], L[i], W[i], p[j], e[j], L[j], W[j]) <= self.cutoff
-        i, j = i[near], j[near]
-        oi, ok = candidate_pairs_between(p, self.radius, obs.c, self.obs_radius, self.cutoff)
-        # Pairs are sorted, so their keys are too: find the links among them.
-        key = i * n + j
-        at = np.minimum(np.searchsorted(key, self._link_key), max(len(key) - 1, 0))
-        shared = key[at] == self._link_key if len(key) else np.zeros(len(self.links), bool)
-        own = np.flatnonzero(~shared)  # links that are not close pairs: computed after them
-        cut = len(i) + len(oi)
-        at[own] = cut + np.arange(len(own))  # where each link's distance lands
-        # Agents in rows 0..n-1 of the table, obstacles after them.
-        self._boxes[:n] = box_table(p, e, L, W)
-        li, lj = self.links[own, 0], self.links[own, 1]
-        sd, nvec = signed_distance_indexed(self._boxes, np.concatenate([i, oi, li]),
-                                           np.concatenate([j, n + ok, lj]))
-        k = len(i)
-        return (i, j, sd[:k], nvec[:k], oi, ok, sd[k:cut], nvec[k:cut], sd[at], nvec[at])
-
     def step(self, p: np.ndarray, phi: np.ndarray, v: np.ndarray, dt: float,
              leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
              ) -> tuple[np.ndarray, Diagnostics]:
         """Accelerations for the measured poses; advances p~ and v~ by ``dt`` (Euler).
 
         ``leader_ref`` = (p_ref, v_ref, a_ref) for ``law.leaders`` in leader-follower mode.
+        """
+        return self.control(self.proximity(p, phi), p, v, dt, leader_ref)
+
+    def control(self, near: Near, p: np.ndarray, v: np.ndarray, dt: float,
+                leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+                ) -> tuple[np.ndarray, Diagnostics]:
+        """:meth:`step` with the distances already measured (``self.proximity(p, phi)``).
+
+        ``near`` must come from a :class:`~controllers.sensing.Proximity` with the same
+        sizes, obstacles, links and cutoff (the observation of
+        :class:`controllers.protocol.Sensor` is one).
         """
         law, g = self.law, self.gains
         n = law.n
@@ -194,7 +152,8 @@ class CompositeController:
             u_f[lead] = leader_tracking(p[lead], v[lead], p_ref, v_ref, a_ref,
                                         self.leader_kp, self.leader_kd)
 
-        i, j, sd, nij, oi, ok, osd, on, ld, ln = self._distances(p, phi)
+        i, j, sd, nij = near.i, near.j, near.sd, near.n
+        oi, ok, osd, on, ld, ln = near.oi, near.ok, near.osd, near.on, near.link_d, near.link_n
         zero = np.zeros(n, complex)
         G, u_c, avoid_active, avoid_viol = zero, zero, np.zeros(n, bool), 0
         if g.avoidance:  # eq. (5)

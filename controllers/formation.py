@@ -156,7 +156,7 @@ class FormationLaw:
     def follower_formation(self, p_leaders: ArrayLike) -> NDArray[np.complex128]:
         """Followers' limit ``-L_ff^-1 L_fl p_l`` for stationary leaders at ``p_leaders``."""
         p_l = np.asarray(p_leaders, np.complex128).ravel()
-        return np.linalg.solve(self.L_ff, -self.L_fl @ p_l)
+        return np.asarray(np.linalg.solve(self.L_ff, -self.L_fl @ p_l), np.complex128)
 
     # -- construction ------------------------------------------------------------------
 
@@ -300,7 +300,7 @@ def _check_leader_follower(law: FormationLaw) -> None:
     dim = kernel_dimension(law.L_ff, KERNEL_RTOL)
     if dim:
         rows = law.sensing[~law.is_leader[law.sensing[:, 0]]]
-        why = explain_two_roots(n, rows, roots=lead)
+        why = explain_two_roots(n, rows, roots=[int(x) for x in lead])
         cause = f"; {why}" if why else ""
         raise GraphError(
             f"L_ff (follower rows and columns of L_s) is singular (kernel dimension {dim}): "

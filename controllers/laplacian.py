@@ -256,7 +256,8 @@ def _pair_search(
         violations[r1] = n + 2
         r2 = int(np.argmin(violations))
         if violations[r2] < best[0]:
-            best = (int(violations[r2]), tuple(sorted((int(r1), r2))))
+            lo, hi = sorted((int(r1), r2))
+            best = (int(violations[r2]), (lo, hi))
         if violations[r2] == 0:
             return best[1], best[1]
     return None, best[1]
@@ -463,7 +464,7 @@ def complex_weights(
     many = np.flatnonzero(deg > 2)
     if many.size:
         rng = np.random.default_rng(0) if rng is None else rng
-        for q in many:
+        for q in many.tolist():
             e = order[start[q] : start[q + 1]]
             row = (beta[j[e]] - beta[q])[None, :]
             basis = np.linalg.svd(row)[2][1:].conj().T  # (m, m - 1), row @ basis = 0

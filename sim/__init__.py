@@ -1,18 +1,21 @@
 """rectform's simulator: the pymunk world, scenarios, the run loop, metrics and rendering.
 
 ``sim.run(scenario)`` runs one scenario (a path, a loaded Scenario or a Setup) and returns a
-``sim.Result``; imported lazily, so ``import sim`` stays cheap.
+``sim.Result``; ``sim.Simulation(scenario)`` steps it (``reset``, ``step``, ``done``,
+``result``, ``close``). Imported lazily, so ``import sim`` stays cheap.
 """
 
 from __future__ import annotations
 
+from importlib import import_module
 from typing import Any
 
-__all__ = ["Result", "run"]
+_HOMES = {"run": "sim.runner", "Result": "sim.results", "Simulation": "sim.simulation",
+          "StepInfo": "sim.simulation", "SimulationError": "sim.simulation"}
+__all__ = sorted(_HOMES)
 
 
 def __getattr__(name: str) -> Any:
-    if name in __all__:
-        from sim import runner
-        return getattr(runner, name)
+    if name in _HOMES:
+        return getattr(import_module(_HOMES[name]), name)
     raise AttributeError(f"module 'sim' has no attribute {name!r}")

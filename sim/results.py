@@ -1,4 +1,5 @@
-"""Result files: ``summary.json`` and ``trajectory.npz``, both written atomically."""
+"""What a run produced (:class:`Result`) and its files, ``summary.json`` and ``trajectory.npz``,
+both written atomically."""
 
 from __future__ import annotations
 
@@ -7,14 +8,43 @@ import json
 import math
 import zipfile
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sim.io import atomic_path
 
+if TYPE_CHECKING:  # pragma: no cover
+    from sim.scenario import Setup
+    from sim.world import Contact
+
 _EPOCH = (1980, 1, 1, 0, 0, 0)
+
+
+@dataclass
+class Result:
+    """What a run produced: the summary (as in summary.json), the sampled trajectory
+    (as in trajectory.npz), pymunk's contacts and how the run ended."""
+
+    setup: Setup
+    summary: dict[str, Any]
+    trajectory: dict[str, np.ndarray]
+    contacts: list[Contact] = field(default_factory=list)
+
+    @property
+    def passed(self) -> bool:
+        return bool(self.summary["passed"])
+
+    @property
+    def status(self) -> str:
+        return str(self.summary["status"])
+
+    def write(self, out: str | Path) -> None:
+        """Write ``out/trajectory.npz`` and ``out/summary.json``."""
+        write_npz(Path(out) / "trajectory.npz", self.trajectory)
+        write_summary(Path(out) / "summary.json", self.summary)
 
 
 def write_npz(path: str | Path, arrays: Mapping[str, np.ndarray]) -> None:

@@ -107,7 +107,7 @@ class World:
         self.contacts: list[Contact] = []
         agent_shapes, obstacle_shapes = _add_boxes(
             self.space, p0, phi0, v0, self.lengths, self.widths, self.masses, obstacles)
-        self.bodies = [s.body for s in agent_shapes]
+        self.bodies = [s.body for s in agent_shapes if s.body is not None]
         self._shape_key: dict[pymunk.Shape, int] = {}  # shape -> agent or obstacle index
         for kind, shapes in ((AGENT, agent_shapes), (OBSTACLE, obstacle_shapes)):
             for k, shape in enumerate(shapes):
@@ -270,8 +270,8 @@ class _ClearanceProbe:
                                              lengths, widths, np.ones(n), obstacles, self.h)
         ids = _batch_ids(self.space)
         records = len(ids)
-        self._rows = _rows_of(ids, [s.body for s in agents])
-        obstacle_rows = _rows_of(ids, [s.body for s in obstacle_shapes])
+        self._rows = _rows_of(ids, [s.body for s in agents if s.body is not None])
+        obstacle_rows = _rows_of(ids, [s.body for s in obstacle_shapes if s.body is not None])
         # Static rows keep the obstacles' poses and every velocity stays 0; the agents'
         # poses are written each step.
         buf = batch.Buffer()

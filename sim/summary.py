@@ -1,0 +1,139 @@
+"""summary.json: what a run shows, measured by pymunk and by the metrics, and its verdict."""
+
+from __future__ import annotations
+
+import platform
+from collections.abc import Mapping, Sequence
+from importlib import metadata
+from typing import Any
+
+import numpy as np
+
+from controllers.avoidance import mu3_bound
+from controllers.laplacian import fit_formation
+from sim.metrics import StepRecorder, settle_time
+from sim.scenario import Setup
+from sim.world import AGENT_AGENT, Contact
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for pkg in ("rectform", "numpy", "scipy", "pymunk", "pydantic", "pygame-ce", "imageio"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
+                  traj: Mapping[str, np.ndarray], status: str, reason: str | None,
+                  wall: float) -> dict[str, Any]:
+    """The content of ``summary.json``: parameters, pymunk's verdict, metrics, expectations."""
+    g, law = s.gains, s.law
+    series = rec.trimmed()
+    n_steps = rec.k
+    final_p = traj["p"][-1] if len(traj["p"]) else s.p0
+    w1, _, final_err = fit_formation(final_p, law.beta)
+    tol = s.expect.settle_tolerance
+    settle = settle_time(traj["t"], traj["formation_error"], tol) if len(traj["t"]) else None
+    duration = float(series["tc"][-1]) if n_steps else 0.0
+    v_final = traj["v"][-1] if len(traj["v"]) else s.v0
+    worst = rec.worst_entry
+    lost_pairs = s.links[rec.lost].tolist()
+    summary: dict[str, Any] = {
+        "scenario": s.name,
+        "source": s.source,
+        "seed": s.seed,
+        "status": status,
+        "reason": reason,
+        "versions": _versions(),
+        "parameters": {
+            "n": law.n, "mode": "leader-follower" if len(law.leaders) else "leaderless",
+            "leaders": law.leaders, "alpha": law.alpha, "alpha_bound": law.alpha_bound,
+            "r_a": g.r_a, "R_a": g.R_a, "mu1": g.mu1, "mu3": g.mu3,
+            "r_m": g.r_m, "R_m": g.R_m, "mu2": g.mu2, "mu4": g.mu4,
+            "eps": g.eps, "delta": g.delta, "avoidance": g.avoidance,
+            "maintenance": g.maintenance, "dt": s.dt, "substeps": s.substeps,
+            "duration": s.duration, "clearance_radius": s.clearance_radius,
+            "sensing_edges": len(law.sensing), "maintained_links": len(s.links),
+            "obstacles": len(s.obstacles),
+        },
+        "collision_free": status == "completed" and not contacts,
+        "contact_count": len(contacts),
+        "contacts": [{"t": c.t, "kind": "agent-agent" if c.kind == AGENT_AGENT
+                      else "agent-obstacle", "i": c.i, "j": c.j, "point": c.point,
+                      "depth": c.depth} for c in contacts[:1000]],
+        "min_clearance": {
+            "agents": {"controllers": _nanmin(series["min_clear_agents"]),
+                       "pymunk": _nanmin(series["pm_clear_agents"])},
+            "obstacles": {"controllers": _nanmin(series["min_clear_obstacles"]),
+                          "pymunk": _nanmin(series["pm_clear_obstacles"])},
+            "audit_radius": s.clearance_radius,
+            "max_disagreement": _nanmax(series["audit_gap"]),
+            "pairs_compared": rec.audit_pairs,
+        },
+        "links": {"max_distance": _nanmax(series["max_link_d"]), "R_m": g.R_m,
+                  "lost": len(lost_pairs), "lost_pairs": lost_pairs},
+        "formation": {
+            "final_error": float(final_err), "w1": complex(w1), "abs_w1": abs(complex(w1)),
+            "arg_w1": float(np.angle(w1)), "settle_time": settle, "settle_tolerance": tol,
+            "velocity_consensus_error": float(np.max(np.abs(v_final - v_final.mean()))),
+        },
+        "entry_speed": {
+            "worst_agents": worst, "worst_obstacles": rec.worst_entry_obstacle,
+            "mu3": g.mu3,
+            "mu3_bound": mu3_bound(max(worst, rec.worst_entry_obstacle), g.r_a, g.R_a),
+        },
+        "chattering": {"mean": float(rec.tv.mean()) / max(duration, 1e-12),
+                       "max": float(rec.tv.max(initial=0.0)) / max(duration, 1e-12)},
+        "control_effort": rec.effort,
+        "barrier_violations": {"avoidance": rec.avoid_violations,
+                               "maintenance": rec.maint_violations},
+        "steps": n_steps,
+        "wall_time": wall,
+    }
+    summary["expectations"] = evaluate(s.expect, summary)
+    summary["passed"] = status == "completed" and all(
+        e["passed"] for e in summary["expectations"])
+    return summary
+
+
+def _nanmin(x: np.ndarray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(x.min()) if len(x) else None
+
+
+def _nanmax(x: np.ndarray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(x.max()) if len(x) else None
+
+
+def evaluate(expect: Any, summary: dict[str, Any]) -> list[dict[str, Any]]:
+    """Check each expectation of the scenario's ``expect:`` block against the summary."""
+    settle = summary["formation"]["settle_time"]
+    observed = {
+        "collision_free": summary["collision_free"],
+        "connectivity_maintained": summary["links"]["lost"] == 0,
+        "formation_error_below": summary["formation"]["final_error"],
+        "settle_time_below": settle,
+        "contacts_at_least": summary["contact_count"],
+        "links_lost_at_least": summary["links"]["lost"],
+    }
+    checks = {
+        "collision_free": lambda want, got: got == want,
+        "connectivity_maintained": lambda want, got: got == want,
+        "formation_error_below": lambda want, got: got < want,
+        "settle_time_below": lambda want, got: got is not None and got < want,
+        "contacts_at_least": lambda want, got: got >= want,
+        "links_lost_at_least": lambda want, got: got >= want,
+    }
+    out = []
+    for name, check in checks.items():
+        want = getattr(expect, name, None)
+        if want is None:
+            continue
+        got = observed[name]
+        out.append({"name": name, "expected": want, "observed": got,
+                    "passed": bool(check(want, got))})
+    return out
