@@ -104,13 +104,13 @@ class Simulation:
         self._u: NDArray[np.complex128] | None = None
         self._seen_contacts = 0
         self._failure: str | None = None
-        self._interrupted = False
+        self._interrupted = self._closed = False
         self._wall0 = time.perf_counter()
 
     @property
     def done(self) -> bool:
         """True once the last step (t = duration) was taken, or the state diverged."""
-        return self._k > self.steps or self._failure is not None
+        return self._k > self.steps or self._failure is not None or self._closed
 
     @property
     def t(self) -> float:
@@ -127,7 +127,8 @@ class Simulation:
             ``status == "diverged"`` with what was recorded until then.
         """
         if self.done:
-            raise RuntimeError("the simulation is done; call reset() to start over")
+            why = "closed" if self._closed else "done"
+            raise RuntimeError(f"the simulation is {why}; call reset() to start over")
         s, world, ctrl = self.setup, self.world, self.controller
         if self._u is not None:
             world.step(self._u, s.dt, s.substeps)
@@ -195,9 +196,9 @@ class Simulation:
         return out
 
     def close(self) -> None:
-        """Release the pymunk spaces (the simulation cannot step after this)."""
-        self._failure = self._failure or "closed"
-        del self.world
+        """Stop stepping and drop the pymunk spaces; :meth:`result` still works."""
+        self._closed = True
+        self.world.close()
 
     def _leader_ref(self, t: float) -> tuple[NDArray[np.complex128], NDArray[np.complex128],
                                              NDArray[np.complex128]] | None:

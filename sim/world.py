@@ -127,6 +127,13 @@ class World:
     def n(self) -> int:
         return len(self.bodies)
 
+    def close(self) -> None:
+        """Remove every body and shape from both spaces (chipmunk frees them); the world
+        cannot step after this. Recorded contacts stay."""
+        for space in (self.space, self._probe.space):
+            space.remove(*space.shapes, *space.bodies)
+        self.bodies = []
+
     def _begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, kind: int) -> None:
         a, b = arbiter.shapes
         i, j = self._shape_key[a], self._shape_key[b]

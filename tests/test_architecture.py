@@ -1,0 +1,109 @@
+"""The layout a newcomer relies on: controllers/ is pure numpy, sim/ imports controllers and
+never the reverse, no import cycles, and modules and functions small enough to read."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("controllers", "sim")
+MAX_MODULE_LINES = 600
+MAX_FUNCTION_LINES = 80
+# controllers/ may use numpy and scipy and the standard library, nothing of the world.
+FORBIDDEN_IN_CONTROLLERS = {"sim", "pymunk", "pygame", "imageio", "imageio_ffmpeg", "yaml",
+                            "pydantic", "matplotlib"}
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for pkg in PACKAGES:
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            rel = path.relative_to(ROOT).with_suffix("")
+            parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
+            out[".".join(parts)] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _imports(name: str, path: Path) -> set[str]:
+    """Every module ``name`` imports, at any depth of the file (lazy imports count too)."""
+    found: set[str] = set()
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*up, base]) if base else ".".join(up)
+            found.add(base)
+            found.update(f"{base}.{alias.name}" for alias in node.names)
+    return found
+
+
+def _cycles(modules: dict[str, Path]) -> list[str]:
+    """Every import cycle among ``modules``, as ``a -> b -> a``."""
+    graph = {name: {m for m in _imports(name, path) if m in modules and m != name}
+             for name, path in modules.items()}
+    state: dict[str, int] = {}
+    stack: list[str] = []
+    cycles: list[str] = []
+
+    def visit(u: str) -> None:
+        state[u] = 1
+        stack.append(u)
+        for v in sorted(graph[u]):
+            if state.get(v) == 1:
+                cycles.append(" -> ".join([*stack[stack.index(v):], v]))
+            elif v not in state:
+                visit(v)
+        stack.pop()
+        state[u] = 2
+
+    for u in sorted(graph):
+        if u not in state:
+            visit(u)
+    return cycles
+
+
+def test_controllers_import_nothing_of_the_world():
+    bad = []
+    for name, path in MODULES.items():
+        if name.split(".")[0] == "controllers":
+            for m in _imports(name, path):
+                if m.split(".")[0] in FORBIDDEN_IN_CONTROLLERS:
+                    bad.append(f"{name} imports {m}")
+    assert not bad, bad
+
+
+def test_no_import_cycles():
+    assert not _cycles(MODULES)
+
+
+def test_the_cycle_check_fires_on_a_cycle(tmp_path):
+    # Negative control: two modules that import each other, one of them lazily.
+    (tmp_path / "a.py").write_text("from sim import b\n")
+    (tmp_path / "b.py").write_text("def f():\n    import sim.a\n")
+    fake = {"sim.a": tmp_path / "a.py", "sim.b": tmp_path / "b.py"}
+    assert _cycles(fake) == ["sim.a -> sim.b -> sim.a"]
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_modules_and_functions_stay_readable(name):
+    path = MODULES[name]
+    text = path.read_text()
+    lines = text.count("\n")
+    assert lines <= MAX_MODULE_LINES, f"{path.relative_to(ROOT)}: {lines} lines"
+    long = []
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            size = (node.end_lineno or node.lineno) - node.lineno + 1
+            if size > MAX_FUNCTION_LINES:
+                long.append(f"{node.name} ({size} lines)")
+    assert not long, f"{path.relative_to(ROOT)}: {long}"
