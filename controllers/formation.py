@@ -206,57 +206,17 @@ class FormationLaw:
             (leaderless), a singular ``L_ff`` (leader-follower), or a communication graph
             without velocity consensus.
         """
-        beta = np.asarray(beta, np.complex128)
-        if beta.ndim != 1:
-            raise ValueError(f"beta must be 1-D (one complex point per agent), got {beta.shape}")
-        if not np.all(np.isfinite(beta)):
-            raise ValueError("beta must be finite")
+        beta = _as_beta(beta)
         n = beta.size
-        if n < 2:
-            raise ValueError(f"a formation needs at least 2 agents, got n = {n}")
         sens = as_edges(n, sensing, "sensing")
         sens = sens[_sorted_edges(sens, n)]
-
-        lead = np.asarray(leaders).ravel()
-        if lead.size and not np.issubdtype(lead.dtype, np.integer):
-            raise ValueError(f"leaders must be integer node ids, got {lead.tolist()}")
-        lead = lead.astype(np.int64)
-        if lead.size:
-            if np.any((lead < 0) | (lead >= n)):
-                raise ValueError(f"leaders {lead.tolist()} must be node ids in [0, {n})")
-            if np.unique(lead).size != lead.size:
-                raise ValueError(f"leaders {lead.tolist()} contain duplicates")
-            if lead.size < 2:
-                raise GraphError(
-                    "leader-follower mode needs at least 2 leaders (they fix scale, rotation "
-                    f"and translation); got {lead.tolist()}"
-                )
-            if lead.size >= n:
-                raise ValueError("leader-follower mode needs at least one follower")
-            lead = np.sort(lead)
+        lead = _as_leaders(leaders, n)
 
         # weights: all rows (leaderless) or follower rows only (leaders' rows are ignored)
         s = np.zeros(len(sens), np.complex128)
         is_lead = np.isin(sens[:, 0], lead)
         s[~is_lead] = complex_weights(beta, sens[~is_lead], rng, normalise=normalise)
-
-        if comm is None:
-            if a is not None:
-                raise ValueError("a given without comm")
-            com = _undirected_closure(sens, n)
-            aw = np.ones(len(com))
-        else:
-            com = as_edges(n, comm, "communication")
-            aw = np.ones(len(com)) if a is None else np.asarray(a, float).ravel()
-            if aw.size != len(com):
-                raise ValueError(f"{aw.size} communication weights for {len(com)} edges")
-            bad = np.flatnonzero(~np.isfinite(aw) | (aw <= 0))
-            if bad.size:
-                raise ValueError(
-                    f"communication weight a[{bad[0]}] = {aw[bad[0]]} must be finite and > 0"
-                )
-            order = _sorted_edges(com, n)
-            com, aw = com[order], aw[order]
+        com, aw = _communication(n, sens, comm, a)
 
         law = cls(
             n=n,
@@ -274,24 +234,82 @@ class FormationLaw:
             left_null_vector(law.L_c)  # raises unless velocity consensus (spanning tree)
         else:
             _check_leader_follower(law)
-
-        bound = law.alpha_bound
-        auto = AUTO_ALPHA_FACTOR * bound if bound > 0 else 1.0
-        if isinstance(alpha, str):
-            if alpha != "auto":
-                raise ValueError(f"alpha must be a number or 'auto', got {alpha!r}")
-            value = auto
-        else:
-            value = float(alpha)
-            if not np.isfinite(value) or value <= bound or value <= 0:
-                raise ValueError(
-                    f"alpha = {value:g} must exceed the stability bound {bound:.6f} = "
-                    "(sqrt(1 + 4 lambda_max(L^H L)) - 1) / 2 (docs/paper.md §3); "
-                    "alpha='auto' gives "
-                    f"{auto:.6f}"
-                )
+        value = _checked_alpha(alpha, law.alpha_bound)
         object.__setattr__(law, "alpha", value)
         return law
+
+
+def _as_beta(beta: ArrayLike) -> NDArray[np.complex128]:
+    out = np.asarray(beta, np.complex128)
+    if out.ndim != 1:
+        raise ValueError(f"beta must be 1-D (one complex point per agent), got {out.shape}")
+    if not np.all(np.isfinite(out)):
+        raise ValueError("beta must be finite")
+    if out.size < 2:
+        raise ValueError(f"a formation needs at least 2 agents, got n = {out.size}")
+    return out
+
+
+def _as_leaders(leaders: Sequence[int] | ArrayLike, n: int) -> NDArray[np.int64]:
+    """Sorted leader ids (empty = leaderless), at least 2 and at least one follower."""
+    lead = np.asarray(leaders).ravel()
+    if lead.size and not np.issubdtype(lead.dtype, np.integer):
+        raise ValueError(f"leaders must be integer node ids, got {lead.tolist()}")
+    lead = lead.astype(np.int64)
+    if lead.size:
+        if np.any((lead < 0) | (lead >= n)):
+            raise ValueError(f"leaders {lead.tolist()} must be node ids in [0, {n})")
+        if np.unique(lead).size != lead.size:
+            raise ValueError(f"leaders {lead.tolist()} contain duplicates")
+        if lead.size < 2:
+            raise GraphError(
+                "leader-follower mode needs at least 2 leaders (they fix scale, rotation "
+                f"and translation); got {lead.tolist()}"
+            )
+        if lead.size >= n:
+            raise ValueError("leader-follower mode needs at least one follower")
+        lead = np.sort(lead)
+    return lead
+
+
+def _communication(n: int, sens: NDArray[np.int64], comm: ArrayLike | None,
+                   a: ArrayLike | None) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """Communication rows and weights, sorted (default: the sensing graph's undirected
+    closure with a = 1)."""
+    if comm is None:
+        if a is not None:
+            raise ValueError("a given without comm")
+        com = _undirected_closure(sens, n)
+        return com, np.ones(len(com))
+    com = as_edges(n, comm, "communication")
+    aw = np.ones(len(com)) if a is None else np.asarray(a, float).ravel()
+    if aw.size != len(com):
+        raise ValueError(f"{aw.size} communication weights for {len(com)} edges")
+    bad = np.flatnonzero(~np.isfinite(aw) | (aw <= 0))
+    if bad.size:
+        raise ValueError(
+            f"communication weight a[{bad[0]}] = {aw[bad[0]]} must be finite and > 0"
+        )
+    order = _sorted_edges(com, n)
+    return com[order], aw[order]
+
+
+def _checked_alpha(alpha: float | Literal["auto"], bound: float) -> float:
+    """``alpha`` above the stability bound (docs/paper.md §3); "auto" = the factor x bound."""
+    auto = AUTO_ALPHA_FACTOR * bound if bound > 0 else 1.0
+    if isinstance(alpha, str):
+        if alpha != "auto":
+            raise ValueError(f"alpha must be a number or 'auto', got {alpha!r}")
+        return auto
+    value = float(alpha)
+    if not np.isfinite(value) or value <= bound or value <= 0:
+        raise ValueError(
+            f"alpha = {value:g} must exceed the stability bound {bound:.6f} = "
+            "(sqrt(1 + 4 lambda_max(L^H L)) - 1) / 2 (docs/paper.md §3); "
+            "alpha='auto' gives "
+            f"{auto:.6f}"
+        )
+    return value
 
 
 def _check_leader_follower(law: FormationLaw) -> None:
