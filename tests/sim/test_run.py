@@ -31,6 +31,7 @@ def short(path: Path, duration: float):
     return dataclasses.replace(load(path).build(), duration=duration)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
 def test_scenario_meets_its_expectations(path):
     res = scenario_result(path.stem)
@@ -40,6 +41,7 @@ def test_scenario_meets_its_expectations(path):
     assert not failed, failed
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
 def test_collision_free_claims_rest_on_pymunk(path):
     s = scenario_result(path.stem).summary
@@ -59,6 +61,7 @@ def test_collision_free_claims_rest_on_pymunk(path):
         assert clr["max_disagreement"] < 1e-9
 
 
+@pytest.mark.slow
 def test_avoidance_off_lets_pymunk_see_the_collision():
     on = scenario_result("theorem1_swap").summary
     off = scenario_result("theorem1_swap_no_avoidance").summary
@@ -68,6 +71,7 @@ def test_avoidance_off_lets_pymunk_see_the_collision():
     assert first["kind"] == "agent-agent" and first["t"] > 0
 
 
+@pytest.mark.slow
 def test_maintenance_off_loses_links_that_maintenance_keeps():
     on = scenario_result("theorem2_connectivity").summary
     off = scenario_result("theorem2_connectivity_no_maintenance").summary
@@ -75,6 +79,7 @@ def test_maintenance_off_loses_links_that_maintenance_keeps():
     assert off["links"]["lost"] >= 1 and off["links"]["max_distance"] >= off["links"]["R_m"]
 
 
+@pytest.mark.slow
 def test_leaders_fix_the_formation():
     res = scenario_result("leader_follower")
     law = res.setup.law
