@@ -1,0 +1,217 @@
+"""The report of a sweep: rates, distributions and failing runs (``sweep.json``), the table.
+
+Rates over all runs, each with its Wilson 95% interval: collision-free (pymunk saw no
+contact and the run completed), connectivity kept (``links_lost == 0``), formation reached
+(final error below the scenario's ``expect.formation_error_below``, else
+:data:`DEFAULT_FORMATION_TOLERANCE`) and passed (every expectation of the scenario). A run
+without a result (error, invalid, crashed) counts as a failure in every rate.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shlex
+from collections import Counter
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from sim.io import atomic_path
+from sim.sweep.errors import EXIT_FAILED, EXIT_OK
+from sim.sweep.rows import ROWS_FILE
+from sim.sweep.stats import distribution, wilson
+
+__all__ = ["DEFAULT_FORMATION_TOLERANCE", "PLOT_FILE", "REPORT_FILE", "SweepReport",
+           "aggregate", "replay_command", "write_report"]
+
+#: Formation error below which a run counts as "formation reached" when the scenario's
+#: ``expect.formation_error_below`` is not set.
+DEFAULT_FORMATION_TOLERANCE = 0.05
+REPORT_FILE, PLOT_FILE = "sweep.json", "sweep.png"
+#: Failing runs printed by :meth:`SweepReport.table` (all are in ``sweep.json``).
+TABLE_FAILURES = 20
+#: Statuses of runs that simulated (their None metrics mean "beyond the audit radius" or
+#: "never settled", not "unknown").
+_RAN = ("completed", "diverged")
+_RATE_LABELS = {"collision_free": "collision-free", "connectivity_kept": "connectivity kept",
+                "formation_reached": "formation reached", "passed": "passed"}
+_FAILING_KEYS = ("index", "seed", "status", "collision_free", "min_clearance", "contacts",
+                 "links_lost", "final_error", "reason")
+
+
+def replay_command(path: str | os.PathLike[str], seed: int) -> str:
+    """The shell command that replays one run of a sweep."""
+    return f"rectform run {shlex.quote(str(path))} --seed {int(seed)}"
+
+
+def _severity(row: Mapping[str, Any]) -> tuple[bool, float, int]:
+    """Sort key, worst first: not collision-free before collision-free, then by minimum
+    clearance; runs without any result (error, invalid, crashed) first of all."""
+    clr = row["min_clearance"]
+    if row["status"] not in _RAN:
+        key = -math.inf
+    else:
+        key = math.inf if clr is None else float(clr)
+    return (row["collision_free"] is True, key, int(row["index"]))
+
+
+def _rate_tests(tolerance: float) -> dict[str, Callable[[Mapping[str, Any]], bool]]:
+    """Each rate of the report and the test a row passes to count in it."""
+    return {
+        "collision_free": lambda r: r["collision_free"] is True,
+        "connectivity_kept": lambda r: r["links_lost"] == 0,
+        "formation_reached": lambda r: r["final_error"] is not None
+        and r["final_error"] < tolerance,
+        "passed": lambda r: r["passed"] is True,
+    }
+
+
+def _rate(k: int, n: int) -> dict[str, Any]:
+    lo, hi = wilson(k, n)
+    return {"count": k, "runs": n, "rate": k / n, "ci95": [lo, hi]}
+
+
+def aggregate(rows: Sequence[Mapping[str, Any]], tolerance: float,
+              path: str) -> dict[str, Any]:
+    """The statistics of ``sweep.json`` over ``rows``.
+
+    Parameters
+    ----------
+    rows : sequence of Mapping
+        Every row of the sweep (at least one).
+    tolerance : float
+        Formation error below which a run counts as "formation reached".
+    path : str
+        The scenario file (for the replay commands).
+
+    Returns
+    -------
+    dict
+        ``rates``, ``statuses``, ``distributions`` (min_clearance, settle_time) and
+        ``failing`` (worst first, each with its replay ``command``).
+    """
+    n = len(rows)
+    rates = {name: _rate(sum(1 for r in rows if test(r)), n)
+             for name, test in _rate_tests(tolerance).items()}
+    failing = sorted((r for r in rows if not r["passed"]), key=_severity)
+    dists = {}
+    for key, none_means in (("min_clearance", "beyond_audit_radius"),
+                            ("settle_time", "never_settled")):
+        dist = distribution(r[key] for r in rows)
+        ran = sum(1 for r in rows if r[key] is None and r["status"] in _RAN)
+        dists[key] = {**dist, none_means: ran, "no_result": dist["missing"] - ran}
+    return {
+        "rates": rates,
+        "statuses": dict(Counter(r["status"] for r in rows).most_common()),
+        "distributions": dists,
+        "failing": [{**{k: r[k] for k in _FAILING_KEYS},
+                     "command": replay_command(path, r["seed"])} for r in failing],
+    }
+
+
+def write_report(path: Path, data: Mapping[str, Any]) -> None:
+    """Write ``sweep.json`` (atomic; non-finite numbers are refused)."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+
+
+@dataclass(frozen=True)
+class SweepReport:
+    """What a sweep produced.
+
+    Attributes
+    ----------
+    data : dict
+        The content of ``sweep.json``: scenario, seeds, backend, ``rates`` (count, runs, rate
+        and Wilson 95% ``ci95`` of collision_free, connectivity_kept, formation_reached,
+        passed), ``statuses``, ``distributions`` (min_clearance, settle_time), ``failing``
+        (worst first, each with its replay ``command``).
+    rows : tuple of dict
+        The ``runs`` rows, by index.
+    out : pathlib.Path
+        The output folder.
+    """
+
+    data: dict[str, Any]
+    rows: tuple[dict[str, Any], ...]
+    out: Path
+
+    @property
+    def passed(self) -> bool:
+        """Every run passed."""
+        return all(r["passed"] for r in self.rows)
+
+    @property
+    def exit_code(self) -> int:
+        """0 if every run passed, else 1."""
+        return EXIT_OK if self.passed else EXIT_FAILED
+
+    @property
+    def rates(self) -> dict[str, dict[str, Any]]:
+        """``data["rates"]``: count, runs, rate and ci95 of each rate."""
+        return self.data["rates"]
+
+    @property
+    def failing(self) -> list[dict[str, Any]]:
+        """``data["failing"]``: the failing runs, worst first, with their replay commands."""
+        return self.data["failing"]
+
+    def table(self) -> str:
+        """The printed report."""
+        d = self.data
+        lines = [f"sweep {d['scenario']}: {d['runs']} runs ({d['resumed']} resumed), "
+                 f"{d['backend']}, {d['wall_time']:.1f} s", ""]
+        lines += _rate_lines(d)
+        lines.append("")
+        lines += _distribution_lines(d)
+        lines.append("")
+        lines += _failing_lines(d)
+        lines.append("")
+        lines.append(f"rows: {self.out / ROWS_FILE}; report: {self.out / REPORT_FILE}, "
+                     f"{self.out / PLOT_FILE}")
+        return "\n".join(lines)
+
+
+def _rate_lines(d: Mapping[str, Any]) -> list[str]:
+    lines = [f"{'':<30}{'runs':^9}  {'rate':>7}  95% CI (Wilson)"]
+    for name, r in d["rates"].items():
+        label = _RATE_LABELS[name]
+        if name == "formation_reached":
+            label += f" (< {d['formation_tolerance']:g})"
+        lo, hi = r["ci95"]
+        lines.append(f"{label:<30}{r['count']:>4}/{r['runs']:<4}  {100 * r['rate']:6.1f}%  "
+                     f"[{100 * lo:.1f}%, {100 * hi:.1f}%]")
+    return lines
+
+
+def _distribution_lines(d: Mapping[str, Any]) -> list[str]:
+    heads = ("min", "p5", "median", "p95", "max")
+    lines = [f"{'':<30}" + "".join(f"{h:>10}" for h in heads)]
+    notes = {"beyond_audit_radius": f"beyond the audit radius {d['audit_radius']:g} m",
+             "never_settled": "never settled", "no_result": "no result"}
+    for name, label in (("min_clearance", "min clearance (m, pymunk)"),
+                        ("settle_time", "settle time (s)")):
+        dist = d["distributions"][name]
+        cells = "".join(f"{dist[h]:>10.4g}" if dist[h] is not None else f"{'-':>10}"
+                        for h in heads)
+        extra = "; ".join(f"{text}: {dist[k]}" for k, text in notes.items() if dist.get(k))
+        lines.append(f"{label:<30}{cells}" + (f"  ({extra})" if extra else ""))
+    return lines
+
+
+def _failing_lines(d: Mapping[str, Any]) -> list[str]:
+    fails = d["failing"]
+    if not fails:
+        return [f"all {d['runs']} runs passed"]
+    lines = [f"{len(fails)} failing run(s), worst first:"]
+    for f in fails[:TABLE_FAILURES]:
+        clr = "-" if f["min_clearance"] is None else f"{f['min_clearance']:.4f}"
+        why = f" ({f['reason']})" if f["reason"] else ""
+        lines.append(f"  run {f['index']:<5} {f['status']:<9} min clearance {clr:>8}  "
+                     f"{f['command']}{why}")
+    if len(fails) > TABLE_FAILURES:
+        lines.append(f"  ... and {len(fails) - TABLE_FAILURES} more in {REPORT_FILE}")
+    return lines

@@ -1,0 +1,293 @@
+"""The rows of a sweep: one per run, built from its summary, kept in ``runs.jsonl``.
+
+A row is appended, flushed and fsynced as its run finishes, so a killed sweep loses at most
+the line it was writing. A rerun with the same output folder reads the rows back
+(:func:`read_rows`), checks that they belong to the same scenario and seeds
+(:func:`existing_rows`) and runs only the missing indices.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from collections.abc import Callable, Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sim.io import atomic_path
+from sim.scenario import Scenario
+from sim.sweep.errors import SweepError
+
+__all__ = ["META_FILE", "ROWS_FILE", "ROW_KEYS", "RowWriter", "commit_out", "digest",
+           "existing_rows", "failed_row", "read_rows", "row_from_summary", "run_seed"]
+
+#: Keys of a row of ``runs.jsonl``, in order.
+ROW_KEYS = ("index", "seed", "passed", "collision_free", "contacts", "min_clearance",
+            "links_lost", "settle_time", "final_error", "wall_time", "status", "reason")
+ROWS_FILE, META_FILE = "runs.jsonl", "meta.json"
+
+
+def run_seed(base: int, index: int) -> int:
+    """The seed of run ``index`` of a sweep of a scenario whose seed is ``base``.
+
+    Parameters
+    ----------
+    base : int
+        The scenario's ``seed`` (``0 <= base < 2**63``).
+    index : int
+        Run index, ``>= 0``.
+
+    Returns
+    -------
+    int
+        ``int(SeedSequence([base, index]).generate_state(1)[0])``, in ``[0, 2**32)``:
+        ``rectform run FILE --seed`` with it replays the run.
+    """
+    return int(np.random.SeedSequence([int(base), int(index)]).generate_state(1)[0])
+
+
+def _finite(x: Any) -> float | None:
+    """A float, or None for None / NaN / inf / the "inf" strings of summary.json."""
+    if x is None or isinstance(x, str):
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _min_clearance(summary: Mapping[str, Any]) -> float | None:
+    """pymunk's (independent) minimum clearance over agent pairs and agent-obstacle pairs."""
+    clr = summary["min_clearance"]
+    vals = [_finite(clr[k]["pymunk"]) for k in ("agents", "obstacles")]
+    found = [v for v in vals if v is not None]
+    return min(found) if found else None
+
+
+def _reason(summary: Mapping[str, Any]) -> str | None:
+    """The runner's reason or, for a completed run that failed, its failed expectations."""
+    reason = summary.get("reason")
+    if reason is None and not summary["passed"]:
+        failed = [e for e in summary.get("expectations", []) if not e["passed"]]
+        reason = "; ".join(f"expectation {e['name']} failed: expected {e['expected']}, "
+                           f"observed {e['observed']}" for e in failed) or None
+    return reason
+
+
+def row_from_summary(index: int, seed: int, summary: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``runs.jsonl`` row of a run from its summary (live or read from summary.json).
+
+    Parameters
+    ----------
+    index, seed : int
+        Run index and seed.
+    summary : Mapping
+        :attr:`sim.runner.Result.summary` or the parsed ``summary.json``.
+
+    Returns
+    -------
+    dict
+        Keys :data:`ROW_KEYS`. ``min_clearance`` is pymunk's minimum over agent pairs and
+        agent-obstacle pairs (None when no pair came within the audit radius);
+        ``reason`` is the runner's reason or, for a completed run that failed, its failed
+        expectations. Non-finite numbers are None.
+    """
+    return {
+        "index": int(index),
+        "seed": int(seed),
+        "passed": bool(summary["passed"]),
+        "collision_free": bool(summary["collision_free"]),
+        "contacts": int(summary["contact_count"]),
+        "min_clearance": _min_clearance(summary),
+        "links_lost": int(summary["links"]["lost"]),
+        "settle_time": _finite(summary["formation"]["settle_time"]),
+        "final_error": _finite(summary["formation"]["final_error"]),
+        "wall_time": float(summary["wall_time"]),
+        "status": str(summary["status"]),
+        "reason": _reason(summary),
+    }
+
+
+def failed_row(index: int, seed: int, status: str, reason: str,
+               wall_time: float = 0.0) -> dict[str, Any]:
+    """The row of a run that produced no summary (it raised, was invalid or crashed).
+
+    Parameters
+    ----------
+    index, seed : int
+        Run index and seed.
+    status : str
+        ``"error"``, ``"invalid"`` or ``"crashed"``.
+    reason : str
+        What happened.
+    wall_time : float
+        Seconds spent before the failure.
+
+    Returns
+    -------
+    dict
+        Keys :data:`ROW_KEYS`; ``passed`` and ``collision_free`` are False, metrics None.
+    """
+    return {"index": int(index), "seed": int(seed), "passed": False, "collision_free": False,
+            "contacts": None, "min_clearance": None, "links_lost": None, "settle_time": None,
+            "final_error": None, "wall_time": float(wall_time), "status": status,
+            "reason": reason}
+
+
+# --------------------------------------------------------------------------------------
+# runs.jsonl
+# --------------------------------------------------------------------------------------
+
+
+def _valid_row(obj: Any) -> bool:
+    return (isinstance(obj, dict) and all(k in obj for k in ROW_KEYS)
+            and isinstance(obj["index"], int) and not isinstance(obj["index"], bool)
+            and obj["index"] >= 0 and isinstance(obj["seed"], int))
+
+
+def read_rows(path: str | os.PathLike[str]) -> tuple[dict[int, dict[str, Any]], int]:
+    """Read the rows of a ``runs.jsonl``, tolerating a truncated or damaged line.
+
+    Parameters
+    ----------
+    path : path
+        The file (a missing file has no rows).
+
+    Returns
+    -------
+    rows : dict of int to dict
+        Valid rows by index (the first one of an index that appears twice).
+    dropped : int
+        Lines that were ignored: truncated, not JSON, not a row, or a duplicated index.
+    """
+    path = Path(path)
+    if not path.exists():
+        return {}, 0
+    rows: dict[int, dict[str, Any]] = {}
+    dropped = 0
+    lines = path.read_bytes().split(b"\n")
+    last = lines.pop()  # b"" when the file ends with a newline, else a truncated line
+    dropped += bool(last.strip())
+    for line in lines:
+        if not line.strip():
+            continue
+        try:
+            obj = json.loads(line)
+        except (ValueError, UnicodeDecodeError):
+            dropped += 1
+            continue
+        if not _valid_row(obj) or obj["index"] in rows:
+            dropped += 1
+            continue
+        rows[obj["index"]] = obj
+    return rows, dropped
+
+
+def _dumps(row: Mapping[str, Any]) -> str:
+    return json.dumps({k: row[k] for k in ROW_KEYS}, allow_nan=False)
+
+
+def _rewrite_rows(path: Path, rows: Iterable[Mapping[str, Any]]) -> None:
+    with atomic_path(path) as tmp:
+        tmp.write_text("".join(_dumps(r) + "\n" for r in rows), encoding="utf-8")
+
+
+class RowWriter:
+    """Appends rows to ``runs.jsonl``: one line each, flushed and fsynced."""
+
+    def __init__(self, path: Path) -> None:
+        self._f = path.open("a", encoding="utf-8")
+
+    def write(self, row: Mapping[str, Any]) -> None:
+        """Append one row (keys :data:`ROW_KEYS`) and make it durable."""
+        self._f.write(_dumps(row) + "\n")
+        self._f.flush()
+        os.fsync(self._f.fileno())
+
+    def close(self) -> None:
+        """Close the file."""
+        self._f.close()
+
+
+# --------------------------------------------------------------------------------------
+# Resume
+# --------------------------------------------------------------------------------------
+
+
+def digest(scenario: Scenario) -> str:
+    """SHA-256 of the validated scenario's content (``meta.json``'s ``scenario_sha256``)."""
+    text = json.dumps(scenario.model_dump(mode="json", warnings=False), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _check_meta(out: Path, meta: Mapping[str, Any]) -> None:
+    """Refuse an ``out`` whose ``meta.json`` names another scenario."""
+    meta_path = out / META_FILE
+    if not meta_path.exists():
+        return
+    try:
+        old = json.loads(meta_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise SweepError(f"{meta_path}: unreadable ({exc}); remove it or use another "
+                         "--out") from None
+    if old.get("scenario_sha256") != meta["scenario_sha256"]:
+        raise SweepError(
+            f"{out} holds runs of a different scenario ({old.get('source')!r}, seed "
+            f"{old.get('seed')}; the content differs from {meta['source']!r}); use "
+            "another --out or remove the folder")
+
+
+def existing_rows(out: Path, meta: Mapping[str, Any],
+                  base: int) -> tuple[dict[int, dict[str, Any]], int]:
+    """Check (reading only) that ``out`` can hold this sweep.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The output folder (it need not exist).
+    meta : Mapping
+        This sweep's ``meta.json`` content (``source``, ``scenario_sha256``, ...).
+    base : int
+        The scenario's seed: every row found must have its :func:`run_seed`.
+
+    Returns
+    -------
+    rows : dict of int to dict
+        The rows already done there, by index.
+    dropped : int
+        Damaged lines of its ``runs.jsonl`` (see :func:`read_rows`).
+
+    Raises
+    ------
+    SweepError
+        ``out`` is a file, holds another scenario's sweep, or rows of other seeds.
+    """
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"--out {out}: exists and is not a folder")
+    _check_meta(out, meta)
+    rows_path = out / ROWS_FILE
+    try:
+        rows, dropped = read_rows(rows_path)
+    except OSError as exc:
+        raise SweepError(f"{rows_path}: unreadable ({exc})") from None
+    for k, r in rows.items():
+        if r["seed"] != run_seed(base, k):
+            raise SweepError(
+                f"{rows_path}: run {k} has seed {r['seed']}, but this sweep gives it "
+                f"{run_seed(base, k)} (another scenario seed?); use another --out")
+    return rows, dropped
+
+
+def commit_out(out: Path, meta: Mapping[str, Any], rows: Mapping[int, Mapping[str, Any]],
+               dropped: int, log: Callable[[str], None]) -> None:
+    """Write ``meta.json`` (first time) and drop the damaged lines of ``runs.jsonl``."""
+    rows_path = out / ROWS_FILE
+    if dropped:
+        log(f"note: {rows_path}: ignored {dropped} truncated or damaged line(s); those runs "
+            "are done again")
+        _rewrite_rows(rows_path, sorted(rows.values(), key=lambda r: r["index"]))
+    if not (out / META_FILE).exists():
+        with atomic_path(out / META_FILE) as tmp:
+            tmp.write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")

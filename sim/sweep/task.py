@@ -1,0 +1,110 @@
+"""One run of a sweep as a worker executes it (local process or Dask), and the task list.
+
+A task carries the scenario *text*, not its path, so a Dask worker needs rectform installed
+but no shared file system.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+import warnings
+from collections.abc import Callable, Container, Mapping
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from sim.runner import run
+from sim.scenario import ScenarioError, ScenarioWarning, loads
+from sim.sweep.errors import SweepError
+from sim.sweep.rows import failed_row, row_from_summary, run_seed
+
+__all__ = ["Task", "make_tasks", "run_task", "work"]
+
+#: Faults a task can inject (tests of the failure handling).
+Fault = Literal["raise", "exit"]
+#: Exit status of a worker killed by the ``"exit"`` fault.
+FAULT_EXIT_STATUS = 70
+#: Test hook: run index -> fault. Empty in every real sweep; tests of the failure handling
+#: monkeypatch it (the parent reads it when it makes the tasks, so it reaches any worker).
+_FAULTS: Mapping[int, Fault] = {}
+
+
+@dataclass(frozen=True)
+class Task:
+    """What a worker needs for one run: the scenario text, its source, index and seed."""
+
+    text: str
+    source: str
+    index: int
+    seed: int
+    fault: Fault | None = None
+
+
+def make_tasks(text: str, source: str, base: int, runs: int,
+               done: Container[int]) -> list[Task]:
+    """The tasks of runs ``0 .. runs - 1`` not in ``done``, with seeds :func:`run_seed`.
+
+    Raises
+    ------
+    SweepError
+        The fault hook holds something other than ``"raise"`` or ``"exit"``.
+    """
+    for k, f in _FAULTS.items():
+        if f not in ("raise", "exit"):
+            raise SweepError(f"faults[{k}]: got {f!r}; allowed: 'raise' or 'exit'")
+    return [Task(text, source, k, run_seed(base, k), _FAULTS.get(k))
+            for k in range(runs) if k not in done]
+
+
+def run_task(text: str, source: str, index: int, seed: int) -> dict[str, Any]:
+    """One run of a sweep.
+
+    Parameters
+    ----------
+    text : str
+        The scenario file's YAML text.
+    source : str
+        Its path as given (error messages, and the scenario name when it has no ``name:``).
+    index, seed : int
+        Run index and seed (:func:`~sim.sweep.rows.run_seed`).
+
+    Returns
+    -------
+    dict
+        The row (:func:`~sim.sweep.rows.row_from_summary` or
+        :func:`~sim.sweep.rows.failed_row`). Every exception of the run becomes a failed
+        row; only KeyboardInterrupt propagates (without its payload).
+    """
+    def simulate() -> dict[str, Any]:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ScenarioWarning)
+            setup = loads(text, source).build(seed=seed)
+        return row_from_summary(index, seed, run(setup).summary)
+
+    return _guarded(index, seed, simulate)
+
+
+def _guarded(index: int, seed: int, body: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+    """``body()``, with every exception but KeyboardInterrupt turned into a failed row."""
+    t0 = time.perf_counter()
+    try:
+        return body()
+    except KeyboardInterrupt:
+        raise KeyboardInterrupt(f"run {index} interrupted") from None
+    except ScenarioError as exc:
+        return failed_row(index, seed, "invalid", str(exc), time.perf_counter() - t0)
+    except Exception as exc:
+        return failed_row(index, seed, "error", f"{type(exc).__name__}: {exc}",
+                          time.perf_counter() - t0)
+
+
+def work(task: Task) -> dict[str, Any]:
+    """The function a worker calls: :func:`run_task` of ``task``, or its injected fault
+    (``"exit"`` kills the worker process, ``"raise"`` raises where the run would)."""
+    if task.fault == "exit":
+        os._exit(FAULT_EXIT_STATUS)
+    if task.fault == "raise":
+        def fail() -> dict[str, Any]:
+            raise RuntimeError(f"injected fault in run {task.index}")
+        return _guarded(task.index, task.seed, fail)
+    return run_task(task.text, task.source, task.index, task.seed)
