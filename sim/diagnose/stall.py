@@ -1,0 +1,247 @@
+"""Stalls, detected while a run goes on: the formation error has stopped coming down while a
+barrier holds some agents (docs/paper.md §4, §5).
+
+A stall holds at step ``t`` when
+
+* the window ``(t - window, t]`` is full (the run has gone on for ``window`` seconds),
+* the least formation error inside the window is not 1 % (``improvement``) below the least
+  error before it: no new low, so an error that oscillates on its way down is not a stall,
+* the error is not below ``tolerance`` (a settled formation is not a stall), and
+* some pair is held at a barrier this step: two agents, or an agent and an obstacle, within
+  ``R_a`` of each other (the avoidance term of eq. 5 is active), or a maintained link beyond
+  ``r_m`` (the maintenance term of eq. 7 pulls it back from ``R_m``).
+
+A stall starts at the start of the window in which it was first seen (the last step at or
+before ``t - window``) and
+ends at the first step where it no longer holds, or at the last step fed. One that starts
+again before the previous one ended continues it (a pair that chatters across ``R_a`` does
+not split a stall).
+
+The run loop feeds one :meth:`StallDetector.update` per control step::
+
+    detector = stall_detector(setup)
+    ...
+    held = held_pairs(diag, setup.links, gains.R_a, gains.r_m)
+    detector.update(t, float(fit_formation(p, setup.law.beta)[2]), np.abs(v), held)
+    ...
+    summary["stalls"] = detector.stalls()
+
+Each update costs O(1) amortised for the error (two deques) plus O(held pairs) while a stall
+is open.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from controllers.composite import Diagnostics
+
+if TYPE_CHECKING:  # pragma: no cover
+    from sim.scenario import Setup
+
+__all__ = ["DEFAULT_WINDOW", "KINDS", "MAX_PAIRS", "Held", "StallDetector", "held_pairs",
+           "stall_detector"]
+
+#: Seconds without a 1 % new low of the formation error that make a stall (when
+#: ``expect.stall_window`` is not given).
+DEFAULT_WINDOW = 5.0
+#: Kinds of held pairs, in the order they are reported.
+KINDS = ("agent-agent", "agent-obstacle", "link")
+#: Pairs of each kind listed per stall (the count is always complete).
+MAX_PAIRS = 100
+
+_EMPTY = np.zeros((0, 2), np.int64)
+
+
+@dataclass(frozen=True)
+class Held:
+    """Pairs held at a barrier at one step, each an ``int64 (P, 2)`` array.
+
+    Attributes
+    ----------
+    agents : ndarray
+        Agent pairs ``(i, j)`` within ``R_a`` of each other.
+    obstacles : ndarray
+        ``(agent, obstacle)`` pairs within ``R_a``.
+    links : ndarray
+        Maintained links ``(i, j)`` beyond ``r_m``.
+    """
+
+    agents: NDArray[np.int64] = field(default_factory=lambda: _EMPTY)
+    obstacles: NDArray[np.int64] = field(default_factory=lambda: _EMPTY)
+    links: NDArray[np.int64] = field(default_factory=lambda: _EMPTY)
+
+    def __bool__(self) -> bool:
+        return bool(len(self.agents) or len(self.obstacles) or len(self.links))
+
+    def by_kind(self) -> tuple[NDArray[np.int64], ...]:
+        """The three arrays in the order of :data:`KINDS`."""
+        return self.agents, self.obstacles, self.links
+
+
+def held_pairs(diag: Diagnostics, links: ArrayLike, R_a: float, r_m: float) -> Held:
+    """The pairs a control step's :class:`~controllers.composite.Diagnostics` holds at a barrier.
+
+    Same tests as the law: ``d < R_a`` activates avoidance, ``d > r_m`` maintenance
+    (docs/paper.md §4).
+
+    Parameters
+    ----------
+    diag : Diagnostics
+        What the step computed (``pair_*``, ``obs_*``, ``link_d``).
+    links : array_like of int, (K, 2)
+        The maintained links, in the order of ``diag.link_d``.
+    R_a, r_m : float
+        Avoidance radius and start of the maintenance band.
+    """
+    a = diag.pair_d < R_a
+    o = diag.obs_d < R_a
+    k = diag.link_d > r_m
+    return Held(
+        agents=np.column_stack([diag.pair_i[a], diag.pair_j[a]]).astype(np.int64),
+        obstacles=np.column_stack([diag.obs_i[o], diag.obs_k[o]]).astype(np.int64),
+        links=np.asarray(links, np.int64).reshape(-1, 2)[k],
+    )
+
+
+class _Stall:
+    """One stall while it is recorded."""
+
+    def __init__(self, start: float, error: float, mean_speed: float, max_speed: float) -> None:
+        self.start, self.end = start, start
+        self.error, self.mean_speed, self.max_speed = error, mean_speed, max_speed
+        self.open = True
+        self.pairs: tuple[set[tuple[int, int]], ...] = (set(), set(), set())
+
+    def add(self, held: Held) -> None:
+        for seen, arr in zip(self.pairs, held.by_kind(), strict=True):
+            if len(arr):
+                seen.update(map(tuple, arr.tolist()))
+
+    def as_dict(self) -> dict[str, Any]:
+        kinds = [k for k, seen in zip(KINDS, self.pairs, strict=True) if seen]
+        return {
+            "start": self.start, "end": self.end, "ongoing": self.open,
+            "kind": "+".join(kinds),
+            "pairs": {k: [list(p) for p in sorted(seen)[:MAX_PAIRS]]
+                      for k, seen in zip(KINDS, self.pairs, strict=True) if seen},
+            "pair_counts": {k: len(seen) for k, seen in zip(KINDS, self.pairs, strict=True)
+                            if seen},
+            "error": self.error,
+            "speed": {"mean": self.mean_speed, "max": self.max_speed},
+        }
+
+
+class StallDetector:
+    """Online stall detection, fed once per control step (see the module docstring).
+
+    Parameters
+    ----------
+    window : float
+        Seconds without a new low of the formation error (> 0).
+    improvement : float
+        Relative drop that counts as a new low (default 1 %).
+    tolerance : float
+        An error below this is settled, never a stall (e.g. ``expect.settle_tolerance``).
+    """
+
+    def __init__(self, window: float = DEFAULT_WINDOW, *, improvement: float = 0.01,
+                 tolerance: float = 0.0) -> None:
+        if not window > 0:
+            raise ValueError(f"stall window must be > 0 s, got {window!r}")
+        if not 0 <= improvement < 1:
+            raise ValueError(f"stall improvement must be in [0, 1), got {improvement!r}")
+        self.window = float(window)
+        self.improvement = float(improvement)
+        self.tolerance = float(tolerance)
+        # (t, error, mean speed, max speed) of the steps in the window, oldest first; once
+        # the window is full the oldest is its start, the last step at or before t - window.
+        self._steps: deque[tuple[float, float, float, float]] = deque()
+        # The sliding minimum of the errors after the start: increasing errors, oldest first.
+        self._lows: deque[tuple[float, float]] = deque()
+        self._before = np.inf  # least error of the steps before the start
+        self._t = -np.inf
+        self._stalls: list[_Stall] = []
+        self._slack = 1e-9 * max(1.0, self.window)  # time rounding in t - window
+
+    @property
+    def stalled(self) -> bool:
+        """A stall is open at the last step fed."""
+        return bool(self._stalls) and self._stalls[-1].open
+
+    def update(self, t: float, error: float, speeds: ArrayLike, held: Held) -> None:
+        """Feed one step.
+
+        Parameters
+        ----------
+        t : float
+            Time (s), increasing from call to call.
+        error : float
+            Formation error at ``t`` (docs/paper.md §5; ``inf`` and ``nan`` never improve).
+        speeds : array_like of float, (n,)
+            Agent speeds ``|v|``.
+        held : Held
+            Pairs held at a barrier at ``t`` (:func:`held_pairs`).
+        """
+        if not t > self._t:
+            raise ValueError(f"stall detector times must increase: got t = {t!r} after "
+                             f"{self._t!r}")
+        self._t = t
+        error = float(error) if np.isfinite(error) else np.inf
+        v = np.asarray(speeds, float)
+        self._steps.append((t, error, float(v.mean()) if v.size else 0.0,
+                            float(v.max(initial=0.0))))
+        while self._lows and self._lows[-1][1] >= error:
+            self._lows.pop()
+        self._lows.append((t, error))
+        edge = t - self.window + self._slack
+        while len(self._steps) > 1 and self._steps[1][0] <= edge:
+            self._before = min(self._before, self._steps.popleft()[1])
+        stuck = False
+        if self._steps[0][0] <= edge:  # the window is full; steps[0] is its start
+            t0, e0 = self._steps[0][:2]
+            while self._lows[0][0] <= t0:  # the current step is later: never empties
+                self._lows.popleft()
+            before = min(self._before, e0)
+            stuck = not self._lows[0][1] < (1.0 - self.improvement) * before
+        if stuck and held and not error < self.tolerance:
+            self._hold(t, held)
+        elif self.stalled:
+            self._stalls[-1].open = False
+            self._stalls[-1].end = t
+
+    def _hold(self, t: float, held: Held) -> None:
+        last = self._stalls[-1] if self._stalls else None
+        start, e0, mean0, max0 = self._steps[0]  # the window's start
+        if last is None or not (last.open or start <= last.end):
+            last = _Stall(start, e0, mean0, max0)
+            self._stalls.append(last)
+        last.open = True
+        last.end = t
+        last.add(held)
+
+    def stalls(self) -> list[dict[str, Any]]:
+        """Every stall so far as a plain dict (``summary.json``'s ``stalls``).
+
+        Keys: ``start`` (s, the start of the window in which it was first seen), ``end`` (s,
+        the first step without it, or the last step fed while it is ``ongoing``), ``kind``
+        (the kinds of held pairs joined by ``+``, from :data:`KINDS`), ``pairs`` (per kind,
+        the pairs held at some step of the stall, at most :data:`MAX_PAIRS`), ``pair_counts``,
+        ``error`` (formation error at the start) and ``speed`` (``mean`` and ``max`` agent
+        speed at the start).
+        """
+        return [s.as_dict() for s in self._stalls]
+
+
+def stall_detector(setup: Setup) -> StallDetector:
+    """A :class:`StallDetector` for a run of ``setup``: the window from
+    ``expect.stall_window`` (:data:`DEFAULT_WINDOW` when not given), settled below
+    ``expect.settle_tolerance``."""
+    window = getattr(setup.expect, "stall_window", None)
+    return StallDetector(DEFAULT_WINDOW if window is None else float(window),
+                         tolerance=setup.expect.settle_tolerance)

@@ -1,0 +1,152 @@
+"""Tests of sim.diagnose.stall on synthetic series: what a stall is, when it starts and ends,
+and what is never one (docs/paper.md §4, §5)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controllers.composite import Diagnostics
+from sim.diagnose.stall import DEFAULT_WINDOW, Held, StallDetector, held_pairs, stall_detector
+from sim.scenario import loads
+
+DT = 0.01
+PAIR = Held(agents=np.array([[0, 1]]))
+NONE = Held()
+SPEEDS = np.array([0.1, 0.3])
+
+
+def feed(detector: StallDetector, error, held=lambda t: PAIR, duration=30.0):
+    times = np.arange(round(duration / DT) + 1) * DT
+    for t in times:
+        detector.update(float(t), float(error(t)), SPEEDS, held(t))
+    return detector.stalls()
+
+
+def plateau(t: float) -> float:
+    """Decays from 1 until it flattens at 0.3 (t = 2 ln(1 / 0.3))."""
+    return max(np.exp(-t / 2.0), 0.3)
+
+
+#: The first time the error is within 1 % of the plateau: e = 0.3 / 0.99.
+WITHIN_1_PERCENT = 2.0 * np.log(0.99 / 0.3)
+
+
+# ------------------------------------------------------------------ never a stall ----------
+
+
+@pytest.mark.parametrize("error", [
+    lambda t: np.exp(-t / 3.0),
+    lambda t: np.exp(-t / 100.0),  # slow: 5 % per 5 s
+    lambda t: np.exp(-t / 5.0) * (1.5 + np.sin(2.0 * t)),  # oscillates on its way down
+], ids=["fast", "slow", "oscillating"])
+def test_a_converging_error_is_never_a_stall(error):
+    assert feed(StallDetector(), error) == []
+
+
+def test_a_plateau_with_no_pair_held_is_not_a_stall():
+    assert feed(StallDetector(), plateau, held=lambda t: NONE) == []
+
+
+def test_a_settled_formation_is_not_a_stall():
+    assert feed(StallDetector(tolerance=0.5), plateau) == []
+
+
+# ------------------------------------------------------------------------ stalls ----------
+
+
+def test_a_plateau_with_a_held_pair_is_a_stall_from_where_it_flattened():
+    (stall,) = feed(StallDetector(), plateau)
+    assert abs(stall["start"] - WITHIN_1_PERCENT) <= DT
+    assert stall["end"] == pytest.approx(30.0) and stall["ongoing"]
+    assert stall["kind"] == "agent-agent"
+    assert stall["pairs"] == {"agent-agent": [[0, 1]]}
+    assert stall["pair_counts"] == {"agent-agent": 1}
+    assert stall["error"] == pytest.approx(plateau(stall["start"]))
+    assert stall["speed"] == {"mean": pytest.approx(0.2), "max": pytest.approx(0.3)}
+
+
+def test_the_window_sets_when_a_stall_is_seen_not_where_it_starts():
+    seen = []
+    detector = StallDetector(window=2.0)
+    for k in range(1001):
+        t = k * DT
+        detector.update(t, plateau(t), SPEEDS, PAIR)
+        seen.append(detector.stalled)
+    first = seen.index(True) * DT
+    assert abs(first - (WITHIN_1_PERCENT + 2.0)) <= DT
+    assert abs(detector.stalls()[0]["start"] - WITHIN_1_PERCENT) <= DT
+    # The default window sees the same stall 3 s later.
+    assert DEFAULT_WINDOW == 5.0
+    assert feed(StallDetector(), plateau, duration=WITHIN_1_PERCENT + 4.9) == []
+
+
+def test_a_stall_ends_when_the_pair_is_released():
+    (stall,) = feed(StallDetector(), plateau, held=lambda t: PAIR if t < 12.0 else NONE)
+    assert stall["end"] == pytest.approx(12.0) and not stall["ongoing"]
+
+
+def test_a_stall_ends_when_the_error_comes_down_again():
+    def error(t):
+        return plateau(t) if t < 15.0 else 0.3 * np.exp(-(t - 15.0))
+
+    (stall,) = feed(StallDetector(), error)
+    assert 15.0 < stall["end"] < 15.1 and not stall["ongoing"]
+
+
+def test_a_pair_chattering_across_R_a_does_not_split_a_stall():
+    (stall,) = feed(StallDetector(), plateau, held=lambda t: PAIR if round(t / DT) % 2 else NONE)
+    assert abs(stall["start"] - WITHIN_1_PERCENT) <= DT
+    assert stall["end"] == pytest.approx(30.0)
+
+
+def test_every_kind_of_held_pair_is_reported():
+    other = Held(obstacles=np.array([[2, 0]]), links=np.array([[1, 3]]))
+    (stall,) = feed(StallDetector(), plateau, held=lambda t: PAIR if t < 20.0 else other)
+    assert stall["kind"] == "agent-agent+agent-obstacle+link"
+    assert stall["pairs"] == {"agent-agent": [[0, 1]], "agent-obstacle": [[2, 0]],
+                              "link": [[1, 3]]}
+
+
+def test_an_infinite_error_never_improves():
+    (stall,) = feed(StallDetector(), lambda t: np.inf, duration=10.0)
+    assert stall["start"] == 0.0
+
+
+def test_times_must_increase_and_the_window_be_positive():
+    detector = StallDetector()
+    detector.update(1.0, 1.0, SPEEDS, PAIR)
+    with pytest.raises(ValueError, match="times must increase"):
+        detector.update(1.0, 1.0, SPEEDS, PAIR)
+    with pytest.raises(ValueError, match="window must be > 0"):
+        StallDetector(window=0.0)
+
+
+# ------------------------------------------------------------- from the run loop ----------
+
+
+def diagnostics(pair_d, obs_d, link_d) -> Diagnostics:
+    z = np.zeros(3, complex)
+    pair_d, obs_d, link_d = (np.asarray(x, float) for x in (pair_d, obs_d, link_d))
+    return Diagnostics(
+        u_f=z, u_c=z, u_a=z, G=z, zeta=z, avoid_active=np.zeros(3, bool),
+        maint_active=np.zeros(3, bool),
+        pair_i=np.array([0, 0, 1]), pair_j=np.array([1, 2, 2]), pair_d=pair_d,
+        pair_n=np.zeros(3, complex), obs_i=np.array([2]), obs_k=np.array([0]), obs_d=obs_d,
+        obs_n=np.zeros(1, complex), link_d=link_d, avoid_violations=0, maint_violations=0)
+
+
+def test_held_pairs_are_those_the_barriers_act_on():
+    links = np.array([[0, 1], [1, 2]])
+    held = held_pairs(diagnostics([0.59, 0.6, 0.2], [0.5], [4.6, 4.5]), links, 0.6, 4.5)
+    assert held.agents.tolist() == [[0, 1], [1, 2]]  # d < R_a (0.6 itself is not)
+    assert held.obstacles.tolist() == [[2, 0]]
+    assert held.links.tolist() == [[0, 1]]  # d > r_m
+    assert not held_pairs(diagnostics([0.6, 1, 2], [0.7], [4.0, 4.5]), links, 0.6, 4.5)
+
+
+def test_stall_detector_of_a_setup(data_dir):
+    setup = loads((data_dir / "hexagon.yaml").read_text()).build()
+    detector = stall_detector(setup)
+    assert detector.window == DEFAULT_WINDOW
+    assert detector.tolerance == setup.expect.settle_tolerance
