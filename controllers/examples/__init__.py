@@ -1,0 +1,1 @@
+"""Example controllers written against the controller protocol (docs/controllers.md)."""

@@ -1,0 +1,258 @@
+"""The controller protocol: what a controller is told, what it sees, what it returns.
+
+A controller computes one acceleration per agent per control step (docs/controllers.md):
+
+* :meth:`Controller.reset` gets the :class:`Task`, fixed for the run: the formation law,
+  the gains, the agents' sizes, the maintained links, the obstacles, the control period.
+* :meth:`Controller.broadcast` returns what each agent sends its neighbours this step.
+* :meth:`Controller.step` gets an :class:`Observation`, what the paper's agents may know:
+  their own state; the relative positions of the agents they sense (the sensing graph);
+  the signed distances, gradients and relative velocities of every agent and obstacle
+  within the sensing radius and of their maintained links; the messages they hear. It
+  returns the accelerations and a :class:`Report`.
+
+Arrays hold all agents at once (one row per agent, one row per sensed pair), so that a
+controller can be vectorized; an agent's own view is its rows. :class:`Sensor` builds the
+observation from the world's state. Pure numpy + scipy: no simulator imports.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controllers.composite import SafetyGains
+from controllers.formation import FormationLaw
+from controllers.sensing import Near, Proximity, Rectangles
+
+__all__ = ["Controller", "Observation", "Report", "Sensor", "Task", "safety_counts"]
+
+LeaderRef = tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """What a controller is told once, at :meth:`Controller.reset`.
+
+    Attributes
+    ----------
+    law : FormationLaw
+        The formation (eq. 4): desired shape, sensing and communication graphs, weights.
+    gains : SafetyGains
+        Avoidance and maintenance parameters (docs/paper.md §4); other controllers may read
+        the radii (``r_a``, ``R_a``, ``R_m``) as their safety distances.
+    lengths, widths : ndarray of float, (n,)
+        Agent box sizes.
+    links : ndarray of int64, (K, 2)
+        Maintained pairs ``i < j``.
+    obstacles : Rectangles
+        Static obstacles (the observation reports the ones within range).
+    dt : float
+        Control period (s): the acceleration is held over ``[t, t + dt)``.
+    report_radius : float
+        Pairs closer than :attr:`radius` are observed; see there.
+    p_tilde0, v_tilde0 : ndarray of complex, (n,), optional
+        Initial auxiliary states of eq. (4) (default 0).
+    leader_kp, leader_kd : float
+        Tracking gains of the leaders in leader-follower mode.
+    """
+
+    law: FormationLaw
+    gains: SafetyGains
+    lengths: NDArray[np.float64]
+    widths: NDArray[np.float64]
+    links: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 2), np.int64))
+    obstacles: Rectangles = field(default_factory=Rectangles)
+    dt: float = 0.01
+    report_radius: float = 0.0
+    p_tilde0: NDArray[np.complex128] | None = None
+    v_tilde0: NDArray[np.complex128] | None = None
+    leader_kp: float = 4.0
+    leader_kd: float = 4.0
+
+    def __post_init__(self) -> None:
+        n = self.law.n
+        for name in ("lengths", "widths"):
+            x = np.asarray(getattr(self, name), float)
+            if x.shape != (n,) or not np.all(x > 0):
+                raise ValueError(f"Task.{name} must be {n} positive sizes, got {x!r}")
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"Task.dt = {self.dt!r} must be a positive time step (s)")
+
+    @property
+    def n(self) -> int:
+        """Number of agents."""
+        return self.law.n
+
+    @property
+    def radius(self) -> float:
+        """Sensing radius: ``max(report_radius, gains.R_a)`` (the avoidance region at least)."""
+        return max(float(self.report_radius), self.gains.R_a)
+
+    @property
+    def channels(self) -> NDArray[np.int64]:
+        """Rows ``(i, j)``: agent i hears agent j, sorted.
+
+        The communication graph (``j in M_i``) and the reverse sensing graph (``j`` senses
+        ``i``), the two ways messages travel in eq. (4).
+        """
+        n = self.n
+        rows = np.concatenate([self.law.comm, self.law.sensing[:, ::-1]])
+        key = np.unique(rows[:, 0] * n + rows[:, 1])
+        return np.column_stack([key // n, key % n]).astype(np.int64)
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """What the agents know at one control step (all agents at once).
+
+    Attributes
+    ----------
+    t, dt : float
+        Time and control period (s).
+    p, v : ndarray of complex, (n,)
+        Each agent's own position and velocity (world frame, complex ``x + 1j*y``).
+    phi : ndarray of float, (n,)
+        Each agent's own heading.
+    lengths, widths : ndarray of float, (n,)
+        Box sizes (each agent knows its own, and those of the agents it senses).
+    sensing : ndarray of int64, (E, 2)
+        The sensing graph: row ``(i, j)`` means agent i senses agent j (``law.sensing``).
+    sensed : ndarray of complex, (E,)
+        ``p_j - p_i`` for each sensing row: the relative positions eq. (4) uses.
+    near : Near
+        Every agent pair and agent-obstacle pair within the sensing radius (a superset:
+        filter on ``near.sd``), with signed distance and gradient ``d sd / d p_i``, and the
+        maintained links (``near.link_d``, ``near.link_n`` in the order of ``Task.links``).
+        A pair row ``(i, j)`` is known to both i and j.
+    near_dv : ndarray of complex, (P,)
+        ``v_i - v_j`` for each agent pair of ``near`` (``d sd / dt = n . dv`` with
+        headings held fixed); against an obstacle it is ``v[near.oi]``.
+    channels : ndarray of int64, (C, 2)
+        Row ``(i, j)``: agent i hears agent j (:attr:`Task.channels`).
+    inbox : dict of str to ndarray of complex, (C,)
+        Per message name, what each channel carried: ``broadcast()[name][j]`` for row
+        ``(i, j)``.
+    leader_ref : tuple of ndarray or None
+        ``(p_ref, v_ref, a_ref)`` of ``law.leaders`` in leader-follower mode, else None.
+    radius : float
+        The sensing radius (:attr:`Task.radius`).
+    """
+
+    t: float
+    dt: float
+    p: NDArray[np.complex128]
+    v: NDArray[np.complex128]
+    phi: NDArray[np.float64]
+    lengths: NDArray[np.float64]
+    widths: NDArray[np.float64]
+    sensing: NDArray[np.int64]
+    sensed: NDArray[np.complex128]
+    near: Near
+    near_dv: NDArray[np.complex128]
+    channels: NDArray[np.int64]
+    inbox: dict[str, NDArray[np.complex128]]
+    leader_ref: LeaderRef | None
+    radius: float
+
+
+@dataclass(frozen=True, eq=False)
+class Report:
+    """What a controller says about one step, beside the accelerations.
+
+    Attributes
+    ----------
+    active : ndarray of bool, (n,)
+        Agents whose safety term acted this step (drawn highlighted in videos).
+    counts : dict of str to int
+        Events this step; a run sums each over its steps (e.g. ``"qp_infeasible"``).
+    maxima : dict of str to float
+        Magnitudes this step; a run keeps the largest of each (e.g. ``"qp_slack"``).
+    detail : object
+        Anything else, controller-specific (the built-ins' docstrings say what).
+    """
+
+    active: NDArray[np.bool_]
+    counts: Mapping[str, int] = field(default_factory=dict)
+    maxima: Mapping[str, float] = field(default_factory=dict)
+    detail: Any = None
+
+
+class Controller(ABC):
+    """Base class of a controller: :meth:`reset`, then :meth:`broadcast` and :meth:`step`
+    once per control step.
+
+    Options come as keyword arguments of the constructor (the scenario's
+    ``controller.options``); a bad option raises ``ValueError`` naming it.
+    """
+
+    @abstractmethod
+    def reset(self, task: Task) -> None:
+        """Start a run: everything fixed for its duration."""
+
+    def broadcast(self) -> dict[str, NDArray[np.complex128]]:
+        """Messages each agent sends this step, ``{name: (n,) complex}``, before :meth:`step`.
+
+        They arrive in the same step's observation (``Observation.inbox``). Default: none.
+        """
+        return {}
+
+    @abstractmethod
+    def step(self, obs: Observation) -> tuple[NDArray[np.complex128], Report]:
+        """Accelerations ``(n,)`` complex (world frame, m/s^2) held over ``[t, t + dt)``."""
+
+
+class Sensor:
+    """Builds each step's :class:`Observation` from the world's state.
+
+    Parameters
+    ----------
+    task : Task
+        The run's task (sizes, obstacles, links, graphs, sensing radius).
+    """
+
+    def __init__(self, task: Task) -> None:
+        self.task = task
+        self.proximity = Proximity(task.lengths, task.widths, task.obstacles, task.links,
+                                   task.radius)
+        self.channels = task.channels
+        self._lengths = np.asarray(task.lengths, float)
+        self._widths = np.asarray(task.widths, float)
+
+    def observe(self, t: float, p: NDArray[np.complex128], phi: NDArray[np.float64],
+                v: NDArray[np.complex128],
+                messages: Mapping[str, NDArray[np.complex128]] | None = None,
+                leader_ref: LeaderRef | None = None) -> Observation:
+        """The observation at time ``t`` of poses ``(p, phi)`` and velocities ``v``.
+
+        ``messages`` is what :meth:`Controller.broadcast` returned for this step.
+        """
+        task, n = self.task, self.task.n
+        near = self.proximity(p, phi)
+        sens = task.law.sensing
+        hear = self.channels[:, 1]
+        inbox = {}
+        for name, x in (messages or {}).items():
+            x = np.asarray(x)
+            if x.shape != (n,):
+                raise ValueError(f"broadcast()[{name!r}] must have shape ({n},) (one value "
+                                 f"per agent), got {x.shape}")
+            inbox[name] = x[hear]
+        return Observation(
+            t=t, dt=task.dt, p=p, v=v, phi=phi, lengths=self._lengths, widths=self._widths,
+            sensing=sens, sensed=p[sens[:, 1]] - p[sens[:, 0]], near=near,
+            near_dv=v[near.i] - v[near.j], channels=self.channels, inbox=inbox,
+            leader_ref=leader_ref, radius=task.radius)
+
+
+def safety_counts(near: Near, gains: SafetyGains) -> dict[str, int]:
+    """``avoid_violations`` (agent and agent-obstacle pairs at ``sd <= r_a``) and
+    ``maint_violations`` (links at ``sd >= R_m``), as the paper's law counts them."""
+    return {"avoid_violations": int(np.count_nonzero(near.sd <= gains.r_a)
+                                    + np.count_nonzero(near.osd <= gains.r_a)),
+            "maint_violations": int(np.count_nonzero(near.link_d >= gains.R_m))}
