@@ -12,13 +12,16 @@ import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+from sim.ci.digest import COLUMNS as _COLUMNS
+from sim.ci.digest import expectation_message, table_row
 from sim.scenario import ScenarioError, ScenarioWarning, json_schema, load
 
-EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
+if TYPE_CHECKING:
+    from sim.ci.session import Session
 
-_COLUMNS = ("scenario", "passed", "min clear (pymunk)", "contacts", "links lost",
-            "form. error", "wall s")
+EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
 def _scenario_files(paths: Sequence[str]) -> list[Path]:
@@ -28,16 +31,6 @@ def _scenario_files(paths: Sequence[str]) -> list[Path]:
     return files
 
 
-def _row(summary: dict) -> list[str]:
-    clr = summary["min_clearance"]
-    pm = [x for x in (clr["agents"]["pymunk"], clr["obstacles"]["pymunk"]) if x is not None]
-    status = "yes" if summary["passed"] else ("NO" if summary["status"] == "completed"
-                                              else summary["status"].upper())
-    return [summary["scenario"], status, f"{min(pm):.4f}" if pm else f">{clr['audit_radius']}",
-            str(summary["contact_count"]), str(summary["links"]["lost"]),
-            f"{summary['formation']['final_error']:.2e}", f"{summary['wall_time']:.1f}"]
-
-
 def _print_table(rows: list[list[str]]) -> None:
     widths = [max(len(r[c]) for r in [list(_COLUMNS), *rows]) for c in range(len(_COLUMNS))]
     for r in [list(_COLUMNS), *rows]:
@@ -45,18 +38,34 @@ def _print_table(rows: list[list[str]]) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from sim.ci.session import Session
+    ci = Session(junit=args.junit, report=args.out if args.report else None,
+                 video_dir=None if args.no_video else args.video_dir)
+    code = _run_files(args, ci)
+    for problem in ci.finish():
+        print(f"error: {problem}", file=sys.stderr)
+        code = code or EXIT_INVALID
+    return code
+
+
+def _run_files(args: argparse.Namespace, ci: Session) -> int:
     from sim.runner import run
     files = _scenario_files(args.files)
-    video = {k: v for k, v in (("fps", args.fps), ("size", args.size)) if v is not None}
-    try:  # validate everything before running anything
-        scenarios = [load(f) for f in files]
-        if video:
-            scenarios = [sc.with_video(**video) for sc in scenarios]
-    except ScenarioError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    overrides = {k: v for k, v in (("fps", args.fps), ("size", args.size)) if v is not None}
+    scenarios, loaded = [], []
+    for f in files:  # validate everything before running anything
+        try:
+            sc = load(f)
+            scenarios.append(sc.with_video(**overrides) if overrides else sc)
+            loaded.append(f)
+        except ScenarioError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            ci.invalid(f, exc)
+    if len(scenarios) < len(files):
+        ci.not_run(zip(loaded, scenarios, strict=True), "another scenario file is invalid")
         return EXIT_INVALID
     rows, code = [], EXIT_OK
-    for f, sc in zip(files, scenarios, strict=True):
+    for k, (f, sc) in enumerate(zip(files, scenarios, strict=True)):
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", ScenarioWarning)
@@ -65,6 +74,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 print(f"warning: {f}: {w.message}", file=sys.stderr)
         except ScenarioError as exc:
             print(f"error: {exc}", file=sys.stderr)
+            ci.invalid(f, exc)
+            ci.not_run(zip(files[k + 1:], scenarios[k + 1:], strict=True),
+                       "an earlier scenario file is invalid")
             return EXIT_INVALID
         name = setup.name
         out = Path(args.out) / name if args.out else None
@@ -79,14 +91,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
             if exc.args and hasattr(exc.args[0], "summary"):
                 print(f"interrupted: partial results of {name}"
                       + (f" kept in {out}" if out else ""), file=sys.stderr)
+                ci.ran(f, sc, exc.args[0].summary, out=out, video=video, plot=plot)
+            ci.not_run(zip(files[k + 1:], scenarios[k + 1:], strict=True),
+                       "interrupted (Ctrl-C)")
             return EXIT_INTERRUPTED
-        rows.append(_row(res.summary))
+        ci.ran(f, sc, res.summary, out=out, video=video, plot=plot)
+        rows.append(table_row(res.summary))
         if res.summary["reason"]:
             print(f"{name}: {res.summary['reason']}", file=sys.stderr)
         for e in res.summary["expectations"]:
             if not e["passed"]:
-                print(f"{name}: expectation {e['name']} failed: expected {e['expected']}, "
-                      f"observed {e['observed']}", file=sys.stderr)
+                print(f"{name}: {expectation_message(e)}", file=sys.stderr)
         if not res.passed:
             code = EXIT_FAILED
     _print_table(rows)
@@ -110,6 +125,20 @@ def _cmd_validate(args: argparse.Namespace) -> int:
             print(f"error: {exc}", file=sys.stderr)
             code = EXIT_INVALID
     return code
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from sim.report import ReportError, write_report
+    try:
+        page = write_report(args.out_dir, video_dir=args.video_dir)
+    except ReportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    print(f"report: {page}")
+    if args.open:
+        import webbrowser
+        webbrowser.open(page.resolve().as_uri())
+    return EXIT_OK
 
 
 def _cmd_schema(args: argparse.Namespace) -> int:
@@ -156,7 +185,17 @@ def parser() -> argparse.ArgumentParser:
                    help="video size in pixels, e.g. 640x480 (instead of video.size)")
     r.add_argument("--no-plot", action="store_true", help="no PNG beside the MP4")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--junit", metavar="FILE", help="write JUnit XML, one testcase per scenario")
+    r.add_argument("--report", action="store_true",
+                   help="write OUT/index.html over the runs at the end (needs --out)")
     r.set_defaults(func=_cmd_run)
+
+    h = sub.add_parser("report", help="write OUT_DIR/index.html over its runs and sweeps")
+    h.add_argument("out_dir", metavar="OUT_DIR", help="the --out folder of run or sweep")
+    h.add_argument("--video-dir", default="videos",
+                   help="folder of the runs' <scenario>.mp4 (as given to run)")
+    h.add_argument("--open", action="store_true", help="open the page in a browser")
+    h.set_defaults(func=_cmd_report)
 
     v = sub.add_parser("validate", help="check scenario files without running them")
     v.add_argument("files", nargs="+")
@@ -188,6 +227,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if getattr(args, "video", None) and len(_scenario_files(args.files)) > 1:
         print("error: --video takes one scenario; use --video-dir for several",
               file=sys.stderr)
+        return EXIT_INVALID
+    if getattr(args, "report", False) and not args.out:
+        print("error: --report writes OUT/index.html; give --out OUT", file=sys.stderr)
         return EXIT_INVALID
     return int(args.func(args))
 

@@ -1,0 +1,1 @@
+"""rectform in CI: JUnit XML, GitHub Actions annotations and step summary, a pytest plugin."""

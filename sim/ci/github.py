@@ -1,0 +1,119 @@
+"""GitHub Actions: ``::error`` annotations on the scenario file's line and the step summary.
+
+Both are written only on GitHub Actions: annotations when ``GITHUB_ACTIONS`` is ``true``,
+the Markdown table when ``GITHUB_STEP_SUMMARY`` names the runner's summary file (appended to,
+as every step of a job does; the runner owns that file, so it is not replaced atomically).
+Annotation paths are made relative to ``GITHUB_WORKSPACE`` (the checkout), as GitHub needs
+them to point at a line of the diff.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from sim.ci.case import Row
+from sim.ci.digest import COLUMNS, expectation_message, failed_expectations
+from sim.scenario import ScenarioError
+
+
+def annotating(env: Mapping[str, str] = os.environ) -> bool:
+    """Whether this process runs as a GitHub Actions step."""
+    return env.get("GITHUB_ACTIONS") == "true"
+
+
+def _escape(text: str, prop: bool = False) -> str:
+    # GitHub's workflow-command encoding: data escapes %, CR, LF; properties also : and ,.
+    text = text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+    return text.replace(":", "%3A").replace(",", "%2C") if prop else text
+
+
+def _repo_path(file: str, env: Mapping[str, str]) -> str:
+    path = Path(file)
+    root = env.get("GITHUB_WORKSPACE")
+    if root:
+        absolute = path.resolve()
+        if absolute.is_relative_to(Path(root).resolve()):
+            return absolute.relative_to(Path(root).resolve()).as_posix()
+    return path.as_posix()
+
+
+def error_command(message: str, file: str | None = None, line: int | None = None,
+                  title: str | None = None, env: Mapping[str, str] = os.environ) -> str:
+    """One ``::error file=F,line=L,title=T::message`` workflow command."""
+    props = []
+    if file is not None:
+        props.append(f"file={_escape(_repo_path(file, env), prop=True)}")
+        if line is not None:
+            props.append(f"line={line}")
+    if title:
+        props.append(f"title={_escape(title, prop=True)}")
+    return f"::error {','.join(props)}::{_escape(message)}" if props else (
+        f"::error::{_escape(message)}")
+
+
+def invalid_annotations(exc: ScenarioError, env: Mapping[str, str] = os.environ) -> list[str]:
+    """One annotation per problem of an invalid scenario, on its file and YAML line."""
+    out = []
+    for issue in dict.fromkeys(exc.issues):
+        msg = f"{issue.path}: {issue.message}" if issue.path else issue.message
+        # A source that is no file ("<string>", "command line") gets a file-less annotation.
+        file = issue.source if Path(issue.source).is_file() else None
+        out.append(error_command(msg, file, issue.line, "invalid scenario", env))
+    return out
+
+
+def expectation_annotations(file: str | Path, summary: Mapping[str, object],
+                            lines: Mapping[str, int | None],
+                            env: Mapping[str, str] = os.environ) -> list[str]:
+    """One annotation per failed expectation (on its line of the ``expect:`` block), or one for
+    a run that did not complete.
+
+    ``lines`` maps an expectation's name to its YAML line (missing or None: the file).
+    """
+    name = summary["scenario"]
+    out = []
+    if summary["status"] != "completed":
+        out.append(error_command(f"{name}: run {summary['status']}: {summary['reason']}",
+                                 str(file), None, f"{name} {summary['status']}", env))
+    for e in failed_expectations(summary):
+        out.append(error_command(f"{name}: {expectation_message(e)}", str(file),
+                                 lines.get(str(e["name"])), f"{name} failed", env))
+    return out
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+_MARK = {"passed": "✅ passed", "failed": "❌ failed", "invalid": "❌ invalid",
+         "skipped": "⏭ not run"}
+
+
+def summary_markdown(rows: Sequence[Row], title: str = "rectform") -> str:
+    """The step summary: one table row per scenario, then what each failing one broke."""
+    passed = sum(1 for r in rows if r.kind == "passed")
+    lines = [f"### {title}: {passed} of {len(rows)} scenarios passed", "",
+             "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    for r in rows:
+        cells = list(r.cells)
+        cells[1] = _MARK.get(r.kind, f"❌ {r.kind}")
+        lines.append("| " + " | ".join(_cell(x) for x in cells) + " |")
+    failing = [r for r in rows if r.kind not in ("passed", "skipped")]
+    if failing:
+        lines.append("")
+    for r in failing:
+        lines.append(f"**{_cell(r.name)}** (`{_cell(r.file)}`):")
+        lines.extend(f"- {_cell(p)}" for p in r.problems)
+    return "\n".join(lines) + "\n\n"
+
+
+def append_step_summary(markdown: str, env: Mapping[str, str] = os.environ) -> bool:
+    """Append ``markdown`` to ``$GITHUB_STEP_SUMMARY`` if set; whether it was written."""
+    path = env.get("GITHUB_STEP_SUMMARY")
+    if not path:
+        return False
+    with open(path, "a", encoding="utf-8") as f:
+        f.write(markdown)
+    return True

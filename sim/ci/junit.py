@@ -1,0 +1,104 @@
+"""JUnit XML of a ``rectform run``: what GitLab, Jenkins and GitHub test reporters read.
+
+The file follows the common JUnit schema (the Jenkins xunit plugin's ``junit-10.xsd``, which
+GitLab also reads). That schema allows ``properties`` on a ``testsuite`` only, so each
+scenario is its own ``testsuite`` holding the run's key numbers and one ``testcase``:
+
+- ``testcase``: ``classname`` is the scenario's folder, ``name`` the scenario's name;
+- ``failure`` (type ``expectation``): one per failed expectation, expected and observed;
+- ``error``: type ``invalid`` for an invalid scenario file, or the status of a run that did
+  not complete (``diverged``, ``interrupted``) with its reason;
+- ``skipped``: a file that was not run (another file was invalid, Ctrl-C);
+- ``system-out``: the scenario file and the paths of the files the run wrote (summary,
+  trajectory, MP4, poster, plot).
+"""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from datetime import UTC, datetime
+from pathlib import Path
+
+from sim.ci.case import Case
+from sim.ci.digest import failed_expectations, key_metrics, show
+from sim.io import atomic_path
+
+# Characters XML 1.0 cannot hold even escaped (C0 controls other than tab, LF, CR).
+_ILLEGAL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
+
+
+def _text(s: str) -> str:
+    return _ILLEGAL.sub("?", s)
+
+
+def _time(seconds: float) -> str:
+    return f"{max(seconds, 0.0):.3f}"
+
+
+def _testcase(case: Case) -> tuple[ET.Element, dict[str, int]]:
+    s = case.summary
+    counts = {"failures": 0, "errors": 0, "skipped": 0}
+    tc = ET.Element("testcase", classname=_text(case.classname), name=_text(case.name),
+                    time=_time(s["wall_time"] if s is not None else 0.0))
+    if case.error is not None:
+        first = case.error.splitlines()[0] if case.error else "invalid scenario"
+        ET.SubElement(tc, "error", type="invalid", message=_text(first)).text = _text(case.error)
+        counts["errors"] += 1
+    elif s is None:
+        ET.SubElement(tc, "skipped", message=_text(f"not run: {case.skipped}"))
+        counts["skipped"] += 1
+    elif s["status"] != "completed":
+        reason = f"run {s['status']}: {s['reason']}"
+        ET.SubElement(tc, "error", type=str(s["status"]), message=_text(reason)).text = (
+            _text("\n".join(case.problems)))
+        counts["errors"] += 1
+    else:
+        for e in failed_expectations(s):
+            msg = f"{e['name']}: expected {show(e['expected'])}, observed {show(e['observed'])}"
+            ET.SubElement(tc, "failure", type="expectation", message=_text(msg)).text = _text(
+                f"expectation {e['name']}\nexpected: {show(e['expected'])}\n"
+                f"observed: {show(e['observed'])}")
+            counts["failures"] += 1
+    out = [f"scenario: {case.file}"] + [f"{label}: {p}" for label, p in case.files.items()]
+    ET.SubElement(tc, "system-out").text = _text("\n".join(out))
+    return tc, counts
+
+
+def document(cases: Sequence[Case], name: str = "rectform") -> ET.Element:
+    """The ``testsuites`` element of ``cases`` (one ``testsuite`` per case)."""
+    root = ET.Element("testsuites", name=name)
+    totals = {"tests": 0, "failures": 0, "errors": 0}
+    wall = 0.0
+    stamp = datetime.now(UTC).replace(microsecond=0).isoformat()
+    for case in cases:
+        tc, counts = _testcase(case)
+        t = float(tc.get("time", "0"))
+        suite = ET.SubElement(
+            root, "testsuite", name=_text(f"{case.classname}.{case.name}"), tests="1",
+            failures=str(counts["failures"]), errors=str(counts["errors"]),
+            skipped=str(counts["skipped"]), time=_time(t), timestamp=stamp,
+            file=_text(str(case.file)))
+        if case.summary is not None:
+            props = ET.SubElement(suite, "properties")
+            for key, value in key_metrics(case.summary).items():
+                ET.SubElement(props, "property", name=key, value=_text(show(value)))
+        suite.append(tc)
+        totals["tests"] += 1
+        totals["failures"] += counts["failures"]
+        totals["errors"] += counts["errors"]
+        wall += t
+    root.set("tests", str(totals["tests"]))
+    root.set("failures", str(totals["failures"]))
+    root.set("errors", str(totals["errors"]))
+    root.set("time", _time(wall))
+    return root
+
+
+def write_junit(path: str | Path, cases: Sequence[Case], name: str = "rectform") -> None:
+    """Write the JUnit XML of ``cases`` to ``path`` (atomically)."""
+    tree = ET.ElementTree(document(cases, name))
+    ET.indent(tree)
+    with atomic_path(path) as tmp:
+        tree.write(tmp, encoding="utf-8", xml_declaration=True)

@@ -1,0 +1,228 @@
+"""``index.html``: one static page over the runs and sweeps of an output folder.
+
+The page works offline from the folder it is written in: plain HTML with its style inline,
+no script, no font or file from elsewhere; every link is relative. Runs that did not pass
+come first.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from html import escape
+from pathlib import Path
+from typing import Any
+from urllib.parse import quote
+
+from sim.ci.digest import COLUMNS, problems, show, table_row, verdict
+from sim.io import atomic_path
+from sim.report.collect import ReportError, RunEntry, SweepEntry, find_runs, find_sweeps
+
+INDEX_FILE = "index.html"
+#: Contacts listed on the page per run (all of those kept are in summary.json).
+CONTACTS_SHOWN = 200
+#: Failing runs of a sweep listed on the page (all are in sweep.json).
+SWEEP_FAILURES_SHOWN = 20
+
+_STYLE = """
+body { font: 14px/1.4 system-ui, sans-serif; margin: 1.5em; color: #222; }
+table { border-collapse: collapse; margin: 0.5em 0 1em; }
+th, td { border: 1px solid #ccc; padding: 0.2em 0.6em; text-align: left; }
+th { background: #f3f3f3; }
+tr.pass td.verdict, .badge.pass { color: #176117; }
+tr.fail td.verdict, .badge.fail { color: #b00020; font-weight: bold; }
+section { border-top: 2px solid #ddd; margin-top: 1.5em; padding-top: 0.5em; }
+section.fail { border-top-color: #b00020; }
+.media { display: flex; flex-wrap: wrap; gap: 1em; align-items: flex-start; }
+video, .media img { max-width: 640px; width: 100%; height: auto; border: 1px solid #ccc; }
+ul.problems li { color: #b00020; }
+code { background: #f3f3f3; padding: 0 0.2em; }
+"""
+
+
+def _href(target: Path, base: Path) -> str:
+    rel = os.path.relpath(target.resolve(), base.resolve())
+    return quote(rel.replace(os.sep, "/"))
+
+
+def _link(target: Path, base: Path, text: str) -> str:
+    return f'<a href="{_href(target, base)}">{escape(text)}</a>'
+
+
+def _table(heads: Sequence[str], rows: Sequence[Sequence[str]], cls: str = "",
+           row_classes: Sequence[str] | None = None) -> str:
+    """A table of already escaped cells."""
+    head = "".join(f"<th>{escape(h)}</th>" for h in heads)
+    body = []
+    for k, row in enumerate(rows):
+        rc = f' class="{row_classes[k]}"' if row_classes else ""
+        body.append(f"<tr{rc}>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>")
+    attr = f' class="{cls}"' if cls else ""
+    return (f"<table{attr}><thead><tr>{head}</tr></thead><tbody>" + "".join(body)
+            + "</tbody></table>")
+
+
+def _anchor(run: RunEntry, base: Path) -> str:
+    return "run-" + quote(os.path.relpath(run.folder.resolve(), base.resolve()), safe="")
+
+
+def _overview(runs: Sequence[RunEntry], base: Path) -> str:
+    body = []
+    for run in runs:
+        cells = [escape(x) for x in table_row(run.summary)]
+        cls = "pass" if run.summary["passed"] else "fail"
+        name = f'<td><a href="#{_anchor(run, base)}">{cells[0]}</a></td>'
+        word = f'<td class="verdict">{escape(verdict(run.summary).upper())}</td>'
+        rest = "".join(f"<td>{c}</td>" for c in cells[2:])
+        body.append(f'<tr class="{cls}">{name}{word}{rest}</tr>')
+    head = "".join(f"<th>{escape(h)}</th>" for h in (COLUMNS[0], "result", *COLUMNS[2:]))
+    return (f'<table class="runs"><thead><tr>{head}</tr></thead><tbody>' + "".join(body)
+            + "</tbody></table>")
+
+
+def _media(run: RunEntry, base: Path) -> str:
+    f, name = run.files, escape(run.summary["scenario"])
+    parts = []
+    if "video" in f:
+        src = _href(f["video"], base)
+        poster = f' poster="{_href(f["poster"], base)}"' if "poster" in f else ""
+        inner = (f'<a href="{src}"><img src="{_href(f["poster"], base)}" '
+                 f'alt="poster of {name}"></a>' if "poster" in f else _link(f["video"], base,
+                                                                           "MP4"))
+        parts.append(f'<video controls preload="none"{poster}>'
+                     f'<source src="{src}" type="video/mp4">{inner}</video>')
+    if "plot" in f:
+        src = _href(f["plot"], base)
+        parts.append(f'<a href="{src}"><img src="{src}" alt="plots of {name}" '
+                     'loading="lazy"></a>')
+    return f'<div class="media">{"".join(parts)}</div>' if parts else ""
+
+
+def _contacts(summary: Mapping[str, Any]) -> str:
+    kept = summary["contacts"]
+    total = summary["contact_count"]
+    if not total:
+        return "<p>No contact (pymunk).</p>"
+    rows = [[escape(show(c["t"])), escape(str(c["kind"])), escape(str(c["i"])),
+             escape(str(c["j"])), escape(", ".join(show(x) for x in c["point"])),
+             escape(show(c["depth"]))] for c in kept[:CONTACTS_SHOWN]]
+    more = (f"<p>{total - len(rows)} more in summary.json"
+            + (" (which keeps the first " + str(len(kept)) + ")" if len(kept) < total else "")
+            + ".</p>") if total > len(rows) else ""
+    table = _table(["t (s)", "kind", "i", "j", "point (m)", "depth (m)"], rows, "contacts")
+    return (f"<details><summary>{total} contact(s) (pymunk)</summary>{table}{more}"
+            "</details>")
+
+
+def _run_section(run: RunEntry, base: Path) -> str:
+    s = run.summary
+    ok = bool(s["passed"])
+    cls = "pass" if ok else "fail"
+    word = verdict(s)
+    head = (f'<section class="run {cls}" id="{_anchor(run, base)}"><h2>{escape(s["scenario"])} '
+            f'<span class="badge {cls}">{escape(word.upper())}</span></h2>')
+    meta = (f"<p>source <code>{escape(str(s.get('source')))}</code>, seed "
+            f"<code>{escape(show(s.get('seed')))}</code>, status "
+            f"<code>{escape(str(s['status']))}</code></p>")
+    issues = "".join(f"<li>{escape(p)}</li>" for p in problems(s))
+    issues = f'<ul class="problems">{issues}</ul>' if issues else ""
+    expect = _table(["expectation", "expected", "observed", "result"],
+                    [[escape(str(e["name"])), escape(show(e["expected"])),
+                      escape(show(e["observed"])), "pass" if e["passed"] else "FAIL"]
+                     for e in s["expectations"]], "expect",
+                    ["pass" if e["passed"] else "fail" for e in s["expectations"]])
+    files = " · ".join(_link(p, base, p.name) for label, p in run.files.items()
+                       if label in ("summary", "trajectory", "video"))
+    return (head + meta + issues + expect + _media(run, base) + _contacts(s)
+            + f"<p>files: {files}</p></section>")
+
+
+def _sweep_section(sw: SweepEntry, base: Path) -> str:
+    d = sw.data
+    rows = []
+    for name, r in d["rates"].items():
+        label = name.replace("_", " ")
+        if name == "formation_reached" and "formation_tolerance" in d:
+            label += f" (< {show(d['formation_tolerance'])})"
+        lo, hi = r["ci95"]
+        rows.append([escape(label), f"{r['count']} / {r['runs']}",
+                     f"{100 * r['rate']:.1f}%", f"[{100 * lo:.1f}%, {100 * hi:.1f}%]"])
+    rates = _table(["rate", "runs", "rate", "95% CI (Wilson)"], rows, "rates")
+    plot = ""
+    if "plot" in sw.files:
+        src = _href(sw.files["plot"], base)
+        plot = (f'<div class="media"><a href="{src}"><img src="{src}" '
+                f'alt="histograms of sweep {escape(d["scenario"])}" loading="lazy"></a></div>')
+    fails = d.get("failing", [])
+    failing = ""
+    if fails:
+        frows = [[escape(str(f["index"])), escape(str(f["seed"])), escape(str(f["status"])),
+                  escape(show(f["min_clearance"])), f"<code>{escape(str(f['command']))}</code>"]
+                 for f in fails[:SWEEP_FAILURES_SHOWN]]
+        more = (f"<p>{len(fails) - len(frows)} more in sweep.json.</p>"
+                if len(fails) > len(frows) else "")
+        failing = (f"<h3>{len(fails)} failing run(s), worst first</h3>"
+                   + _table(["run", "seed", "status", "min clearance", "replay"], frows)
+                   + more)
+    files = " · ".join(_link(p, base, p.name) for p in sw.files.values())
+    cls = "pass" if not fails else "fail"
+    return (f'<section class="sweep {cls}"><h2>sweep {escape(d["scenario"])}: '
+            f'{d["runs"]} runs</h2>{rates}{plot}{failing}<p>files: {files}</p></section>')
+
+
+def render(out_dir: Path, runs: Sequence[RunEntry], sweeps: Sequence[SweepEntry],
+           title: str = "rectform report") -> str:
+    """The page's HTML; links are relative to ``out_dir`` (where the page is written)."""
+    runs = sorted(runs, key=lambda r: (bool(r.summary["passed"]), r.summary["scenario"],
+                                       str(r.folder)))
+    passed = sum(1 for r in runs if r.summary["passed"])
+    body = [f"<h1>{escape(title)}</h1>"]
+    if runs:
+        body.append(f"<p>{passed} of {len(runs)} runs passed.</p>")
+        body.append(_overview(runs, out_dir))
+        body.extend(_run_section(r, out_dir) for r in runs)
+    body.extend(_sweep_section(s, out_dir) for s in sweeps)
+    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<title>{escape(title)}</title><style>{_STYLE}</style></head>\n<body>\n"
+            + "\n".join(body) + "\n</body></html>\n")
+
+
+def write_report(out_dir: str | Path, *, video_dir: str | Path | None = None,
+                 videos: Mapping[str, Path] | None = None,
+                 title: str = "rectform report") -> Path:
+    """Write ``out_dir/index.html`` (atomically) over the runs and sweeps under ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : path
+        The folder of the runs (``rectform run --out``) and/or sweeps.
+    video_dir : path, optional
+        Where the runs' MP4s are (``rectform run --video-dir``).
+    videos : mapping, optional
+        Run folder name to MP4 path, for videos written elsewhere (``--video FILE``).
+    title : str
+        The page's title.
+
+    Returns
+    -------
+    pathlib.Path
+        The page.
+
+    Raises
+    ------
+    ReportError
+        ``out_dir`` is not a folder, holds no run nor sweep, or a result file is unreadable.
+    """
+    out = Path(out_dir)
+    if not out.is_dir():
+        raise ReportError(f"{out}: not a folder; allowed: the --out folder of rectform run "
+                          "or rectform sweep")
+    runs = find_runs(out, Path(video_dir) if video_dir is not None else None, videos)
+    sweeps = find_sweeps(out)
+    if not runs and not sweeps:
+        raise ReportError(f"{out}: no summary.json or sweep.json under it; allowed: the --out "
+                          "folder of rectform run or rectform sweep")
+    page = out / INDEX_FILE
+    with atomic_path(page) as tmp:
+        tmp.write_text(render(out, runs, sweeps, title), encoding="utf-8")
+    return page
