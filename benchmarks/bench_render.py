@@ -21,7 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.render import Frame, Renderer, Scene, VideoWriter, agent_colours
+from sim.video.colours import agent_colours
+from sim.video.renderer import Renderer
+from sim.video.scene import Frame, Scene
+from sim.video.writer import VideoWriter
 
 
 def synthetic(n: int, seed: int = 0):

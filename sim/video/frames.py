@@ -1,23 +1,31 @@
-"""Video frames of a run: exact times m / fps, interpolated between control steps."""
+"""Video frames of a run: exact times m / fps, interpolated between control steps.
+
+:func:`open_video` makes the renderer and the MP4 writer of a run; the run loop hands every
+control step to :meth:`Frames.advance`, which draws and writes the frames that fall due.
+"""
 
 from __future__ import annotations
 
 import contextlib
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
+from controllers.composite import Diagnostics
 from controllers.laplacian import fit_formation, left_null_vector
 from sim.io import atomic_path
 from sim.metrics import StepRecorder
 from sim.scenario import Setup
+from sim.video.renderer import Renderer
+from sim.video.scene import Frame, Scene
+from sim.video.writer import VideoWriter
 from sim.world import World
 
+__all__ = ["Frames", "open_video", "scene", "write_png"]
 
-def scene(setup: Setup) -> Any:
+
+def scene(setup: Setup) -> Scene:
     """The static picture of a scenario, for the renderer and the plots."""
-    from sim.render import Scene
     s, g, o = setup, setup.gains, setup.obstacles
     return Scene(name=s.name, lengths=s.lengths, widths=s.widths, colours=s.colours,
                  obstacles_c=o.c, obstacles_phi=o.phi, obstacles_l=o.l, obstacles_w=o.w,
@@ -46,9 +54,12 @@ def _bounds(s: Setup) -> tuple[float, float, float, float]:
 
 
 class Frames:
-    """Video frames at exact times m / fps, interpolated between control steps."""
+    """Video frames at exact times m / fps, interpolated between control steps.
 
-    def __init__(self, setup: Setup, renderer: Any, writer: Any) -> None:
+    ``poster`` is the RGB frame two thirds into the run (the README's picture), once drawn.
+    """
+
+    def __init__(self, setup: Setup, renderer: Renderer, writer: VideoWriter) -> None:
         self.setup = setup
         self.renderer = renderer
         self.writer = writer
@@ -61,9 +72,10 @@ class Frames:
         self.poster_index = (2 * self.count) // 3  # README picture: well into the run
         self.poster: np.ndarray | None = None
 
-    def advance(self, t: float, p: np.ndarray, phi: np.ndarray, diag: Any, world: World,
-                rec: StepRecorder) -> None:
-        from sim.render import Frame
+    def advance(self, t: float, p: np.ndarray, phi: np.ndarray, diag: Diagnostics,
+                world: World, rec: StepRecorder) -> None:
+        """The control step at ``t`` (state ``p``, ``phi``; ``rec`` has recorded it): draw
+        and write every frame due by ``t``, interpolating from the previous step."""
         k = rec.k - 1
         self.min_clear = min(self.min_clear, rec.data["pm_clear_agents"][k],
                              rec.data["pm_clear_obstacles"][k])
@@ -77,34 +89,44 @@ class Frames:
                 pf, phif = p0 + w * (p - p0), phi0 + w * (phi - phi0)
             new = world.contacts[self.seen_contacts:]
             self.seen_contacts = len(world.contacts)
-            hud = {
-                "formation error": f"{float(fit_formation(pf, self.setup.law.beta)[2]):.3g}",
-                "min clearance": (f"{self.min_clear:.3f} m" if np.isfinite(self.min_clear)
-                                  else f"> {self.setup.clearance_radius:g} m"),
-                "contacts": str(len(world.contacts)),
-                "links lost": str(int(rec.lost.sum())),
-            }
             frame = Frame(t=tf, p=pf, phi=phif, link_d=diag.link_d,
                           avoid_active=diag.avoid_active,
-                          contacts=np.array([c.point for c in new], complex), hud=hud)
-            image = self.renderer.draw(frame, order=self.writer.channels)
-            self.writer.append(image)
-            if self.m == self.poster_index:
-                self.poster = (image if self.writer.channels == "rgb"
-                               else np.ascontiguousarray(image[:, :, ::-1]))
-            self.m += 1
+                          contacts=np.array([c.point for c in new], complex),
+                          hud=self._hud(pf, world, rec))
+            self._write(self.renderer.draw(frame, order=self.writer.channels))
         self.prev = (t, p, phi)
 
+    def _hud(self, p: np.ndarray, world: World, rec: StepRecorder) -> dict[str, str]:
+        """The HUD lines of a frame with positions ``p``."""
+        return {
+            "formation error": f"{float(fit_formation(p, self.setup.law.beta)[2]):.3g}",
+            "min clearance": (f"{self.min_clear:.3f} m" if np.isfinite(self.min_clear)
+                              else f"> {self.setup.clearance_radius:g} m"),
+            "contacts": str(len(world.contacts)),
+            "links lost": str(int(rec.lost.sum())),
+        }
 
-def write_png(path: Path, image: np.ndarray) -> None:
+    def _write(self, image: np.ndarray) -> None:
+        self.writer.append(image)
+        if self.m == self.poster_index:
+            self.poster = (image if self.writer.channels == "rgb"
+                           else np.ascontiguousarray(image[:, :, ::-1]))
+        self.m += 1
+
+
+def write_png(path: str | Path, image: np.ndarray) -> None:
+    """Write an (h, w, 3) uint8 RGB image as a PNG, atomically."""
     import imageio.v3 as iio
     with atomic_path(path) as tmp:
         iio.imwrite(tmp, image, extension=".png")
 
 
-def open_video(stack: contextlib.ExitStack, setup: Setup, path: str | Path) -> Frames:
-    from sim.render import Renderer, VideoWriter
-    size = tuple(setup.video.size)
+def open_video(stack: contextlib.ExitStack[bool | None], setup: Setup,
+               path: str | Path) -> Frames:
+    """The frames of ``setup``'s video into the MP4 ``path``; the renderer and the writer
+    are closed by ``stack`` (the MP4 appears when it closes without an exception)."""
+    w, h = setup.video.size
+    size = (int(w), int(h))
     renderer = Renderer(scene(setup), size=size)
     stack.callback(renderer.close)
     writer = stack.enter_context(VideoWriter(path, fps=setup.video.fps, size=size,

@@ -1,0 +1,181 @@
+"""Drawn frames: every layer where it belongs, reproducible bits (also across processes),
+bad poses survived, and pygame imported lazily and headless."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.video.colours import BACKGROUND
+from sim.video.renderer import Renderer
+from sim.video.scene import Frame, Scene
+
+
+@pytest.mark.parametrize("size", [(1280, 720), (640, 480)])
+@pytest.mark.parametrize("camera", ["fit", "follow"])
+def test_agent_colour_at_centre_and_background_far_away(size, camera, make_scene, frames):
+    scene, beta = make_scene(camera=camera)
+    r = Renderer(scene, size)
+    fs = frames(scene, beta, 20)
+    for f in fs:
+        img = r.draw(f)
+    last = fs[-1]
+    assert img.shape == (size[1], size[0], 3) and img.dtype == np.uint8
+    assert img.flags.c_contiguous
+    assert r.show_legend  # readable sizes keep the legend (a 320x240 thumbnail drops it)
+    for i in range(scene.n):
+        x, y = np.round(r.world_to_screen(last.p[i])).astype(int)
+        assert 0 <= x < size[0] and 0 <= y < size[1]
+        assert tuple(img[y, x]) == tuple(scene.colours[i]), f"agent {i} at ({x}, {y})"
+    # grid-cell centres in the right half (clear of HUD, legend, scale bar and minimap)
+    # far from every pose the renderer has seen (boxes, avoidance regions, trails) and obstacles
+    step = r.grid_step
+    seen = np.concatenate([f.p for f in fs])
+    bound = float(np.max(0.5 * np.hypot(scene.lengths, scene.widths))) + scene.R_a
+    checked = 0
+    for sx in np.linspace(0.55, 0.95, 9) * size[0]:
+        for sy in np.linspace(0.3, 0.7, 5) * size[1]:
+            q = r.screen_to_world(np.array([sx, sy]))
+            q = complex((np.floor(q.real / step) + 0.5) * step,
+                        (np.floor(q.imag / step) + 0.5) * step)
+            if np.min(np.abs(seen - q)) < bound + 0.5 or np.any(
+                    np.abs(scene.obstacles_c - q) < np.hypot(scene.obstacles_l,
+                                                              scene.obstacles_w) / 2 + 0.5):
+                continue
+            x, y = np.round(r.world_to_screen(q)).astype(int)
+            assert tuple(img[y, x]) == BACKGROUND, (x, y)
+            checked += 1
+    assert checked >= 3
+
+
+def test_draw_is_deterministic_and_keeps_trails(make_scene, frames):
+    scene, beta = make_scene()
+    fs = frames(scene, beta, 40, dt=0.075, speed=1.0)
+    a, b = Renderer(scene, (640, 480)), Renderer(scene, (640, 480))
+    out_a = [a.draw(f) for f in fs]
+    out_b = [b.draw(f) for f in fs]
+    assert all(np.array_equal(x, y) for x, y in zip(out_a, out_b, strict=True))
+    # a fresh renderer that sees only the last frame has no trail: images differ
+    c = Renderer(scene, (640, 480))
+    assert not np.array_equal(c.draw(fs[-1]), out_a[-1])
+    a.close()
+
+
+# the child imports this folder's conftest for the same frames
+_SPARSE_TRAILS = """
+import hashlib, sys
+sys.path.insert(0, {here!r})
+from conftest import sparse_trails
+from sim.video.renderer import Renderer
+scene, fs = sparse_trails()
+r = Renderer(scene, (640, 480))
+h = hashlib.sha1()
+for f in fs:
+    h.update(r.draw(f).tobytes())
+print(h.hexdigest())
+"""
+
+
+def test_frames_are_the_same_in_separate_processes(root):
+    # pygame-ce 2.5.8 draws an open 2-point aalines with edge pixels that depend on the
+    # process's memory layout; the renderer must not use it, so that a video made twice
+    # is the same file.
+    code = _SPARSE_TRAILS.format(here=str(Path(__file__).parent))
+    procs = [subprocess.Popen([sys.executable, "-c", code], cwd=root, stdout=subprocess.PIPE,
+                              stderr=subprocess.DEVNULL, text=True) for _ in range(4)]
+    digests = {p.communicate(timeout=120)[0].split()[-1] for p in procs}
+    assert all(p.returncode == 0 for p in procs)
+    assert len(digests) == 1, digests
+
+
+def test_no_open_two_point_aalines(monkeypatch, sparse_trails):
+    import pygame
+
+    calls = []
+    aalines = pygame.draw.aalines
+
+    def spy(surf, colour, closed, points, *a):
+        calls.append((bool(closed), len(points)))
+        return aalines(surf, colour, closed, points, *a)
+
+    monkeypatch.setattr(pygame.draw, "aalines", spy)
+    scene, fs = sparse_trails()
+    r = Renderer(scene, (640, 480))
+    for f in fs:
+        r.draw(f)
+    assert calls and (False, 2) not in calls
+
+
+def test_bgr_frames_are_the_rgb_frames_with_channels_swapped(make_scene, frames):
+    # Each order is drawn on its own 24-bit surface; anti-aliasing, alpha panels and text
+    # must come out the same in both.
+    scene, beta = make_scene(camera="follow")
+    fs = frames(scene, beta, 12, dt=0.1, speed=1.0)
+    a, b = Renderer(scene, (640, 480)), Renderer(scene, (640, 480))
+    for f in fs:
+        rgb, bgr = a.draw(f), b.draw(f, order="bgr")
+        assert bgr.flags.c_contiguous and bgr.shape == (480, 640, 3)
+        assert np.array_equal(rgb, bgr[:, :, ::-1])
+    assert len(np.unique(rgb.reshape(-1, 3), axis=0)) > 50  # anti-aliased, not flat
+
+
+def test_scene_without_obstacles_links_or_sensing_draws(make_scene):
+    scene, beta = make_scene(obstacles=False, links=False)
+    bare = Scene(**{**scene.__dict__, "sensing": None})
+    r = Renderer(bare, (320, 240))
+    img = r.draw(Frame(t=0.0, p=beta, phi=np.zeros(3)))
+    assert img.shape == (240, 320, 3)
+
+
+@pytest.mark.parametrize("camera", ["fit", "follow"])
+def test_non_finite_or_huge_poses_do_not_crash(camera, make_scene, make_frame):
+    scene, beta = make_scene(camera=camera)
+    r = Renderer(scene, (320, 240))
+    r.draw(make_frame(scene, beta, 0.0))
+    for k, bad in enumerate([np.nan, np.inf, 1e300, 1e12]):
+        p = beta.astype(complex).copy()
+        p[0] = bad
+        img = r.draw(Frame(t=0.1 * (k + 1), p=p, phi=np.zeros(3),
+                           link_d=np.array([np.nan, 1.0, 1e300]),
+                           avoid_active=np.ones(3, bool), contacts=np.array([np.inf + 0j])))
+        assert img.shape == (240, 320, 3)
+    x, y = np.round(r.world_to_screen(p[1])).astype(int)
+    if 0 <= x < 320 and 0 <= y < 240:
+        assert tuple(img[y, x]) == tuple(scene.colours[1])
+
+
+# --- headless / lazy imports -------------------------------------------------------------
+
+
+def _run(code: str, root: Path) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("SDL_VIDEODRIVER", "SDL_AUDIODRIVER", "DISPLAY", "WAYLAND_DISPLAY")}
+    return subprocess.run([sys.executable, "-c", code], cwd=root, env=env,
+                          capture_output=True, text=True, timeout=60)
+
+
+def test_import_does_not_import_pygame_or_matplotlib(root):
+    res = _run("import sys, sim, sim.video.frames, sim.video.plots\n"
+               "bad = [m for m in ('pygame', 'matplotlib', 'imageio') if m in sys.modules]\n"
+               "assert not bad, bad\n", root)
+    assert res.returncode == 0, res.stderr
+
+
+def test_renderer_sets_dummy_drivers_itself(root):
+    res = _run("import os, numpy as np\n"
+               "from sim.video.renderer import Renderer\n"
+               "from sim.video.scene import Scene, Frame\n"
+               "s = Scene(name='x', lengths=[1.0], widths=[0.5], colours=[[200, 10, 10]],\n"
+               "          obstacles_c=[], obstacles_phi=[], obstacles_l=[], obstacles_w=[],\n"
+               "          sensing=None, links=None, r_a=0.1, R_a=0.6, r_m=3, R_m=4,\n"
+               "          bounds=(-2, -2, 2, 2))\n"
+               "img = Renderer(s, (160, 128)).draw(Frame(t=0, p=[0j], phi=[0.0]))\n"
+               "assert os.environ['SDL_VIDEODRIVER'] == 'dummy'\n"
+               "assert os.environ['SDL_AUDIODRIVER'] == 'dummy'\n"
+               "assert tuple(img[64, 80]) == (200, 10, 10)\n", root)
+    assert res.returncode == 0, res.stderr
