@@ -56,7 +56,7 @@ def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
     if out is not None:
         result.write(out)
     if plot is not None and sim.recorder.k > 1:
-        from sim.plots import plot_run
+        from sim.video.plots import plot_run
         plot_run(plot, scene(setup), result.trajectory)
     if result.status == "interrupted":
         raise KeyboardInterrupt(result)

@@ -1,0 +1,223 @@
+"""The plots a control paper would print, one PNG per run, beside its MP4.
+
+matplotlib is imported inside :func:`plot_run` through ``matplotlib.figure.Figure`` with the
+Agg canvas (no pyplot, no global state, no display), so ``import sim.video.plots`` stays
+cheap.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from sim.io import atomic_path
+from sim.video.scene import Scene
+from sim.video.shapes import box_body
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+__all__ = ["plot_run"]
+
+_KIND = {0: ("agent-agent contact", "#d62728"), 1: ("agent-obstacle contact", "#9467bd")}
+
+
+def _box(c: complex, phi: float, length: float, w: float) -> np.ndarray:
+    """(4, 2) x, y corners of the box (length, w) at centre c, heading phi."""
+    z = c + np.exp(1j * phi) * box_body(length, w)
+    return np.stack([z.real, z.imag], 1)
+
+
+def _series(traj: Mapping[str, np.ndarray], key: str, size: int) -> np.ndarray:
+    v = traj.get(key)
+    if v is None:
+        return np.full(size, np.nan)
+    v = np.asarray(v, float).reshape(-1)
+    return v if v.size == size else np.full(size, np.nan)
+
+
+def plot_run(path: str | os.PathLike[str], scene: Scene, traj: Mapping[str, np.ndarray],
+             *, dpi: int = 110) -> None:
+    """Write one PNG: trajectories with start/end poses, clearance, link distance and
+    formation error vs t, with contacts marked on the time axes.
+
+    ``traj`` keys: "t" (T,), "p" (T, n) complex, "phi" (T, n); "tc" (S,),
+    "min_clear_agents", "min_clear_obstacles", "max_link_d" (S,); "formation_error" (T,),
+    on the sample times "t";
+    "contact_t" (k,), "contact_kind" (k,) (0 agent-agent, 1 agent-obstacle). Missing
+    series, k = 0, no obstacles and no links are all fine.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    t = np.asarray(traj["t"], float).reshape(-1)
+    p = np.asarray(traj["p"], complex).reshape(t.size, -1)
+    phi = np.asarray(traj["phi"], float).reshape(p.shape)
+    tc = np.asarray(traj.get("tc", np.zeros(0)), float).reshape(-1)
+    S = tc.size
+    ct = np.asarray(traj.get("contact_t", np.zeros(0)), float).reshape(-1)
+    ck = np.asarray(traj.get("contact_kind", np.zeros(ct.size)), int).reshape(-1)
+    if ck.size != ct.size:
+        ck = np.zeros(ct.size, int)
+
+    fig = Figure(figsize=(14.0, 7.6), dpi=dpi, layout="constrained")
+    FigureCanvasAgg(fig)
+    gs = fig.add_gridspec(3, 2, width_ratios=[1.25, 1.0])
+    ax_xy = fig.add_subplot(gs[:, 0])
+    ax_c = fig.add_subplot(gs[0, 1])
+    ax_l = fig.add_subplot(gs[1, 1], sharex=ax_c)
+    ax_f = fig.add_subplot(gs[2, 1], sharex=ax_c)
+    n_contacts = ", ".join(f"{(ck == k).sum()} {_KIND[k][0].split()[0]}" for k in (0, 1)
+                           if (ck == k).any()) or "none"
+    fig.suptitle(f"{scene.name}: t = 0 .. {t[-1] if t.size else 0:g} s, {p.shape[1]} agents, "
+                 f"contacts: {n_contacts}", fontsize=13)
+
+    _trajectories(ax_xy, scene, t, p, phi)
+    _clearance(ax_c, scene, tc, _series(traj, "min_clear_agents", S),
+               _series(traj, "min_clear_obstacles", S))
+    _link_distance(ax_l, scene, tc, _series(traj, "max_link_d", S))
+    _formation_error(ax_f, t, _series(traj, "formation_error", t.size))
+    _contact_rugs((ax_c, ax_l, ax_f), ct, ck)
+    if tc.size:
+        ax_c.set_xlim(float(tc.min()), float(max(tc.max(), tc.min() + 1e-9)))
+    elif t.size:
+        ax_c.set_xlim(float(t.min()), float(max(t.max(), t.min() + 1e-9)))
+    for ax in (ax_c, ax_l):
+        ax.tick_params(labelbottom=False)
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)
+
+
+def _trajectories(ax: Axes, scene: Scene, t: np.ndarray, p: np.ndarray,
+                  phi: np.ndarray) -> None:
+    """Obstacles, each agent's path, a few faint snapshots, start (dashed) and end
+    (filled) poses, the maintained links at the end."""
+    from matplotlib.patches import Polygon
+
+    n = p.shape[1]
+    cols = np.asarray(scene.colours, float).reshape(-1, 3) / 255.0
+    for k in range(scene.obstacles_c.size):
+        ax.add_patch(Polygon(_box(scene.obstacles_c[k], scene.obstacles_phi[k],
+                                  scene.obstacles_l[k], scene.obstacles_w[k]),
+                             closed=True, fc="0.55", ec="0.3", lw=0.8, zorder=2))
+    if t.size:
+        if scene.links.size:  # maintained links at the end pose
+            ends_i, ends_j = scene.links[:, 0], scene.links[:, 1]
+            for a, b in zip(p[-1, ends_i], p[-1, ends_j], strict=True):
+                ax.plot([a.real, b.real], [a.imag, b.imag], color="0.6", lw=0.7,
+                        ls="--", zorder=1)
+        # a few faint intermediate snapshots, then start (hollow) and end (filled) poses
+        snaps = np.unique(np.linspace(0, t.size - 1, 6).round().astype(int))[1:-1]
+        for i in range(n):
+            c = cols[i] if i < len(cols) else (0.2, 0.2, 0.2)
+            ax.plot(p[:, i].real, p[:, i].imag, color=c, lw=1.3, zorder=3)
+            ln, wd = scene.lengths[i], scene.widths[i]
+            for s in snaps:
+                ax.add_patch(Polygon(_box(p[s, i], phi[s, i], ln, wd), closed=True,
+                                     fc="none", ec=c, lw=0.6, alpha=0.35, zorder=3))
+            ax.add_patch(Polygon(_box(p[0, i], phi[0, i], ln, wd), closed=True,
+                                 fc="none", ec=c, lw=1.2, ls="--", zorder=4))
+            ax.add_patch(Polygon(_box(p[-1, i], phi[-1, i], ln, wd), closed=True,
+                                 fc=c, ec="k", lw=0.8, alpha=0.9, zorder=5))
+            head = p[-1, i] + np.exp(1j * phi[-1, i]) * np.array([0.0, 0.5 * ln])
+            ax.plot(head.real, head.imag, color="w", lw=1.2, zorder=6)
+    ax.plot([], [], color="0.3", ls="--", lw=1.2, label="start pose")
+    ax.add_patch(Polygon(np.zeros((4, 2)), fc="0.5", ec="k", label="end pose (heading)"))
+    if scene.obstacles_c.size:
+        ax.add_patch(Polygon(np.zeros((4, 2)), fc="0.55", ec="0.3", label="obstacle"))
+    if scene.links.size and t.size:
+        ax.plot([], [], color="0.6", ls="--", lw=0.7, label="maintained link (end)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("trajectories (faint boxes: snapshots)")
+    ax.grid(True, lw=0.4, alpha=0.5)
+    ax.legend(loc="best", fontsize=8, framealpha=0.85)
+    if t.size:  # make sure poses and obstacles are in view
+        pts = [p.reshape(-1)]
+        if scene.obstacles_c.size:
+            pts.append(scene.obstacles_c)
+        z = np.concatenate(pts)
+        pad = float(np.max(np.hypot(scene.lengths, scene.widths), initial=1.0))
+        ax.update_datalim(np.stack([[z.real.min() - pad, z.imag.min() - pad],
+                                    [z.real.max() + pad, z.imag.max() + pad]]))
+        ax.autoscale_view()
+
+
+def _empty(ax: Axes, msg: str) -> None:
+    """A grey note on an axes with nothing to plot."""
+    ax.text(0.5, 0.75, msg, transform=ax.transAxes, ha="center", va="center", color="0.4")
+
+
+def _clearance(ax: Axes, scene: Scene, tc: np.ndarray, clear_a: np.ndarray,
+               clear_o: np.ndarray) -> None:
+    """Minimum clearance of agent pairs and agent-obstacle pairs, r_a and R_a marked."""
+    if np.isfinite(clear_a).any():
+        ax.plot(tc, clear_a, lw=1.2, color="C0", label="min clearance, agent pairs")
+    if np.isfinite(clear_o).any():
+        ax.plot(tc, clear_o, lw=1.2, color="C1", label="min clearance, agent-obstacle")
+    ax.axhline(scene.r_a, color="#d62728", ls="--", lw=1, label=f"r_a = {scene.r_a:g} m")
+    ax.axhline(scene.R_a, color="#ff7f0e", ls=":", lw=1.2, label=f"R_a = {scene.R_a:g} m")
+    ax.axhline(0.0, color="k", lw=0.6)
+    finite = np.concatenate([clear_a[np.isfinite(clear_a)], clear_o[np.isfinite(clear_o)]])
+    if finite.size:
+        lo, hi = float(finite.min()), float(finite.max())
+        top = max(hi, scene.R_a) * 1.08
+        if hi > 8 * scene.R_a and lo < 4 * scene.R_a:  # keep the r_a .. R_a band readable
+            top = 8 * scene.R_a
+        ax.set_ylim(min(0.0, lo) - 0.05 * top, top)
+    else:
+        _empty(ax, "no pair within the clearance audit radius")
+        ax.set_ylim(-0.05 * scene.R_a, 2 * scene.R_a)
+    ax.set_ylabel("clearance d [m]")
+    ax.set_title("minimum clearance (signed distance; < 0 = overlap)")
+
+
+def _link_distance(ax: Axes, scene: Scene, tc: np.ndarray, link_d: np.ndarray) -> None:
+    """The largest maintained-link distance, r_m and R_m marked."""
+    if scene.links.size and np.isfinite(link_d).any():
+        ax.plot(tc, link_d, lw=1.2, color="C2", label="max maintained-link d")
+        ax.axhline(scene.r_m, color="#2ca02c", ls=":", lw=1.2, label=f"r_m = {scene.r_m:g} m")
+        ax.axhline(scene.R_m, color="#d62728", ls="--", lw=1, label=f"R_m = {scene.R_m:g} m")
+        ax.set_ylim(0, max(np.nanmax(link_d), scene.R_m) * 1.1)
+    else:
+        _empty(ax, "no maintained links")
+    ax.set_ylabel("link distance d [m]")
+    ax.set_title("maximum maintained-link distance")
+
+
+def _formation_error(ax: Axes, t: np.ndarray, ferr: np.ndarray) -> None:
+    """The formation error, log scale."""
+    fe = np.where(ferr > 0, ferr, np.nan)
+    if np.isfinite(fe).any():
+        ax.semilogy(t, fe, lw=1.2, color="C4", label="formation error")
+    else:
+        _empty(ax, "formation error = 0 throughout" if (ferr == 0).any()
+               else "no formation error samples")
+        ax.set_yscale("log")
+    ax.set_ylabel("formation error")
+    ax.set_xlabel("t [s]")
+    ax.set_title("formation error |p - Pi p| / |Pi p - mean(p) 1| (log)")
+
+
+def _contact_rugs(axes: tuple[Axes, ...], ct: np.ndarray, ck: np.ndarray) -> None:
+    """Contacts as a rug along the bottom of every time axis (labelled on the first), then
+    each axis' grid and legend."""
+    from matplotlib.transforms import blended_transform_factory
+
+    for ax in axes:
+        tr = blended_transform_factory(ax.transData, ax.transAxes)
+        for k, (label, col) in _KIND.items():
+            sel = ct[ck == k]
+            if sel.size:
+                # "" is vlines' default: no legend entry
+                ax.vlines(sel, 0.0, 0.12, transform=tr, color=col, lw=1.0, alpha=0.8,
+                          label=label if ax is axes[0] else "")
+        ax.grid(True, lw=0.4, alpha=0.5)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="best", fontsize=7.5, framealpha=0.8)
