@@ -7,15 +7,16 @@ A stall holds at step ``t`` when
 * the least formation error inside the window is not 1 % (``improvement``) below the least
   error before it: no new low, so an error that oscillates on its way down is not a stall,
 * the error is not below ``tolerance`` (a settled formation is not a stall), and
-* some pair is held at a barrier this step: two agents, or an agent and an obstacle, within
-  ``R_a`` of each other (the avoidance term of eq. 5 is active), or a maintained link beyond
-  ``r_m`` (the maintenance term of eq. 7 pulls it back from ``R_m``).
+* some pair was held at a barrier at some step of the window: two agents, or an agent and
+  an obstacle, within ``R_a`` of each other (the avoidance term of eq. 5 is active), or a
+  maintained link beyond ``r_m`` (the maintenance term of eq. 7 pulls it back from ``R_m``).
+  Agents held at ``R_a`` chatter across it, so a single step without a held pair proves
+  nothing.
 
 A stall starts at the start of the window in which it was first seen (the last step at or
-before ``t - window``) and
-ends at the first step where it no longer holds, or at the last step fed. One that starts
-again before the previous one ended continues it (a pair that chatters across ``R_a`` does
-not split a stall).
+before ``t - window``). It ends when the error makes a new low or settles (at that step), or
+when no pair has been held for a whole window (at the first step without a held pair), or at
+the last step fed. One that starts again before the previous one ended continues it.
 
 The run loop feeds one :meth:`StallDetector.update` per control step::
 
@@ -166,6 +167,9 @@ class StallDetector:
         self._lows: deque[tuple[float, float]] = deque()
         self._before = np.inf  # least error of the steps before the start
         self._t = -np.inf
+        self._held_t = -np.inf  # last step with a held pair
+        self._last_held = Held()  # its pairs
+        self._released = np.inf  # first step without one after it
         self._stalls: list[_Stall] = []
         self._slack = 1e-9 * max(1.0, self.window)  # time rounding in t - window
 
@@ -191,29 +195,38 @@ class StallDetector:
         if not t > self._t:
             raise ValueError(f"stall detector times must increase: got t = {t!r} after "
                              f"{self._t!r}")
+        if held:
+            self._held_t, self._last_held = t, held
+        elif self._held_t == self._t:
+            self._released = t
         self._t = t
         error = float(error) if np.isfinite(error) else np.inf
         v = np.asarray(speeds, float)
         self._steps.append((t, error, float(v.mean()) if v.size else 0.0,
                             float(v.max(initial=0.0))))
+        stuck, barrier = self._stuck(t, error), self._held_t >= self._steps[0][0]
+        if stuck and barrier and not error < self.tolerance:
+            self._hold(t, held)
+        elif self.stalled:
+            last = self._stalls[-1]
+            last.open = False
+            last.end = t if barrier else self._released
+
+    def _stuck(self, t: float, error: float) -> bool:
+        """Whether the window is full and its least error is no new low (see the module)."""
         while self._lows and self._lows[-1][1] >= error:
             self._lows.pop()
         self._lows.append((t, error))
         edge = t - self.window + self._slack
         while len(self._steps) > 1 and self._steps[1][0] <= edge:
             self._before = min(self._before, self._steps.popleft()[1])
-        stuck = False
-        if self._steps[0][0] <= edge:  # the window is full; steps[0] is its start
-            t0, e0 = self._steps[0][:2]
-            while self._lows[0][0] <= t0:  # the current step is later: never empties
-                self._lows.popleft()
-            before = min(self._before, e0)
-            stuck = not self._lows[0][1] < (1.0 - self.improvement) * before
-        if stuck and held and not error < self.tolerance:
-            self._hold(t, held)
-        elif self.stalled:
-            self._stalls[-1].open = False
-            self._stalls[-1].end = t
+        if not self._steps[0][0] <= edge:
+            return False
+        t0, e0 = self._steps[0][:2]  # the window's start
+        while self._lows[0][0] <= t0:  # the current step is later: never empties
+            self._lows.popleft()
+        before = min(self._before, e0)
+        return not self._lows[0][1] < (1.0 - self.improvement) * before
 
     def _hold(self, t: float, held: Held) -> None:
         last = self._stalls[-1] if self._stalls else None
@@ -221,6 +234,8 @@ class StallDetector:
         if last is None or not (last.open or start <= last.end):
             last = _Stall(start, e0, mean0, max0)
             self._stalls.append(last)
+        if not last.open:  # (re)opened: the pairs that held it before this step
+            last.add(self._last_held)
         last.open = True
         last.end = t
         last.add(held)
@@ -229,7 +244,7 @@ class StallDetector:
         """Every stall so far as a plain dict (``summary.json``'s ``stalls``).
 
         Keys: ``start`` (s, the start of the window in which it was first seen), ``end`` (s,
-        the first step without it, or the last step fed while it is ``ongoing``), ``kind``
+        see the module docstring), ``ongoing`` (still open at the last step fed), ``kind``
         (the kinds of held pairs joined by ``+``, from :data:`KINDS`), ``pairs`` (per kind,
         the pairs held at some step of the stall, at most :data:`MAX_PAIRS`), ``pair_counts``,
         ``error`` (formation error at the start) and ``speed`` (``mean`` and ``max`` agent

@@ -81,9 +81,14 @@ def test_the_window_sets_when_a_stall_is_seen_not_where_it_starts():
     assert feed(StallDetector(), plateau, duration=WITHIN_1_PERCENT + 4.9) == []
 
 
-def test_a_stall_ends_when_the_pair_is_released():
-    (stall,) = feed(StallDetector(), plateau, held=lambda t: PAIR if t < 12.0 else NONE)
+def test_a_stall_ends_where_the_pair_was_released():
+    detector = StallDetector()
+    (stall,) = feed(detector, plateau, held=lambda t: PAIR if t < 12.0 else NONE)
     assert stall["end"] == pytest.approx(12.0) and not stall["ongoing"]
+
+
+def test_a_pair_held_only_before_the_window_is_not_a_stall():
+    assert feed(StallDetector(), plateau, held=lambda t: PAIR if t < 2.0 else NONE) == []
 
 
 def test_a_stall_ends_when_the_error_comes_down_again():
@@ -95,9 +100,20 @@ def test_a_stall_ends_when_the_error_comes_down_again():
 
 
 def test_a_pair_chattering_across_R_a_does_not_split_a_stall():
-    (stall,) = feed(StallDetector(), plateau, held=lambda t: PAIR if round(t / DT) % 2 else NONE)
+    def held(t):  # held for 0.3 s out of every second
+        return PAIR if round(t / DT) % 100 < 30 else NONE
+
+    (stall,) = feed(StallDetector(), plateau, held=held)
     assert abs(stall["start"] - WITHIN_1_PERCENT) <= DT
-    assert stall["end"] == pytest.approx(30.0)
+    assert stall["end"] == pytest.approx(30.0) and stall["ongoing"]
+    assert stall["pairs"] == {"agent-agent": [[0, 1]]}
+
+
+def test_a_stall_that_starts_again_where_it_ended_continues():
+    # A 2 % step down at t = 15 ends the stall there; the window of the next one starts at
+    # that very step, so it is the same stall.
+    (stall,) = feed(StallDetector(), lambda t: plateau(t) if t < 15.0 else 0.294)
+    assert abs(stall["start"] - WITHIN_1_PERCENT) <= DT and stall["ongoing"]
 
 
 def test_every_kind_of_held_pair_is_reported():
