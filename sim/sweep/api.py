@@ -112,7 +112,8 @@ def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None
     data = _report_data(plan, final, description)
     data["wall_time"] = time.perf_counter() - wall0
     data["files"] = {"rows": ROWS_FILE, "histogram": PLOT_FILE}
-    plot(plan.out / PLOT_FILE, final, plan.first.name, plan.first.gains.r_a)
+    plot(plan.out / PLOT_FILE, final, plan.first.name, plan.first.gains.r_a,
+         data["by_parameter"])
     write_report(plan.out / REPORT_FILE, data)
     return SweepReport(data=data, rows=final, out=plan.out)
 

@@ -1,7 +1,9 @@
-"""``sweep.png``: what the runs of a sweep measured (matplotlib's Agg canvas, no display)."""
+"""``sweep.png``: what the runs of a sweep measured, and how each outcome rate moves with
+each drawn parameter (matplotlib's Agg canvas, no display; same rows, same bytes)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -10,9 +12,23 @@ from sim.io import atomic_path
 
 __all__ = ["plot"]
 
+#: Parameter panels per row of the figure.
+_COLUMNS = 3
+#: Outcomes drawn in each parameter panel: key of the bin's rates, label, colour, marker.
+_OUTCOMES = (("collision_free", "collision-free", "#1f77b4", "o"),
+             ("passed", "passed", "#2ca02c", "s"),
+             ("connectivity_kept", "links kept", "#ff7f0e", "^"),
+             ("formation_reached", "formation reached", "#9467bd", "D"))
 
-def plot(path: Path, rows: Sequence[Mapping[str, Any]], name: str, r_a: float) -> None:
-    """Histograms of minimum clearance and settle time, written atomically to ``path``.
+
+def plot(path: Path, rows: Sequence[Mapping[str, Any]], name: str, r_a: float,
+         by_parameter: Mapping[str, Mapping[str, Any]]) -> None:
+    """Write ``sweep.png`` atomically to ``path``.
+
+    The top row holds the histograms of minimum clearance and settle time; below, one panel
+    per drawn parameter shows every outcome rate per bin of the parameter, at the bin's
+    middle, with the bin's extent as a horizontal bar and its Wilson 95% interval as a
+    vertical one.
 
     Parameters
     ----------
@@ -24,12 +40,33 @@ def plot(path: Path, rows: Sequence[Mapping[str, Any]], name: str, r_a: float) -
         The scenario's name (title).
     r_a : float
         The avoidance radius, marked on the clearance histogram beside contact (0).
+    by_parameter : Mapping
+        ``sweep.json``'s ``by_parameter`` (:func:`sim.sweep.explain.by_parameter`).
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(10.0, 4.0), dpi=100, layout="constrained")
+    panel_rows = math.ceil(len(by_parameter) / _COLUMNS)
+    fig = Figure(figsize=(10.0, 4.0 + 3.2 * panel_rows), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
+    if not panel_rows:
+        _histograms(fig, rows, r_a)
+    else:
+        subs = fig.subfigures(2, 1, squeeze=False, height_ratios=[4.0, 3.2 * panel_rows])
+        _histograms(subs[0, 0], rows, r_a)
+        axes = subs[1, 0].subplots(panel_rows, _COLUMNS, squeeze=False).ravel()
+        for ax, (param, binned) in zip(axes, by_parameter.items(), strict=False):
+            _rates_panel(ax, param, binned)
+        for ax in axes[len(by_parameter):]:
+            ax.set_axis_off()
+        axes[0].legend(fontsize=7, loc="lower left")
+    fig.suptitle(f"sweep {name}: {len(rows)} runs")
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+
+
+def _histograms(fig: Any, rows: Sequence[Mapping[str, Any]], r_a: float) -> None:
+    """Histograms of pymunk's minimum clearance (contact and r_a marked) and settle time."""
     ax1, ax2 = fig.subplots(1, 2)
     clr = [r["min_clearance"] for r in rows if r["min_clearance"] is not None]
     settle = [r["settle_time"] for r in rows if r["settle_time"] is not None]
@@ -47,6 +84,31 @@ def plot(path: Path, rows: Sequence[Mapping[str, Any]], name: str, r_a: float) -
     ax1.axvline(0.0, color="#d62728", lw=1.0, label="contact")
     ax1.axvline(r_a, color="#ff7f0e", lw=1.0, ls="--", label="r_a")
     ax1.legend(fontsize=8)
-    fig.suptitle(f"sweep {name}: {len(rows)} runs")
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
+
+
+def _rates_panel(ax: Any, param: str, binned: Mapping[str, Any]) -> None:
+    """Every outcome's rate per bin of ``param``, with bin extents and Wilson intervals;
+    the outcomes are shifted apart slightly so their bars do not hide each other."""
+    bins = binned["bins"]
+    lows = [b["low"] for b in bins]
+    highs = [b["high"] for b in bins]
+    span = (max(highs) - min(lows)) or 1.0
+    for j, (key, label, colour, marker) in enumerate(_OUTCOMES):
+        shift = (j - (len(_OUTCOMES) - 1) / 2) * 0.012 * span
+        xs = [(lo + hi) / 2 + shift for lo, hi in zip(lows, highs, strict=True)]
+        rates = [b["rates"][key] for b in bins]
+        ys = [r["rate"] for r in rates]
+        # max(0, ...): a Wilson bound of a 0 or 100 % rate can miss it by rounding
+        yerr = [[max(0.0, y - r["ci95"][0]) for y, r in zip(ys, rates, strict=True)],
+                [max(0.0, r["ci95"][1] - y) for y, r in zip(ys, rates, strict=True)]]
+        xerr = [[x - lo for x, lo in zip(xs, lows, strict=True)],
+                [hi - x for x, hi in zip(xs, highs, strict=True)]]
+        ax.errorbar(xs, ys, yerr=yerr, xerr=xerr if j == 0 else None, color=colour,
+                    marker=marker, ms=4, lw=1.0, capsize=2, label=label)
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_xlabel(param)
+    ax.set_ylabel("rate (95% Wilson)")
+    missing = binned["missing"]
+    note = f", {missing} without" if missing else ""
+    ax.set_title(f"{param}: {sum(b['runs'] for b in bins)} runs in {len(bins)} bins{note}",
+                 fontsize=9)

@@ -14,15 +14,16 @@ import math
 import os
 import shlex
 from collections import Counter
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from sim.io import atomic_path
 from sim.sweep.errors import EXIT_FAILED, EXIT_OK
-from sim.sweep.rows import ROWS_FILE
-from sim.sweep.stats import distribution, wilson
+from sim.sweep.explain import by_parameter, theorem_check
+from sim.sweep.rows import ROWS_FILE, outcomes
+from sim.sweep.stats import distribution, proportion
 
 __all__ = ["DEFAULT_FORMATION_TOLERANCE", "PLOT_FILE", "REPORT_FILE", "SweepReport",
            "aggregate", "replay_command", "write_report"]
@@ -39,7 +40,8 @@ _RAN = ("completed", "diverged")
 _RATE_LABELS = {"collision_free": "collision-free", "connectivity_kept": "connectivity kept",
                 "formation_reached": "formation reached", "passed": "passed"}
 _FAILING_KEYS = ("index", "seed", "status", "collision_free", "min_clearance", "contacts",
-                 "links_lost", "final_error", "reason")
+                 "links_lost", "final_error", "reason", "drawn", "mu3", "mu3_needed",
+                 "mu3_met", "reachable", "stalls")
 
 
 def replay_command(path: str | os.PathLike[str], seed: int) -> str:
@@ -58,22 +60,6 @@ def _severity(row: Mapping[str, Any]) -> tuple[bool, float, int]:
     return (row["collision_free"] is True, key, int(row["index"]))
 
 
-def _rate_tests(tolerance: float) -> dict[str, Callable[[Mapping[str, Any]], bool]]:
-    """Each rate of the report and the test a row passes to count in it."""
-    return {
-        "collision_free": lambda r: r["collision_free"] is True,
-        "connectivity_kept": lambda r: r["links_lost"] == 0,
-        "formation_reached": lambda r: r["final_error"] is not None
-        and r["final_error"] < tolerance,
-        "passed": lambda r: r["passed"] is True,
-    }
-
-
-def _rate(k: int, n: int) -> dict[str, Any]:
-    lo, hi = wilson(k, n)
-    return {"count": k, "runs": n, "rate": k / n, "ci95": [lo, hi]}
-
-
 def aggregate(rows: Sequence[Mapping[str, Any]], tolerance: float,
               path: str) -> dict[str, Any]:
     """The statistics of ``sweep.json`` over ``rows``.
@@ -90,12 +76,13 @@ def aggregate(rows: Sequence[Mapping[str, Any]], tolerance: float,
     Returns
     -------
     dict
-        ``rates``, ``statuses``, ``distributions`` (min_clearance, settle_time) and
-        ``failing`` (worst first, each with its replay ``command``).
+        ``rates``, ``statuses``, ``distributions`` (min_clearance, settle_time),
+        ``theorem_check`` and ``by_parameter`` (:mod:`sim.sweep.explain`), and ``failing``
+        (worst first, each with its replay ``command``).
     """
     n = len(rows)
-    rates = {name: _rate(sum(1 for r in rows if test(r)), n)
-             for name, test in _rate_tests(tolerance).items()}
+    rates = {name: proportion(sum(1 for r in rows if test(r)), n)
+             for name, test in outcomes(tolerance).items()}
     failing = sorted((r for r in rows if not r["passed"]), key=_severity)
     dists = {}
     for key, none_means in (("min_clearance", "beyond_audit_radius"),
@@ -107,6 +94,8 @@ def aggregate(rows: Sequence[Mapping[str, Any]], tolerance: float,
         "rates": rates,
         "statuses": dict(Counter(r["status"] for r in rows).most_common()),
         "distributions": dists,
+        "theorem_check": theorem_check(rows),
+        "by_parameter": by_parameter(rows, tolerance),
         "failing": [{**{k: r[k] for k in _FAILING_KEYS},
                      "command": replay_command(path, r["seed"])} for r in failing],
     }
@@ -127,8 +116,10 @@ class SweepReport:
     data : dict
         The content of ``sweep.json``: scenario, seeds, backend, ``rates`` (count, runs, rate
         and Wilson 95% ``ci95`` of collision_free, connectivity_kept, formation_reached,
-        passed), ``statuses``, ``distributions`` (min_clearance, settle_time), ``failing``
-        (worst first, each with its replay ``command``).
+        passed), ``statuses``, ``distributions`` (min_clearance, settle_time),
+        ``theorem_check`` (collision-free rate with mu3 above and below the bound of
+        docs/paper.md §4), ``by_parameter`` (outcome rates per bin of each drawn
+        parameter), ``failing`` (worst first, each with its replay ``command``).
     rows : tuple of dict
         The ``runs`` rows, by index.
     out : pathlib.Path
@@ -166,6 +157,8 @@ class SweepReport:
                  f"{d['backend']}, {d['wall_time']:.1f} s", ""]
         lines += _rate_lines(d)
         lines.append("")
+        lines += _theorem_lines(d)
+        lines.append("")
         lines += _distribution_lines(d)
         lines.append("")
         lines += _failing_lines(d)
@@ -184,6 +177,22 @@ def _rate_lines(d: Mapping[str, Any]) -> list[str]:
         lo, hi = r["ci95"]
         lines.append(f"{label:<30}{r['count']:>4}/{r['runs']:<4}  {100 * r['rate']:6.1f}%  "
                      f"[{100 * lo:.1f}%, {100 * hi:.1f}%]")
+    return lines
+
+
+def _theorem_lines(d: Mapping[str, Any]) -> list[str]:
+    check = d["theorem_check"]
+    lines = [f"theorem check, collision-free runs by mu3 (docs/paper.md §4: {check['bound']})"]
+    for key, label in (("met", "mu3 met the bound"), ("not_met", "mu3 below the bound")):
+        r = check[key]
+        if r["runs"]:
+            lo, hi = r["ci95"]
+            cells = f"{100 * r['rate']:6.1f}%  [{100 * lo:.1f}%, {100 * hi:.1f}%]"
+        else:
+            cells = f"{'-':>7}"
+        lines.append(f"  {label:<28}{r['count']:>4}/{r['runs']:<4}  {cells}")
+    if check["unknown"]:
+        lines.append(f"  ({check['unknown']} run(s) without a result have no margin)")
     return lines
 
 
@@ -209,9 +218,23 @@ def _failing_lines(d: Mapping[str, Any]) -> list[str]:
     lines = [f"{len(fails)} failing run(s), worst first:"]
     for f in fails[:TABLE_FAILURES]:
         clr = "-" if f["min_clearance"] is None else f"{f['min_clearance']:.4f}"
-        why = f" ({f['reason']})" if f["reason"] else ""
+        why = "; ".join(_hints(f))
+        why = f" ({why})" if why else ""
         lines.append(f"  run {f['index']:<5} {f['status']:<9} min clearance {clr:>8}  "
                      f"{f['command']}{why}")
     if len(fails) > TABLE_FAILURES:
         lines.append(f"  ... and {len(fails) - TABLE_FAILURES} more in {REPORT_FILE}")
     return lines
+
+
+def _hints(f: Mapping[str, Any]) -> list[str]:
+    """What a failing run's row says about why: its reason, a mu3 below the bound, a
+    formation predicted unreachable, stalls."""
+    hints = [f["reason"]] if f["reason"] else []
+    if f["mu3_met"] is False:
+        hints.append(f"mu3 {f['mu3']:.3g} below the {f['mu3_needed']:.3g} needed")
+    if f["reachable"] is False:
+        hints.append("formation predicted unreachable")
+    if f["stalls"]:
+        hints.append(f"{f['stalls']} stall(s)")
+    return hints

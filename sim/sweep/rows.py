@@ -23,12 +23,20 @@ from sim.scenario import Scenario
 from sim.sweep.errors import SweepError
 
 __all__ = ["META_FILE", "ROWS_FILE", "ROW_KEYS", "RowWriter", "commit_out", "digest",
-           "existing_rows", "failed_row", "read_rows", "row_from_summary", "run_seed"]
+           "drawn_values", "existing_rows", "failed_row", "outcomes", "read_rows",
+           "row_from_summary", "run_seed"]
 
-#: Keys of a row of ``runs.jsonl``, in order.
+#: Keys of a row of ``runs.jsonl``, in order: the outcome, then what explains it (the
+#: parameters the ``randomize:`` block drew, the mu3 margin of docs/paper.md §4, the
+#: predicted reachability of the formation and the stalls seen).
 ROW_KEYS = ("index", "seed", "passed", "collision_free", "contacts", "min_clearance",
-            "links_lost", "settle_time", "final_error", "wall_time", "status", "reason")
+            "links_lost", "settle_time", "final_error", "wall_time", "status", "reason",
+            "drawn", "mu3", "mu3_needed", "mu3_met", "reachable", "stalls")
+#: The keys of :data:`ROW_KEYS` a run without a summary leaves None (``drawn`` aside).
+_MARGIN_KEYS = ("mu3", "mu3_needed", "mu3_met", "reachable", "stalls")
 ROWS_FILE, META_FILE = "runs.jsonl", "meta.json"
+#: A test a row passes or fails (an outcome of its run).
+Outcome = Callable[[Mapping[str, Any]], bool]
 
 
 def run_seed(base: int, index: int) -> int:
@@ -76,6 +84,29 @@ def _reason(summary: Mapping[str, Any]) -> str | None:
     return reason
 
 
+def drawn_values(drawn: Mapping[str, Any] | None) -> dict[str, float | None]:
+    """The draw as a row holds it: name -> float, sorted by name (None if not finite)."""
+    return {str(k): _finite(v) for k, v in sorted((drawn or {}).items())}
+
+
+def _margins(summary: Mapping[str, Any]) -> dict[str, Any]:
+    """What explains the outcome: mu3 against the mu3 the run's worst entry speed needed
+    (collision-free needs mu3 > v_n^2 / (4 (R_a - r_a)), docs/paper.md §4), the predicted
+    reachability and the number of stalls; None where the summary lacks it."""
+    entry = summary.get("entry_speed") or {}
+    mu3, needed = _finite(entry.get("mu3")), _finite(entry.get("mu3_bound"))
+    prediction = summary.get("prediction") or {}
+    reachable = prediction.get("reachable")
+    stalls = summary.get("stalls")
+    return {
+        "mu3": mu3,
+        "mu3_needed": needed,
+        "mu3_met": None if mu3 is None or needed is None else bool(mu3 > needed),
+        "reachable": None if reachable is None else bool(reachable),
+        "stalls": None if stalls is None else len(stalls),
+    }
+
+
 def row_from_summary(index: int, seed: int, summary: Mapping[str, Any]) -> dict[str, Any]:
     """The ``runs.jsonl`` row of a run from its summary (live or read from summary.json).
 
@@ -92,7 +123,10 @@ def row_from_summary(index: int, seed: int, summary: Mapping[str, Any]) -> dict[
         Keys :data:`ROW_KEYS`. ``min_clearance`` is pymunk's minimum over agent pairs and
         agent-obstacle pairs (None when no pair came within the audit radius);
         ``reason`` is the runner's reason or, for a completed run that failed, its failed
-        expectations. Non-finite numbers are None.
+        expectations; ``drawn`` is the summary's ``drawn``; ``mu3`` and ``mu3_needed`` are
+        ``entry_speed.mu3`` and ``entry_speed.mu3_bound``, ``mu3_met`` whether the first
+        exceeds the second; ``reachable`` is ``prediction.reachable``; ``stalls`` counts
+        the summary's ``stalls``. Non-finite numbers are None.
     """
     return {
         "index": int(index),
@@ -107,11 +141,13 @@ def row_from_summary(index: int, seed: int, summary: Mapping[str, Any]) -> dict[
         "wall_time": float(summary["wall_time"]),
         "status": str(summary["status"]),
         "reason": _reason(summary),
+        "drawn": drawn_values(summary.get("drawn")),
+        **_margins(summary),
     }
 
 
-def failed_row(index: int, seed: int, status: str, reason: str,
-               wall_time: float = 0.0) -> dict[str, Any]:
+def failed_row(index: int, seed: int, status: str, reason: str, wall_time: float = 0.0,
+               drawn: Mapping[str, float] | None = None) -> dict[str, Any]:
     """The row of a run that produced no summary (it raised, was invalid or crashed).
 
     Parameters
@@ -124,16 +160,43 @@ def failed_row(index: int, seed: int, status: str, reason: str,
         What happened.
     wall_time : float
         Seconds spent before the failure.
+    drawn : Mapping, optional
+        What the ``randomize:`` block drew for it, when that is known (``Setup.drawn``).
 
     Returns
     -------
     dict
-        Keys :data:`ROW_KEYS`; ``passed`` and ``collision_free`` are False, metrics None.
+        Keys :data:`ROW_KEYS`; ``passed`` and ``collision_free`` are False, metrics and
+        margins None.
     """
     return {"index": int(index), "seed": int(seed), "passed": False, "collision_free": False,
             "contacts": None, "min_clearance": None, "links_lost": None, "settle_time": None,
             "final_error": None, "wall_time": float(wall_time), "status": status,
-            "reason": reason}
+            "reason": reason, "drawn": drawn_values(drawn), **dict.fromkeys(_MARGIN_KEYS)}
+
+
+def outcomes(tolerance: float) -> dict[str, Outcome]:
+    """The outcomes a sweep rates its runs by, each as the test a row passes.
+
+    Parameters
+    ----------
+    tolerance : float
+        Formation error below which a run counts as "formation reached".
+
+    Returns
+    -------
+    dict of str to callable
+        ``collision_free`` (pymunk saw no contact and the run completed),
+        ``connectivity_kept`` (no link lost), ``formation_reached`` and ``passed`` (every
+        expectation held). A run without a result fails every test.
+    """
+    return {
+        "collision_free": lambda r: r["collision_free"] is True,
+        "connectivity_kept": lambda r: r["links_lost"] == 0,
+        "formation_reached": lambda r: r["final_error"] is not None
+        and r["final_error"] < tolerance,
+        "passed": lambda r: r["passed"] is True,
+    }
 
 
 # --------------------------------------------------------------------------------------
@@ -144,7 +207,8 @@ def failed_row(index: int, seed: int, status: str, reason: str,
 def _valid_row(obj: Any) -> bool:
     return (isinstance(obj, dict) and all(k in obj for k in ROW_KEYS)
             and isinstance(obj["index"], int) and not isinstance(obj["index"], bool)
-            and obj["index"] >= 0 and isinstance(obj["seed"], int))
+            and obj["index"] >= 0 and isinstance(obj["seed"], int)
+            and isinstance(obj["drawn"], dict))
 
 
 def read_rows(path: str | os.PathLike[str]) -> tuple[dict[int, dict[str, Any]], int]:
@@ -160,7 +224,8 @@ def read_rows(path: str | os.PathLike[str]) -> tuple[dict[int, dict[str, Any]], 
     rows : dict of int to dict
         Valid rows by index (the first one of an index that appears twice).
     dropped : int
-        Lines that were ignored: truncated, not JSON, not a row, or a duplicated index.
+        Lines that were ignored: truncated, not JSON, not a row (e.g. a row written before
+        a key of :data:`ROW_KEYS` existed), or a duplicated index.
     """
     path = Path(path)
     if not path.exists():
@@ -285,8 +350,8 @@ def commit_out(out: Path, meta: Mapping[str, Any], rows: Mapping[int, Mapping[st
     """Write ``meta.json`` (first time) and drop the damaged lines of ``runs.jsonl``."""
     rows_path = out / ROWS_FILE
     if dropped:
-        log(f"note: {rows_path}: ignored {dropped} truncated or damaged line(s); those runs "
-            "are done again")
+        log(f"note: {rows_path}: ignored {dropped} truncated, damaged or incomplete line(s); "
+            "those runs are done again")
         _rewrite_rows(rows_path, sorted(rows.values(), key=lambda r: r["index"]))
     if not (out / META_FILE).exists():
         with atomic_path(out / META_FILE) as tmp:
