@@ -1,0 +1,347 @@
+"""A control-barrier-function safety filter on exact rectangles, around the formation law.
+
+The nominal input is the formation law's ``u_f`` (eq. 4, leaders tracking their references:
+:class:`~controllers.paper.NominalController`). For every agent pair and agent-obstacle pair
+within the sensing radius, ``h = sd - r_safe`` with the signed distance ``sd`` and its
+gradient ``n`` (docs/paper.md §2). The agents are double integrators, so ``h`` has relative
+degree 2; with ``psi_1 = dh/dt + a1 h`` and ``d psi_1 / dt + a2 psi_1 >= 0``::
+
+    n . (u_i - u_j) >= -k1 n . (v_i - v_j) - k0 h,    k1 = a1 + a2,  k0 = a1 a2
+
+(against an obstacle ``u_j = v_j = 0``). The exact second derivative of ``sd`` adds
+``dv^T H dv`` with ``H = 0`` on an edge of the Minkowski difference and ``(I - n n^T) / sd``
+at a vertex, positive semidefinite for separated boxes: dropping it only makes the
+constraint stricter. Headings are held fixed (rotation is not controlled).
+
+Decentralized (default): each agent solves ``min |u_i - u_nom_i|^2`` over its own rows,
+taking half of each agent-pair constraint (``n . u_i >= b / 2``, ``-n . u_j >= b / 2``: the
+two halves sum to the pairwise constraint, Wang, Ames and Egerstedt's split for equal
+acceleration limits) and the whole of each obstacle constraint. Centralized: one QP over
+the agents of each connected group of constrained pairs (the QP separates across groups),
+with the whole pairwise constraints. An optional limit ``|u| <= u_max`` is the inscribed
+regular polygon with ``u_max_sides`` sides, a hard constraint; infeasible QPs get the
+least-violation solution of :mod:`controllers.qp` and are counted.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from controllers.composite import Diagnostics
+from controllers.paper import NominalController
+from controllers.protocol import Controller, Observation, Report, Task, safety_counts
+from controllers.qp import FEASIBILITY_RTOL, solve_dense, solve_planar
+
+__all__ = ["CbfController", "CbfDetail", "CbfOptions", "Filtered", "PairRows", "Rows",
+           "barrier_rows", "binding", "filter_centralized", "filter_decentralized",
+           "speed_polygon", "split_pairs"]
+
+MODES = ("decentralized", "centralized")
+
+
+@dataclass(frozen=True)
+class CbfOptions:
+    """Options of the ``cbf`` controller (the scenario's ``controller.options``).
+
+    Attributes
+    ----------
+    a1, a2 : float
+        Rates (1/s) of the two class-K functions: ``k1 = a1 + a2``, ``k0 = a1 a2``. A pair
+        that enters the sensing radius ``R`` closing at more than ``a1 (R - r_safe)`` starts
+        outside the safe set of ``psi_1`` and is only pushed back into it.
+    r_safe : float or None
+        Smallest allowed agent-agent signed distance (m); None = the scenario's ``r_a``.
+    r_safe_obstacle : float or None
+        The same against obstacles; None = ``r_safe``.
+    u_max : float or None
+        Acceleration limit (m/s^2); None = none.
+    u_max_sides : int
+        Sides of the polygon inscribed in ``|u| = u_max`` that stands for the limit.
+    mode : str
+        ``"decentralized"`` or ``"centralized"`` (needs the ``daqp`` package).
+    """
+
+    a1: float = 2.0
+    a2: float = 2.0
+    r_safe: float | None = None
+    r_safe_obstacle: float | None = None
+    u_max: float | None = None
+    u_max_sides: int = 16
+    mode: str = "decentralized"
+
+    def __post_init__(self) -> None:
+        def bad(name: str, allowed: str) -> ValueError:
+            return ValueError(f"cbf option {name} = {getattr(self, name)!r}: {allowed}")
+
+        for name in ("a1", "a2"):
+            x = getattr(self, name)
+            if not (isinstance(x, int | float) and math.isfinite(x) and x > 0):
+                raise bad(name, "must be a number > 0 (1/s)")
+        for name in ("r_safe", "r_safe_obstacle"):
+            x = getattr(self, name)
+            if x is not None and not (isinstance(x, int | float) and math.isfinite(x)
+                                      and x >= 0):
+                raise bad(name, "must be a distance >= 0 (m) or null")
+        if self.u_max is not None and not (isinstance(self.u_max, int | float)
+                                           and math.isfinite(self.u_max) and self.u_max > 0):
+            raise bad("u_max", "must be an acceleration > 0 (m/s^2) or null")
+        if not (isinstance(self.u_max_sides, int) and self.u_max_sides >= 3):
+            raise bad("u_max_sides", "must be an integer >= 3")
+        if self.mode not in MODES:
+            raise bad("mode", f"must be one of {', '.join(MODES)}")
+
+
+@dataclass(frozen=True)
+class Rows:
+    """Constraints ``a . u_owner >= b`` (``a`` complex, ``a . u = Re(conj(a) u)``)."""
+
+    owner: NDArray[np.int64]
+    a: NDArray[np.complex128]
+    b: NDArray[np.float64]
+    soft: NDArray[np.bool_]
+
+    @staticmethod
+    def concat(*parts: Rows) -> Rows:
+        return Rows(*(np.concatenate([getattr(r, f) for r in parts])
+                      for f in ("owner", "a", "b", "soft")))
+
+
+@dataclass(frozen=True)
+class PairRows:
+    """Pairwise constraints ``n . (u_i - u_j) >= b`` and obstacle rows ``n . u_oi >= ob``."""
+
+    i: NDArray[np.int64]
+    j: NDArray[np.int64]
+    n: NDArray[np.complex128]
+    b: NDArray[np.float64]
+    obstacles: Rows
+
+
+@dataclass(frozen=True)
+class CbfDetail:
+    """:attr:`Report.detail` of the ``cbf`` controller.
+
+    Attributes
+    ----------
+    u_nom : ndarray of complex, (n,)
+        The formation law's input before the filter.
+    slack : ndarray of float, (n,)
+        Relaxation of each agent's QP (centralized: of its group's QP); 0 where feasible.
+    infeasible : ndarray of bool, (n,)
+        Agents whose QP (or group QP) was infeasible.
+    nominal : Diagnostics
+        The formation law's diagnostics.
+    """
+
+    u_nom: NDArray[np.complex128]
+    slack: NDArray[np.float64]
+    infeasible: NDArray[np.bool_]
+    nominal: Diagnostics
+
+
+def barrier_rows(obs: Observation, r_safe: float, r_safe_obstacle: float, k1: float,
+                 k0: float) -> PairRows:
+    """The second-order CBF constraints of every pair within the sensing radius."""
+    near = obs.near
+    sel = near.sd < obs.radius
+    n, dv = near.n[sel], obs.near_dv[sel]
+    b = -k1 * (n.real * dv.real + n.imag * dv.imag) - k0 * (near.sd[sel] - r_safe)
+    osel = near.osd < obs.radius
+    oi, on = near.oi[osel], near.on[osel]
+    vo = obs.v[oi]
+    ob = -k1 * (on.real * vo.real + on.imag * vo.imag) - k0 * (near.osd[osel] - r_safe_obstacle)
+    return PairRows(near.i[sel], near.j[sel], n, b,
+                    Rows(oi, on, ob, np.ones(len(oi), bool)))
+
+
+def split_pairs(pairs: PairRows) -> Rows:
+    """Each agent's half of each pairwise constraint: ``n . u_i >= b/2``, ``-n . u_j >= b/2``."""
+    half = 0.5 * pairs.b
+    return Rows(np.concatenate([pairs.i, pairs.j]), np.concatenate([pairs.n, -pairs.n]),
+                np.concatenate([half, half]), np.ones(2 * len(half), bool))
+
+
+def speed_polygon(n: int, u_max: float, sides: int) -> Rows:
+    """``|u| <= u_max`` as the inscribed regular polygon: hard rows ``-e_k . u >= -c``."""
+    k = np.arange(sides)
+    e = np.exp(1j * (2 * np.pi * (k + 0.5) / sides))  # edge normals; a vertex at angle 0
+    c = u_max * math.cos(math.pi / sides)
+    return Rows(np.repeat(np.arange(n, dtype=np.int64), sides), np.tile(-e, n),
+                np.full(n * sides, -c), np.zeros(n * sides, bool))
+
+
+def _violated(a: NDArray, b: NDArray, u: NDArray) -> NDArray[np.bool_]:
+    scale = 1.0 + np.abs(b) + np.abs(a) * np.abs(u)
+    return (a.real * u.real + a.imag * u.imag) - b < -FEASIBILITY_RTOL * scale
+
+
+def _padded(rows: Rows, agents: NDArray[np.int64]
+            ) -> tuple[NDArray[np.complex128], NDArray[np.float64], NDArray[np.bool_]]:
+    """The rows of ``agents`` (sorted ids) as (K, m) arrays, padded with ``b = -inf``."""
+    mine = np.flatnonzero(np.isin(rows.owner, agents))
+    order = mine[np.argsort(rows.owner[mine], kind="stable")]
+    owner = rows.owner[order]
+    slot = np.searchsorted(agents, owner)
+    count = np.bincount(slot, minlength=len(agents))
+    start = np.concatenate([[0], np.cumsum(count)[:-1]])
+    col = np.arange(len(order)) - start[slot]
+    m = int(count.max(initial=0))
+    a = np.zeros((len(agents), m), complex)
+    b = np.full((len(agents), m), -np.inf)
+    soft = np.ones((len(agents), m), bool)
+    a[slot, col], b[slot, col], soft[slot, col] = rows.a[order], rows.b[order], rows.soft[order]
+    return a, b, soft
+
+
+@dataclass(frozen=True)
+class Filtered:
+    """Result of a filter: ``u``, ``slack`` and ``infeasible`` per agent, QPs solved and
+    QPs infeasible (agent QPs, or group QPs when centralized)."""
+
+    u: NDArray[np.complex128]
+    slack: NDArray[np.float64]
+    infeasible: NDArray[np.bool_]
+    solved: int
+    failed: int
+
+
+def filter_decentralized(u_nom: NDArray[np.complex128], rows: Rows) -> Filtered:
+    """Each agent's QP over its own rows; agents none of whose rows u_nom violates keep it."""
+    n = len(u_nom)
+    u, slack, infeasible = u_nom.copy(), np.zeros(n), np.zeros(n, bool)
+    bad = _violated(rows.a, rows.b, u_nom[rows.owner])
+    agents = np.unique(rows.owner[bad])
+    if len(agents):
+        a, b, soft = _padded(rows, agents)
+        sol = solve_planar(u_nom[agents], a, b, soft)
+        u[agents], slack[agents], infeasible[agents] = sol.u, sol.slack, sol.infeasible
+    return Filtered(u, slack, infeasible, len(agents), int(infeasible.sum()))
+
+
+def filter_centralized(u_nom: NDArray[np.complex128], pairs: PairRows, own: Rows) -> Filtered:
+    """One QP per connected group of agents linked by pair rows, with whole pair rows.
+
+    ``own`` holds the single-agent rows (obstacles, the acceleration limit). Groups whose
+    rows u_nom satisfies keep it; a lone agent's QP is planar and solved exactly.
+    """
+    n = len(u_nom)
+    bad_pair = _violated(pairs.n, pairs.b, u_nom[pairs.i] - u_nom[pairs.j])
+    bad_own = _violated(own.a, own.b, u_nom[own.owner])
+    graph = coo_matrix((np.ones(len(pairs.i)), (pairs.i, pairs.j)), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    groups = np.unique(np.concatenate([label[pairs.i[bad_pair]], label[own.owner[bad_own]]]))
+    size = np.bincount(label, minlength=n)
+    lone = np.flatnonzero(np.isin(label, groups[size[groups] == 1]))
+    alone = filter_decentralized(u_nom, _subset(own, lone))
+    u, slack, infeasible = alone.u, alone.slack, alone.infeasible
+    failed = alone.failed
+    for g in groups[size[groups] > 1]:
+        members = np.flatnonzero(label == g)
+        x, s, inf = _group_qp(u_nom, pairs, own, members)
+        u[members], slack[members], infeasible[members] = x, s, inf
+        failed += int(inf)
+    return Filtered(u, slack, infeasible, len(groups), failed)
+
+
+def _subset(rows: Rows, agents: NDArray[np.int64]) -> Rows:
+    keep = np.isin(rows.owner, agents)
+    return Rows(rows.owner[keep], rows.a[keep], rows.b[keep], rows.soft[keep])
+
+
+def _group_qp(u_nom: NDArray[np.complex128], pairs: PairRows, own: Rows,
+              members: NDArray[np.int64]) -> tuple[NDArray[np.complex128], float, bool]:
+    """The dense QP of one group: variables ``x, y`` of each member, in member order."""
+    col = np.full(len(u_nom), -1)
+    col[members] = np.arange(len(members))
+    pk = np.flatnonzero(col[pairs.i] >= 0)
+    ok = np.flatnonzero(col[own.owner] >= 0)
+    A = np.zeros((len(pk) + len(ok), 2 * len(members)))
+    r = np.arange(len(pk))
+    ci, cj, nv = 2 * col[pairs.i[pk]], 2 * col[pairs.j[pk]], pairs.n[pk]
+    A[r, ci], A[r, ci + 1], A[r, cj], A[r, cj + 1] = nv.real, nv.imag, -nv.real, -nv.imag
+    r = len(pk) + np.arange(len(ok))
+    co, av = 2 * col[own.owner[ok]], own.a[ok]
+    A[r, co], A[r, co + 1] = av.real, av.imag
+    b = np.concatenate([pairs.b[pk], own.b[ok]])
+    soft = np.concatenate([np.ones(len(pk), bool), own.soft[ok]])
+    un = u_nom[members]
+    x, s, inf = solve_dense(np.column_stack([un.real, un.imag]).ravel(), A, b, soft)
+    return x[0::2] + 1j * x[1::2], s, inf
+
+
+def binding(pairs: PairRows, own: Rows, u: NDArray[np.complex128]) -> int:
+    """Whole pair rows and single-agent rows binding (within 1e-9) or violated at ``u``."""
+    def count(a: NDArray, b: NDArray, x: NDArray) -> int:
+        scale = 1.0 + np.abs(b) + np.abs(a) * np.abs(x)
+        return int(np.count_nonzero((a.real * x.real + a.imag * x.imag) - b <= 1e-9 * scale))
+    return (count(pairs.n, pairs.b, u[pairs.i] - u[pairs.j])
+            + count(own.a, own.b, u[own.owner]))
+
+
+class CbfController(Controller):
+    """The formation law's ``u_f`` through a CBF-QP safety filter (module docstring).
+
+    Options: :class:`CbfOptions` as keyword arguments. Messages: those of the formation
+    law (``p_tilde``, ``v_tilde``). :attr:`Report.counts`: ``qp_infeasible`` (agent QPs,
+    or group QPs when centralized, without a feasible point), ``qp_filtered`` (agents whose
+    input the filter changed), ``qp_active`` (constraint rows binding or violated at the
+    solution), ``qp_solved`` (QPs that needed solving), ``avoid_violations`` and
+    ``maint_violations`` (:func:`~controllers.protocol.safety_counts`);
+    :attr:`Report.maxima`: ``qp_slack`` (largest relaxation, m/s^2) and ``qp_correction``
+    (largest ``|u - u_nom|``, m/s^2); :attr:`Report.detail`: :class:`CbfDetail`.
+    """
+
+    def __init__(self, **options: Any) -> None:
+        try:
+            self.options = CbfOptions(**options)
+        except TypeError as exc:
+            known = ", ".join(CbfOptions.__dataclass_fields__)
+            raise ValueError(f"cbf options {sorted(options)}: unknown option "
+                             f"(known: {known})") from exc
+        self.nominal = NominalController()
+        self.task: Task | None = None
+
+    def reset(self, task: Task) -> None:
+        o = self.options
+        r_safe = task.gains.r_a if o.r_safe is None else float(o.r_safe)
+        r_obs = r_safe if o.r_safe_obstacle is None else float(o.r_safe_obstacle)
+        for name, r in (("r_safe", r_safe), ("r_safe_obstacle", r_obs)):
+            if not r < task.radius:
+                raise ValueError(f"cbf option {name} = {r:g} must be below the sensing radius "
+                                 f"{task.radius:g} m (max of R_a and the audit radius)")
+        self.r_safe, self.r_safe_obstacle = r_safe, r_obs
+        self.k1, self.k0 = o.a1 + o.a2, o.a1 * o.a2
+        self.limit = (speed_polygon(task.n, o.u_max, o.u_max_sides) if o.u_max is not None
+                      else Rows(np.zeros(0, np.int64), np.zeros(0, complex), np.zeros(0),
+                                np.zeros(0, bool)))
+        self.nominal.reset(task)
+        self.task = task
+
+    def broadcast(self) -> dict[str, NDArray[np.complex128]]:
+        return self.nominal.broadcast()
+
+    def step(self, obs: Observation) -> tuple[NDArray[np.complex128], Report]:
+        if self.task is None:
+            raise RuntimeError("CbfController.reset(task) must come before step()")
+        u_nom, diag = self.nominal.control(obs)
+        pairs = barrier_rows(obs, self.r_safe, self.r_safe_obstacle, self.k1, self.k0)
+        own = Rows.concat(pairs.obstacles, self.limit)
+        if self.options.mode == "centralized":
+            f = filter_centralized(u_nom, pairs, own)
+        else:
+            f = filter_decentralized(u_nom, Rows.concat(split_pairs(pairs), own))
+        changed = f.u != u_nom
+        counts = {"qp_infeasible": f.failed, "qp_filtered": int(changed.sum()),
+                  "qp_active": binding(pairs, own, f.u), "qp_solved": f.solved,
+                  **safety_counts(obs.near, self.task.gains)}
+        maxima = {"qp_slack": float(f.slack.max(initial=0.0)),
+                  "qp_correction": float(np.abs(f.u - u_nom).max(initial=0.0))}
+        return f.u, Report(active=changed, counts=counts, maxima=maxima,
+                           detail=CbfDetail(u_nom, f.slack, f.infeasible, diag))

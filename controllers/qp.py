@@ -1,0 +1,213 @@
+"""Small quadratic programs of safety filters: ``min |u - u_nom|^2`` s.t. ``a_k . u >= b_k``.
+
+Vectors in the plane are complex numbers (docs/paper.md §1): ``a . u = Re(conj(a) u)``.
+
+* :func:`solve_planar` solves many independent 2-variable QPs at once, exactly, in numpy:
+  the optimum of a strictly convex QP in the plane has at most two active constraints, so
+  it is the cheapest feasible point among the unconstrained optimum, its projection onto
+  each constraint line and the intersection of each pair of lines.
+* When no point satisfies every constraint, the QP is *infeasible* and the answer is the
+  least-violation point (:func:`least_violation`): the smallest uniform relaxation ``s``
+  of the soft constraints (``a_k . u >= b_k - s``) that admits a point within the hard ones
+  (a linear program, scipy's HiGHS), then the cheapest point of the relaxed QP. Hard
+  constraints (an acceleration limit) contain ``u = 0`` and are never relaxed.
+* :func:`solve_dense` is the same for one QP in many variables (a centralized filter), with
+  the DAQP active-set solver (optional dependency ``daqp``).
+
+Pure numpy + scipy (+ daqp when asked for): no simulator imports.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import linprog
+
+__all__ = ["FEASIBILITY_RTOL", "Solution", "least_violation", "solve_dense", "solve_planar"]
+
+#: A point satisfies ``a . u >= b`` when ``a . u - b >= -FEASIBILITY_RTOL * scale`` with
+#: ``scale = 1 + |b| + |a| |u|``: rounding of a candidate on a line leaves ~1e-16 * scale.
+FEASIBILITY_RTOL = 1e-12
+
+# Below this |sin| of the angle between two constraint lines, they do not intersect.
+_PARALLEL = 1e-12
+
+# Agents per block of the planar enumeration: its temporaries grow as rows^3 per agent.
+_BLOCK = 256
+
+
+@dataclass(frozen=True)
+class Solution:
+    """Solutions of a batch of QPs.
+
+    Attributes
+    ----------
+    u : ndarray of complex, (K,) or (n,)
+        The minimiser (of the relaxed QP where infeasible).
+    slack : ndarray of float, (K,)
+        The relaxation ``s`` of the soft constraints (0 where feasible).
+    infeasible : ndarray of bool, (K,)
+        No point satisfied every constraint.
+    """
+
+    u: NDArray[np.complex128]
+    slack: NDArray[np.float64]
+    infeasible: NDArray[np.bool_]
+
+
+def _dot(a: NDArray, u: NDArray) -> NDArray[np.float64]:
+    """``a . u`` for complex plane vectors."""
+    return a.real * u.real + a.imag * u.imag
+
+
+def _feasible(a: NDArray, b: NDArray, u: NDArray) -> NDArray[np.bool_]:
+    """Rows satisfied at ``u`` within the tolerance (padding rows have ``b = -inf``)."""
+    scale = 1.0 + np.abs(np.where(np.isfinite(b), b, 0.0)) + np.abs(a) * np.abs(u)
+    return _dot(a, u) - b >= -FEASIBILITY_RTOL * scale
+
+
+def _candidates(u_nom: NDArray, a: NDArray, b: NDArray) -> NDArray[np.complex128]:
+    """Optimum, projections and pairwise vertices, (K, 1 + m + m(m-1)/2); NaN if undefined."""
+    m = a.shape[1]
+    a2 = np.abs(a) ** 2
+    gap = np.maximum(b - _dot(a, u_nom[:, None]), 0.0)  # only violated rows move the point
+    with np.errstate(divide="ignore", invalid="ignore"):
+        proj = u_nom[:, None] + np.where(a2 > 0, gap / a2, np.nan) * a
+        r, c = np.triu_indices(m, 1)
+        ak, al, bk, bl = a[:, r], a[:, c], b[:, r], b[:, c]
+        det = ak.real * al.imag - ak.imag * al.real
+        ok = np.abs(det) > _PARALLEL * np.abs(ak) * np.abs(al)
+        x = (bk * al.imag - bl * ak.imag) / det
+        y = (ak.real * bl - al.real * bk) / det
+        vert = np.where(ok, x + 1j * y, np.nan)
+    return np.concatenate([u_nom[:, None], proj, vert], axis=1)
+
+
+def _enumerate(u_nom: NDArray, a: NDArray, b: NDArray
+               ) -> tuple[NDArray[np.complex128], NDArray[np.bool_]]:
+    """Cheapest feasible candidate per QP and whether one exists (else ``u = NaN``)."""
+    cand = _candidates(u_nom, a, b)  # (K, C)
+    ok = np.isfinite(cand)
+    safe = np.where(ok, cand, 0.0)
+    ok &= _feasible(a[:, None, :], b[:, None, :], safe[:, :, None]).all(axis=2)
+    cost = np.where(ok, np.abs(safe - u_nom[:, None]) ** 2, np.inf)
+    best = np.argmin(cost, axis=1)  # ties: the first candidate (optimum, then projections)
+    found: NDArray[np.bool_] = np.asarray(ok.any(axis=1))
+    u: NDArray[np.complex128] = np.where(found, safe[np.arange(len(u_nom)), best], np.nan)
+    return u, found
+
+
+def solve_planar(u_nom: NDArray, a: NDArray, b: NDArray, soft: NDArray) -> Solution:
+    """Solve ``min |u - u_nom|^2`` s.t. ``a[k, r] . u >= b[k, r]`` for each QP ``k``.
+
+    Parameters
+    ----------
+    u_nom : ndarray of complex, (K,)
+        Nominal inputs.
+    a : ndarray of complex, (K, m)
+        Constraint normals; padding rows have ``a = 0`` and ``b = -inf``.
+    b : ndarray of float, (K, m)
+        Right-hand sides.
+    soft : ndarray of bool, (K, m)
+        Rows relaxed by the least-violation rule when the QP is infeasible; the others are
+        hard and must admit ``u = 0``.
+
+    Returns
+    -------
+    Solution
+        Exact minimisers; infeasible QPs get :func:`least_violation`.
+    """
+    u_nom = np.asarray(u_nom, np.complex128)
+    a, b = np.asarray(a, np.complex128), np.asarray(b, float)
+    u = np.empty(len(u_nom), np.complex128)
+    found = np.empty(len(u_nom), bool)
+    for start in range(0, len(u_nom), _BLOCK):
+        blk = slice(start, start + _BLOCK)
+        u[blk], found[blk] = _enumerate(u_nom[blk], a[blk], b[blk])
+    slack = np.zeros(len(u_nom))
+    for k in np.flatnonzero(~found):
+        row = np.isfinite(b[k])
+        u[k], slack[k] = least_violation(u_nom[k], a[k, row], b[k, row], soft[k, row])
+    return Solution(u, slack, ~found)
+
+
+def least_violation(u_nom: complex, a: NDArray, b: NDArray, soft: NDArray
+                    ) -> tuple[complex, float]:
+    """The least-violation point of one infeasible planar QP, and its relaxation ``s``.
+
+    First the smallest ``s >= 0`` with some ``u`` satisfying ``a . u >= b - s`` on the soft
+    rows and ``a . u >= b`` on the hard ones (an LP); ``s`` is then re-measured at the LP's
+    point, so the relaxed set is never empty despite the LP's tolerances. Then the
+    cheapest point of the relaxed QP (the LP's point if rounding leaves no candidate).
+    """
+    x, s = _relaxation(np.column_stack([a.real, a.imag]), b, soft)
+    rb = np.where(soft, b - s, b)
+    u, found = _enumerate(np.array([u_nom]), a[None], rb[None])
+    return (complex(u[0]) if found[0] else complex(x[0], x[1])), s
+
+
+def _relaxation(A: NDArray, b: NDArray, soft: NDArray) -> tuple[NDArray[np.float64], float]:
+    """A point of least largest soft violation within the hard rows, and that violation.
+
+    The LP ``min s`` s.t. ``A x + s >= b`` (soft rows), ``A x >= b`` (hard), ``s >= 0``;
+    its point is scaled into the hard rows (they contain 0, so ``b <= 0`` there) and ``s``
+    is measured at it.
+    """
+    nv = A.shape[1]
+    c = np.zeros(nv + 1)
+    c[-1] = 1.0
+    res = linprog(c, A_ub=-np.column_stack([A, soft.astype(float)]), b_ub=-b,
+                  bounds=[(None, None)] * nv + [(0, None)], method="highs")
+    if res.status != 0:  # hard rows admit x = 0 and s is unbounded above: always solvable
+        raise RuntimeError(f"least-violation LP failed: {res.message}")
+    x = np.asarray(res.x[:nv], float)
+    lhs, bh = A[~soft] @ x, b[~soft]
+    out = lhs < bh  # there lhs < bh <= 0: shrink x until a . x = b
+    if out.any():
+        x = x * float(np.clip(np.min(bh[out] / lhs[out]), 0.0, 1.0))
+    return x, float(max(0.0, (b - A @ x)[soft].max(initial=0.0)))
+
+
+def solve_dense(u_nom: NDArray, A: NDArray, b: NDArray, soft: NDArray) -> tuple[
+        NDArray[np.float64], float, bool]:
+    """One QP ``min |x - u_nom|^2`` s.t. ``A x >= b`` in many real variables (DAQP).
+
+    Parameters
+    ----------
+    u_nom : ndarray of float, (d,)
+        Nominal input (stacked ``x, y`` of every agent of the problem).
+    A : ndarray of float, (m, d)
+        Constraint rows.
+    b : ndarray of float, (m,)
+        Right-hand sides.
+    soft : ndarray of bool, (m,)
+        Rows relaxed by the least-violation rule (as :func:`solve_planar`).
+
+    Returns
+    -------
+    x : ndarray of float, (d,)
+    slack : float
+        The relaxation (0 if feasible).
+    infeasible : bool
+    """
+    try:
+        import daqp
+    except ImportError as exc:
+        raise ImportError("the centralized CBF filter needs the daqp package: "
+                          "pip install 'rectform[qp]' (or pip install daqp)") from exc
+    d = len(u_nom)
+    H = np.eye(d)
+    upper = np.full(len(b), 1e30)
+
+    def qp(rhs: NDArray) -> tuple[NDArray[np.float64], int]:
+        x, _, flag, _ = daqp.solve(H, -u_nom, A, upper, rhs, primal_tol=1e-12)
+        return np.asarray(x, float), int(flag)
+
+    x, flag = qp(b)
+    if flag == 1:
+        return x, 0.0, False
+    x0, s = _relaxation(A, b, soft)
+    x, flag = qp(np.where(soft, b - s, b))
+    return (x if flag == 1 else x0), s, True
