@@ -1,0 +1,68 @@
+"""Controllers by name: the built-ins and user classes named ``"package.module:Class"``."""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Mapping
+from typing import Any
+
+from controllers.cbf import CbfController
+from controllers.paper import NominalController, PaperController
+from controllers.protocol import Controller
+
+__all__ = ["BUILTIN", "KINDS", "make_controller", "resolve_target"]
+
+BUILTIN: dict[str, type[Controller]] = {
+    "paper": PaperController,
+    "cbf": CbfController,
+    "nominal": NominalController,
+}
+KINDS = (*BUILTIN, "python")
+
+
+def resolve_target(target: str) -> type[Controller]:
+    """The class named by ``"package.module:Class"`` (a subclass of :class:`Controller`)."""
+    module, sep, name = target.partition(":")
+    if not (sep and module and name):
+        raise ValueError(f"controller target {target!r}: expected 'package.module:Class'")
+    try:
+        mod = importlib.import_module(module)
+    except ImportError as exc:
+        raise ValueError(f"controller target {target!r}: cannot import {module!r} "
+                         f"({exc})") from exc
+    cls = getattr(mod, name, None)
+    if not (isinstance(cls, type) and issubclass(cls, Controller)):
+        raise ValueError(f"controller target {target!r}: {module}.{name} is not a subclass "
+                         "of controllers.protocol.Controller")
+    return cls
+
+
+def make_controller(kind: str = "paper", target: str | None = None,
+                    options: Mapping[str, Any] | None = None) -> Controller:
+    """A controller of ``kind`` (:data:`KINDS`), built with ``options`` as keywords.
+
+    ``target`` names the class for ``kind="python"`` and must be absent otherwise.
+
+    Raises
+    ------
+    ValueError
+        Unknown kind, a target that does not fit the kind, an option the class rejects
+        (``TypeError`` from its constructor is reported as ``ValueError`` naming it).
+    """
+    if kind not in KINDS:
+        raise ValueError(f"controller kind {kind!r}: allowed {', '.join(KINDS)}")
+    if kind == "python":
+        if not target:
+            raise ValueError("controller kind 'python' needs target: 'package.module:Class'")
+        cls = resolve_target(target)
+    elif target is not None:
+        raise ValueError(f"controller target {target!r} is only for kind 'python', "
+                         f"not {kind!r}")
+    else:
+        cls = BUILTIN[kind]
+    opts = dict(options or {})
+    try:
+        return cls(**opts)
+    except TypeError as exc:
+        raise ValueError(f"controller {kind} ({cls.__name__}) options {sorted(opts)}: "
+                         f"{exc}") from exc
