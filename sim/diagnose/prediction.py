@@ -1,0 +1,203 @@
+"""The predicted outcome of a scenario, before it runs (docs/paper.md §3, §4).
+
+:func:`predict` places every box of a :class:`~sim.scenario.Setup` at its predicted final
+pose (:func:`controllers.prediction.predict`); :func:`messages` explains an unreachable
+formation in words, :func:`warn` issues them as :class:`UnreachableFormationWarning`;
+:func:`summary` is the ``prediction`` block of ``summary.json`` and :func:`observed` its
+``observed`` part, from the run's final positions.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from controllers.laplacian import fit_formation
+from controllers.prediction import Prediction
+from controllers.prediction import predict as predict_poses
+from sim.scenario import ScenarioWarning
+
+if TYPE_CHECKING:  # pragma: no cover
+    from sim.scenario import Setup
+
+__all__ = ["UnreachableFormationWarning", "messages", "observed", "predict", "summary", "warn"]
+
+
+class UnreachableFormationWarning(ScenarioWarning):
+    """The predicted final formation puts two boxes within R_a of each other or a maintained
+    link at R_m or beyond: the law cannot reach it (docs/paper.md §3, §4)."""
+
+
+def predict(setup: Setup) -> Prediction:
+    """The predicted final poses of ``setup`` and their distances.
+
+    Leader-follower mode uses the leaders' reference positions and velocities at the end of
+    the run (``setup.duration``).
+    """
+    p_l = v_l = None
+    if setup.leaders:
+        refs = [traj.reference(setup.duration) for _, traj in sorted(setup.leaders,
+                                                                     key=lambda x: x[0])]
+        p_l = np.array([r[0] for r in refs], complex)
+        v_l = np.array([r[1] for r in refs], complex)
+    g = setup.gains
+    return predict_poses(setup.law, setup.p0, setup.v0, setup.p_tilde0, setup.v_tilde0,
+                         setup.phi0, setup.lengths, setup.widths, setup.links, g.R_a, g.R_m,
+                         leader_positions=p_l, leader_velocities=v_l)
+
+
+def _g(x: float) -> str:
+    return f"{x:.3g}"
+
+
+def _names(pred: Prediction, names: Sequence[str] | None) -> Sequence[str]:
+    return names if names is not None else [f"a{i}" for i in range(pred.p.size)]
+
+
+def _who(names: Sequence[str], pair: tuple[int, int]) -> str:
+    i, j = pair
+    return f"agents {names[i]} and {names[j]} ({i}, {j})"
+
+
+def _too_close(pred: Prediction, names: Sequence[str]) -> str:
+    d, pair = pred.least_distance, pred.least_pair
+    assert pair is not None
+    w1 = abs(pred.w1)
+    factor = pred.scale_needed / w1 if w1 > 0 else float("inf")
+    set_by = "" if pred.scale_pair is None else f", set by {_who(names, pred.scale_pair)}"
+    depth = (f"{_g(-d)} m into each other" if d < 0 else f"at signed distance {_g(d)} m")
+    arg = round(float(np.angle(pred.w1)), 2) + 0.0  # + 0.0: no "-0.00"
+    text = (
+        f"predicted formation unreachable: at the predicted scale |w1| = {_g(w1)}, "
+        f"{_who(names, pair)} would end {depth}, {_g(pred.R_a - d)} m inside "
+        f"R_a = {_g(pred.R_a)} ({pred.close_pairs} pair(s) within R_a); these boxes need "
+        f"|w1| >= {_g(pred.scale_needed)} (x{_g(factor)}, at arg w1 = "
+        f"{arg:.2f} rad{set_by}) to stay R_a apart. Unless the "
+        "avoidance pushes on the way widen the formation that much, avoidance holds the "
+        "agents at R_a and the formation error stays large. "
+    )
+    if pred.leaderless:
+        return text + (
+            "Fix: the initial spread sets the scale (w1 is the projection of the initial "
+            "state onto beta; a mirror-image start gives |w1| near 0): start spread out "
+            "along beta, or give two leaders, which fix the scale.")
+    return text + ("Fix: the leaders' final reference positions set the scale: move them "
+                   f"apart by x{_g(factor)}.")
+
+
+def _link_limit(pred: Prediction, names: Sequence[str]) -> str:
+    d, pair = pred.max_link_distance, pred.max_link_pair
+    assert d is not None and pair is not None
+    i, j = pair
+    fix = ("a tighter formation (a smaller beta, or a smaller initial spread: it sets |w1|)"
+           if pred.leaderless else "a tighter formation (leaders' references closer)")
+    return (
+        f"predicted formation unreachable: the maintained link {names[i]}-{names[j]} "
+        f"({i}, {j}) would end at {_g(d)} m, {_g(d - pred.R_m)} m at or beyond "
+        f"R_m = {_g(pred.R_m)}: the links allow |w1| < {_g(pred.scale_limit)}, the predicted "
+        f"scale is |w1| = {_g(abs(pred.w1))}. The maintenance term pulls the link in: the run "
+        f"ends smaller than predicted or held at the link limit. Fix: a larger R_m or {fix}."
+    )
+
+
+def messages(pred: Prediction, names: Sequence[str] | None = None) -> list[str]:
+    """Why the predicted formation is unreachable, one message per cause (empty if it is not).
+
+    Each message names the pair, by how much, the predicted ``|w1|`` against the scale the
+    boxes need (or the links allow) and what would fix it.
+
+    Parameters
+    ----------
+    pred : Prediction
+    names : sequence of str, optional
+        Agent names (``Setup.names``); default ``a0, a1, ...``.
+    """
+    names = _names(pred, names)
+    out = []
+    if not pred.separated:
+        out.append(_too_close(pred, names))
+    if not pred.links_held:
+        out.append(_link_limit(pred, names))
+    if pred.scale_needed >= pred.scale_limit:
+        out.append(
+            f"no scale of this formation is reachable: the boxes need |w1| >= "
+            f"{_g(pred.scale_needed)} to stay R_a = {_g(pred.R_a)} apart, the links allow "
+            f"|w1| < {_g(pred.scale_limit)} below R_m = {_g(pred.R_m)}. Fix: a larger R_m, "
+            "a smaller R_a, smaller boxes, or a beta whose linked points are closer together "
+            "relative to its other points.")
+    return out
+
+
+def warn(pred: Prediction, names: Sequence[str] | None = None, stacklevel: int = 2) -> None:
+    """Issue every :func:`messages` entry as an :class:`UnreachableFormationWarning`."""
+    for text in messages(pred, names):
+        warnings.warn(UnreachableFormationWarning(text), stacklevel=stacklevel + 1)
+
+
+def observed(pred: Prediction, final_p: ArrayLike, beta: ArrayLike) -> dict[str, Any]:
+    """What the run reached, beside the prediction: the ``observed`` block.
+
+    Parameters
+    ----------
+    pred : Prediction
+    final_p : array_like of complex, (n,)
+        Final positions of the run.
+    beta : array_like of complex, (n,)
+        Desired formation.
+
+    Returns
+    -------
+    dict
+        ``w1`` (complex), ``abs_w1``, ``arg_w1`` and ``final_error`` of the least-squares fit
+        ``p ~ w1 beta + w2`` (docs/paper.md §5), and ``w1_gap`` = ``|w1 - predicted w1|``.
+    """
+    fit, _, err = fit_formation(final_p, beta)
+    w1 = complex(fit)
+    return {"w1": w1, "abs_w1": abs(w1), "arg_w1": float(np.angle(w1)),
+            "final_error": float(err), "w1_gap": abs(w1 - pred.w1)}
+
+
+def _pair(pair: tuple[int, int] | None) -> list[int] | None:
+    return None if pair is None else [pair[0], pair[1]]
+
+
+def summary(pred: Prediction, names: Sequence[str] | None = None,
+            seen: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The ``prediction`` block of ``summary.json``.
+
+    Parameters
+    ----------
+    pred : Prediction
+    names : sequence of str, optional
+        Agent names, for the warnings.
+    seen : dict, optional
+        :func:`observed` of the run (``None`` before a run).
+
+    Returns
+    -------
+    dict
+        ``mode`` (``"leaderless"`` / ``"leader-follower"``), ``w1``, ``w2``, ``vbar``
+        (complex), ``abs_w1``, ``arg_w1``, ``reachable``, ``separated``, ``links_held``,
+        ``least_distance``, ``least_pair``, ``close_pairs``, ``R_a``, ``max_link_distance``,
+        ``max_link_pair``, ``R_m``, ``scale_needed``, ``scale_pair``, ``scale_limit``,
+        ``warnings`` (:func:`messages`) and ``observed``.
+    """
+    return {
+        "mode": "leaderless" if pred.leaderless else "leader-follower",
+        "w1": pred.w1, "abs_w1": abs(pred.w1), "arg_w1": float(np.angle(pred.w1)),
+        "w2": pred.w2, "vbar": pred.vbar,
+        "reachable": pred.reachable, "separated": pred.separated,
+        "links_held": pred.links_held,
+        "least_distance": pred.least_distance, "least_pair": _pair(pred.least_pair),
+        "close_pairs": pred.close_pairs, "R_a": pred.R_a,
+        "max_link_distance": pred.max_link_distance, "max_link_pair": _pair(pred.max_link_pair),
+        "R_m": pred.R_m,
+        "scale_needed": pred.scale_needed, "scale_pair": _pair(pred.scale_pair),
+        "scale_limit": pred.scale_limit,
+        "warnings": messages(pred, names),
+        "observed": seen,
+    }

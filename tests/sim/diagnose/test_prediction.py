@@ -1,0 +1,245 @@
+"""Tests of sim.diagnose.prediction: the predicted outcome of a scenario before it runs, the
+warning that explains an unreachable one, and the prediction against what runs reach."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import warnings
+from functools import cache
+
+import numpy as np
+import pytest
+
+from controllers.formation import FormationLaw
+from controllers.laplacian import fit_formation
+from controllers.prediction import predict as predict_poses
+from sim.diagnose.prediction import (
+    UnreachableFormationWarning,
+    messages,
+    observed,
+    predict,
+    summary,
+    warn,
+)
+from sim.diagnose.stall import held_pairs, stall_detector
+from sim.results import write_summary
+from sim.runner import run
+from sim.scenario import ScenarioWarning, Setup, load, loads
+from sim.simulation import Simulation
+
+CONTRACT = {"mode", "w1", "abs_w1", "w2", "vbar", "reachable", "least_distance", "least_pair",
+            "max_link_distance", "max_link_pair", "warnings", "observed"}
+
+
+@cache
+def setup_of(root, name: str) -> Setup:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ScenarioWarning)  # e.g. mu3 below its bound
+        return load(root / "scenarios" / f"{name}.yaml").build()
+
+
+def no_warnings(pred, names) -> list[warnings.WarningMessage]:
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        warn(pred, names)
+    return seen
+
+
+# ------------------------------------------------------------- before the run -------------
+
+
+def test_a_mirror_image_start_is_flagged_unreachable(root):
+    s = setup_of(root, "mirror_octagon_stall")
+    pred = predict(s)
+    assert pred.leaderless and not pred.reachable and not pred.separated and pred.links_held
+    assert abs(pred.w1) == pytest.approx(0.15, abs=0.005)  # the octagon has radius 2
+    assert pred.scale_needed > 10 * abs(pred.w1)
+    with pytest.warns(UnreachableFormationWarning) as seen:
+        warn(pred, s.names)
+    assert len(seen) == 1 and isinstance(seen[0].message, ScenarioWarning)
+    text = str(seen[0].message)
+    i, j = pred.least_pair
+    assert f"agents a{i} and a{j} ({i}, {j})" in text
+    assert f"|w1| = {abs(pred.w1):.3g}" in text and f"|w1| >= {pred.scale_needed:.3g}" in text
+    assert f"{pred.R_a - pred.least_distance:.3g} m inside R_a = 0.6" in text
+    assert "two leaders" in text and "initial spread" in text
+
+
+def test_the_theorem_scenario_is_reachable_and_not_warned(root):
+    s = setup_of(root, "theorem1_swap")
+    pred = predict(s)
+    assert pred.reachable and pred.least_distance > s.gains.R_a
+    assert abs(pred.w1) > pred.scale_needed
+    assert messages(pred, s.names) == [] and no_warnings(pred, s.names) == []
+
+
+def test_leader_follower_uses_the_leaders_final_references(root):
+    s = setup_of(root, "leader_follower")
+    pred = predict(s)
+    assert not pred.leaderless and pred.reachable
+    p_end = np.array([traj.reference(s.duration)[0] for _, traj in s.leaders])
+    np.testing.assert_allclose(pred.p[[0, 1]], p_end)
+    assert pred.w1 == pytest.approx(1.5, abs=1e-5)  # the references are 1.5 beta apart
+    assert pred.vbar == pytest.approx(0.0)  # they hold still at the end
+
+
+def test_leaders_too_close_are_told_to_move_apart(root):
+    text = (root / "scenarios" / "leader_follower.yaml").read_text()
+    # Both references shrunk to a tenth of the formation's scale around leader_a's path.
+    text = text.replace("[0.0, 0.75, 1.299038], [12.0, 5.75, 4.299038], [24.0, 10.75, "
+                        "1.299038], [36.0, 15.75, 4.299038]",
+                        "[0.0, 1.425, 0.1299038], [12.0, 6.425, 3.1299038], [24.0, 11.425, "
+                        "0.1299038], [36.0, 16.425, 3.1299038]")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ScenarioWarning)
+        s = loads(text).build()
+    pred = predict(s)
+    assert not pred.separated and abs(pred.w1) == pytest.approx(0.15, abs=1e-4)
+    (text,) = messages(pred, s.names)
+    assert "leaders' final reference positions set the scale: move them apart" in text
+
+
+def test_a_link_beyond_R_m_names_the_link_and_the_fix(root):
+    s = setup_of(root, "theorem2_connectivity_no_maintenance")
+    pred = predict(s)
+    assert pred.separated and not pred.links_held
+    (text,) = messages(pred, s.names)
+    i, j = pred.max_link_pair
+    assert f"link a{i}-a{j} ({i}, {j})" in text
+    assert f"|w1| < {pred.scale_limit:.3g}" in text and "a larger R_m" in text
+
+
+def test_no_scale_at_all_is_said_so():
+    # Agents 0 and 1 are 1 apart in beta, the link 0-2 is 10 long: the pair needs a scale
+    # the link cannot stretch to (0.2 m boxes: s >= 0.8 for R_a, s < 0.62 for R_m).
+    beta = np.array([0, 1, 10], complex)
+    law = FormationLaw.build(beta, [[2, 0], [2, 1]])
+    z = np.zeros(3, complex)
+    pred = predict_poses(law, 0.7 * beta, z, z, z, np.zeros(3), np.full(3, 0.2),
+                         np.full(3, 0.2), [[0, 2]], 0.6, 6.0)
+    assert pred.scale_needed == pytest.approx(0.8) and pred.scale_limit == pytest.approx(0.62)
+    close, link, none = messages(pred)
+    assert close.startswith("predicted formation unreachable: at the predicted scale |w1| = 0.7")
+    assert "link a0-a2 (0, 2)" in link
+    assert none.startswith("no scale of this formation is reachable: the boxes need |w1| >= 0.8")
+
+
+def test_summary_block_has_the_contract_keys_and_is_json(root, tmp_path):
+    s = setup_of(root, "mirror_octagon_stall")
+    pred = predict(s)
+    block = summary(pred, s.names, observed(pred, pred.p, s.law.beta))
+    assert CONTRACT <= set(block)
+    assert block["mode"] == "leaderless" and block["reachable"] is False
+    assert block["warnings"] == messages(pred, s.names)
+    assert block["observed"]["w1_gap"] == pytest.approx(0.0, abs=1e-12)
+    assert block["observed"]["final_error"] == pytest.approx(0.0, abs=1e-9)
+    write_summary(tmp_path / "s.json", {"prediction": block})
+    back = json.loads((tmp_path / "s.json").read_text())["prediction"]
+    assert back["least_pair"] == list(pred.least_pair)
+    assert back["w1"] == pytest.approx([pred.w1.real, pred.w1.imag])
+    assert summary(pred)["observed"] is None
+
+
+# --------------------------------------------------------------- against runs -------------
+
+
+def run_with_stalls(setup: Setup):
+    """Step a run, feeding the stall detector as the run loop will, and the per-step error."""
+    sim = Simulation(setup)
+    detector = stall_detector(setup)
+    t, err = [], []
+    while not sim.done:
+        info = sim.step()
+        e = float(fit_formation(info.p, setup.law.beta)[2])
+        detector.update(info.t, e, np.abs(info.v),
+                        held_pairs(info.diagnostics, setup.links, setup.gains.R_a,
+                                   setup.gains.r_m))
+        t.append(info.t)
+        err.append(e)
+    return sim.result(), detector, np.array(t), np.array(err)
+
+
+def test_the_mirror_start_stalls_where_its_error_stops_coming_down(root):
+    s = dataclasses.replace(setup_of(root, "mirror_octagon_stall"), duration=10.0)
+    res, detector, t, err = run_with_stalls(s)
+    assert res.summary["collision_free"]
+    (stall,) = detector.stalls()
+    # The window of the first detection starts where the error came within 1 % of its
+    # lowest value before the detection.
+    seen = int(np.searchsorted(t, stall["start"] + detector.window - 1e-9))
+    low = err[: seen + 1].min()
+    expected = t[np.argmax(err[: seen + 1] <= low / 0.99)]
+    assert abs(stall["start"] - expected) <= s.dt + 1e-12
+    assert stall["ongoing"] and stall["end"] == pytest.approx(10.0)
+    assert stall["kind"] == "agent-agent" and stall["error"] > 5
+    # Still nowhere near the formation: the predicted one is smaller than the boxes.
+    assert res.summary["formation"]["final_error"] > 5
+
+
+def test_a_converging_run_never_stalls(root):
+    s = dataclasses.replace(setup_of(root, "theorem1_swap"), duration=12.0)
+    res, detector, _, err = run_with_stalls(s)
+    assert err[-1] < 0.2 * err[0]
+    assert res.summary["min_clearance"]["agents"]["controllers"] < s.gains.R_a  # pairs met
+    assert detector.stalls() == []
+
+
+RANDOM = """
+name: random_start
+agents: {agents}
+formation:
+  polygon: {{radius: 1.5}}
+sensing:
+  circulant: [1, 2]
+gains:
+  {{alpha: auto, mu1: auto, mu2: auto, mu3: 5.0, mu4: 1.0, r_a: 0.1, R_a: 0.3, r_m: 8.0,
+   R_m: 10.0, eps: 0.2}}
+initial:
+  v_tilde: {vt}
+  p_tilde: {pt}
+timing:
+  duration: 15.0
+  dt: 0.01
+"""
+
+
+def random_start(seed: int) -> Setup:
+    """Six small boxes near a randomly scaled and turned hexagon, random v, v~ and p~."""
+    rng = np.random.default_rng(seed)
+    beta = 1.5 * np.exp(1j * np.pi * np.arange(6) / 3)
+    w1 = rng.uniform(0.8, 1.6) * np.exp(1j * rng.uniform(-np.pi, np.pi))
+    p = w1 * beta + rng.normal(0, 0.3, 6) + 1j * rng.normal(0, 0.3, 6)
+    v, vt, pt = (rng.normal(0, 0.15, (6, 2)).round(3).tolist() for _ in range(3))
+    agents = [{"pose": [round(z.real, 3), round(z.imag, 3), round(rng.uniform(-3, 3), 3)],
+               "size": [0.3, 0.15], "velocity": v[k]} for k, z in enumerate(p)]
+    return loads(RANDOM.format(agents=json.dumps(agents), vt=vt, pt=pt)).build()
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_random_starts_end_at_the_predicted_w1(seed):
+    s = random_start(seed)
+    pred = predict(s)
+    res = run(s)
+    sm = res.summary
+    # Nothing but the linear law acted: no pair within R_a, no link in the maintenance band,
+    # no contact. Then p + v moves only with v~ along span{1, beta} (docs/paper.md §3), up to
+    # the zero-order hold of the control over each dt (the -v term is held, a gap of order
+    # dt |v(0)|). A barrier or a contact moves w1 by far more: theorem1_swap's by 13 %.
+    assert sm["formation"]["final_error"] < 0.05
+    clear = sm["min_clearance"]["agents"]["controllers"]
+    assert clear is None or clear > s.gains.R_a
+    assert sm["links"]["max_distance"] < s.gains.r_m and sm["contact_count"] == 0
+    seen = observed(pred, res.trajectory["p"][-1], s.law.beta)
+    assert seen["w1_gap"] < 1e-3 * abs(pred.w1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["leader_follower", "theorem2_connectivity_no_maintenance"])
+def test_shipped_scenarios_without_barrier_action_end_at_the_predicted_w1(root, name):
+    s = setup_of(root, name)
+    pred = predict(s)
+    res = run(s)
+    seen = observed(pred, res.trajectory["p"][-1], s.law.beta)
+    assert res.summary["formation"]["final_error"] < 0.02
+    assert seen["w1_gap"] < 0.01 * abs(pred.w1)
