@@ -221,6 +221,35 @@ def pairs_within(
     return i[keep], j[keep], sd[keep]
 
 
+def _nearest_pair(p: NDArray[np.complex128]) -> tuple[int, int]:
+    """The two agents with the nearest centres (``p.size >= 2``; a k-d tree)."""
+    xy = np.column_stack([p.real, p.imag])
+    dist, idx = cKDTree(xy).query(xy, k=2)
+    a = int(np.argmin(dist[:, 1]))
+    b = int(idx[a, 1])
+    if b == a:  # coincident centres: the tree may list the point itself second
+        b = int(idx[a, 0])
+    return a, b
+
+
+def _least_bound(p: NDArray[np.complex128], phi: ArrayLike, lengths: ArrayLike,
+                 widths: ArrayLike) -> float:
+    """An upper bound on the least signed distance: that of the nearest centres (``-inf``
+    for fewer than two agents)."""
+    if p.size < 2:
+        return -np.inf
+    a, b = _nearest_pair(p)
+    return float(signed_distance_indexed(_table(p, phi, lengths, widths), [a], [b])[0][0])
+
+
+def _least(i: NDArray[np.int64], j: NDArray[np.int64],
+           sd: NDArray[np.float64]) -> tuple[float, Pair | None]:
+    if not sd.size:
+        return float("inf"), None
+    m = int(np.argmin(sd))
+    return float(sd[m]), (int(i[m]), int(j[m]))
+
+
 def least_distance(
     p: ArrayLike, phi: ArrayLike, lengths: ArrayLike, widths: ArrayLike
 ) -> tuple[float, Pair | None]:
@@ -245,18 +274,7 @@ def least_distance(
         ``(i, j)``, ``i < j``; the first in lexicographic order on ties.
     """
     p = np.asarray(p, np.complex128).ravel()
-    if p.size < 2:
-        return float("inf"), None
-    dist, idx = cKDTree(np.column_stack([p.real, p.imag])).query(
-        np.column_stack([p.real, p.imag]), k=2)
-    a = int(np.argmin(dist[:, 1]))
-    b = int(idx[a, 1])
-    if b == a:  # coincident centres: the tree may list the point itself second
-        b = int(idx[a, 0])
-    bound, _ = signed_distance_indexed(_table(p, phi, lengths, widths), [a], [b])
-    i, j, sd = pairs_within(p, phi, lengths, widths, float(bound[0]))
-    m = int(np.argmin(sd))
-    return float(sd[m]), (int(i[m]), int(j[m]))
+    return _least(*pairs_within(p, phi, lengths, widths, _least_bound(p, phi, lengths, widths)))
 
 
 def link_distances(
@@ -268,15 +286,14 @@ def link_distances(
     return sd
 
 
-def _threshold(test: Callable[[float], bool], start: float) -> tuple[float, float]:
+def _threshold(test: Callable[[float], bool], lo: float, hi: float) -> tuple[float, float]:
     """Bracket ``(lo, hi)`` of the scale where a monotone ``test`` turns from False to True.
 
-    ``test(s)`` must be False below some scale and True from it on. Doubles from ``start``
-    (> 0) until ``test`` holds, then bisects until ``hi - lo <= SCALE_RTOL hi``; ``test(lo)``
-    is False (or ``lo = 0``) and ``test(hi)`` True. ``hi = inf`` when ``test`` never holds
-    below the float range.
+    ``test(s)`` must be False below some scale and True from it on; ``lo`` (>= 0) must not
+    exceed that scale and ``hi`` (> ``lo``) is a first guess above it, doubled until ``test``
+    holds. Then bisects until ``hi - lo <= SCALE_RTOL hi``. ``hi = inf`` when ``test`` never
+    holds below the float range.
     """
-    lo, hi = 0.0, start
     while not test(hi):
         lo, hi = hi, 2.0 * hi
         if not np.isfinite(hi):
@@ -288,6 +305,11 @@ def _threshold(test: Callable[[float], bool], start: float) -> tuple[float, floa
         else:
             lo = mid
     return lo, hi
+
+
+def _inner_radius(lengths: ArrayLike, widths: ArrayLike) -> NDArray[np.float64]:
+    """Radius of the largest circle inside each box: ``min(l, w) / 2``."""
+    return 0.5 * np.minimum(np.asarray(lengths, float), np.asarray(widths, float))
 
 
 def scale_needed(
@@ -320,7 +342,7 @@ def scale_needed(
     scale : float
         The least ``|w1|``, to relative precision ``SCALE_RTOL`` (from above).
     pair : tuple of int or None
-        The last pair to clear ``R_a`` (the least distance just below ``scale``).
+        The pair that clears ``R_a`` last: the closest at the lower end of the final bracket.
     """
     shape = np.exp(1j * rotation) * np.asarray(beta, np.complex128).ravel()
     if shape.size < 2:
@@ -329,12 +351,17 @@ def scale_needed(
     def apart(s: float) -> bool:
         return bool(np.all(pairs_within(s * shape, phi, lengths, widths, R_a)[2] >= R_a))
 
-    # Start where the formation spans about one box-pair reach; doubling brackets the rest.
-    reach = 2.0 * float(np.max(bounding_radius(lengths, widths))) + R_a
-    lo, hi = _threshold(apart, reach / float(np.ptp(shape.real) + np.ptp(shape.imag)))
-    i, j, sd = pairs_within(lo * shape, phi, lengths, widths, R_a)
-    m = int(np.argmin(sd))
-    return hi, (int(i[m]), int(j[m]))
+    # Boxes hold their inner circles and sit inside their bounding circles, so
+    # |c_i - c_j| - r_i - r_j <= sd_ij <= |c_i - c_j| - inner_i - inner_j. The nearest pair of
+    # beta (a, b) needs s |beta_a - beta_b| >= R_a + inner_a + inner_b, and every pair is
+    # apart once s |beta_a - beta_b| >= R_a + 2 max r: a bracket of ratio at most
+    # (R_a + 2 max r) / (R_a + 2 min inner), where only nearby pairs come within R_a.
+    a, b = _nearest_pair(shape)
+    gap = abs(shape[a] - shape[b])
+    inner = _inner_radius(lengths, widths)
+    reach = R_a + 2.0 * float(np.max(bounding_radius(lengths, widths)))
+    lo, hi = _threshold(apart, (R_a + inner[a] + inner[b]) / gap, reach / gap)
+    return float(hi), least_distance(lo * shape, phi, lengths, widths)[1]
 
 
 def scale_limit(
@@ -355,7 +382,13 @@ def scale_limit(
     def broken(s: float) -> bool:
         return bool(np.any(link_distances(s * shape, phi, lengths, widths, links) >= R_m))
 
-    return _threshold(broken, 1.0)[0]
+    # As in scale_needed: a link breaks only once s |beta_i - beta_j| >= R_m + inner_i +
+    # inner_j, and surely once s |beta_i - beta_j| >= R_m + r_i + r_j.
+    span = np.abs(shape[links[:, 0]] - shape[links[:, 1]])
+    inner, outer = _inner_radius(lengths, widths), bounding_radius(lengths, widths)
+    lo = float(np.min((R_m + inner[links[:, 0]] + inner[links[:, 1]]) / span))
+    hi = float(np.min((R_m + outer[links[:, 0]] + outer[links[:, 1]]) / span))
+    return float(_threshold(broken, lo, hi)[0])
 
 
 def predict(
@@ -391,8 +424,11 @@ def predict(
     links = np.asarray(links, np.int64).reshape(-1, 2)
     p, w1, w2, vbar = final_positions(law, p0, v0, pt0, vt0, leader_positions,
                                       leader_velocities)
-    least, pair = least_distance(p, phi, lengths, widths)
-    close = pairs_within(p, phi, lengths, widths, R_a)[0].size
+    # One pass over the pairs for the least distance and the pairs within R_a.
+    i, j, sd = pairs_within(p, phi, lengths, widths,
+                            max(R_a, _least_bound(p, phi, lengths, widths)))
+    least, pair = _least(i, j, sd)
+    close = int(np.count_nonzero(sd <= R_a))
     link_pair: Pair | None = None
     link_max: float | None = None
     if len(links):
