@@ -12,10 +12,13 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from sim.ci.case import Row
 from sim.ci.digest import COLUMNS, expectation_message, failed_expectations
-from sim.scenario import ScenarioError
+
+if TYPE_CHECKING:
+    from sim.scenario import ScenarioError
 
 
 def annotating(env: Mapping[str, str] = os.environ) -> bool:
