@@ -75,7 +75,7 @@ def _too_close(pred: Prediction, names: Sequence[str]) -> str:
         f"predicted formation unreachable: at the predicted scale |w1| = {_g(w1)}, "
         f"{_who(names, pair)} would end {depth}, {_g(pred.R_a - d)} m inside "
         f"R_a = {_g(pred.R_a)} ({pred.close_pairs} pair(s) within R_a); these boxes need "
-        f"|w1| >= {_g(pred.scale_needed)} (x{_g(factor)}, at arg w1 = "
+        f"|w1| >= {_g(pred.scale_needed)} ({_g(factor)} times the predicted, at arg w1 = "
         f"{arg:.2f} rad{set_by}) to stay R_a apart. Unless the "
         "avoidance pushes on the way widen the formation that much, avoidance holds the "
         "agents at R_a and the formation error stays large. "
@@ -86,7 +86,7 @@ def _too_close(pred: Prediction, names: Sequence[str]) -> str:
             "state onto beta; a mirror-image start gives |w1| near 0): start spread out "
             "along beta, or give two leaders, which fix the scale.")
     return text + ("Fix: the leaders' final reference positions set the scale: move them "
-                   f"apart by x{_g(factor)}.")
+                   f"{_g(factor)} times farther apart.")
 
 
 def _link_limit(pred: Prediction, names: Sequence[str]) -> str:
@@ -97,7 +97,7 @@ def _link_limit(pred: Prediction, names: Sequence[str]) -> str:
            if pred.leaderless else "a tighter formation (leaders' references closer)")
     return (
         f"predicted formation unreachable: the maintained link {names[i]}-{names[j]} "
-        f"({i}, {j}) would end at {_g(d)} m, {_g(d - pred.R_m)} m at or beyond "
+        f"({i}, {j}) would end at {_g(d)} m, {_g(d - pred.R_m)} m beyond "
         f"R_m = {_g(pred.R_m)}: the links allow |w1| < {_g(pred.scale_limit)}, the predicted "
         f"scale is |w1| = {_g(abs(pred.w1))}. The maintenance term pulls the link in: the run "
         f"ends smaller than predicted or held at the link limit. Fix: a larger R_m or {fix}."

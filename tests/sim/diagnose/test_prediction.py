@@ -97,7 +97,8 @@ def test_leaders_too_close_are_told_to_move_apart(root):
     pred = predict(s)
     assert not pred.separated and abs(pred.w1) == pytest.approx(0.15, abs=1e-4)
     (text,) = messages(pred, s.names)
-    assert "leaders' final reference positions set the scale: move them apart" in text
+    assert "leaders' final reference positions set the scale: move them" in text
+    assert f"{pred.scale_needed / abs(pred.w1):.3g} times farther apart" in text
 
 
 def test_a_link_beyond_R_m_names_the_link_and_the_fix(root):
