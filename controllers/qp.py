@@ -9,7 +9,8 @@ Vectors in the plane are complex numbers (docs/paper.md §1): ``a . u = Re(conj(
 * When no point satisfies every constraint, the QP is *infeasible* and the answer is the
   least-violation point (:func:`least_violation`): the smallest uniform relaxation ``s``
   of the soft constraints (``a_k . u >= b_k - s``) that admits a point within the hard ones
-  (a linear program, scipy's HiGHS), then the cheapest point of the relaxed QP. Hard
+  (a linear program: exactly, by its vertices, for the planar QPs; scipy's HiGHS for the
+  dense one), then the cheapest point of the relaxed QP. Hard
   constraints (an acceleration limit) contain ``u = 0`` and are never relaxed.
 * :func:`solve_dense` is the same for one QP in many variables (a centralized filter), with
   the DAQP active-set solver (optional dependency ``daqp``).
@@ -20,6 +21,8 @@ Pure numpy + scipy (+ daqp when asked for): no simulator imports.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
+from itertools import combinations
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,6 +60,19 @@ class Solution:
     infeasible: NDArray[np.bool_]
 
 
+@cache
+def _pairs(m: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Index pairs ``r < c`` of ``m`` rows."""
+    r, c = np.triu_indices(m, 1)
+    return r, c
+
+
+@cache
+def _triples(m: int) -> NDArray[np.int64]:
+    """Index triples of ``m`` rows, (T, 3)."""
+    return np.array(list(combinations(range(m), 3)), np.int64).reshape(-1, 3)
+
+
 def _dot(a: NDArray, u: NDArray) -> NDArray[np.float64]:
     """``a . u`` for complex plane vectors."""
     return a.real * u.real + a.imag * u.imag
@@ -75,7 +91,7 @@ def _candidates(u_nom: NDArray, a: NDArray, b: NDArray) -> NDArray[np.complex128
     gap = np.maximum(b - _dot(a, u_nom[:, None]), 0.0)  # only violated rows move the point
     with np.errstate(divide="ignore", invalid="ignore"):
         proj = u_nom[:, None] + np.where(a2 > 0, gap / a2, np.nan) * a
-        r, c = np.triu_indices(m, 1)
+        r, c = _pairs(m)
         ak, al, bk, bl = a[:, r], a[:, c], b[:, r], b[:, c]
         det = ak.real * al.imag - ak.imag * al.real
         ok = np.abs(det) > _PARALLEL * np.abs(ak) * np.abs(al)
@@ -127,33 +143,81 @@ def solve_planar(u_nom: NDArray, a: NDArray, b: NDArray, soft: NDArray) -> Solut
         blk = slice(start, start + _BLOCK)
         u[blk], found[blk] = _enumerate(u_nom[blk], a[blk], b[blk])
     slack = np.zeros(len(u_nom))
-    for k in np.flatnonzero(~found):
-        row = np.isfinite(b[k])
-        u[k], slack[k] = least_violation(u_nom[k], a[k, row], b[k, row], soft[k, row])
-    return Solution(u, slack, ~found)
+    bad = ~found
+    if bad.any():
+        u[bad], slack[bad] = least_violation(u_nom[bad], a[bad], b[bad], soft[bad])
+    return Solution(u, slack, bad)
 
 
-def least_violation(u_nom: complex, a: NDArray, b: NDArray, soft: NDArray
-                    ) -> tuple[complex, float]:
-    """The least-violation point of one infeasible planar QP, and its relaxation ``s``.
+def least_violation(u_nom: NDArray, a: NDArray, b: NDArray, soft: NDArray
+                    ) -> tuple[NDArray[np.complex128], NDArray[np.float64]]:
+    """Least-violation points of infeasible planar QPs (arrays as :func:`solve_planar`).
 
-    First the smallest ``s >= 0`` with some ``u`` satisfying ``a . u >= b - s`` on the soft
-    rows and ``a . u >= b`` on the hard ones (an LP); ``s`` is then re-measured at the LP's
-    point, so the relaxed set is never empty despite the LP's tolerances. Then the
-    cheapest point of the relaxed QP (the LP's point if rounding leaves no candidate).
+    First the smallest ``s`` with some ``u`` satisfying ``a . u >= b - s`` on the soft rows
+    and ``a . u >= b`` on the hard ones (:func:`_planar_relaxation`), measured at that
+    point, so the relaxed set is never empty despite rounding. Then the cheapest point of
+    the relaxed QP (that point if rounding leaves no candidate). Returns ``(u, s)``.
     """
-    x, s = _relaxation(np.column_stack([a.real, a.imag]), b, soft)
-    rb = np.where(soft, b - s, b)
-    u, found = _enumerate(np.array([u_nom]), a[None], rb[None])
-    return (complex(u[0]) if found[0] else complex(x[0], x[1])), s
+    x, s = _planar_relaxation(u_nom, a, b, soft)
+    u, found = _enumerate(u_nom, a, np.where(soft, b - s[:, None], b))
+    return np.where(found, u, x), s
+
+
+def _planar_relaxation(u_nom: NDArray, a: NDArray, b: NDArray, soft: NDArray
+                       ) -> tuple[NDArray[np.complex128], NDArray[np.float64]]:
+    """The LP ``min s`` s.t. ``a . u + s >= b`` (soft), ``a . u >= b`` (hard), by vertices.
+
+    In ``(u, s)`` the LP's optimum is a vertex (three active rows: one equation system per
+    triple of rows) unless every soft normal is parallel to one line; then it is the line
+    midway between two opposite rows, and the point of that line nearest ``u_nom`` is
+    taken. The candidate of least violation within the hard rows wins; it is shrunk into
+    the hard rows against rounding and its violation measured.
+    """
+    k, m = a.shape
+    valid = np.isfinite(b)
+    hard = valid & ~soft
+    bz = np.where(valid, b, 0.0)
+    g = np.stack([a.real, a.imag, soft.astype(float)], axis=-1)  # (K, m, 3)
+    t = _triples(m)
+    M, rhs = g[:, t], bz[:, t]  # (K, T, 3, 3), (K, T, 3)
+    det = np.linalg.det(M) if len(t) else np.zeros((k, 0))
+    ok = (valid[:, t].all(axis=2)
+          & (np.abs(det) > _PARALLEL * np.prod(np.linalg.norm(M, axis=3), axis=2)))
+    sol = np.linalg.solve(np.where(ok[..., None, None], M, np.eye(3)), rhs[..., None])[..., 0]
+    vertex = np.where(ok, sol[..., 0] + 1j * sol[..., 1], np.nan)
+    p, q = _pairs(m)
+    ap, aq = a[:, p], a[:, q]
+    opposite = (soft[:, p] & soft[:, q] & valid[:, p] & valid[:, q]
+                & (np.abs(ap + aq) <= _PARALLEL * np.abs(ap)) & (np.abs(ap) > 0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        unit = ap / np.abs(ap)
+        # a_p . u = b_p - s and -a_p . u = b_q - s: a_p . u = (b_p - b_q) / 2
+        along = _dot(unit, u_nom[:, None]) - 0.5 * (bz[:, p] - bz[:, q]) / np.abs(ap)
+        middle = np.where(opposite, u_nom[:, None] - along * unit, np.nan)
+    pts = np.concatenate([vertex, middle], axis=1)  # (K, C)
+    fin = np.isfinite(pts)
+    safe = np.where(fin, pts, 0.0)
+    inside = (_feasible(a[:, None], b[:, None], safe[..., None]) | ~hard[:, None]).all(axis=2)
+    viol = np.where(soft[:, None] & valid[:, None],
+                    bz[:, None] - _dot(a[:, None], safe[..., None]), -np.inf).max(axis=2)
+    best = np.argmin(np.where(fin & inside, viol, np.inf), axis=1)
+    x = safe[np.arange(k), best]
+    # shrink into the hard rows (they contain 0, so b <= 0 there) where rounding left it out
+    lhs = _dot(a, x[:, None])
+    out = hard & (lhs < bz)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        shrink = np.where(out, bz / lhs, 1.0).min(axis=1, initial=1.0)
+    x = x * np.clip(shrink, 0.0, 1.0)
+    s = np.where(soft & valid, bz - _dot(a, x[:, None]), 0.0).max(axis=1, initial=0.0)
+    return x, s
 
 
 def _relaxation(A: NDArray, b: NDArray, soft: NDArray) -> tuple[NDArray[np.float64], float]:
     """A point of least largest soft violation within the hard rows, and that violation.
 
-    The LP ``min s`` s.t. ``A x + s >= b`` (soft rows), ``A x >= b`` (hard), ``s >= 0``;
-    its point is scaled into the hard rows (they contain 0, so ``b <= 0`` there) and ``s``
-    is measured at it.
+    The LP ``min s`` s.t. ``A x + s >= b`` (soft rows), ``A x >= b`` (hard), ``s >= 0``
+    (scipy's HiGHS), its point shrunk into the hard rows (they contain 0) against the LP's
+    tolerances, and ``s`` measured there.
     """
     nv = A.shape[1]
     c = np.zeros(nv + 1)
