@@ -127,3 +127,24 @@ def test_unwritable_junit_file_is_reported_not_a_traceback(tmp_path, data_dir, c
     code = main(["run", str(tiny), "--no-video", "--junit", str(tmp_path / "dir.xml")])
     assert code == 2
     assert "cannot write the JUnit file" in capsys.readouterr().err
+
+
+def test_ctrl_c_keeps_what_ran_in_the_junit_file(tmp_path, data_dir, schema, monkeypatch):
+    import sim.runner
+    real = sim.runner.run
+
+    def interrupted(*args, **kwargs):
+        # What the runner raises on Ctrl-C: the partial result as the exception's argument.
+        res = real(*args, **kwargs)
+        res.summary.update(status="interrupted", reason="interrupted by the user (Ctrl-C)",
+                           passed=False)
+        raise KeyboardInterrupt(res)
+
+    monkeypatch.setattr(sim.runner, "run", interrupted)
+    _scenarios(tmp_path / "gates", (data_dir / "tiny.yaml").read_text())
+    junit = tmp_path / "junit.xml"
+    assert main(["run", str(tmp_path / "gates"), "--no-video", "--junit", str(junit)]) == 130
+    schema.validate(junit)
+    cases = _cases(junit)  # broken.yaml runs first (sorted), ok.yaml never starts
+    assert cases["tiny_broken"].find("error").get("type") == "interrupted"
+    assert cases["tiny_ok"].find("skipped").get("message") == "not run: interrupted (Ctrl-C)"
