@@ -57,7 +57,7 @@ def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
         result.write(out)
     if plot is not None and sim.recorder.k > 1:
         from sim.video.plots import plot_run
-        plot_run(plot, scene(setup), result.trajectory)
+        plot_run(plot, scene(setup), result.trajectory, stalls=result.summary["stalls"])
     if result.status == "interrupted":
         raise KeyboardInterrupt(result)
     return result
@@ -70,7 +70,7 @@ def _loop(sim: Simulation, frames: Frames | None, progress: bool) -> None:
             info = sim.step()
             if frames is not None:
                 frames.advance(info.t, info.p, info.phi, info.diagnostics, sim.world,
-                               sim.recorder)
+                               sim.recorder, info.stalled_since)
             if bar is not None:
                 bar.update(1)
     finally:

@@ -15,8 +15,11 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from controllers.composite import CompositeController, Diagnostics
+from controllers.composite import Diagnostics
+from controllers.kernels import CompiledController
 from controllers.laplacian import fit_formation
+from sim.diagnose.prediction import Prediction, predict
+from sim.diagnose.stall import StallDetector, held_pairs, stall_detector
 from sim.metrics import StepRecorder
 from sim.results import Result
 from sim.scenario import Scenario, Setup, load
@@ -50,6 +53,9 @@ class StepInfo:
         pymunk's clearance of every pair within the audit radius.
     contacts : tuple of Contact
         pymunk ``begin`` events since the previous step.
+    stalled_since : float or None
+        Start of the stall under way (the formation error stopped improving while a barrier
+        holds some agents), None when there is none.
     """
 
     t: float
@@ -62,6 +68,7 @@ class StepInfo:
     diagnostics: Diagnostics
     clearance: Clearance
     contacts: tuple[Contact, ...]
+    stalled_since: float | None
 
 
 class Simulation:
@@ -93,10 +100,12 @@ class Simulation:
         self._source = s
         self.world = World(s.p0, s.phi0, s.v0, s.lengths, s.widths, s.masses, s.obstacles,
                            clearance_radius=s.clearance_radius)
-        self.controller = CompositeController(
+        self.controller = CompiledController(
             s.law, s.gains, s.lengths, s.widths, s.obstacles, s.links,
             report_radius=s.clearance_radius, leader_kp=s.leader_kp, leader_kd=s.leader_kd)
         self.controller.reset(s.p_tilde0, s.v_tilde0)
+        self.prediction: Prediction = predict(s)  # the linear law's final formation
+        self.stalls: StallDetector = stall_detector(s)
         self.steps = round(s.duration / s.dt)
         self.recorder = StepRecorder(self.steps + 1, s.n, s.links, s.gains.R_a, s.gains.R_m)
         self._samples = _Samples(self.steps, max(1, round(1.0 / (s.sample_hz * s.dt))), s.n)
@@ -146,11 +155,15 @@ class Simulation:
         self.recorder.record(t, p, v, a, diag, clearance, s.dt)
         if self._k % self._samples.stride == 0 or self._k == self.steps:
             self._samples.add(t, p, phi, v, pt, vt, a)
+            # the stall window is seconds long: the sampling rate resolves it
+            g = s.gains
+            self.stalls.update(t, float(fit_formation(p, s.law.beta)[2]), np.abs(v),
+                               held_pairs(diag, s.links, g.R_a, g.r_m))
         new = tuple(world.contacts[self._seen_contacts:])
         self._seen_contacts = len(world.contacts)
         self._u = a
         self._k += 1
-        return StepInfo(t, p, phi, v, a, pt, vt, diag, clearance, new)
+        return StepInfo(t, p, phi, v, a, pt, vt, diag, clearance, new, self.stalls.since)
 
     def interrupt(self) -> None:
         """Mark the run as stopped by the user: :meth:`result` reports ``"interrupted"``."""
@@ -174,7 +187,7 @@ class Simulation:
         traj = self.trajectory()
         wall = time.perf_counter() - self._wall0
         summary = build_summary(self.setup, self.recorder, self.world.contacts, traj,
-                                status, reason, wall)
+                                status, reason, wall, self.prediction, self.stalls.stalls())
         return Result(self.setup, summary, traj, list(self.world.contacts))
 
     def trajectory(self) -> dict[str, NDArray[np.generic]]:

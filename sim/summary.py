@@ -11,6 +11,8 @@ import numpy as np
 
 from controllers.avoidance import mu3_bound
 from controllers.laplacian import fit_formation
+from sim.diagnose import prediction as predicted
+from sim.diagnose.prediction import Prediction
 from sim.metrics import StepRecorder, settle_time
 from sim.scenario import Setup
 from sim.world import AGENT_AGENT, Contact
@@ -28,7 +30,8 @@ def _versions() -> dict[str, str]:
 
 def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
                   traj: Mapping[str, np.ndarray], status: str, reason: str | None,
-                  wall: float) -> dict[str, Any]:
+                  wall: float, prediction: Prediction,
+                  stalls: list[dict[str, Any]]) -> dict[str, Any]:
     """The content of ``summary.json``: parameters, pymunk's verdict, metrics, expectations."""
     g, law = s.gains, s.law
     series = rec.trimmed()
@@ -90,6 +93,9 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
         "control_effort": rec.effort,
         "barrier_violations": {"avoidance": rec.avoid_violations,
                                "maintenance": rec.maint_violations},
+        "prediction": predicted.summary(prediction, s.names,
+                                        predicted.observed(prediction, final_p, law.beta)),
+        "stalls": stalls,
         "steps": n_steps,
         "wall_time": wall,
     }

@@ -178,6 +178,11 @@ class StallDetector:
         """A stall is open at the last step fed."""
         return bool(self._stalls) and self._stalls[-1].open
 
+    @property
+    def since(self) -> float | None:
+        """Start of the stall open at the last step fed (None when there is none)."""
+        return self._stalls[-1].start if self.stalled else None
+
     def update(self, t: float, error: float, speeds: ArrayLike, held: Held) -> None:
         """Feed one step.
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
+    "ALERT",
     "ARROW",
     "BACKGROUND",
     "CONTACT",
@@ -44,6 +45,7 @@ OBSTACLE: RGB = (118, 121, 132)
 OBSTACLE_EDGE: RGB = (70, 72, 80)
 ARROW: RGB = (52, 56, 70)
 CONTACT: RGB = (225, 20, 30)
+ALERT: RGB = (200, 40, 20)  # HUD line of a stall under way
 LINK_OK: RGB = (44, 160, 70)
 LINK_NEAR: RGB = (245, 160, 0)
 LINK_LOST: RGB = (215, 35, 40)

@@ -73,9 +73,10 @@ class Frames:
         self.poster: np.ndarray | None = None
 
     def advance(self, t: float, p: np.ndarray, phi: np.ndarray, diag: Diagnostics,
-                world: World, rec: StepRecorder) -> None:
+                world: World, rec: StepRecorder, stalled_since: float | None = None) -> None:
         """The control step at ``t`` (state ``p``, ``phi``; ``rec`` has recorded it): draw
-        and write every frame due by ``t``, interpolating from the previous step."""
+        and write every frame due by ``t``, interpolating from the previous step.
+        ``stalled_since`` is the start of a stall under way (shown in the HUD)."""
         k = rec.k - 1
         self.min_clear = min(self.min_clear, rec.data["pm_clear_agents"][k],
                              rec.data["pm_clear_obstacles"][k])
@@ -92,7 +93,9 @@ class Frames:
             frame = Frame(t=tf, p=pf, phi=phif, link_d=diag.link_d,
                           avoid_active=diag.avoid_active,
                           contacts=np.array([c.point for c in new], complex),
-                          hud=self._hud(pf, world, rec))
+                          hud=self._hud(pf, world, rec),
+                          alert=None if stalled_since is None
+                          else f"STALL since {stalled_since:.1f} s: error not improving")
             self._write(self.renderer.draw(frame, order=self.writer.channels))
         self.prev = (t, p, phi)
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from sim.video.camera import grid_step
 from sim.video.colours import (
+    ALERT,
     ARROW,
     BACKGROUND,
     CONTACT,
@@ -82,6 +83,8 @@ class Hud:
                  txt.line(f"t = {v.frame.t:.2f} s", TEXT)]
         for k, val in v.frame.hud.items():
             lines.append(txt.line(f"{k}: {val}", TEXT))
+        if v.frame.alert is not None:
+            lines.append(txt.line(v.frame.alert, ALERT))
         hw = self._w = max(self._w, max(s.get_width() for s in lines) + 2 * pad)
         hh = sum(s.get_height() for s in lines) + 2 * pad
         panel = _panel(v.pg, (hw, hh))

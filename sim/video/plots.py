@@ -8,8 +8,8 @@ cheap.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
-from typing import TYPE_CHECKING
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -40,9 +40,10 @@ def _series(traj: Mapping[str, np.ndarray], key: str, size: int) -> np.ndarray:
 
 
 def plot_run(path: str | os.PathLike[str], scene: Scene, traj: Mapping[str, np.ndarray],
-             *, dpi: int = 110) -> None:
+             *, stalls: Sequence[Mapping[str, Any]] = (), dpi: int = 110) -> None:
     """Write one PNG: trajectories with start/end poses, clearance, link distance and
-    formation error vs t, with contacts marked on the time axes.
+    formation error vs t, with contacts marked on the time axes and ``stalls`` (each with
+    ``start`` and ``end``, as in summary.json) shaded on the formation error.
 
     ``traj`` keys: "t" (T,), "p" (T, n) complex, "phi" (T, n); "tc" (S,),
     "min_clear_agents", "min_clear_obstacles", "max_link_d" (S,); "formation_error" (T,),
@@ -80,6 +81,9 @@ def plot_run(path: str | os.PathLike[str], scene: Scene, traj: Mapping[str, np.n
                _series(traj, "min_clear_obstacles", S))
     _link_distance(ax_l, scene, tc, _series(traj, "max_link_d", S))
     _formation_error(ax_f, t, _series(traj, "formation_error", t.size))
+    for k, stall in enumerate(stalls):
+        ax_f.axvspan(float(stall["start"]), float(stall["end"]), color="C3", alpha=0.15,
+                     lw=0, label="stall" if k == 0 else None)
     _contact_rugs((ax_c, ax_l, ax_f), ct, ck)
     if tc.size:
         ax_c.set_xlim(float(tc.min()), float(max(tc.max(), tc.min() + 1e-9)))

@@ -115,7 +115,8 @@ class Frame:
     ``p`` (n,) complex positions, ``phi`` (n,) headings; ``link_d`` the distance of each of
     the scene's links (empty: unknown, drawn neutral); ``avoid_active`` (n,) bool (default
     none); ``contacts`` complex points of the contacts that started since the last frame;
-    ``hud`` extra "key: value" lines under the title and the time, in order.
+    ``hud`` extra "key: value" lines under the title and the time, in order; ``alert`` a
+    line the HUD shows last, in the alert colour (e.g. a stall under way), or None.
     """
 
     t: float
@@ -125,10 +126,11 @@ class Frame:
     avoid_active: np.ndarray
     contacts: np.ndarray
     hud: Mapping[str, str]
+    alert: str | None
 
     def __init__(self, t: float, p: ArrayLike, phi: ArrayLike, link_d: ArrayLike | None = None,
                  avoid_active: ArrayLike | None = None, contacts: ArrayLike | None = None,
-                 hud: Mapping[str, str] | None = None) -> None:
+                 hud: Mapping[str, str] | None = None, alert: str | None = None) -> None:
         s = object.__setattr__
         s(self, "t", t)
         s(self, "p", np.asarray(p, complex).reshape(-1))
@@ -143,3 +145,4 @@ class Frame:
             raise ValueError(f"Frame: p has {n} agents, phi {self.phi.size}, "
                              f"avoid_active {self.avoid_active.size}")
         s(self, "hud", {} if hud is None else hud)
+        s(self, "alert", alert)
