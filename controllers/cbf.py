@@ -37,7 +37,7 @@ from scipy.sparse.csgraph import connected_components
 from controllers.composite import Diagnostics
 from controllers.paper import NominalController
 from controllers.protocol import Controller, Observation, Report, Task, safety_counts
-from controllers.qp import FEASIBILITY_RTOL, solve_dense, solve_planar
+from controllers.qp import satisfied, solve_dense, solve_planar
 
 __all__ = ["CbfController", "CbfDetail", "CbfOptions", "Filtered", "PairRows", "Rows",
            "barrier_rows", "binding", "filter_centralized", "filter_decentralized",
@@ -177,11 +177,6 @@ def speed_polygon(n: int, u_max: float, sides: int) -> Rows:
                 np.full(n * sides, -c), np.zeros(n * sides, bool))
 
 
-def _violated(a: NDArray, b: NDArray, u: NDArray) -> NDArray[np.bool_]:
-    scale = 1.0 + np.abs(b) + np.abs(a) * np.abs(u)
-    return (a.real * u.real + a.imag * u.imag) - b < -FEASIBILITY_RTOL * scale
-
-
 def _padded(rows: Rows, agents: NDArray[np.int64]
             ) -> tuple[NDArray[np.complex128], NDArray[np.float64], NDArray[np.bool_]]:
     """The rows of ``agents`` (sorted ids) as (K, m) arrays, padded with ``b = -inf``."""
@@ -216,7 +211,7 @@ def filter_decentralized(u_nom: NDArray[np.complex128], rows: Rows) -> Filtered:
     """Each agent's QP over its own rows; agents none of whose rows u_nom violates keep it."""
     n = len(u_nom)
     u, slack, infeasible = u_nom.copy(), np.zeros(n), np.zeros(n, bool)
-    bad = _violated(rows.a, rows.b, u_nom[rows.owner])
+    bad = ~satisfied(rows.a, rows.b, u_nom[rows.owner])
     agents = np.unique(rows.owner[bad])
     if len(agents):
         a, b, soft = _padded(rows, agents)
@@ -232,8 +227,8 @@ def filter_centralized(u_nom: NDArray[np.complex128], pairs: PairRows, own: Rows
     rows u_nom satisfies keep it; a lone agent's QP is planar and solved exactly.
     """
     n = len(u_nom)
-    bad_pair = _violated(pairs.n, pairs.b, u_nom[pairs.i] - u_nom[pairs.j])
-    bad_own = _violated(own.a, own.b, u_nom[own.owner])
+    bad_pair = ~satisfied(pairs.n, pairs.b, u_nom[pairs.i] - u_nom[pairs.j])
+    bad_own = ~satisfied(own.a, own.b, u_nom[own.owner])
     graph = coo_matrix((np.ones(len(pairs.i)), (pairs.i, pairs.j)), shape=(n, n))
     _, label = connected_components(graph, directed=False)
     groups = np.unique(np.concatenate([label[pairs.i[bad_pair]], label[own.owner[bad_own]]]))

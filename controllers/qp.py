@@ -28,7 +28,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linprog
 
-__all__ = ["FEASIBILITY_RTOL", "Solution", "least_violation", "solve_dense", "solve_planar"]
+__all__ = ["FEASIBILITY_RTOL", "Solution", "least_violation", "satisfied", "solve_dense",
+           "solve_planar"]
 
 #: A point satisfies ``a . u >= b`` when ``a . u - b >= -FEASIBILITY_RTOL * scale`` with
 #: ``scale = 1 + |b| + |a| |u|``: rounding of a candidate on a line leaves ~1e-16 * scale.
@@ -78,8 +79,9 @@ def _dot(a: NDArray, u: NDArray) -> NDArray[np.float64]:
     return a.real * u.real + a.imag * u.imag
 
 
-def _feasible(a: NDArray, b: NDArray, u: NDArray) -> NDArray[np.bool_]:
-    """Rows satisfied at ``u`` within the tolerance (padding rows have ``b = -inf``)."""
+def satisfied(a: NDArray, b: NDArray, u: NDArray) -> NDArray[np.bool_]:
+    """Rows ``a . u >= b`` satisfied at ``u`` within :data:`FEASIBILITY_RTOL` (padding rows,
+    ``b = -inf``, always are)."""
     scale = 1.0 + np.abs(np.where(np.isfinite(b), b, 0.0)) + np.abs(a) * np.abs(u)
     return _dot(a, u) - b >= -FEASIBILITY_RTOL * scale
 
@@ -107,7 +109,7 @@ def _enumerate(u_nom: NDArray, a: NDArray, b: NDArray
     cand = _candidates(u_nom, a, b)  # (K, C)
     ok = np.isfinite(cand)
     safe = np.where(ok, cand, 0.0)
-    ok &= _feasible(a[:, None, :], b[:, None, :], safe[:, :, None]).all(axis=2)
+    ok &= satisfied(a[:, None, :], b[:, None, :], safe[:, :, None]).all(axis=2)
     cost = np.where(ok, np.abs(safe - u_nom[:, None]) ** 2, np.inf)
     best = np.argmin(cost, axis=1)  # ties: the first candidate (optimum, then projections)
     found: NDArray[np.bool_] = np.asarray(ok.any(axis=1))
@@ -197,7 +199,7 @@ def _planar_relaxation(u_nom: NDArray, a: NDArray, b: NDArray, soft: NDArray
     pts = np.concatenate([vertex, middle], axis=1)  # (K, C)
     fin = np.isfinite(pts)
     safe = np.where(fin, pts, 0.0)
-    inside = (_feasible(a[:, None], b[:, None], safe[..., None]) | ~hard[:, None]).all(axis=2)
+    inside = (satisfied(a[:, None], b[:, None], safe[..., None]) | ~hard[:, None]).all(axis=2)
     viol = np.where(soft[:, None] & valid[:, None],
                     bz[:, None] - _dot(a[:, None], safe[..., None]), -np.inf).max(axis=2)
     best = np.argmin(np.where(fin & inside, viol, np.inf), axis=1)
