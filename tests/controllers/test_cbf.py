@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import daqp  # the test extra's reference QP solver
 import numpy as np
 import pytest
 from scipy.optimize import linprog
@@ -22,8 +23,6 @@ from controllers.geometry import signed_distance
 from controllers.paper import NominalController
 from controllers.protocol import Controller, Sensor, Task
 from controllers.qp import solve_planar
-
-daqp = pytest.importorskip("daqp")
 
 GAINS = SafetyGains(r_a=0.1, R_a=0.6, mu1=4.0392, mu3=5.0, r_m=4.5, R_m=6.0, mu2=0.099633,
                     mu4=1.0, eps=0.2)
