@@ -17,6 +17,7 @@ import numpy as np
 
 from controllers.composite import CompositeController, Rectangles, SafetyGains
 from controllers.formation import FormationLaw
+from controllers.kernels import CompiledController
 from sim.world import World
 
 GAINS = SafetyGains(r_a=0.1, R_a=0.6, mu1=4.0392, mu3=5.0, r_m=4.5, R_m=6.0, mu2=0.099633,
@@ -34,7 +35,7 @@ def grid_controller(n: int, seed: int = 0
     sensing = np.array([(i, (i + o) % n) for i in range(n) for o in (1, 2)], np.int64)
     law = FormationLaw.build(beta, sensing, rng=np.random.default_rng(seed))
     links = np.unique(np.sort(sensing, axis=1), axis=0)
-    ctrl = CompositeController(law, GAINS, np.full(n, 0.6), np.full(n, 0.3), links=links,
+    ctrl = CompiledController(law, GAINS, np.full(n, 0.6), np.full(n, 0.3), links=links,
                                report_radius=GAINS.R_a)
     ctrl.reset(v_tilde0=np.full(n, 0.3 + 0j))
     rng = np.random.default_rng(seed)

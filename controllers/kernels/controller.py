@@ -1,0 +1,141 @@
+"""The composite controller on the compiled kernels: the same numbers as the reference.
+
+:class:`CompiledController` is a :class:`~controllers.composite.CompositeController` whose
+``proximity`` and ``control`` run :mod:`controllers.kernels.law`; the barrier derivatives
+are the reference's own functions (numpy) on the pairs inside the barriers' bands.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controllers.avoidance import dtheta_dd
+from controllers.composite import CompositeController, Diagnostics
+from controllers.connectivity import dlambda_dd
+from controllers.formation import FormationLaw, leader_tracking
+from controllers.geometry import candidate_pairs_between
+from controllers.kernels import law as kernel
+from controllers.sensing import Near, Proximity, Rectangles
+from controllers.switching import switched_term
+
+__all__ = ["ALL_PAIRS_MAX", "CompiledController", "CompiledProximity"]
+
+#: Up to this many agents every pair is a broad-phase candidate inside the kernel; above
+#: it the Verlet list of :class:`~controllers.sensing.Proximity` supplies them. Either way
+#: the pairs are exactly those of the reference.
+ALL_PAIRS_MAX = 48
+#: Up to this many agent-obstacle pairs the kernel tests them all (likewise).
+ALL_OBSTACLE_PAIRS_MAX = 4096
+
+_NO_PAIRS = np.zeros(0, np.int64)
+
+
+class CompiledProximity(Proximity):
+    """:class:`~controllers.sensing.Proximity` on :func:`controllers.kernels.law.near`."""
+
+    def __init__(self, lengths: np.ndarray, widths: np.ndarray, obstacles: Rectangles,
+                 links: np.ndarray, cutoff: float) -> None:
+        super().__init__(lengths, widths, obstacles, links, cutoff)
+        n = len(self.lengths)
+        self._obstacle_rows = np.ascontiguousarray(self._boxes[n:])
+        self._obstacle_c = np.asarray(obstacles.c, np.complex128)
+        self._obstacle_radius = np.asarray(self.obs_radius, float).reshape(-1)
+        self._radius = np.broadcast_to(np.asarray(self.radius, float), (n,)).copy()
+        self._links = np.ascontiguousarray(self.links)
+
+    def __call__(self, p: np.ndarray, phi: np.ndarray) -> Near:
+        n = len(self.lengths)
+        p = np.asarray(p, np.complex128)
+        e = np.exp(1j * phi)  # numpy's, as in the reference
+        i = j = _NO_PAIRS
+        if n > ALL_PAIRS_MAX:
+            i, j = self.neighbours(p)
+        oi = ok = _NO_PAIRS
+        all_obstacles = n * len(self._obstacle_c) <= ALL_OBSTACLE_PAIRS_MAX
+        if not all_obstacles:
+            oi, ok = candidate_pairs_between(p, self._radius, self._obstacle_c,
+                                             self._obstacle_radius, self.cutoff)
+        out = kernel.near(p, e, self.lengths, self.widths, self._radius, self._obstacle_rows,
+                          self._obstacle_c, self._obstacle_radius, self._links, self.cutoff,
+                          i, j, n <= ALL_PAIRS_MAX, oi, ok, all_obstacles)
+        if not out[-1]:
+            raise ValueError("proximity: distances and gradients must be finite "
+                             "(non-finite poses)")
+        return Near(*out[:-1])
+
+
+class CompiledController(CompositeController):
+    """:class:`~controllers.composite.CompositeController` on the compiled kernels.
+
+    Same parameters, same outputs (bit for bit on processors with FMA, see
+    :mod:`controllers.kernels.arith`); the gains are checked once, here, by the reference's
+    own checks.
+    """
+
+    def __init__(self, law: FormationLaw, *args: object, **kwargs: object) -> None:
+        super().__init__(law, *args, **kwargs)  # type: ignore[arg-type]
+        self.proximity = CompiledProximity(self.lengths, self.widths, self.obstacles,
+                                           self.links, self.cutoff)
+        g = self.gains
+        empty = np.zeros(0)
+        if g.avoidance:
+            dtheta_dd(empty, g.r_a, g.R_a, g.mu1, g.delta)
+            switched_term(empty, g.mu3, empty, g.eps)
+        if g.maintenance:
+            dlambda_dd(empty, g.r_m, g.R_m, g.mu2, g.delta)
+            switched_term(empty, g.mu4, empty, g.eps)
+        self._gains = np.array([g.r_a, g.R_a, g.r_m, g.R_m, g.mu3, g.mu4, g.eps], float)
+        self._sensing = np.ascontiguousarray(law.sensing)
+        self._comm = np.ascontiguousarray(law.comm)
+        self._s = np.ascontiguousarray(law.s)
+        self._a = np.ascontiguousarray(law.a, float)
+        self._sum_conj_s = np.ascontiguousarray(law.sum_conj_s)
+        self._leaders = np.ascontiguousarray(law.leaders, np.int64)
+
+    def control(self, near: Near, p: np.ndarray, v: np.ndarray, dt: float,
+                leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+                ) -> tuple[np.ndarray, Diagnostics]:
+        """:meth:`CompositeController.control`, compiled."""
+        g = self.gains
+        lead = self._leaders
+        u_lead = np.zeros(0, np.complex128)
+        p = np.asarray(p, np.complex128)
+        v = np.asarray(v, np.complex128)
+        if len(lead):
+            if leader_ref is None:
+                raise ValueError("leader-follower mode needs leader_ref = (p, v, a) per leader")
+            p_ref, v_ref, a_ref = leader_ref
+            self.v_tilde[lead] = v_ref  # leaders broadcast their reference velocity
+            u_lead = np.asarray(leader_tracking(p[lead], v[lead], p_ref, v_ref, a_ref,
+                                                self.leader_kp, self.leader_kd), np.complex128)
+        dth = _derivative(near.sd, g.avoidance and _any_below(near.sd, g.R_a), dtheta_dd,
+                          g.r_a, g.R_a, g.mu1, g.delta)
+        dtho = _derivative(near.osd, g.avoidance and _any_below(near.osd, g.R_a), dtheta_dd,
+                           g.r_a, g.R_a, g.mu1, g.delta)
+        dl = _derivative(near.link_d, g.maintenance and _any_above(near.link_d, g.r_m),
+                         dlambda_dd, g.r_m, g.R_m, g.mu2, g.delta)
+        (a, u_f, u_c, u_a, G, zeta, avoid_active, maint_active, avoid_viol, maint_viol,
+         self.p_tilde, self.v_tilde) = kernel.control(
+            p, v, self.p_tilde, self.v_tilde, self._sensing, self._s, self._comm, self._a,
+            self._sum_conj_s, self.law.alpha, lead, u_lead, near.i, near.j, near.sd, near.n,
+            dth, near.oi, near.osd, near.on, dtho, self.links, near.link_d, near.link_n, dl,
+            self._gains, g.avoidance, g.maintenance, float(dt))
+        return a, Diagnostics(u_f, u_c, u_a, G, zeta, avoid_active, maint_active, near.i,
+                              near.j, near.sd, near.n, near.oi, near.ok, near.osd, near.on,
+                              near.link_d, int(avoid_viol), int(maint_viol))
+
+
+def _any_below(d: NDArray[np.float64], bound: float) -> bool:
+    return len(d) > 0 and float(d.min()) < bound
+
+
+def _any_above(d: NDArray[np.float64], bound: float) -> bool:
+    return len(d) > 0 and float(d.max()) > bound
+
+
+def _derivative(d: NDArray[np.float64], needed: bool, f: object, *args: float
+                ) -> NDArray[np.float64]:
+    """``f(d, *args)`` (the reference's barrier derivative) when some pair is in its band;
+    otherwise ``d`` itself, which the kernel does not read."""
+    return np.asarray(f(d, *args), np.float64) if needed else d  # type: ignore[operator]

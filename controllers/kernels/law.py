@@ -1,0 +1,242 @@
+"""The composite law's per-step work, compiled: what each agent senses and computes.
+
+Two kernels, each the scalar form of its numpy reference, with the same operations in the
+same order (so the same bits; see :mod:`controllers.kernels.arith`):
+
+* :func:`near` is :class:`controllers.sensing.Proximity`: the broad phase (bounding
+  circles within the cutoff, then the centre-line shadow gap), and the signed distances of
+  the close agent pairs, the close agent-obstacle pairs and every maintained link.
+* :func:`control` is :meth:`controllers.composite.CompositeController.control` after the
+  barrier derivatives: eq. (4) per agent over its own sensing and communication rows
+  (:class:`controllers.formation.LocalAgent`), the sums ``G_i`` (eq. 5) and ``zeta_i``
+  (eq. 7) over each agent's pairs, the switched terms and the Euler step of p~, v~.
+
+The barrier derivatives ``Theta'`` and ``Lambda'`` (``tan`` and powers) stay numpy calls
+between the two: numpy's vectorized transcendental functions round differently from the
+scalar ones a compiled loop would call.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from controllers.kernels.arith import cabs, cdiv_real, cmul
+from controllers.kernels.distance import centre_line_gap, signed_distance_rows
+
+__all__ = ["control", "near"]
+
+
+@njit(cache=True)
+def _within(a: complex, ra: float, b: complex, rb: float, cutoff: float) -> bool:
+    """Bounding circles of a and b within ``cutoff`` (the reference's exact test)."""
+    return (cabs(a.real - b.real, a.imag - b.imag) - ra) - rb <= cutoff
+
+
+@njit(cache=True)
+def near(p: np.ndarray, e: np.ndarray, lengths: np.ndarray, widths: np.ndarray,
+         radius: np.ndarray, obstacle_rows: np.ndarray, obstacle_c: np.ndarray,
+         obstacle_radius: np.ndarray, links: np.ndarray, cutoff: float, pair_i: np.ndarray,
+         pair_j: np.ndarray, all_pairs: bool, obs_i: np.ndarray, obs_k: np.ndarray,
+         all_obstacles: bool) -> tuple:
+    """The three pair sets of :class:`controllers.sensing.Near` at ``p``, ``e = exp(i phi)``.
+
+    Candidate agent pairs are all pairs (``all_pairs``) or ``pair_i``, ``pair_j`` (a
+    neighbour list's, already within the cutoff); candidate obstacle pairs likewise. Returns
+    ``i, j, sd, n, oi, ok, osd, on, link_d, link_n`` and whether every distance and
+    gradient is finite.
+    """
+    n, k_obs = len(p), len(obstacle_c)
+    boxes = np.empty((n + k_obs, 6))
+    for a in range(n):
+        boxes[a, 0], boxes[a, 1] = p[a].real, p[a].imag
+        boxes[a, 2], boxes[a, 3] = e[a].real, e[a].imag
+        boxes[a, 4], boxes[a, 5] = lengths[a], widths[a]
+    for a in range(k_obs):
+        for c in range(6):
+            boxes[n + a, c] = obstacle_rows[a, c]
+    m = n * (n - 1) // 2 if all_pairs else len(pair_i)
+    i_out, j_out = np.empty(m, np.int64), np.empty(m, np.int64)
+    count = 0
+    if all_pairs:
+        for a in range(n):
+            for b in range(a + 1, n):
+                if (_within(p[a], radius[a], p[b], radius[b], cutoff)
+                        and centre_line_gap(boxes[a], boxes[b]) <= cutoff):
+                    i_out[count], j_out[count] = a, b
+                    count += 1
+    else:
+        for q in range(m):
+            a, b = pair_i[q], pair_j[q]
+            if centre_line_gap(boxes[a], boxes[b]) <= cutoff:
+                i_out[count], j_out[count] = a, b
+                count += 1
+    i_out, j_out = i_out[:count], j_out[:count]
+    mo = n * k_obs if all_obstacles else len(obs_i)
+    oi_out, ok_out = np.empty(mo, np.int64), np.empty(mo, np.int64)
+    count = 0
+    for q in range(mo):
+        a, b = (q // k_obs, q % k_obs) if all_obstacles else (obs_i[q], obs_k[q])
+        if not all_obstacles or _within(p[a], radius[a], obstacle_c[b], obstacle_radius[b],
+                                        cutoff):
+            oi_out[count], ok_out[count] = a, b
+            count += 1
+    oi_out, ok_out = oi_out[:count], ok_out[:count]
+    sd, nv, ok_pairs = _distances(boxes, i_out, j_out, 0)
+    osd, on, ok_obs = _distances(boxes, oi_out, ok_out, n)
+    ld, ln, ok_links = _distances(boxes, links[:, 0].copy(), links[:, 1].copy(), 0)
+    return (i_out, j_out, sd, nv, oi_out, ok_out, osd, on, ld, ln,
+            ok_pairs and ok_obs and ok_links)
+
+
+@njit(cache=True)
+def _distances(boxes: np.ndarray, first: np.ndarray, second: np.ndarray, offset: int
+               ) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Signed distances and gradients of rows ``first[q]`` and ``offset + second[q]``, and
+    whether all are finite."""
+    sd = np.empty(len(first))
+    nv = np.empty(len(first), np.complex128)
+    finite = True
+    for q in range(len(first)):
+        d, nx, ny = signed_distance_rows(boxes[first[q]], boxes[offset + second[q]])
+        sd[q], nv[q] = d, complex(nx, ny)
+        finite &= math.isfinite(d) and math.isfinite(nx) and math.isfinite(ny)
+    return sd, nv, finite
+
+
+@njit(cache=True)
+def _accumulate(index: np.ndarray, d: np.ndarray, nv: np.ndarray, deriv: np.ndarray,
+                on: np.ndarray, acc: np.ndarray) -> None:
+    """``acc[index[k]] += -deriv[k] nv[k]`` over the pairs with ``on[k]``, in pair order
+    (the reference's ``np.bincount``; the other pairs add exact zeros there)."""
+    for k in range(len(d)):
+        if on[k]:
+            wr, wi = cmul(-deriv[k], 0.0, nv[k].real, nv[k].imag)
+            acc[index[k], 0] += wr
+            acc[index[k], 1] += wi
+
+
+@njit(cache=True)
+def _switched(u_f: np.ndarray, mu: float, z: np.ndarray, eps: float) -> np.ndarray:
+    """``(|u_f| + mu) sgn_eps(z)`` (:func:`controllers.switching.switched_term`)."""
+    out = np.empty(len(u_f), np.complex128)
+    for a in range(len(u_f)):
+        mag = cabs(z[a].real, z[a].imag)
+        if eps > 0:
+            mag = max(mag, eps)
+        sr, si = cdiv_real(z[a].real, z[a].imag, mag) if mag > 0 else (0.0, 0.0)
+        c = cabs(u_f[a].real, u_f[a].imag) + mu
+        wr, wi = cmul(c, 0.0, sr, si)
+        out[a] = complex(wr, wi)
+    return out
+
+
+@njit(cache=True)
+def _formation(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
+               sensing: np.ndarray, s: np.ndarray, comm: np.ndarray, a_w: np.ndarray,
+               sum_conj_s: np.ndarray, alpha: float, leaders: np.ndarray, u_lead: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eq. (4): ``u_f, dp~, dv~`` (:func:`controllers.formation.formation_rates`), with the
+    leaders' ``u_f`` rows replaced by their tracking law ``u_lead``."""
+    n = len(p)
+    dvt, dpt, msg = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
+    for q in range(len(comm)):  # eq. (4), v~ consensus
+        i, j = comm[q, 0], comm[q, 1]
+        wr, wi = cmul(a_w[q], 0.0, vt[j].real - vt[i].real, vt[j].imag - vt[i].imag)
+        dvt[i, 0] += wr
+        dvt[i, 1] += wi
+    for q in range(len(sensing)):  # eq. (4), p~, and the messages conj(s_ij) p~_i to j
+        i, j = sensing[q, 0], sensing[q, 1]
+        wr, wi = cmul(s[q].real, s[q].imag, p[i].real - p[j].real, p[i].imag - p[j].imag)
+        dpt[i, 0] += wr
+        dpt[i, 1] += wi
+        wr, wi = cmul(s[q].real, -s[q].imag, pt[i].real, pt[i].imag)
+        msg[j, 0] += wr
+        msg[j, 1] += wi
+    u_f = np.empty(n, np.complex128)
+    dp = np.empty(n, np.complex128)
+    dv = np.empty(n, np.complex128)
+    for i in range(n):
+        ar, ai = cmul(alpha, 0.0, pt[i].real, pt[i].imag)
+        dp[i] = complex(dpt[i, 0] - ar, dpt[i, 1] - ai)
+        dv[i] = complex(dvt[i, 0], dvt[i, 1])
+        ur, ui = cmul(-sum_conj_s[i].real, -sum_conj_s[i].imag, pt[i].real, pt[i].imag)
+        u_f[i] = complex(((ur + msg[i, 0]) + vt[i].real) - v[i].real,
+                         ((ui + msg[i, 1]) + vt[i].imag) - v[i].imag)
+    for q in range(len(leaders)):
+        u_f[leaders[q]] = u_lead[q]
+        dp[leaders[q]] = 0.0
+        dv[leaders[q]] = 0.0
+    return u_f, dp, dv
+
+
+@njit(cache=True)
+def control(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
+            sensing: np.ndarray, s: np.ndarray, comm: np.ndarray, a_w: np.ndarray,
+            sum_conj_s: np.ndarray, alpha: float, leaders: np.ndarray, u_lead: np.ndarray,
+            pair_i: np.ndarray, pair_j: np.ndarray, pair_d: np.ndarray, pair_n: np.ndarray,
+            pair_dtheta: np.ndarray, obs_i: np.ndarray, obs_d: np.ndarray, obs_n: np.ndarray,
+            obs_dtheta: np.ndarray, links: np.ndarray, link_d: np.ndarray,
+            link_n: np.ndarray, link_dlambda: np.ndarray, gains: np.ndarray,
+            avoidance: bool, maintenance: bool, dt: float) -> tuple:
+    """The composite law for all agents, eq. (3) / eq. (6), after the barrier derivatives.
+
+    ``pair_dtheta``, ``obs_dtheta`` are ``Theta'`` of the pairs (any values where
+    ``d >= R_a``), ``link_dlambda`` is ``Lambda'`` of the links (any values where
+    ``d <= r_m``); ``gains`` = ``r_a, R_a, r_m, R_m, mu3, mu4, eps``. Returns
+    ``a, u_f, u_c, u_a, G, zeta, avoid_active, maint_active, avoid_violations,
+    maint_violations, p~ + dt dp~, v~ + dt dv~``.
+    """
+    r_a, R_a, r_m, R_m, mu3, mu4, eps = gains
+    n = len(p)
+    u_f, dp, dv = _formation(p, v, pt, vt, sensing, s, comm, a_w, sum_conj_s, alpha,
+                             leaders, u_lead)
+    zero = np.zeros(n, np.complex128)
+    G, u_c, zeta, u_a = zero, zero, zero, zero
+    avoid_active, maint_active = np.zeros(n, np.bool_), np.zeros(n, np.bool_)
+    avoid_viol = maint_viol = 0
+    if avoidance:  # eq. (5): G_i = (sum over pairs at i) - (at j) + (obstacles)
+        si, sj, so = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
+        on = pair_d < R_a
+        _accumulate(pair_i, pair_d, pair_n, pair_dtheta, on, si)
+        _accumulate(pair_j, pair_d, pair_n, pair_dtheta, on, sj)
+        on_obs = obs_d < R_a
+        _accumulate(obs_i, obs_d, obs_n, obs_dtheta, on_obs, so)
+        G = np.empty(n, np.complex128)
+        for a in range(n):
+            G[a] = complex((si[a, 0] - sj[a, 0]) + so[a, 0], (si[a, 1] - sj[a, 1]) + so[a, 1])
+        for q in range(len(pair_d)):
+            if on[q]:
+                avoid_active[pair_i[q]] = avoid_active[pair_j[q]] = True
+            avoid_viol += pair_d[q] <= r_a
+        for q in range(len(obs_d)):
+            if on_obs[q]:
+                avoid_active[obs_i[q]] = True
+            avoid_viol += obs_d[q] <= r_a
+        u_c = _switched(u_f, mu3, G, eps)
+    if maintenance and len(links):  # eq. (7)
+        si, sj = np.zeros((n, 2)), np.zeros((n, 2))
+        on = link_d > r_m
+        _accumulate(links[:, 0], link_d, link_n, link_dlambda, on, si)
+        _accumulate(links[:, 1], link_d, link_n, link_dlambda, on, sj)
+        zeta = np.empty(n, np.complex128)
+        for a in range(n):
+            zeta[a] = complex(si[a, 0] - sj[a, 0], si[a, 1] - sj[a, 1])
+        for q in range(len(link_d)):
+            if on[q]:
+                maint_active[links[q, 0]] = maint_active[links[q, 1]] = True
+            maint_viol += link_d[q] >= R_m
+        u_a = _switched(u_f, mu4, zeta, eps)
+    acc = np.empty(n, np.complex128)
+    pt_next = np.empty(n, np.complex128)
+    vt_next = np.empty(n, np.complex128)
+    for a in range(n):
+        acc[a] = (u_f[a] + u_c[a]) + u_a[a]  # eq. (3) / eq. (6)
+        pr, pi = cmul(dt, 0.0, dp[a].real, dp[a].imag)
+        pt_next[a] = complex(pt[a].real + pr, pt[a].imag + pi)
+        vr, vi = cmul(dt, 0.0, dv[a].real, dv[a].imag)
+        vt_next[a] = complex(vt[a].real + vr, vt[a].imag + vi)
+    return (acc, u_f, u_c, u_a, G, zeta, avoid_active, maint_active, avoid_viol, maint_viol,
+            pt_next, vt_next)

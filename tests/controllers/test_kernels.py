@@ -1,0 +1,160 @@
+"""The compiled kernels compute what the numpy reference computes.
+
+Random states (separated, touching, overlapping, coincident boxes), every broad-phase
+path (all pairs, the neighbour list, obstacles tested all or through the k-d tree),
+leader-follower mode and the terms switched off; each compares every output of one step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from controllers.composite import CompositeController, Diagnostics, Rectangles
+from controllers.formation import FormationLaw
+from controllers.kernels import CompiledController
+from controllers.kernels import controller as compiled
+from sim.bench import GAINS, grid_controller
+
+TOL = 1e-12
+
+
+def _pair(ref: CompositeController, **gains: object
+          ) -> tuple[CompositeController, CompositeController]:
+    g = dataclasses.replace(ref.gains, **gains)  # type: ignore[arg-type]
+    a = CompositeController(ref.law, g, ref.lengths, ref.widths, ref.obstacles, ref.links,
+                            report_radius=ref.cutoff)
+    b = CompiledController(ref.law, g, ref.lengths, ref.widths, ref.obstacles, ref.links,
+                           report_radius=ref.cutoff)
+    for c in (a, b):
+        c.reset(ref.p_tilde.copy(), ref.v_tilde.copy())
+    return a, b
+
+
+def _differences(d1: Diagnostics, d2: Diagnostics) -> list[str]:
+    """Fields of two Diagnostics that differ: pair sets exactly, values beyond TOL."""
+    bad = []
+    for f in dataclasses.fields(Diagnostics):
+        x, y = np.asarray(getattr(d1, f.name)), np.asarray(getattr(d2, f.name))
+        if x.shape != y.shape or (x.dtype.kind in "iub" and not np.array_equal(x, y)):
+            bad.append(f.name)
+        elif x.dtype.kind in "fc" and not np.allclose(x, y, rtol=TOL, atol=TOL):
+            bad.append(f.name)
+    return bad
+
+
+def _compare(ref: CompositeController, p: np.ndarray, phi: np.ndarray, v: np.ndarray,
+             leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+             **gains: object) -> list[str]:
+    a, b = _pair(ref, **gains)
+    u1, d1 = a.step(p, phi, v, 0.01, leader_ref)
+    u2, d2 = b.step(p, phi, v, 0.01, leader_ref)
+    bad = _differences(d1, d2)
+    for name, x, y in (("a", u1, u2), ("p_tilde", a.p_tilde, b.p_tilde),
+                       ("v_tilde", a.v_tilde, b.v_tilde)):
+        if not np.allclose(x, y, rtol=TOL, atol=TOL):
+            bad.append(name)
+    return bad
+
+
+def _jitter(n: int, seed: int, spread: float, turn: float
+            ) -> tuple[CompositeController, np.ndarray, np.ndarray, np.ndarray]:
+    ctrl, p, phi = grid_controller(n, seed)
+    rng = np.random.default_rng(seed)
+    p = p + spread * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
+    phi = phi + turn * rng.standard_normal(n)
+    v = 0.3 * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
+    return ctrl, p, phi, v
+
+
+@pytest.mark.parametrize("n", [3, 10, compiled.ALL_PAIRS_MAX + 12])
+@pytest.mark.parametrize("seed", range(4))
+def test_random_states_match_the_reference(n: int, seed: int) -> None:
+    # 0.2 m of noise on a unit grid of 0.6 x 0.3 boxes: separated, close and overlapping
+    # pairs; the larger size takes the neighbour-list path.
+    ctrl, p, phi, v = _jitter(n, seed, 0.2, 0.6)
+    assert _compare(ctrl, p, phi, v) == []
+
+
+def test_touching_overlapping_and_coincident_boxes_match() -> None:
+    # Axis-aligned boxes exactly side by side (SAT ties, sd = 0), one inside another, and
+    # two bit-identical boxes: the tie-breaking paths of the signed distance.
+    p = np.array([0, 0.6, 0.6 + 0.3j, 0.6 + 0.3j, 2.0, 2.1 + 0.05j, 3.0, 3.0], complex)
+    phi = np.array([0, 0, 0, 0, 0.3, 0.3, 1.0, 1.0])
+    n = len(p)
+    beta = np.arange(n) + 0j
+    sensing = np.array([(i, (i + o) % n) for i in range(n) for o in (1, 2)])
+    law = FormationLaw.build(beta, sensing, rng=np.random.default_rng(0))
+    links = np.unique(np.sort(sensing, axis=1), axis=0)
+    ref = CompositeController(law, GAINS, np.full(n, 0.6), np.full(n, 0.3), links=links,
+                              report_radius=GAINS.R_a)
+    ref.reset(v_tilde0=np.full(n, 0.3 + 0j))
+    _, diag = ref.step(p, phi, np.zeros(n, complex), 0.01)
+    assert (diag.pair_d == 0).any() and (diag.pair_d < 0).any()
+    assert _compare(ref, p, phi, np.zeros(n, complex)) == []
+
+
+@pytest.mark.parametrize("obstacles", [2, 40])
+def test_obstacles_match(obstacles: int) -> None:
+    # 2 obstacles x 150 agents: every pair tested in the kernel; 40: the k-d tree's pairs.
+    n = 150 if obstacles == 2 else 120
+    ctrl, p, phi, v = _jitter(n, 7, 0.1, 0.3)
+    rng = np.random.default_rng(8)
+    side = np.sqrt(n)
+    obs = Rectangles(side * (rng.random(obstacles) + 1j * rng.random(obstacles)),
+                     rng.uniform(0, np.pi, obstacles), rng.uniform(0.3, 1.5, obstacles),
+                     rng.uniform(0.2, 0.5, obstacles))
+    ref = CompositeController(ctrl.law, GAINS, ctrl.lengths, ctrl.widths, obs, ctrl.links,
+                              report_radius=1.0)
+    ref.reset(v_tilde0=ctrl.v_tilde)
+    _, diag = ref.step(p, phi, v, 0.01)
+    assert (diag.obs_d < GAINS.R_a).any()
+    assert (n * obstacles > compiled.ALL_OBSTACLE_PAIRS_MAX) == (obstacles == 40)
+    assert _compare(ref, p, phi, v) == []
+
+
+def test_leader_follower_and_switched_off_terms_match() -> None:
+    ctrl, p, phi, v = _jitter(12, 3, 0.15, 0.4)
+    lead = [0, 5]
+    law = FormationLaw.build(ctrl.law.beta, ctrl.law.sensing, leaders=lead,
+                             rng=np.random.default_rng(1))
+    ref = CompositeController(law, GAINS, ctrl.lengths, ctrl.widths, links=ctrl.links)
+    ref.reset(v_tilde0=ctrl.v_tilde)
+    leader_ref = (p[lead] + 0.1, np.full(2, 0.2 + 0.1j), np.full(2, 0.01j))
+    assert _compare(ref, p, phi, v, leader_ref) == []
+    assert _compare(ref, p, phi, v, leader_ref, avoidance=False) == []
+    assert _compare(ref, p, phi, v, leader_ref, maintenance=False) == []
+    # Stretched links: the maintenance term is active.
+    far = 2.4 * p
+    assert _compare(ref, far, phi, v, leader_ref) == []
+
+
+def test_a_different_law_is_caught() -> None:
+    # Negative control: the comparison sees a gain changed by one part in 10^9.
+    ctrl, p, phi, v = _jitter(10, 0, 0.2, 0.6)
+    a, _ = _pair(ctrl)
+    _, b = _pair(ctrl, mu3=GAINS.mu3 * (1 + 1e-9))
+    _, d1 = a.step(p, phi, v, 0.01)
+    _, d2 = b.step(p, phi, v, 0.01)
+    assert "u_c" in _differences(d1, d2)
+
+
+def test_bad_gains_raise_the_reference_errors() -> None:
+    ctrl, _, _, _ = _jitter(4, 0, 0.0, 0.0)
+    bad = dataclasses.replace(GAINS, mu1=100.0)
+    for cls in (CompositeController, CompiledController):
+        with pytest.raises(ValueError, match="mu1"):
+            c = cls(ctrl.law, bad, ctrl.lengths, ctrl.widths, links=ctrl.links)
+            c.reset()
+            c.step(np.arange(4) * 5.0 + 0j, np.zeros(4), np.zeros(4, complex), 0.01)
+
+
+def test_non_finite_poses_raise() -> None:
+    ctrl, p, phi, v = _jitter(5, 0, 0.0, 0.0)
+    _, b = _pair(ctrl)
+    p[2] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        b.step(p, phi, v, 0.01)
+
