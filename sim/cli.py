@@ -7,12 +7,13 @@ Exit codes: 0 all passed, 1 an expectation failed (or a run diverged), 2 invalid
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TextIO
 
 from sim.ci.digest import COLUMNS as _COLUMNS
 from sim.ci.digest import expectation_message, table_row
@@ -20,6 +21,7 @@ from sim.scenario import ScenarioError, ScenarioWarning, json_schema, load
 
 if TYPE_CHECKING:
     from sim.ci.session import Session
+    from sim.diagnose.prediction import Prediction
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -29,6 +31,26 @@ def _scenario_files(paths: Sequence[str]) -> list[Path]:
     for p in map(Path, paths):
         files.extend(sorted(p.glob("*.yaml")) if p.is_dir() else [p])
     return files
+
+
+@contextlib.contextmanager
+def _warnings_to_stderr(f: Path) -> Iterator[None]:
+    """Print every ScenarioWarning raised inside as ``warning: FILE: message``, at once (the
+    prediction's warning comes before the run it is about)."""
+    default = warnings.showwarning
+
+    def show(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+             file: TextIO | None = None, line: str | None = None) -> None:
+        if issubclass(category, ScenarioWarning):
+            sys.stdout.flush()  # the lines already printed come first
+            print(f"warning: {f}: {message}", file=sys.stderr, flush=True)
+        else:
+            default(message, category, filename, lineno, file, line)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", ScenarioWarning)
+        warnings.showwarning = show
+        yield
 
 
 def _print_table(rows: list[list[str]]) -> None:
@@ -67,11 +89,8 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
     rows, code = [], EXIT_OK
     for k, (f, sc) in enumerate(zip(files, scenarios, strict=True)):
         try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always", ScenarioWarning)
+            with _warnings_to_stderr(f):
                 setup = sc.build(seed=args.seed)
-            for w in caught:
-                print(f"warning: {f}: {w.message}", file=sys.stderr)
         except ScenarioError as exc:
             print(f"error: {exc}", file=sys.stderr)
             ci.invalid(f, exc)
@@ -85,8 +104,9 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
             video = Path(args.video) if args.video else Path(args.video_dir) / f"{name}.mp4"
         plot = None if args.no_plot or video is None else video.with_suffix(".png")
         try:
-            res = run(setup, out=out, video=video, plot=plot,
-                      progress=not args.no_progress)
+            with _warnings_to_stderr(f):
+                res = run(setup, out=out, video=video, plot=plot,
+                          progress=not args.no_progress)
         except KeyboardInterrupt as exc:
             if exc.args and hasattr(exc.args[0], "summary"):
                 print(f"interrupted: partial results of {name}"
@@ -109,22 +129,32 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    from sim.diagnose.prediction import predict, warn
     code = EXIT_OK
     for f in _scenario_files(args.files):
         try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always", ScenarioWarning)
+            with _warnings_to_stderr(f):
                 setup = load(f).build(seed=args.seed)
-            for w in caught:
-                print(f"warning: {f}: {w.message}", file=sys.stderr)
-            law = setup.law
-            print(f"ok: {f}: {law.n} agents, {len(law.sensing)} sensing edges, "
-                  f"alpha {law.alpha:.4g} (bound {law.alpha_bound:.4g}), "
-                  f"{len(setup.obstacles)} obstacles")
+                law = setup.law
+                print(f"ok: {f}: {law.n} agents, {len(law.sensing)} sensing edges, "
+                      f"alpha {law.alpha:.4g} (bound {law.alpha_bound:.4g}), "
+                      f"{len(setup.obstacles)} obstacles")
+                pred = predict(setup)
+                print(f"predicted: {f}: {_prediction_line(pred)}")
+                warn(pred, setup.names)
         except ScenarioError as exc:
             print(f"error: {exc}", file=sys.stderr)
             code = EXIT_INVALID
     return code
+
+
+def _prediction_line(pred: Prediction) -> str:
+    """One line of the predicted final formation (docs/paper.md §3)."""
+    scale = (f"|w1| = {abs(pred.w1):.4g} (the boxes need {pred.scale_needed:.4g})"
+             if pred.leaderless else "followers' targets from the leaders")
+    return (f"{scale}, least distance {pred.least_distance:.4g} m (R_a = {pred.R_a:g}), "
+            f"longest link {pred.max_link_distance:.4g} m (R_m = {pred.R_m:g}): "
+            + ("reachable" if pred.reachable else "NOT reachable"))
 
 
 def _cmd_report(args: argparse.Namespace) -> int:

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from controllers.composite import Diagnostics
 from controllers.kernels import CompiledController
 from controllers.laplacian import fit_formation
-from sim.diagnose.prediction import Prediction, predict
+from sim.diagnose.prediction import Prediction, predict, warn
 from sim.diagnose.stall import StallDetector, held_pairs, stall_detector
 from sim.metrics import StepRecorder
 from sim.results import Result
@@ -105,6 +105,7 @@ class Simulation:
             report_radius=s.clearance_radius, leader_kp=s.leader_kp, leader_kd=s.leader_kd)
         self.controller.reset(s.p_tilde0, s.v_tilde0)
         self.prediction: Prediction = predict(s)  # the linear law's final formation
+        warn(self.prediction, s.names)
         self.stalls: StallDetector = stall_detector(s)
         self.steps = round(s.duration / s.dt)
         self.recorder = StepRecorder(self.steps + 1, s.n, s.links, s.gains.R_a, s.gains.R_m)
