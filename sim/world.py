@@ -13,8 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 import pymunk.batch as batch
+from pymunk._chipmunk import ffi, lib  # pymunk.batch's C entry points (see _Transfer)
 
 from controllers.composite import Rectangles
+from sim.records import audit_pairs, place, read_state
 
 AGENT = 1
 OBSTACLE = 2
@@ -38,12 +40,68 @@ _NEAR = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
 _NEAR_LAYOUT = batch.get_arbiter_layout(_NEAR)
 _BODY_A = _NEAR_LAYOUT[batch.ArbiterFields.BODY_A_ID][0]
 _BODY_B = _NEAR_LAYOUT[batch.ArbiterFields.BODY_B_ID][0]
-assert _BODY_B == _BODY_A + 1  # read as one slice
+assert _BODY_B == _BODY_A + 1  # audit_pairs reads both ids from _BODY_A on
 _COUNT = _NEAR_LAYOUT[batch.ArbiterFields.CONTACT_COUNT][0]
 _D1 = _NEAR_LAYOUT[batch.ArbiterFields.DISTANCE_1][0]
 _D2 = _NEAR_LAYOUT[batch.ArbiterFields.DISTANCE_2][0]
 AGENT_AGENT = 0
 AGENT_OBSTACLE = 1
+_GET_BODIES = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
+_SET_BODIES = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
+_GET_ARBITERS = ffi.addressof(lib, "pmSpaceArbiterIteratorFuncBatched")
+
+
+class _Transfer:
+    """One ``pymunk.batch`` transfer of a space's bodies or arbiters, called straight into C.
+
+    ``pymunk.batch.get_space_bodies`` and its siblings build their C argument anew on every
+    call, and ``Space.step`` runs Python bookkeeping around ``cpSpaceStep`` (deferred adds
+    and removals, post-step callbacks) that a world adding nothing during its steps never
+    needs; at ten substeps per control step both cost more than chipmunk's step of ten
+    bodies. These are the same C calls, set up once.
+    """
+
+    def __init__(self, space: pymunk.Space, fields: batch.BodyFields | batch.ArbiterFields,
+                 values: np.ndarray | None = None) -> None:
+        self.space = space
+        self.buffer = batch.Buffer()
+        if values is not None:  # set(): C reads ``values`` in place
+            self.buffer.set_float_buf(values)
+        self._data = ffi.new("pmBatchedData *")
+        self._data.fields = fields.value
+        self._data.floatArray = self.buffer._float_arr
+        self._data.intArray = self.buffer._int_arr
+
+    def get_bodies(self) -> np.ndarray:
+        """The float records of every body (a view into the buffer, valid until the next
+        call)."""
+        self.buffer.clear()
+        lib.cpSpaceEachBody(self.space._space, _GET_BODIES, self._data)
+        return np.frombuffer(self.buffer.float_buf(), float)
+
+    def set_bodies(self) -> None:
+        """Write the records given at construction into every body."""
+        arr = self.buffer._float_arr
+        num, arr.num = arr.num, 0
+        lib.cpSpaceEachBody(self.space._space, _SET_BODIES, self._data)
+        arr.num = num
+
+    def get_arbiters(self) -> tuple[np.ndarray, np.ndarray]:
+        """The int and float records of every cached arbiter."""
+        self.buffer.clear()
+        lib.cpSpaceEachCachedArbiter(self.space._space, _GET_ARBITERS, self._data)
+        return (np.frombuffer(self.buffer.int_buf() or b"", np.uintp),
+                np.frombuffer(self.buffer.float_buf() or b"", float))
+
+
+def _step(space: pymunk.Space, h: float, first: bool) -> None:
+    """``space.step(h)``: through pymunk the first time (its checks of the bodies just
+    added), straight into ``cpSpaceStep`` afterwards (nothing is added or removed during a
+    world's steps, and no post-step callback is registered)."""
+    if first:
+        space.step(h)
+    else:
+        lib.cpSpaceStep(space._space, h)
 
 
 @dataclass(frozen=True)
@@ -119,7 +177,11 @@ class World:
         self.space.on_collision(AGENT, OBSTACLE, begin=self._begin, data=AGENT_OBSTACLE)
         ids = _batch_ids(self.space)
         self._records, self._rows = len(ids), _rows_of(ids, self.bodies)
-        self._state_buf = batch.Buffer()
+        self._state = _Transfer(self.space, _STATE)
+        # Static rows stay 0; the agents' rows are written before each substep.
+        self._force_rec = np.zeros((self._records, _FORCE_LAYOUT.float_stride))
+        self._force = _Transfer(self.space, batch.BodyFields.FORCE, self._force_rec.ravel())
+        self._stepped = False
         self._probe = _ClearanceProbe(p0, phi0, self.lengths, self.widths, obstacles,
                                       clearance_radius)
 
@@ -151,12 +213,8 @@ class World:
 
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Poses read back from the bodies: centres (complex), headings, velocities."""
-        self._state_buf.clear()
-        batch.get_space_bodies(self.space, _STATE, self._state_buf)
-        rec = np.frombuffer(self._state_buf.float_buf(), float).reshape(
-            -1, _STATE_LAYOUT.float_stride)[self._rows]
-        p = rec[:, _POS] + 1j * rec[:, _POS + 1]
-        return p, rec[:, _ANG].copy(), rec[:, _VEL] + 1j * rec[:, _VEL + 1]
+        return read_state(self._state.get_bodies(), _STATE_LAYOUT.float_stride, self._rows,
+                          _POS, _ANG, _VEL)
 
     def step(self, accel: np.ndarray, dt: float, substeps: int) -> None:
         """Hold ``accel`` (complex, per agent) for ``dt``, over ``substeps`` physics steps.
@@ -165,15 +223,14 @@ class World:
         before each substep (zero-order hold); static bodies get 0.
         """
         force = self.masses * accel
-        rec = np.zeros((self._records, _FORCE_LAYOUT.float_stride))
+        rec = self._force_rec
         rec[self._rows, _FX] = force.real
         rec[self._rows, _FX + 1] = force.imag
-        buf = batch.Buffer()
-        buf.set_float_buf(rec.ravel())
         h = dt / substeps
         for _ in range(substeps):
-            batch.set_space_bodies(self.space, batch.BodyFields.FORCE, buf)
-            self.space.step(h)
+            self._force.set_bodies()
+            _step(self.space, h, not self._stepped)
+            self._stepped = True
             self.time += h
 
     def take_motion(self, other: World) -> None:
@@ -291,39 +348,18 @@ class _ClearanceProbe:
         order = np.argsort(ids)
         self._ids, self._code = ids[order], code[order]
         self._n, self._k = n, len(obstacle_shapes)
+        self._place = _Transfer(self.space, _PLACE, self._record.ravel())
+        self._near = _Transfer(self.space, _NEAR)
+        self._stepped = False
 
     def measure(self, p: np.ndarray, phi: np.ndarray) -> Clearance:
         """Place the copies at ``p``, ``phi`` and collect every touching pair."""
-        rec = self._record
-        rec[self._rows, _PLACE_POS] = p.real
-        rec[self._rows, _PLACE_POS + 1] = p.imag
-        rec[self._rows, _PLACE_ANG] = phi
-        buf = batch.Buffer()
-        buf.set_float_buf(rec.ravel())
-        batch.set_space_bodies(self.space, _PLACE, buf)
-        self.space.step(1.0)  # nothing moves; the step only runs collision detection
-        buf = batch.Buffer()
-        batch.get_space_arbiters(self.space, _NEAR, buf)
-        ints = np.frombuffer(buf.int_buf() or b"", np.uintp).reshape(-1, _NEAR_LAYOUT.int_stride)
-        flts = np.frombuffer(buf.float_buf() or b"", float).reshape(
-            -1, _NEAR_LAYOUT.float_stride)
-        count = ints[:, _COUNT]
-        touch = count > 0
-        if not touch.all():
-            ints, flts, count = ints[touch], flts[touch], count[touch]
-        ab = self._code[np.searchsorted(self._ids, ints[:, _BODY_A:_BODY_A + 2])]
-        d = np.minimum(flts[:, _D1], np.where(count > 1, flts[:, _D2], np.inf)) + 2.0 * self.h
-        ab.sort(axis=1)
-        lo, hi = ab[:, 0], ab[:, 1]
-        n = self._n
-        ag = hi < n  # both agents; otherwise lo is the agent and hi - n the obstacle
-        i, j, dd = _sorted_rows(lo[ag], hi[ag], d[ag], n)
-        oi, ok, od = _sorted_rows(lo[~ag], hi[~ag] - n, d[~ag], max(self._k, 1))
-        return Clearance(i, j, dd, oi, ok, od)
-
-
-def _sorted_rows(a: np.ndarray, b: np.ndarray, d: np.ndarray, base: int
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Rows ``(a, b, d)`` sorted by ``(a, b)`` (one row per pair)."""
-    order = np.argsort(a * base + b)
-    return a[order], b[order], d[order]
+        place(self._record, self._rows, _PLACE_POS, _PLACE_ANG, np.asarray(p, np.complex128),
+              np.asarray(phi, float))
+        self._place.set_bodies()
+        _step(self.space, 1.0, not self._stepped)  # nothing moves: only collision detection
+        self._stepped = True
+        ints, flts = self._near.get_arbiters()
+        return Clearance(*audit_pairs(ints, flts, _NEAR_LAYOUT.int_stride,
+                                      _NEAR_LAYOUT.float_stride, _BODY_A, _COUNT, _D1, _D2,
+                                      self._ids, self._code, self._n, self._k, 2.0 * self.h))

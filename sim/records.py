@@ -1,0 +1,84 @@
+"""Compiled loops over pymunk's batch records: the world's reads, writes and audit decode.
+
+``pymunk.batch`` moves every body's (or arbiter's) fields in one C call, as rows of a flat
+float (and int) buffer; turning those rows into the world's arrays took a dozen numpy
+calls per control step, which at ten agents cost more than the physics. Each function here
+is that work in one compiled call, with the same numbers as the numpy expressions it
+replaces (noted per function).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["audit_pairs", "place", "read_state"]
+
+
+@njit(cache=True)
+def read_state(records: np.ndarray, stride: int, rows: np.ndarray, pos: int, ang: int,
+               vel: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centres, headings and velocities of the bodies in ``rows`` of the flat records.
+
+    Complex values as numpy forms ``x + 1j * y`` (``1j * y`` rounds to ``0 y - 0 + i y``).
+    """
+    n = len(rows)
+    p = np.empty(n, np.complex128)
+    phi = np.empty(n)
+    v = np.empty(n, np.complex128)
+    for k in range(n):
+        r = rows[k] * stride
+        x, y = records[r + pos], records[r + pos + 1]
+        p[k] = complex(x + (0.0 * y - 0.0), 0.0 + y)
+        phi[k] = records[r + ang]
+        x, y = records[r + vel], records[r + vel + 1]
+        v[k] = complex(x + (0.0 * y - 0.0), 0.0 + y)
+    return p, phi, v
+
+
+@njit(cache=True)
+def place(records: np.ndarray, rows: np.ndarray, pos: int, ang: int, p: np.ndarray,
+          phi: np.ndarray) -> None:
+    """Write centres and headings into ``rows`` of a 2-d record array."""
+    for k in range(len(rows)):
+        records[rows[k], pos] = p[k].real
+        records[rows[k], pos + 1] = p[k].imag
+        records[rows[k], ang] = phi[k]
+
+
+@njit(cache=True)
+def _sorted(a: np.ndarray, b: np.ndarray, d: np.ndarray, base: int
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    order = np.argsort(a * base + b)
+    return a[order], b[order], d[order]
+
+
+@njit(cache=True)
+def audit_pairs(ints: np.ndarray, flts: np.ndarray, int_stride: int, float_stride: int,
+                body_a: int, count_col: int, d1: int, d2: int, ids: np.ndarray,
+                code: np.ndarray, n: int, k: int, two_h: float) -> tuple:
+    """Every touching arbiter of the audit space as a clearance row, sorted by pair.
+
+    Bodies map to codes (agent a -> a, obstacle o -> n + o) through the sorted ``ids``;
+    the clearance is ``min(distance_1, distance_2 if 2 points) + 2 h``. Returns
+    ``i, j, d`` (agent pairs, i < j) and ``oi, ok, od`` (agent, obstacle).
+    """
+    m = len(ints) // int_stride
+    lo, hi, d = np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m)
+    count = 0
+    for q in range(m):
+        c = ints[q * int_stride + count_col]
+        if c == 0:
+            continue
+        a = code[np.searchsorted(ids, ints[q * int_stride + body_a])]
+        b = code[np.searchsorted(ids, ints[q * int_stride + body_a + 1])]
+        second = flts[q * float_stride + d2] if c > 1 else np.inf
+        d[count] = min(flts[q * float_stride + d1], second) + two_h
+        lo[count], hi[count] = min(a, b), max(a, b)
+        count += 1
+    agent = hi[:count] < n
+    lo, hi, d = lo[:count], hi[:count], d[:count]
+    i, j, dd = _sorted(lo[agent], hi[agent], d[agent], n)
+    other = ~agent
+    oi, ok, od = _sorted(lo[other], hi[other] - n, d[other], max(k, 1))
+    return i, j, dd, oi, ok, od
