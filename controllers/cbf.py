@@ -271,13 +271,11 @@ def _group_qp(u_nom: NDArray[np.complex128], pairs: PairRows, own: Rows,
     return x[0::2] + 1j * x[1::2], s, inf
 
 
-def binding(pairs: PairRows, own: Rows, u: NDArray[np.complex128]) -> int:
-    """Whole pair rows and single-agent rows binding (within 1e-9) or violated at ``u``."""
-    def count(a: NDArray, b: NDArray, x: NDArray) -> int:
-        scale = 1.0 + np.abs(b) + np.abs(a) * np.abs(x)
-        return int(np.count_nonzero((a.real * x.real + a.imag * x.imag) - b <= 1e-9 * scale))
-    return (count(pairs.n, pairs.b, u[pairs.i] - u[pairs.j])
-            + count(own.a, own.b, u[own.owner]))
+def binding(a: NDArray[np.complex128], b: NDArray[np.float64], x: NDArray[np.complex128]
+            ) -> int:
+    """Rows ``a . x >= b`` binding (within 1e-9, relative) or violated."""
+    scale = 1.0 + np.abs(b) + np.abs(a) * np.abs(x)
+    return int(np.count_nonzero((a.real * x.real + a.imag * x.imag) - b <= 1e-9 * scale))
 
 
 class CbfController(Controller):
@@ -286,9 +284,10 @@ class CbfController(Controller):
     Options: :class:`CbfOptions` as keyword arguments. Messages: those of the formation
     law (``p_tilde``, ``v_tilde``). :attr:`Report.counts`: ``qp_infeasible`` (agent QPs,
     or group QPs when centralized, without a feasible point), ``qp_filtered`` (agents whose
-    input the filter changed), ``qp_active`` (constraint rows binding or violated at the
-    solution), ``qp_solved`` (QPs that needed solving), ``avoid_violations`` and
-    ``maint_violations`` (:func:`~controllers.protocol.safety_counts`);
+    input the filter changed), ``qp_active`` (rows binding or violated at the solution:
+    agents' halves of pair rows, whole pair rows when centralized), ``qp_solved`` (QPs
+    that needed solving), ``avoid_violations`` and ``maint_violations``
+    (:func:`~controllers.protocol.safety_counts`);
     :attr:`Report.maxima`: ``qp_slack`` (largest relaxation, m/s^2) and ``qp_correction``
     (largest ``|u - u_nom|``, m/s^2); :attr:`Report.detail`: :class:`CbfDetail`.
     """
@@ -330,11 +329,15 @@ class CbfController(Controller):
         own = Rows.concat(pairs.obstacles, self.limit)
         if self.options.mode == "centralized":
             f = filter_centralized(u_nom, pairs, own)
+            active = (binding(pairs.n, pairs.b, f.u[pairs.i] - f.u[pairs.j])
+                      + binding(own.a, own.b, f.u[own.owner]))
         else:
-            f = filter_decentralized(u_nom, Rows.concat(split_pairs(pairs), own))
+            rows = Rows.concat(split_pairs(pairs), own)
+            f = filter_decentralized(u_nom, rows)
+            active = binding(rows.a, rows.b, f.u[rows.owner])
         changed = f.u != u_nom
         counts = {"qp_infeasible": f.failed, "qp_filtered": int(changed.sum()),
-                  "qp_active": binding(pairs, own, f.u), "qp_solved": f.solved,
+                  "qp_active": active, "qp_solved": f.solved,
                   **safety_counts(obs.near, self.task.gains)}
         maxima = {"qp_slack": float(f.slack.max(initial=0.0)),
                   "qp_correction": float(np.abs(f.u - u_nom).max(initial=0.0))}
