@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from importlib.util import find_spec
 from typing import Any
 
 import numpy as np
@@ -299,6 +300,9 @@ class CbfController(Controller):
             known = ", ".join(CbfOptions.__dataclass_fields__)
             raise ValueError(f"cbf options {sorted(options)}: unknown option "
                              f"(known: {known})") from exc
+        if self.options.mode == "centralized" and find_spec("daqp") is None:
+            raise ValueError("cbf option mode = 'centralized' needs the daqp package: "
+                             "pip install 'rectform[qp]'")
         self.nominal = NominalController()
         self.task: Task | None = None
 

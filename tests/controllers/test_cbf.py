@@ -276,3 +276,12 @@ def test_cbf_options_are_checked(options, message):
 def test_cbf_safe_distance_must_be_inside_the_sensing_radius():
     with pytest.raises(ValueError, match=r"cbf option r_safe = 0\.7 must be below the sensing"):
         CbfController(r_safe=0.7).reset(three_agents())
+
+
+def test_centralized_mode_without_daqp_says_what_to_install(monkeypatch):
+    import controllers.cbf as cbf
+
+    monkeypatch.setattr(cbf, "find_spec", lambda name: None)
+    with pytest.raises(ValueError, match=r"needs the daqp package: pip install 'rectform\[qp\]'"):
+        CbfController(mode="centralized")
+    CbfController()  # the default mode needs no QP library
