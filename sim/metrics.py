@@ -9,7 +9,10 @@ from __future__ import annotations
 import numpy as np
 
 from controllers.composite import Diagnostics
+from sim.tally import tally
 from sim.world import Clearance
+
+_NO_CONTROL = np.zeros(0, complex)  # prev_a before the first step
 
 
 def settle_time(t: np.ndarray, err: np.ndarray, tol: float) -> float | None:
@@ -72,47 +75,22 @@ class StepRecorder:
     def record(self, t: float, p: np.ndarray, v: np.ndarray, a: np.ndarray,
                diag: Diagnostics, clr: Clearance, dt: float) -> None:
         k, d, n = self.k, self.data, self.n
+        (d["min_clear_agents"][k], d["min_clear_obstacles"][k], d["pm_clear_agents"][k],
+         d["pm_clear_obstacles"][k], d["max_link_d"][k], d["audit_gap"][k], pairs,
+         worst, worst_obstacle, self._inside, self._inside_obs) = tally(
+            diag.pair_i, diag.pair_j, diag.pair_d, diag.pair_n, diag.obs_i, diag.obs_k,
+            diag.obs_d, diag.obs_n, diag.link_d, clr.i, clr.j, clr.d, clr.oi, clr.ok, clr.od,
+            v, a, _NO_CONTROL if self.prev_a is None else self.prev_a, self.tv, self.lost,
+            self.R_a, self.R_m, self._inside, self._inside_obs)
         d["tc"][k] = t
-        d["min_clear_agents"][k] = diag.pair_d.min(initial=np.inf)
-        d["min_clear_obstacles"][k] = diag.obs_d.min(initial=np.inf)
-        d["pm_clear_agents"][k] = clr.d.min(initial=np.inf)
-        d["pm_clear_obstacles"][k] = clr.od.min(initial=np.inf)
-        d["max_link_d"][k] = diag.link_d.max(initial=-np.inf)
-        gap, cnt = agreement(diag.pair_i, diag.pair_j, diag.pair_d, clr.i, clr.j, clr.d)
-        ogap, ocnt = agreement(diag.obs_i, diag.obs_k, diag.obs_d, clr.oi, clr.ok, clr.od)
-        d["audit_gap"][k] = max(gap, ogap)
-        self.audit_pairs += cnt + ocnt
-        self.lost |= diag.link_d >= self.R_m
-        if self.prev_a is not None:
-            self.tv += np.abs(a - self.prev_a)
+        self.audit_pairs += pairs
+        self.worst_entry = max(self.worst_entry, worst)
+        self.worst_entry_obstacle = max(self.worst_entry_obstacle, worst_obstacle)
         self.prev_a = a
         self.effort += float(np.sum(np.abs(a) ** 2)) * dt / n
         self.avoid_violations += diag.avoid_violations
         self.maint_violations += diag.maint_violations
-        self._entries(diag, v)
         self.k += 1
-
-    def _entries(self, diag: Diagnostics, v: np.ndarray) -> None:
-        """Closing speed of pairs that enter Psi^a (d < R_a) this step (docs/paper.md §4)."""
-        inside = diag.pair_d < self.R_a
-        i, j = diag.pair_i[inside], diag.pair_j[inside]
-        speed, self._inside = _entry_speed(i * self.n + j, self._inside,
-                                           diag.pair_n[inside], v[i] - v[j])
-        self.worst_entry = max(self.worst_entry, speed)
-        inside = diag.obs_d < self.R_a
-        oi, ok = diag.obs_i[inside], diag.obs_k[inside]
-        speed, self._inside_obs = _entry_speed(ok * self.n + oi, self._inside_obs,
-                                               diag.obs_n[inside], v[oi])
-        self.worst_entry_obstacle = max(self.worst_entry_obstacle, speed)
 
     def trimmed(self) -> dict[str, np.ndarray]:
         return {k: x[: self.k] for k, x in self.data.items()}
-
-
-def _entry_speed(keys: np.ndarray, before: np.ndarray, nvec: np.ndarray, dv: np.ndarray
-                 ) -> tuple[float, np.ndarray]:
-    """Largest closing speed among pairs (``keys``) not inside the region before (0 if none),
-    and the keys to remember for the next step."""
-    new = ~np.isin(keys, before, assume_unique=True)
-    speed = float(closing_speed(nvec[new], dv[new]).max(initial=0.0))
-    return speed, keys

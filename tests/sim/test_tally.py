@@ -1,0 +1,91 @@
+"""The compiled per-step tally equals the numpy definitions in sim.metrics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim.metrics import agreement, closing_speed
+from sim.tally import tally
+
+
+def _pairs(rng: np.random.Generator, n: int, m: int, second: int
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """m distinct sorted pairs (i, j) with i < n, j < second (j > i when second == n)."""
+    keys = set()
+    while len(keys) < m:
+        i, j = int(rng.integers(n)), int(rng.integers(second))
+        if second != n or i < j:
+            keys.add((i, j))
+    rows = np.array(sorted(keys), np.int64).reshape(-1, 2)
+    return rows[:, 0], rows[:, 1]
+
+
+def _reference(pi, pj, pd, pn, oi, ok, od, on, ld, ci, cj, cd, coi, cok, cod, v, a, prev,
+               R_a, R_m, inside, inside_obs):
+    """The per-step metrics as StepRecorder computed them with numpy."""
+    n = len(v)
+    gap, cnt = agreement(pi, pj, pd, ci, cj, cd)
+    ogap, ocnt = agreement(oi, ok, od, coi, cok, cod)
+    sel = pd < R_a
+    keys = pi[sel] * n + pj[sel]
+    new = ~np.isin(keys, inside)
+    dv = (v[pi[sel]] - v[pj[sel]])[new]
+    worst = float(closing_speed(pn[sel][new], dv).max(initial=0.0))
+    sel_o = od < R_a
+    okeys = ok[sel_o] * n + oi[sel_o]
+    new_o = ~np.isin(okeys, inside_obs)
+    worst_o = float(closing_speed(on[sel_o][new_o], v[oi[sel_o]][new_o]).max(initial=0.0))
+    return (pd.min(initial=np.inf), od.min(initial=np.inf), cd.min(initial=np.inf),
+            cod.min(initial=np.inf), ld.max(initial=-np.inf), max(gap, ogap), cnt + ocnt,
+            worst, worst_o, keys, okeys, np.abs(a - prev), ld >= R_m)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_tally_matches_the_numpy_definitions(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n, k = 12, 3
+    pi, pj = _pairs(rng, n, 30, n)
+    oi, ok = _pairs(rng, n, 20, k)
+    # pymunk's pairs: a subset of the controllers' plus some of its own
+    take = rng.random(len(pi)) < 0.6
+    ci, cj = pi[take], pj[take]
+    otake = rng.random(len(oi)) < 0.6
+    coi, cok = oi[otake], ok[otake]
+    pd = rng.uniform(-0.1, 1.0, len(pi))
+    cd = pd[take] + 1e-12 * rng.standard_normal(len(ci))
+    od = rng.uniform(-0.1, 1.0, len(oi))
+    cod = od[otake] + 1e-12 * rng.standard_normal(len(coi))
+    unit = np.exp(1j * rng.uniform(0, 2 * np.pi, len(pi)))
+    ounit = np.exp(1j * rng.uniform(0, 2 * np.pi, len(oi)))
+    ld = rng.uniform(3.0, 6.5, 20)
+    v = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    a = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    prev = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    # pairs already inside before this step: half of the current ones
+    inside = np.sort((pi * n + pj)[(pd < 0.6) & (rng.random(len(pi)) < 0.5)])
+    inside_obs = np.sort((ok * n + oi)[(od < 0.6) & (rng.random(len(oi)) < 0.5)])
+    tv, lost = np.zeros(n), np.zeros(len(ld), bool)
+    got = tally(pi, pj, pd, unit, oi, ok, od, ounit, ld, ci, cj, cd, coi, cok, cod, v, a,
+                prev, tv, lost, 0.6, 6.0, inside, inside_obs)
+    want = _reference(pi, pj, pd, unit, oi, ok, od, ounit, ld, ci, cj, cd, coi, cok, cod, v,
+                      a, prev, 0.6, 6.0, inside, inside_obs)
+    for x, y in zip(got[:9], want[:9], strict=True):
+        assert x == y
+    assert got[6] > 0 and got[7] > 0 and got[8] > 0  # every path was taken
+    np.testing.assert_array_equal(got[9], np.sort(want[9]))
+    np.testing.assert_array_equal(got[10], np.sort(want[10]))
+    np.testing.assert_array_equal(tv, want[11])
+    np.testing.assert_array_equal(lost, want[12])
+
+
+def test_first_step_has_no_total_variation_and_empty_sets_give_the_initials() -> None:
+    empty_i, empty_f = np.zeros(0, np.int64), np.zeros(0)
+    empty_c = np.zeros(0, complex)
+    tv = np.zeros(2)
+    got = tally(empty_i, empty_i, empty_f, empty_c, empty_i, empty_i, empty_f, empty_c,
+                empty_f, empty_i, empty_i, empty_f, empty_i, empty_i, empty_f,
+                np.ones(2, complex), np.ones(2, complex), empty_c, tv, np.zeros(0, bool),
+                0.6, 6.0, empty_i, empty_i)
+    assert got[:9] == (np.inf, np.inf, np.inf, np.inf, -np.inf, 0.0, 0, 0.0, 0.0)
+    assert not tv.any()
