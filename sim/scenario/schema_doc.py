@@ -1,6 +1,6 @@
 """The README's scenario field reference, generated from the JSON Schema.
 
-``python -m sim.schema_doc`` rewrites the block between the markers in README.md;
+``python -m sim.scenario.schema_doc`` rewrites the block between the markers in README.md;
 ``tests/test_readme.py`` checks that the README is up to date.
 """
 
@@ -11,14 +11,14 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from sim.scenario import json_schema
+from sim.scenario.model import json_schema
 
 BEGIN, END = "<!-- schema:begin -->", "<!-- schema:end -->"
 
 
 def _type(p: dict[str, Any]) -> str:
     if "$ref" in p:
-        return p["$ref"].split("/")[-1]
+        return str(p["$ref"]).split("/")[-1]
     for key in ("anyOf", "oneOf"):
         if key in p:
             return " or ".join(_type(x) for x in p[key])
@@ -44,6 +44,7 @@ def _table(title: str, d: dict[str, Any]) -> list[str]:
 
 
 def markdown() -> str:
+    """The field reference: one table for the top level, one per block."""
     schema = json_schema()
     lines = _table("top level", schema)
     for name, d in schema.get("$defs", {}).items():
@@ -53,6 +54,7 @@ def markdown() -> str:
 
 
 def update(readme: Path) -> None:
+    """Rewrite the block between the markers of ``readme`` with :func:`markdown`."""
     text = readme.read_text()
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)

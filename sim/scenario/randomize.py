@@ -1,32 +1,26 @@
 """Draws of a scenario's ``randomize:`` block (Monte-Carlo perturbations of one scenario).
 
-The block itself is validated by the pydantic models in :mod:`sim.scenario`
-(``NormalDist``, ``UniformDist``, ``RandomizeSpec``); this module only samples it. Every
-draw comes from the generator it is given, in a fixed order (position, velocity, heading,
-size, then the gains sorted by name), so one seed gives one draw, whatever the order of the
-keys in the file. An absent entry consumes no random numbers.
+The block is validated by the models of :mod:`sim.scenario.randomize_spec`; this module
+samples it. Every draw comes from the generator it is given, in a fixed order (position,
+velocity, heading, size, then the gains sorted by name), so one seed gives one draw,
+whatever the order of the keys in the file. An absent entry consumes no random numbers.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-if TYPE_CHECKING:  # pragma: no cover
-    from sim.scenario import RandomizeSpec
+from sim.scenario.randomize_spec import NormalDist, RandomizeSpec, UniformDist
 
 __all__ = ["Draw", "draw", "sample"]
 
 
-class _Dist(Protocol):
-    dist: str
-
-
-def sample(dist: _Dist, rng: np.random.Generator, shape: tuple[int, ...]) -> NDArray[np.float64]:
+def sample(dist: NormalDist | UniformDist, rng: np.random.Generator,
+           shape: tuple[int, ...]) -> NDArray[np.float64]:
     """Sample one distribution of the ``randomize:`` block.
 
     Parameters
@@ -44,14 +38,12 @@ def sample(dist: _Dist, rng: np.random.Generator, shape: tuple[int, ...]) -> NDA
     numpy.ndarray of float
         The sample.
     """
-    if dist.dist == "normal":
+    if isinstance(dist, NormalDist):
         x = dist.mean + dist.sigma * rng.standard_normal(shape)
         if dist.clip is not None:
             x = np.clip(x, dist.clip[0], dist.clip[1])
         return x
-    if dist.dist == "uniform":
-        return rng.uniform(dist.low, dist.high, shape)
-    raise ValueError(f"unknown distribution {dist.dist!r}")  # the models forbid this
+    return rng.uniform(dist.low, dist.high, shape)
 
 
 @dataclass(frozen=True)
@@ -114,5 +106,8 @@ def draw(spec: RandomizeSpec, n: int, rng: np.random.Generator) -> Draw:
         heading = sample(spec.heading, rng, (n,))
     if spec.size is not None:
         size = sample(spec.size, rng, (n, 2))
-    gains = {name: float(sample(spec.gains[name], rng, ())) for name in sorted(spec.gains)}
+    gains: dict[str, float] = {
+        name: float(sample(spec.gains[name], rng, ())) for name in sorted(spec.gains)
+    }
     return Draw(position, velocity, heading, size, gains)
+

@@ -1,0 +1,250 @@
+"""Semantic checks of a resolved scenario (docs/paper.md §4), and its warnings.
+
+Errors: unique names, the gains' ordering and barrier ranges (resolved into
+:class:`SafetyGains`), boxes that overlap at t = 0, obstacles on agents, links already at
+R_m. Warnings (:class:`ScenarioWarning`): mu3 below the bound for the initial closing
+speeds, boxes starting inside the avoidance barrier's pole.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import warnings
+from collections.abc import Callable, Mapping
+from types import FrameType
+
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import ValidationError
+
+from controllers.avoidance import MU1_FRACTION, check_mu1, mu1_auto, mu3_bound
+from controllers.composite import Rectangles, SafetyGains
+from controllers.connectivity import MU2_FRACTION, check_mu2, mu2_auto
+from controllers.geometry import (
+    bounding_radius,
+    candidate_pairs,
+    candidate_pairs_between,
+    signed_distance,
+)
+from sim.scenario.bodies import Bodies
+from sim.scenario.errors import (
+    FieldPath,
+    Issue,
+    ScenarioError,
+    ScenarioWarning,
+    Where,
+    dotted,
+    fmt,
+    g,
+)
+from sim.scenario.gains import GainsSpec
+from sim.scenario.validation import allowed_text
+
+__all__ = ["check_geometry", "check_names", "drawn_gains", "safety", "warn"]
+
+#: The two tan barriers' constants: default, range check, default's fraction of the bound.
+_BARRIERS: dict[str, tuple[Callable[[float, float], float],
+                           Callable[[float, float, float], None], float]] = {
+    "mu1": (mu1_auto, check_mu1, MU1_FRACTION),
+    "mu2": (mu2_auto, check_mu2, MU2_FRACTION),
+}
+
+
+def check_names(bodies: Bodies, obstacle_names: tuple[str, ...], at: Where) -> None:
+    """Agent and obstacle names are unique together."""
+    seen: dict[str, FieldPath] = {}
+    paths: list[FieldPath] = [("agents", i, "name") if bodies.explicit else ("agents",)
+                              for i in range(len(bodies.names))]
+    paths += [("obstacles", k, "name") for k in range(len(obstacle_names))]
+    for name, path in zip(bodies.names + obstacle_names, paths, strict=True):
+        if name in seen:
+            raise at.error(path, f"got {name!r}, already the name of {dotted(seen[name][:2])};"
+                           " allowed: a unique name", "name")
+        seen[name] = path
+
+
+def drawn_gains(gains: GainsSpec, drawn: Mapping[str, float], at: Where) -> GainsSpec:
+    """The gains with the ``randomize.gains`` draws in place (each checked by the model)."""
+    if not drawn:
+        return gains
+    try:
+        return GainsSpec.model_validate({**gains.model_dump(), **drawn})
+    except ValidationError as e:
+        issues = []
+        for err in e.errors(include_url=False):
+            name = str(err["loc"][0])
+            allowed = allowed_text(err["msg"])
+            issues.append(at.issue(("randomize", "gains", name), f"drew {name} = "
+                                   f"{fmt(err['input'])}; allowed: {allowed}", "gains"))
+        raise ScenarioError(issues) from None
+
+
+def safety(gs: GainsSpec, drawn: frozenset[str], at: Where) -> SafetyGains:
+    """The avoidance and maintenance gains, mu1 and mu2 resolved, after the range checks
+    (a gain in ``drawn`` is named as drawn by ``randomize.gains``)."""
+    issues: list[Issue] = []
+
+    def bad(name: str, message: str) -> None:
+        note = " (drawn by randomize.gains)" if name in drawn else ""
+        path = ("randomize", "gains", name) if name in drawn else ("gains", name)
+        issues.append(at.issue(path, f"got {fmt(getattr(gs, name))}{note}; allowed: "
+                               f"{message}", "gains"))
+
+    if not gs.r_a < gs.R_a:
+        bad("r_a", f"r_a < R_a (R_a = {fmt(gs.R_a)})")
+    if not gs.r_m < gs.R_m:
+        bad("r_m", f"r_m < R_m (R_m = {fmt(gs.R_m)})")
+    if not gs.R_a < gs.r_m:
+        bad("R_a", f"R_a < r_m (r_m = {fmt(gs.r_m)}): avoidance must switch off before "
+            "maintenance switches on (docs/paper.md §4)")
+
+    def barrier_mu(mu: str, inner: str, outer: str) -> float:
+        """The barrier constant (mu1 or mu2): 'auto' or checked against its range."""
+        lo, hi, value = getattr(gs, inner), getattr(gs, outer), getattr(gs, mu)
+        if not lo < hi:
+            return math.nan  # already reported above
+        auto, check, fraction = _BARRIERS[mu]
+        if value == "auto":
+            return auto(lo, hi)
+        try:
+            check(lo, hi, value)
+            return float(value)
+        except ValueError:
+            bad(mu, f"0 < {mu} < {g(auto(lo, hi) / fraction)} (pi / (2 ({outer}^2 - "
+                f"{inner}^2)) with {inner} = {fmt(lo)}, {outer} = {fmt(hi)}; 'auto' "
+                f"gives {g(auto(lo, hi))})")
+            return math.nan
+
+    mu1 = barrier_mu("mu1", "r_a", "R_a")
+    mu2 = barrier_mu("mu2", "r_m", "R_m")
+    if gs.r_a < gs.R_a and gs.r_m < gs.R_m:
+        room = min(gs.R_a - gs.r_a, gs.R_m - gs.r_m)
+        if not gs.delta < room:
+            bad("delta", f"0 < delta < min(R_a - r_a, R_m - r_m) = {g(room)}")
+    if issues:
+        raise ScenarioError(issues)
+    return SafetyGains(
+        r_a=gs.r_a, R_a=gs.R_a, mu1=mu1, mu3=gs.mu3, r_m=gs.r_m, R_m=gs.R_m, mu2=mu2,
+        mu4=gs.mu4, eps=gs.eps, delta=gs.delta, avoidance=gs.avoidance,
+        maintenance=gs.maintenance,
+    )
+
+
+def _pair_distances(ag: Bodies, i: NDArray[np.int64], j: NDArray[np.int64]
+                    ) -> NDArray[np.float64]:
+    sd, _ = signed_distance(ag.p[i], ag.phi[i], ag.l[i], ag.w[i],
+                            ag.p[j], ag.phi[j], ag.l[j], ag.w[j])
+    return np.atleast_1d(sd)
+
+
+def check_geometry(ag: Bodies, gains: SafetyGains, links: NDArray[np.int64],
+                   obstacles: Rectangles, at: Where) -> None:
+    """No two boxes overlap at t = 0, no obstacle sits on an agent, and every maintained
+    link starts shorter than R_m."""
+    def where(i: int) -> FieldPath:
+        return ("agents", i) if ag.explicit else ("agents",)
+
+    issues: list[Issue] = []
+    r = bounding_radius(ag.l, ag.w)
+    i, j = candidate_pairs(ag.p, r, 0.0)
+    if i.size:
+        sd = _pair_distances(ag, i, j)
+        hit = np.flatnonzero(sd <= 0)
+        for k in hit[:5]:
+            a_, b_, s_ = int(i[k]), int(j[k]), float(sd[k])
+            issues.append(at.issue(where(a_), f"agents[{a_}] and agents[{b_}] overlap at t=0 "
+                                   f"(signed distance {g(s_)}); allowed: disjoint boxes "
+                                   "(signed distance > 0)", "overlap"))
+        if hit.size > 5:
+            issues.append(at.issue(("agents",), f"... and {hit.size - 5} more overlapping "
+                                   "pairs", "overlap"))
+    if len(obstacles):
+        ro = bounding_radius(obstacles.l, obstacles.w)
+        i, k = candidate_pairs_between(ag.p, r, obstacles.c, ro, 0.0)
+        if i.size:
+            sd, _ = signed_distance(ag.p[i], ag.phi[i], ag.l[i], ag.w[i], obstacles.c[k],
+                        obstacles.phi[k], obstacles.l[k], obstacles.w[k])
+            sd = np.atleast_1d(sd)
+            for m in np.flatnonzero(sd <= 0)[:5]:
+                issues.append(at.issue(
+                    ("obstacles", int(k[m])), f"obstacles[{int(k[m])}] overlaps "
+                    f"agents[{int(i[m])}] at t=0 (signed distance {g(float(sd[m]))}); "
+                    "allowed: disjoint (signed distance > 0)", "obstacle"))
+    if links.size:
+        sd = _pair_distances(ag, links[:, 0], links[:, 1])
+        for m in np.flatnonzero(sd >= gains.R_m)[:5]:
+            p, q = int(links[m, 0]), int(links[m, 1])
+            issues.append(at.issue(
+                where(p), f"maintained link agents[{p}]-agents[{q}] is at distance "
+                f"{g(float(sd[m]))} at t=0; allowed: distance < R_m = {fmt(gains.R_m)} on "
+                "every sensing or communication link", "link"))
+    if issues:
+        raise ScenarioError(issues)
+
+
+def _max_closing_speed(p: NDArray[np.complex128], v: NDArray[np.complex128],
+                       q: NDArray[np.complex128], u: NDArray[np.complex128], same: bool
+                       ) -> tuple[float, int, int]:
+    """Largest closing speed ``-(v_i - u_k) . (p_i - q_k) / |p_i - q_k|`` over pairs (i, k)
+    (i != k when ``same``), in row blocks of bounded memory."""
+    best, bi, bk = 0.0, -1, -1
+    if p.size == 0 or q.size == 0:
+        return best, bi, bk
+    block = max(1, 2**20 // q.size)
+    for start in range(0, p.size, block):
+        dp = p[start:start + block, None] - q[None, :]
+        dv = v[start:start + block, None] - u[None, :]
+        dist = np.abs(dp)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            vn = -(dv.real * dp.real + dv.imag * dp.imag) / dist
+        vn = np.where(dist > 0, vn, 0.0)
+        if same:
+            rows = np.arange(start, min(start + block, p.size))
+            vn[rows - start, rows] = 0.0
+        flat = int(np.argmax(vn))
+        if vn.flat[flat] > best:
+            best = float(vn.flat[flat])
+            bi, bk = start + flat // q.size, flat % q.size
+    return best, bi, bk
+
+
+def _warn_caller(warning: ScenarioWarning) -> None:
+    """Issue ``warning`` at the first frame outside this package (the caller of build)."""
+    level = 2
+    frame: FrameType | None = sys._getframe(1)
+    while frame is not None and frame.f_globals.get("__name__", "").startswith("sim.scenario"):
+        level, frame = level + 1, frame.f_back
+    warnings.warn(warning, stacklevel=level)
+
+
+def warn(ag: Bodies, gains: SafetyGains, obstacles: Rectangles, at: Where) -> None:
+    """Warn when mu3 is below v_n^2 / (4 (R_a - r_a)) for the initial closing speeds, or
+    two boxes start within r_a (only with avoidance on)."""
+    if not gains.avoidance:
+        return
+    n = ag.p.size
+    vn, i, j = _max_closing_speed(ag.p, ag.v, ag.p, ag.v, same=True)
+    vo, io, ko = _max_closing_speed(ag.p, ag.v, obstacles.c,
+                                    np.zeros(len(obstacles), complex), same=False)
+    for speed, what in ((vn, f"agents[{i}] and agents[{j}]"),
+                        (vo, f"agents[{io}] and obstacles[{ko}]")):
+        if speed > 0 and n:
+            bound = float(mu3_bound(speed, gains.r_a, gains.R_a))
+            if gains.mu3 < bound:
+                _warn_caller(ScenarioWarning(str(at.issue(
+                    ("gains", "mu3"), f"got {fmt(gains.mu3)}; below the safety bound "
+                    f"v_n^2 / (4 (R_a - r_a)) = {g(bound)} for the initial closing speed "
+                    f"v_n = {g(speed)} of {what} (docs/paper.md §4): collision-free is not "
+                    "guaranteed", "mu3"))))
+    r = bounding_radius(ag.l, ag.w)
+    a_, b_ = candidate_pairs(ag.p, r, gains.r_a)
+    if a_.size:
+        sd = _pair_distances(ag, a_, b_)
+        close = np.flatnonzero(sd <= gains.r_a)
+        if close.size:
+            m = int(close[np.argmin(sd[close])])
+            _warn_caller(ScenarioWarning(str(at.issue(
+                ("agents",), f"agents[{int(a_[m])}] and agents[{int(b_[m])}] start at "
+                f"distance {g(float(sd[m]))} <= r_a = {fmt(gains.r_a)}, inside the "
+                "avoidance barrier's pole (docs/paper.md §4)", "barrier"))))

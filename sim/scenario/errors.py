@@ -1,0 +1,151 @@
+"""Problems of a scenario: :class:`Issue`, :class:`ScenarioError`, :class:`ScenarioWarning`.
+
+Every problem reads ``file:line: field.path: got VALUE; allowed: WHAT``. :class:`Where`
+turns a field path into an :class:`Issue` with the YAML line of that field (or of its
+nearest enclosing block), and :func:`fmt` shows values the way YAML would.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel
+from pydantic_core import PydanticCustomError
+
+__all__ = ["FieldPath", "Issue", "ScenarioError", "ScenarioWarning", "Where", "dotted", "fail",
+           "fmt", "g"]
+
+#: A field path: keys and list indices (``("agents", 3, "pose")``).
+FieldPath = tuple[str | int, ...]
+
+
+@dataclass(frozen=True)
+class Issue:
+    """One problem of a scenario: where it is, which field, what is wrong and allowed.
+
+    Attributes
+    ----------
+    source : str
+        File name (or the label given to :func:`~sim.scenario.loads`).
+    line : int or None
+        1-based YAML line, when it can be known.
+    path : str
+        Dotted field path, list items as ``[k]`` (``agents[3].pose``); empty for the file.
+    message : str
+        ``got VALUE; allowed: WHAT`` or a sentence naming the value and what is allowed.
+    code : str
+        Kind of problem (``"schema"``, ``"yaml"``, ``"overlap"``, ``"gains"``, ...).
+    """
+
+    source: str
+    line: int | None
+    path: str
+    message: str
+    code: str = "schema"
+
+    def __str__(self) -> str:
+        where = self.source if self.line is None else f"{self.source}:{self.line}"
+        return f"{where}: {self.path}: {self.message}" if self.path else f"{where}: {self.message}"
+
+
+class ScenarioError(ValueError):
+    """An invalid scenario; ``str`` has one line per problem (see :class:`Issue`).
+
+    Parameters
+    ----------
+    issues : Issue, str or sequence of them
+        The problems; ``issues`` keeps them as a tuple of :class:`Issue`.
+    """
+
+    def __init__(self, issues: Issue | str | Sequence[Issue | str]) -> None:
+        if isinstance(issues, Issue | str):
+            issues = [issues]
+        self.issues: tuple[Issue, ...] = tuple(
+            i if isinstance(i, Issue) else Issue("<scenario>", None, "", str(i), "other")
+            for i in issues
+        )
+        super().__init__("\n".join(dict.fromkeys(str(i) for i in self.issues)))
+
+    def __reduce__(self) -> tuple[type[ScenarioError], tuple[tuple[Issue, ...]]]:
+        return type(self), (self.issues,)
+
+
+class ScenarioWarning(UserWarning):
+    """A valid scenario whose parameters do not give the guarantees of docs/paper.md §4."""
+
+
+def fmt(v: Any, limit: int = 80) -> str:
+    """Format a value the way YAML would show it (``null``, ``true``, ``[1, 2]``)."""
+
+    def rec(x: Any) -> str:
+        if x is None:
+            return "null"
+        if isinstance(x, bool | np.bool_):
+            return "true" if x else "false"
+        if isinstance(x, int | np.integer):
+            return str(int(x))
+        if isinstance(x, float | np.floating):
+            return repr(float(x))
+        if isinstance(x, str):
+            return repr(x)
+        if isinstance(x, dict):
+            return "{" + ", ".join(f"{rec(k)}: {rec(w)}" for k, w in x.items()) + "}"
+        if isinstance(x, list | tuple):
+            return "[" + ", ".join(rec(w) for w in x) + "]"
+        if isinstance(x, BaseModel):
+            return rec(x.model_dump())
+        return repr(x)
+
+    try:
+        text = rec(v)
+    except RecursionError:
+        text = "<recursive value>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def g(x: float) -> str:
+    """A bound or a measured value, 6 significant digits."""
+    return f"{x:.6g}"
+
+
+def dotted(path: Sequence[str | int]) -> str:
+    """``("agents", 3, "pose")`` -> ``"agents[3].pose"``."""
+    out = ""
+    for el in path:
+        out += f"[{el}]" if isinstance(el, int) else (f".{el}" if out else str(el))
+    return out
+
+
+@dataclass(frozen=True)
+class Where:
+    """Source label and YAML line map of a scenario: turns a field path into an Issue."""
+
+    source: str
+    lines: dict[FieldPath, int]
+
+    def line(self, path: Sequence[str | int]) -> int | None:
+        """The line of ``path``, or of its nearest enclosing block with a known line."""
+        path = tuple(path)
+        while True:
+            if path in self.lines:
+                return self.lines[path]
+            if not path:
+                return None
+            path = path[:-1]
+
+    def issue(self, path: Sequence[str | int], message: str, code: str = "check") -> Issue:
+        """The Issue of ``message`` about the field ``path``."""
+        return Issue(self.source, self.line(path), dotted(path), message, code)
+
+    def error(self, path: Sequence[str | int], message: str, code: str = "check") -> ScenarioError:
+        """The ScenarioError of one Issue (see :meth:`issue`)."""
+        return ScenarioError(self.issue(path, message, code))
+
+
+def fail(at: FieldPath, got: Any, allowed: str) -> PydanticCustomError:
+    """The error a model validator raises about its sub-field ``at``: the one template that
+    :mod:`sim.scenario.validation` turns into ``got VALUE; allowed: WHAT``."""
+    return PydanticCustomError("rectform", "{allowed}", {"at": at, "got": got, "allowed": allowed})

@@ -1,0 +1,56 @@
+""":class:`Scenario`: a validated scenario file, and the JSON Schema of those files."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import ValidationError
+
+from sim.scenario.builder import build
+from sim.scenario.document import ScenarioSpec
+from sim.scenario.errors import ScenarioError, Where
+from sim.scenario.settings import Video
+from sim.scenario.setup import Setup
+from sim.scenario.validation import issues
+
+__all__ = ["Scenario", "json_schema"]
+
+
+class Scenario(ScenarioSpec):
+    """A scenario file (YAML). See the field descriptions, or ``rectform schema``."""
+
+    def with_video(self, source: str = "command line", **changes: Any) -> Scenario:
+        """This scenario with fields of its ``video:`` block replaced (``rectform run
+        --fps/--size``), checked by the same model as the file's own block.
+
+        Parameters
+        ----------
+        source : str
+            Where the changes come from, for error messages.
+        **changes
+            ``Video`` fields: ``fps``, ``size``, ``camera``, ``trail``, ``quality``.
+
+        Raises
+        ------
+        ScenarioError
+            A value the ``video:`` block does not allow (named as ``video.<field>``).
+        """
+        data = {**self.video.model_dump(), **changes}
+        try:
+            video = Video.model_validate(data)
+        except ValidationError as e:
+            raise ScenarioError(issues(e, {"video": data}, Where(source, {}), ScenarioSpec,
+                                       prefix=("video",))) from None
+        return self.model_copy(update={"video": video})
+
+    def build(self, seed: int | None = None) -> Setup[Scenario]:
+        """Resolve the scenario into a :class:`Setup` (see :func:`sim.scenario.build`)."""
+        return build(self, seed)
+
+
+def json_schema() -> dict[str, Any]:
+    """The JSON Schema of scenario files (``rectform schema``), for editors."""
+    schema = Scenario.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "rectform scenario"
+    return schema

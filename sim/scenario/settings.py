@@ -1,0 +1,80 @@
+"""How a run is carried out and judged: timing, the clearance audit, expectations, video."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from annotated_types import Ge, Le
+from pydantic import Field, Strict, model_validator
+
+from sim.scenario.errors import fail
+from sim.scenario.fields import Bool, Model, NonNeg, Pos
+
+__all__ = ["Audit", "Expect", "Timing", "Video"]
+
+
+class Timing(Model):
+    """Time axis of a run."""
+
+    duration: Pos = Field(description="Simulated time (s).")
+    dt: Pos = Field(0.01, description="Control step (s); the control is held over the substeps.")
+    substeps: Annotated[int, Strict(), Ge(1), Le(10_000)] = Field(
+        10, description="Physics substeps per control step."
+    )
+    sample_hz: Pos = Field(30.0, description="Sampling rate of the recorded trajectory (Hz).")
+
+    @model_validator(mode="after")
+    def _dt(self) -> Timing:
+        if self.dt > self.duration:
+            raise fail(("dt",), self.dt, f"dt <= duration ({self.duration!r})")
+        return self
+
+
+class Audit(Model):
+    """Independent clearance audit."""
+
+    clearance_radius: Pos | None = Field(
+        None, description="pymunk measures the clearance of every pair closer than this "
+        "(default R_a); the audit's cost grows with the number of such pairs."
+    )
+
+
+class Expect(Model):
+    """What a run must show; each given entry is checked and reported."""
+
+    collision_free: Bool | None = Field(None, description="No contact at all (pymunk's audit).")
+    connectivity_maintained: Bool | None = Field(
+        None, description="No maintained link ever reaches R_m."
+    )
+    formation_error_below: Pos | None = Field(
+        None, description="Final formation error (docs/paper.md §5) below this."
+    )
+    settle_time_below: Pos | None = Field(
+        None, description="The formation error settles below settle_tolerance before this (s)."
+    )
+    settle_tolerance: Pos = Field(0.05, description="Formation error that counts as settled.")
+    contacts_at_least: Annotated[int, Strict(), Ge(0)] | None = Field(
+        None, description="At least this many contacts (negative controls)."
+    )
+    links_lost_at_least: Annotated[int, Strict(), Ge(0)] | None = Field(
+        None, description="At least this many links lost (negative controls)."
+    )
+
+
+VideoSide = Annotated[int, Strict(), Ge(16), Le(7680), Field(multiple_of=16)]
+
+
+class Video(Model):
+    """Rendering of the run."""
+
+    fps: Annotated[int, Strict(), Ge(1), Le(240)] = Field(30, description="Frames per second.")
+    size: tuple[VideoSide, VideoSide] = Field(
+        (1280, 720), description="[width, height] in pixels, each a multiple of 16."
+    )
+    camera: Literal["auto", "fit", "follow"] = Field(
+        "auto", description="auto, fit (everything in view) or follow (the formation)."
+    )
+    trail: NonNeg = Field(3.0, description="Length of the drawn trails (s).")
+    quality: Annotated[int, Strict(), Ge(1), Le(10)] = Field(
+        6, description="H.264 quality 1..10 (imageio; CRF = (1 - q/10) 51): 6 keeps the "
+        "30 s 720p theorem1_swap video near 1.6 MB; higher is larger.")

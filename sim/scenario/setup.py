@@ -1,0 +1,112 @@
+"""The built scenario: :class:`Setup`, everything a run needs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Generic, TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controllers.composite import Rectangles, SafetyGains
+from controllers.formation import FormationLaw
+from sim.scenario.document import ScenarioSpec
+from sim.scenario.settings import Expect, Video
+from sim.trajectory import Trajectory
+
+__all__ = ["S", "Setup"]
+
+#: The class of the scenario a Setup was built from (a Scenario, for every loaded file).
+S = TypeVar("S", bound=ScenarioSpec)
+
+
+@dataclass(frozen=True)
+class Setup(Generic[S]):
+    """A built scenario: everything a run needs (arrays are read-only).
+
+    Attributes
+    ----------
+    name : str
+        Scenario name (the file stem unless ``name:`` is given).
+    source : pathlib.Path or None
+        The file it was loaded from.
+    seed : int
+        The seed it was built with.
+    p0, v0 : numpy.ndarray of complex, shape (n,)
+        Initial positions and velocities.
+    phi0 : numpy.ndarray of float, shape (n,)
+        Initial headings.
+    lengths, widths, masses : numpy.ndarray of float, shape (n,)
+        Box sizes (after any randomize draw) and masses.
+    colours : numpy.ndarray of uint8, shape (n, 3)
+        RGB colours.
+    names : tuple of str
+        Agent names.
+    law : FormationLaw
+        The formation law (eq. 4).
+    gains : SafetyGains
+        Avoidance and maintenance gains, mu1 and mu2 resolved.
+    obstacles : Rectangles
+        Static obstacles.
+    obstacle_names : tuple of str
+        Their names.
+    links : numpy.ndarray of int64, shape (K, 2)
+        Maintained pairs ``i < j`` (the undirected union of the sensing and communication
+        pairs), sorted.
+    leaders : tuple of (int, Trajectory)
+        Leader-follower mode: leader indices and their reference trajectories.
+    leader_kp, leader_kd : float
+        Leader tracking gains.
+    p_tilde0, v_tilde0 : numpy.ndarray of complex, shape (n,)
+        Initial p~ and v~ (leaders: 0 and their reference velocity).
+    duration, dt : float
+        Simulated time and control step.
+    substeps : int
+        Physics substeps per control step.
+    sample_hz : float
+        Sampling rate of the recorded trajectory.
+    clearance_radius : float
+        Pairs closer than this are audited.
+    expect : Expect
+        The expectations.
+    video : Video
+        Rendering settings.
+    scenario : Scenario
+        The model it was built from.
+    """
+
+    name: str
+    source: Path | None
+    seed: int
+    p0: NDArray[np.complex128]
+    phi0: NDArray[np.float64]
+    v0: NDArray[np.complex128]
+    lengths: NDArray[np.float64]
+    widths: NDArray[np.float64]
+    masses: NDArray[np.float64]
+    colours: NDArray[np.uint8]
+    names: tuple[str, ...]
+    law: FormationLaw
+    gains: SafetyGains
+    obstacles: Rectangles
+    obstacle_names: tuple[str, ...]
+    links: NDArray[np.int64]
+    leaders: tuple[tuple[int, Trajectory], ...]
+    leader_kp: float
+    leader_kd: float
+    p_tilde0: NDArray[np.complex128]
+    v_tilde0: NDArray[np.complex128]
+    duration: float
+    dt: float
+    substeps: int
+    sample_hz: float
+    clearance_radius: float
+    expect: Expect
+    video: Video
+    scenario: S
+
+    @property
+    def n(self) -> int:
+        """Number of agents."""
+        return int(self.p0.size)
