@@ -1,18 +1,12 @@
-"""The README documents every scenario field and every shipped scenario."""
+"""The README lists every shipped scenario (the scenario field reference lives in
+docs/scenarios.md: tests/sim/scenario/test_schema_doc.py)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from sim.scenario.schema_doc import BEGIN, END, markdown
-
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
-
-
-def test_field_reference_is_current():
-    block = README.split(BEGIN, 1)[1].split(END, 1)[0]
-    assert block.strip() == markdown().strip(), "run: python -m sim.scenario.schema_doc"
 
 
 def test_every_scenario_has_a_results_row_and_a_video():

@@ -16,7 +16,7 @@ lines), ``randomize`` (draws of the ``randomize:`` block), ``bodies`` and ``law`
 (resolution into arrays and the law), ``checks`` (semantic checks and warnings), ``setup``
 (the Setup), ``builder`` (:func:`build`, the randomize retry loop), ``model``
 (:class:`Scenario`, :func:`json_schema`), ``loading`` (:func:`load`, :func:`loads`) and
-``schema_doc`` (the README's field reference).
+``schema_doc`` (the field reference of docs/scenarios.md).
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
-"""The README's scenario field reference, generated from the JSON Schema.
+"""The scenario field reference of docs/scenarios.md, generated from the JSON Schema.
 
-``python -m sim.scenario.schema_doc`` rewrites the block between the markers in README.md;
-``tests/test_readme.py`` checks that the README is up to date.
+``python -m sim.scenario.schema_doc [FILE]`` rewrites the block between the markers in
+FILE (default: the repository's docs/scenarios.md), atomically;
+``tests/sim/scenario/test_schema_doc.py`` checks that the file is current.
 """
 
 from __future__ import annotations
@@ -11,9 +12,14 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from sim.io import atomic_path
 from sim.scenario.model import json_schema
 
+__all__ = ["BEGIN", "DOC", "END", "block", "markdown", "update"]
+
 BEGIN, END = "<!-- schema:begin -->", "<!-- schema:end -->"
+#: The document that holds the field reference.
+DOC = Path(__file__).resolve().parents[2] / "docs" / "scenarios.md"
 
 
 def _type(p: dict[str, Any]) -> str:
@@ -53,13 +59,21 @@ def markdown() -> str:
     return "\n".join(lines).strip() + "\n"
 
 
-def update(readme: Path) -> None:
-    """Rewrite the block between the markers of ``readme`` with :func:`markdown`."""
-    text = readme.read_text()
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    readme.write_text(f"{head}{BEGIN}\n{markdown()}{END}{tail}")
+def block(text: str) -> str:
+    """The generated part of ``text``: what lies between the markers."""
+    if BEGIN not in text or END not in text.split(BEGIN, 1)[1]:
+        raise ValueError(f"no {BEGIN} ... {END} block")
+    return text.split(BEGIN, 1)[1].split(END, 1)[0]
+
+
+def update(doc: Path = DOC) -> None:
+    """Rewrite the block between the markers of ``doc`` with :func:`markdown`."""
+    text = doc.read_text(encoding="utf-8")
+    old = block(text)
+    head, tail = text.split(BEGIN + old + END, 1)
+    with atomic_path(doc) as tmp:
+        tmp.write_text(f"{head}{BEGIN}\n{markdown()}{END}{tail}", encoding="utf-8")
 
 
 if __name__ == "__main__":
-    update(Path(sys.argv[1] if len(sys.argv) > 1 else "README.md"))
+    update(Path(sys.argv[1]) if len(sys.argv) > 1 else DOC)

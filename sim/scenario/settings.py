@@ -76,5 +76,4 @@ class Video(Model):
     )
     trail: NonNeg = Field(3.0, description="Length of the drawn trails (s).")
     quality: Annotated[int, Strict(), Ge(1), Le(10)] = Field(
-        6, description="H.264 quality 1..10 (imageio; CRF = (1 - q/10) 51): 6 keeps the "
-        "30 s 720p theorem1_swap video near 1.6 MB; higher is larger.")
+        6, description="H.264 quality 1..10 (imageio; CRF = (1 - q/10) 51); higher is larger.")
