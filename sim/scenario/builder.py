@@ -26,7 +26,7 @@ from sim.scenario.document import ScenarioSpec
 from sim.scenario.errors import ScenarioError, Where, fmt
 from sim.scenario.gains import GainsSpec
 from sim.scenario.leaders import LinearSpec, WaypointsSpec
-from sim.scenario.randomize import Draw, draw
+from sim.scenario.randomize import Draw, draw, magnitudes
 from sim.scenario.setup import S, Setup
 from sim.trajectory import Linear, Trajectory, Waypoints
 
@@ -236,4 +236,5 @@ def _setup(sc: S, seed: int, r: _Resolved, acc: _Accepted) -> Setup[S]:
         clearance_radius=(sc.audit.clearance_radius
                           if sc.audit.clearance_radius is not None else acc.safety.R_a),
         expect=sc.expect, video=sc.video, scenario=sc,
+        drawn=magnitudes(sc.randomize, acc.draw) if sc.randomize is not None else {},
     )

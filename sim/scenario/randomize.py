@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from sim.scenario.randomize_spec import NormalDist, RandomizeSpec, UniformDist
 
-__all__ = ["Draw", "draw", "sample"]
+__all__ = ["Draw", "draw", "magnitudes", "sample"]
 
 
 def sample(dist: NormalDist | UniformDist, rng: np.random.Generator,
@@ -111,3 +111,32 @@ def draw(spec: RandomizeSpec, n: int, rng: np.random.Generator) -> Draw:
     }
     return Draw(position, velocity, heading, size, gains)
 
+
+def magnitudes(spec: RandomizeSpec, d: Draw) -> dict[str, float]:
+    """What a draw changed, as flat scalars (``Setup.drawn``, the summary's ``"drawn"``).
+
+    Parameters
+    ----------
+    spec : RandomizeSpec
+        The block ``d`` was drawn from: only its entries are reported.
+    d : Draw
+        The accepted draw.
+
+    Returns
+    -------
+    dict of str to float
+        For each perturbation in the block, the RMS and the largest magnitude over the
+        agents: ``position_rms``, ``position_max`` (|dp|), ``velocity_rms``,
+        ``velocity_max`` (|dv|), ``heading_rms``, ``heading_max`` (|dphi|), ``size_rms``,
+        ``size_max`` (|factor - 1|, over both dimensions); then each drawn gain by its name.
+    """
+    deltas = {"position": d.position, "velocity": d.velocity, "heading": d.heading,
+              "size": d.size - 1.0}
+    out: dict[str, float] = {}
+    for name, delta in deltas.items():
+        if getattr(spec, name) is not None:
+            size = np.abs(delta)
+            out[f"{name}_rms"] = float(np.sqrt(np.mean(size**2)))
+            out[f"{name}_max"] = float(np.max(size))
+    out.update(d.gains)
+    return out

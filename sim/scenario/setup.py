@@ -25,6 +25,9 @@ S = TypeVar("S", bound=ScenarioSpec)
 class Setup(Generic[S]):
     """A built scenario: everything a run needs (arrays are read-only).
 
+    Generic in the class of the scenario it was built from: ``Setup[Scenario]`` for a loaded
+    file, so ``setup.scenario.build(seed)`` rebuilds it with another seed.
+
     Attributes
     ----------
     name : str
@@ -74,6 +77,11 @@ class Setup(Generic[S]):
         Rendering settings.
     scenario : Scenario
         The model it was built from.
+    drawn : dict of str to float
+        What the ``randomize:`` block drew for this run, as flat scalars: each drawn gain by
+        its name, and for each perturbation in the block the RMS and largest magnitude
+        (``position_rms``, ``position_max``, ``velocity_*``, ``heading_*``, ``size_*``; see
+        :func:`sim.scenario.randomize.magnitudes`). Empty without a ``randomize:`` block.
     """
 
     name: str
@@ -105,6 +113,7 @@ class Setup(Generic[S]):
     expect: Expect
     video: Video
     scenario: S
+    drawn: dict[str, float]
 
     @property
     def n(self) -> int:

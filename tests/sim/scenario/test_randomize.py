@@ -1,16 +1,17 @@
-"""Seeds and the randomize: block: bit-identical replays, redraws of invalid draws, and the
-errors no draw can fix."""
+"""Seeds and the randomize: block: bit-identical replays, redraws of invalid draws, the
+errors no draw can fix, and what a run drew (Setup.drawn)."""
 
 from __future__ import annotations
 
 import warnings
 
 import numpy as np
+import pytest
 
 import sim.scenario.builder as builder
 from controllers.geometry import signed_distance
 from sim.scenario import RandomizeSpec, ScenarioWarning, loads
-from sim.scenario.randomize import draw
+from sim.scenario.randomize import Draw, draw, magnitudes
 
 
 def test_same_seed_is_bit_identical_and_seeds_differ(kit):
@@ -77,6 +78,39 @@ def test_drawn_gain_out_of_range_names_the_draw(kit):
     assert "randomize.gains.mu1: got 5." in msg and "(drawn by randomize.gains)" in msg
 
 
+def test_setup_drawn_reports_what_the_randomize_block_drew(kit):
+    nominal = loads(kit.RAND.split("randomize:")[0]).build()  # the generators' own stream
+    assert nominal.drawn == {}
+    for seed in range(4):
+        s = loads(kit.RAND).build(seed)
+        base = loads(kit.RAND.split("randomize:")[0]).build(seed)
+        d = s.drawn
+        assert list(d) == ["position_rms", "position_max", "velocity_rms", "velocity_max",
+                           "heading_rms", "heading_max", "size_rms", "size_max", "alpha",
+                           "mu3"]
+        assert all(type(x) is float for x in d.values())
+        for name, delta in (("position", s.p0 - base.p0), ("velocity", s.v0 - base.v0),
+                            ("heading", s.phi0 - base.phi0)):
+            assert d[f"{name}_rms"] == pytest.approx(np.sqrt(np.mean(np.abs(delta) ** 2)))
+            assert d[f"{name}_max"] == pytest.approx(np.abs(delta).max())
+        factors = np.concatenate([s.lengths / base.lengths, s.widths / base.widths])
+        assert d["size_rms"] == pytest.approx(np.sqrt(np.mean((factors - 1) ** 2)))
+        assert d["size_max"] == pytest.approx(np.abs(factors - 1).max())
+        assert d["mu3"] == s.gains.mu3 and d["alpha"] == s.law.alpha
+        assert d["position_max"] <= 0.3 * np.sqrt(2) and d["size_max"] <= 0.1
+
+
+def test_setup_drawn_names_only_the_entries_of_the_block(kit):
+    assert loads(kit.HEX).build().drawn == {}  # no randomize block
+    only_heading = loads(kit.HEX + "randomize:\n  heading: {dist: normal, sigma: 0.1}\n").build()
+    assert list(only_heading.drawn) == ["heading_rms", "heading_max"]
+    only_gain = loads(kit.HEX + "randomize:\n  gains:\n    mu4: {dist: uniform, low: 1, "
+                      "high: 2}\n").build(3)
+    assert only_gain.drawn == {"mu4": only_gain.gains.mu4} and 1 <= only_gain.gains.mu4 < 2
+    nothing = loads(kit.HEX + "randomize:\n  max_attempts: 3\n").build()
+    assert nothing.drawn == {}
+
+
 def test_draws_do_not_depend_on_key_order():
     a = RandomizeSpec.model_validate({"heading": {"dist": "normal", "sigma": 1},
                                       "position": {"dist": "uniform", "low": 0, "high": 1},
@@ -89,4 +123,7 @@ def test_draws_do_not_depend_on_key_order():
     da, db = draw(a, 5, np.random.default_rng(1)), draw(b, 5, np.random.default_rng(1))
     for name in ("position", "velocity", "heading", "size"):
         np.testing.assert_array_equal(getattr(da, name), getattr(db, name))
-    assert dict(da.gains) == dict(db.gains)
+    assert dict(da.gains) == dict(db.gains) and magnitudes(a, da) == magnitudes(b, db)
+    identity = Draw.identity(5)
+    assert magnitudes(a, identity) == {"position_rms": 0.0, "position_max": 0.0,
+                                       "heading_rms": 0.0, "heading_max": 0.0}
