@@ -59,6 +59,16 @@ class Expect(Model):
     links_lost_at_least: Annotated[int, Strict(), Ge(0)] | None = Field(
         None, description="At least this many links lost (negative controls)."
     )
+    no_stall: Bool | None = Field(
+        None, description="No stall (true), or at least one (false, negative controls): a "
+        "stretch where the formation stops converging while a pair is held at a barrier "
+        "(see stall_window)."
+    )
+    stall_window: Pos = Field(
+        5.0, description="Window of the stall detector (s): the formation error must have "
+        "improved by less than 1 % over this window while some pair is held at a barrier for "
+        "it to count as a stall."
+    )
 
 
 VideoSide = Annotated[int, Strict(), Ge(16), Le(7680), Field(multiple_of=16)]

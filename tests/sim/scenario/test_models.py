@@ -1,10 +1,11 @@
-"""The schema: every field documented, and the video override checked like the file."""
+"""The schema: every field documented, the video override checked like the file, and the
+expect block's stall fields."""
 
 from __future__ import annotations
 
 import pytest
 
-from sim.scenario import Scenario, ScenarioError, json_schema, load
+from sim.scenario import Expect, Scenario, ScenarioError, json_schema, load, loads
 
 
 def test_json_schema_documents_every_field():
@@ -32,3 +33,20 @@ def test_with_video_replaces_fields_checked_like_the_file(kit):
         "command line: video.size[1]: got 470; allowed: a multiple of 16"]
     with pytest.raises(ScenarioError, match=r"unknown key 'colour'; allowed keys: fps, size"):
         sc.with_video(colour="red")
+
+
+def test_expect_stall_fields_default_and_validate(kit):
+    assert Expect().no_stall is None and Expect().stall_window == 5.0
+    setup = loads(kit.HEX + "  no_stall: true\n  stall_window: 2.5\n").build()
+    assert setup.expect.no_stall is True and setup.expect.stall_window == 2.5
+    text = kit.HEX + "  stall_window: 0\n"
+    with pytest.raises(ScenarioError) as info:
+        loads(text, source="bad.yaml")
+    assert str(info.value) == (f"bad.yaml:{kit.line_of(text, 'stall_window:')}: "
+                               "expect.stall_window: got 0; allowed: greater than 0")
+    with pytest.raises(ScenarioError, match=r"expect.no_stall: got 'yes'; allowed: a valid "
+                       "boolean"):
+        loads(kit.HEX + "  no_stall: 'yes'\n")
+    described = json_schema()["$defs"]["Expect"]["properties"]["stall_window"]["description"]
+    assert "improved by less than 1 % over this window while some pair is held at a barrier" \
+        in described
