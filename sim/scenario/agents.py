@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from annotated_types import Ge, Le, MinLen
+from annotated_types import Ge, Le, MaxLen, MinLen
 from pydantic import Discriminator, Field, Strict, Tag, model_validator
 
 from sim.scenario.errors import fail
@@ -54,7 +54,7 @@ class AgentSpec(Model):
 
 class _GeneratorBase(Model):
     count: Annotated[int, Strict(), Ge(2), Le(MAX_AGENTS)] = Field(
-        description="Number of agents (at least 2)."
+        description=f"Number of agents (2 to {MAX_AGENTS})."
     )
     size: Size = Field(description="[l, w] of every agent, > 0.")
     mass: Pos = Field(1.0, description="Mass of every agent.")
@@ -139,7 +139,7 @@ Generator = Annotated[
 ]
 Agents = Annotated[
     Union[  # noqa: UP007
-        Annotated[list[AgentSpec], Tag("list"), MinLen(2)],
+        Annotated[list[AgentSpec], Tag("list"), MinLen(2), MaxLen(MAX_AGENTS)],
         Annotated[Generator, Tag("generator")],
     ],
     Discriminator(

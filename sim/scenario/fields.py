@@ -22,8 +22,8 @@ __all__ = [
 #: Bound on every coordinate, size and gain: far beyond any sensible scenario, small enough
 #: that squares and products stay finite.
 LIMIT = 1e9
-#: Bound on counts and indices.
-MAX_AGENTS = 100_000
+#: Most agents a scenario may have (and bound on every agent index).
+MAX_AGENTS = 10_000
 
 Num = Annotated[float, Strict(), Ge(-LIMIT), Le(LIMIT)]
 Pos = Annotated[float, Strict(), Gt(0), Le(LIMIT)]

@@ -7,9 +7,9 @@ from pathlib import Path
 from pydantic import ValidationError
 
 from sim.scenario.document import ScenarioSpec
-from sim.scenario.errors import Issue, ScenarioError, Where, fmt
+from sim.scenario.errors import ScenarioError, Where, fmt
 from sim.scenario.model import Scenario
-from sim.scenario.parsing import parse
+from sim.scenario.parsing import parse, read_text
 from sim.scenario.validation import issues
 
 __all__ = ["load", "loads"]
@@ -31,15 +31,11 @@ def load(path: str | Path) -> Scenario:
     Raises
     ------
     ScenarioError
-        Unreadable file, YAML syntax error, or schema violation (all of them, one per line).
+        Unreadable or refused file (see :mod:`sim.scenario.parsing`), YAML syntax error,
+        or schema violation (all of them, one per line).
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise ScenarioError(Issue(str(path), None, "", f"cannot read the file: {e}",
-                                  "file")) from None
-    return _validate(text, str(path), path)
+    return _validate(read_text(path), str(path), path)
 
 
 def loads(text: str, source: str = "<string>") -> Scenario:
@@ -60,7 +56,8 @@ def loads(text: str, source: str = "<string>") -> Scenario:
     Raises
     ------
     ScenarioError
-        YAML syntax error or schema violation.
+        Refused text (see :mod:`sim.scenario.parsing`), YAML syntax error or schema
+        violation.
     """
     return _validate(text, source, None)
 
@@ -75,8 +72,5 @@ def _validate(text: str, source: str, path: Path | None) -> Scenario:
         scenario = Scenario.model_validate(data)
     except ValidationError as e:
         raise ScenarioError(issues(e, data, where, ScenarioSpec)) from None
-    except RecursionError:
-        raise where.error((), "the document is recursive (a YAML alias refers to itself); "
-                          "allowed: a tree", "schema") from None
     scenario.located(source, path, lines)
     return scenario

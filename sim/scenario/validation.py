@@ -17,7 +17,11 @@ from pydantic_core import ErrorDetails
 from sim.scenario.errors import FieldPath, Issue, Where, fmt
 from sim.scenario.fields import HEX_PATTERN
 
-__all__ = ["allowed_text", "issues"]
+__all__ = ["MAX_ISSUES", "allowed_text", "issues"]
+
+#: Most schema errors reported one by one; the rest are counted (a large bad document can
+#: hold a hundred thousand, all alike).
+MAX_ISSUES = 50
 
 
 def _is_union(tp: Any) -> bool:
@@ -158,7 +162,7 @@ def _message(root: type[BaseModel], e: ErrorDetails, data: Any,
 
 def issues(err: ValidationError, data: Any, at: Where, root: type[BaseModel],
            prefix: tuple[str, ...] = ()) -> list[Issue]:
-    """One Issue per pydantic error.
+    """One Issue per pydantic error (the first :data:`MAX_ISSUES`, then their count).
 
     Parameters
     ----------
@@ -173,5 +177,9 @@ def issues(err: ValidationError, data: Any, at: Where, root: type[BaseModel],
     prefix : tuple of str
         Path of the validated model under ``root`` (``("video",)`` for a ``Video``).
     """
-    return [at.issue(*_message(root, e, data, prefix), "schema")
-            for e in err.errors(include_url=False)]
+    errors = err.errors(include_url=False)
+    out = [at.issue(*_message(root, e, data, prefix), "schema") for e in errors[:MAX_ISSUES]]
+    if len(errors) > MAX_ISSUES:
+        out.append(at.issue(prefix, f"... and {len(errors) - MAX_ISSUES} more schema errors",
+                            "schema"))
+    return out

@@ -169,6 +169,24 @@ def test_every_schema_error_is_reported_one_per_line(kit):
     assert [i.path for i in info.value.issues] == ["gains.mu3", "timing.dt"]
 
 
+def test_a_flood_of_schema_errors_is_cut_to_the_first_fifty(kit):
+    text = kit.edit(kit.HEX, "  circulant: [1, 2]",
+                    "  in_neighbours: [[" + ", ".join(["x"] * 120) + "]]")
+    with pytest.raises(ScenarioError) as info:
+        loads(text, source="bad.yaml")
+    lines = str(info.value).splitlines()
+    assert len(lines) == 51
+    assert lines[0].endswith("sensing.in_neighbours[0][0]: got 'x'; allowed: a valid integer")
+    assert lines[49].endswith("sensing.in_neighbours[0][49]: got 'x'; allowed: a valid integer")
+    assert lines[50] == f"bad.yaml:{kit.line_of(text, 'name:')}: ... and 70 more schema errors"
+    # negative control: fifty errors are all listed
+    text = kit.edit(kit.HEX, "  circulant: [1, 2]",
+                    "  in_neighbours: [[" + ", ".join(["x"] * 50) + "]]")
+    with pytest.raises(ScenarioError) as info:
+        loads(text, source="bad.yaml")
+    assert len(info.value.issues) == 50 and "more schema errors" not in str(info.value)
+
+
 def test_yaml_syntax_error_has_file_and_line(kit):
     text = kit.edit(kit.HEX, "  mu3: 5.0", "  mu3: [5.0\n  mu4: {")
     msg = kit.error_of(text)

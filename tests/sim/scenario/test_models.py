@@ -1,11 +1,11 @@
-"""The schema: every field documented, the video override checked like the file, and the
-expect block's stall fields."""
+"""The schema: every field documented, the video override checked like the file, the
+expect block's stall fields, and the agent limit."""
 
 from __future__ import annotations
 
 import pytest
 
-from sim.scenario import Expect, Scenario, ScenarioError, json_schema, load, loads
+from sim.scenario import MAX_AGENTS, Expect, Scenario, ScenarioError, json_schema, load, loads
 
 
 def test_json_schema_documents_every_field():
@@ -50,3 +50,13 @@ def test_expect_stall_fields_default_and_validate(kit):
     described = json_schema()["$defs"]["Expect"]["properties"]["stall_window"]["description"]
     assert "improved by less than 1 % over this window while some pair is held at a barrier" \
         in described
+
+
+def test_agent_count_is_capped(kit):
+    at_cap = kit.mutate(kit.HEX, lambda d: d["agents"].update(count=MAX_AGENTS, heading=0.0))
+    assert loads(at_cap).agents.count == MAX_AGENTS  # the schema takes it
+    text = kit.edit(kit.HEX, "  count: 6", "  count: 1000000000")
+    with pytest.raises(ScenarioError) as info:
+        loads(text, source="bad.yaml")
+    assert str(info.value) == (f"bad.yaml:{kit.line_of(text, 'count:')}: agents.count: got "
+                               f"1000000000; allowed: less than or equal to {MAX_AGENTS}")
