@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from controllers.composite import Diagnostics
+from controllers.composite import CompositeController, Diagnostics
 from controllers.paper import NominalController
 from controllers.protocol import Controller, Observation, Report, Task, safety_counts
 from controllers.qp import satisfied, solve_dense, solve_planar
@@ -293,7 +293,8 @@ class CbfController(Controller):
     (largest ``|u - u_nom|``, m/s^2); :attr:`Report.detail`: :class:`CbfDetail`.
     """
 
-    def __init__(self, **options: Any) -> None:
+    def __init__(self, *, engine: type[CompositeController] = CompositeController,
+                 **options: Any) -> None:
         try:
             self.options = CbfOptions(**options)
         except TypeError as exc:
@@ -303,7 +304,7 @@ class CbfController(Controller):
         if self.options.mode == "centralized" and find_spec("daqp") is None:
             raise ValueError("cbf option mode = 'centralized' needs the daqp package: "
                              "pip install 'rectform[qp]'")
-        self.nominal = NominalController()
+        self.nominal = NominalController(engine=engine)  # engine: as PaperController's
         self.task: Task | None = None
 
     def reset(self, task: Task) -> None:

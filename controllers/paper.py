@@ -23,7 +23,8 @@ __all__ = ["NominalController", "PaperController"]
 class PaperController(Controller):
     """Eq. (3)/(6): formation (eq. 4), avoidance (eq. 5), maintenance (eq. 7).
 
-    The scenario's ``gains`` decide which terms act. No options. :attr:`Report.detail` is
+    The scenario's ``gains`` decide which terms act. No options (``engine`` is the
+    simulator's choice of implementation, not a scenario option). :attr:`Report.detail` is
     the composite law's :class:`~controllers.composite.Diagnostics`; ``counts`` holds
     ``avoid_violations`` and ``maint_violations`` as the law counts them.
 
@@ -34,13 +35,16 @@ class PaperController(Controller):
 
     safety = True
 
-    def __init__(self) -> None:
+    def __init__(self, *, engine: type[CompositeController] = CompositeController) -> None:
+        """``engine`` computes the law: the numpy reference, or a subclass with the same
+        outputs (``controllers.kernels.CompiledController``)."""
+        self.engine = engine
         self.law: CompositeController | None = None
 
     def reset(self, task: Task) -> None:
         g = task.gains if self.safety else replace(task.gains, avoidance=False,
                                                    maintenance=False)
-        self.law = CompositeController(
+        self.law = self.engine(
             task.law, g, task.lengths, task.widths, task.obstacles, task.links,
             report_radius=task.report_radius, leader_kp=task.leader_kp,
             leader_kd=task.leader_kd)

@@ -214,11 +214,14 @@ class Sensor:
     ----------
     task : Task
         The run's task (sizes, obstacles, links, graphs, sensing radius).
+    proximity : type of Proximity
+        What measures the distances: the numpy reference or a subclass with the same
+        outputs (``controllers.kernels.controller.CompiledProximity``).
     """
 
-    def __init__(self, task: Task) -> None:
+    def __init__(self, task: Task, proximity: type[Proximity] = Proximity) -> None:
         self.task = task
-        self.proximity = Proximity(task.lengths, task.widths, task.obstacles, task.links,
+        self.proximity = proximity(task.lengths, task.widths, task.obstacles, task.links,
                                    task.radius)
         self.channels = task.channels
         self._lengths = np.asarray(task.lengths, float)

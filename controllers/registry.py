@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from controllers.cbf import CbfController
+from controllers.composite import CompositeController
 from controllers.paper import NominalController, PaperController
 from controllers.protocol import Controller
 
@@ -38,10 +39,13 @@ def resolve_target(target: str) -> type[Controller]:
 
 
 def make_controller(kind: str = "paper", target: str | None = None,
-                    options: Mapping[str, Any] | None = None) -> Controller:
+                    options: Mapping[str, Any] | None = None, *,
+                    engine: type[CompositeController] | None = None) -> Controller:
     """A controller of ``kind`` (:data:`KINDS`), built with ``options`` as keywords.
 
     ``target`` names the class for ``kind="python"`` and must be absent otherwise.
+    ``engine`` (built-ins only) is the implementation of the formation law they use
+    (default the numpy reference, ``controllers.composite.CompositeController``).
 
     Raises
     ------
@@ -61,8 +65,11 @@ def make_controller(kind: str = "paper", target: str | None = None,
     else:
         cls = BUILTIN[kind]
     opts = dict(options or {})
+    if "engine" in opts:
+        raise ValueError("controller option 'engine' is not a scenario option")
+    kwargs = {} if engine is None or kind == "python" else {"engine": engine}
     try:
-        return cls(**opts)
+        return cls(**opts, **kwargs)
     except TypeError as exc:
         raise ValueError(f"controller {kind} ({cls.__name__}) options {sorted(opts)}: "
                          f"{exc}") from exc

@@ -7,12 +7,16 @@ import re
 import numpy as np
 import pytest
 
+from controllers.cbf import CbfController
 from controllers.composite import CompositeController, Rectangles
 from controllers.examples.speed_cap import SpeedCap
 from controllers.formation import FormationLaw, LocalAgent
+from controllers.kernels import CompiledController
+from controllers.kernels.controller import CompiledProximity
 from controllers.paper import NominalController, PaperController
-from controllers.protocol import Controller, Sensor, Task
+from controllers.protocol import Sensor, Task
 from controllers.registry import make_controller
+from controllers.sensing import Proximity
 from sim.bench import GAINS, grid_controller
 
 OBSTACLES = Rectangles(np.array([3.5 + 3.5j, 1.2 + 2.4j]), np.array([0.4, 0.1]),
@@ -37,8 +41,9 @@ def leader_ref(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.array([-2.0 + 0.05j, 2.0]) + v * t, v, np.zeros(2, complex)
 
 
-def composite_for(task: Task) -> CompositeController:
-    ctrl = CompositeController(task.law, task.gains, task.lengths, task.widths,
+def composite_for(task: Task, law_class: type[CompositeController] = CompositeController
+                  ) -> CompositeController:
+    ctrl = law_class(task.law, task.gains, task.lengths, task.widths,
                                task.obstacles, task.links, report_radius=task.report_radius,
                                leader_kp=task.leader_kp, leader_kd=task.leader_kd)
     ctrl.reset(task.p_tilde0, task.v_tilde0)
@@ -53,15 +58,19 @@ def drift(rng: np.random.Generator, p: np.ndarray, v: np.ndarray, a: np.ndarray,
     return p + dt * v + 0.02 * (rng.standard_normal(n) + 1j * rng.standard_normal(n)), v
 
 
+@pytest.mark.parametrize("engine", ["numpy", "compiled"])
 @pytest.mark.parametrize("case", ["grid", "leaders"])
-def test_paper_controller_is_bit_identical_to_the_composite_law(case):
+def test_paper_controller_is_bit_identical_to_the_composite_law(case, engine):
+    law_class, proximity = ((CompositeController, Proximity) if engine == "numpy"
+                            else (CompiledController, CompiledProximity))
     if case == "grid":
         task, p, phi = grid_task(64)
         refs = None
     else:
         task, p, phi = leader_task(), np.array([-2.0, 2.0, 5j]), np.zeros(3)
         refs = leader_ref
-    ref, ctrl, sensor = composite_for(task), PaperController(), Sensor(task)
+    ref = composite_for(task, law_class)
+    ctrl, sensor = PaperController(engine=law_class), Sensor(task, proximity)
     ctrl.reset(task)
     v = np.zeros(task.n, complex)
     rng = np.random.default_rng(3)
@@ -172,8 +181,9 @@ def test_make_controller_builds_builtins_and_user_classes():
     assert isinstance(make_controller("nominal"), NominalController)
     user = make_controller("python", "controllers.examples.speed_cap:SpeedCap", {"v_max": 1})
     assert isinstance(user, SpeedCap) and user.v_max == 1.0
-    cbf = make_controller("cbf", options={"a1": 3.0})
-    assert isinstance(cbf, Controller) and cbf.options.a1 == 3.0  # type: ignore[attr-defined]
+    cbf = make_controller("cbf", options={"a1": 3.0}, engine=CompiledController)
+    assert isinstance(cbf, CbfController) and cbf.options.a1 == 3.0
+    assert cbf.nominal.engine is CompiledController
 
 
 @pytest.mark.parametrize(("args", "message"), [
@@ -185,6 +195,7 @@ def test_make_controller_builds_builtins_and_user_classes():
     (("paper", "controllers.examples.speed_cap:SpeedCap"), "only for kind 'python'"),
     (("paper", None, {"gain": 1}), r"controller paper \(PaperController\) options \['gain'\]"),
     (("cbf", None, {"a3": 1}), r"unknown option \(known: a1, a2,"),
+    (("cbf", None, {"engine": "numba"}), "'engine' is not a scenario option"),
     (("python", "controllers.examples.speed_cap:SpeedCap", {"v_max": -1}), "v_max = -1"),
 ])
 def test_make_controller_errors_name_the_field(args, message):
