@@ -39,3 +39,4 @@ timing:
 expect:
   collision_free: true
   connectivity_maintained: true
+  no_stall: false    # the stall detector must see it

@@ -93,6 +93,7 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
         "control_effort": rec.effort,
         "barrier_violations": {"avoidance": rec.avoid_violations,
                                "maintenance": rec.maint_violations},
+        "drawn": dict(s.drawn),
         "prediction": predicted.summary(prediction, s.names,
                                         predicted.observed(prediction, final_p, law.beta)),
         "stalls": stalls,
@@ -125,6 +126,7 @@ def evaluate(expect: Any, summary: dict[str, Any]) -> list[dict[str, Any]]:
         "settle_time_below": settle,
         "contacts_at_least": summary["contact_count"],
         "links_lost_at_least": summary["links"]["lost"],
+        "no_stall": not summary["stalls"],
     }
     checks = {
         "collision_free": lambda want, got: got == want,
@@ -133,6 +135,7 @@ def evaluate(expect: Any, summary: dict[str, Any]) -> list[dict[str, Any]]:
         "settle_time_below": lambda want, got: got is not None and got < want,
         "contacts_at_least": lambda want, got: got >= want,
         "links_lost_at_least": lambda want, got: got >= want,
+        "no_stall": lambda want, got: got == want,
     }
     out = []
     for name, check in checks.items():

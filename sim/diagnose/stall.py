@@ -260,8 +260,5 @@ class StallDetector:
 
 def stall_detector(setup: Setup) -> StallDetector:
     """A :class:`StallDetector` for a run of ``setup``: the window from
-    ``expect.stall_window`` (:data:`DEFAULT_WINDOW` when not given), settled below
-    ``expect.settle_tolerance``."""
-    window = getattr(setup.expect, "stall_window", None)
-    return StallDetector(DEFAULT_WINDOW if window is None else float(window),
-                         tolerance=setup.expect.settle_tolerance)
+    ``expect.stall_window``, settled below ``expect.settle_tolerance``."""
+    return StallDetector(setup.expect.stall_window, tolerance=setup.expect.settle_tolerance)
