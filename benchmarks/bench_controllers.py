@@ -5,9 +5,11 @@ neighbours 0.4 apart), each controller in its own closed loop on a numpy double 
 (no pymunk), from the same state with scattered velocities (0.3 m/s per component, rms),
 so that neighbours close in and the filter acts. ``observe`` is the
 :class:`~controllers.protocol.Sensor` (distances of every pair within the sensing radius),
-shared by all controllers; each controller's column is its ``broadcast`` + ``step``;
-``paper`` + ``observe`` is what ``CompositeController.step`` costs. Best of ``repeats``
-rounds, each replaying the same steps. Run: ``python benchmarks/bench_controllers.py [N ...]``.
+shared by all controllers (``obs_numba``: the compiled one, which ``paper_numba`` uses);
+each controller's column is its ``broadcast`` + ``step``; ``paper`` + ``observe`` is what
+``CompositeController.step`` costs, ``paper_numba`` + ``obs_numba`` what the simulator's
+compiled law costs. Best of ``repeats`` rounds, each replaying the same steps.
+Run: ``python benchmarks/bench_controllers.py [N ...]``.
 """
 
 from __future__ import annotations
@@ -18,13 +20,23 @@ import time
 
 import numpy as np
 
+from controllers.composite import CompositeController
+from controllers.kernels import CompiledController
+from controllers.kernels.controller import CompiledProximity
 from controllers.protocol import Controller, Sensor, Task
 from controllers.registry import make_controller
+from controllers.sensing import Proximity
 from sim.bench import GAINS, grid_controller
 
 DT = 0.01
-CONTROLLERS = {"paper": ("paper", {}), "nominal": ("nominal", {}), "cbf": ("cbf", {}),
-               "cbf_central": ("cbf", {"mode": "centralized"})}
+# name: kind, options, the law's engine and the sensor's distances (numpy or compiled)
+CONTROLLERS = {
+    "paper": ("paper", {}, CompositeController, Proximity),
+    "paper_numba": ("paper", {}, CompiledController, CompiledProximity),
+    "nominal": ("nominal", {}, CompositeController, Proximity),
+    "cbf": ("cbf", {}, CompositeController, Proximity),
+    "cbf_central": ("cbf", {"mode": "centralized"}, CompositeController, Proximity),
+}
 
 
 def _loop(ctrl: Controller, sensor: Sensor, p: np.ndarray, phi: np.ndarray, v: np.ndarray,
@@ -56,12 +68,12 @@ def measure(n: int, steps: int, repeats: int = 3, kinds: tuple[str, ...] = tuple
     rng = np.random.default_rng(1)  # scattered velocities: neighbours close in, the CBF acts
     v0 = 0.3 * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
     out: dict[str, object] = {"n": n, "steps": steps}
-    observe = np.inf
+    observe = {Proximity: np.inf, CompiledProximity: np.inf}
     for name in kinds:
-        kind, options = CONTROLLERS[name]
-        ctrl = make_controller(kind, options=options)
+        kind, options, engine, proximity = CONTROLLERS[name]
+        ctrl = make_controller(kind, options=options, engine=engine)
         ctrl.reset(task)
-        sensor = Sensor(task)
+        sensor = Sensor(task, proximity)
         # into motion (and caches warm), then every round replays the same steps
         *_, p, v = _loop(ctrl, sensor, p0, phi, v0, steps)
         start = copy.deepcopy((ctrl, sensor))
@@ -70,10 +82,11 @@ def measure(n: int, steps: int, repeats: int = 3, kinds: tuple[str, ...] = tuple
             c, s = copy.deepcopy(start)
             t_obs, t_ctrl, solved, *_ = _loop(c, s, p, phi, v, steps)
             best = min(best, t_ctrl)
-            observe = min(observe, t_obs)
+            observe[proximity] = min(observe[proximity], t_obs)
         out[name] = 1e6 * best / steps / n
         out[f"{name}_qps"] = solved / steps
-    out["observe"] = 1e6 * observe / steps / n
+    out["observe"] = 1e6 * observe[Proximity] / steps / n
+    out["observe_numba"] = 1e6 * observe[CompiledProximity] / steps / n
     return out
 
 
@@ -82,11 +95,11 @@ def main(argv: list[str]) -> None:
     names = tuple(CONTROLLERS)
     print("microseconds per agent-step (controller only; observe = the shared sensor), "
           "best of 3; qps = QPs solved per step")
-    head = ["N", "observe", *names, "cbf qps", "central qps"]
+    head = ["N", "observe", "obs_numba", *names, "cbf qps", "central qps"]
     print(" ".join(f"{h:>11}" for h in head))
     for n in sizes:
         r = measure(n, steps=max(20, 2000 // n))
-        cells = [f"{n:>11}", f"{r['observe']:>11.2f}",
+        cells = [f"{n:>11}", f"{r['observe']:>11.2f}", f"{r['observe_numba']:>11.2f}",
                  *(f"{r[k]:>11.2f}" for k in names),
                  f"{r['cbf_qps']:>11.1f}", f"{r['cbf_central_qps']:>11.1f}"]
         print(" ".join(cells), flush=True)
