@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import time
 import warnings
@@ -26,7 +27,7 @@ from sim.sweep.report import (
     write_report,
 )
 from sim.sweep.rows import ROWS_FILE, commit_out, digest, existing_rows, run_seed
-from sim.sweep.task import Task, make_tasks
+from sim.sweep.task import Task, add_draw, make_tasks
 
 __all__ = ["PROBE_RUNS", "sweep"]
 
@@ -207,7 +208,8 @@ def _execute(plan: _Plan, backend: Backend | None, progress: bool,
             log(f"note: resuming: {plan.resumed} of {plan.runs} runs already done in "
                 f"{plan.out / ROWS_FILE}")
         bar = progress_bar(progress, plan.runs, plan.resumed, plan.first.name)
-        collect(backend, plan.todo, plan.rows, plan.runs, plan.out, bar)
+        collect(backend, plan.todo, plan.rows, plan.runs, plan.out, bar,
+                complete=functools.partial(add_draw, plan.scenario))
         clean = True
     finally:
         if bar is not None:

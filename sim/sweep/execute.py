@@ -115,7 +115,8 @@ def progress_bar(progress: bool, total: int, initial: int, name: str) -> Any:
 
 def collect(backend: Backend | None, tasks: Sequence[Task],
             rows: MutableMapping[int, dict[str, Any]], runs: int, out: Path,
-            bar: Any = None) -> None:
+            bar: Any = None,
+            complete: Callable[[dict[str, Any]], None] | None = None) -> None:
     """Run ``tasks``, appending each finished row to ``out/runs.jsonl`` and to ``rows``.
 
     Parameters
@@ -132,6 +133,8 @@ def collect(backend: Backend | None, tasks: Sequence[Task],
         The output folder.
     bar : tqdm or None
         Progress bar to advance (the caller closes it).
+    complete : callable, optional
+        Called with each row before it is recorded (may fill it in).
 
     Raises
     ------
@@ -145,6 +148,8 @@ def collect(backend: Backend | None, tasks: Sequence[Task],
 
     def on_row(row: dict[str, Any]) -> None:
         nonlocal failures
+        if complete is not None:
+            complete(row)
         writer.write(row)
         rows[row["index"]] = row
         failures += not row["passed"]

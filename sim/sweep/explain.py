@@ -11,6 +11,9 @@ The theorem check compares the collision-free rate of the runs whose mu3 exceede
 their worst entry speed needed (mu3 > v_n^2 / (4 (R_a - r_a))) with that of the runs
 whose mu3 did not. The bound is sufficient for a head-on pair only: a collision among runs
 that met it points at several neighbours cancelling G_i, or a boundary layer eps > 0.
+
+The diagnoses count the runs whose final formation was predicted unreachable
+(docs/paper.md §3) and the runs that stalled.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from typing import Any
 from sim.sweep.rows import Outcome, outcomes
 from sim.sweep.stats import proportion, quantile_bins
 
-__all__ = ["BINS", "MU3_BOUND", "by_parameter", "theorem_check"]
+__all__ = ["BINS", "MU3_BOUND", "by_parameter", "diagnoses", "theorem_check"]
 
 #: Bins per drawn parameter (fewer when equal values would straddle a bin edge).
 BINS = 4
@@ -89,3 +92,13 @@ def theorem_check(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         out[key] = proportion(sum(1 for r in group if free(r)), len(group))
     out["unknown"] = sum(1 for r in rows if r["mu3_met"] is None)
     return out
+
+
+def diagnoses(rows: Sequence[Mapping[str, Any]]) -> dict[str, int]:
+    """How many runs had their formation predicted unreachable, how many stalled, and how
+    many have no such diagnosis (no result)."""
+    return {
+        "predicted_unreachable": sum(1 for r in rows if r["reachable"] is False),
+        "stalled": sum(1 for r in rows if r["stalls"]),
+        "unknown": sum(1 for r in rows if r["reachable"] is None),
+    }

@@ -26,9 +26,8 @@ def plot(path: Path, rows: Sequence[Mapping[str, Any]], name: str, r_a: float,
     """Write ``sweep.png`` atomically to ``path``.
 
     The top row holds the histograms of minimum clearance and settle time; below, one panel
-    per drawn parameter shows every outcome rate per bin of the parameter, at the bin's
-    middle, with the bin's extent as a horizontal bar and its Wilson 95% interval as a
-    vertical one.
+    per drawn parameter shows every outcome rate per bin of the parameter (bins shaded in
+    turn), near the bin's middle, with its Wilson 95% interval as a vertical bar.
 
     Parameters
     ----------
@@ -87,24 +86,23 @@ def _histograms(fig: Any, rows: Sequence[Mapping[str, Any]], r_a: float) -> None
 
 
 def _rates_panel(ax: Any, param: str, binned: Mapping[str, Any]) -> None:
-    """Every outcome's rate per bin of ``param``, with bin extents and Wilson intervals;
-    the outcomes are shifted apart slightly so their bars do not hide each other."""
+    """Every outcome's rate per bin of ``param`` with its Wilson interval; the bins are
+    shaded in turn, and the outcomes shifted apart within each bin so their bars do not
+    hide each other."""
     bins = binned["bins"]
-    lows = [b["low"] for b in bins]
-    highs = [b["high"] for b in bins]
-    span = (max(highs) - min(lows)) or 1.0
+    for k, b in enumerate(bins):
+        if k % 2 == 0:
+            ax.axvspan(b["low"], b["high"], color="#000000", alpha=0.06, lw=0)
     for j, (key, label, colour, marker) in enumerate(_OUTCOMES):
-        shift = (j - (len(_OUTCOMES) - 1) / 2) * 0.012 * span
-        xs = [(lo + hi) / 2 + shift for lo, hi in zip(lows, highs, strict=True)]
+        step = (j - (len(_OUTCOMES) - 1) / 2) * 0.15
+        xs = [(b["low"] + b["high"]) / 2 + step * (b["high"] - b["low"]) for b in bins]
         rates = [b["rates"][key] for b in bins]
         ys = [r["rate"] for r in rates]
         # max(0, ...): a Wilson bound of a 0 or 100 % rate can miss it by rounding
         yerr = [[max(0.0, y - r["ci95"][0]) for y, r in zip(ys, rates, strict=True)],
                 [max(0.0, r["ci95"][1] - y) for y, r in zip(ys, rates, strict=True)]]
-        xerr = [[x - lo for x, lo in zip(xs, lows, strict=True)],
-                [hi - x for x, hi in zip(xs, highs, strict=True)]]
-        ax.errorbar(xs, ys, yerr=yerr, xerr=xerr if j == 0 else None, color=colour,
-                    marker=marker, ms=4, lw=1.0, capsize=2, label=label)
+        ax.errorbar(xs, ys, yerr=yerr, color=colour, marker=marker, ms=4, lw=1.0, capsize=2,
+                    label=label)
     ax.set_ylim(-0.05, 1.05)
     ax.set_xlabel(param)
     ax.set_ylabel("rate (95% Wilson)")

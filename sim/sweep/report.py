@@ -21,7 +21,7 @@ from typing import Any
 
 from sim.io import atomic_path
 from sim.sweep.errors import EXIT_FAILED, EXIT_OK
-from sim.sweep.explain import by_parameter, theorem_check
+from sim.sweep.explain import by_parameter, diagnoses, theorem_check
 from sim.sweep.rows import ROWS_FILE, outcomes
 from sim.sweep.stats import distribution, proportion
 
@@ -77,8 +77,8 @@ def aggregate(rows: Sequence[Mapping[str, Any]], tolerance: float,
     -------
     dict
         ``rates``, ``statuses``, ``distributions`` (min_clearance, settle_time),
-        ``theorem_check`` and ``by_parameter`` (:mod:`sim.sweep.explain`), and ``failing``
-        (worst first, each with its replay ``command``).
+        ``theorem_check``, ``diagnoses`` and ``by_parameter`` (:mod:`sim.sweep.explain`),
+        and ``failing`` (worst first, each with its replay ``command``).
     """
     n = len(rows)
     rates = {name: proportion(sum(1 for r in rows if test(r)), n)
@@ -95,6 +95,7 @@ def aggregate(rows: Sequence[Mapping[str, Any]], tolerance: float,
         "statuses": dict(Counter(r["status"] for r in rows).most_common()),
         "distributions": dists,
         "theorem_check": theorem_check(rows),
+        "diagnoses": diagnoses(rows),
         "by_parameter": by_parameter(rows, tolerance),
         "failing": [{**{k: r[k] for k in _FAILING_KEYS},
                      "command": replay_command(path, r["seed"])} for r in failing],
@@ -118,7 +119,8 @@ class SweepReport:
         and Wilson 95% ``ci95`` of collision_free, connectivity_kept, formation_reached,
         passed), ``statuses``, ``distributions`` (min_clearance, settle_time),
         ``theorem_check`` (collision-free rate with mu3 above and below the bound of
-        docs/paper.md §4), ``by_parameter`` (outcome rates per bin of each drawn
+        docs/paper.md §4), ``diagnoses`` (runs predicted unreachable, runs that stalled),
+        ``by_parameter`` (outcome rates per bin of each drawn
         parameter), ``failing`` (worst first, each with its replay ``command``).
     rows : tuple of dict
         The ``runs`` rows, by index.
@@ -193,6 +195,10 @@ def _theorem_lines(d: Mapping[str, Any]) -> list[str]:
         lines.append(f"  {label:<28}{r['count']:>4}/{r['runs']:<4}  {cells}")
     if check["unknown"]:
         lines.append(f"  ({check['unknown']} run(s) without a result have no margin)")
+    diag = d["diagnoses"]
+    if diag["predicted_unreachable"] or diag["stalled"]:
+        lines.append(f"formation predicted unreachable in {diag['predicted_unreachable']} of "
+                     f"{d['runs']} runs; {diag['stalled']} run(s) stalled")
     return lines
 
 

@@ -6,19 +6,20 @@ but no shared file system.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 import warnings
-from collections.abc import Callable, Container, Mapping
+from collections.abc import Callable, Container, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
 from sim.runner import run
-from sim.scenario import ScenarioError, ScenarioWarning, loads
+from sim.scenario import Scenario, ScenarioError, ScenarioWarning, loads
 from sim.sweep.errors import SweepError
-from sim.sweep.rows import failed_row, row_from_summary, run_seed
+from sim.sweep.rows import drawn_values, failed_row, row_from_summary, run_seed
 
-__all__ = ["Task", "make_tasks", "run_task", "work"]
+__all__ = ["Task", "add_draw", "make_tasks", "run_task", "work"]
 
 #: Faults a task can inject (tests of the failure handling).
 Fault = Literal["raise", "exit"]
@@ -75,27 +76,53 @@ def run_task(text: str, source: str, index: int, seed: int) -> dict[str, Any]:
         :func:`~sim.sweep.rows.failed_row`). Every exception of the run becomes a failed
         row; only KeyboardInterrupt propagates (without its payload).
     """
+    drawn: dict[str, float] = {}
+
     def simulate() -> dict[str, Any]:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ScenarioWarning)
+        with _quiet():
             setup = loads(text, source).build(seed=seed)
-        return row_from_summary(index, seed, run(setup).summary)
+            drawn.update(setup.drawn)  # the row of a run that then raises still has its draw
+            summary = run(setup).summary
+        return row_from_summary(index, seed, summary)
 
-    return _guarded(index, seed, simulate)
+    return _guarded(index, seed, simulate, drawn)
 
 
-def _guarded(index: int, seed: int, body: Callable[[], dict[str, Any]]) -> dict[str, Any]:
-    """``body()``, with every exception but KeyboardInterrupt turned into a failed row."""
+@contextlib.contextmanager
+def _quiet() -> Iterator[None]:
+    """Silence ScenarioWarnings in a run: the parent shows those of the first runs'
+    scenarios once, and each row records the run's prediction."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ScenarioWarning)
+        yield
+
+
+def _guarded(index: int, seed: int, body: Callable[[], dict[str, Any]],
+             drawn: Mapping[str, float] | None = None) -> dict[str, Any]:
+    """``body()``, with every exception but KeyboardInterrupt turned into a failed row
+    (carrying ``drawn``, what was drawn before the failure)."""
     t0 = time.perf_counter()
     try:
         return body()
     except KeyboardInterrupt:
         raise KeyboardInterrupt(f"run {index} interrupted") from None
     except ScenarioError as exc:
-        return failed_row(index, seed, "invalid", str(exc), time.perf_counter() - t0)
+        return failed_row(index, seed, "invalid", str(exc), time.perf_counter() - t0, drawn)
     except Exception as exc:
         return failed_row(index, seed, "error", f"{type(exc).__name__}: {exc}",
-                          time.perf_counter() - t0)
+                          time.perf_counter() - t0, drawn)
+
+
+def add_draw(scenario: Scenario, row: dict[str, Any]) -> None:
+    """Give a crashed run's row its draw, rebuilt in the parent from the seed (the worker
+    died with it); other rows already carry theirs."""
+    if row["status"] != "crashed" or row["drawn"]:
+        return
+    try:
+        with _quiet():
+            row["drawn"] = drawn_values(scenario.build(seed=row["seed"]).drawn)
+    except ScenarioError:  # pragma: no cover - a crashed run had a valid draw
+        pass
 
 
 def work(task: Task) -> dict[str, Any]:
