@@ -300,8 +300,8 @@ def _check_meta(out: Path, meta: Mapping[str, Any]) -> None:
     if old.get("scenario_sha256") != meta["scenario_sha256"]:
         raise SweepError(
             f"{out} holds runs of a different scenario ({old.get('source')!r}, seed "
-            f"{old.get('seed')}; the content differs from {meta['source']!r}); use "
-            "another --out or remove the folder")
+            f"{old.get('seed')}; the content differs from {meta['source']!r}, or was "
+            "validated by another rectform version); use another --out or remove the folder")
 
 
 def existing_rows(out: Path, meta: Mapping[str, Any],
