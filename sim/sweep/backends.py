@@ -18,7 +18,7 @@ import multiprocessing as mp
 import os
 import signal
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.connection import wait as wait_for
 from typing import Any, Protocol
@@ -106,10 +106,16 @@ def _mp_context() -> mp.context.BaseContext:
 
 
 class PoolBackend:
-    """A local ProcessPoolExecutor, rebuilt when a worker dies."""
+    """A local ProcessPoolExecutor, rebuilt when a worker dies.
 
-    def __init__(self, workers: int) -> None:
+    ``job`` is the function a worker calls with each task (default :func:`~sim.sweep.task.work`;
+    another must be a module-level function taking a :class:`~sim.sweep.task.Task`, or a
+    subclass of it, and returning a row).
+    """
+
+    def __init__(self, workers: int, job: Callable[[Task], dict[str, Any]] = work) -> None:
         self.slots = workers
+        self._job = job
         self.description = f"local pool of {workers} worker process{'es' * (workers > 1)}"
         self._ctx = _mp_context()
         self._pool = self._new()
@@ -131,7 +137,7 @@ class PoolBackend:
 
     def submit(self, task: Task) -> cf.Future[dict[str, Any]] | None:
         try:
-            return self._pool.submit(work, task)
+            return self._pool.submit(self._job, task)
         except BrokenProcessPool:
             return None
 
