@@ -6,9 +6,11 @@ formation error is a smooth quantity and is computed on the sampled trajectory.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
-from controllers.composite import Diagnostics
+from controllers.sensing import Near
 from sim.tally import tally
 from sim.world import Clearance
 
@@ -67,19 +69,25 @@ class StepRecorder:
         self.audit_pairs = 0
         self.avoid_violations = 0
         self.maint_violations = 0
+        self.counts: dict[str, int] = {}  # the controller's event counts, summed
+        self.maxima: dict[str, float] = {}  # the controller's magnitudes, largest
+        self.peak_u = 0.0
         self.worst_entry = 0.0
         self.worst_entry_obstacle = 0.0
         self._inside = np.zeros(0, np.int64)
         self._inside_obs = np.zeros(0, np.int64)
 
-    def record(self, t: float, p: np.ndarray, v: np.ndarray, a: np.ndarray,
-               diag: Diagnostics, clr: Clearance, dt: float) -> None:
+    def record(self, t: float, p: np.ndarray, v: np.ndarray, a: np.ndarray, near: Near,
+               counts: Mapping[str, int], maxima: Mapping[str, float], clr: Clearance,
+               dt: float) -> None:
+        """One control step: the controllers' distances ``near``, pymunk's ``clr``, the
+        control ``a`` and what the controller reported (``counts``, ``maxima``)."""
         k, d, n = self.k, self.data, self.n
         (d["min_clear_agents"][k], d["min_clear_obstacles"][k], d["pm_clear_agents"][k],
          d["pm_clear_obstacles"][k], d["max_link_d"][k], d["audit_gap"][k], pairs,
          worst, worst_obstacle, self._inside, self._inside_obs) = tally(
-            diag.pair_i, diag.pair_j, diag.pair_d, diag.pair_n, diag.obs_i, diag.obs_k,
-            diag.obs_d, diag.obs_n, diag.link_d, clr.i, clr.j, clr.d, clr.oi, clr.ok, clr.od,
+            near.i, near.j, near.sd, near.n, near.oi, near.ok, near.osd, near.on,
+            near.link_d, clr.i, clr.j, clr.d, clr.oi, clr.ok, clr.od,
             v, a, _NO_CONTROL if self.prev_a is None else self.prev_a, self.tv, self.lost,
             self.R_a, self.R_m, self._inside, self._inside_obs)
         d["tc"][k] = t
@@ -88,8 +96,13 @@ class StepRecorder:
         self.worst_entry_obstacle = max(self.worst_entry_obstacle, worst_obstacle)
         self.prev_a = a
         self.effort += float(np.sum(np.abs(a) ** 2)) * dt / n
-        self.avoid_violations += diag.avoid_violations
-        self.maint_violations += diag.maint_violations
+        self.avoid_violations += counts.get("avoid_violations", 0)
+        self.maint_violations += counts.get("maint_violations", 0)
+        for key, c in counts.items():
+            self.counts[key] = self.counts.get(key, 0) + int(c)
+        for key, x in maxima.items():
+            self.maxima[key] = max(self.maxima.get(key, -np.inf), float(x))
+        self.peak_u = max(self.peak_u, float(np.abs(a).max(initial=0.0)))
         self.k += 1
 
     def trimmed(self) -> dict[str, np.ndarray]:

@@ -69,8 +69,9 @@ def _loop(sim: Simulation, frames: Frames | None, progress: bool) -> None:
         while not sim.done:
             info = sim.step()
             if frames is not None:
-                frames.advance(info.t, info.p, info.phi, info.diagnostics, sim.world,
-                               sim.recorder, info.stalled_since)
+                frames.advance(info.t, info.p, info.phi, info.observation.near.link_d,
+                               info.report.active, sim.world, sim.recorder,
+                               info.stalled_since)
             if bar is not None:
                 bar.update(1)
     finally:

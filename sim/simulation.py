@@ -11,13 +11,16 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from controllers.composite import Diagnostics
 from controllers.kernels import CompiledController
+from controllers.kernels.controller import CompiledProximity
 from controllers.laplacian import fit_formation
+from controllers.protocol import Controller, Observation, Report, Sensor
+from controllers.registry import make_controller
 from sim.diagnose.prediction import Prediction, predict, warn
 from sim.diagnose.stall import StallDetector, held_pairs, stall_detector
 from sim.metrics import StepRecorder
@@ -47,8 +50,13 @@ class StepInfo:
         Accelerations the controller commands over ``[t, t + dt)``.
     p_tilde, v_tilde : numpy.ndarray of complex, shape (n,)
         The formation law's auxiliary states at ``t`` (eq. 4).
-    diagnostics : Diagnostics
-        What the controller computed (distances, active barriers, the three control terms).
+    observation : Observation
+        What the agents knew: own states, sensed relative positions, the signed distances of
+        every pair within the sensing radius and of the links, the messages heard.
+    report : Report
+        What the controller said: agents whose safety term acted, event counts (e.g. QP
+        infeasibilities), and ``detail`` (the paper's law: its ``Diagnostics``, the three
+        control terms, G and zeta).
     clearance : Clearance
         pymunk's clearance of every pair within the audit radius.
     contacts : tuple of Contact
@@ -65,7 +73,8 @@ class StepInfo:
     u: NDArray[np.complex128]
     p_tilde: NDArray[np.complex128]
     v_tilde: NDArray[np.complex128]
-    diagnostics: Diagnostics
+    observation: Observation
+    report: Report
     clearance: Clearance
     contacts: tuple[Contact, ...]
     stalled_since: float | None
@@ -100,10 +109,15 @@ class Simulation:
         self._source = s
         self.world = World(s.p0, s.phi0, s.v0, s.lengths, s.widths, s.masses, s.obstacles,
                            clearance_radius=s.clearance_radius)
-        self.controller = CompiledController(
-            s.law, s.gains, s.lengths, s.widths, s.obstacles, s.links,
-            report_radius=s.clearance_radius, leader_kp=s.leader_kp, leader_kd=s.leader_kd)
-        self.controller.reset(s.p_tilde0, s.v_tilde0)
+        task = s.task()
+        spec = s.controller
+        # the built-ins compute the law with the compiled kernels (same outputs as numpy)
+        self.controller: Controller = make_controller(spec.kind, spec.target, spec.options,
+                                                      engine=CompiledController)
+        self.controller.reset(task)
+        self.sensor = Sensor(task, CompiledProximity)
+        self._no_state = np.full(s.n, np.nan, complex)  # p~, v~ of a controller without them
+        self.controller_seconds = self.sensor_seconds = 0.0
         self.prediction: Prediction = predict(s)  # the linear law's final formation
         warn(self.prediction, s.names)
         self.stalls: StallDetector = stall_detector(s)
@@ -146,25 +160,36 @@ class Simulation:
         try:
             p, phi, v = world.state()
             _check_finite(t, "state", p, phi, v)
-            pt, vt = ctrl.p_tilde, ctrl.v_tilde
-            a, diag = ctrl.step(p, phi, v, s.dt, self._leader_ref(t))
-            _check_finite(t, "control", a)
+            t0 = time.perf_counter()
+            messages = ctrl.broadcast()
+            t1 = time.perf_counter()
+            obs = self.sensor.observe(t, p, phi, v, messages, self._leader_ref(t))
+            t2 = time.perf_counter()
+            a, report = ctrl.step(obs)
+            self.controller_seconds += time.perf_counter() - t2 + (t1 - t0)
+            self.sensor_seconds += t2 - t1
+            a = _checked_control(t, a, s.n, type(ctrl).__name__)
         except SimulationError as exc:
             self._failure = str(exc)
             raise
         clearance = world.clearance(p, phi)  # pymunk's own measure of every close pair
-        self.recorder.record(t, p, v, a, diag, clearance, s.dt)
+        self.recorder.record(t, p, v, a, obs.near, report.counts, report.maxima, clearance,
+                             s.dt)
         if self._k % self._samples.stride == 0 or self._k == self.steps:
-            self._samples.add(t, p, phi, v, pt, vt, a)
+            # p~, v~ as the messages carried them (the law updates the leaders' v~ in place)
+            self._samples.add(t, p, phi, v, messages.get("p_tilde", self._no_state),
+                              messages.get("v_tilde", self._no_state), a)
             # the stall window is seconds long: the sampling rate resolves it
             g = s.gains
             self.stalls.update(t, float(fit_formation(p, s.law.beta)[2]), np.abs(v),
-                               held_pairs(diag, s.links, g.R_a, g.r_m))
+                               held_pairs(obs.near, s.links, g.R_a, g.r_m))
         new = tuple(world.contacts[self._seen_contacts:])
         self._seen_contacts = len(world.contacts)
         self._u = a
         self._k += 1
-        return StepInfo(t, p, phi, v, a, pt, vt, diag, clearance, new, self.stalls.since)
+        return StepInfo(t, p, phi, v, a, messages.get("p_tilde", self._no_state),
+                        messages.get("v_tilde", self._no_state), obs, report, clearance, new,
+                        self.stalls.since)
 
     def interrupt(self) -> None:
         """Mark the run as stopped by the user: :meth:`result` reports ``"interrupted"``."""
@@ -188,8 +213,19 @@ class Simulation:
         traj = self.trajectory()
         wall = time.perf_counter() - self._wall0
         summary = build_summary(self.setup, self.recorder, self.world.contacts, traj,
-                                status, reason, wall, self.prediction, self.stalls.stalls())
+                                status, reason, wall, self.prediction, self.stalls.stalls(),
+                                self._controller_block())
         return Result(self.setup, summary, traj, list(self.world.contacts))
+
+    def _controller_block(self) -> dict[str, Any]:
+        """summary.json's ``controller``: what ran, what it reported, what it cost."""
+        spec, rec = self.setup.controller, self.recorder
+        agent_steps = max(rec.k * self.setup.n, 1)
+        return {"kind": spec.kind, "target": spec.target, "options": dict(spec.options),
+                "class": type(self.controller).__name__, "counts": dict(rec.counts),
+                "maxima": dict(rec.maxima), "peak_u": rec.peak_u,
+                "us_per_agent_step": 1e6 * self.controller_seconds / agent_steps,
+                "sensor_us_per_agent_step": 1e6 * self.sensor_seconds / agent_steps}
 
     def trajectory(self) -> dict[str, NDArray[np.generic]]:
         """The sampled trajectory and per-step series (the arrays of ``trajectory.npz``)."""
@@ -258,6 +294,16 @@ def resolve(scenario: str | Path | Scenario | Setup, seed: int | None = None) ->
     if isinstance(scenario, str | Path):
         scenario = load(scenario)
     return scenario.build(seed=seed)
+
+
+def _checked_control(t: float, a: object, n: int, who: str) -> NDArray[np.complex128]:
+    """The controller's accelerations as ``(n,)`` complex, finite (else SimulationError)."""
+    out = np.asarray(a)
+    if out.shape != (n,) or not np.issubdtype(out.dtype, np.number):
+        raise SimulationError(f"{who}.step returned accelerations of shape {out.shape} and "
+                              f"dtype {out.dtype} at t = {t:.4f} s; allowed: ({n},) complex")
+    _check_finite(t, "control", out)
+    return out.astype(np.complex128, copy=False)
 
 
 def _check_finite(t: float, what: str, *arrays: NDArray[np.generic]) -> None:

@@ -17,6 +17,21 @@ from sim.metrics import StepRecorder, settle_time
 from sim.scenario import Setup
 from sim.world import AGENT_AGENT, Contact
 
+#: The numbers of a summary that measure this machine's speed, not the run.
+TIMINGS = (("wall_time",), ("controller", "us_per_agent_step"),
+           ("controller", "sensor_us_per_agent_step"))
+
+
+def without_timings(summary: Mapping[str, Any]) -> dict[str, Any]:
+    """``summary`` without :data:`TIMINGS`: what the same scenario and seed reproduce."""
+    out = dict(summary)
+    for path in TIMINGS:
+        if len(path) == 1:
+            out.pop(path[0], None)
+        elif isinstance(out.get(path[0]), Mapping):
+            out[path[0]] = {k: v for k, v in out[path[0]].items() if k != path[1]}
+    return out
+
 
 def _versions() -> dict[str, str]:
     out = {"python": platform.python_version()}
@@ -30,8 +45,8 @@ def _versions() -> dict[str, str]:
 
 def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
                   traj: Mapping[str, np.ndarray], status: str, reason: str | None,
-                  wall: float, prediction: Prediction,
-                  stalls: list[dict[str, Any]]) -> dict[str, Any]:
+                  wall: float, prediction: Prediction, stalls: list[dict[str, Any]],
+                  controller: Mapping[str, Any]) -> dict[str, Any]:
     """The content of ``summary.json``: parameters, pymunk's verdict, metrics, expectations."""
     g, law = s.gains, s.law
     series = rec.trimmed()
@@ -93,6 +108,7 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
         "control_effort": rec.effort,
         "barrier_violations": {"avoidance": rec.avoid_violations,
                                "maintenance": rec.maint_violations},
+        "controller": dict(controller),
         "drawn": dict(s.drawn),
         "prediction": predicted.summary(prediction, s.names,
                                         predicted.observed(prediction, final_p, law.beta)),

@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from controllers.composite import Diagnostics
+from controllers.sensing import Near
 
 if TYPE_CHECKING:  # pragma: no cover
     from sim.scenario import Setup
@@ -85,27 +85,28 @@ class Held:
         return self.agents, self.obstacles, self.links
 
 
-def held_pairs(diag: Diagnostics, links: ArrayLike, R_a: float, r_m: float) -> Held:
-    """The pairs a control step's :class:`~controllers.composite.Diagnostics` holds at a barrier.
+def held_pairs(near: Near, links: ArrayLike, R_a: float, r_m: float) -> Held:
+    """The pairs held at a barrier, from a control step's distances
+    (:class:`~controllers.sensing.Near`).
 
     Same tests as the law: ``d < R_a`` activates avoidance, ``d > r_m`` maintenance
     (docs/paper.md §4).
 
     Parameters
     ----------
-    diag : Diagnostics
-        What the step computed (``pair_*``, ``obs_*``, ``link_d``).
+    near : Near
+        The step's signed distances (agent pairs, agent-obstacle pairs, links).
     links : array_like of int, (K, 2)
-        The maintained links, in the order of ``diag.link_d``.
+        The maintained links, in the order of ``near.link_d``.
     R_a, r_m : float
         Avoidance radius and start of the maintenance band.
     """
-    a = diag.pair_d < R_a
-    o = diag.obs_d < R_a
-    k = diag.link_d > r_m
+    a = near.sd < R_a
+    o = near.osd < R_a
+    k = near.link_d > r_m
     return Held(
-        agents=np.column_stack([diag.pair_i[a], diag.pair_j[a]]).astype(np.int64),
-        obstacles=np.column_stack([diag.obs_i[o], diag.obs_k[o]]).astype(np.int64),
+        agents=np.column_stack([near.i[a], near.j[a]]).astype(np.int64),
+        obstacles=np.column_stack([near.oi[o], near.ok[o]]).astype(np.int64),
         links=np.asarray(links, np.int64).reshape(-1, 2)[k],
     )
 

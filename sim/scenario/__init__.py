@@ -11,8 +11,8 @@ numpy arrays, the :class:`~controllers.formation.FormationLaw`, the
 
 Modules, in the order they depend on each other: ``errors`` (Issue, ScenarioError, the
 line lookup), ``fields`` (field types and limits), the schema by topic (``agents``,
-``graphs``, ``leaders``, ``gains``, ``settings``, ``randomize_spec``, and ``document`` for
-the top level), ``validation`` (pydantic errors as Issues), ``parsing`` (bounded YAML
+``graphs``, ``leaders``, ``gains``, ``controller``, ``settings``, ``randomize_spec``, and
+``document`` for the top level), ``validation`` (pydantic errors as Issues), ``parsing`` (bounded YAML
 parsing), ``randomize`` (draws of the ``randomize:`` block), ``bodies`` and ``law``
 (resolution into arrays and the law), ``checks`` (semantic checks and warnings), ``setup``
 (the Setup), ``builder`` (:func:`build`, the randomize retry loop), ``model``
@@ -31,6 +31,7 @@ from sim.scenario.agents import (
     RingGenerator,
 )
 from sim.scenario.builder import build
+from sim.scenario.controller import ControllerSpec
 from sim.scenario.document import ScenarioSpec
 from sim.scenario.errors import Issue, ScenarioError, ScenarioWarning
 from sim.scenario.fields import LIMIT, MAX_AGENTS
@@ -53,6 +54,7 @@ __all__ = [
     "AgentSpec",
     "Audit",
     "CommunicationSpec",
+    "ControllerSpec",
     "Expect",
     "FormationGenerator",
     "FormationSpec",

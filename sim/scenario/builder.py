@@ -104,7 +104,9 @@ def build(scenario: S, seed: int | None = None) -> Setup[S]:
     fixed = _resolve(scenario, np.random.default_rng(ss_agents), ss_weights, at)
     accepted = _draw_until_valid(scenario, fixed, np.random.default_rng(ss_draws), at)
     checks.warn(accepted.agents, accepted.safety, fixed.obstacles, at)
-    return _setup(scenario, seed, fixed, accepted)
+    setup = _setup(scenario, seed, fixed, accepted)
+    checks.controller(setup, at)
+    return setup
 
 
 def _seed(seed: object, default: int, at: Where) -> int:
@@ -235,6 +237,6 @@ def _setup(sc: S, seed: int, r: _Resolved, acc: _Accepted) -> Setup[S]:
         sample_hz=timing.sample_hz,
         clearance_radius=(sc.audit.clearance_radius
                           if sc.audit.clearance_radius is not None else acc.safety.R_a),
-        expect=sc.expect, video=sc.video, scenario=sc,
+        expect=sc.expect, video=sc.video, scenario=sc, controller=sc.controller,
         drawn=magnitudes(sc.randomize, acc.draw) if sc.randomize is not None else {},
     )

@@ -13,6 +13,7 @@ import sys
 import warnings
 from collections.abc import Callable, Mapping
 from types import FrameType
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,9 +40,10 @@ from sim.scenario.errors import (
     g,
 )
 from sim.scenario.gains import GainsSpec
+from sim.scenario.setup import Setup
 from sim.scenario.validation import allowed_text
 
-__all__ = ["check_geometry", "check_names", "drawn_gains", "safety", "warn"]
+__all__ = ["check_geometry", "check_names", "controller", "drawn_gains", "safety", "warn"]
 
 #: The two tan barriers' constants: default, range check, default's fraction of the bound.
 _BARRIERS: dict[str, tuple[Callable[[float, float], float],
@@ -248,3 +250,18 @@ def warn(ag: Bodies, gains: SafetyGains, obstacles: Rectangles, at: Where) -> No
                 ("agents",), f"agents[{int(a_[m])}] and agents[{int(b_[m])}] start at "
                 f"distance {g(float(sd[m]))} <= r_a = {fmt(gains.r_a)}, inside the "
                 "avoidance barrier's pole (docs/paper.md §4)", "barrier"))))
+
+
+def controller(setup: Setup[Any], at: Where) -> None:
+    """The ``controller:`` block names a class that accepts its options and the run's task
+    (an import error, an unknown option or a bad value, named at ``controller``)."""
+    from controllers.registry import make_controller  # imports every built-in controller
+
+    spec = setup.controller
+    try:
+        make_controller(spec.kind, spec.target, spec.options).reset(setup.task())
+    except ValueError as e:
+        field = "target" if spec.kind == "python" and "target" in str(e) else "options"
+        raise at.error(("controller", field), f"{e}; allowed: see docs/controllers.md",
+                       "controller") from None
+

@@ -14,6 +14,7 @@ from annotated_types import Ge, Lt
 from pydantic import Field, PrivateAttr, Strict
 
 from sim.scenario.agents import Agents, ObstacleSpec
+from sim.scenario.controller import ControllerSpec
 from sim.scenario.errors import FieldPath, Where
 from sim.scenario.fields import Model, Name, Text
 from sim.scenario.gains import GainsSpec, InitialSpec
@@ -55,6 +56,11 @@ class ScenarioSpec(Model):
     initial: InitialSpec = Field(default_factory=InitialSpec, description="Initial p~, v~.")
     obstacles: list[ObstacleSpec] = Field(
         default_factory=list, description="Static rectangular obstacles."
+    )
+    controller: ControllerSpec = Field(
+        default_factory=ControllerSpec,
+        description="What computes the accelerations: {kind: paper|cbf|nominal|python, "
+        "target, options} (default: the paper's law)."
     )
     timing: Timing = Field(description="duration, dt, substeps, sample_hz.")
     audit: Audit = Field(default_factory=Audit, description="Clearance audit settings.")

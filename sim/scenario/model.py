@@ -7,6 +7,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from sim.scenario.builder import build
+from sim.scenario.controller import ControllerSpec
 from sim.scenario.document import ScenarioSpec
 from sim.scenario.errors import ScenarioError, Where
 from sim.scenario.settings import Video
@@ -42,6 +43,25 @@ class Scenario(ScenarioSpec):
             raise ScenarioError(issues(e, {"video": data}, Where(source, {}), ScenarioSpec,
                                        prefix=("video",))) from None
         return self.model_copy(update={"video": video})
+
+    def with_controller(self, kind: str, target: str | None = None,
+                        options: dict[str, Any] | None = None,
+                        source: str = "command line") -> Scenario:
+        """This scenario with its ``controller:`` block replaced (``rectform compare``),
+        checked by the same model as the file's own block.
+
+        Raises
+        ------
+        ScenarioError
+            A block the model does not allow (named as ``controller.<field>``).
+        """
+        data = {"kind": kind, "target": target, "options": dict(options or {})}
+        try:
+            spec = ControllerSpec.model_validate(data)
+        except ValidationError as e:
+            raise ScenarioError(issues(e, {"controller": data}, Where(source, {}),
+                                       ScenarioSpec, prefix=("controller",))) from None
+        return self.model_copy(update={"controller": spec})
 
     def build(self, seed: int | None = None) -> Setup[Scenario]:
         """Resolve the scenario into a :class:`Setup` (see :func:`sim.scenario.build`)."""

@@ -11,6 +11,8 @@ from numpy.typing import NDArray
 
 from controllers.composite import Rectangles, SafetyGains
 from controllers.formation import FormationLaw
+from controllers.protocol import Task
+from sim.scenario.controller import ControllerSpec
 from sim.scenario.document import ScenarioSpec
 from sim.scenario.settings import Expect, Video
 from sim.trajectory import Trajectory
@@ -77,6 +79,8 @@ class Setup(Generic[S]):
         Rendering settings.
     scenario : Scenario
         The model it was built from.
+    controller : ControllerSpec
+        What computes the accelerations (the ``controller:`` block).
     drawn : dict of str to float
         What the ``randomize:`` block drew for this run, as flat scalars: each drawn gain by
         its name, and for each perturbation in the block the RMS and largest magnitude
@@ -113,9 +117,17 @@ class Setup(Generic[S]):
     expect: Expect
     video: Video
     scenario: S
+    controller: ControllerSpec
     drawn: dict[str, float]
 
     @property
     def n(self) -> int:
         """Number of agents."""
         return int(self.p0.size)
+
+    def task(self) -> Task:
+        """What the controller is told at reset (controllers.protocol.Task)."""
+        return Task(self.law, self.gains, self.lengths, self.widths, self.links, self.obstacles,
+                    dt=self.dt, report_radius=self.clearance_radius, p_tilde0=self.p_tilde0,
+                    v_tilde0=self.v_tilde0, leader_kp=self.leader_kp,
+                    leader_kd=self.leader_kd)

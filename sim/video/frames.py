@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.composite import Diagnostics
 from controllers.laplacian import fit_formation, left_null_vector
 from sim.io import atomic_path
 from sim.metrics import StepRecorder
@@ -72,11 +71,13 @@ class Frames:
         self.poster_index = (2 * self.count) // 3  # README picture: well into the run
         self.poster: np.ndarray | None = None
 
-    def advance(self, t: float, p: np.ndarray, phi: np.ndarray, diag: Diagnostics,
-                world: World, rec: StepRecorder, stalled_since: float | None = None) -> None:
+    def advance(self, t: float, p: np.ndarray, phi: np.ndarray, link_d: np.ndarray,
+                active: np.ndarray, world: World, rec: StepRecorder,
+                stalled_since: float | None = None) -> None:
         """The control step at ``t`` (state ``p``, ``phi``; ``rec`` has recorded it): draw
         and write every frame due by ``t``, interpolating from the previous step.
-        ``stalled_since`` is the start of a stall under way (shown in the HUD)."""
+        ``link_d`` are the links' distances, ``active`` the agents whose safety term acts,
+        ``stalled_since`` the start of a stall under way (shown in the HUD)."""
         k = rec.k - 1
         self.min_clear = min(self.min_clear, rec.data["pm_clear_agents"][k],
                              rec.data["pm_clear_obstacles"][k])
@@ -90,8 +91,7 @@ class Frames:
                 pf, phif = p0 + w * (p - p0), phi0 + w * (phi - phi0)
             new = world.contacts[self.seen_contacts:]
             self.seen_contacts = len(world.contacts)
-            frame = Frame(t=tf, p=pf, phi=phif, link_d=diag.link_d,
-                          avoid_active=diag.avoid_active,
+            frame = Frame(t=tf, p=pf, phi=phif, link_d=link_d, avoid_active=active,
                           contacts=np.array([c.point for c in new], complex),
                           hud=self._hud(pf, world, rec),
                           alert=None if stalled_since is None

@@ -15,6 +15,7 @@ import pytest
 
 from sim.runner import Result, run
 from sim.scenario import load
+from sim.summary import without_timings
 from sim.world import World
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -95,6 +96,9 @@ def test_same_seed_same_bytes(tmp_path):
     a = (tmp_path / "a" / "trajectory.npz").read_bytes()
     b = (tmp_path / "b" / "trajectory.npz").read_bytes()
     assert a == b
+    sa, sb = (json.loads((tmp_path / d / "summary.json").read_text()) for d in "ab")
+    assert without_timings(sa) == without_timings(sb)
+    assert sa["wall_time"] > 0 and sa["controller"]["us_per_agent_step"] > 0
     with np.load(tmp_path / "a" / "trajectory.npz") as z:
         assert {"t", "p", "phi", "v", "p_tilde", "v_tilde", "u", "tc",
                 "min_clear_agents", "pm_clear_agents", "max_link_d"} <= set(z.files)

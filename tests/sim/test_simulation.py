@@ -11,6 +11,7 @@ import pytest
 from sim.runner import run
 from sim.scenario import Setup, load
 from sim.simulation import Simulation
+from sim.summary import without_timings
 
 ROOT = Path(__file__).resolve().parents[2]
 HEXAGON = ROOT / "tests" / "data" / "hexagon.yaml"
@@ -33,8 +34,7 @@ def test_stepping_to_the_end_gives_what_run_gives():
     assert times == [k * setup.dt for k in range(round(1.0 / setup.dt) + 1)]
     for key, x in ran.trajectory.items():
         np.testing.assert_array_equal(stepped.trajectory[key], x, err_msg=key)
-    assert {k: v for k, v in stepped.summary.items() if k != "wall_time"} == {
-        k: v for k, v in ran.summary.items() if k != "wall_time"}
+    assert without_timings(stepped.summary) == without_timings(ran.summary)
 
 
 def test_step_reports_the_state_read_from_pymunk_and_the_control():
@@ -47,7 +47,8 @@ def test_step_reports_the_state_read_from_pymunk_and_the_control():
     np.testing.assert_allclose(second.v - first.v, first.u * sim.setup.dt, atol=1e-9)
     assert second.t == pytest.approx(sim.setup.dt)
     assert second.u.shape == (sim.setup.n,)
-    assert second.diagnostics.link_d.shape == (len(sim.setup.links),)
+    assert second.observation.near.link_d.shape == (len(sim.setup.links),)
+    assert second.report.active.shape == (sim.setup.n,)
 
 
 def test_contacts_arrive_with_the_step_that_saw_them():

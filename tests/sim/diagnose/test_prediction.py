@@ -154,7 +154,7 @@ def run_with_stalls(setup: Setup):
         info = sim.step()
         e = float(fit_formation(info.p, setup.law.beta)[2])
         detector.update(info.t, e, np.abs(info.v),
-                        held_pairs(info.diagnostics, setup.links, setup.gains.R_a,
+                        held_pairs(info.observation.near, setup.links, setup.gains.R_a,
                                    setup.gains.r_m))
         t.append(info.t)
         err.append(e)

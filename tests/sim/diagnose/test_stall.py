@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controllers.composite import Diagnostics
+from controllers.sensing import Near
 from sim.diagnose.stall import DEFAULT_WINDOW, Held, StallDetector, held_pairs, stall_detector
 from sim.scenario import loads
 
@@ -141,15 +141,11 @@ def test_times_must_increase_and_the_window_be_positive():
 # ------------------------------------------------------------- from the run loop ----------
 
 
-def diagnostics(pair_d, obs_d, link_d) -> Diagnostics:
-    z = np.zeros(3, complex)
+def diagnostics(pair_d, obs_d, link_d) -> Near:
     pair_d, obs_d, link_d = (np.asarray(x, float) for x in (pair_d, obs_d, link_d))
-    return Diagnostics(
-        u_f=z, u_c=z, u_a=z, G=z, zeta=z, avoid_active=np.zeros(3, bool),
-        maint_active=np.zeros(3, bool),
-        pair_i=np.array([0, 0, 1]), pair_j=np.array([1, 2, 2]), pair_d=pair_d,
-        pair_n=np.zeros(3, complex), obs_i=np.array([2]), obs_k=np.array([0]), obs_d=obs_d,
-        obs_n=np.zeros(1, complex), link_d=link_d, avoid_violations=0, maint_violations=0)
+    return Near(i=np.array([0, 0, 1]), j=np.array([1, 2, 2]), sd=pair_d,
+                n=np.zeros(3, complex), oi=np.array([2]), ok=np.array([0]), osd=obs_d,
+                on=np.zeros(1, complex), link_d=link_d, link_n=np.zeros(len(link_d), complex))
 
 
 def test_held_pairs_are_those_the_barriers_act_on():

@@ -1,0 +1,43 @@
+"""The ``controller:`` block: what computes the accelerations (docs/controllers.md)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, Strict, StringConstraints, model_validator
+
+from sim.scenario.errors import fail
+from sim.scenario.fields import Bool, Model, Name, Num
+
+__all__ = ["ControllerSpec"]
+
+Target = Annotated[str, Strict(), StringConstraints(
+    max_length=200, pattern=r"^[A-Za-z_][A-Za-z0-9_.]*:[A-Za-z_][A-Za-z0-9_]*$")]
+Option = Bool | Annotated[int, Strict()] | Num | Name | list[Num] | None
+
+
+class ControllerSpec(Model):
+    """The controller of a run; absent = the paper's law."""
+
+    kind: Literal["paper", "cbf", "nominal", "python"] = Field(
+        "paper", description="paper: eq. 3/6 (formation, avoidance, maintenance); cbf: the "
+        "formation law filtered by a control-barrier-function QP on the exact rectangles; "
+        "nominal: the formation law alone, no safety term; python: your class (target)."
+    )
+    target: Target | None = Field(
+        None, description="For kind python: 'package.module:Class', a subclass of "
+        "controllers.protocol.Controller importable from the run's Python path."
+    )
+    options: dict[Name, Option] = Field(
+        default_factory=dict, max_length=64, description="Keyword arguments of the "
+        "controller's constructor (cbf: a1, a2, r_safe, r_safe_obstacle, u_max, u_max_sides, "
+        "mode; see docs/controllers.md)."
+    )
+
+    @model_validator(mode="after")
+    def _target(self) -> ControllerSpec:
+        if self.kind == "python" and self.target is None:
+            raise fail(("target",), None, "a 'package.module:Class' for kind python")
+        if self.kind != "python" and self.target is not None:
+            raise fail(("target",), self.target, f"no target for kind {self.kind}")
+        return self
