@@ -614,15 +614,23 @@ class NeighbourList:
     def __call__(self, c: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         """Pairs ``i < j`` within ``cutoff`` at centres ``c``, sorted lexicographically."""
         c = np.asarray(c, dtype=complex).ravel()
+        i, j = self.superset(c)
+        r = np.broadcast_to(self.radius, c.shape)
+        keep = _within(c, r, i, c, r, j, self.cutoff)
+        return i[keep], j[keep]
+
+    def superset(self, c: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """The stored list, rebuilt first if some box has moved more than ``skin / 2``: a
+        sorted superset of the pairs within ``cutoff``, which the exact test of
+        :func:`candidate_pairs` narrows to them."""
+        c = np.asarray(c, dtype=complex).ravel()
         # The 1e-6 margin keeps rounding in the displacement from ever deciding a build.
         if (self._c0 is None or self._c0.shape != c.shape
                 or 2.0 * np.abs(c - self._c0).max(initial=0.0) > self.skin * (1 - 1e-6)):
             self._i, self._j = candidate_pairs(c, self.radius, self.cutoff + self.skin)
             self._c0 = c.copy()
             self.builds += 1
-        r = np.broadcast_to(self.radius, c.shape)
-        keep = _within(c, r, self._i, c, r, self._j, self.cutoff)
-        return self._i[keep], self._j[keep]
+        return self._i, self._j
 
 
 def candidate_pairs_between(

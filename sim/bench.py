@@ -5,6 +5,8 @@ Agents sit on a unit grid (constant density) in a formation of the same shape, b
 avoidance term acts on those pairs. The audit radius is the scenario default, R_a. Each size
 is timed in the same process against a bare pymunk step of the same bodies, in the same
 motion and at rest (:func:`measure`).
+
+The controller is the compiled one that runs use (:mod:`controllers.kernels`).
 """
 
 from __future__ import annotations
@@ -16,14 +18,20 @@ from typing import Any
 import numpy as np
 
 from controllers.composite import CompositeController, Rectangles, SafetyGains
-from controllers.formation import FormationLaw
+from controllers.formation import AUTO_ALPHA_FACTOR, FormationLaw
+from controllers.graph import segment_sum
 from controllers.kernels import CompiledController
+from controllers.laplacian import complex_weights
 from sim.world import World
 
 GAINS = SafetyGains(r_a=0.1, R_a=0.6, mu1=4.0392, mu3=5.0, r_m=4.5, R_m=6.0, mu2=0.099633,
                     mu4=1.0, eps=0.2)
 DT, SUBSTEPS = 0.01, 10
 STAGES = ("state", "controller", "audit", "physics")  # the parts of a closed-loop step
+SIZES = (10, 100, 1000, 10000)  # rectform bench's default sizes
+# FormationLaw.build checks the graph and the alpha bound with dense n x n SVDs (O(n^3));
+# above this size the grid's law is assembled from the same weights (grid_law).
+BUILD_MAX = 2000
 
 
 def grid_controller(n: int, seed: int = 0
@@ -33,7 +41,7 @@ def grid_controller(n: int, seed: int = 0
     k = np.arange(n)
     beta = (k % cols) + 1j * (k // cols)
     sensing = np.array([(i, (i + o) % n) for i in range(n) for o in (1, 2)], np.int64)
-    law = FormationLaw.build(beta, sensing, rng=np.random.default_rng(seed))
+    law = grid_law(beta, sensing, np.random.default_rng(seed))
     links = np.unique(np.sort(sensing, axis=1), axis=0)
     ctrl = CompiledController(law, GAINS, np.full(n, 0.6), np.full(n, 0.3), links=links,
                                report_radius=GAINS.R_a)
@@ -42,6 +50,33 @@ def grid_controller(n: int, seed: int = 0
     p = beta + 0.02 * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
     phi = 0.05 * rng.standard_normal(n)
     return ctrl, p, phi
+
+
+def grid_law(beta: np.ndarray, sensing: np.ndarray, rng: np.random.Generator
+             ) -> FormationLaw:
+    """``FormationLaw.build(beta, sensing, rng=rng)``, assembled without its dense checks
+    above ``BUILD_MAX`` agents.
+
+    There the ring's weights come from the same :func:`complex_weights` (every agent has
+    two in-neighbours, so the weights are exact and the graph 2-rooted), communication is
+    the undirected closure with unit weights, and alpha is ``AUTO_ALPHA_FACTOR`` times the
+    bound with ``lambda_max(L^H L) <= ||L||_1 ||L||_inf`` (row and column sums of |L_s|).
+    """
+    n = len(beta)
+    if n <= BUILD_MAX:
+        return FormationLaw.build(beta, sensing, rng=rng)
+    sens = sensing[np.lexsort((sensing[:, 1], sensing[:, 0]))]
+    s = complex_weights(beta, sens, rng)
+    i, j = sens[:, 0], sens[:, 1]
+    diag = np.abs(segment_sum(i, s, n))
+    rows = diag + segment_sum(i, np.abs(s), n)
+    cols = diag + segment_sum(j, np.abs(s), n)
+    lam = float(rows.max() * cols.max())
+    alpha = AUTO_ALPHA_FACTOR * (np.sqrt(1 + 4 * lam) - 1) / 2
+    key = np.unique(np.concatenate([i * n + j, j * n + i]))
+    comm = np.column_stack([key // n, key % n]).astype(np.int64)
+    return FormationLaw(n=n, beta=beta, sensing=sens, s=s, comm=comm, a=np.ones(len(comm)),
+                        alpha=alpha, leaders=np.zeros(0, np.int64))
 
 
 def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
@@ -111,13 +146,17 @@ def _loop(world: World, ctrl: CompositeController, steps: int) -> dict[str, floa
 
 
 def bench(sizes: list[int], steps: int = 50) -> dict[str, Any]:
-    """Figures for each size (same process, same bodies for the bare pymunk step)."""
+    """Figures for each size (same process, same bodies for the bare pymunk step).
+
+    Sizes from 10,000 on take 3 rounds instead of 5 (each round is seconds long).
+    """
     return {"dt": DT, "substeps": SUBSTEPS,
-            "sizes": [measure(n, max(steps, 2000 // n)) for n in sizes]}
+            "sizes": [measure(n, max(steps, 2000 // n), 5 if n < 10000 else 3)
+                      for n in sizes]}
 
 
 def print_bench(figures: dict[str, Any]) -> None:
-    repeats = figures["sizes"][0]["repeats"] if figures["sizes"] else 0
+    repeats = "/".join(sorted({str(r["repeats"]) for r in figures["sizes"]}, reverse=True))
     print(f"microseconds per agent-step, best of {repeats} rounds "
           f"(control dt {figures['dt']} s, "
           f"{figures['substeps']} physics substeps)")

@@ -236,7 +236,7 @@ def parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_schema)
 
     b = sub.add_parser("bench", help="time controller, physics and audit per agent-step")
-    b.add_argument("--sizes", type=int, nargs="+", default=[10, 100, 1000])
+    b.add_argument("--sizes", type=int, nargs="+", default=[10, 100, 1000, 10000])
     b.add_argument("--steps", type=int, default=50, help="control steps per size")
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.set_defaults(func=_cmd_bench)

@@ -50,7 +50,7 @@ class CompiledProximity(Proximity):
         e = np.exp(1j * phi)  # numpy's, as in the reference
         i = j = _NO_PAIRS
         if n > ALL_PAIRS_MAX:
-            i, j = self.neighbours(p)
+            i, j = self.neighbours.superset(p)
         oi = ok = _NO_PAIRS
         all_obstacles = n * len(self._obstacle_c) <= ALL_OBSTACLE_PAIRS_MAX
         if not all_obstacles:

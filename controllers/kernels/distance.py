@@ -1,8 +1,8 @@
 """The signed rectangle distance of one pair of boxes, compiled (docs/paper.md §2).
 
 The scalar form of :func:`controllers.geometry.signed_distance_indexed` (the reference):
-the same operations in the same order, so the same bits. A box is a row
-``x, y, cos, sin, l, w`` of a :func:`controllers.geometry.box_table`.
+the same operations in the same order, so the same bits. Boxes are rows
+``x, y, cos, sin, l, w`` of a :func:`controllers.geometry.box_table`, named by index.
 """
 
 from __future__ import annotations
@@ -18,11 +18,11 @@ __all__ = ["centre_line_gap", "signed_distance", "signed_distance_rows"]
 
 
 @njit(cache=True)
-def _after(a: np.ndarray, b: np.ndarray) -> bool:
-    """Box row ``a`` sorts after ``b`` (lexicographically on x, y, cos, sin, l, w)."""
+def _after(boxes: np.ndarray, a: int, b: int) -> bool:
+    """Box row ``a`` sorts after row ``b`` (lexicographically on x, y, cos, sin, l, w)."""
     for k in range(6):
-        if a[k] != b[k]:
-            return a[k] > b[k]
+        if boxes[a, k] != boxes[b, k]:
+            return boxes[a, k] > boxes[b, k]
     return False
 
 
@@ -54,10 +54,12 @@ def _closest(cx: float, cy: float, mx: float, my: float, px: float, py: float, h
 
 
 @njit(cache=True)
-def _block(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float, bool]:
-    """sd, n and whether a tie made the order of a and b matter (``_signed_block``)."""
-    xa, ya, ca, sa, la, wa = a[0], a[1], a[2], a[3], a[4], a[5]
-    xb, yb, cb, sb, lb, wb = b[0], b[1], b[2], b[3], b[4], b[5]
+def _block(boxes: np.ndarray, a: int, b: int) -> tuple[float, float, float, bool]:
+    """sd, n and whether a tie made the order of rows a and b matter (``_signed_block``)."""
+    xa, ya, ca, sa = boxes[a, 0], boxes[a, 1], boxes[a, 2], boxes[a, 3]
+    la, wa = boxes[a, 4], boxes[a, 5]
+    xb, yb, cb, sb = boxes[b, 0], boxes[b, 1], boxes[b, 2], boxes[b, 3]
+    lb, wb = boxes[b, 4], boxes[b, 5]
     # Relative frames (_frames): c_a - c_b in each box's frame, b's axes seen from a.
     dx, dy = xa - xb, ya - yb
     tax, tbx = ca * dx + sa * dy, cb * dx + sb * dy
@@ -81,7 +83,7 @@ def _block(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float, bool]:
                             ux1y + uy1y, hlb, hwb)
     group1 = d1 < d0
     if d0 == d1:
-        group1 = _after(a, b)  # the canonical order's choice (see _signed_block)
+        group1 = _after(boxes, a, b)  # the canonical order's choice (see _signed_block)
     if group1:
         wx, wy = cb * g1x - sb * g1y, sb * g1x + cb * g1y
     else:
@@ -108,14 +110,14 @@ def _block(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float, bool]:
 
 
 @njit(cache=True)
-def signed_distance_rows(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
-    """``sd`` and ``n = d sd / d c_a`` (as nx, ny) of box rows ``a`` and ``b``.
+def signed_distance_rows(boxes: np.ndarray, a: int, b: int) -> tuple[float, float, float]:
+    """``sd`` and ``n = d sd / d c_a`` (as nx, ny) of rows ``a`` and ``b`` of ``boxes``.
 
     A tie between SAT axes is settled in canonical order, as the reference does.
     """
-    sd, nx, ny, tie = _block(a, b)
-    if tie and _after(a, b):
-        _, kx, ky, _ = _block(b, a)
+    sd, nx, ny, tie = _block(boxes, a, b)
+    if tie and _after(boxes, a, b):
+        _, kx, ky, _ = _block(boxes, b, a)
         return sd, -kx, -ky
     return sd, nx, ny
 
@@ -128,21 +130,22 @@ def signed_distance(boxes: np.ndarray, a: np.ndarray, b: np.ndarray
     sd = np.empty(m)
     n = np.empty(m, np.complex128)
     for k in range(m):
-        d, nx, ny = signed_distance_rows(boxes[a[k]], boxes[b[k]])
+        d, nx, ny = signed_distance_rows(boxes, a[k], b[k])
         sd[k] = d
         n[k] = complex(nx, ny)
     return sd, n
 
 
 @njit(cache=True)
-def centre_line_gap(a: np.ndarray, b: np.ndarray) -> float:
-    """:func:`controllers.geometry.centre_line_gap` of box rows ``a`` and ``b``."""
-    dr, di = b[0] - a[0], b[1] - a[1]
+def centre_line_gap(boxes: np.ndarray, a: int, b: int) -> float:
+    """:func:`controllers.geometry.centre_line_gap` of rows ``a`` and ``b`` of ``boxes``."""
+    dr, di = boxes[b, 0] - boxes[a, 0], boxes[b, 1] - boxes[a, 1]
     r = cabs(dr, di)
     if not r > 0:
         return -math.inf
     ur, ui = cdiv_real(dr, di, r)
-    uar, uai = cmul(ur, ui, a[2], -a[3])
-    ubr, ubi = cmul(ur, ui, b[2], -b[3])
-    shadow = ((a[4] * abs(uar) + a[5] * abs(uai)) + b[4] * abs(ubr)) + b[5] * abs(ubi)
+    uar, uai = cmul(ur, ui, boxes[a, 2], -boxes[a, 3])
+    ubr, ubi = cmul(ur, ui, boxes[b, 2], -boxes[b, 3])
+    shadow = (((boxes[a, 4] * abs(uar) + boxes[a, 5] * abs(uai)) + boxes[b, 4] * abs(ubr))
+              + boxes[b, 5] * abs(ubi))
     return r - 0.5 * shadow

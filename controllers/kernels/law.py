@@ -44,7 +44,8 @@ def near(p: np.ndarray, e: np.ndarray, lengths: np.ndarray, widths: np.ndarray,
     """The three pair sets of :class:`controllers.sensing.Near` at ``p``, ``e = exp(i phi)``.
 
     Candidate agent pairs are all pairs (``all_pairs``) or ``pair_i``, ``pair_j`` (a
-    neighbour list's, already within the cutoff); candidate obstacle pairs likewise. Returns
+    neighbour list's superset, sorted); candidate obstacle pairs are all pairs
+    (``all_obstacles``) or ``obs_i``, ``obs_k`` (already within the cutoff, sorted). Returns
     ``i, j, sd, n, oi, ok, osd, on, link_d, link_n`` and whether every distance and
     gradient is finite.
     """
@@ -64,13 +65,14 @@ def near(p: np.ndarray, e: np.ndarray, lengths: np.ndarray, widths: np.ndarray,
         for a in range(n):
             for b in range(a + 1, n):
                 if (_within(p[a], radius[a], p[b], radius[b], cutoff)
-                        and centre_line_gap(boxes[a], boxes[b]) <= cutoff):
+                        and centre_line_gap(boxes, a, b) <= cutoff):
                     i_out[count], j_out[count] = a, b
                     count += 1
     else:
         for q in range(m):
             a, b = pair_i[q], pair_j[q]
-            if centre_line_gap(boxes[a], boxes[b]) <= cutoff:
+            if (_within(p[a], radius[a], p[b], radius[b], cutoff)
+                    and centre_line_gap(boxes, a, b) <= cutoff):
                 i_out[count], j_out[count] = a, b
                 count += 1
     i_out, j_out = i_out[:count], j_out[:count]
@@ -86,9 +88,31 @@ def near(p: np.ndarray, e: np.ndarray, lengths: np.ndarray, widths: np.ndarray,
     oi_out, ok_out = oi_out[:count], ok_out[:count]
     sd, nv, ok_pairs = _distances(boxes, i_out, j_out, 0)
     osd, on, ok_obs = _distances(boxes, oi_out, ok_out, n)
-    ld, ln, ok_links = _distances(boxes, links[:, 0].copy(), links[:, 1].copy(), 0)
+    ld, ln, ok_links = _link_distances(boxes, links, i_out, j_out, sd, nv)
     return (i_out, j_out, sd, nv, oi_out, ok_out, osd, on, ld, ln,
             ok_pairs and ok_obs and ok_links)
+
+
+@njit(cache=True)
+def _link_distances(boxes: np.ndarray, links: np.ndarray, i: np.ndarray, j: np.ndarray,
+                    sd: np.ndarray, nv: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Signed distances of the links: a link that is also a close pair (``i``, ``j``
+    sorted) takes that pair's values, the others are computed."""
+    n = len(boxes)
+    keys = i * n + j
+    ld = np.empty(len(links))
+    ln = np.empty(len(links), np.complex128)
+    finite = True
+    for q in range(len(links)):
+        a, b = links[q, 0], links[q, 1]
+        at = np.searchsorted(keys, a * n + b)
+        if at < len(keys) and keys[at] == a * n + b:
+            ld[q], ln[q] = sd[at], nv[at]
+            continue
+        d, nx, ny = signed_distance_rows(boxes, a, b)
+        ld[q], ln[q] = d, complex(nx, ny)
+        finite &= math.isfinite(d) and math.isfinite(nx) and math.isfinite(ny)
+    return ld, ln, finite
 
 
 @njit(cache=True)
@@ -100,7 +124,7 @@ def _distances(boxes: np.ndarray, first: np.ndarray, second: np.ndarray, offset:
     nv = np.empty(len(first), np.complex128)
     finite = True
     for q in range(len(first)):
-        d, nx, ny = signed_distance_rows(boxes[first[q]], boxes[offset + second[q]])
+        d, nx, ny = signed_distance_rows(boxes, first[q], offset + second[q])
         sd[q], nv[q] = d, complex(nx, ny)
         finite &= math.isfinite(d) and math.isfinite(nx) and math.isfinite(ny)
     return sd, nv, finite
