@@ -17,7 +17,7 @@ from typing import overload
 import numpy as np
 from numpy.typing import ArrayLike
 
-from controllers.laplacian import segment_sum
+from controllers.graph import segment_sum
 
 __all__ = [
     "BarrierNames",
@@ -166,7 +166,7 @@ def pair_sum(n: int, i: np.ndarray, j: np.ndarray | None, w: np.ndarray) -> np.n
     Returns
     -------
     numpy.ndarray of complex, shape (n,)
-        Sums in index order (:func:`controllers.laplacian.segment_sum`, ``np.bincount``:
+        Sums in index order (:func:`controllers.graph.segment_sum`, ``np.bincount``:
         deterministic).
     """
     w = np.asarray(w, dtype=complex)  # complex out even for real w

@@ -29,18 +29,15 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from controllers.graph import GraphError, as_edges, explain_two_roots, segment_sum
 from controllers.laplacian import (
     KERNEL_RTOL,
-    GraphError,
     alpha_bound,
-    as_edges,
     check_formation,
     communication_laplacian,
     complex_weights,
-    explain_two_roots,
     kernel_dimension,
     left_null_vector,
-    segment_sum,
     sensing_laplacian,
 )
 

@@ -12,8 +12,8 @@ numpy arrays, the :class:`~controllers.formation.FormationLaw`, the
 Modules, in the order they depend on each other: ``errors`` (Issue, ScenarioError, the
 line lookup), ``fields`` (field types and limits), the schema by topic (``agents``,
 ``graphs``, ``leaders``, ``gains``, ``controller``, ``settings``, ``randomize_spec``, and
-``document`` for the top level), ``validation`` (pydantic errors as Issues), ``parsing`` (bounded YAML
-parsing), ``randomize`` (draws of the ``randomize:`` block), ``bodies`` and ``law``
+``document`` for the top level), ``validation`` (pydantic errors as Issues), ``parsing``
+(bounded YAML parsing), ``randomize`` (draws of the ``randomize:`` block), ``bodies`` and ``law``
 (resolution into arrays and the law), ``checks`` (semantic checks and warnings), ``setup``
 (the Setup), ``builder`` (:func:`build`, the randomize retry loop), ``model``
 (:class:`Scenario`, :func:`json_schema`), ``loading`` (:func:`load`, :func:`loads`) and

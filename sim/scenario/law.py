@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.formation import AUTO_ALPHA_FACTOR, FormationLaw
-from controllers.laplacian import GraphError
+from controllers.graph import GraphError
 from sim.scenario.errors import FieldPath, ScenarioError, Where, dotted, fmt, g
 from sim.scenario.graphs import CommunicationSpec, FormationSpec, SensingSpec
 from sim.scenario.leaders import LeaderSpec

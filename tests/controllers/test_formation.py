@@ -17,8 +17,8 @@ from controllers.formation import (
     leader_tracking,
     local_rates,
 )
+from controllers.graph import GraphError
 from controllers.laplacian import (
-    GraphError,
     alpha_bound,
     closed_loop_matrix,
     complex_weights,

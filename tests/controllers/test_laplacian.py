@@ -8,20 +8,18 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
+from controllers.graph import GraphError, explain_two_roots, two_roots
 from controllers.laplacian import (
-    GraphError,
     alpha_bound,
     check_formation,
     closed_loop_matrix,
     communication_laplacian,
     complex_weights,
-    explain_two_roots,
     fit_formation,
     kernel_dimension,
     left_null_vector,
     predicted_formation,
     sensing_laplacian,
-    two_roots,
 )
 
 S2, S3 = np.sqrt(2.0), np.sqrt(3.0)

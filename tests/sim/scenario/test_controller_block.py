@@ -71,7 +71,7 @@ def test_cbf_and_a_user_class_run_and_report(data_dir):
 
 
 def test_with_controller_checks_the_block(data_dir):
-    with pytest.raises(ScenarioError, match="controller.kind"):
+    with pytest.raises(ScenarioError, match=r"controller\.kind"):
         load(data_dir / "tiny.yaml").with_controller("lqr")
 
 

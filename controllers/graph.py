@@ -1,0 +1,356 @@
+"""Graph theory of eq. (4): edge arrays, sums over edges, and 2-rootedness (paper §2.1,
+docs/paper.md §3).
+
+A sensing row ``(i, j)`` of an ``int64 (E, 2)`` array means agent ``i`` senses agent ``j``
+(``j`` in ``N_i+``): information flows ``j -> i``. The formation is reachable for generic
+weights iff the sensing graph is 2-rooted: some pair of nodes from which every other node
+stays reachable after the removal of any one node. :func:`two_roots` finds such a pair,
+:func:`explain_two_roots` says which node loses 2-reachability when which node is removed.
+
+Pure numpy + scipy: no simulator imports.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+__all__ = [
+    "GraphError",
+    "as_edges",
+    "explain_two_roots",
+    "fmt_nodes",
+    "segment_sum",
+    "source_components",
+    "two_roots",
+]
+
+
+class GraphError(ValueError):
+    """A graph or weight set that cannot produce the formation; the message names the cause
+    and the nodes involved."""
+
+
+# ---------------------------------------------------------------------------------------
+# Small helpers
+# ---------------------------------------------------------------------------------------
+
+
+def fmt_nodes(nodes: ArrayLike, limit: int = 12) -> str:
+    """``'3'``, ``'3, 4, 5'`` or ``'3, 4, ..., 99 (40 nodes)'``."""
+    nodes = [int(x) for x in np.asarray(nodes).ravel()]
+    if len(nodes) <= limit:
+        return ", ".join(map(str, nodes))
+    return ", ".join(map(str, nodes[: limit - 1])) + f", ..., {nodes[-1]} ({len(nodes)} nodes)"
+
+
+def _nodes_word(nodes: ArrayLike) -> str:
+    nodes = np.asarray(nodes).ravel()
+    return ("node " if len(nodes) == 1 else "nodes ") + fmt_nodes(nodes)
+
+
+def as_edges(n: int, edges: ArrayLike, what: str = "edge") -> NDArray[np.int64]:
+    """Validate an edge array and return it as ``int64 (E, 2)`` (order unchanged).
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes.
+    edges : array_like
+        ``(E, 2)`` integer rows ``(i, j)``; an empty sequence means no edges.
+    what : str
+        Name used in error messages (``"sensing"``, ``"communication"``).
+
+    Raises
+    ------
+    ValueError
+        Wrong shape, non-integer entries, indices outside ``[0, n)``, self loops or
+        duplicate rows; the message names the offending row.
+    """
+    arr = np.asarray(edges)
+    if arr.size == 0:
+        return np.zeros((0, 2), np.int64)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise ValueError(f"{what} edges must have shape (E, 2), got {arr.shape}")
+    if not np.issubdtype(arr.dtype, np.integer):
+        if not (np.issubdtype(arr.dtype, np.floating) and np.all(arr == np.round(arr))):
+            raise ValueError(f"{what} edges must be integer node ids, got dtype {arr.dtype}")
+    out = arr.astype(np.int64)
+    bad = np.flatnonzero(np.any((out < 0) | (out >= n), axis=1))
+    if bad.size:
+        e = bad[0]
+        raise ValueError(
+            f"{what} edge {e} = ({out[e, 0]}, {out[e, 1]}) has a node id outside [0, {n})"
+        )
+    loops = np.flatnonzero(out[:, 0] == out[:, 1])
+    if loops.size:
+        e = loops[0]
+        raise ValueError(f"{what} edge {e} = ({out[e, 0]}, {out[e, 0]}) is a self loop")
+    key = out[:, 0] * n + out[:, 1]
+    _, first, counts = np.unique(key, return_index=True, return_counts=True)
+    if np.any(counts > 1):
+        e = first[np.argmax(counts > 1)]
+        raise ValueError(f"{what} edge ({out[e, 0]}, {out[e, 1]}) appears more than once")
+    return out
+
+
+def segment_sum(index: NDArray[np.int64], values: ArrayLike, n: int) -> NDArray:
+    """``out[k] = sum(values[index == k])`` for real or complex values (``np.bincount``)."""
+    values = np.asarray(values)
+    if np.iscomplexobj(values):
+        return np.bincount(index, values.real, n) + 1j * np.bincount(index, values.imag, n)
+    return np.bincount(index, values, n).astype(float)
+
+
+def _flow_graph(n: int, src: NDArray[np.int64], dst: NDArray[np.int64]) -> csr_matrix:
+    """Sparse adjacency of the information flow ``src -> dst`` (CSR built directly)."""
+    order = np.argsort(src, kind="stable")
+    indptr = np.zeros(n + 1, np.int32)
+    np.cumsum(np.bincount(src, minlength=n), out=indptr[1:])
+    return csr_matrix(
+        (np.ones(src.size), dst[order].astype(np.int32), indptr), shape=(n, n), copy=False
+    )
+
+
+def source_components(
+    n: int, src: NDArray[np.int64], dst: NDArray[np.int64], removed: int | None = None
+) -> tuple[NDArray[np.int64], int]:
+    """Source strongly connected components of the flow graph (minus ``removed``).
+
+    Returns ``(label, k)``: ``label[v]`` in ``[0, k)`` is the source component holding
+    ``v`` (one with no edge entering from outside), ``-1`` if ``v`` is in a non-source
+    component or is the removed node. A node set reaches every node iff it meets every
+    source component.
+    """
+    if removed is not None:
+        keep = (src != removed) & (dst != removed)
+        src, dst = src[keep], dst[keep]
+    ncomp, comp = connected_components(_flow_graph(n, src, dst), directed=True, connection="strong")
+    entered = np.zeros(ncomp, bool)
+    cross = comp[src] != comp[dst]
+    entered[comp[dst[cross]]] = True
+    if removed is not None:
+        entered[comp[removed]] = True
+    sources = np.flatnonzero(~entered)
+    index = np.full(ncomp, -1, np.int64)
+    index[sources] = np.arange(sources.size)
+    return index[comp], int(sources.size)
+
+
+def _removal_sources(
+    n: int, src: NDArray[np.int64], dst: NDArray[np.int64]
+) -> Iterator[tuple[int, NDArray[np.int64], int]]:
+    """For every node ``x``: ``(x, label, k)`` of the source components of ``G - x``."""
+    for x in range(n):
+        label, k = source_components(n, src, dst, removed=x)
+        yield x, label, k
+
+
+def _reached(
+    n: int, src: NDArray[np.int64], dst: NDArray[np.int64], roots: Sequence[int], removed: int
+) -> NDArray[np.bool_]:
+    """Nodes reachable from ``roots`` in the flow graph minus node ``removed``."""
+    keep = (src != removed) & (dst != removed)
+    g = _flow_graph(n, src[keep], dst[keep])
+    seen = np.zeros(n, bool)
+    for r in roots:
+        if r != removed:
+            seen[breadth_first_order(g, r, directed=True, return_predecessors=False)] = True
+    return seen
+
+
+# ---------------------------------------------------------------------------------------
+# 2-rootedness (paper §2.1)
+# ---------------------------------------------------------------------------------------
+#
+# q is 2-reachable from Q = {r1, r2} if, after removing any one node x != q, some path
+# still leads from Q \ {x} to q. A node set reaches every node of a digraph iff it meets
+# every source strongly connected component. Hence Q is a 2-root set iff, for every node x,
+# Q meets every source component of G - x (x itself lies in none of them). We compute the
+# source components of the n graphs G - x once (n strong-component runs, scipy.csgraph), and
+# then look for a 2-set hitting all of them: one root must lie in the smallest such set, and
+# for each candidate r1 there (ascending), the admissible r2 follow from one vectorized
+# comparison. Nodes with fewer than 2 in-neighbours come out as forced roots (a singleton
+# source component of some G - x). The cost is n SCC runs plus O(n^2) per tried r1,
+# whatever the number of pairs.
+
+
+def _flow(sensing: ArrayLike, n: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    edges = as_edges(n, sensing, "sensing")
+    return edges[:, 1], edges[:, 0]  # row (i, j): information flows j -> i
+
+
+def _pair_search(
+    n: int, src: NDArray[np.int64], dst: NDArray[np.int64]
+) -> tuple[tuple[int, int] | None, tuple[int, int]]:
+    """Return ``(pair or None, best candidate pair)`` for 2-rootedness (``n >= 3``)."""
+    label = np.empty((n, n), np.int8)  # label[x, v]: source component of G - x holding v
+    k = np.empty(n, np.int64)
+    for x, lab, kx in _removal_sources(n, src, dst):
+        label[x] = np.minimum(lab, 2)
+        k[x] = kx
+    # smallest source set of any G - x: one root must be in it
+    sizes = np.stack([(label == t).sum(1) for t in (0, 1)], 1).astype(float)
+    sizes[np.arange(2)[None, :] >= k[:, None]] = np.inf
+    x0, t0 = np.unravel_index(np.argmin(sizes), sizes.shape)
+    # roots lie in the source components of G itself, unless G has a single one-node source
+    # (then that node is one root and the other may be anywhere)
+    label_g, k_g = source_components(n, src, dst)
+    allowed = label_g >= 0
+    if k_g == 1 and np.count_nonzero(allowed) == 1:
+        allowed[:] = True
+    candidates = np.flatnonzero((label[x0] == t0) & allowed)
+    if candidates.size == 0:  # no valid pair; keep a best guess for the explanation
+        candidates = np.flatnonzero(label[x0] == t0)
+    best: tuple[int, tuple[int, int]] = (n + 2, (int(candidates[0]), int(candidates[0])))
+    for r1 in candidates:
+        t1 = label[:, r1].astype(np.int64)
+        impossible = (k >= 3) | ((k == 2) & (t1 < 0))
+        need = np.full(n, -1, np.int64)  # source label r2 must carry in row x (-1: none)
+        need[(k == 1) & (t1 < 0)] = 0
+        both = (k == 2) & (t1 >= 0)
+        need[both] = 1 - t1[both]
+        rows = np.flatnonzero(need >= 0)
+        violations = int(impossible.sum()) + (label[rows] != need[rows, None]).sum(0)
+        violations[~allowed] += 1  # outside the source components: never a valid root
+        violations[r1] = n + 2
+        r2 = int(np.argmin(violations))
+        if violations[r2] < best[0]:
+            lo, hi = sorted((int(r1), r2))
+            best = (int(violations[r2]), (lo, hi))
+        if violations[r2] == 0:
+            return best[1], best[1]
+    return None, best[1]
+
+
+def two_roots(n: int, sensing: ArrayLike) -> tuple[int, int] | None:
+    """A 2-set from which every other node is 2-reachable, or None (paper §2.1).
+
+    Pure graph theory (no weights, no rank): node ``q`` is 2-reachable from ``Q`` if after
+    removing any one node other than ``q`` some path leads from ``Q`` to ``q``; information
+    flows ``j -> i`` along a sensing row ``(i, j)``.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes.
+    sensing : array_like
+        ``(E, 2)`` sensing rows ``(i, j)``.
+
+    Returns
+    -------
+    tuple of int or None
+        The roots ``(r1, r2)``, ``r1 < r2``, or None if the graph is not 2-rooted. Nodes
+        with fewer than 2 in-neighbours are always among the returned roots; otherwise the
+        first admissible pair in a deterministic search order is returned.
+
+    Notes
+    -----
+    Cost: ``n`` strong-component runs on the graphs ``G - x`` (scipy.sparse.csgraph), then
+    ``O(n^2)`` numpy work per candidate first root; see the module comment.
+    """
+    src, dst = _flow(sensing, n)
+    if n < 2:
+        return None
+    if n == 2:
+        return (0, 1)
+    indeg = np.bincount(dst, minlength=n)
+    if np.count_nonzero(indeg < 2) > 2 or source_components(n, src, dst)[1] > 2:
+        return None
+    return _pair_search(n, src, dst)[0]
+
+
+def explain_two_roots(n: int, sensing: ArrayLike, roots: Sequence[int] | None = None) -> str | None:
+    """Why the sensing graph is not 2-rooted, or None if it is.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes.
+    sensing : array_like
+        ``(E, 2)`` sensing rows ``(i, j)``.
+    roots : sequence of int, optional
+        Test this root set (e.g. the leaders) instead of searching for a pair.
+
+    Returns
+    -------
+    str or None
+        A message naming the cause, e.g. ``"sensing graph is not 2-rooted: removing node 2
+        cuts nodes 3, 4, 5 off from the roots {0, 1}"``.
+    """
+    src, dst = _flow(sensing, n)
+    head = "sensing graph is not 2-rooted: "
+    if roots is None:
+        if n < 2:
+            return head + f"a formation needs at least 2 agents, got n = {n}"
+        if n == 2:
+            return None
+        indeg = np.bincount(dst, minlength=n)
+        few = np.flatnonzero(indeg < 2)
+        if few.size > 2:
+            zero, one = few[indeg[few] == 0], few[indeg[few] == 1]
+            parts = []
+            if zero.size:
+                parts.append(
+                    f"{_nodes_word(zero)} {'senses' if zero.size == 1 else 'sense'} nobody"
+                )
+            if one.size:
+                parts.append(
+                    f"{_nodes_word(one)} {'senses' if one.size == 1 else 'sense'} exactly one agent"
+                )
+            return (
+                head + ", ".join(parts) + ", but at most 2 agents (the roots) may have fewer "
+                "than 2 sensing in-neighbours"
+            )
+        label, k = source_components(n, src, dst)
+        if k > 2:
+            groups = "; ".join("{" + fmt_nodes(np.flatnonzero(label == t)) + "}" for t in range(k))
+            return (
+                head + f"{k} groups of agents sense nobody outside their group ({groups}); "
+                "2 roots cannot reach all of them"
+            )
+        pair, best = _pair_search(n, src, dst)
+        if pair is not None:
+            return None
+        q = list(best)
+        forced = np.flatnonzero(indeg < 2)
+        tail = "" if forced.size == 2 else f" (no pair works; {{{fmt_nodes(q)}}} is the best pair)"
+    else:
+        q = sorted({int(r) for r in roots})
+        if any(not 0 <= r < n for r in q):
+            raise ValueError(f"roots {q} outside [0, {n})")
+        tail = ""
+    roots_txt = f"the roots {{{fmt_nodes(q)}}}" if len(q) > 1 else f"the root {q[0]}"
+    seen = _reached(n, src, dst, q, -1)
+    if not seen.all():
+        unreached = np.flatnonzero(~seen)
+        return head + f"{_nodes_word(unreached)} cannot be reached from {roots_txt} at all" + tail
+    worst: tuple[int, int, NDArray[np.int64]] | None = None
+    for x, lab, kx in _removal_sources(n, src, dst):
+        if np.all(np.isin(np.arange(kx), lab[q])):
+            continue
+        seen = _reached(n, src, dst, q, x)
+        seen[x] = True
+        cut = np.flatnonzero(~seen)
+        if worst is None or cut.size > worst[1]:
+            worst = (x, cut.size, cut)
+    if worst is None:
+        return None
+    x, _, cut = worst
+    if x in q:
+        others = [r for r in q if r != x]
+        where = (
+            f"the other root {others[0]}" if len(others) == 1
+            else f"the roots {{{fmt_nodes(others)}}}"
+        )
+        return head + f"removing root {x} cuts {_nodes_word(cut)} off from {where}" + tail
+    return head + f"removing node {x} cuts {_nodes_word(cut)} off from {roots_txt}" + tail
+
+
+# ---------------------------------------------------------------------------------------
+# Complex weights and L_s
+# ---------------------------------------------------------------------------------------
