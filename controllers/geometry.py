@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 __all__ = [
     "NeighbourList",
@@ -566,6 +565,8 @@ def candidate_pairs(
     if n * (n - 1) // 2 <= _BRUTE_MAX:
         i, j = np.triu_indices(n, 1)
     else:
+        from scipy.spatial import cKDTree  # imported here: only large N needs it
+
         xy = np.column_stack([c.real, c.imag])
         # Slightly generous radius: the exact test below decides.
         ij = cKDTree(xy).query_pairs(reach * (1 + 1e-9) + 1e-12, output_type="ndarray")
@@ -675,6 +676,8 @@ def candidate_pairs_between(
         ok = np.flatnonzero(reach >= 0.0)
         if ok.size == 0:
             return _empty_pairs()
+        from scipy.spatial import cKDTree
+
         tree = cKDTree(np.column_stack([ca.real, ca.imag]))
         hits = tree.query_ball_point(
             np.column_stack([cb.real[ok], cb.imag[ok]]), reach[ok] * (1 + 1e-9) + 1e-12
