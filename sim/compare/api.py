@@ -1,0 +1,203 @@
+"""``compare()``: one scenario under several controllers, on the same seeds, with the same
+audit and metrics; compare.json, compare.png and compare.mp4 (docs/comparison.md)."""
+
+from __future__ import annotations
+
+import os
+import time
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sim.compare.contenders import Contender, parse_controllers
+from sim.compare.errors import EXIT_FAILED, EXIT_OK, CompareError
+from sim.compare.metrics import aggregate, exit_rule, table
+from sim.compare.plot import plot
+from sim.compare.runs import make_jobs, run_jobs
+from sim.compare.video import PANE, describe, write_video
+from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads, read_text
+from sim.sweep.execute import progress_bar
+from sim.sweep.report import DEFAULT_FORMATION_TOLERANCE, write_report
+from sim.sweep.rows import run_seed
+
+__all__ = ["REPORT_FILE", "CompareReport", "compare"]
+
+REPORT_FILE, PLOT_FILE, VIDEO_FILE = "compare.json", "compare.png", "compare.mp4"
+_SEED_RULE = "int(numpy.random.SeedSequence([seed, index]).generate_state(1)[0])"
+
+
+@dataclass(frozen=True)
+class CompareReport:
+    """What a comparison produced.
+
+    Attributes
+    ----------
+    data : dict
+        The content of compare.json (docs/comparison.md).
+    out : pathlib.Path
+        The folder holding compare.json and compare.png.
+    """
+
+    data: dict[str, Any]
+    out: Path
+
+    def table(self) -> str:
+        """The printed table (:func:`sim.compare.metrics.table`)."""
+        return table(self.data)
+
+    @property
+    def problems(self) -> list[str]:
+        """Why the comparison fails (:func:`sim.compare.metrics.exit_rule`); empty: it holds."""
+        return list(self.data["problems"])
+
+    @property
+    def exit_code(self) -> int:
+        """0 when it holds, else 1."""
+        return EXIT_FAILED if self.problems else EXIT_OK
+
+
+def _check(runs: Any, workers: Any, pane: tuple[int, int]) -> None:
+    for name, value in (("--runs", runs), ("--workers", workers)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int)
+                                  or value < 1):
+            raise CompareError(f"{name}: got {value!r}; allowed: an integer >= 1")
+    w, h = pane
+    if w % 16 or h % 16 or w < 64 or h < 48:
+        raise CompareError(f"--size: got {w}x{h}; allowed: a pane size whose sides are "
+                           "multiples of 16 (H.264), at least 64x48, e.g. 640x368")
+
+
+def _load(path: str | os.PathLike[str]) -> tuple[str, Scenario]:
+    try:
+        text = read_text(Path(path))
+        return text, loads(text, str(path))
+    except ScenarioError as exc:
+        raise CompareError(str(exc)) from None
+
+
+def _first_setups(scenario: Scenario, contenders: Sequence[Contender],
+                  seed: int) -> list[Setup]:
+    """Run 0's setup under each controller, built here: a block or a seed that cannot run is
+    refused before any run (the scenario's warnings are shown once)."""
+    out = []
+    for k, c in enumerate(contenders):
+        try:
+            with warnings.catch_warnings():
+                if k:
+                    warnings.simplefilter("ignore", ScenarioWarning)
+                out.append(scenario.with_controller(c.kind, c.target, dict(c.options))
+                           .build(seed=seed))
+        except ScenarioError as exc:
+            raise CompareError(f"{c.label}: {exc}") from None
+    return out
+
+
+def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal", *,
+            runs: int | None = None, workers: int | None = None,
+            out: str | os.PathLike[str] | None = None, video: bool = True,
+            video_path: str | os.PathLike[str] | None = None, pane: tuple[int, int] = PANE,
+            progress: bool = False, log: Callable[[str], None] | None = None
+            ) -> CompareReport:
+    """Run the scenario under each controller on the same seeds and report.
+
+    Parameters
+    ----------
+    path : path
+        The scenario file.
+    controllers : str
+        Comma-separated (:func:`sim.compare.contenders.parse_controllers`); the first
+        listed is the reference of the exit rule.
+    runs : int, optional
+        Runs per controller with the sweep's seeds ``run_seed(seed, k)``; default one run
+        with the scenario's own seed.
+    workers : int, optional
+        Local worker processes (default: the CPUs, at most the runs).
+    out : path, optional
+        Folder of compare.json and compare.png (default ``comparisons/<scenario name>``).
+    video : bool
+        Write the side-by-side MP4 and its poster.
+    video_path : path, optional
+        Where (default ``out/compare.mp4``).
+    pane : (int, int)
+        Size of each controller's pane in the video.
+    progress : bool
+        A progress bar over the runs (terminal and tqdm only).
+    log : callable, optional
+        Receives notes (one line each).
+
+    Raises
+    ------
+    CompareError
+        Invalid input; nothing was run.
+    KeyboardInterrupt
+        Ctrl-C; the workers are stopped and nothing is written.
+    """
+    wall0 = time.perf_counter()
+    say = log or (lambda _msg: None)
+    _check(runs, workers, pane)
+    text, scenario = _load(path)
+    contenders = parse_controllers(controllers, scenario)
+    seeds = ([scenario.seed] if runs is None
+             else [run_seed(scenario.seed, k) for k in range(runs)])
+    first = _first_setups(scenario, contenders, seeds[0])[0]
+    out_dir = Path(out) if out is not None else Path("comparisons") / first.name
+    jobs = make_jobs(text, str(path), contenders, seeds)
+    bar = progress_bar(progress, len(jobs), 0, first.name)
+    try:
+        rows = run_jobs(jobs, workers, None if bar is None else lambda _row: bar.update(1))
+    finally:
+        if bar is not None:
+            bar.close()
+    n = len(seeds)
+    grouped = {c.label: [rows[i * n + k] for k in range(n)] for i, c in enumerate(contenders)}
+    series, trajectories = _split(grouped)
+    tolerance = scenario.expect.formation_error_below or DEFAULT_FORMATION_TOLERANCE
+    data: dict[str, Any] = {
+        "scenario": first.name, "source": str(path), "seed": scenario.seed,
+        "runs": n, "seeds": seeds, "seed_rule": None if runs is None else _SEED_RULE,
+        "reference": contenders[0].label, "formation_tolerance": tolerance,
+        "audit_radius": first.clearance_radius,
+        "controllers": {c.label: aggregate(c, grouped[c.label], tolerance)
+                        for c in contenders},
+    }
+    data["problems"] = exit_rule(data)
+    files: dict[str, str | None] = {"plot": str(out_dir / PLOT_FILE), "video": None,
+                                    "poster": None}
+    plot(out_dir / PLOT_FILE, first.name, series, first.gains.r_a, first.clearance_radius,
+         seeds[0])
+    if video:
+        missing = [c.label for c in contenders if c.label not in trajectories]
+        if missing:
+            say(f"note: no video: run 0 of {', '.join(missing)} has no trajectory")
+        else:
+            mp4 = Path(video_path) if video_path is not None else out_dir / VIDEO_FILE
+            poster = write_video(mp4, first, [c.title for c in contenders],
+                                 [trajectories[c.label] for c in contenders], pane)
+            files |= {"video": str(mp4), "poster": str(poster)}
+            data["video"] = describe([c.title for c in contenders], pane)
+    data["files"] = files
+    data["wall_time"] = time.perf_counter() - wall0
+    write_report(out_dir / REPORT_FILE, data)
+    return CompareReport(data, out_dir)
+
+
+def _split(grouped: Mapping[str, list[dict[str, Any]]]
+           ) -> tuple[dict[str, list[dict[str, np.ndarray] | None]],
+                      dict[str, dict[str, np.ndarray]]]:
+    """Take the plotted series (None for a run without a result) and run 0's trajectory out
+    of the rows (compare.json holds the rest), and number each controller's rows by run."""
+    series: dict[str, list[dict[str, np.ndarray] | None]] = {}
+    trajectories: dict[str, dict[str, np.ndarray]] = {}
+    for label, rows in grouped.items():
+        series[label] = []
+        for k, row in enumerate(rows):
+            row["index"] = k
+            series[label].append(row.pop("series", None))
+            traj = row.pop("trajectory", None)
+            if traj is not None:
+                trajectories[label] = traj
+    return series, trajectories

@@ -1,0 +1,167 @@
+"""``compare.mp4``: one pane per controller, side by side, on one camera and one clock.
+
+Drawn after the runs, from each controller's run 0 trajectory (sampled at the scenario's
+``timing.sample_hz``): video frame ``m`` is at ``m / fps`` as in :mod:`sim.video.frames`,
+poses interpolated linearly between the samples around it. Every pane is a
+:class:`~sim.video.renderer.Renderer` of the same :class:`~sim.video.scene.Scene` (its
+title the controller), with camera ``fit`` on bounds covering every run: the same world
+window in every pane. Each renderer draws on its own part of one wide surface
+(:meth:`Renderer.draw_on`), keeping its own trails and contact flashes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from controllers.laplacian import fit_formation
+from controllers.sensing import Proximity
+from sim.scenario import Setup
+from sim.video.canvas import frame_surface, pixels, pygame
+from sim.video.colours import PANEL_EDGE
+from sim.video.frames import scene, write_png
+from sim.video.renderer import Renderer
+from sim.video.scene import Frame, Scene
+from sim.video.writer import VideoWriter
+
+__all__ = ["PANE", "Pane", "describe", "write_video"]
+
+#: Default pane size (w, h) in pixels: 16:9 rounded to H.264's multiples of 16.
+PANE = (640, 368)
+
+
+def _bounds(base: Scene, trajectories: Sequence[Mapping[str, np.ndarray]]
+            ) -> tuple[float, float, float, float]:
+    """The scene's bounds grown to hold every run's sampled positions (plus a box)."""
+    x0, y0, x1, y1 = base.bounds
+    r = float(np.max(np.hypot(base.lengths, base.widths), initial=0.0))
+    for traj in trajectories:
+        p = np.asarray(traj["p"]).ravel()
+        p = p[np.isfinite(p) & (np.abs(p) < 1e6)]  # a diverged run's last poses aside
+        if p.size:
+            x0, y0 = min(x0, p.real.min() - r), min(y0, p.imag.min() - r)
+            x1, y1 = max(x1, p.real.max() + r), max(y1, p.imag.max() + r)
+    return float(x0), float(y0), float(x1), float(y1)
+
+
+@dataclass
+class Pane:
+    """One controller's pane: its renderer, its run's trajectory and what it has shown."""
+
+    renderer: Renderer
+    traj: Mapping[str, np.ndarray]
+    proximity: Proximity
+    beta: np.ndarray
+    shown_contacts: int = 0
+
+    def frame(self, tf: float, end: float) -> Frame:
+        """The frame at video time ``tf`` (the run's last pose once it has ended; ``end``
+        is the scenario's duration)."""
+        d = self.traj
+        t = np.asarray(d["t"])
+        k = max(int(np.searchsorted(t, tf, side="right")) - 1, 0)
+        if k + 1 < len(t):
+            w = (tf - t[k]) / (t[k + 1] - t[k])
+            p = d["p"][k] + w * (d["p"][k + 1] - d["p"][k])
+            phi = d["phi"][k] + w * (d["phi"][k + 1] - d["phi"][k])
+        else:
+            p, phi = d["p"][k], d["phi"][k]
+        near = self.proximity(p, phi)
+        ct = np.asarray(d["contact_t"])
+        seen = int(np.searchsorted(ct, tf, side="right"))
+        new = np.asarray(d["contact_point"])[self.shown_contacts:seen]
+        self.shown_contacts = seen
+        stopped = tf > t[-1] + 1e-9 and t[-1] < end - 1e-9  # a run that diverged
+        return Frame(t=tf, p=p, phi=phi, link_d=near.link_d, contacts=new,
+                     hud=self._hud(tf, p, k, seen),
+                     alert=f"run stopped at t = {t[-1]:.2f} s" if stopped else None)
+
+    def _hud(self, tf: float, p: np.ndarray, k: int, contacts: int) -> dict[str, str]:
+        d = self.traj
+        tc = np.asarray(d["tc"])
+        upto = int(np.searchsorted(tc, tf, side="right"))
+        clr = np.fmin(d["pm_clear_agents"][:upto], d["pm_clear_obstacles"][:upto])
+        clr = clr[np.isfinite(clr)]
+        u = np.abs(np.asarray(d["u"])[k]) if len(d["u"]) else np.zeros(1)
+        return {
+            "formation error": f"{float(fit_formation(p, self.beta)[2]):.3g}",
+            "min clearance": f"{clr.min():.3f} m" if clr.size else "not measured yet",
+            "contacts": str(contacts),
+            "largest |u|": f"{float(u.max(initial=0.0)):.2f} m/s^2",
+        }
+
+
+def _panes(setup: Setup, titles: Sequence[str],
+           trajectories: Sequence[Mapping[str, np.ndarray]],
+           size: tuple[int, int]) -> list[Pane]:
+    base = scene(setup)
+    shared = replace(base, camera="fit", bounds=_bounds(base, trajectories))
+    g = setup.gains
+    return [Pane(Renderer(replace(shared, name=title), size=size, legend=False), traj,
+                 Proximity(setup.lengths, setup.widths, setup.obstacles, setup.links, g.R_a),
+                 setup.law.beta)
+            for title, traj in zip(titles, trajectories, strict=True)]
+
+
+def write_video(path: str | Path, setup: Setup, titles: Sequence[str],
+                trajectories: Sequence[Mapping[str, np.ndarray]],
+                pane: tuple[int, int] = PANE) -> Path:
+    """Write the side-by-side MP4 and its poster (``.poster.png``, two thirds in).
+
+    Parameters
+    ----------
+    path : path
+        The MP4 (written atomically, as is the poster).
+    setup : Setup
+        The scenario of run 0 (every controller's run 0 starts from it).
+    titles : sequence of str
+        Each pane's title, left to right.
+    trajectories : sequence of Mapping
+        Each controller's run 0 trajectory (:data:`sim.compare.runs.VIDEO_KEYS`).
+    pane : (int, int)
+        Pane size in pixels; multiples of 16.
+
+    Returns
+    -------
+    pathlib.Path
+        The poster's path.
+    """
+    w, h = pane
+    k = len(titles)
+    fps = setup.video.fps
+    count = int(np.floor(setup.duration * fps + 1e-9))
+    poster_at, poster = (2 * count) // 3, None
+    canvas = frame_surface((k * w, h), "bgr")
+    pg = pygame()
+    subs = [canvas.subsurface(pg.Rect(i * w, 0, w, h)) for i in range(k)]
+    panes = _panes(setup, titles, trajectories, (w, h))
+    with contextlib.ExitStack() as stack:
+        for p in panes:
+            stack.callback(p.renderer.close)
+        writer = stack.enter_context(VideoWriter(path, fps=fps, size=(k * w, h),
+                                                 quality=setup.video.quality,
+                                                 channels="bgr"))
+        for m in range(count):
+            tf = m / fps
+            for sub, p in zip(subs, panes, strict=True):
+                p.renderer.draw_on(sub, p.frame(tf, setup.duration))
+            for i in range(1, k):  # a rule between the panes
+                pg.draw.line(canvas, PANEL_EDGE, (i * w, 0), (i * w, h - 1), 2)
+            image = pixels(canvas)
+            writer.append(image)
+            if m == poster_at:
+                poster = np.ascontiguousarray(image[:, :, ::-1])
+    out = Path(path).with_suffix(".poster.png")
+    if poster is not None:
+        write_png(out, poster)
+    return out
+
+
+def describe(titles: Sequence[str], pane: tuple[int, int]) -> dict[str, Any]:
+    """How compare.json records the video's layout: panes left to right and their size."""
+    return {"panes": list(titles), "pane_size": list(pane)}
