@@ -201,6 +201,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return sweep_main(args)
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from sim.compare import main as compare_main
+    with _warnings_to_stderr(Path(args.file)):
+        return compare_main(args)
+
+
 def _size(text: str) -> tuple[int, int]:
     w, sep, h = text.lower().partition("x")
     if not (sep and w.strip().isdigit() and h.strip().isdigit()):
@@ -261,6 +267,25 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("--out", default=None)
     w.add_argument("--no-progress", action="store_true")
     w.set_defaults(func=_cmd_sweep)
+
+    c = sub.add_parser("compare", help="one scenario under several controllers, same seeds")
+    c.add_argument("file")
+    c.add_argument("--controllers", default="paper,cbf,nominal",
+                   help="comma-separated: paper, cbf, nominal, scenario (the file's own "
+                   "controller: block) or package.module:Class; the first is the reference")
+    c.add_argument("--runs", type=int, help="runs per controller on the sweep's seeds "
+                   "(default: one run, the scenario's seed)")
+    c.add_argument("--workers", type=int, help="worker processes (default: the CPUs)")
+    c.add_argument("--out", help="folder for compare.json and compare.png "
+                   "(default comparisons/<scenario>)")
+    cv = c.add_mutually_exclusive_group()
+    cv.add_argument("--video", dest="video_path",
+                    help="side-by-side MP4 path (default OUT/compare.mp4)")
+    cv.add_argument("--no-video", action="store_true", help="no MP4")
+    c.add_argument("--size", type=_size, metavar="WxH",
+                   help="size of each controller's video pane (default 640x368)")
+    c.add_argument("--no-progress", action="store_true")
+    c.set_defaults(func=_cmd_compare)
     return ap
 
 
