@@ -6,7 +6,9 @@ avoidance term acts on those pairs. The audit radius is the scenario default, R_
 is timed in the same process against a bare pymunk step of the same bodies, in the same
 motion and at rest (:func:`measure`).
 
-The controller is the compiled one that runs use (:mod:`controllers.kernels`).
+The controller is the compiled one that runs use (:mod:`controllers.kernels`). Beside it,
+:func:`measure_controllers` times every built-in controller of the protocol (paper, nominal,
+cbf, centralized cbf) on the same grid, side by side.
 """
 
 from __future__ import annotations
@@ -21,7 +23,11 @@ from controllers.composite import CompositeController, Rectangles, SafetyGains
 from controllers.formation import AUTO_ALPHA_FACTOR, FormationLaw
 from controllers.graph import segment_sum
 from controllers.kernels import CompiledController
+from controllers.kernels.controller import CompiledProximity
 from controllers.laplacian import complex_weights
+from controllers.protocol import Controller, Sensor, Task
+from controllers.registry import make_controller
+from controllers.sensing import Proximity
 from sim.world import World
 
 GAINS = SafetyGains(r_a=0.1, R_a=0.6, mu1=4.0392, mu3=5.0, r_m=4.5, R_m=6.0, mu2=0.099633,
@@ -29,6 +35,8 @@ GAINS = SafetyGains(r_a=0.1, R_a=0.6, mu1=4.0392, mu3=5.0, r_m=4.5, R_m=6.0, mu2
 DT, SUBSTEPS = 0.01, 10
 STAGES = ("state", "controller", "audit", "physics")  # the parts of a closed-loop step
 SIZES = (10, 100, 1000, 10000)  # rectform bench's default sizes
+CONTROLLER_SIZES = (10, 100, 1000)  # ... and those of its controllers side by side
+CENTRAL_MAX = 100  # rectform bench times the centralized cbf up to this size
 # FormationLaw.build checks the graph and the alpha bound with dense n x n SVDs (O(n^3));
 # above this size the grid's law is assembled from the same weights (grid_law).
 BUILD_MAX = 2000
@@ -145,14 +153,122 @@ def _loop(world: World, ctrl: CompositeController, steps: int) -> dict[str, floa
     return acc
 
 
-def bench(sizes: list[int], steps: int = 50) -> dict[str, Any]:
-    """Figures for each size (same process, same bodies for the bare pymunk step).
+def bench(sizes: list[int], steps: int = 50,
+          controller_sizes: tuple[int, ...] | list[int] = CONTROLLER_SIZES) -> dict[str, Any]:
+    """Figures for each size (same process, same bodies for the bare pymunk step), and each
+    controller's time at each of ``controller_sizes`` (:func:`measure_controllers`).
 
     Sizes from 10,000 on take 3 rounds instead of 5 (each round is seconds long).
     """
     return {"dt": DT, "substeps": SUBSTEPS,
             "sizes": [measure(n, max(steps, 2000 // n), 5 if n < 10000 else 3)
-                      for n in sizes]}
+                      for n in sizes],
+            "controllers": [measure_controllers(n, max(20, 2000 // n), kinds=_available(n))
+                            for n in controller_sizes]}
+
+
+# name: kind, options, the law's engine and the sensor's distances (numpy or compiled)
+CONTROLLERS: dict[str, tuple[str, dict[str, Any], type[CompositeController], type[Proximity]]] = {
+    "paper": ("paper", {}, CompositeController, Proximity),
+    "paper_numba": ("paper", {}, CompiledController, CompiledProximity),
+    "nominal": ("nominal", {}, CompositeController, Proximity),
+    "cbf": ("cbf", {}, CompositeController, Proximity),
+    "cbf_central": ("cbf", {"mode": "centralized"}, CompositeController, Proximity),
+}
+
+
+def _available(n: int | None = None) -> tuple[str, ...]:
+    """:data:`CONTROLLERS` but the centralized cbf when its QP solver (daqp) is missing or,
+    given ``n``, above :data:`CENTRAL_MAX` agents (one dense QP of most of the agents there:
+    rounds of minutes)."""
+    try:
+        import daqp  # noqa: F401
+    except ImportError:
+        return tuple(k for k in CONTROLLERS if k != "cbf_central")
+    if n is not None and n > CENTRAL_MAX:
+        return tuple(k for k in CONTROLLERS if k != "cbf_central")
+    return tuple(CONTROLLERS)
+
+
+def _control_loop(ctrl: Controller, sensor: Sensor, p: np.ndarray, phi: np.ndarray,
+                  v: np.ndarray, steps: int) -> tuple[float, float, int, np.ndarray, np.ndarray]:
+    """Closed-loop steps on a double integrator: seconds observing, seconds controlling
+    (broadcast + step), QPs solved, final p, v."""
+    t_obs = t_ctrl = 0.0
+    solved = 0
+    for k in range(steps):
+        t0 = time.perf_counter()
+        msg = ctrl.broadcast()
+        t1 = time.perf_counter()
+        obs = sensor.observe(k * DT, p, phi, v, msg)
+        t2 = time.perf_counter()
+        a, report = ctrl.step(obs)
+        t3 = time.perf_counter()
+        t_obs += t2 - t1
+        t_ctrl += (t1 - t0) + (t3 - t2)
+        solved += report.counts.get("qp_solved", 0)
+        p, v = p + DT * v + 0.5 * DT**2 * a, v + DT * a
+    return t_obs, t_ctrl, solved, p, v
+
+
+def measure_controllers(n: int, steps: int, repeats: int = 3,
+                        kinds: tuple[str, ...] | None = None) -> dict[str, Any]:
+    """Microseconds per agent-step of each controller (:data:`CONTROLLERS`) at n agents.
+
+    Agents on the grid of :func:`grid_controller`, each controller in its own closed loop on
+    a numpy double integrator (no pymunk), from the same state with scattered velocities
+    (0.3 m/s per component, rms), so that neighbours close in and the filter acts. Each
+    controller's figure is its ``broadcast`` + ``step``; ``observe`` (``observe_numba``) is
+    the shared :class:`~controllers.protocol.Sensor` with numpy (compiled) distances; so
+    ``paper`` + ``observe`` is what ``CompositeController.step`` costs and ``paper_numba``
+    + ``observe_numba`` what the simulator's compiled law costs. ``<name>_qps``: QPs solved
+    per step. Best of ``repeats`` rounds, each replaying the same steps.
+    """
+    base, p0, phi = grid_controller(n)
+    task = Task(base.law, GAINS, base.lengths, base.widths, base.links, dt=DT,
+                report_radius=GAINS.R_a, v_tilde0=np.full(n, 0.3 + 0j))
+    rng = np.random.default_rng(1)  # scattered velocities: neighbours close in, the CBF acts
+    v0 = 0.3 * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
+    out: dict[str, Any] = {"n": n, "steps": steps, "repeats": repeats}
+    observe = {Proximity: np.inf, CompiledProximity: np.inf}
+    for name in kinds or _available():
+        kind, options, engine, proximity = CONTROLLERS[name]
+        ctrl = make_controller(kind, options=options, engine=engine)
+        ctrl.reset(task)
+        sensor = Sensor(task, proximity)
+        # into motion (and caches warm), then every round replays the same steps
+        *_, p, v = _control_loop(ctrl, sensor, p0, phi, v0, steps)
+        start = copy.deepcopy((ctrl, sensor))
+        best, solved = np.inf, 0
+        for _ in range(repeats):
+            c, s = copy.deepcopy(start)
+            t_obs, t_ctrl, solved, *_ = _control_loop(c, s, p, phi, v, steps)
+            best = min(best, t_ctrl)
+            observe[proximity] = min(observe[proximity], t_obs)
+        out[name] = 1e6 * best / steps / n
+        out[f"{name}_qps"] = solved / steps
+    out["observe"] = 1e6 * observe[Proximity] / steps / n
+    out["observe_numba"] = 1e6 * observe[CompiledProximity] / steps / n
+    return out
+
+
+def print_controllers(rows: list[dict[str, Any]]) -> None:
+    """The side-by-side table of :func:`measure_controllers` figures, one line per size."""
+    if not rows:
+        return
+    names = [k for k in CONTROLLERS if any(k in r for r in rows)]
+    qps = [k for k in ("cbf", "cbf_central") if k in names]
+    print(f"controller microseconds per agent-step, best of {rows[0]['repeats']} rounds "
+          "(closed loop on a double integrator; observe = the shared sensor; "
+          "qps = QPs solved per step)")
+    head = ["N", "observe", "obs_numba", *names,
+            *("central qps" if k == "cbf_central" else f"{k} qps" for k in qps)]
+    print(" ".join(f"{h:>11}" for h in head))
+    for r in rows:
+        cells = [f"{r['n']:>11}", f"{r['observe']:>11.2f}", f"{r['observe_numba']:>11.2f}",
+                 *(f"{r[k]:>11.2f}" if k in r else f"{'-':>11}" for k in names),
+                 *(f"{r[f'{k}_qps']:>11.1f}" if k in r else f"{'-':>11}" for k in qps)]
+        print(" ".join(cells), flush=True)
 
 
 def print_bench(figures: dict[str, Any]) -> None:
@@ -170,3 +286,6 @@ def print_bench(figures: dict[str, Any]) -> None:
               + f" {r['ratio_to_bare_pymunk']:>7.1f} {r['ratio_to_bare_pymunk_at_rest']:>7.1f}")
     print("bare: pymunk alone, the same bodies coasting from the same poses and velocities;"
           " bare@rest: the same bodies at rest")
+    if figures.get("controllers"):
+        print()
+        print_controllers(figures["controllers"])

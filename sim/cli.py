@@ -188,7 +188,7 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     from sim.bench import bench, print_bench
-    figures = bench(sizes=args.sizes, steps=args.steps)
+    figures = bench(sizes=args.sizes, steps=args.steps, controller_sizes=args.controller_sizes)
     if args.json:
         print(json.dumps(figures, indent=2))
     else:
@@ -256,6 +256,8 @@ def parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="time controller, physics and audit per agent-step")
     b.add_argument("--sizes", type=int, nargs="+", default=[10, 100, 1000, 10000])
     b.add_argument("--steps", type=int, default=50, help="control steps per size")
+    b.add_argument("--controller-sizes", type=int, nargs="*", default=[10, 100, 1000],
+                   help="sizes of the controllers' side-by-side table (none: no table)")
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.set_defaults(func=_cmd_bench)
 

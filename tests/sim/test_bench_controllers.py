@@ -1,0 +1,46 @@
+"""rectform bench's controllers side by side: every built-in controller timed at each size in
+one run (what the figures are made of, not how fast they are: no test times anything)."""
+
+from __future__ import annotations
+
+import json
+
+from sim.bench import CONTROLLERS, measure_controllers
+from sim.cli import main
+
+
+def test_bench_json_has_every_controller_at_each_size(capsys):
+    assert main(["bench", "--sizes", "10", "--steps", "2", "--controller-sizes", "4", "6",
+                 "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["controllers"]
+    assert [r["n"] for r in rows] == [4, 6]
+    for r in rows:
+        for name in ("paper", "paper_numba", "nominal", "cbf", "observe", "observe_numba"):
+            assert r[name] > 0, (r["n"], name)
+
+
+def test_bench_prints_the_side_by_side_table(capsys):
+    assert main(["bench", "--sizes", "10", "--steps", "2", "--controller-sizes", "4"]) == 0
+    out = capsys.readouterr().out
+    head = next(line for line in out.splitlines() if line.split()[:3] == ["N", "observe",
+                                                                          "obs_numba"])
+    for name in ("paper", "nominal", "cbf"):
+        assert name in head.split()
+
+
+def test_no_controller_sizes_no_table(capsys):
+    assert main(["bench", "--sizes", "10", "--steps", "2", "--controller-sizes", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["controllers"] == []
+
+
+def test_the_centralized_filter_is_left_out_above_its_size():
+    from sim.bench import CENTRAL_MAX, _available  # daqp is a test dependency
+    assert "cbf_central" in _available(CENTRAL_MAX)
+    assert "cbf_central" not in _available(CENTRAL_MAX + 1)
+    assert set(_available()) == set(CONTROLLERS)
+
+
+def test_the_filter_acts_on_the_bench_grid():
+    # The scattered velocities must make the CBF solve QPs, or its column times nothing.
+    r = measure_controllers(10, steps=20, repeats=1, kinds=("cbf",))
+    assert r["cbf_qps"] > 0
