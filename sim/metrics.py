@@ -85,7 +85,7 @@ class StepRecorder:
         k, d, n = self.k, self.data, self.n
         (d["min_clear_agents"][k], d["min_clear_obstacles"][k], d["pm_clear_agents"][k],
          d["pm_clear_obstacles"][k], d["max_link_d"][k], d["audit_gap"][k], pairs,
-         worst, worst_obstacle, self._inside, self._inside_obs) = tally(
+         worst, worst_obstacle, self._inside, self._inside_obs, size, peak) = tally(
             near.i, near.j, near.sd, near.n, near.oi, near.ok, near.osd, near.on,
             near.link_d, clr.i, clr.j, clr.d, clr.oi, clr.ok, clr.od,
             v, a, _NO_CONTROL if self.prev_a is None else self.prev_a, self.tv, self.lost,
@@ -95,14 +95,14 @@ class StepRecorder:
         self.worst_entry = max(self.worst_entry, worst)
         self.worst_entry_obstacle = max(self.worst_entry_obstacle, worst_obstacle)
         self.prev_a = a
-        self.effort += float(np.sum(np.abs(a) ** 2)) * dt / n
+        self.effort += size * dt / n
         self.avoid_violations += counts.get("avoid_violations", 0)
         self.maint_violations += counts.get("maint_violations", 0)
         for key, c in counts.items():
             self.counts[key] = self.counts.get(key, 0) + int(c)
         for key, x in maxima.items():
             self.maxima[key] = max(self.maxima.get(key, -np.inf), float(x))
-        self.peak_u = max(self.peak_u, float(np.abs(a).max(initial=0.0)))
+        self.peak_u = max(self.peak_u, peak)
         self.k += 1
 
     def trimmed(self) -> dict[str, np.ndarray]:

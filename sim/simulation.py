@@ -8,6 +8,7 @@ pymunk's audit measures every close pair. :func:`sim.run` is this loop plus the 
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -307,6 +308,10 @@ def _checked_control(t: float, a: object, n: int, who: str) -> NDArray[np.comple
 
 
 def _check_finite(t: float, what: str, *arrays: NDArray[np.generic]) -> None:
+    # One sum per array: finite unless some value is not (or the sum overflowed, which the
+    # element test below then clears).
+    if math.isfinite(sum(abs(complex(x.sum())) for x in arrays)):
+        return
     for x in arrays:
         bad = np.flatnonzero(~np.isfinite(x))
         if len(bad):

@@ -2,8 +2,8 @@
 
 What :meth:`~sim.metrics.StepRecorder.record` takes every step: the least clearances
 (controllers' and pymunk's), the largest link distance, the agreement of the two
-measures, lost links, the control's total variation and the closing speed of every pair
-entering the avoidance region. :mod:`sim.metrics` keeps the numpy definitions
+measures, lost links, the control's total variation, size and peak, and the closing speed
+of every pair entering the avoidance region. :mod:`sim.metrics` keeps the numpy definitions
 (:func:`~sim.metrics.agreement`, :func:`~sim.metrics.closing_speed`); this is their loop
 form, the same numbers (``tests/sim/test_tally.py``).
 """
@@ -64,6 +64,57 @@ def _entries(i: np.ndarray, j: np.ndarray, d: np.ndarray, nv: np.ndarray, v: np.
 
 
 @njit(cache=True)
+def _block_sum(x: np.ndarray, lo: int, hi: int) -> float:
+    """numpy's sum of at most 128 values: in order below 8, else 8 partial sums."""
+    n = hi - lo
+    if n < 8:
+        out = 0.0
+        for q in range(lo, hi):
+            out += x[q]
+        return out
+    r = x[lo:lo + 8].copy()
+    q = lo + 8
+    while q < hi - n % 8:
+        for k in range(8):
+            r[k] += x[q + k]
+        q += 8
+    out = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while q < hi:
+        out += x[q]
+        q += 1
+    return out
+
+
+@njit(cache=True)
+def _pairwise_sum(x: np.ndarray) -> float:
+    """``np.sum(x)`` as numpy adds it: halves (multiples of 8) down to blocks of 128, each
+    node the sum of its two halves. Iterative: (lo, hi, stage) frames, values pushed in
+    the recursion's order."""
+    frames = np.zeros((64, 3), np.int64)
+    values = np.empty(64)
+    top, count = 0, 0
+    frames[0, 1] = len(x)
+    while top >= 0:
+        lo, hi, stage = frames[top, 0], frames[top, 1], frames[top, 2]
+        half = (hi - lo) // 2
+        half -= half % 8
+        if hi - lo <= 128:
+            values[count] = _block_sum(x, lo, hi)
+            count += 1
+            top -= 1
+        elif stage < 2:
+            frames[top, 2] = stage + 1
+            top += 1
+            frames[top, 0], frames[top, 1], frames[top, 2] = (
+                (lo, lo + half, 0) if stage == 0 else (lo + half, hi, 0))
+        else:
+            count -= 1
+            values[count - 1] = values[count - 1] + values[count]
+            top -= 1
+    return values[0] if count else 0.0
+
+
+@njit(cache=True)
 def _least(x: np.ndarray) -> float:
     out = np.inf
     for value in x:
@@ -83,8 +134,8 @@ def tally(pair_i: np.ndarray, pair_j: np.ndarray, pair_d: np.ndarray, pair_n: np
 
     Returns the least clearance (controllers' agents, obstacles; pymunk's agents,
     obstacles), the largest link distance, the audit gap and how many pairs it compared,
-    the worst entry speeds (agents, obstacles) and the pairs inside ``R_a`` now (agents,
-    obstacles) for the next step.
+    the worst entry speeds (agents, obstacles), the pairs inside ``R_a`` now (agents,
+    obstacles) for the next step, ``sum |a|^2`` (as ``np.sum`` adds it) and ``max |a|``.
     """
     n = len(v)
     largest = -np.inf
@@ -96,7 +147,15 @@ def tally(pair_i: np.ndarray, pair_j: np.ndarray, pair_d: np.ndarray, pair_n: np
     if len(prev_a) == n:
         for q in range(n):
             tv[q] += cabs(a[q].real - prev_a[q].real, a[q].imag - prev_a[q].imag)
+    size = np.empty(n)
+    for q in range(n):
+        size[q] = cabs(a[q].real, a[q].imag)
+    peak = 0.0
+    for q in range(n):
+        peak = max(peak, size[q])
+    size *= size
     worst, now = _entries(pair_i, pair_j, pair_d, pair_n, v, False, n, R_a, inside)
     worst_obs, now_obs = _entries(obs_i, obs_k, obs_d, obs_n, v, True, n, R_a, inside_obs)
     return (_least(pair_d), _least(obs_d), _least(clr_d), _least(clr_od), largest,
-            max(gap, ogap), count + ocount, worst, worst_obs, now, now_obs)
+            max(gap, ogap), count + ocount, worst, worst_obs, now, now_obs,
+            _pairwise_sum(size), peak)

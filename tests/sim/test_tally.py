@@ -38,7 +38,8 @@ def _reference(pi, pj, pd, pn, oi, ok, od, on, ld, ci, cj, cd, coi, cok, cod, v,
     worst_o = float(closing_speed(on[sel_o][new_o], v[oi[sel_o]][new_o]).max(initial=0.0))
     return (pd.min(initial=np.inf), od.min(initial=np.inf), cd.min(initial=np.inf),
             cod.min(initial=np.inf), ld.max(initial=-np.inf), max(gap, ogap), cnt + ocnt,
-            worst, worst_o, keys, okeys, np.abs(a - prev), ld >= R_m)
+            worst, worst_o, keys, okeys, np.abs(a - prev), ld >= R_m,
+            float(np.sum(np.abs(a) ** 2)), float(np.abs(a).max(initial=0.0)))
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -77,6 +78,21 @@ def test_tally_matches_the_numpy_definitions(seed: int) -> None:
     np.testing.assert_array_equal(got[10], np.sort(want[10]))
     np.testing.assert_array_equal(tv, want[11])
     np.testing.assert_array_equal(lost, want[12])
+    assert got[11:] == want[13:]
+
+
+@pytest.mark.parametrize("n", [1, 7, 8, 9, 130, 300, 1001])
+def test_effort_sums_like_numpy(n: int) -> None:
+    # np.sum adds pairwise (8 partial sums, blocks of 128): the tally must add alike
+    rng = np.random.default_rng(n)
+    a = (rng.standard_normal(n) + 1j * rng.standard_normal(n)) * np.exp(rng.uniform(-3, 3, n))
+    empty_i, empty_f, empty_c = np.zeros(0, np.int64), np.zeros(0), np.zeros(0, complex)
+    got = tally(empty_i, empty_i, empty_f, empty_c, empty_i, empty_i, empty_f, empty_c,
+                empty_f, empty_i, empty_i, empty_f, empty_i, empty_i, empty_f,
+                np.zeros(n, complex), a, empty_c, np.zeros(n), np.zeros(0, bool), 0.6, 6.0,
+                empty_i, empty_i)
+    assert got[11] == float(np.sum(np.abs(a) ** 2))
+    assert got[12] == float(np.abs(a).max())
 
 
 def test_first_step_has_no_total_variation_and_empty_sets_give_the_initials() -> None:
@@ -88,4 +104,5 @@ def test_first_step_has_no_total_variation_and_empty_sets_give_the_initials() ->
                 np.ones(2, complex), np.ones(2, complex), empty_c, tv, np.zeros(0, bool),
                 0.6, 6.0, empty_i, empty_i)
     assert got[:9] == (np.inf, np.inf, np.inf, np.inf, -np.inf, 0.0, 0, 0.0, 0.0)
+    assert got[11:] == (2.0, 1.0)
     assert not tv.any()

@@ -1,0 +1,117 @@
+"""rectform's formation_10 run against IR-SIM's ORCA run of 10 rectangles, in one go.
+
+    .venv/bin/python benchmarks/bench_irsim.py [--repeat R] [--venv DIR]
+
+IR-SIM (``ir-sim`` and ``pyrvo``, its ORCA backend) is installed into a temporary venv
+(or ``--venv DIR``, reused if it exists); it is not a dependency of rectform. Both sides
+simulate 20 s: rectform ``benchmarks/formation_10.yaml`` (10 boxes 0.6 x 0.3, the
+composite law, 2000 control steps of 0.01 s, 10 physics substeps each, no video) and IR-SIM
+10 omnidirectional rectangles 0.6 x 0.3 under ORCA swapping across a circle (200 steps of
+0.1 s, no plotting). "run" is what a user waits for after the imports: rectform
+``sim.run(path)`` (load, build, simulate, summary), IR-SIM ``irsim.make`` plus the steps.
+The two alternate, ``--repeat`` times each in fresh processes; the figure is the fastest.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import textwrap
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+IRSIM = "ir-sim==2.12.0"
+
+WORLD = """\
+world:
+  height: 10
+  width: 10
+  step_time: 0.1
+  sample_time: 0.1
+  offset: [-5, -5]
+robot:
+  - number: 10
+    kinematics: {name: 'omni'}
+    shape: {name: 'rectangle', length: 0.6, width: 0.3}
+    distribution: {name: 'circle', radius: 2.1}
+    vel_max: [1, 1]
+    vel_min: [-1, -1]
+    group_behavior: {name: 'orca', neighborDist: 3.0, maxNeighbors: 10, timeHorizon: 2.0,
+                     timeHorizonObst: 2.0, safe_radius: 0.1}
+"""
+
+IRSIM_RUN = """\
+import json, sys, time
+import irsim
+t0 = time.perf_counter()
+env = irsim.make(sys.argv[1], display=False, disable_all_plot=True, log_level="ERROR")
+t1 = time.perf_counter()
+for _ in range(200):
+    env.step()
+t2 = time.perf_counter()
+print(json.dumps({"run": t2 - t0, "make": t1 - t0, "steps": t2 - t1}))
+"""
+
+RECTFORM_RUN = """\
+import json, sys, time
+from sim.runner import run
+t0 = time.perf_counter()
+res = run(sys.argv[1])
+t1 = time.perf_counter()
+print(json.dumps({"run": t1 - t0, "passed": bool(res.passed),
+                  "steps": res.summary["timing"]["steps"] if "timing" in res.summary else None}))
+"""
+
+
+def _venv(where: Path) -> Path:
+    """A venv with IR-SIM and pyrvo at ``where`` (created if missing): its python."""
+    python = where / "bin" / "python"
+    if not python.exists():
+        print(f"installing {IRSIM} and pyrvo into {where} ...", flush=True)
+        subprocess.run([sys.executable, "-m", "venv", str(where)], check=True)
+        subprocess.run([str(python), "-m", "pip", "install", "-q", IRSIM, "pyrvo"],
+                       check=True)
+    return python
+
+
+def _timed(python: str, code: str, arg: str, cwd: Path) -> dict[str, float]:
+    env = dict(os.environ, MPLBACKEND="Agg")
+    out = subprocess.run([python, "-c", code, arg], check=True, capture_output=True,
+                         text=True, cwd=cwd, env=env).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--venv", help="venv for IR-SIM (kept; default: a temporary one)")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        irsim_python = str(_venv(Path(args.venv) if args.venv else Path(tmp) / "venv"))
+        world = Path(tmp) / "orca_10.yaml"
+        world.write_text(WORLD, encoding="utf-8")
+        scenario = str(ROOT / "benchmarks" / "formation_10.yaml")
+        print(f"{os.cpu_count()} cores, load average "
+              f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
+        ours, theirs = [], []
+        for _ in range(args.repeat):  # alternate, so that load hits both alike
+            ours.append(_timed(sys.executable, RECTFORM_RUN, scenario, ROOT))
+            theirs.append(_timed(irsim_python, IRSIM_RUN, str(world), Path(tmp)))
+        r = min(x["run"] for x in ours)
+        i = min(x["run"] for x in theirs)
+        print(textwrap.dedent(f"""\
+            rectform formation_10 (2000 control steps, 20000 pymunk steps): run {r:.3f} s
+                (each: {', '.join(f"{x['run']:.3f}" for x in ours)}; passed {ours[0]['passed']})
+            IR-SIM ORCA, 10 rectangles (200 steps): run {i:.3f} s
+                (each: {', '.join(f"{x['run']:.3f}" for x in theirs)}; make \
+{min(x['make'] for x in theirs):.3f} s, steps {min(x['steps'] for x in theirs):.3f} s)
+            ratio rectform / IR-SIM: {r / i:.2f}x"""))
+        print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,103 @@
+"""What the run loop adds to the closed-loop step: ``Simulation.step`` against its stages.
+
+    .venv/bin/python benchmarks/bench_loop.py [FILE ...] [--repeat R]
+
+For each scenario (default ``benchmarks/formation_10.yaml`` and ``scenarios/swarm_100.yaml``)
+the whole run is stepped twice, alternately, ``--repeat`` times each: once through
+``Simulation.step`` (physics, poses, sensing, control, audit, then the loop's own work:
+finiteness checks, the step recorder, sampling, the stall detector, the step record), and
+once through the stages alone on a second Simulation of the same scenario (physics, poses,
+broadcast, observation, control, audit: what ``rectform bench`` times). Both do the same
+steps on the same states (same scenario, same seed). The fastest of each is compared; an
+instrumented pass then splits the loop's share by part.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from sim.simulation import Simulation
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT = [ROOT / "benchmarks" / "formation_10.yaml", ROOT / "scenarios" / "swarm_100.yaml"]
+
+
+def _full(path: Path) -> float:
+    sim = Simulation(path)
+    t0 = time.perf_counter()
+    while not sim.done:
+        sim.step()
+    return time.perf_counter() - t0
+
+
+def _stages(path: Path) -> float:
+    """The same steps, only the stages that rectform bench times."""
+    sim = Simulation(path)
+    s, world, ctrl, sensor = sim.setup, sim.world, sim.controller, sim.sensor
+    u = None
+    t0 = time.perf_counter()
+    for k in range(sim.steps + 1):
+        if u is not None:
+            world.step(u, s.dt, s.substeps)
+        t = k * s.dt
+        p, phi, v = world.state()
+        obs = sensor.observe(t, p, phi, v, ctrl.broadcast(), sim._leader_ref(t))
+        u, _ = ctrl.step(obs)
+        world.clearance(p, phi)
+    return time.perf_counter() - t0
+
+
+def _split(path: Path) -> dict[str, float]:
+    """Seconds per step in each part of the loop's own work (one instrumented run)."""
+    sim = Simulation(path)
+    spent: dict[str, float] = {}
+
+    def timed(name: str, f: Callable[..., Any]) -> Callable[..., Any]:
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return f(*args, **kwargs)
+            finally:
+                spent[name] = spent.get(name, 0.0) + time.perf_counter() - t0
+        return wrapper
+
+    sim.recorder.record = timed("recorder", sim.recorder.record)  # type: ignore[method-assign]
+    sim._samples.add = timed("sampling", sim._samples.add)  # type: ignore[method-assign]
+    sim.stalls.update = timed("stall detector", sim.stalls.update)  # type: ignore[method-assign]
+    steps = 0
+    while not sim.done:
+        sim.step()
+        steps += 1
+    return {k: x / steps for k, x in spent.items()}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("files", nargs="*", type=Path, default=DEFAULT)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    print(f"{os.cpu_count()} cores, load average "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
+    _full(args.files[0])  # JIT caches loaded, imports done
+    for path in args.files:
+        full = stages = float("inf")
+        for _ in range(args.repeat):
+            full = min(full, _full(path))
+            stages = min(stages, _stages(path))
+        steps = Simulation(path).steps + 1
+        parts = _split(path)
+        print(f"{path.name}: {steps} steps; Simulation.step {1e6 * full / steps:.0f} us, "
+              f"stages alone {1e6 * stages / steps:.0f} us per step: the loop adds "
+              f"{100 * (full / stages - 1):.1f} %")
+        print("  of which (us per step): " + ", ".join(
+            f"{k} {1e6 * x:.1f}" for k, x in sorted(parts.items())))
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()
