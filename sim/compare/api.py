@@ -135,6 +135,8 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
         Invalid input; nothing was run.
     KeyboardInterrupt
         Ctrl-C; the workers are stopped and nothing is written.
+    sim.sweep.SweepAborted
+        The local worker processes cannot start.
     """
     wall0 = time.perf_counter()
     say = log or (lambda _msg: None)
@@ -165,24 +167,34 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
                         for c in contenders},
     }
     data["problems"] = exit_rule(data)
-    files: dict[str, str | None] = {"plot": str(out_dir / PLOT_FILE), "video": None,
-                                    "poster": None}
+    data["video"] = None  # the layout, once written
     plot(out_dir / PLOT_FILE, first.name, series, first.gains.r_a, first.clearance_radius,
          seeds[0])
+    files: dict[str, str | None] = {"plot": str(out_dir / PLOT_FILE), "video": None,
+                                    "poster": None}
     if video:
-        missing = [c.label for c in contenders if c.label not in trajectories]
-        if missing:
-            say(f"note: no video: run 0 of {', '.join(missing)} has no trajectory")
-        else:
-            mp4 = Path(video_path) if video_path is not None else out_dir / VIDEO_FILE
-            poster = write_video(mp4, first, [c.title for c in contenders],
-                                 [trajectories[c.label] for c in contenders], pane)
-            files |= {"video": str(mp4), "poster": str(poster)}
-            data["video"] = describe([c.title for c in contenders], pane)
+        mp4 = Path(video_path) if video_path is not None else out_dir / VIDEO_FILE
+        files |= _video(mp4, first, contenders, trajectories, pane, data, say)
     data["files"] = files
     data["wall_time"] = time.perf_counter() - wall0
     write_report(out_dir / REPORT_FILE, data)
     return CompareReport(data, out_dir)
+
+
+def _video(mp4: Path, first: Setup, contenders: Sequence[Contender],
+           trajectories: Mapping[str, Mapping[str, np.ndarray]], pane: tuple[int, int],
+           data: dict[str, Any], say: Callable[[str], None]) -> dict[str, str | None]:
+    """Write the MP4 and its poster from every controller's run 0 (noting it when one has
+    none), record the layout in ``data``; the files written."""
+    missing = [c.label for c in contenders if c.label not in trajectories]
+    if missing:
+        say(f"note: no video: run 0 of {', '.join(missing)} has no trajectory")
+        return {}
+    titles = [c.title for c in contenders]
+    poster = write_video(mp4, first, titles, [trajectories[c.label] for c in contenders],
+                         pane)
+    data["video"] = describe(titles, pane)
+    return {"video": str(mp4), "poster": str(poster)}
 
 
 def _split(grouped: Mapping[str, list[dict[str, Any]]]

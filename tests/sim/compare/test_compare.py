@@ -163,7 +163,7 @@ def test_runs_use_the_sweep_seeds_with_wilson_intervals(data_dir, tmp_path):
     assert code == 0, err
     data = json.loads((tmp_path / "compare.json").read_text())
     seeds = [run_seed(3, k) for k in range(3)]
-    assert data["seeds"] == seeds and data["files"]["video"] is None
+    assert data["seeds"] == seeds and data["files"]["video"] is None and data["video"] is None
     for e in data["controllers"].values():
         assert [r["seed"] for r in e["rows"]] == seeds
         assert [r["index"] for r in e["rows"]] == [0, 1, 2]
