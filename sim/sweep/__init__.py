@@ -15,9 +15,10 @@ exactly. docs/sweeps.md describes the whole; the modules, in the order a sweep u
 ``backends``, ``execute``
     Where the runs execute (a local process pool, a Dask cluster) and the task loop that
     keeps it busy, records each row, survives dead workers and handles Ctrl-C.
-``stats``, ``report``, ``plot``
-    Wilson intervals and distributions; ``sweep.json`` and the printed table
-    (:class:`SweepReport`); ``sweep.png``.
+``stats``, ``explain``, ``report``, ``plot``
+    Wilson intervals, distributions and quantile bins; the outcome rates against each drawn
+    parameter and the theorem check of docs/paper.md §4; ``sweep.json`` and the printed
+    table (:class:`SweepReport`); ``sweep.png``.
 ``cli``
     :func:`main`, behind ``rectform sweep``.
 """
