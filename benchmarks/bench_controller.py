@@ -12,7 +12,8 @@ import time
 
 import numpy as np
 
-from controllers.geometry import bounding_radius, candidate_pairs
+from controllers.geometry import bounding_radius
+from controllers.neighbours import candidate_pairs
 from sim.bench import GAINS, grid_controller
 
 

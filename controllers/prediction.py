@@ -36,13 +36,9 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from controllers.formation import FormationLaw
-from controllers.geometry import (
-    bounding_radius,
-    box_table,
-    candidate_pairs,
-    signed_distance_indexed,
-)
+from controllers.geometry import bounding_radius, box_table, signed_distance_indexed
 from controllers.laplacian import fit_formation, predicted_formation
+from controllers.neighbours import candidate_pairs
 
 __all__ = [
     "Prediction",

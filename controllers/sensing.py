@@ -12,14 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controllers.geometry import (
-    NeighbourList,
-    bounding_radius,
-    box_table,
-    candidate_pairs_between,
-    centre_line_gap,
-    signed_distance_indexed,
-)
+from controllers.geometry import bounding_radius, box_table, signed_distance_indexed
+from controllers.neighbours import NeighbourList, candidate_pairs_between, centre_line_gap
 
 __all__ = ["Near", "Proximity", "Rectangles"]
 

@@ -14,8 +14,8 @@ from controllers.avoidance import dtheta_dd
 from controllers.composite import CompositeController, Diagnostics
 from controllers.connectivity import dlambda_dd
 from controllers.formation import FormationLaw, leader_tracking
-from controllers.geometry import candidate_pairs_between
 from controllers.kernels import law as kernel
+from controllers.neighbours import candidate_pairs_between
 from controllers.sensing import Near, Proximity, Rectangles
 from controllers.switching import switched_term
 

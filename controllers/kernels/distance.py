@@ -138,7 +138,7 @@ def signed_distance(boxes: np.ndarray, a: np.ndarray, b: np.ndarray
 
 @njit(cache=True)
 def centre_line_gap(boxes: np.ndarray, a: int, b: int) -> float:
-    """:func:`controllers.geometry.centre_line_gap` of rows ``a`` and ``b`` of ``boxes``."""
+    """:func:`controllers.neighbours.centre_line_gap` of rows ``a`` and ``b`` of ``boxes``."""
     dr, di = boxes[b, 0] - boxes[a, 0], boxes[b, 1] - boxes[a, 1]
     r = cabs(dr, di)
     if not r > 0:

@@ -22,12 +22,8 @@ from pydantic import ValidationError
 from controllers.avoidance import MU1_FRACTION, check_mu1, mu1_auto, mu3_bound
 from controllers.composite import Rectangles, SafetyGains
 from controllers.connectivity import MU2_FRACTION, check_mu2, mu2_auto
-from controllers.geometry import (
-    bounding_radius,
-    candidate_pairs,
-    candidate_pairs_between,
-    signed_distance,
-)
+from controllers.geometry import bounding_radius, signed_distance
+from controllers.neighbours import candidate_pairs, candidate_pairs_between
 from sim.scenario.bodies import Bodies
 from sim.scenario.errors import (
     FieldPath,

@@ -8,18 +8,20 @@ import pytest
 
 from controllers import geometry
 from controllers.geometry import (
-    NeighbourList,
     bounding_radius,
     box_table,
     box_vertices,
-    candidate_pairs,
-    candidate_pairs_between,
-    centre_line_gap,
     paper_distance,
     point_box_distance,
     signed_distance,
     signed_distance_indexed,
     to_body,
+)
+from controllers.neighbours import (
+    NeighbourList,
+    candidate_pairs,
+    candidate_pairs_between,
+    centre_line_gap,
 )
 
 S2 = np.sqrt(2.0)
