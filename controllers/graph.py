@@ -283,52 +283,65 @@ def explain_two_roots(n: int, sensing: ArrayLike, roots: Sequence[int] | None = 
         cuts nodes 3, 4, 5 off from the roots {0, 1}"``.
     """
     src, dst = _flow(sensing, n)
-    head = "sensing graph is not 2-rooted: "
     if roots is None:
-        if n < 2:
-            return head + f"a formation needs at least 2 agents, got n = {n}"
-        if n == 2:
-            return None
-        indeg = np.bincount(dst, minlength=n)
-        few = np.flatnonzero(indeg < 2)
-        if few.size > 2:
-            zero, one = few[indeg[few] == 0], few[indeg[few] == 1]
-            parts = []
-            if zero.size:
-                parts.append(
-                    f"{_nodes_word(zero)} {'senses' if zero.size == 1 else 'sense'} nobody"
-                )
-            if one.size:
-                parts.append(
-                    f"{_nodes_word(one)} {'senses' if one.size == 1 else 'sense'} exactly one agent"
-                )
-            return (
-                head + ", ".join(parts) + ", but at most 2 agents (the roots) may have fewer "
-                "than 2 sensing in-neighbours"
-            )
-        label, k = source_components(n, src, dst)
-        if k > 2:
-            groups = "; ".join("{" + fmt_nodes(np.flatnonzero(label == t)) + "}" for t in range(k))
-            return (
-                head + f"{k} groups of agents sense nobody outside their group ({groups}); "
-                "2 roots cannot reach all of them"
-            )
-        pair, best = _pair_search(n, src, dst)
-        if pair is not None:
-            return None
-        q = list(best)
-        forced = np.flatnonzero(indeg < 2)
-        tail = "" if forced.size == 2 else f" (no pair works; {{{fmt_nodes(q)}}} is the best pair)"
+        found = _search_roots(n, src, dst)
+        if found is None or isinstance(found, str):
+            return None if found is None else _NOT_2_ROOTED + found
+        q, tail = found
     else:
         q = sorted({int(r) for r in roots})
         if any(not 0 <= r < n for r in q):
             raise ValueError(f"roots {q} outside [0, {n})")
         tail = ""
+    why = _cut_by_removal(n, src, dst, q)
+    return None if why is None else _NOT_2_ROOTED + why + tail
+
+
+_NOT_2_ROOTED = "sensing graph is not 2-rooted: "
+
+
+def _search_roots(n: int, src: NDArray[np.int64], dst: NDArray[np.int64]
+                  ) -> str | tuple[list[int], str] | None:
+    """None when some pair of roots works; else why none can (a message), or the best pair
+    to explain with and the note that goes after the explanation."""
+    if n < 2:
+        return f"a formation needs at least 2 agents, got n = {n}"
+    if n == 2:
+        return None
+    indeg = np.bincount(dst, minlength=n)
+    few = np.flatnonzero(indeg < 2)
+    if few.size > 2:
+        zero, one = few[indeg[few] == 0], few[indeg[few] == 1]
+        parts = []
+        if zero.size:
+            parts.append(f"{_nodes_word(zero)} {'senses' if zero.size == 1 else 'sense'} nobody")
+        if one.size:
+            parts.append(
+                f"{_nodes_word(one)} {'senses' if one.size == 1 else 'sense'} exactly one agent"
+            )
+        return (", ".join(parts) + ", but at most 2 agents (the roots) may have fewer than 2 "
+                "sensing in-neighbours")
+    label, k = source_components(n, src, dst)
+    if k > 2:
+        groups = "; ".join("{" + fmt_nodes(np.flatnonzero(label == t)) + "}" for t in range(k))
+        return (f"{k} groups of agents sense nobody outside their group ({groups}); 2 roots "
+                "cannot reach all of them")
+    pair, best = _pair_search(n, src, dst)
+    if pair is not None:
+        return None
+    q = list(best)
+    tail = "" if few.size == 2 else f" (no pair works; {{{fmt_nodes(q)}}} is the best pair)"
+    return q, tail
+
+
+def _cut_by_removal(n: int, src: NDArray[np.int64], dst: NDArray[np.int64],
+                    q: list[int]) -> str | None:
+    """Which nodes the roots ``q`` do not reach, at all or once some node is removed (the
+    removal that cuts the most), or None when they 2-reach every node."""
     roots_txt = f"the roots {{{fmt_nodes(q)}}}" if len(q) > 1 else f"the root {q[0]}"
     seen = _reached(n, src, dst, q, -1)
     if not seen.all():
-        unreached = np.flatnonzero(~seen)
-        return head + f"{_nodes_word(unreached)} cannot be reached from {roots_txt} at all" + tail
+        return f"{_nodes_word(np.flatnonzero(~seen))} cannot be reached from {roots_txt} at all"
     worst: tuple[int, int, NDArray[np.int64]] | None = None
     for x, lab, kx in _removal_sources(n, src, dst):
         if np.all(np.isin(np.arange(kx), lab[q])):
@@ -343,12 +356,10 @@ def explain_two_roots(n: int, sensing: ArrayLike, roots: Sequence[int] | None = 
     x, _, cut = worst
     if x in q:
         others = [r for r in q if r != x]
-        where = (
-            f"the other root {others[0]}" if len(others) == 1
-            else f"the roots {{{fmt_nodes(others)}}}"
-        )
-        return head + f"removing root {x} cuts {_nodes_word(cut)} off from {where}" + tail
-    return head + f"removing node {x} cuts {_nodes_word(cut)} off from {roots_txt}" + tail
+        where = (f"the other root {others[0]}" if len(others) == 1
+                 else f"the roots {{{fmt_nodes(others)}}}")
+        return f"removing root {x} cuts {_nodes_word(cut)} off from {where}"
+    return f"removing node {x} cuts {_nodes_word(cut)} off from {roots_txt}"
 
 
 # ---------------------------------------------------------------------------------------

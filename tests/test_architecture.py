@@ -30,8 +30,9 @@ def _modules() -> dict[str, Path]:
 MODULES = _modules()
 
 
-def _imports(name: str, path: Path) -> set[str]:
-    """Every module ``name`` imports, at any depth of the file (lazy imports count too)."""
+def _imports(name: str, path: Path, known: set[str] | None = None) -> set[str]:
+    """Every module ``name`` imports, at any depth of the file (lazy imports count too);
+    ``from pkg import x`` is an import of ``pkg.x`` alone when that is one of ``known``."""
     found: set[str] = set()
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     for node in ast.walk(ast.parse(path.read_text())):
@@ -42,14 +43,17 @@ def _imports(name: str, path: Path) -> set[str]:
             if node.level:
                 up = package.split(".")[: len(package.split(".")) - node.level + 1]
                 base = ".".join([*up, base]) if base else ".".join(up)
-            found.add(base)
-            found.update(f"{base}.{alias.name}" for alias in node.names)
+            subs = {f"{base}.{alias.name}" for alias in node.names}
+            found.update(subs & (known or set()) or {base})
+            found.update(subs)
     return found
 
 
 def _cycles(modules: dict[str, Path]) -> list[str]:
     """Every import cycle among ``modules``, as ``a -> b -> a``."""
-    graph = {name: {m for m in _imports(name, path) if m in modules and m != name}
+    # a module's own enclosing packages are initialised before it in any case: not an edge
+    graph = {name: {m for m in _imports(name, path, set(modules))
+                    if m in modules and m != name and not name.startswith(m + ".")}
              for name, path in modules.items()}
     state: dict[str, int] = {}
     stack: list[str] = []
