@@ -32,14 +32,12 @@ def short(path: Path, duration: float):
     return dataclasses.replace(load(path).build(), duration=duration)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
-def test_scenario_meets_its_expectations(path):
-    res = scenario_result(path.stem)
-    failed = [e for e in res.summary["expectations"] if not e["passed"]]
-    assert res.status == "completed"
-    assert res.summary["expectations"], "every shipped scenario states what it must show"
-    assert not failed, failed
+def test_every_shipped_scenario_states_what_it_must_show(path):
+    # The suite runs scenarios/ through rectform's pytest plugin (testpaths), one test per
+    # file with an expect: block; a file without one would silently not be checked.
+    expect = load(path).expect.model_dump(exclude_defaults=True)
+    assert expect, f"{path.name} has no expect: block"
 
 
 @pytest.mark.slow
