@@ -40,7 +40,7 @@ def main(args: argparse.Namespace) -> int:
         log(f"error: {exc}")
         return EXIT_INVALID
     except KeyboardInterrupt:
-        log("interrupted: no comparison written")
+        log("interrupted: compare.json not written")
         return EXIT_INTERRUPTED
     except SweepAborted as exc:
         log(f"error: {exc}")

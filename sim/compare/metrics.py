@@ -92,9 +92,11 @@ def aggregate(contender: Contender, rows: Sequence[Mapping[str, Any]],
     dict
         ``controller`` (its block), ``runs``, ``statuses``, ``rates`` (collision_free,
         connectivity_kept, formation_reached, passed: count, runs, rate, Wilson ``ci95``),
-        ``totals`` over the runs (contacts, links_lost, qp_infeasible; None when no run
-        has the count), ``least_clearance`` (the least over the runs), ``peak_u`` (the
-        largest), ``distributions`` (of each of :data:`DISTRIBUTED`) and the ``rows``.
+        ``totals`` over the runs (contacts, links_lost, stalls, qp_infeasible; None when no
+        run has the count; ``stalls``: stretches where the formation error stopped improving
+        while a pair was held at a barrier, as the sweep counts them), ``least_clearance``
+        (the least over the runs), ``peak_u`` (the largest), ``distributions`` (of each of
+        :data:`DISTRIBUTED`) and the ``rows``.
     """
     n = len(rows)
     return {
@@ -103,7 +105,7 @@ def aggregate(contender: Contender, rows: Sequence[Mapping[str, Any]],
         "statuses": dict(sorted(Counter(str(r["status"]) for r in rows).items())),
         "rates": {name: proportion(sum(1 for r in rows if test(r)), n)
                   for name, test in outcomes(tolerance).items()},
-        "totals": {key: _total(rows, key) for key in ("contacts", "links_lost",
+        "totals": {key: _total(rows, key) for key in ("contacts", "links_lost", "stalls",
                                                       "qp_infeasible")},
         "least_clearance": _least([r["min_clearance"] for r in rows]),
         "peak_u": _most([r["peak_u"] for r in rows]),
@@ -135,14 +137,15 @@ def _settle(entry: Mapping[str, Any]) -> str:
     return f"{d['median']:.3g} s{never}"
 
 
-_HEAD = ("controller", "collision-free", "contacts", "least clr", "links lost",
+_HEAD = ("controller", "collision-free", "contacts", "least clr", "links lost", "stalls",
          "final err", "settle", "effort", "peak |u|", "chatter", "QP infeas", "us/agent-step")
 
 
 def _cells(label: str, e: Mapping[str, Any]) -> list[str]:
     t = e["totals"]
     return [label, _rate(e), _num(t["contacts"], "d"), _num(e["least_clearance"], ".3f", " m"),
-            _num(t["links_lost"], "d"), _num(_median(e, "final_error")), _settle(e),
+            _num(t["links_lost"], "d"), _num(t["stalls"], "d"), _num(_median(e, "final_error")),
+            _settle(e),
             _num(_median(e, "control_effort")), _num(e["peak_u"]),
             _num(_median(e, "chattering")), _num(t["qp_infeasible"], "d"),
             _num(_median(e, "us_per_agent_step"), ".1f")]
@@ -151,9 +154,10 @@ def _cells(label: str, e: Mapping[str, Any]) -> list[str]:
 def table(data: Mapping[str, Any]) -> str:
     """The printed table of compare.json's ``data``: one line per controller.
 
-    Counts (contacts, links lost, QP infeasibilities) are totals over the runs, the least
-    clearance the least, peak |u| the largest; final error, settle time, effort,
-    chattering and time per agent-step are medians (with one run: that run's values).
+    Counts (contacts, links lost, stalls, QP infeasibilities) are totals over the runs,
+    the least clearance the least, peak |u| the largest; final error, settle time,
+    effort, chattering and time per agent-step are medians (with one run: that run's
+    values).
     """
     rows = [list(_HEAD)] + [_cells(label, e) for label, e in data["controllers"].items()]
     widths = [max(len(r[c]) for r in rows) for c in range(len(_HEAD))]

@@ -4,8 +4,10 @@ Drawn after the runs, from each controller's run 0 trajectory (sampled at the sc
 ``timing.sample_hz``): video frame ``m`` is at ``m / fps`` as in :mod:`sim.video.frames`,
 poses interpolated linearly between the samples around it. Every pane is a
 :class:`~sim.video.renderer.Renderer` of the same :class:`~sim.video.scene.Scene` (its
-title the controller), with camera ``fit`` on bounds covering every run: the same world
-window in every pane. Each renderer draws on its own part of one wide surface
+title the controller), on bounds covering every run, and every renderer looks through one
+:class:`SharedCamera`, moved once per frame on all the runs' agents together (fit or
+follow as the scenario's ``video.camera`` says): the same world window in every pane at
+every instant. Each renderer draws on its own part of one wide surface
 (:meth:`Renderer.draw_on`), keeping its own trails and contact flashes.
 """
 
@@ -22,6 +24,7 @@ import numpy as np
 from controllers.laplacian import fit_formation
 from controllers.sensing import Proximity
 from sim.scenario import Setup
+from sim.video.camera import Camera
 from sim.video.canvas import frame_surface, pixels, pygame
 from sim.video.colours import PANEL_EDGE
 from sim.video.frames import scene, write_png
@@ -29,7 +32,7 @@ from sim.video.renderer import Renderer
 from sim.video.scene import Frame, Scene
 from sim.video.writer import VideoWriter
 
-__all__ = ["PANE", "Pane", "describe", "write_video"]
+__all__ = ["PANE", "Pane", "SharedCamera", "describe", "write_video"]
 
 #: Default pane size (w, h) in pixels: 16:9 rounded to H.264's multiples of 16.
 PANE = (640, 368)
@@ -47,6 +50,19 @@ def _bounds(base: Scene, trajectories: Sequence[Mapping[str, np.ndarray]]
             x0, y0 = min(x0, p.real.min() - r), min(y0, p.imag.min() - r)
             x1, y1 = max(x1, p.real.max() + r), max(y1, p.imag.max() + r)
     return float(x0), float(y0), float(x1), float(y1)
+
+
+class SharedCamera(Camera):
+    """The one camera of every pane: :meth:`advance` moves it, once per frame, on the agents
+    of every run at once (so a follow camera keeps them all in view); the renderers' own
+    :meth:`update` calls leave it where it is."""
+
+    def update(self, p: np.ndarray, dt: float | None) -> None:
+        """Nothing: the panes share the camera that :meth:`advance` moves."""
+
+    def advance(self, p: np.ndarray, dt: float | None) -> None:
+        """Move to the frame whose agents (every run's, concatenated) are at ``p``."""
+        super().update(p, dt)
 
 
 @dataclass
@@ -98,14 +114,21 @@ class Pane:
 
 def _panes(setup: Setup, titles: Sequence[str],
            trajectories: Sequence[Mapping[str, np.ndarray]],
-           size: tuple[int, int]) -> list[Pane]:
+           size: tuple[int, int]) -> tuple[SharedCamera, list[Pane]]:
+    """The shared camera and one pane per run (each renderer looking through the camera)."""
     base = scene(setup)
-    shared = replace(base, camera="fit", bounds=_bounds(base, trajectories))
-    g = setup.gains
-    return [Pane(Renderer(replace(shared, name=title), size=size, legend=False), traj,
-                 Proximity(setup.lengths, setup.widths, setup.obstacles, setup.links, g.R_a),
-                 setup.law.beta)
-            for title, traj in zip(titles, trajectories, strict=True)]
+    shared = replace(base, bounds=_bounds(base, trajectories))
+    k = len(titles)
+    camera = SharedCamera(shared.bounds, size, shared.camera, np.tile(shared.lengths, k),
+                          np.tile(shared.widths, k))
+    panes = []
+    for title, traj in zip(titles, trajectories, strict=True):
+        renderer = Renderer(replace(shared, name=title), size=size, legend=False)
+        renderer.camera = camera
+        panes.append(Pane(renderer, traj, Proximity(setup.lengths, setup.widths,
+                                                    setup.obstacles, setup.links,
+                                                    setup.gains.R_a), setup.law.beta))
+    return camera, panes
 
 
 def write_video(path: str | Path, setup: Setup, titles: Sequence[str],
@@ -139,7 +162,7 @@ def write_video(path: str | Path, setup: Setup, titles: Sequence[str],
     canvas = frame_surface((k * w, h), "bgr")
     pg = pygame()
     subs = [canvas.subsurface(pg.Rect(i * w, 0, w, h)) for i in range(k)]
-    panes = _panes(setup, titles, trajectories, (w, h))
+    camera, panes = _panes(setup, titles, trajectories, (w, h))
     with contextlib.ExitStack() as stack:
         for p in panes:
             stack.callback(p.renderer.close)
@@ -148,8 +171,10 @@ def write_video(path: str | Path, setup: Setup, titles: Sequence[str],
                                                  channels="bgr"))
         for m in range(count):
             tf = m / fps
-            for sub, p in zip(subs, panes, strict=True):
-                p.renderer.draw_on(sub, p.frame(tf, setup.duration))
+            frames = [p.frame(tf, setup.duration) for p in panes]
+            camera.advance(np.concatenate([f.p for f in frames]), None if m == 0 else 1 / fps)
+            for sub, p, f in zip(subs, panes, frames, strict=True):
+                p.renderer.draw_on(sub, f)
             for i in range(1, k):  # a rule between the panes
                 pg.draw.line(canvas, PANEL_EDGE, (i * w, 0), (i * w, h - 1), 2)
             image = pixels(canvas)

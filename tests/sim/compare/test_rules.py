@@ -65,9 +65,10 @@ def test_every_pane_has_the_same_camera_and_its_own_title(data_dir):
     t = np.array([0.0, 0.5])
     far = setup.p0 + 40.0  # one run wanders off: the shared view must hold it too
     trajs = [{"t": t, "p": np.stack([setup.p0, p1])} for p1 in (setup.p0, far)]
-    panes = _panes(setup, ["paper", "cbf"], trajs, (320, 192))
+    camera, panes = _panes(setup, ["paper", "cbf"], trajs, (320, 192))
     a, b = (p.renderer for p in panes)
-    assert a.scene.bounds == b.scene.bounds and a.scene.camera == b.scene.camera == "fit"
+    assert a.camera is b.camera is camera  # one camera object, moved once per frame
+    assert a.scene.bounds == b.scene.bounds == camera.bounds
     assert a.scene.bounds[2] > float(far.real.max())
     assert (a.scene.name, b.scene.name) == ("paper", "cbf")
     for p in panes:
