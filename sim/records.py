@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
+
+from controllers.kernels.search import argsort, lower_bound
 
 __all__ = ["audit_pairs", "place", "read_state"]
 
@@ -46,11 +49,25 @@ def place(records: np.ndarray, rows: np.ndarray, pos: int, ang: int, p: np.ndarr
         records[rows[k], ang] = phi[k]
 
 
-@njit(cache=True)
-def _sorted(a: np.ndarray, b: np.ndarray, d: np.ndarray, base: int
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    order = np.argsort(a * base + b)
-    return a[order], b[order], d[order]
+@register_jitable
+def _sorted(a: np.ndarray, b: np.ndarray, d: np.ndarray, base: int, keep: np.ndarray,
+            offset: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows ``(a, b - offset, d)`` where ``keep``, sorted by ``(a, b)``."""
+    m = 0
+    rows = np.empty(len(a), np.int64)
+    for q in range(len(a)):
+        if keep[q]:
+            rows[m] = q
+            m += 1
+    keys = np.empty(m, np.int64)
+    for q in range(m):
+        keys[q] = a[rows[q]] * base + b[rows[q]]
+    order = argsort(keys)
+    i, j, dd = np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m)
+    for q in range(m):
+        r = rows[order[q]]
+        i[q], j[q], dd[q] = a[r], b[r] - offset, d[r]
+    return i, j, dd
 
 
 @njit(cache=True)
@@ -70,15 +87,14 @@ def audit_pairs(ints: np.ndarray, flts: np.ndarray, int_stride: int, float_strid
         c = ints[q * int_stride + count_col]
         if c == 0:
             continue
-        a = code[np.searchsorted(ids, ints[q * int_stride + body_a])]
-        b = code[np.searchsorted(ids, ints[q * int_stride + body_a + 1])]
+        a = code[lower_bound(ids, ints[q * int_stride + body_a])]
+        b = code[lower_bound(ids, ints[q * int_stride + body_a + 1])]
         second = flts[q * float_stride + d2] if c > 1 else np.inf
         d[count] = min(flts[q * float_stride + d1], second) + two_h
         lo[count], hi[count] = min(a, b), max(a, b)
         count += 1
-    agent = hi[:count] < n
     lo, hi, d = lo[:count], hi[:count], d[:count]
-    i, j, dd = _sorted(lo[agent], hi[agent], d[agent], n)
-    other = ~agent
-    oi, ok, od = _sorted(lo[other], hi[other] - n, d[other], max(k, 1))
+    agent = hi < n
+    i, j, dd = _sorted(lo, hi, d, n, agent, 0)
+    oi, ok, od = _sorted(lo, hi, d, max(k, 1), ~agent, n)
     return i, j, dd, oi, ok, od

@@ -12,13 +12,15 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
 
 from controllers.kernels.arith import cabs, cmul
+from controllers.kernels.search import argsort, lower_bound
 
 __all__ = ["tally"]
 
 
-@njit(cache=True)
+@register_jitable
 def _agreement(ci: np.ndarray, cj: np.ndarray, cd: np.ndarray, pi: np.ndarray,
                pj: np.ndarray, pd: np.ndarray) -> tuple[float, int]:
     """:func:`sim.metrics.agreement` of two lexicographically sorted pair lists."""
@@ -38,7 +40,7 @@ def _agreement(ci: np.ndarray, cj: np.ndarray, cd: np.ndarray, pi: np.ndarray,
     return gap, count
 
 
-@njit(cache=True)
+@register_jitable
 def _entries(i: np.ndarray, j: np.ndarray, d: np.ndarray, nv: np.ndarray, v: np.ndarray,
              obstacle: bool, n: int, radius: float, before: np.ndarray
              ) -> tuple[float, np.ndarray]:
@@ -53,17 +55,18 @@ def _entries(i: np.ndarray, j: np.ndarray, d: np.ndarray, nv: np.ndarray, v: np.
         key = j[q] * n + i[q] if obstacle else i[q] * n + j[q]
         keys[m] = key
         m += 1
-        at = np.searchsorted(before, key)
+        at = lower_bound(before, key)
         if at < len(before) and before[at] == key:
             continue
         a = v[i[q]]
         dvr, dvi = (a.real, a.imag) if obstacle else (a.real - v[j[q]].real,
                                                       a.imag - v[j[q]].imag)
         speed = max(speed, -cmul(nv[q].real, -nv[q].imag, dvr, dvi)[0])
-    return speed, np.sort(keys[:m])
+    keys = keys[:m]
+    return speed, keys[argsort(keys)]
 
 
-@njit(cache=True)
+@register_jitable
 def _block_sum(x: np.ndarray, lo: int, hi: int) -> float:
     """numpy's sum of at most 128 values: in order below 8, else 8 partial sums."""
     n = hi - lo
@@ -85,7 +88,7 @@ def _block_sum(x: np.ndarray, lo: int, hi: int) -> float:
     return out
 
 
-@njit(cache=True)
+@register_jitable
 def _pairwise_sum(x: np.ndarray) -> float:
     """``np.sum(x)`` as numpy adds it: halves (multiples of 8) down to blocks of 128, each
     node the sum of its two halves. Iterative: (lo, hi, stage) frames, values pushed in
@@ -114,7 +117,7 @@ def _pairwise_sum(x: np.ndarray) -> float:
     return values[0] if count else 0.0
 
 
-@njit(cache=True)
+@register_jitable
 def _least(x: np.ndarray) -> float:
     out = np.inf
     for value in x:

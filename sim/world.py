@@ -90,8 +90,10 @@ class _Transfer:
         """The int and float records of every cached arbiter."""
         self.buffer.clear()
         lib.cpSpaceEachCachedArbiter(self.space._space, _GET_ARBITERS, self._data)
-        return (np.frombuffer(self.buffer.int_buf() or b"", np.uintp),
-                np.frombuffer(self.buffer.float_buf() or b"", float))
+        ints, floats = self.buffer.int_buf(), self.buffer.float_buf()
+        # Writable arrays either way: one compiled specialization of the decode.
+        return (np.frombuffer(ints, np.uintp) if len(ints) else np.zeros(0, np.uintp),
+                np.frombuffer(floats, float) if len(floats) else np.zeros(0))
 
 
 def _step(space: pymunk.Space, h: float, first: bool) -> None:

@@ -21,9 +21,9 @@ from collections.abc import Callable
 from typing import Any, cast
 
 from llvmlite import ir
-from numba import njit, types
+from numba import types
 from numba.core import cgutils
-from numba.extending import intrinsic
+from numba.extending import intrinsic, register_jitable
 
 __all__ = ["cabs", "cdiv_real", "cmul", "fma"]
 
@@ -45,13 +45,13 @@ def _llvm_fma(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
 fma = cast(Callable[[float, float, float], float], _llvm_fma)
 
 
-@njit(cache=True)
+@register_jitable
 def cmul(ar: float, ai: float, br: float, bi: float) -> tuple[float, float]:
     """``(ar + i ai) (br + i bi)`` as numpy's complex multiply rounds it."""
     return fma(ar, br, -(ai * bi)), fma(ar, bi, ai * br)
 
 
-@njit(cache=True)
+@register_jitable
 def cabs(re: float, im: float) -> float:
     """``|re + i im|`` as numpy's complex ``absolute`` rounds it."""
     re, im = abs(re), abs(im)
@@ -67,7 +67,7 @@ def cabs(re: float, im: float) -> float:
     return math.sqrt(fma(ratio, ratio, 1.0)) * larger
 
 
-@njit(cache=True)
+@register_jitable
 def cdiv_real(zr: float, zi: float, r: float) -> tuple[float, float]:
     """``(zr + i zi) / r`` for real ``r != 0`` as numpy divides by ``r + 0j`` (Smith)."""
     rat = 0.0 / r

@@ -10,14 +10,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba.extending import register_jitable
 
 from controllers.kernels.arith import cabs, cdiv_real, cmul
 
-__all__ = ["centre_line_gap", "signed_distance", "signed_distance_rows"]
+__all__ = ["centre_line_gap", "signed_distance_rows"]
 
 
-@njit(cache=True)
+@register_jitable
 def _after(boxes: np.ndarray, a: int, b: int) -> bool:
     """Box row ``a`` sorts after row ``b`` (lexicographically on x, y, cos, sin, l, w)."""
     for k in range(6):
@@ -26,7 +26,7 @@ def _after(boxes: np.ndarray, a: int, b: int) -> bool:
     return False
 
 
-@njit(cache=True)
+@register_jitable
 def _gap(vx: float, vy: float, hx: float, hy: float) -> tuple[float, float, float]:
     """``vertex - clamp(vertex, box)`` and its square length."""
     cx = min(max(vx, -hx), hx)
@@ -35,7 +35,7 @@ def _gap(vx: float, vy: float, hx: float, hy: float) -> tuple[float, float, floa
     return gx, gy, gx * gx + gy * gy
 
 
-@njit(cache=True)
+@register_jitable
 def _closest(cx: float, cy: float, mx: float, my: float, px: float, py: float, hx: float,
              hy: float) -> tuple[float, float, float]:
     """The first smallest gap of the four vertices ``centre +- corner_m``, ``+- corner_p``:
@@ -53,7 +53,7 @@ def _closest(cx: float, cy: float, mx: float, my: float, px: float, py: float, h
     return g0x, g0y, d0
 
 
-@njit(cache=True)
+@register_jitable
 def _block(boxes: np.ndarray, a: int, b: int) -> tuple[float, float, float, bool]:
     """sd, n and whether a tie made the order of rows a and b matter (``_signed_block``)."""
     xa, ya, ca, sa = boxes[a, 0], boxes[a, 1], boxes[a, 2], boxes[a, 3]
@@ -109,7 +109,7 @@ def _block(boxes: np.ndarray, a: int, b: int) -> tuple[float, float, float, bool
     return sd, ax, ay, hits > 1 or t == 0
 
 
-@njit(cache=True)
+@register_jitable
 def signed_distance_rows(boxes: np.ndarray, a: int, b: int) -> tuple[float, float, float]:
     """``sd`` and ``n = d sd / d c_a`` (as nx, ny) of rows ``a`` and ``b`` of ``boxes``.
 
@@ -122,21 +122,7 @@ def signed_distance_rows(boxes: np.ndarray, a: int, b: int) -> tuple[float, floa
     return sd, nx, ny
 
 
-@njit(cache=True)
-def signed_distance(boxes: np.ndarray, a: np.ndarray, b: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`controllers.geometry.signed_distance_indexed`, compiled."""
-    m = len(a)
-    sd = np.empty(m)
-    n = np.empty(m, np.complex128)
-    for k in range(m):
-        d, nx, ny = signed_distance_rows(boxes, a[k], b[k])
-        sd[k] = d
-        n[k] = complex(nx, ny)
-    return sd, n
-
-
-@njit(cache=True)
+@register_jitable
 def centre_line_gap(boxes: np.ndarray, a: int, b: int) -> float:
     """:func:`controllers.neighbours.centre_line_gap` of rows ``a`` and ``b`` of ``boxes``."""
     dr, di = boxes[b, 0] - boxes[a, 0], boxes[b, 1] - boxes[a, 1]

@@ -22,14 +22,16 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
 
 from controllers.kernels.arith import cabs, cdiv_real, cmul
 from controllers.kernels.distance import centre_line_gap, signed_distance_rows
+from controllers.kernels.search import lower_bound
 
 __all__ = ["control", "near"]
 
 
-@njit(cache=True)
+@register_jitable
 def _within(a: complex, ra: float, b: complex, rb: float, cutoff: float) -> bool:
     """Bounding circles of a and b within ``cutoff`` (the reference's exact test)."""
     return (cabs(a.real - b.real, a.imag - b.imag) - ra) - rb <= cutoff
@@ -93,7 +95,7 @@ def near(p: np.ndarray, e: np.ndarray, lengths: np.ndarray, widths: np.ndarray,
             ok_pairs and ok_obs and ok_links)
 
 
-@njit(cache=True)
+@register_jitable
 def _link_distances(boxes: np.ndarray, links: np.ndarray, i: np.ndarray, j: np.ndarray,
                     sd: np.ndarray, nv: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     """Signed distances of the links: a link that is also a close pair (``i``, ``j``
@@ -105,7 +107,7 @@ def _link_distances(boxes: np.ndarray, links: np.ndarray, i: np.ndarray, j: np.n
     finite = True
     for q in range(len(links)):
         a, b = links[q, 0], links[q, 1]
-        at = np.searchsorted(keys, a * n + b)
+        at = lower_bound(keys, a * n + b)
         if at < len(keys) and keys[at] == a * n + b:
             ld[q], ln[q] = sd[at], nv[at]
             continue
@@ -115,7 +117,7 @@ def _link_distances(boxes: np.ndarray, links: np.ndarray, i: np.ndarray, j: np.n
     return ld, ln, finite
 
 
-@njit(cache=True)
+@register_jitable
 def _distances(boxes: np.ndarray, first: np.ndarray, second: np.ndarray, offset: int
                ) -> tuple[np.ndarray, np.ndarray, bool]:
     """Signed distances and gradients of rows ``first[q]`` and ``offset + second[q]``, and
@@ -130,7 +132,7 @@ def _distances(boxes: np.ndarray, first: np.ndarray, second: np.ndarray, offset:
     return sd, nv, finite
 
 
-@njit(cache=True)
+@register_jitable
 def _accumulate(index: np.ndarray, d: np.ndarray, nv: np.ndarray, deriv: np.ndarray,
                 on: np.ndarray, acc: np.ndarray) -> None:
     """``acc[index[k]] += -deriv[k] nv[k]`` over the pairs with ``on[k]``, in pair order
@@ -142,7 +144,7 @@ def _accumulate(index: np.ndarray, d: np.ndarray, nv: np.ndarray, deriv: np.ndar
             acc[index[k], 1] += wi
 
 
-@njit(cache=True)
+@register_jitable
 def _switched(u_f: np.ndarray, mu: float, z: np.ndarray, eps: float) -> np.ndarray:
     """``(|u_f| + mu) sgn_eps(z)`` (:func:`controllers.switching.switched_term`)."""
     out = np.empty(len(u_f), np.complex128)
@@ -157,7 +159,7 @@ def _switched(u_f: np.ndarray, mu: float, z: np.ndarray, eps: float) -> np.ndarr
     return out
 
 
-@njit(cache=True)
+@register_jitable
 def _formation(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
                sensing: np.ndarray, s: np.ndarray, comm: np.ndarray, a_w: np.ndarray,
                sum_conj_s: np.ndarray, alpha: float, leaders: np.ndarray, u_lead: np.ndarray
