@@ -286,6 +286,8 @@ def parser() -> argparse.ArgumentParser:
     cv.add_argument("--no-video", action="store_true", help="no MP4")
     c.add_argument("--size", type=_size, metavar="WxH",
                    help="size of each controller's video pane (default 640x368)")
+    c.add_argument("--camera", choices=("auto", "fit", "follow"),
+                   help="the video's one camera for every pane (default the scenario's)")
     c.add_argument("--no-progress", action="store_true")
     c.set_defaults(func=_cmd_compare)
     return ap

@@ -23,6 +23,7 @@ from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads,
 from sim.sweep.execute import progress_bar
 from sim.sweep.report import DEFAULT_FORMATION_TOLERANCE, write_report
 from sim.sweep.rows import run_seed
+from sim.video.scene import CAMERAS
 
 __all__ = ["REPORT_FILE", "CompareReport", "compare"]
 
@@ -60,7 +61,9 @@ class CompareReport:
         return EXIT_FAILED if self.problems else EXIT_OK
 
 
-def _check(runs: Any, workers: Any, pane: tuple[int, int]) -> None:
+def _check(runs: Any, workers: Any, pane: tuple[int, int], camera: str | None) -> None:
+    if camera is not None and camera not in CAMERAS:
+        raise CompareError(f"--camera: got {camera!r}; allowed: {', '.join(CAMERAS)}")
     for name, value in (("--runs", runs), ("--workers", workers)):
         if value is not None and (isinstance(value, bool) or not isinstance(value, int)
                                   or value < 1):
@@ -100,8 +103,8 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
             runs: int | None = None, workers: int | None = None,
             out: str | os.PathLike[str] | None = None, video: bool = True,
             video_path: str | os.PathLike[str] | None = None, pane: tuple[int, int] = PANE,
-            progress: bool = False, log: Callable[[str], None] | None = None
-            ) -> CompareReport:
+            camera: str | None = None, progress: bool = False,
+            log: Callable[[str], None] | None = None) -> CompareReport:
     """Run the scenario under each controller on the same seeds and report.
 
     Parameters
@@ -124,6 +127,9 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
         Where (default ``out/compare.mp4``).
     pane : (int, int)
         Size of each controller's pane in the video.
+    camera : str, optional
+        The video's camera, "auto", "fit" or "follow" (default the scenario's
+        ``video.camera``); one camera for every pane either way.
     progress : bool
         A progress bar over the runs (terminal and tqdm only).
     log : callable, optional
@@ -140,7 +146,7 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
     """
     wall0 = time.perf_counter()
     say = log or (lambda _msg: None)
-    _check(runs, workers, pane)
+    _check(runs, workers, pane, camera)
     text, scenario = _load(path)
     contenders = parse_controllers(controllers, scenario)
     seeds = ([scenario.seed] if runs is None
@@ -157,33 +163,43 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
     n = len(seeds)
     grouped = {c.label: [rows[i * n + k] for k in range(n)] for i, c in enumerate(contenders)}
     series, trajectories = _split(grouped)
-    tolerance = scenario.expect.formation_error_below or DEFAULT_FORMATION_TOLERANCE
-    data: dict[str, Any] = {
-        "scenario": first.name, "source": str(path), "seed": scenario.seed,
-        "runs": n, "seeds": seeds, "seed_rule": None if runs is None else _SEED_RULE,
-        "reference": contenders[0].label, "formation_tolerance": tolerance,
-        "audit_radius": first.clearance_radius,
-        "controllers": {c.label: aggregate(c, grouped[c.label], tolerance)
-                        for c in contenders},
-    }
-    data["problems"] = exit_rule(data)
-    data["video"] = None  # the layout, once written
+    data = _report_data(str(path), scenario, first, seeds, runs is not None,
+                        [(c, grouped[c.label]) for c in contenders])
     plot(out_dir / PLOT_FILE, first.name, series, first.gains.r_a, first.clearance_radius,
          seeds[0])
     files: dict[str, str | None] = {"plot": str(out_dir / PLOT_FILE), "video": None,
                                     "poster": None}
     if video:
         mp4 = Path(video_path) if video_path is not None else out_dir / VIDEO_FILE
-        files |= _video(mp4, first, contenders, trajectories, pane, data, say)
+        files |= _video(mp4, first, contenders, trajectories, (pane, camera), data, say)
     data["files"] = files
     data["wall_time"] = time.perf_counter() - wall0
     write_report(out_dir / REPORT_FILE, data)
     return CompareReport(data, out_dir)
 
 
+def _report_data(source: str, scenario: Scenario, first: Setup, seeds: list[int],
+                 swept: bool, rows: Sequence[tuple[Contender, list[dict[str, Any]]]]
+                 ) -> dict[str, Any]:
+    """compare.json but its ``files`` and ``wall_time``: each controller's aggregate (the
+    first is the reference), why the comparison fails, the seeds (``swept``: the sweep's)."""
+    tolerance = scenario.expect.formation_error_below or DEFAULT_FORMATION_TOLERANCE
+    data: dict[str, Any] = {
+        "scenario": first.name, "source": source, "seed": scenario.seed,
+        "runs": len(seeds), "seeds": seeds, "seed_rule": _SEED_RULE if swept else None,
+        "reference": rows[0][0].label, "formation_tolerance": tolerance,
+        "audit_radius": first.clearance_radius,
+        "controllers": {c.label: aggregate(c, r, tolerance) for c, r in rows},
+    }
+    data["problems"] = exit_rule(data)
+    data["video"] = None  # the layout, once written
+    return data
+
+
 def _video(mp4: Path, first: Setup, contenders: Sequence[Contender],
-           trajectories: Mapping[str, Mapping[str, np.ndarray]], pane: tuple[int, int],
-           data: dict[str, Any], say: Callable[[str], None]) -> dict[str, str | None]:
+           trajectories: Mapping[str, Mapping[str, np.ndarray]],
+           view: tuple[tuple[int, int], str | None], data: dict[str, Any],
+           say: Callable[[str], None]) -> dict[str, str | None]:
     """Write the MP4 and its poster from every controller's run 0 (noting it when one has
     none), record the layout in ``data``; the files written."""
     missing = [c.label for c in contenders if c.label not in trajectories]
@@ -191,8 +207,9 @@ def _video(mp4: Path, first: Setup, contenders: Sequence[Contender],
         say(f"note: no video: run 0 of {', '.join(missing)} has no trajectory")
         return {}
     titles = [c.title for c in contenders]
+    pane, camera = view
     poster = write_video(mp4, first, titles, [trajectories[c.label] for c in contenders],
-                         pane)
+                         pane, camera)
     data["video"] = describe(titles, pane)
     return {"video": str(mp4), "poster": str(poster)}
 

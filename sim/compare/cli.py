@@ -20,7 +20,7 @@ def main(args: argparse.Namespace) -> int:
     ----------
     args : argparse.Namespace
         ``file``, ``controllers``, ``runs``, ``workers``, ``out``, ``video_path``,
-        ``no_video``, ``size`` (pane size or None), ``no_progress``.
+        ``no_video``, ``size`` (pane size or None), ``camera`` (or None), ``no_progress``.
 
     Returns
     -------
@@ -35,7 +35,7 @@ def main(args: argparse.Namespace) -> int:
     try:
         report = compare(args.file, args.controllers, runs=args.runs, workers=args.workers,
                          out=args.out, video=not args.no_video, video_path=args.video_path,
-                         progress=not args.no_progress, log=log, **extra)
+                         camera=args.camera, progress=not args.no_progress, log=log, **extra)
     except CompareError as exc:
         log(f"error: {exc}")
         return EXIT_INVALID

@@ -113,11 +113,13 @@ class Pane:
 
 
 def _panes(setup: Setup, titles: Sequence[str],
-           trajectories: Sequence[Mapping[str, np.ndarray]],
-           size: tuple[int, int]) -> tuple[SharedCamera, list[Pane]]:
-    """The shared camera and one pane per run (each renderer looking through the camera)."""
+           trajectories: Sequence[Mapping[str, np.ndarray]], size: tuple[int, int],
+           camera_mode: str | None = None) -> tuple[SharedCamera, list[Pane]]:
+    """The shared camera (``camera_mode``, default the scenario's) and one pane per run, each
+    renderer looking through the camera."""
     base = scene(setup)
-    shared = replace(base, bounds=_bounds(base, trajectories))
+    shared = replace(base, bounds=_bounds(base, trajectories),
+                     camera=camera_mode or base.camera)
     k = len(titles)
     camera = SharedCamera(shared.bounds, size, shared.camera, np.tile(shared.lengths, k),
                           np.tile(shared.widths, k))
@@ -133,7 +135,7 @@ def _panes(setup: Setup, titles: Sequence[str],
 
 def write_video(path: str | Path, setup: Setup, titles: Sequence[str],
                 trajectories: Sequence[Mapping[str, np.ndarray]],
-                pane: tuple[int, int] = PANE) -> Path:
+                pane: tuple[int, int] = PANE, camera: str | None = None) -> Path:
     """Write the side-by-side MP4 and its poster (``.poster.png``, two thirds in).
 
     Parameters
@@ -148,6 +150,8 @@ def write_video(path: str | Path, setup: Setup, titles: Sequence[str],
         Each controller's run 0 trajectory (:data:`sim.compare.runs.VIDEO_KEYS`).
     pane : (int, int)
         Pane size in pixels; multiples of 16.
+    camera : str, optional
+        "auto", "fit" or "follow" (default the scenario's ``video.camera``).
 
     Returns
     -------
@@ -162,7 +166,7 @@ def write_video(path: str | Path, setup: Setup, titles: Sequence[str],
     canvas = frame_surface((k * w, h), "bgr")
     pg = pygame()
     subs = [canvas.subsurface(pg.Rect(i * w, 0, w, h)) for i in range(k)]
-    camera, panes = _panes(setup, titles, trajectories, (w, h))
+    shared, panes = _panes(setup, titles, trajectories, (w, h), camera)
     with contextlib.ExitStack() as stack:
         for p in panes:
             stack.callback(p.renderer.close)
@@ -172,7 +176,7 @@ def write_video(path: str | Path, setup: Setup, titles: Sequence[str],
         for m in range(count):
             tf = m / fps
             frames = [p.frame(tf, setup.duration) for p in panes]
-            camera.advance(np.concatenate([f.p for f in frames]), None if m == 0 else 1 / fps)
+            shared.advance(np.concatenate([f.p for f in frames]), None if m == 0 else 1 / fps)
             for sub, p, f in zip(subs, panes, frames, strict=True):
                 p.renderer.draw_on(sub, f)
             for i in range(1, k):  # a rule between the panes

@@ -142,6 +142,9 @@ def test_bad_input_exits_2(data_dir, tmp_path):
     assert code == 2 and "--runs: got 0" in err
     code, _, err = _cli("compare", str(data_dir / "tiny.yaml"), "--size", "330x192")
     assert code == 2 and "multiples of 16" in err
+    with pytest.raises(SystemExit) as exc:  # argparse's choices: its usage message
+        _cli("compare", str(data_dir / "tiny.yaml"), "--camera", "wide")
+    assert exc.value.code == 2
 
 
 def test_ctrl_c_exits_130_and_writes_nothing(data_dir, tmp_path, monkeypatch):

@@ -73,3 +73,14 @@ def test_every_pane_has_the_same_camera_and_its_own_title(data_dir):
     assert (a.scene.name, b.scene.name) == ("paper", "cbf")
     for p in panes:
         p.renderer.close()
+
+
+def test_the_camera_can_be_chosen_for_every_pane_at_once(data_dir):
+    from sim.compare.video import _panes
+
+    setup = load(data_dir / "tiny.yaml").build()
+    trajs = [{"t": np.zeros(1), "p": setup.p0[None]}] * 2
+    camera, panes = _panes(setup, ["a", "b"], trajs, (320, 192), "follow")
+    assert camera.mode == "follow" and all(p.renderer.camera is camera for p in panes)
+    for p in panes:
+        p.renderer.close()
