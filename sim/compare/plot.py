@@ -87,7 +87,7 @@ def plot(path: str | Path, name: str,
     axes[0].axhline(r_a, color="#7f7f7f", lw=0.8, ls="--", label=f"r_a = {r_a:g} m")
     axes[0].axhline(audit_radius, color="#7f7f7f", lw=0.8, ls=":",
                     label=f"audit radius {audit_radius:g} m (beyond: not measured)")
-    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside upper center", ncol=7,
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=7,
                fontsize=8, frameon=False)
     axes[-1].set_xlabel("t (s)")
     band = f"; bands: 10-90 % of {runs} runs" if runs > 1 else ""
