@@ -9,7 +9,8 @@ finiteness checks, the step recorder, sampling, the stall detector, the step rec
 once through the stages alone on a second Simulation of the same scenario (physics, poses,
 broadcast, observation, control, audit: what ``rectform bench`` times). Both do the same
 steps on the same states (same scenario, same seed). The fastest of each is compared; an
-instrumented pass then splits the loop's share by part.
+instrumented pass then splits the loop's share by part (the rest: finiteness checks of
+the state and the control, timers, the step record).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import sim.simulation as simulation
 from sim.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -69,10 +71,18 @@ def _split(path: Path) -> dict[str, float]:
     sim.recorder.record = timed("recorder", sim.recorder.record)  # type: ignore[method-assign]
     sim._samples.add = timed("sampling", sim._samples.add)  # type: ignore[method-assign]
     sim.stalls.update = timed("stall detector", sim.stalls.update)  # type: ignore[method-assign]
+    # what the step computes for the stall detector (module functions, looked up per call)
+    originals = {name: getattr(simulation, name) for name in ("fit_formation", "held_pairs")}
+    for name, f in originals.items():
+        setattr(simulation, name, timed(f"stall inputs ({name})", f))
     steps = 0
-    while not sim.done:
-        sim.step()
-        steps += 1
+    try:
+        while not sim.done:
+            sim.step()
+            steps += 1
+    finally:
+        for name, f in originals.items():
+            setattr(simulation, name, f)
     return {k: x / steps for k, x in spent.items()}
 
 

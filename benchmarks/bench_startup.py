@@ -1,0 +1,76 @@
+"""Start-up costs: the CLI's quick commands, and the JIT of the compiled kernels.
+
+    .venv/bin/python benchmarks/bench_startup.py [--repeat R] [--no-fresh]
+
+Each figure is the wall time of a fresh process. CLI: ``rectform --help``,
+``rectform schema`` and ``rectform validate`` of a shipped 6-agent scenario. JIT: a
+``Simulation`` of ``benchmarks/formation_10.yaml`` and its first two steps, timed inside
+the process against the same again in that process (the difference is the JIT: compiling
+with an empty numba cache, ``NUMBA_CACHE_DIR`` set to a fresh folder, then loading from
+that cache).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RECTFORM = str(Path(sys.executable).with_name("rectform"))
+
+JIT = """\
+import time, warnings
+warnings.simplefilter("ignore")
+t0 = time.perf_counter()
+import numba  # noqa: F401
+t1 = time.perf_counter()
+from sim.simulation import Simulation
+def first():
+    t = time.perf_counter()
+    sim = Simulation("benchmarks/formation_10.yaml")
+    sim.step(); sim.step()
+    return time.perf_counter() - t
+a, b = first(), first()
+print(f"import numba {t1 - t0:.2f} s; first Simulation + 2 steps {a:.2f} s, again "
+      f"{b:.2f} s: JIT {a - b:.2f} s")
+"""
+
+
+def _wall(cmd: list[str], env: dict[str, str] | None = None) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-fresh", action="store_true", help="skip the fresh-cache compile")
+    args = ap.parse_args()
+    print(f"{os.cpu_count()} cores, load average "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
+    for label, cmd in (("rectform --help", [RECTFORM, "--help"]),
+                       ("rectform schema", [RECTFORM, "schema"]),
+                       ("rectform validate scenarios/theorem1_swap.yaml",
+                        [RECTFORM, "validate", "scenarios/theorem1_swap.yaml"])):
+        times = [_wall(cmd) for _ in range(args.repeat)]
+        print(f"{label}: " + ", ".join(f"{x:.2f}" for x in times) + " s", flush=True)
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        runs = ([("fresh cache", 1)] if not args.no_fresh else []) + [("cached", args.repeat)]
+        for label, count in runs:
+            for _ in range(count):
+                out = subprocess.run([sys.executable, "-c", JIT], check=True, cwd=ROOT,
+                                     env=env, capture_output=True, text=True).stdout
+                print(f"JIT, {label}: {out.strip()}", flush=True)
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()
