@@ -167,12 +167,15 @@ def bench(sizes: list[int], steps: int = 50,
                             for n in controller_sizes]}
 
 
-# name: kind, options, the law's engine and the sensor's distances (numpy or compiled)
+# name: kind, options, the law's engine and the sensor's distances (numpy or compiled); the
+# *_numba ones are what runs use (the simulator builds the built-ins on the compiled law)
 CONTROLLERS: dict[str, tuple[str, dict[str, Any], type[CompositeController], type[Proximity]]] = {
     "paper": ("paper", {}, CompositeController, Proximity),
     "paper_numba": ("paper", {}, CompiledController, CompiledProximity),
     "nominal": ("nominal", {}, CompositeController, Proximity),
+    "nominal_numba": ("nominal", {}, CompiledController, CompiledProximity),
     "cbf": ("cbf", {}, CompositeController, Proximity),
+    "cbf_numba": ("cbf", {}, CompiledController, CompiledProximity),
     "cbf_central": ("cbf", {"mode": "centralized"}, CompositeController, Proximity),
 }
 
@@ -263,12 +266,13 @@ def print_controllers(rows: list[dict[str, Any]]) -> None:
           "qps = QPs solved per step)")
     head = ["N", "observe", "obs_numba", *names,
             *("central qps" if k == "cbf_central" else f"{k} qps" for k in qps)]
-    print(" ".join(f"{h:>11}" for h in head))
+    width = [max(11, len(h)) for h in head]
+    print(" ".join(f"{h:>{w}}" for h, w in zip(head, width, strict=True)))
     for r in rows:
-        cells = [f"{r['n']:>11}", f"{r['observe']:>11.2f}", f"{r['observe_numba']:>11.2f}",
-                 *(f"{r[k]:>11.2f}" if k in r else f"{'-':>11}" for k in names),
-                 *(f"{r[f'{k}_qps']:>11.1f}" if k in r else f"{'-':>11}" for k in qps)]
-        print(" ".join(cells), flush=True)
+        cells = [str(r["n"]), f"{r['observe']:.2f}", f"{r['observe_numba']:.2f}",
+                 *(f"{r[k]:.2f}" if k in r else "-" for k in names),
+                 *(f"{r[f'{k}_qps']:.1f}" if k in r else "-" for k in qps)]
+        print(" ".join(f"{c:>{w}}" for c, w in zip(cells, width, strict=True)), flush=True)
 
 
 def print_bench(figures: dict[str, Any]) -> None:

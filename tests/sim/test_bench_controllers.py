@@ -15,7 +15,8 @@ def test_bench_json_has_every_controller_at_each_size(capsys):
     rows = json.loads(capsys.readouterr().out)["controllers"]
     assert [r["n"] for r in rows] == [4, 6]
     for r in rows:
-        for name in ("paper", "paper_numba", "nominal", "cbf", "observe", "observe_numba"):
+        for name in ("paper", "paper_numba", "nominal", "nominal_numba", "cbf", "cbf_numba",
+                     "observe", "observe_numba"):
             assert r[name] > 0, (r["n"], name)
 
 
