@@ -10,10 +10,10 @@ from sim.cli import main
 
 
 def test_bench_json_has_every_controller_at_each_size(capsys):
-    assert main(["bench", "--sizes", "10", "--steps", "2", "--controller-sizes", "4", "6",
+    assert main(["bench", "--sizes", "10", "--steps", "2", "--controller-sizes", "40", "50",
                  "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["controllers"]
-    assert [r["n"] for r in rows] == [4, 6]
+    assert [r["n"] for r in rows] == [40, 50]
     for r in rows:
         for name in ("paper", "paper_numba", "nominal", "nominal_numba", "cbf", "cbf_numba",
                      "observe", "observe_numba"):
@@ -21,7 +21,7 @@ def test_bench_json_has_every_controller_at_each_size(capsys):
 
 
 def test_bench_prints_the_side_by_side_table(capsys):
-    assert main(["bench", "--sizes", "10", "--steps", "2", "--controller-sizes", "4"]) == 0
+    assert main(["bench", "--sizes", "10", "--steps", "2", "--controller-sizes", "40"]) == 0
     out = capsys.readouterr().out
     head = next(line for line in out.splitlines() if line.split()[:3] == ["N", "observe",
                                                                           "obs_numba"])
