@@ -281,7 +281,7 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--out", help="folder for compare.json and compare.png "
                    "(default comparisons/<scenario>)")
     cv = c.add_mutually_exclusive_group()
-    cv.add_argument("--video", dest="video_path",
+    cv.add_argument("--video", dest="video_path", metavar="PATH",
                     help="side-by-side MP4 path (default OUT/compare.mp4)")
     cv.add_argument("--no-video", action="store_true", help="no MP4")
     c.add_argument("--size", type=_size, metavar="WxH",
