@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 from controllers.graph import (
     GraphError,
@@ -45,6 +44,7 @@ from controllers.graph import (
 
 __all__ = [
     "KERNEL_RTOL",
+    "FormationFit",
     "alpha_bound",
     "check_formation",
     "closed_loop_matrix",
@@ -71,8 +71,15 @@ def _check_distinct(beta: NDArray[np.complex128]) -> None:
     if beta.size < 2:
         return
     scale = float(np.max(np.abs(beta - beta.mean()))) or 1.0
-    pts = np.column_stack([beta.real, beta.imag])
-    pairs = cKDTree(pts).query_pairs(_COINCIDE_RTOL * scale, output_type="ndarray")
+    radius = _COINCIDE_RTOL * scale
+    if beta.size <= 512:  # all pairs: cheaper than importing and building a k-d tree
+        i, j = np.triu_indices(beta.size, 1)
+        pairs = np.column_stack([i, j])[np.abs(beta[i] - beta[j]) <= radius]
+    else:
+        from scipy.spatial import cKDTree
+
+        pts = np.column_stack([beta.real, beta.imag])
+        pairs = cKDTree(pts).query_pairs(radius, output_type="ndarray")
     if len(pairs):
         i, j = sorted(map(tuple, np.sort(pairs, axis=1)))[0]
         raise GraphError(f"beta points {i} and {j} coincide ({beta[i]} and {beta[j]})")
@@ -357,6 +364,33 @@ def predicted_formation(
     return complex(w[0]), complex(w[1]), vbar
 
 
+class FormationFit:
+    """:func:`fit_formation` for one ``beta``, with the pseudo-inverse of ``[beta, 1]``
+    computed once (a run fits the same formation at every sample)."""
+
+    def __init__(self, beta: ArrayLike) -> None:
+        beta = np.asarray(beta, np.complex128).ravel()
+        self.B = np.column_stack([beta, np.ones(beta.size)])
+        self.pinv_T = np.linalg.pinv(self.B).T
+
+    def __call__(self, p: ArrayLike) -> tuple[NDArray[np.complex128], NDArray[np.complex128],
+                                              NDArray[np.float64]]:
+        """``(w1, w2, rel_error)`` of positions ``p`` (see :func:`fit_formation`)."""
+        p = np.asarray(p, np.complex128)
+        if p.shape[-1] != self.B.shape[0]:
+            raise ValueError(f"p has {p.shape[-1]} agents, beta {self.B.shape[0]}")
+        w = p @ self.pinv_T  # (..., 2)
+        proj = w @ self.B.T
+        resid = np.linalg.norm(p - proj, axis=-1)
+        centred = p - p.mean(axis=-1, keepdims=True)
+        spread = np.linalg.norm(proj - p.mean(axis=-1, keepdims=True), axis=-1)
+        scale = np.linalg.norm(centred, axis=-1)
+        shaped = spread > 1e-12 * scale
+        rel = np.where(shaped, resid / np.where(shaped, spread, 1.0), np.inf)
+        rel = np.where(scale == 0, 0.0, rel)
+        return w[..., 0], w[..., 1], rel
+
+
 def fit_formation(
     p: ArrayLike, beta: ArrayLike
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.float64]]:
@@ -378,18 +412,4 @@ def fit_formation(
         (``|w1| ~ 0``, spread below 1e-12 of ``|p - mean(p) 1|``) but ``p`` is not one;
         0 if ``p`` is a single point.
     """
-    p = np.asarray(p, np.complex128)
-    beta = np.asarray(beta, np.complex128).ravel()
-    if p.shape[-1] != beta.size:
-        raise ValueError(f"p has {p.shape[-1]} agents, beta {beta.size}")
-    B = np.column_stack([beta, np.ones(beta.size)])
-    w = p @ np.linalg.pinv(B).T  # (..., 2)
-    proj = w @ B.T
-    resid = np.linalg.norm(p - proj, axis=-1)
-    centred = p - p.mean(axis=-1, keepdims=True)
-    spread = np.linalg.norm(proj - p.mean(axis=-1, keepdims=True), axis=-1)
-    scale = np.linalg.norm(centred, axis=-1)
-    shaped = spread > 1e-12 * scale
-    rel = np.where(shaped, resid / np.where(shaped, spread, 1.0), np.inf)
-    rel = np.where(scale == 0, 0.0, rel)
-    return w[..., 0], w[..., 1], rel
+    return FormationFit(beta)(p)

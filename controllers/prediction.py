@@ -33,7 +33,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 from controllers.formation import FormationLaw
 from controllers.geometry import bounding_radius, box_table, signed_distance_indexed
@@ -220,6 +219,8 @@ def pairs_within(
 def _nearest_pair(p: NDArray[np.complex128]) -> tuple[int, int]:
     """The two agents with the nearest centres (``p.size >= 2``; a k-d tree)."""
     xy = np.column_stack([p.real, p.imag])
+    from scipy.spatial import cKDTree  # imported here: `rectform validate` starts faster
+
     dist, idx = cKDTree(xy).query(xy, k=2)
     a = int(np.argmin(dist[:, 1]))
     b = int(idx[a, 1])

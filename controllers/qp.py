@@ -26,7 +26,6 @@ from itertools import combinations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import linprog
 
 __all__ = ["FEASIBILITY_RTOL", "Solution", "least_violation", "satisfied", "solve_dense",
            "solve_planar"]
@@ -224,6 +223,8 @@ def _relaxation(A: NDArray, b: NDArray, soft: NDArray) -> tuple[NDArray[np.float
     nv = A.shape[1]
     c = np.zeros(nv + 1)
     c[-1] = 1.0
+    from scipy.optimize import linprog  # imported here: only an infeasible group needs it
+
     res = linprog(c, A_ub=-np.column_stack([A, soft.astype(float)]), b_ub=-b,
                   bounds=[(None, None)] * nv + [(0, None)], method="highs")
     if res.status != 0:  # hard rows admit x = 0 and s is unbounded above: always solvable

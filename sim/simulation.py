@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from controllers.kernels import CompiledController
 from controllers.kernels.controller import CompiledProximity
-from controllers.laplacian import fit_formation
+from controllers.laplacian import FormationFit, fit_formation
 from controllers.protocol import Controller, Observation, Report, Sensor
 from controllers.registry import make_controller
 from sim.diagnose.prediction import Prediction, predict, warn
@@ -122,6 +122,9 @@ class Simulation:
         self.prediction: Prediction = predict(s)  # the linear law's final formation
         warn(self.prediction, s.names)
         self.stalls: StallDetector = stall_detector(s)
+        g = s.gains  # a barrier that is off holds nobody
+        self._barriers = (g.R_a if g.avoidance else -np.inf, g.r_m if g.maintenance else np.inf)
+        self._fit = FormationFit(s.law.beta)
         self.steps = round(s.duration / s.dt)
         self.recorder = StepRecorder(self.steps + 1, s.n, s.links, s.gains.R_a, s.gains.R_m)
         self._samples = _Samples(self.steps, max(1, round(1.0 / (s.sample_hz * s.dt))), s.n)
@@ -181,9 +184,8 @@ class Simulation:
             self._samples.add(t, p, phi, v, messages.get("p_tilde", self._no_state),
                               messages.get("v_tilde", self._no_state), a)
             # the stall window is seconds long: the sampling rate resolves it
-            g = s.gains
-            self.stalls.update(t, float(fit_formation(p, s.law.beta)[2]), np.abs(v),
-                               held_pairs(obs.near, s.links, g.R_a, g.r_m))
+            self.stalls.update(t, float(self._fit(p)[2]), np.abs(v),
+                               held_pairs(obs.near, s.links, *self._barriers))
         new = tuple(world.contacts[self._seen_contacts:])
         self._seen_contacts = len(world.contacts)
         self._u = a

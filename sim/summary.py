@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import platform
 from collections.abc import Mapping, Sequence
+from functools import cache
 from importlib import metadata
 from typing import Any
 
@@ -33,6 +34,7 @@ def without_timings(summary: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+@cache  # importlib.metadata reads the installed files: once a process
 def _versions() -> dict[str, str]:
     out = {"python": platform.python_version()}
     for pkg in ("rectform", "numpy", "scipy", "pymunk", "pydantic", "pygame-ce", "imageio"):
@@ -65,7 +67,7 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
         "seed": s.seed,
         "status": status,
         "reason": reason,
-        "versions": _versions(),
+        "versions": dict(_versions()),
         "parameters": {
             "n": law.n, "mode": "leader-follower" if len(law.leaders) else "leaderless",
             "leaders": law.leaders, "alpha": law.alpha, "alpha_bound": law.alpha_bound,

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.laplacian import fit_formation, left_null_vector
+from controllers.laplacian import FormationFit, left_null_vector
 from sim.io import atomic_path
 from sim.metrics import StepRecorder
 from sim.scenario import Setup
@@ -70,6 +70,7 @@ class Frames:
         self.min_clear = np.inf  # pymunk's, agents and obstacles, so far
         self.poster_index = (2 * self.count) // 3  # README picture: well into the run
         self.poster: np.ndarray | None = None
+        self._fit = FormationFit(setup.law.beta)
 
     def advance(self, t: float, p: np.ndarray, phi: np.ndarray, link_d: np.ndarray,
                 active: np.ndarray, world: World, rec: StepRecorder,
@@ -102,7 +103,7 @@ class Frames:
     def _hud(self, p: np.ndarray, world: World, rec: StepRecorder) -> dict[str, str]:
         """The HUD lines of a frame with positions ``p``."""
         return {
-            "formation error": f"{float(fit_formation(p, self.setup.law.beta)[2]):.3g}",
+            "formation error": f"{float(self._fit(p)[2]):.3g}",
             "min clearance": (f"{self.min_clear:.3f} m" if np.isfinite(self.min_clear)
                               else f"> {self.setup.clearance_radius:g} m"),
             "contacts": str(len(world.contacts)),
