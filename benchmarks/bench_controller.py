@@ -1,4 +1,4 @@
-"""Cost of one composite controller step (issue 2): microseconds per agent-step.
+"""Cost of one composite controller step: microseconds per agent-step.
 
 Agents on a unit grid (constant density), boxes 0.6 x 0.3, R_a = 0.6: row neighbours are
 0.4 apart, so the avoidance term is active for those pairs (``sim.bench.grid_controller``).

@@ -1,4 +1,4 @@
-"""Render benchmark: frames/s of draw only and draw + encode (issue 4). Prints figures.
+"""Render benchmark: frames/s of draw only and draw + encode. Prints figures.
 
     .venv/bin/python benchmarks/bench_render.py [--frames 150] [--sample DIR]
         [--scenario FILE.yaml]   # wall time of sim.runner.run with and without video
@@ -108,7 +108,7 @@ def main():
 
 
 def run_wall(path: Path, sizes=((1280, 720), (640, 480))):
-    """Wall and CPU time of one run without and with video (the issue's <= 1x target), at
+    """Wall and CPU time of one run without and with video (a target of at most 1x), at
     each video size (the scenario's ``video.fps``; each size its own pair of runs)."""
     import resource
 

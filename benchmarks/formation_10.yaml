@@ -1,4 +1,4 @@
-# The video benchmark's run (issue 4): 20 s, 10 agents. theorem1_swap's parameter set
+# The video benchmark's run: 20 s, 10 agents. theorem1_swap's parameter set
 # (docs/paper.md §7) with ten boxes reaching a decagon from a rotated, noisy start.
 name: formation_10
 description: Ten boxes reach a decagon in 20 s (the video benchmark's run).
