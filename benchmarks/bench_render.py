@@ -4,7 +4,7 @@
         [--scenario FILE.yaml]   # wall time of sim.runner.run with and without video
         [--no-scenario]
 
-The wall-time run defaults to ``benchmarks/formation_10.yaml``, the issue's 20 s, 10-agent
+The wall-time run defaults to ``benchmarks/formation_10.yaml``, a 20 s, 10-agent
 scenario, at 1280x720 and at 640x480 (``--no-scenario`` skips it).
 
 A synthetic moving formation: n boxes on a grid, translating and slowly rotating, each
