@@ -170,8 +170,9 @@ class Simulation:
             obs = self.sensor.observe(t, p, phi, v, messages, self._leader_ref(t))
             t2 = time.perf_counter()
             a, report = ctrl.step(obs)
-            self.controller_seconds += time.perf_counter() - t2 + (t1 - t0)
-            self.sensor_seconds += t2 - t1
+            if self._k:  # the first step loads the compiled kernels: not the controller's cost
+                self.controller_seconds += time.perf_counter() - t2 + (t1 - t0)
+                self.sensor_seconds += t2 - t1
             a = _checked_control(t, a, s.n, type(ctrl).__name__)
         except SimulationError as exc:
             self._failure = str(exc)
@@ -223,7 +224,7 @@ class Simulation:
     def _controller_block(self) -> dict[str, Any]:
         """summary.json's ``controller``: what ran, what it reported, what it cost."""
         spec, rec = self.setup.controller, self.recorder
-        agent_steps = max(rec.k * self.setup.n, 1)
+        agent_steps = max((rec.k - 1) * self.setup.n, 1)  # the timed steps: all but the first
         return {"kind": spec.kind, "target": spec.target, "options": dict(spec.options),
                 "class": type(self.controller).__name__, "counts": dict(rec.counts),
                 "maxima": dict(rec.maxima), "peak_u": rec.peak_u,

@@ -195,7 +195,7 @@ def test_sim_run_is_the_notebook_entry_point():
 
 def test_cli_bench_json_reports_every_stage():
     # What the figures are made of, not how fast they are (no test times anything).
-    out = _cli("bench", "--sizes", "10", "--steps", "3", "--json")
+    out = _cli("bench", "--sizes", "10", "--steps", "3", "--controller-sizes", "--json")
     assert out.returncode == 0, out.stderr
     (row,) = json.loads(out.stdout)["sizes"]
     us = row["us_per_agent_step"]
