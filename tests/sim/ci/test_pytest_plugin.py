@@ -15,11 +15,14 @@ import xmlschema
 
 import sim.runner
 import sim.sweep
+from sim.video import canvas
 
 pytest_plugins = ["pytester"]
 # pytester's in-process runs forget the modules first imported during them, and numpy cannot
-# be imported twice in one process: what the runs import is imported here first.
-PRELOADED = (matplotlib.figure, sim.runner, sim.sweep)
+# be imported twice in one process: what the runs import is imported here first (pygame too:
+# a pygame forgotten after a run is not the one the renderer holds, and later tests that
+# patch pygame.draw would patch another module).
+PRELOADED = (matplotlib.figure, sim.runner, sim.sweep, canvas.pygame())
 
 BROKEN = "expectation contacts_at_least failed: expected 1, observed 0"
 
