@@ -29,7 +29,13 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from controllers.graph import GraphError, as_edges, explain_two_roots, segment_sum
+from controllers.graph import (
+    GraphError,
+    as_edges,
+    explain_two_roots,
+    segment_sum,
+    unique_edges,
+)
 from controllers.laplacian import (
     KERNEL_RTOL,
     alpha_bound,
@@ -67,9 +73,7 @@ def _readonly(x: NDArray) -> NDArray:
 
 
 def _undirected_closure(edges: NDArray[np.int64], n: int) -> NDArray[np.int64]:
-    both = np.concatenate([edges, edges[:, ::-1]])
-    key = np.unique(both[:, 0] * n + both[:, 1])
-    return np.column_stack([key // n, key % n]).astype(np.int64)
+    return unique_edges(np.concatenate([edges, edges[:, ::-1]]), n)
 
 
 @dataclass(frozen=True, eq=False)

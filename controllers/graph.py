@@ -27,6 +27,7 @@ __all__ = [
     "segment_sum",
     "source_components",
     "two_roots",
+    "unique_edges",
 ]
 
 
@@ -96,6 +97,12 @@ def as_edges(n: int, edges: ArrayLike, what: str = "edge") -> NDArray[np.int64]:
         e = first[np.argmax(counts > 1)]
         raise ValueError(f"{what} edge ({out[e, 0]}, {out[e, 1]}) appears more than once")
     return out
+
+
+def unique_edges(rows: NDArray[np.int64], n: int) -> NDArray[np.int64]:
+    """The distinct rows of an ``(E, 2)`` edge array over ``n`` nodes, sorted."""
+    key = np.unique(rows[:, 0] * n + rows[:, 1])
+    return np.column_stack([key // n, key % n]).astype(np.int64)
 
 
 def segment_sum(index: NDArray[np.int64], values: ArrayLike, n: int) -> NDArray:

@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from controllers.composite import SafetyGains
 from controllers.formation import FormationLaw
+from controllers.graph import unique_edges
 from controllers.sensing import Near, Proximity, Rectangles
 
 __all__ = ["Controller", "Observation", "Report", "Sensor", "Task", "safety_counts"]
@@ -101,10 +102,7 @@ class Task:
         The communication graph (``j in M_i``) and the reverse sensing graph (``j`` senses
         ``i``), the two ways messages travel in eq. (4).
         """
-        n = self.n
-        rows = np.concatenate([self.law.comm, self.law.sensing[:, ::-1]])
-        key = np.unique(rows[:, 0] * n + rows[:, 1])
-        return np.column_stack([key // n, key % n]).astype(np.int64)
+        return unique_edges(np.concatenate([self.law.comm, self.law.sensing[:, ::-1]]), self.n)
 
 
 @dataclass(frozen=True, eq=False)
