@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from controllers.kernels import CompiledController
 from controllers.kernels.controller import CompiledProximity
-from controllers.laplacian import FormationFit, fit_formation
+from controllers.laplacian import FormationFit
 from controllers.protocol import Controller, Observation, Report, Sensor
 from controllers.registry import make_controller
 from sim.diagnose.prediction import Prediction, predict, warn
@@ -180,10 +180,11 @@ class Simulation:
         clearance = world.clearance(p, phi)  # pymunk's own measure of every close pair
         self.recorder.record(t, p, v, a, obs.near, report.counts, report.maxima, clearance,
                              s.dt)
+        # p~, v~ as the messages carried them (the law updates the leaders' v~ in place)
+        pt = messages.get("p_tilde", self._no_state)
+        vt = messages.get("v_tilde", self._no_state)
         if self._k % self._samples.stride == 0 or self._k == self.steps:
-            # p~, v~ as the messages carried them (the law updates the leaders' v~ in place)
-            self._samples.add(t, p, phi, v, messages.get("p_tilde", self._no_state),
-                              messages.get("v_tilde", self._no_state), a)
+            self._samples.add(t, p, phi, v, pt, vt, a)
             # the stall window is seconds long: the sampling rate resolves it
             self.stalls.update(t, float(self._fit(p)[2]), np.abs(v),
                                held_pairs(obs.near, s.links, *self._barriers))
@@ -191,8 +192,7 @@ class Simulation:
         self._seen_contacts = len(world.contacts)
         self._u = a
         self._k += 1
-        return StepInfo(t, p, phi, v, a, messages.get("p_tilde", self._no_state),
-                        messages.get("v_tilde", self._no_state), obs, report, clearance, new,
+        return StepInfo(t, p, phi, v, a, pt, vt, obs, report, clearance, new,
                         self.stalls.since)
 
     def interrupt(self) -> None:
@@ -235,7 +235,7 @@ class Simulation:
         """The sampled trajectory and per-step series (the arrays of ``trajectory.npz``)."""
         s = self.setup
         out = self._samples.arrays()
-        out["formation_error"] = np.asarray(fit_formation(out["p"], s.law.beta)[2])
+        out["formation_error"] = np.asarray(self._fit(out["p"])[2])
         out.update(self.recorder.trimmed())
         c = self.world.contacts
         out["contact_t"] = np.array([x.t for x in c], float)
