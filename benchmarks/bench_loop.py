@@ -71,8 +71,9 @@ def _split(path: Path) -> dict[str, float]:
     sim.recorder.record = timed("recorder", sim.recorder.record)  # type: ignore[method-assign]
     sim._samples.add = timed("sampling", sim._samples.add)  # type: ignore[method-assign]
     sim.stalls.update = timed("stall detector", sim.stalls.update)  # type: ignore[method-assign]
-    # what the step computes for the stall detector (module functions, looked up per call)
-    originals = {name: getattr(simulation, name) for name in ("fit_formation", "held_pairs")}
+    # what the step computes for the stall detector
+    sim._fit = timed("stall inputs (formation fit)", sim._fit)  # type: ignore[assignment]
+    originals = {"held_pairs": simulation.held_pairs}  # a module function, looked up per call
     for name, f in originals.items():
         setattr(simulation, name, timed(f"stall inputs ({name})", f))
     steps = 0

@@ -381,14 +381,18 @@ class FormationFit:
             raise ValueError(f"p has {p.shape[-1]} agents, beta {self.B.shape[0]}")
         w = p @ self.pinv_T  # (..., 2)
         proj = w @ self.B.T
-        resid = np.linalg.norm(p - proj, axis=-1)
-        centred = p - p.mean(axis=-1, keepdims=True)
-        spread = np.linalg.norm(proj - p.mean(axis=-1, keepdims=True), axis=-1)
-        scale = np.linalg.norm(centred, axis=-1)
+        # p.mean and np.linalg.norm, without their Python wrappers: the same reductions
+        mean = np.add.reduce(p, axis=-1, keepdims=True) / p.shape[-1]
+        resid, spread, scale = _norm(p - proj), _norm(proj - mean), _norm(p - mean)
         shaped = spread > 1e-12 * scale
         rel = np.where(shaped, resid / np.where(shaped, spread, 1.0), np.inf)
         rel = np.where(scale == 0, 0.0, rel)
         return w[..., 0], w[..., 1], rel
+
+
+def _norm(x: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """``np.linalg.norm(x, axis=-1)`` of complex ``x``: its formula, bit for bit."""
+    return np.sqrt(np.add.reduce((x.conj() * x).real, axis=-1))
 
 
 def fit_formation(

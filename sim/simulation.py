@@ -8,7 +8,7 @@ pymunk's audit measures every close pair. :func:`sim.run` is this loop plus the 
 
 from __future__ import annotations
 
-import math
+import cmath
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -303,7 +303,7 @@ def resolve(scenario: str | Path | Scenario | Setup, seed: int | None = None) ->
 def _checked_control(t: float, a: object, n: int, who: str) -> NDArray[np.complex128]:
     """The controller's accelerations as ``(n,)`` complex, finite (else SimulationError)."""
     out = np.asarray(a)
-    if out.shape != (n,) or not np.issubdtype(out.dtype, np.number):
+    if out.shape != (n,) or out.dtype.kind not in "iufcm":  # np.issubdtype(np.number)
         raise SimulationError(f"{who}.step returned accelerations of shape {out.shape} and "
                               f"dtype {out.dtype} at t = {t:.4f} s; allowed: ({n},) complex")
     _check_finite(t, "control", out)
@@ -311,9 +311,13 @@ def _checked_control(t: float, a: object, n: int, who: str) -> NDArray[np.comple
 
 
 def _check_finite(t: float, what: str, *arrays: NDArray[np.generic]) -> None:
-    # One sum per array: finite unless some value is not (or the sum overflowed, which the
-    # element test below then clears).
-    if math.isfinite(sum(abs(complex(x.sum())) for x in arrays)):
+    # One sum per array: finite unless some value is not (or a sum overflowed, which the
+    # element test below then clears). np.add.reduce: ndarray.sum's Python wrapper costs
+    # more than the sum at small n.
+    total = 0j
+    for x in arrays:
+        total += np.add.reduce(x, axis=None)
+    if cmath.isfinite(total):
         return
     for x in arrays:
         bad = np.flatnonzero(~np.isfinite(x))

@@ -34,7 +34,6 @@ is open.
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -59,9 +58,11 @@ MAX_PAIRS = 100
 _EMPTY = np.zeros((0, 2), np.int64)
 
 
-@dataclass(frozen=True)
 class Held:
     """Pairs held at a barrier at one step, each an ``int64 (P, 2)`` array.
+
+    :func:`held_pairs` builds the arrays only when they are read: the detector is fed at
+    every sample but reads the pairs only while a stall is open.
 
     Attributes
     ----------
@@ -73,16 +74,49 @@ class Held:
         Maintained links ``(i, j)`` beyond ``r_m``.
     """
 
-    agents: NDArray[np.int64] = field(default_factory=lambda: _EMPTY)
-    obstacles: NDArray[np.int64] = field(default_factory=lambda: _EMPTY)
-    links: NDArray[np.int64] = field(default_factory=lambda: _EMPTY)
+    __slots__ = ("_any", "_pairs", "_source")
+
+    def __init__(self, agents: ArrayLike = _EMPTY, obstacles: ArrayLike = _EMPTY,
+                 links: ArrayLike = _EMPTY) -> None:
+        pairs = tuple(np.asarray(x, np.int64).reshape(-1, 2) for x in (agents, obstacles, links))
+        self._pairs: tuple[NDArray[np.int64], ...] | None = pairs
+        self._source: tuple[Near, NDArray[np.int64], NDArray[np.bool_], NDArray[np.bool_],
+                            NDArray[np.bool_]] | None = None
+        self._any = any(len(x) for x in pairs)
+
+    @classmethod
+    def _of(cls, near: Near, links: NDArray[np.int64], a: NDArray[np.bool_],
+            o: NDArray[np.bool_], k: NDArray[np.bool_]) -> Held:
+        held = cls.__new__(cls)
+        held._pairs, held._source = None, (near, links, a, o, k)
+        held._any = bool(a.any() or o.any() or k.any())
+        return held
 
     def __bool__(self) -> bool:
-        return bool(len(self.agents) or len(self.obstacles) or len(self.links))
+        return self._any
 
     def by_kind(self) -> tuple[NDArray[np.int64], ...]:
         """The three arrays in the order of :data:`KINDS`."""
-        return self.agents, self.obstacles, self.links
+        if self._pairs is None:
+            assert self._source is not None
+            near, links, a, o, k = self._source
+            self._pairs = (np.column_stack([near.i[a], near.j[a]]).astype(np.int64),
+                           np.column_stack([near.oi[o], near.ok[o]]).astype(np.int64),
+                           links[k])
+            self._source = None
+        return self._pairs
+
+    @property
+    def agents(self) -> NDArray[np.int64]:
+        return self.by_kind()[0]
+
+    @property
+    def obstacles(self) -> NDArray[np.int64]:
+        return self.by_kind()[1]
+
+    @property
+    def links(self) -> NDArray[np.int64]:
+        return self.by_kind()[2]
 
 
 def held_pairs(near: Near, links: ArrayLike, R_a: float, r_m: float) -> Held:
@@ -95,20 +129,15 @@ def held_pairs(near: Near, links: ArrayLike, R_a: float, r_m: float) -> Held:
     Parameters
     ----------
     near : Near
-        The step's signed distances (agent pairs, agent-obstacle pairs, links).
+        The step's signed distances (agent pairs, agent-obstacle pairs, links). Its arrays
+        are read again when the pairs are, so they must not be overwritten meanwhile.
     links : array_like of int, (K, 2)
         The maintained links, in the order of ``near.link_d``.
     R_a, r_m : float
         Avoidance radius and start of the maintenance band.
     """
-    a = near.sd < R_a
-    o = near.osd < R_a
-    k = near.link_d > r_m
-    return Held(
-        agents=np.column_stack([near.i[a], near.j[a]]).astype(np.int64),
-        obstacles=np.column_stack([near.oi[o], near.ok[o]]).astype(np.int64),
-        links=np.asarray(links, np.int64).reshape(-1, 2)[k],
-    )
+    return Held._of(near, np.asarray(links, np.int64).reshape(-1, 2), near.sd < R_a,
+                    near.osd < R_a, near.link_d > r_m)
 
 
 class _Stall:
@@ -208,8 +237,9 @@ class StallDetector:
         self._t = t
         error = float(error) if np.isfinite(error) else np.inf
         v = np.asarray(speeds, float)
-        self._steps.append((t, error, float(v.mean()) if v.size else 0.0,
-                            float(v.max(initial=0.0))))
+        # v.mean() and v.max(), without their Python wrappers: the same reductions
+        self._steps.append((t, error, float(np.add.reduce(v) / v.size) if v.size else 0.0,
+                            float(np.maximum.reduce(v, initial=0.0))))
         stuck, barrier = self._stuck(t, error), self._held_t >= self._steps[0][0]
         if stuck and barrier and not error < self.tolerance:
             self._hold(t, held)

@@ -405,6 +405,24 @@ def test_fit_formation_exact_and_batched():
         assert e == pytest.approx(ref) == E[t]
 
 
+def test_fit_formation_is_the_numpy_norm_and_mean_bit_for_bit():
+    # the fit spells np.linalg.norm and p.mean out (they cost more than the arithmetic at
+    # small n); the trajectories' formation errors must not move by a bit
+    rng = np.random.default_rng(11)
+    for n in (3, 10, 101):
+        beta = np.exp(2j * np.pi * np.arange(n) / n) * (1 + 0.3 * rng.random(n))
+        P = 1.3 * beta + rng.standard_normal((50, n)) + 1j * rng.standard_normal((50, n))
+        B = np.column_stack([beta, np.ones(n)])
+        for p in (P, P[0]):
+            w = p @ np.linalg.pinv(B).T
+            proj = w @ B.T
+            mean = p.mean(axis=-1, keepdims=True)
+            ref = np.linalg.norm(p - proj, axis=-1) / np.linalg.norm(proj - mean, axis=-1)
+            w1, w2, err = fit_formation(p, beta)
+            assert np.array_equal(w1, w[..., 0]) and np.array_equal(w2, w[..., 1])
+            assert np.array_equal(err, ref) and np.shape(err) == np.shape(ref)
+
+
 def test_fit_formation_collapsed():
     beta = HEX
     _, _, err = fit_formation(np.full(6, 1 + 1j), beta)
