@@ -384,6 +384,9 @@ class FormationFit:
         # p.mean and np.linalg.norm, without their Python wrappers: the same reductions
         mean = np.add.reduce(p, axis=-1, keepdims=True) / p.shape[-1]
         resid, spread, scale = _norm(p - proj), _norm(proj - mean), _norm(p - mean)
+        if p.ndim == 1:  # one frame (a run's samples): float tests, not np.where on 0-d
+            one = 0.0 if scale == 0 else resid / spread if spread > 1e-12 * scale else np.inf
+            return w[..., 0], w[..., 1], np.asarray(one)
         shaped = spread > 1e-12 * scale
         rel = np.where(shaped, resid / np.where(shaped, spread, 1.0), np.inf)
         rel = np.where(scale == 0, 0.0, rel)

@@ -80,16 +80,17 @@ class Held:
                  links: ArrayLike = _EMPTY) -> None:
         pairs = tuple(np.asarray(x, np.int64).reshape(-1, 2) for x in (agents, obstacles, links))
         self._pairs: tuple[NDArray[np.int64], ...] | None = pairs
-        self._source: tuple[Near, NDArray[np.int64], NDArray[np.bool_], NDArray[np.bool_],
-                            NDArray[np.bool_]] | None = None
+        self._source: tuple[Near, NDArray[np.int64], float, float] | None = None
         self._any = any(len(x) for x in pairs)
 
     @classmethod
-    def _of(cls, near: Near, links: NDArray[np.int64], a: NDArray[np.bool_],
-            o: NDArray[np.bool_], k: NDArray[np.bool_]) -> Held:
+    def _of(cls, near: Near, links: NDArray[np.int64], R_a: float, r_m: float) -> Held:
         held = cls.__new__(cls)
-        held._pairs, held._source = None, (near, links, a, o, k)
-        held._any = bool(a.any() or o.any() or k.any())
+        held._pairs, held._source = None, (near, links, R_a, r_m)
+        # the nearest pair and the longest link decide; fmin/fmax skip a NaN as < and > do
+        held._any = bool(np.fmin.reduce(near.sd, initial=np.inf) < R_a
+                         or np.fmin.reduce(near.osd, initial=np.inf) < R_a
+                         or np.fmax.reduce(near.link_d, initial=-np.inf) > r_m)
         return held
 
     def __bool__(self) -> bool:
@@ -99,7 +100,8 @@ class Held:
         """The three arrays in the order of :data:`KINDS`."""
         if self._pairs is None:
             assert self._source is not None
-            near, links, a, o, k = self._source
+            near, links, R_a, r_m = self._source
+            a, o, k = near.sd < R_a, near.osd < R_a, near.link_d > r_m
             self._pairs = (np.column_stack([near.i[a], near.j[a]]).astype(np.int64),
                            np.column_stack([near.oi[o], near.ok[o]]).astype(np.int64),
                            links[k])
@@ -136,8 +138,7 @@ def held_pairs(near: Near, links: ArrayLike, R_a: float, r_m: float) -> Held:
     R_a, r_m : float
         Avoidance radius and start of the maintenance band.
     """
-    return Held._of(near, np.asarray(links, np.int64).reshape(-1, 2), near.sd < R_a,
-                    near.osd < R_a, near.link_d > r_m)
+    return Held._of(near, np.asarray(links, np.int64).reshape(-1, 2), R_a, r_m)
 
 
 class _Stall:
