@@ -29,20 +29,31 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = [ROOT / "benchmarks" / "formation_10.yaml", ROOT / "scenarios" / "swarm_100.yaml"]
 
 
-def _full(path: Path) -> float:
+def _clocks() -> tuple[float, float]:
+    return time.perf_counter(), time.thread_time()
+
+
+def _since(start: tuple[float, float]) -> tuple[float, float]:
+    """Wall and CPU seconds since ``start``: on a shared machine the CPU time of this
+    thread leaves out the time others had the core."""
+    now = _clocks()
+    return now[0] - start[0], now[1] - start[1]
+
+
+def _full(path: Path) -> tuple[float, float]:
     sim = Simulation(path)
-    t0 = time.perf_counter()
+    t0 = _clocks()
     while not sim.done:
         sim.step()
-    return time.perf_counter() - t0
+    return _since(t0)
 
 
-def _stages(path: Path) -> float:
+def _stages(path: Path) -> tuple[float, float]:
     """The same steps, only the stages that rectform bench times."""
     sim = Simulation(path)
     s, world, ctrl, sensor = sim.setup, sim.world, sim.controller, sim.sensor
     u = None
-    t0 = time.perf_counter()
+    t0 = _clocks()
     for k in range(sim.steps + 1):
         if u is not None:
             world.step(u, s.dt, s.substeps)
@@ -51,7 +62,7 @@ def _stages(path: Path) -> float:
         obs = sensor.observe(t, p, phi, v, ctrl.broadcast(), sim._leader_ref(t))
         u, _ = ctrl.step(obs)
         world.clearance(p, phi)
-    return time.perf_counter() - t0
+    return _since(t0)
 
 
 def _split(path: Path) -> dict[str, float]:
@@ -96,15 +107,15 @@ def main() -> None:
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
     _full(args.files[0])  # JIT caches loaded, imports done
     for path in args.files:
-        full = stages = float("inf")
-        for _ in range(args.repeat):
-            full = min(full, _full(path))
-            stages = min(stages, _stages(path))
+        runs = [(_full(path), _stages(path)) for _ in range(args.repeat)]
+        full = (min(f[0] for f, _ in runs), min(f[1] for f, _ in runs))
+        stages = (min(s[0] for _, s in runs), min(s[1] for _, s in runs))
         steps = Simulation(path).steps + 1
         parts = _split(path)
-        print(f"{path.name}: {steps} steps; Simulation.step {1e6 * full / steps:.0f} us, "
-              f"stages alone {1e6 * stages / steps:.0f} us per step: the loop adds "
-              f"{100 * (full / stages - 1):.1f} %")
+        for clock, f, s in zip(("wall", "CPU"), full, stages, strict=True):
+            print(f"{path.name}: {steps} steps ({clock}); Simulation.step {1e6 * f / steps:.0f} "
+                  f"us, stages alone {1e6 * s / steps:.0f} us per step: the loop adds "
+                  f"{100 * (f / s - 1):.1f} %")
         print("  of which (us per step): " + ", ".join(
             f"{k} {1e6 * x:.1f}" for k, x in sorted(parts.items())))
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
