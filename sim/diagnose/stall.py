@@ -33,6 +33,7 @@ is open.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from typing import TYPE_CHECKING, Any
 
@@ -236,7 +237,8 @@ class StallDetector:
         elif self._held_t == self._t:
             self._released = t
         self._t = t
-        error = float(error) if np.isfinite(error) else np.inf
+        error = float(error)
+        error = error if math.isfinite(error) else np.inf
         v = np.asarray(speeds, float)
         # v.mean() and v.max(), without their Python wrappers: the same reductions
         self._steps.append((t, error, float(np.add.reduce(v) / v.size) if v.size else 0.0,
