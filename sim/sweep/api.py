@@ -17,7 +17,7 @@ from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads
 from sim.sweep.backends import Backend, make_backend
 from sim.sweep.errors import SweepError
 from sim.sweep.execute import collect, progress_bar
-from sim.sweep.plot import plot
+from sim.sweep.plot import plot, preload
 from sim.sweep.report import (
     DEFAULT_FORMATION_TOLERANCE,
     PLOT_FILE,
@@ -104,6 +104,7 @@ def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None
     say = log or (lambda _msg: None)
     _check_options(runs, workers, scheduler)
     plan = _plan(path, int(runs), out, say)
+    matplotlib = preload()
     backend: Backend | None = None
     if plan.todo:  # the last check of the input: the cluster must answer
         backend = make_backend(scheduler, workers, len(plan.todo))
@@ -113,6 +114,7 @@ def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None
     data = _report_data(plan, final, description)
     data["wall_time"] = time.perf_counter() - wall0
     data["files"] = {"rows": ROWS_FILE, "histogram": PLOT_FILE}
+    matplotlib.join()
     plot(plan.out / PLOT_FILE, final, plan.first.name, plan.first.gains.r_a,
          data["by_parameter"])
     write_report(plan.out / REPORT_FILE, data)

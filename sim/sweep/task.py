@@ -7,6 +7,7 @@ but no shared file system.
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import time
 import warnings
@@ -80,12 +81,20 @@ def run_task(text: str, source: str, index: int, seed: int) -> dict[str, Any]:
 
     def simulate() -> dict[str, Any]:
         with _quiet():
-            setup = loads(text, source).build(seed=seed)
+            setup = _scenario(text, source).build(seed=seed)
             drawn.update(setup.drawn)  # the row of a run that then raises still has its draw
             summary = run(setup).summary
         return row_from_summary(index, seed, summary)
 
     return _guarded(index, seed, simulate, drawn)
+
+
+@functools.lru_cache(maxsize=1)
+def _scenario(text: str, source: str) -> Scenario:
+    """The validated scenario of a task's text, parsed once per worker process: every task
+    of a sweep carries the same text, and its runs can share the model (it is frozen, and
+    ``build`` makes each run's setup anew)."""
+    return loads(text, source)
 
 
 @contextlib.contextmanager
