@@ -7,7 +7,7 @@ weights iff the sensing graph is 2-rooted: some pair of nodes from which every o
 stays reachable after the removal of any one node. :func:`two_roots` finds such a pair,
 :func:`explain_two_roots` says which node loses 2-reachability when which node is removed.
 
-Pure numpy + scipy: no simulator imports.
+Pure numpy: no simulator imports.
 """
 
 from __future__ import annotations
@@ -16,8 +16,14 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+from controllers.traversal import (
+    Adjacency,
+    adjacency,
+    immediate_dominators,
+    reachable,
+    strong_components,
+)
 
 __all__ = [
     "GraphError",
@@ -113,61 +119,82 @@ def segment_sum(index: NDArray[np.int64], values: ArrayLike, n: int) -> NDArray:
     return np.bincount(index, values, n).astype(float)
 
 
-def _flow_graph(n: int, src: NDArray[np.int64], dst: NDArray[np.int64]) -> csr_matrix:
-    """Sparse adjacency of the information flow ``src -> dst`` (CSR built directly)."""
-    order = np.argsort(src, kind="stable")
-    indptr = np.zeros(n + 1, np.int32)
-    np.cumsum(np.bincount(src, minlength=n), out=indptr[1:])
-    return csr_matrix(
-        (np.ones(src.size), dst[order].astype(np.int32), indptr), shape=(n, n), copy=False
-    )
-
-
 def source_components(
-    n: int, src: NDArray[np.int64], dst: NDArray[np.int64], removed: int | None = None
+    n: int, src: NDArray[np.int64], dst: NDArray[np.int64]
 ) -> tuple[NDArray[np.int64], int]:
-    """Source strongly connected components of the flow graph (minus ``removed``).
+    """Source strongly connected components of the flow graph ``src -> dst``.
 
     Returns ``(label, k)``: ``label[v]`` in ``[0, k)`` is the source component holding
     ``v`` (one with no edge entering from outside), ``-1`` if ``v`` is in a non-source
-    component or is the removed node. A node set reaches every node iff it meets every
-    source component.
+    component; the components are numbered in the order of their smallest nodes. A node set
+    reaches every node iff it meets every source component.
     """
+    comp = strong_components(adjacency(n, src, dst), [True] * n)
+    return _ranked_sources(np.array(comp, np.int64), src, dst, None)
+
+
+def _ranked_sources(comp: NDArray[np.int64], src: NDArray[np.int64], dst: NDArray[np.int64],
+                    removed: int | None) -> tuple[NDArray[np.int64], int]:
+    """:func:`source_components` of the flow graph minus ``removed`` from its strong
+    components: ``comp[v] >= 0`` is shared by exactly the nodes of v's component, and
+    ``removed`` carries a label of its own."""
     if removed is not None:
         keep = (src != removed) & (dst != removed)
         src, dst = src[keep], dst[keep]
-    ncomp, comp = connected_components(_flow_graph(n, src, dst), directed=True, connection="strong")
-    entered = np.zeros(ncomp, bool)
+    entered = np.zeros(int(comp.max(initial=-1)) + 1, bool)
     cross = comp[src] != comp[dst]
     entered[comp[dst[cross]]] = True
     if removed is not None:
         entered[comp[removed]] = True
-    sources = np.flatnonzero(~entered)
-    index = np.full(ncomp, -1, np.int64)
-    index[sources] = np.arange(sources.size)
-    return index[comp], int(sources.size)
+    labels, first = np.unique(comp, return_index=True)
+    ranked = labels[np.argsort(first)]
+    ranked = ranked[~entered[ranked]]
+    index = np.full(entered.size, -1, np.int64)
+    index[ranked] = np.arange(ranked.size)
+    return index[comp], int(ranked.size)
+
+
+def _splitting_nodes(fwd: Adjacency, rev: Adjacency, comp: NDArray[np.int64]) -> set[int]:
+    """The nodes whose removal may split their strong component; any other node ``x`` leaves
+    its component ``C`` minus ``x`` strongly connected.
+
+    From the smallest node ``s`` of ``C``, a node ``x != s`` that dominates no other node,
+    neither in ``C`` nor in ``C`` reversed, leaves every node of ``C - x`` reachable from
+    ``s`` and reaching ``s`` (Italiano, Laura and Santaroni, 2012). Components of one or two
+    nodes cannot split.
+    """
+    split: set[int] = set()
+    labels, first, size = np.unique(comp, return_index=True, return_counts=True)
+    for c, s in zip(labels[size > 2].tolist(), first[size > 2].tolist(), strict=True):
+        inside = (comp == c).tolist()
+        split.add(s)
+        for adj, pred in ((fwd, rev), (rev, fwd)):
+            split.update(d for d in immediate_dominators(adj, pred, s, inside) if d >= 0)
+    return split
 
 
 def _removal_sources(
     n: int, src: NDArray[np.int64], dst: NDArray[np.int64]
 ) -> Iterator[tuple[int, NDArray[np.int64], int]]:
-    """For every node ``x``: ``(x, label, k)`` of the source components of ``G - x``."""
+    """For every node ``x``: ``(x, label, k)`` of the source components of ``G - x``.
+
+    Removing ``x`` leaves every other strong component of ``G`` whole; only ``x``'s own may
+    split, and only when ``x`` is one of :func:`_splitting_nodes`.
+    """
+    fwd, rev = adjacency(n, src, dst), adjacency(n, dst, src)
+    comp = np.array(strong_components(fwd, [True] * n), np.int64)
+    fresh = int(comp.max(initial=-1)) + 1  # labels above those of comp
+    split = _splitting_nodes(fwd, rev, comp)
     for x in range(n):
-        label, k = source_components(n, src, dst, removed=x)
+        part = comp.copy()
+        part[x] = fresh
+        if x in split:
+            inside = comp == comp[x]
+            inside[x] = False
+            sub = np.array(strong_components(fwd, inside.tolist()), np.int64)
+            part[inside] = fresh + 1 + sub[inside]
+        label, k = _ranked_sources(part, src, dst, x)
         yield x, label, k
-
-
-def _reached(
-    n: int, src: NDArray[np.int64], dst: NDArray[np.int64], roots: Sequence[int], removed: int
-) -> NDArray[np.bool_]:
-    """Nodes reachable from ``roots`` in the flow graph minus node ``removed``."""
-    keep = (src != removed) & (dst != removed)
-    g = _flow_graph(n, src[keep], dst[keep])
-    seen = np.zeros(n, bool)
-    for r in roots:
-        if r != removed:
-            seen[breadth_first_order(g, r, directed=True, return_predecessors=False)] = True
-    return seen
 
 
 # ---------------------------------------------------------------------------------------
@@ -178,12 +205,12 @@ def _reached(
 # still leads from Q \ {x} to q. A node set reaches every node of a digraph iff it meets
 # every source strongly connected component. Hence Q is a 2-root set iff, for every node x,
 # Q meets every source component of G - x (x itself lies in none of them). We compute the
-# source components of the n graphs G - x once (n strong-component runs, scipy.csgraph), and
-# then look for a 2-set hitting all of them: one root must lie in the smallest such set, and
-# for each candidate r1 there (ascending), the admissible r2 follow from one vectorized
-# comparison. Nodes with fewer than 2 in-neighbours come out as forced roots (a singleton
-# source component of some G - x). The cost is n SCC runs plus O(n^2) per tried r1,
-# whatever the number of pairs.
+# source components of the n graphs G - x once (the strong components of G, recomputed only
+# for the nodes that may split theirs: see _removal_sources), and then look for a 2-set
+# hitting all of them: one root must lie in the smallest such set, and for each candidate r1
+# there (ascending), the admissible r2 follow from one vectorized comparison. Nodes with
+# fewer than 2 in-neighbours come out as forced roots (a singleton source component of some
+# G - x). The cost is those traversals plus O(n^2) per tried r1, whatever the number of pairs.
 
 
 def _flow(sensing: ArrayLike, n: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -257,8 +284,8 @@ def two_roots(n: int, sensing: ArrayLike) -> tuple[int, int] | None:
 
     Notes
     -----
-    Cost: ``n`` strong-component runs on the graphs ``G - x`` (scipy.sparse.csgraph), then
-    ``O(n^2)`` numpy work per candidate first root; see the module comment.
+    Cost: the source components of the ``n`` graphs ``G - x`` (:func:`_removal_sources`),
+    then ``O(n^2)`` numpy work per candidate first root; see the module comment.
     """
     src, dst = _flow(sensing, n)
     if n < 2:
@@ -346,16 +373,15 @@ def _cut_by_removal(n: int, src: NDArray[np.int64], dst: NDArray[np.int64],
     """Which nodes the roots ``q`` do not reach, at all or once some node is removed (the
     removal that cuts the most), or None when they 2-reach every node."""
     roots_txt = f"the roots {{{fmt_nodes(q)}}}" if len(q) > 1 else f"the root {q[0]}"
-    seen = _reached(n, src, dst, q, -1)
+    flow = adjacency(n, src, dst)
+    seen = reachable(flow, q, -1)
     if not seen.all():
         return f"{_nodes_word(np.flatnonzero(~seen))} cannot be reached from {roots_txt} at all"
     worst: tuple[int, int, NDArray[np.int64]] | None = None
     for x, lab, kx in _removal_sources(n, src, dst):
         if np.all(np.isin(np.arange(kx), lab[q])):
             continue
-        seen = _reached(n, src, dst, q, x)
-        seen[x] = True
-        cut = np.flatnonzero(~seen)
+        cut = np.flatnonzero(~reachable(flow, q, x))
         if worst is None or cut.size > worst[1]:
             worst = (x, cut.size, cut)
     if worst is None:
