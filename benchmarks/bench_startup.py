@@ -1,6 +1,6 @@
 """Start-up costs: the CLI's quick commands, and the JIT of the compiled kernels.
 
-    .venv/bin/python benchmarks/bench_startup.py [--repeat R] [--no-fresh]
+    .venv/bin/python benchmarks/bench_startup.py [--repeat R] [--no-fresh] [--no-jit]
 
 Each figure is the wall time of a fresh process. CLI: ``rectform --help``,
 ``rectform schema`` and ``rectform validate`` of a shipped 6-agent scenario. JIT: a
@@ -52,6 +52,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-fresh", action="store_true", help="skip the fresh-cache compile")
+    ap.add_argument("--no-jit", action="store_true", help="the CLI commands only")
     args = ap.parse_args()
     print(f"{os.cpu_count()} cores, load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
@@ -61,6 +62,13 @@ def main() -> None:
                         [RECTFORM, "validate", "scenarios/theorem1_swap.yaml"])):
         times = [_wall(cmd) for _ in range(args.repeat)]
         print(f"{label}: " + ", ".join(f"{x:.2f}" for x in times) + " s", flush=True)
+    if not args.no_jit:
+        _jit(args)
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+
+
+def _jit(args: argparse.Namespace) -> None:
+    """The JIT part: ``JIT`` with an empty numba cache (unless --no-fresh), then cached."""
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         runs = ([("fresh cache", 1)] if not args.no_fresh else []) + [("cached", args.repeat)]
@@ -69,7 +77,6 @@ def main() -> None:
                 out = subprocess.run([sys.executable, "-c", JIT], check=True, cwd=ROOT,
                                      env=env, capture_output=True, text=True).stdout
                 print(f"JIT, {label}: {out.strip()}", flush=True)
-    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
 if __name__ == "__main__":

@@ -32,8 +32,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from controllers.composite import CompositeController, Diagnostics
 from controllers.paper import NominalController
@@ -227,6 +225,9 @@ def filter_centralized(u_nom: NDArray[np.complex128], pairs: PairRows, own: Rows
     ``own`` holds the single-agent rows (obstacles, the acceleration limit). Groups whose
     rows u_nom satisfies keep it; a lone agent's QP is planar and solved exactly.
     """
+    from scipy.sparse import coo_matrix  # imported here: `rectform validate` starts faster
+    from scipy.sparse.csgraph import connected_components
+
     n = len(u_nom)
     bad_pair = ~satisfied(pairs.n, pairs.b, u_nom[pairs.i] - u_nom[pairs.j])
     bad_own = ~satisfied(own.a, own.b, u_nom[own.owner])

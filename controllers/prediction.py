@@ -216,11 +216,23 @@ def pairs_within(
     return i[keep], j[keep], sd[keep]
 
 
-def _nearest_pair(p: NDArray[np.complex128]) -> tuple[int, int]:
-    """The two agents with the nearest centres (``p.size >= 2``; a k-d tree)."""
-    xy = np.column_stack([p.real, p.imag])
-    from scipy.spatial import cKDTree  # imported here: `rectform validate` starts faster
+#: cKDTree's default leaf size. A tree of at most this many points is one leaf that a query
+#: scans in index order: its pair is the first agent at the least distance and that agent's
+#: first nearest, which the all-pairs search of :func:`_nearest_pair` finds too, ties included.
+_TREE_LEAF = 16
 
+
+def _nearest_pair(p: NDArray[np.complex128]) -> tuple[int, int]:
+    """The two agents with the nearest centres (``p.size >= 2``; a k-d tree's answer)."""
+    if p.size <= _TREE_LEAF:  # all pairs: cheaper than importing scipy.spatial
+        dx, dy = p.real[:, None] - p.real, p.imag[:, None] - p.imag
+        d2 = dx * dx + dy * dy  # the tree's squared distance
+        np.fill_diagonal(d2, np.inf)
+        a = int(np.argmin(np.sqrt(d2.min(axis=1))))  # the tree returns the square roots
+        return a, int(np.argmin(d2[a]))
+    from scipy.spatial import cKDTree
+
+    xy = np.column_stack([p.real, p.imag])
     dist, idx = cKDTree(xy).query(xy, k=2)
     a = int(np.argmin(dist[:, 1]))
     b = int(idx[a, 1])

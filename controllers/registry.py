@@ -6,17 +6,17 @@ import importlib
 from collections.abc import Mapping
 from typing import Any
 
-from controllers.cbf import CbfController
 from controllers.composite import CompositeController
-from controllers.paper import NominalController, PaperController
 from controllers.protocol import Controller
 
 __all__ = ["BUILTIN", "KINDS", "make_controller", "resolve_target"]
 
-BUILTIN: dict[str, type[Controller]] = {
-    "paper": PaperController,
-    "cbf": CbfController,
-    "nominal": NominalController,
+#: The built-in kinds and their classes, imported when asked for (the CBF filter's QPs
+#: would slow down every ``rectform validate``).
+BUILTIN: dict[str, str] = {
+    "paper": "controllers.paper:PaperController",
+    "cbf": "controllers.cbf:CbfController",
+    "nominal": "controllers.paper:NominalController",
 }
 KINDS = (*BUILTIN, "python")
 
@@ -63,7 +63,7 @@ def make_controller(kind: str = "paper", target: str | None = None,
         raise ValueError(f"controller target {target!r} is only for kind 'python', "
                          f"not {kind!r}")
     else:
-        cls = BUILTIN[kind]
+        cls = resolve_target(BUILTIN[kind])
     opts = dict(options or {})
     if "engine" in opts:
         raise ValueError("controller option 'engine' is not a scenario option")

@@ -24,6 +24,7 @@ from controllers.composite import Rectangles, SafetyGains
 from controllers.connectivity import MU2_FRACTION, check_mu2, mu2_auto
 from controllers.geometry import bounding_radius, signed_distance
 from controllers.neighbours import candidate_pairs, candidate_pairs_between
+from controllers.registry import make_controller
 from sim.scenario.bodies import Bodies
 from sim.scenario.errors import (
     FieldPath,
@@ -251,8 +252,6 @@ def warn(ag: Bodies, gains: SafetyGains, obstacles: Rectangles, at: Where) -> No
 def controller(setup: Setup[Any], at: Where) -> None:
     """The ``controller:`` block names a class that accepts its options and the run's task
     (an import error, an unknown option or a bad value, named at ``controller``)."""
-    from controllers.registry import make_controller  # imports every built-in controller
-
     spec = setup.controller
     try:
         make_controller(spec.kind, spec.target, spec.options).reset(setup.task())

@@ -6,12 +6,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from scipy.spatial import cKDTree
 
 from controllers.formation import FormationLaw
 from controllers.geometry import signed_distance
 from controllers.laplacian import closed_loop_matrix, fit_formation
 from controllers.prediction import (
+    _TREE_LEAF,
     SCALE_RTOL,
+    _nearest_pair,
     final_positions,
     least_distance,
     link_distances,
@@ -172,6 +175,22 @@ def test_least_distance_of_coincident_centres():
 
 def test_least_distance_of_one_agent():
     assert least_distance([0j], [0.0], [1.0], [0.5]) == (np.inf, None)
+
+
+def test_nearest_pair_without_the_tree_is_the_trees_pair_ties_included():
+    # up to the tree's leaf size the pair comes from all pairs; it must be the k-d tree's
+    # (the scale search starts from it), also between equally near agents on a lattice
+    rng = np.random.default_rng(3)
+    for trial in range(2000):
+        n = int(rng.integers(2, _TREE_LEAF + 1))
+        p = rng.integers(0, 4, n) + 1j * rng.integers(0, 4, n)
+        if trial % 2:
+            p = p * np.exp(1j * rng.choice([np.pi / 2, 0.3]))
+        xy = np.column_stack([p.real, p.imag])
+        dist, idx = cKDTree(xy).query(xy, k=2)
+        a = int(np.argmin(dist[:, 1]))
+        b = int(idx[a, 1]) if idx[a, 1] != a else int(idx[a, 0])
+        assert _nearest_pair(np.asarray(p, complex)) == (a, b), p
 
 
 # --------------------------------------------------------------- the formation -------------

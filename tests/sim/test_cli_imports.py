@@ -1,0 +1,27 @@
+"""``rectform validate`` imports what its checks need, nothing of a run: scipy, numba, the
+physics, the renderer and the CBF filter stay unloaded (each costs start-up time)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+NOT_FOR_VALIDATE = ("scipy", "numba", "matplotlib", "pymunk", "pygame", "imageio",
+                    "controllers.kernels", "controllers.cbf", "controllers.qp", "sim.simulation")
+
+CODE = f"""
+import sys
+from sim.cli import main
+code = main(["validate", "scenarios/theorem1_swap.yaml"])
+heavy = {NOT_FOR_VALIDATE!r}
+loaded = sorted(m for m in sys.modules if m in heavy or m.startswith(tuple(h + "." for h in heavy)))
+print("loaded:", loaded)
+sys.exit(code)
+"""
+
+
+def test_validate_of_a_small_scenario_loads_none_of_the_run(root):
+    res = subprocess.run([sys.executable, "-c", CODE], cwd=root, capture_output=True,
+                         text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.splitlines()[-1] == "loaded: []"
