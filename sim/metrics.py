@@ -11,7 +11,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from controllers.sensing import Near
-from sim.tally import tally
+from sim.tally import record
 from sim.world import Clearance
 
 _NO_CONTROL = np.zeros(0, complex)  # prev_a before the first step
@@ -60,49 +60,68 @@ class StepRecorder:
     def __init__(self, steps: int, n: int, links: np.ndarray, R_a: float, R_m: float) -> None:
         self.n = n
         self.R_a, self.R_m = R_a, R_m
-        self.data = {k: np.full(steps, np.nan) for k in self.series}
+        self._series = np.full((len(self.series), steps), np.nan)
+        self.data = dict(zip(self.series, self._series, strict=True))  # rows of _series
         self.k = 0
         self.lost = np.zeros(len(links), bool)
         self.tv = np.zeros(n)
         self.prev_a: np.ndarray | None = None
-        self.effort = 0.0
-        self.audit_pairs = 0
-        self.avoid_violations = 0
-        self.maint_violations = 0
+        # audited pairs, worst entry speed (agents, obstacles), effort, peak |u|
+        self._acc = np.zeros(5)
         self.counts: dict[str, int] = {}  # the controller's event counts, summed
         self.maxima: dict[str, float] = {}  # the controller's magnitudes, largest
-        self.peak_u = 0.0
-        self.worst_entry = 0.0
-        self.worst_entry_obstacle = 0.0
         self._inside = np.zeros(0, np.int64)
         self._inside_obs = np.zeros(0, np.int64)
+
+    @property
+    def audit_pairs(self) -> int:
+        """Pairs whose two clearances were compared, over all steps."""
+        return int(self._acc[0])
+
+    @property
+    def worst_entry(self) -> float:
+        """Largest closing speed of two agents entering ``R_a`` of each other."""
+        return float(self._acc[1])
+
+    @property
+    def worst_entry_obstacle(self) -> float:
+        """Largest closing speed of an agent entering ``R_a`` of an obstacle."""
+        return float(self._acc[2])
+
+    @property
+    def effort(self) -> float:
+        """Sum over steps of ``dt`` times the mean ``|u|^2`` over agents."""
+        return float(self._acc[3])
+
+    @property
+    def peak_u(self) -> float:
+        """Largest ``|u|`` of any agent at any step."""
+        return float(self._acc[4])
+
+    @property
+    def avoid_violations(self) -> int:
+        return self.counts.get("avoid_violations", 0)
+
+    @property
+    def maint_violations(self) -> int:
+        return self.counts.get("maint_violations", 0)
 
     def record(self, t: float, p: np.ndarray, v: np.ndarray, a: np.ndarray, near: Near,
                counts: Mapping[str, int], maxima: Mapping[str, float], clr: Clearance,
                dt: float) -> None:
         """One control step: the controllers' distances ``near``, pymunk's ``clr``, the
         control ``a`` and what the controller reported (``counts``, ``maxima``)."""
-        k, d, n = self.k, self.data, self.n
-        (d["min_clear_agents"][k], d["min_clear_obstacles"][k], d["pm_clear_agents"][k],
-         d["pm_clear_obstacles"][k], d["max_link_d"][k], d["audit_gap"][k], pairs,
-         worst, worst_obstacle, self._inside, self._inside_obs, size, peak) = tally(
+        self._inside, self._inside_obs = record(
+            self._series, self._acc, self.k, t, dt,
             near.i, near.j, near.sd, near.n, near.oi, near.ok, near.osd, near.on,
             near.link_d, clr.i, clr.j, clr.d, clr.oi, clr.ok, clr.od,
             v, a, _NO_CONTROL if self.prev_a is None else self.prev_a, self.tv, self.lost,
             self.R_a, self.R_m, self._inside, self._inside_obs)
-        d["tc"][k] = t
-        self.audit_pairs += pairs
-        self.worst_entry = max(self.worst_entry, worst)
-        self.worst_entry_obstacle = max(self.worst_entry_obstacle, worst_obstacle)
         self.prev_a = a
-        self.effort += size * dt / n
-        self.avoid_violations += counts.get("avoid_violations", 0)
-        self.maint_violations += counts.get("maint_violations", 0)
         for key, c in counts.items():
             self.counts[key] = self.counts.get(key, 0) + int(c)
         for key, x in maxima.items():
             self.maxima[key] = max(self.maxima.get(key, -np.inf), float(x))
-        self.peak_u = max(self.peak_u, peak)
         self.k += 1
 
     def trimmed(self) -> dict[str, np.ndarray]:

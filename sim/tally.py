@@ -17,7 +17,7 @@ from numba.extending import register_jitable
 from controllers.kernels.arith import cabs, cmul
 from controllers.kernels.search import argsort, lower_bound
 
-__all__ = ["tally"]
+__all__ = ["record", "tally"]
 
 
 @register_jitable
@@ -162,3 +162,32 @@ def tally(pair_i: np.ndarray, pair_j: np.ndarray, pair_d: np.ndarray, pair_n: np
     return (_least(pair_d), _least(obs_d), _least(clr_d), _least(clr_od), largest,
             max(gap, ogap), count + ocount, worst, worst_obs, now, now_obs,
             _pairwise_sum(size), peak)
+
+
+@njit(cache=True)
+def record(series: np.ndarray, acc: np.ndarray, k: int, t: float, dt: float,
+           pair_i: np.ndarray, pair_j: np.ndarray, pair_d: np.ndarray, pair_n: np.ndarray,
+           obs_i: np.ndarray, obs_k: np.ndarray, obs_d: np.ndarray, obs_n: np.ndarray,
+           link_d: np.ndarray, clr_i: np.ndarray, clr_j: np.ndarray, clr_d: np.ndarray,
+           clr_oi: np.ndarray, clr_ok: np.ndarray, clr_od: np.ndarray, v: np.ndarray,
+           a: np.ndarray, prev_a: np.ndarray, tv: np.ndarray, lost: np.ndarray,
+           R_a: float, R_m: float, inside: np.ndarray, inside_obs: np.ndarray) -> tuple:
+    """:func:`tally` of step ``k`` at ``t``, written where the recorder keeps it: column ``k``
+    of ``series`` (``StepRecorder.series``' rows) and the running totals ``acc`` (audited
+    pairs, worst entry speeds of agents and obstacles, effort, peak |u|), in place.
+
+    Returns the pairs inside ``R_a`` now (agents, obstacles) for the next step. One call
+    instead of a 13-tuple handed to Python and stored there item by item.
+    """
+    out = tally(pair_i, pair_j, pair_d, pair_n, obs_i, obs_k, obs_d, obs_n, link_d, clr_i,
+                clr_j, clr_d, clr_oi, clr_ok, clr_od, v, a, prev_a, tv, lost, R_a, R_m,
+                inside, inside_obs)
+    series[0, k] = t
+    series[1, k], series[2, k], series[3, k] = out[0], out[1], out[2]
+    series[4, k], series[5, k], series[6, k] = out[3], out[4], out[5]
+    acc[0] += out[6]
+    acc[1] = max(acc[1], out[7])
+    acc[2] = max(acc[2], out[8])
+    acc[3] += out[11] * dt / len(v)
+    acc[4] = max(acc[4], out[12])
+    return out[9], out[10]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sim.metrics import agreement, closing_speed
-from sim.tally import tally
+from sim.tally import record, tally
 
 
 def _pairs(rng: np.random.Generator, n: int, m: int, second: int
@@ -106,3 +106,34 @@ def test_first_step_has_no_total_variation_and_empty_sets_give_the_initials() ->
     assert got[:9] == (np.inf, np.inf, np.inf, np.inf, -np.inf, 0.0, 0, 0.0, 0.0)
     assert got[11:] == (2.0, 1.0)
     assert not tv.any()
+
+
+def test_record_stores_the_tally_and_keeps_the_running_totals() -> None:
+    # StepRecorder's store: column k of the series and the totals, as Python kept them
+    rng = np.random.default_rng(3)
+    n = 5
+    pi, pj = _pairs(rng, n, 6, n)
+    empty_i, empty_f, empty_c = np.zeros(0, np.int64), np.zeros(0), np.zeros(0, complex)
+    series, acc = np.full((7, 4), np.nan), np.zeros(5)
+    prev, inside = empty_c, empty_i
+    totals = [0, 0.0, 0.0, 0.0, 0.0]
+    for k in range(3):
+        pd, unit = rng.uniform(-0.1, 1.0, len(pi)), np.exp(1j * rng.uniform(0, 6.3, len(pi)))
+        ld = rng.uniform(3.0, 6.5, 4)
+        v = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+        a = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+        args = (pi, pj, pd, unit, empty_i, empty_i, empty_f, empty_c, ld, pi, pj, pd + 1e-9,
+                empty_i, empty_i, empty_f, v, a, prev)
+        want = tally(*args, np.zeros(n), np.zeros(4, bool), 0.6, 6.0, inside, empty_i)
+        now, _ = record(series, acc, k, 0.1 * k, 0.01, *args, np.zeros(n), np.zeros(4, bool),
+                        0.6, 6.0, inside, empty_i)
+        assert series[0, k] == 0.1 * k and tuple(series[1:, k]) == want[:6]
+        np.testing.assert_array_equal(now, want[9])
+        totals[0] += want[6]
+        totals[1], totals[2] = max(totals[1], want[7]), max(totals[2], want[8])
+        totals[3] += want[11] * 0.01 / n
+        totals[4] = max(totals[4], want[12])
+        assert acc.tolist() == totals
+        prev, inside = a, now
+    assert totals[0] > 0 and totals[1] > 0  # compared pairs and an entry were seen
+    assert np.isnan(series[:, 3]).all()  # the step not yet taken
