@@ -24,7 +24,7 @@ from sim.scenario import ScenarioWarning, loads
 from sim.sweep.backends import PoolBackend
 from sim.sweep.execute import execute
 from sim.sweep.rows import row_from_summary
-from sim.sweep.task import Task, _guarded
+from sim.sweep.task import Task, guarded_row
 
 __all__ = ["VIDEO_KEYS", "Job", "make_jobs", "run_jobs", "work"]
 
@@ -89,7 +89,7 @@ def work(task: Task) -> dict[str, Any]:
             row["trajectory"] = {k: np.asarray(res.trajectory[k]) for k in VIDEO_KEYS}
         return row
 
-    return _guarded(task.index, task.seed, simulate)
+    return guarded_row(task.index, task.seed, simulate)
 
 
 def run_jobs(jobs: Sequence[Job], workers: int | None,

@@ -20,7 +20,7 @@ from sim.scenario import Scenario, ScenarioError, ScenarioWarning, loads
 from sim.sweep.errors import SweepError
 from sim.sweep.rows import drawn_values, failed_row, row_from_summary, run_seed
 
-__all__ = ["Task", "add_draw", "make_tasks", "run_task", "work"]
+__all__ = ["Task", "add_draw", "guarded_row", "make_tasks", "run_task", "work"]
 
 #: Faults a task can inject (tests of the failure handling).
 Fault = Literal["raise", "exit"]
@@ -86,7 +86,7 @@ def run_task(text: str, source: str, index: int, seed: int) -> dict[str, Any]:
             summary = run(setup).summary
         return row_from_summary(index, seed, summary)
 
-    return _guarded(index, seed, simulate, drawn)
+    return guarded_row(index, seed, simulate, drawn)
 
 
 @functools.lru_cache(maxsize=1)
@@ -106,7 +106,7 @@ def _quiet() -> Iterator[None]:
         yield
 
 
-def _guarded(index: int, seed: int, body: Callable[[], dict[str, Any]],
+def guarded_row(index: int, seed: int, body: Callable[[], dict[str, Any]],
              drawn: Mapping[str, float] | None = None) -> dict[str, Any]:
     """``body()``, with every exception but KeyboardInterrupt turned into a failed row
     (carrying ``drawn``, what was drawn before the failure)."""
@@ -142,5 +142,5 @@ def work(task: Task) -> dict[str, Any]:
     if task.fault == "raise":
         def fail() -> dict[str, Any]:
             raise RuntimeError(f"injected fault in run {task.index}")
-        return _guarded(task.index, task.seed, fail)
+        return guarded_row(task.index, task.seed, fail)
     return run_task(task.text, task.source, task.index, task.seed)
