@@ -11,7 +11,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from controllers.sensing import Near
-from sim.tally import record
+from sim.tally import tally
 from sim.world import Clearance
 
 _NO_CONTROL = np.zeros(0, complex)  # prev_a before the first step
@@ -111,7 +111,7 @@ class StepRecorder:
                dt: float) -> None:
         """One control step: the controllers' distances ``near``, pymunk's ``clr``, the
         control ``a`` and what the controller reported (``counts``, ``maxima``)."""
-        self._inside, self._inside_obs = record(
+        self._inside, self._inside_obs = tally(
             self._series, self._acc, self.k, t, dt,
             near.i, near.j, near.sd, near.n, near.oi, near.ok, near.osd, near.on,
             near.link_d, clr.i, clr.j, clr.d, clr.oi, clr.ok, clr.od,

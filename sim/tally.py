@@ -17,7 +17,7 @@ from numba.extending import register_jitable
 from controllers.kernels.arith import cabs, cmul
 from controllers.kernels.search import argsort, lower_bound
 
-__all__ = ["record", "tally"]
+__all__ = ["tally"]
 
 
 @register_jitable
@@ -126,19 +126,26 @@ def _least(x: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def tally(pair_i: np.ndarray, pair_j: np.ndarray, pair_d: np.ndarray, pair_n: np.ndarray,
+def tally(series: np.ndarray, acc: np.ndarray, k: int, t: float, dt: float,
+          pair_i: np.ndarray, pair_j: np.ndarray, pair_d: np.ndarray, pair_n: np.ndarray,
           obs_i: np.ndarray, obs_k: np.ndarray, obs_d: np.ndarray, obs_n: np.ndarray,
           link_d: np.ndarray, clr_i: np.ndarray, clr_j: np.ndarray, clr_d: np.ndarray,
           clr_oi: np.ndarray, clr_ok: np.ndarray, clr_od: np.ndarray, v: np.ndarray,
           a: np.ndarray, prev_a: np.ndarray, tv: np.ndarray, lost: np.ndarray,
           R_a: float, R_m: float, inside: np.ndarray, inside_obs: np.ndarray) -> tuple:
-    """One step's metrics; ``tv`` and ``lost`` are updated in place (``tv`` only when
-    ``prev_a`` has one entry per agent).
+    """Step ``k``'s metrics at ``t``, stored where the recorder keeps them, in place.
 
-    Returns the least clearance (controllers' agents, obstacles; pymunk's agents,
-    obstacles), the largest link distance, the audit gap and how many pairs it compared,
-    the worst entry speeds (agents, obstacles), the pairs inside ``R_a`` now (agents,
-    obstacles) for the next step, ``sum |a|^2`` (as ``np.sum`` adds it) and ``max |a|``.
+    Column ``k`` of ``series`` (the rows of ``StepRecorder.series``) gets ``t``, the least
+    clearance (controllers' agents, obstacles; pymunk's agents, obstacles), the largest link
+    distance and the audit gap. The running totals ``acc`` get the pairs the gap compared
+    (added), the worst entry speeds of agents and of obstacles (largest), the effort
+    ``dt * sum |a|^2 / n`` (added; the sum as ``np.sum`` adds it) and ``max |a|``
+    (largest). ``tv`` and ``lost`` are updated too (``tv`` only when ``prev_a`` has one
+    entry per agent).
+
+    Returns the pairs inside ``R_a`` now (agents, obstacles) for the next step. Stored
+    here rather than returned: handing Python a 13-tuple to store item by item cost more
+    than the tally.
     """
     n = len(v)
     largest = -np.inf
@@ -159,35 +166,14 @@ def tally(pair_i: np.ndarray, pair_j: np.ndarray, pair_d: np.ndarray, pair_n: np
     size *= size
     worst, now = _entries(pair_i, pair_j, pair_d, pair_n, v, False, n, R_a, inside)
     worst_obs, now_obs = _entries(obs_i, obs_k, obs_d, obs_n, v, True, n, R_a, inside_obs)
-    return (_least(pair_d), _least(obs_d), _least(clr_d), _least(clr_od), largest,
-            max(gap, ogap), count + ocount, worst, worst_obs, now, now_obs,
-            _pairwise_sum(size), peak)
-
-
-@njit(cache=True)
-def record(series: np.ndarray, acc: np.ndarray, k: int, t: float, dt: float,
-           pair_i: np.ndarray, pair_j: np.ndarray, pair_d: np.ndarray, pair_n: np.ndarray,
-           obs_i: np.ndarray, obs_k: np.ndarray, obs_d: np.ndarray, obs_n: np.ndarray,
-           link_d: np.ndarray, clr_i: np.ndarray, clr_j: np.ndarray, clr_d: np.ndarray,
-           clr_oi: np.ndarray, clr_ok: np.ndarray, clr_od: np.ndarray, v: np.ndarray,
-           a: np.ndarray, prev_a: np.ndarray, tv: np.ndarray, lost: np.ndarray,
-           R_a: float, R_m: float, inside: np.ndarray, inside_obs: np.ndarray) -> tuple:
-    """:func:`tally` of step ``k`` at ``t``, written where the recorder keeps it: column ``k``
-    of ``series`` (``StepRecorder.series``' rows) and the running totals ``acc`` (audited
-    pairs, worst entry speeds of agents and obstacles, effort, peak |u|), in place.
-
-    Returns the pairs inside ``R_a`` now (agents, obstacles) for the next step. One call
-    instead of a 13-tuple handed to Python and stored there item by item.
-    """
-    out = tally(pair_i, pair_j, pair_d, pair_n, obs_i, obs_k, obs_d, obs_n, link_d, clr_i,
-                clr_j, clr_d, clr_oi, clr_ok, clr_od, v, a, prev_a, tv, lost, R_a, R_m,
-                inside, inside_obs)
     series[0, k] = t
-    series[1, k], series[2, k], series[3, k] = out[0], out[1], out[2]
-    series[4, k], series[5, k], series[6, k] = out[3], out[4], out[5]
-    acc[0] += out[6]
-    acc[1] = max(acc[1], out[7])
-    acc[2] = max(acc[2], out[8])
-    acc[3] += out[11] * dt / len(v)
-    acc[4] = max(acc[4], out[12])
-    return out[9], out[10]
+    series[1, k], series[2, k] = _least(pair_d), _least(obs_d)
+    series[3, k], series[4, k] = _least(clr_d), _least(clr_od)
+    series[5, k], series[6, k] = largest, max(gap, ogap)
+    acc[0] += count + ocount
+    acc[1] = max(acc[1], worst)
+    acc[2] = max(acc[2], worst_obs)
+    acc[3] += _pairwise_sum(size) * dt / n
+    acc[4] = max(acc[4], peak)
+    return now, now_obs
+

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sim.metrics import agreement, closing_speed
-from sim.tally import record, tally
+from sim.tally import tally
 
 
 def _pairs(rng: np.random.Generator, n: int, m: int, second: int
@@ -19,6 +19,16 @@ def _pairs(rng: np.random.Generator, n: int, m: int, second: int
             keys.add((i, j))
     rows = np.array(sorted(keys), np.int64).reshape(-1, 2)
     return rows[:, 0], rows[:, 1]
+
+
+def _step(*args: object) -> tuple:
+    """One step of the in-place tally into fresh storage (dt = 1), as a tuple: the six values
+    of its series column, the compared pairs, the worst entry speeds, the pairs inside now,
+    sum |a|^2 / n and max |a|."""
+    series, acc = np.full((7, 1), np.nan), np.zeros(5)
+    now, now_obs = tally(series, acc, 0, 0.0, 1.0, *args)
+    assert series[0, 0] == 0.0
+    return (*series[1:, 0], int(acc[0]), acc[1], acc[2], now, now_obs, acc[3], acc[4])
 
 
 def _reference(pi, pj, pd, pn, oi, ok, od, on, ld, ci, cj, cd, coi, cok, cod, v, a, prev,
@@ -67,7 +77,7 @@ def test_tally_matches_the_numpy_definitions(seed: int) -> None:
     inside = np.sort((pi * n + pj)[(pd < 0.6) & (rng.random(len(pi)) < 0.5)])
     inside_obs = np.sort((ok * n + oi)[(od < 0.6) & (rng.random(len(oi)) < 0.5)])
     tv, lost = np.zeros(n), np.zeros(len(ld), bool)
-    got = tally(pi, pj, pd, unit, oi, ok, od, ounit, ld, ci, cj, cd, coi, cok, cod, v, a,
+    got = _step(pi, pj, pd, unit, oi, ok, od, ounit, ld, ci, cj, cd, coi, cok, cod, v, a,
                 prev, tv, lost, 0.6, 6.0, inside, inside_obs)
     want = _reference(pi, pj, pd, unit, oi, ok, od, ounit, ld, ci, cj, cd, coi, cok, cod, v,
                       a, prev, 0.6, 6.0, inside, inside_obs)
@@ -78,7 +88,7 @@ def test_tally_matches_the_numpy_definitions(seed: int) -> None:
     np.testing.assert_array_equal(got[10], np.sort(want[10]))
     np.testing.assert_array_equal(tv, want[11])
     np.testing.assert_array_equal(lost, want[12])
-    assert got[11:] == want[13:]
+    assert got[11:] == (want[13] * 1.0 / n, want[14])
 
 
 @pytest.mark.parametrize("n", [1, 7, 8, 9, 130, 300, 1001])
@@ -87,11 +97,11 @@ def test_effort_sums_like_numpy(n: int) -> None:
     rng = np.random.default_rng(n)
     a = (rng.standard_normal(n) + 1j * rng.standard_normal(n)) * np.exp(rng.uniform(-3, 3, n))
     empty_i, empty_f, empty_c = np.zeros(0, np.int64), np.zeros(0), np.zeros(0, complex)
-    got = tally(empty_i, empty_i, empty_f, empty_c, empty_i, empty_i, empty_f, empty_c,
+    got = _step(empty_i, empty_i, empty_f, empty_c, empty_i, empty_i, empty_f, empty_c,
                 empty_f, empty_i, empty_i, empty_f, empty_i, empty_i, empty_f,
                 np.zeros(n, complex), a, empty_c, np.zeros(n), np.zeros(0, bool), 0.6, 6.0,
                 empty_i, empty_i)
-    assert got[11] == float(np.sum(np.abs(a) ** 2))
+    assert got[11] == float(np.sum(np.abs(a) ** 2)) * 1.0 / n
     assert got[12] == float(np.abs(a).max())
 
 
@@ -99,41 +109,43 @@ def test_first_step_has_no_total_variation_and_empty_sets_give_the_initials() ->
     empty_i, empty_f = np.zeros(0, np.int64), np.zeros(0)
     empty_c = np.zeros(0, complex)
     tv = np.zeros(2)
-    got = tally(empty_i, empty_i, empty_f, empty_c, empty_i, empty_i, empty_f, empty_c,
+    got = _step(empty_i, empty_i, empty_f, empty_c, empty_i, empty_i, empty_f, empty_c,
                 empty_f, empty_i, empty_i, empty_f, empty_i, empty_i, empty_f,
                 np.ones(2, complex), np.ones(2, complex), empty_c, tv, np.zeros(0, bool),
                 0.6, 6.0, empty_i, empty_i)
     assert got[:9] == (np.inf, np.inf, np.inf, np.inf, -np.inf, 0.0, 0, 0.0, 0.0)
-    assert got[11:] == (2.0, 1.0)
+    assert got[11:] == (2.0 / 2, 1.0)
     assert not tv.any()
 
 
-def test_record_stores_the_tally_and_keeps_the_running_totals() -> None:
-    # StepRecorder's store: column k of the series and the totals, as Python kept them
+
+def test_steps_fill_their_columns_and_keep_the_running_totals() -> None:
+    # StepRecorder's storage over steps: column k of the series, the totals as Python kept
+    # them (added, largest), and nothing past the last step taken
     rng = np.random.default_rng(3)
     n = 5
     pi, pj = _pairs(rng, n, 6, n)
     empty_i, empty_f, empty_c = np.zeros(0, np.int64), np.zeros(0), np.zeros(0, complex)
     series, acc = np.full((7, 4), np.nan), np.zeros(5)
     prev, inside = empty_c, empty_i
-    totals = [0, 0.0, 0.0, 0.0, 0.0]
+    totals = [0.0] * 5
     for k in range(3):
         pd, unit = rng.uniform(-0.1, 1.0, len(pi)), np.exp(1j * rng.uniform(0, 6.3, len(pi)))
-        ld = rng.uniform(3.0, 6.5, 4)
-        v = rng.standard_normal(n) + 1j * rng.standard_normal(n)
-        a = rng.standard_normal(n) + 1j * rng.standard_normal(n)
-        args = (pi, pj, pd, unit, empty_i, empty_i, empty_f, empty_c, ld, pi, pj, pd + 1e-9,
-                empty_i, empty_i, empty_f, v, a, prev)
-        want = tally(*args, np.zeros(n), np.zeros(4, bool), 0.6, 6.0, inside, empty_i)
-        now, _ = record(series, acc, k, 0.1 * k, 0.01, *args, np.zeros(n), np.zeros(4, bool),
-                        0.6, 6.0, inside, empty_i)
+        args = (pi, pj, pd, unit, empty_i, empty_i, empty_f, empty_c, rng.uniform(3, 6.5, 4),
+                pi, pj, pd + 1e-9, empty_i, empty_i, empty_f,
+                rng.standard_normal(n) + 1j * rng.standard_normal(n),
+                rng.standard_normal(n) + 1j * rng.standard_normal(n), prev)
+        want = _step(*args, np.zeros(n), np.zeros(4, bool), 0.6, 6.0, inside, empty_i)
+        now, _ = tally(series, acc, k, 0.1 * k, 0.01, *args, np.zeros(n), np.zeros(4, bool),
+                       0.6, 6.0, inside, empty_i)
         assert series[0, k] == 0.1 * k and tuple(series[1:, k]) == want[:6]
         np.testing.assert_array_equal(now, want[9])
         totals[0] += want[6]
         totals[1], totals[2] = max(totals[1], want[7]), max(totals[2], want[8])
-        totals[3] += want[11] * 0.01 / n
+        totals[3] += want[11] * n * 0.01 / n  # want[11] is sum |a|^2 / n at dt = 1
         totals[4] = max(totals[4], want[12])
-        assert acc.tolist() == totals
-        prev, inside = a, now
+        assert acc[[0, 1, 2, 4]].tolist() == [totals[q] for q in (0, 1, 2, 4)]
+        assert acc[3] == pytest.approx(totals[3], rel=1e-15)
+        prev, inside = args[16], now
     assert totals[0] > 0 and totals[1] > 0  # compared pairs and an entry were seen
     assert np.isnan(series[:, 3]).all()  # the step not yet taken
