@@ -155,6 +155,11 @@ def test_held_pairs_are_those_the_barriers_act_on():
     assert held.obstacles.tolist() == [[2, 0]]
     assert held.links.tolist() == [[0, 1]]  # d > r_m
     assert not held_pairs(diagnostics([0.6, 1, 2], [0.7], [4.0, 4.5]), links, 0.6, 4.5)
+    # each kind alone makes a step held (the test reads the nearest pair, the longest link)
+    for sd, osd, link_d in (([0.6, 0.3, 2], [0.7], [4.0, 4.5]), ([0.6, 1, 2], [0.1], [4.0, 4.5]),
+                            ([0.6, 1, 2], [0.7], [4.0, 4.51])):
+        one = held_pairs(diagnostics(sd, osd, link_d), links, 0.6, 4.5)
+        assert one and sum(len(x) for x in one.by_kind()) == 1
 
 
 def test_stall_detector_of_a_setup(data_dir):
