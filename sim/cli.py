@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import json
 import sys
 import warnings
@@ -305,5 +306,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     return int(args.func(args))
 
 
+def entry() -> None:
+    """The ``rectform`` command: :func:`main`, then exit with its status.
+
+    The process ends here, so everything it made is first frozen out of the garbage
+    collector: the collections of the interpreter's shutdown then skip those objects (a
+    tenth of a quick command's time). ``main`` itself leaves the collector alone, for
+    callers that go on running.
+    """
+    code = main()
+    gc.freeze()
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

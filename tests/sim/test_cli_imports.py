@@ -25,3 +25,23 @@ def test_validate_of_a_small_scenario_loads_none_of_the_run(root):
                          text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     assert res.stdout.splitlines()[-1] == "loaded: []"
+
+
+
+def _command(root, *args: str) -> subprocess.CompletedProcess[str]:
+    """``rectform ARGS`` through its entry point, ``sim.cli:entry``."""
+    code = f"import sys; from sim.cli import entry; sys.argv = ['rectform', *{args!r}]; entry()"
+    return subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True,
+                          text=True, timeout=120)
+
+
+def test_the_command_exits_with_mains_status_and_output(root, tmp_path):
+    # entry is main, then the collector frozen before the exit: the status and what was
+    # printed stay main's
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nagents: 3\n")
+    res = _command(root, "validate", str(bad))
+    assert res.returncode == 2 and "agents" in res.stderr
+    res = _command(root, "validate", "scenarios/theorem1_swap.yaml")
+    assert res.returncode == 0 and "theorem1_swap" in res.stdout, res.stderr
+    assert _command(root).returncode == 2  # no command: the usage error
