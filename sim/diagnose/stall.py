@@ -18,12 +18,13 @@ before ``t - window``). It ends when the error makes a new low or settles (at th
 when no pair has been held for a whole window (at the first step without a held pair), or at
 the last step fed. One that starts again before the previous one ended continues it.
 
-The run loop feeds one :meth:`StallDetector.update` per control step::
+The run loop feeds one :meth:`StallDetector.update` per sample of the trajectory (the
+window is seconds long; the sampling rate resolves it)::
 
-    detector = stall_detector(setup)
+    detector, fit = stall_detector(setup), FormationFit(setup.law.beta)
     ...
-    held = held_pairs(diag, setup.links, gains.R_a, gains.r_m)
-    detector.update(t, float(fit_formation(p, setup.law.beta)[2]), np.abs(v), held)
+    held = held_pairs(obs.near, setup.links, gains.R_a, gains.r_m)
+    detector.update(t, float(fit(p)[2]), np.abs(v), held)
     ...
     summary["stalls"] = detector.stalls()
 
@@ -171,7 +172,7 @@ class _Stall:
 
 
 class StallDetector:
-    """Online stall detection, fed once per control step (see the module docstring).
+    """Online stall detection, fed once per sample (see the module docstring).
 
     Parameters
     ----------
