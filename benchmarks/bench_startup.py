@@ -7,7 +7,8 @@ Each figure is the wall time of a fresh process. CLI: ``rectform --help``,
 ``Simulation`` of ``benchmarks/formation_10.yaml`` and its first two steps, timed inside
 the process against the same again in that process (the difference is the JIT: compiling
 with an empty numba cache, ``NUMBA_CACHE_DIR`` set to a fresh folder, then loading from
-that cache).
+that cache). Beside each, ``numba_floor.py``'s one-line kernel in a fresh process of its
+own: numba's start-up, which the first compiled call of any process pays.
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from numba_floor import first_call
 
 ROOT = Path(__file__).resolve().parents[1]
 RECTFORM = str(Path(sys.executable).with_name("rectform"))
@@ -68,15 +71,20 @@ def main() -> None:
 
 
 def _jit(args: argparse.Namespace) -> None:
-    """The JIT part: ``JIT`` with an empty numba cache (unless --no-fresh), then cached."""
-    with tempfile.TemporaryDirectory() as cache:
+    """The JIT part: ``JIT`` with an empty numba cache (unless --no-fresh), then cached;
+    after each run, the one-line kernel's first call in the same cache state."""
+    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as floor:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         runs = ([("fresh cache", 1)] if not args.no_fresh else []) + [("cached", args.repeat)]
+        if args.no_fresh:
+            first_call(floor)  # compile it: every figure below is then a cached one
         for label, count in runs:
             for _ in range(count):
                 out = subprocess.run([sys.executable, "-c", JIT], check=True, cwd=ROOT,
                                      env=env, capture_output=True, text=True).stdout
                 print(f"JIT, {label}: {out.strip()}", flush=True)
+                print(f"    numba's floor, a one-line kernel ({label}): first call "
+                      f"{first_call(floor)[1]:.2f} s", flush=True)
 
 
 if __name__ == "__main__":
