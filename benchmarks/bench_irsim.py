@@ -10,6 +10,9 @@ composite law, 2000 control steps of 0.01 s, 10 physics substeps each, no video)
 0.1 s, no plotting). "run" is what a user waits for after the imports: rectform
 ``sim.run(path)`` (load, build, simulate, summary), IR-SIM ``irsim.make`` plus the steps.
 The two alternate, ``--repeat`` times each in fresh processes; the figure is the fastest.
+One more rectform process then times the run stage by stage, and ``numba_floor.py`` the
+first call of a one-line kernel in a process of its own: numba's start-up, which the first
+step pays before rectform's kernels load.
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ import sys
 import tempfile
 import textwrap
 from pathlib import Path
+
+from numba_floor import first_call
 
 ROOT = Path(__file__).resolve().parents[1]
 IRSIM = "ir-sim==2.12.0"
@@ -64,6 +69,25 @@ res = run(sys.argv[1])
 t1 = time.perf_counter()
 print(json.dumps({"run": t1 - t0, "passed": bool(res.passed),
                   "steps": res.summary["timing"]["steps"] if "timing" in res.summary else None}))
+"""
+
+STAGES = """\
+import json, sys, time
+from sim.simulation import Simulation, resolve
+t0 = time.perf_counter()
+setup = resolve(sys.argv[1])
+t1 = time.perf_counter()
+sim = Simulation(setup)
+t2 = time.perf_counter()
+sim.step()
+t3 = time.perf_counter()
+while not sim.done:
+    sim.step()
+t4 = time.perf_counter()
+sim.result()
+t5 = time.perf_counter()
+print(json.dumps({"build": t1 - t0, "simulation": t2 - t1, "first": t3 - t2,
+                  "steps": t4 - t3, "more": sim.steps, "result": t5 - t4}))
 """
 
 
@@ -110,6 +134,15 @@ def main() -> None:
                 (each: {', '.join(f"{x['run']:.3f}" for x in theirs)}; make \
 {min(x['make'] for x in theirs):.3f} s, steps {min(x['steps'] for x in theirs):.3f} s)
             ratio rectform / IR-SIM: {r / i:.2f}x"""))
+        st = _timed(sys.executable, STAGES, scenario, ROOT)
+        first_call(tmp)  # compiles the one-line kernel; the next call loads it
+        floor = first_call(tmp)[1]
+        print(textwrap.dedent(f"""\
+            rectform, stage by stage (one more run): load and build {st['build']:.3f} s; \
+Simulation (world, predicted outcome) {st['simulation']:.3f} s;
+                first step {st['first']:.3f} s (numba's start-up, a one-line kernel in its \
+own process: {floor:.3f} s); {st['more']} more steps {st['steps']:.3f} s \
+({1e6 * st['steps'] / st['more']:.0f} us each); result {st['result']:.3f} s"""))
         print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
