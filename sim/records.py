@@ -10,15 +10,15 @@ replaces (noted per function).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 from numba.extending import register_jitable
 
+from controllers.kernels.cache import cached_njit
 from controllers.kernels.search import argsort, lower_bound
 
 __all__ = ["audit_pairs", "place", "read_state"]
 
 
-@njit(cache=True)
+@cached_njit
 def read_state(records: np.ndarray, stride: int, rows: np.ndarray, pos: int, ang: int,
                vel: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Centres, headings and velocities of the bodies in ``rows`` of the flat records.
@@ -39,7 +39,7 @@ def read_state(records: np.ndarray, stride: int, rows: np.ndarray, pos: int, ang
     return p, phi, v
 
 
-@njit(cache=True)
+@cached_njit
 def place(records: np.ndarray, rows: np.ndarray, pos: int, ang: int, p: np.ndarray,
           phi: np.ndarray) -> None:
     """Write centres and headings into ``rows`` of a 2-d record array."""
@@ -70,7 +70,7 @@ def _sorted(a: np.ndarray, b: np.ndarray, d: np.ndarray, base: int, keep: np.nda
     return i, j, dd
 
 
-@njit(cache=True)
+@cached_njit
 def audit_pairs(ints: np.ndarray, flts: np.ndarray, int_stride: int, float_stride: int,
                 body_a: int, count_col: int, d1: int, d2: int, ids: np.ndarray,
                 code: np.ndarray, n: int, k: int, two_h: float) -> tuple:

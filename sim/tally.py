@@ -11,10 +11,10 @@ form, the same numbers (``tests/sim/test_tally.py``).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 from numba.extending import register_jitable
 
 from controllers.kernels.arith import cabs, cmul
+from controllers.kernels.cache import cached_njit
 from controllers.kernels.search import argsort, lower_bound
 
 __all__ = ["tally"]
@@ -125,7 +125,7 @@ def _least(x: np.ndarray) -> float:
     return out
 
 
-@njit(cache=True)
+@cached_njit
 def tally(series: np.ndarray, acc: np.ndarray, k: int, t: float, dt: float,
           pair_i: np.ndarray, pair_j: np.ndarray, pair_d: np.ndarray, pair_n: np.ndarray,
           obs_i: np.ndarray, obs_k: np.ndarray, obs_d: np.ndarray, obs_n: np.ndarray,

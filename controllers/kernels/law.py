@@ -21,10 +21,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from numba.extending import register_jitable
 
 from controllers.kernels.arith import cabs, cdiv_real, cmul
+from controllers.kernels.cache import cached_njit
 from controllers.kernels.distance import centre_line_gap, signed_distance_rows
 from controllers.kernels.search import lower_bound
 
@@ -37,7 +37,7 @@ def _within(a: complex, ra: float, b: complex, rb: float, cutoff: float) -> bool
     return (cabs(a.real - b.real, a.imag - b.imag) - ra) - rb <= cutoff
 
 
-@njit(cache=True)
+@cached_njit
 def near(p: np.ndarray, e: np.ndarray, lengths: np.ndarray, widths: np.ndarray,
          radius: np.ndarray, obstacle_rows: np.ndarray, obstacle_c: np.ndarray,
          obstacle_radius: np.ndarray, links: np.ndarray, cutoff: float, pair_i: np.ndarray,
@@ -198,7 +198,7 @@ def _formation(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
     return u_f, dp, dv
 
 
-@njit(cache=True)
+@cached_njit
 def control(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
             sensing: np.ndarray, s: np.ndarray, comm: np.ndarray, a_w: np.ndarray,
             sum_conj_s: np.ndarray, alpha: float, leaders: np.ndarray, u_lead: np.ndarray,

@@ -1,0 +1,80 @@
+"""The kernels' on-disk cache follows every source file they are compiled from.
+
+numba's own check sees only the kernel's file: after an edit in a helper's file the old
+machine code keeps running. The end-to-end test shows that on a plain ``njit(cache=True)``
+kernel (the negative control) beside one under :func:`cached_njit`, in a copy of
+``controllers/`` with its own numba cache.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import controllers.kernels.law
+import sim.records
+import sim.tally
+from controllers.kernels.cache import source_modules
+
+ROOT = Path(__file__).resolve().parents[2]
+
+PROBE = """\
+from numba import njit
+
+from controllers.kernels.arith import cabs
+from controllers.kernels.cache import cached_njit
+
+
+@njit(cache=True)
+def plain(x):
+    return cabs(x, 0.0)
+
+
+@cached_njit
+def stamped(x):
+    return cabs(x, 0.0)
+"""
+
+CALL = """\
+from controllers.kernels.probe import plain, stamped
+print(plain(-3.0), stamped(-3.0), sum(plain.stats.cache_hits.values()),
+      sum(stamped.stats.cache_hits.values()))
+"""
+
+
+def test_each_kernel_is_keyed_on_the_helper_modules_it_compiles():
+    law = set(source_modules(controllers.kernels.law.__name__))
+    assert {"controllers.kernels.arith", "controllers.kernels.distance",
+            "controllers.kernels.search", "controllers.kernels.law"} <= law
+    assert {"controllers.kernels.arith", "controllers.kernels.search",
+            "sim.tally"} <= set(source_modules(sim.tally.__name__))
+    assert {"controllers.kernels.search", "sim.records"} <= set(
+        source_modules(sim.records.__name__))
+    # only what the kernels compile: not the numpy reference or the world around them
+    assert not {m for m in law if not m.startswith("controllers.kernels.")}
+
+
+def test_an_edit_in_a_helper_file_compiles_the_kernel_again(tmp_path):
+    shutil.copytree(ROOT / "controllers", tmp_path / "controllers",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    (tmp_path / "controllers" / "kernels" / "probe.py").write_text(PROBE)
+    env = dict(os.environ, PYTHONPATH=str(tmp_path), NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+
+    def call() -> list[str]:
+        return subprocess.run([sys.executable, "-c", CALL], env=env, cwd=tmp_path, check=True,
+                              capture_output=True, text=True).stdout.split()
+
+    assert call() == ["3.0", "3.0", "0", "0"]  # compiled
+    assert call() == ["3.0", "3.0", "1", "1"]  # both from the cache
+    arith = tmp_path / "controllers" / "kernels" / "arith.py"
+    text = arith.read_text()
+    line = "    re, im = abs(re), abs(im)\n"
+    assert line in text
+    arith.write_text(text.replace(line, line + "    re = 2.0 * re\n", 1))
+    # numba's own check misses the edit: the plain kernel runs its old code from the cache;
+    # the stamped one sees it and compiles the new code
+    assert call() == ["3.0", "6.0", "1", "0"]
+    assert call() == ["3.0", "6.0", "1", "1"]
