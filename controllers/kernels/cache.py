@@ -72,6 +72,8 @@ def cached_njit(func: Callable[..., Any]) -> Any:
     it takes helpers from are found through them).
     """
     dispatcher: Any = njit(cache=True)(func)
+    if not hasattr(dispatcher, "_cache"):  # NUMBA_DISABLE_JIT: the plain function, no cache
+        return dispatcher
     index = dispatcher._cache._cache_file  # numba's index of this kernel's cache entries
     # numba rejects an index whose stamp differs from this one, and compiles anew
     index._source_stamp = (index._source_stamp, _digest(source_modules(func.__module__)))

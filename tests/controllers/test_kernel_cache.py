@@ -78,3 +78,11 @@ def test_an_edit_in_a_helper_file_compiles_the_kernel_again(tmp_path):
     # the stamped one sees it and compiles the new code
     assert call() == ["3.0", "6.0", "1", "0"]
     assert call() == ["3.0", "6.0", "1", "1"]
+
+
+def test_the_simulator_still_imports_with_numbas_jit_disabled():
+    # NUMBA_DISABLE_JIT=1 (numba's debugging switch) makes njit return the plain function,
+    # which has no cache to stamp
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    subprocess.run([sys.executable, "-c", "import sim.simulation"], env=env, cwd=ROOT,
+                   check=True)
