@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -12,6 +13,9 @@ from sim.results import Result
 from sim.scenario import Scenario, Setup
 from sim.simulation import Simulation, SimulationError, resolve
 from sim.video.frames import Frames, open_video, scene, write_png
+
+#: Seconds the first step of a run with progress may take before the run says why.
+SLOW_FIRST_STEP = 3.0
 
 
 def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
@@ -31,7 +35,8 @@ def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
     plot : path, optional
         PNG of trajectories and metrics.
     progress : bool
-        Show a progress bar (only when stdout is a terminal).
+        Show a progress bar (only when stdout is a terminal), and say on stderr why the
+        first step is slow when it takes more than :data:`SLOW_FIRST_STEP` seconds.
 
     Returns
     -------
@@ -65,9 +70,13 @@ def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
 
 def _loop(sim: Simulation, frames: Frames | None, progress: bool) -> None:
     bar = _progress(sim.steps, sim.setup.name) if progress else None
+    notice = _slow_start(sim.setup.name, bar) if progress else None
     try:
         while not sim.done:
             info = sim.step()
+            if notice is not None:
+                notice.cancel()
+                notice = None
             if frames is not None:
                 frames.advance(info.t, info.p, info.phi, info.observation.near.link_d,
                                info.report.active, sim.world, sim.recorder,
@@ -75,8 +84,30 @@ def _loop(sim: Simulation, frames: Frames | None, progress: bool) -> None:
             if bar is not None:
                 bar.update(1)
     finally:
+        if notice is not None:
+            notice.cancel()
         if bar is not None:
             bar.close()
+
+
+def _slow_start(name: str, bar: Any) -> threading.Timer:
+    """A started timer that says, unless the first step ends within :data:`SLOW_FIRST_STEP`
+    seconds, what that step is doing (it loads the compiled kernels, and compiles them first
+    after a fresh install or an edit of their sources)."""
+    message = (f"{name}: the first step loads the law's compiled kernels (numba); after a "
+               "fresh install or an edit of their sources it compiles them first, once "
+               "(20-25 s on 2 cores), and later runs load them from the cache")
+
+    def say() -> None:
+        if bar is not None:
+            bar.write(message, file=sys.stderr)
+        else:
+            print(message, file=sys.stderr, flush=True)
+
+    timer = threading.Timer(SLOW_FIRST_STEP, say)
+    timer.daemon = True
+    timer.start()
+    return timer
 
 
 def _progress(total: int, name: str) -> Any:
