@@ -26,7 +26,7 @@ import tempfile
 import textwrap
 from pathlib import Path
 
-from numba_floor import first_call
+from numba_floor import start_up
 
 ROOT = Path(__file__).resolve().parents[1]
 IRSIM = "ir-sim==2.12.0"
@@ -135,8 +135,7 @@ def main() -> None:
 {min(x['make'] for x in theirs):.3f} s, steps {min(x['steps'] for x in theirs):.3f} s)
             ratio rectform / IR-SIM: {r / i:.2f}x"""))
         st = _timed(sys.executable, STAGES, scenario, ROOT)
-        first_call(tmp)  # compiles the one-line kernel; the next call loads it
-        floor = first_call(tmp)[1]
+        floor = start_up()
         print(textwrap.dedent(f"""\
             rectform, stage by stage (one more run): load and build {st['build']:.3f} s; \
 Simulation (world, predicted outcome) {st['simulation']:.3f} s;

@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from numba_floor import first_call
+from numba_floor import start_up
 
 from sim.scenario import load
 from sim.sweep import SweepReport, sweep
@@ -66,9 +66,7 @@ def _stages(file: str, report: SweepReport, wall: float) -> None:
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-c", "import sim.sweep"], check=True, cwd=ROOT)
     start = time.perf_counter() - t0
-    with tempfile.TemporaryDirectory() as folder:
-        first_call(folder)  # compiles the one-line kernel; the next call loads it
-        numba = first_call(folder)[1]
+    numba = start_up()
     walls = [r["wall_time"] for r in report.rows]
     with tempfile.TemporaryDirectory() as out:
         t0 = time.perf_counter()

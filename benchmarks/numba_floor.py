@@ -7,7 +7,8 @@ first: it loads its typing and lowering registries (and with them imports ``scip
 for its BLAS check when scipy is installed), then the kernel's cache entry, or it compiles
 the kernel. A one-line kernel pays that and almost nothing else, so its figures are the
 floor under rectform's JIT figures (``bench_startup.py``) and under the first run of any
-process (``bench_irsim.py``, a sweep's worker). ``first_call`` is what those scripts call.
+process (``bench_irsim.py``, a sweep's worker). Those scripts call ``first_call`` and
+``start_up``.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ def one(x):
 """
 
 CALL = """\
-import sys, time
+import time
 t0 = time.perf_counter()
 import numba
 t1 = time.perf_counter()
@@ -50,6 +51,14 @@ def first_call(folder: str | os.PathLike[str]) -> tuple[float, float]:
     out = subprocess.run([sys.executable, "-c", CALL], check=True, capture_output=True,
                          text=True, env=env).stdout.split()
     return float(out[0]), float(out[1])
+
+
+def start_up() -> float:
+    """numba's start-up with the kernel cached: its first call in a fresh process, after
+    one process that compiled it (in a temporary folder)."""
+    with tempfile.TemporaryDirectory() as folder:
+        first_call(folder)
+        return first_call(folder)[1]
 
 
 def main() -> None:
