@@ -95,8 +95,8 @@ def _slow_start(name: str, bar: Any) -> threading.Timer:
     seconds, what that step is doing (it loads the compiled kernels, and compiles them first
     after a fresh install or an edit of their sources)."""
     message = (f"{name}: the first step loads the law's compiled kernels (numba); after a "
-               "fresh install or an edit of their sources it compiles them first, once "
-               "(20-25 s on 2 cores), and later runs load them from the cache")
+               "fresh install or an edit of their sources it compiles them first, once, "
+               "and later runs load them from the cache (docs/performance.md: the JIT)")
 
     def say() -> None:
         if bar is not None:
