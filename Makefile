@@ -1,15 +1,21 @@
 # Quick start: `make videos` (every scenario -> videos/*.mp4 + .png) and `make test`.
+# Both install the locked versions (requirements.lock) into .venv, so a fresh machine runs
+# what was tested; `make lock` refreshes the lock, `make test-latest` tries the newest
+# versions pyproject.toml allows (docs/reproducibility.md).
 PYTHON ?= python3.11
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+UV     := uv==0.13.15
+EXTRAS := test,progress,cluster,qp
 
-.PHONY: videos test lint bench clean
+.PHONY: videos test lint bench clean lock test-latest figures
 
-$(STAMP): pyproject.toml
+$(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,progress,cluster]'
+	$(BIN)/python -m pip install --quiet --require-hashes --no-deps -r requirements.lock
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pip check
 	touch $(STAMP)
 
 videos: $(STAMP)
@@ -20,10 +26,35 @@ test: $(STAMP)
 	$(BIN)/mypy
 	$(BIN)/python -m pytest -q
 
+# The lock: one version of every package for every Python the workflow tests (3.11 and
+# 3.12), resolved for the oldest and then held across the others, with hashes.
+lock:
+	$(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install --quiet $(UV)
+	printf 'setuptools>=77\n' | .venv-lock/bin/uv pip compile pyproject.toml - \
+	  --extra test --extra progress --extra cluster --extra qp --python-version 3.11 \
+	  --python-platform x86_64-manylinux_2_28 --no-header --no-annotate -q -o .venv-lock/pins.txt
+	printf 'setuptools>=77\n' | .venv-lock/bin/uv pip compile pyproject.toml - \
+	  --extra test --extra progress --extra cluster --extra qp --python-version 3.11 \
+	  --universal -c .venv-lock/pins.txt --generate-hashes -q \
+	  --custom-compile-command 'make lock' -o requirements.lock
+	rm -rf .venv-lock
+
+# The newest versions pyproject.toml allows, in a venv of their own; the suite, after a
+# list of every package that differs from the lock, so a failure names what moved.
+test-latest:
+	rm -rf .venv-latest
+	$(PYTHON) -m venv .venv-latest
+	.venv-latest/bin/python -m pip install --quiet --upgrade pip
+	.venv-latest/bin/python -m pip install --quiet --upgrade -e '.[$(EXTRAS)]'
+	.venv-latest/bin/ruff check .
+	.venv-latest/bin/mypy
+	.venv-latest/bin/python -m pytest -q -p no:cacheprovider
+
 bench: $(STAMP)
 	$(BIN)/rectform bench
 	$(BIN)/python benchmarks/bench_controller.py
 	$(BIN)/python benchmarks/bench_render.py
 
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) .venv-latest .venv-lock out

@@ -96,7 +96,8 @@ def agents(spec: AgentsSpec, beta: NDArray[np.complex128], rng: np.random.Genera
     w = np.full(n, gen.size[1])
     p: NDArray[np.complex128]
     if isinstance(gen, RingGenerator):
-        p = complex(*gen.centre) + gen.radius * np.exp(2j * np.pi * k / n)
+        ring = complex(*gen.centre) + gen.radius * np.exp(2j * np.pi * k / n)
+        p = ring.astype(np.complex128, copy=False)  # the stubs say complexfloating[Any]
     elif isinstance(gen, GridGenerator):
         sx, sy = gen.spacing
         p = complex(*gen.origin) + (k % gen.cols) * sx + 1j * (k // gen.cols) * sy

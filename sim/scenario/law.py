@@ -37,10 +37,11 @@ def beta(f: FormationSpec, n: int, at: Where) -> NDArray[np.complex128]:
                            f"formation.points[{dup[0]}]; allowed: distinct points", "formation")
         return b
     if f.polygon is not None:
-        return f.polygon.radius * np.exp(2j * np.pi * k / n)
+        return (f.polygon.radius * np.exp(2j * np.pi * k / n)).astype(np.complex128, copy=False)
     assert f.grid is not None
     sx, sy = f.grid.spacing
-    return (k % f.grid.cols) * sx + 1j * (k // f.grid.cols) * sy
+    grid = (k % f.grid.cols) * sx + 1j * (k // f.grid.cols) * sy
+    return grid.astype(np.complex128, copy=False)  # numpy's stubs type x + 1j y as float
 
 
 def _sorted_edges(rows: Sequence[tuple[int, int]]) -> NDArray[np.int64]:
