@@ -10,6 +10,8 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
+import controllers  # noqa: F401  # first: it fixes numpy's and numba's CPU target (determinism.py)
+
 _HOMES = {"run": "sim.runner", "Result": "sim.results", "Simulation": "sim.simulation",
           "StepInfo": "sim.simulation", "SimulationError": "sim.simulation"}
 __all__ = sorted(_HOMES)

@@ -215,9 +215,20 @@ def _size(text: str) -> tuple[int, int]:
     return int(w), int(h)
 
 
+class _Version(argparse.Action):
+    """``--version``: :func:`sim.provenance.describe`, imported only when asked for."""
+
+    def __call__(self, ap: argparse.ArgumentParser, *_args: object) -> None:
+        from sim.provenance import describe
+        print(describe())
+        ap.exit()
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="rectform", description=(
         "Formation control of rectangular agents (Li, Jia, Hu) in pymunk."))
+    ap.add_argument("--version", action=_Version, nargs=0,
+                    help="versions of everything that can change a result, and the CPU target")
     sub = ap.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="run scenarios, write results and videos")

@@ -3,6 +3,7 @@ both written atomically."""
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import math
@@ -45,6 +46,20 @@ class Result:
         """Write ``out/trajectory.npz`` and ``out/summary.json``."""
         write_npz(Path(out) / "trajectory.npz", self.trajectory)
         write_summary(Path(out) / "summary.json", self.summary)
+
+
+def trajectory_digest(arrays: Mapping[str, np.ndarray]) -> str:
+    """SHA-256 of a trajectory's arrays (names, dtypes, shapes and bytes, in name order).
+
+    What the committed media are checked against: the same scenario and seed on any machine
+    that installs from the lock give the same digest (docs/reproducibility.md).
+    """
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        x = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}:{x.dtype.str}:{x.shape};".encode())
+        h.update(x.tobytes())
+    return h.hexdigest()
 
 
 def write_npz(path: str | Path, arrays: Mapping[str, np.ndarray]) -> None:

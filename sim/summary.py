@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import platform
 from collections.abc import Mapping, Sequence
-from functools import cache
-from importlib import metadata
 from typing import Any
 
 import numpy as np
@@ -15,6 +12,8 @@ from controllers.laplacian import fit_formation
 from sim.diagnose import prediction as predicted
 from sim.diagnose.prediction import Prediction
 from sim.metrics import StepRecorder, settle_time
+from sim.provenance import provenance
+from sim.results import trajectory_digest
 from sim.scenario import Setup
 from sim.world import AGENT_AGENT, Contact
 
@@ -31,17 +30,6 @@ def without_timings(summary: Mapping[str, Any]) -> dict[str, Any]:
             out.pop(path[0], None)
         elif isinstance(out.get(path[0]), Mapping):
             out[path[0]] = {k: v for k, v in out[path[0]].items() if k != path[1]}
-    return out
-
-
-@cache  # importlib.metadata reads the installed files: once a process
-def _versions() -> dict[str, str]:
-    out = {"python": platform.python_version()}
-    for pkg in ("rectform", "numpy", "scipy", "pymunk", "pydantic", "pygame-ce", "imageio"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = "not installed"
     return out
 
 
@@ -67,7 +55,8 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
         "seed": s.seed,
         "status": status,
         "reason": reason,
-        "versions": dict(_versions()),
+        "trajectory_sha256": trajectory_digest(traj),
+        **provenance(),
         "parameters": {
             "n": law.n, "mode": "leader-follower" if len(law.leaders) else "leaderless",
             "leaders": law.leaders, "alpha": law.alpha, "alpha_bound": law.alpha_bound,

@@ -19,6 +19,7 @@ from sim.compare.metrics import aggregate, exit_rule, table
 from sim.compare.plot import plot
 from sim.compare.runs import make_jobs, run_jobs
 from sim.compare.video import PANE, describe, write_video
+from sim.provenance import provenance
 from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads, read_text
 from sim.sweep.execute import progress_bar
 from sim.sweep.report import DEFAULT_FORMATION_TOLERANCE, write_report
@@ -190,6 +191,7 @@ def _report_data(source: str, scenario: Scenario, first: Setup, seeds: list[int]
         "reference": rows[0][0].label, "formation_tolerance": tolerance,
         "audit_radius": first.clearance_radius,
         "controllers": {c.label: aggregate(c, r, tolerance) for c, r in rows},
+        **provenance(),
     }
     data["problems"] = exit_rule(data)
     data["video"] = None  # the layout, once written

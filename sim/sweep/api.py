@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from sim.provenance import provenance
 from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads
 from sim.sweep.backends import Backend, make_backend
 from sim.sweep.errors import SweepError
@@ -235,4 +236,5 @@ def _report_data(plan: _Plan, rows: Sequence[Mapping[str, Any]],
         "formation_tolerance": tolerance,
         "audit_radius": plan.first.clearance_radius,
         **aggregate(rows, tolerance, plan.source),
+        **provenance(),
     }

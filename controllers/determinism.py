@@ -1,0 +1,51 @@
+"""One set of numbers on every x86-64 CPU: numpy's loops and the compiled kernels built for
+a baseline CPU, not for the one they run on.
+
+numba compiles for the host CPU by default (AVX2, FMA, AVX-512 where present) and numpy
+picks SIMD loops for some ufuncs (``tan``, ``power``, ``exp``, ...) at run time by CPU
+feature; either can change the last bit of a result between two machines, and the paper's
+switched law (sgn, the barriers' steep derivatives) lets a last bit grow into a different
+trajectory. So :func:`apply` asks both for their baseline before they are imported:
+
+- ``NUMBA_CPU_NAME=generic`` (numba then also leaves ``NUMBA_CPU_FEATURES`` empty);
+- ``NPY_DISABLE_CPU_FEATURES`` set to numpy's dispatch targets above its x86-64-v2 baseline.
+
+A variable the user has set is kept (``NUMBA_CPU_NAME=host``, ``NPY_DISABLE_CPU_FEATURES=``
+opt out). Where numpy was imported before rectform, its dispatch is already fixed:
+:func:`state` reports what is in force, and summary.json records it.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+
+#: numba's target for the compiled kernels.
+NUMBA_CPU = "generic"
+#: numpy 2.4's run-time dispatch targets above its x86-64-v2 baseline (``__cpu_dispatch__``).
+NUMPY_DISPATCH_OFF = "X86_V3,X86_V4,AVX512_ICL,AVX512_SPR"
+
+
+def apply() -> None:
+    """Set the two variables unless the user set them (call before numpy or numba loads)."""
+    os.environ.setdefault("NUMBA_CPU_NAME", NUMBA_CPU)
+    os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", NUMPY_DISPATCH_OFF)
+
+
+def state() -> dict[str, object]:
+    """What is in force in this process: numba's target and numpy's active dispatch.
+
+    ``numpy_dispatch`` lists the dispatch targets above the baseline that numpy uses here
+    (empty: baseline loops only); ``limited`` is True when both are at their baseline.
+    """
+    try:
+        umath = importlib.import_module("numpy._core._multiarray_umath")
+    except ImportError:  # numpy 1.x
+        umath = importlib.import_module("numpy.core._multiarray_umath")
+    active = [f for f in umath.__cpu_dispatch__ if umath.__cpu_features__.get(f)]
+    cpu = os.environ.get("NUMBA_CPU_NAME") or "host"
+    if "numba" in sys.modules:  # what numba read when it was imported
+        cpu = getattr(importlib.import_module("numba.core.config"), "CPU_NAME", None) or "host"
+    return {"numba_cpu": cpu, "numpy_dispatch": active,
+            "limited": cpu == NUMBA_CPU and not active}
