@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 UV     := uv==0.13.15
 EXTRAS := test,progress,cluster,qp
 
-.PHONY: videos test lint bench clean lock test-latest figures
+.PHONY: videos test lint bench clean lock test-latest figures comparison
 
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,8 +18,25 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/python -m pip check
 	touch $(STAMP)
 
+# Every scenario runs; only those whose record (videos/<name>.json) no longer matches are
+# drawn again; then the figures of README.md and docs/ are written from the records.
 videos: $(STAMP)
-	$(BIN)/rectform run scenarios --video-dir videos --out out
+	$(BIN)/rectform run scenarios --video-dir videos --out out --only-changed --sensitivity 4
+	$(BIN)/python -m sim.figures
+
+figures: $(STAMP)
+	$(BIN)/python -m sim.figures
+
+# docs/comparison.md: every shipped scenario under paper, cbf and nominal (records in
+# docs/records/compare/), and the side-by-side video of theorem1_swap.
+comparison: $(STAMP)
+	rm -rf out/compare
+	for f in scenarios/*.yaml; do \
+	  $(BIN)/rectform compare $$f --no-video --no-progress --out out/compare/$$(basename $$f .yaml) \
+	    || [ $$? -eq 1 ] || exit 2; done
+	$(BIN)/rectform compare scenarios/theorem1_swap.yaml --no-progress --out out/compare-video \
+	  --video videos/compare_theorem1_swap.mp4 --camera follow --size 576x320
+	$(BIN)/python -m sim.figures --store-comparisons out/compare
 
 test: $(STAMP)
 	$(BIN)/ruff check .
@@ -47,6 +64,7 @@ test-latest:
 	$(PYTHON) -m venv .venv-latest
 	.venv-latest/bin/python -m pip install --quiet --upgrade pip
 	.venv-latest/bin/python -m pip install --quiet --upgrade -e '.[$(EXTRAS)]'
+	.venv-latest/bin/python .ci/lock_drift.py requirements.lock
 	.venv-latest/bin/ruff check .
 	.venv-latest/bin/mypy
 	.venv-latest/bin/python -m pytest -q -p no:cacheprovider

@@ -76,6 +76,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _run_files(args: argparse.Namespace, ci: Session) -> int:
     from sim.ci.digest import expectation_message, table_row
+    from sim.figures.records import (
+        make_record,
+        media_current,
+        perturbed_runs,
+        record_path,
+        write_record,
+    )
     from sim.runner import run
     from sim.scenario import ScenarioError, load
     files = _scenario_files(args.files)
@@ -111,8 +118,17 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
         plot = None if args.no_plot or video is None else video.with_suffix(".png")
         try:
             with _warnings_to_stderr(f):
-                res = run(setup, out=out, video=video, plot=plot,
-                          progress=not args.no_progress)
+                if video is not None and args.only_changed:
+                    res = run(setup, out=out, progress=not args.no_progress)
+                    if media_current(video, plot, res.summary, setup):
+                        print(f"{name}: media unchanged (same trajectory digest as "
+                              f"{record_path(video)}); not drawn again", flush=True)
+                        video = plot = None
+                if video is not None:
+                    res = run(setup, out=out, video=video, plot=plot,
+                              progress=not args.no_progress)
+                    extra = perturbed_runs(setup, args.sensitivity) if args.sensitivity else []
+                    write_record(record_path(video), make_record(res.summary, setup, extra))
         except KeyboardInterrupt as exc:
             if exc.args and hasattr(exc.args[0], "summary"):
                 print(f"interrupted: partial results of {name}"
@@ -242,6 +258,12 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--size", type=_size, metavar="WxH",
                    help="video size in pixels, e.g. 640x480 (instead of video.size)")
     r.add_argument("--no-plot", action="store_true", help="no PNG beside the MP4")
+    r.add_argument("--only-changed", action="store_true",
+                   help="draw a video again only where the run's record beside it "
+                        "(<name>.json) no longer matches (make videos)")
+    r.add_argument("--sensitivity", type=int, default=0, metavar="K",
+                   help="with a video: also run K starts perturbed by 1e-12 m and record "
+                        "the spread of their figures in <name>.json (make videos: 4)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--junit", metavar="FILE", help="write JUnit XML, one testcase per scenario")
     r.add_argument("--report", action="store_true",

@@ -77,17 +77,18 @@ def write_npz(path: str | Path, arrays: Mapping[str, np.ndarray]) -> None:
             zf.writestr(info, buf.getvalue())
 
 
-def _jsonable(x: Any) -> Any:
+def jsonable(x: Any) -> Any:
+    """``x`` as JSON can hold it: complex as [re, im], NaN as null, inf as "inf"."""
     if isinstance(x, Mapping):
-        return {str(k): _jsonable(v) for k, v in x.items()}
+        return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
-        return [_jsonable(v) for v in x]
+        return [jsonable(v) for v in x]
     if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
+        return jsonable(x.tolist())
     if isinstance(x, np.generic):
-        return _jsonable(x.item())
+        return jsonable(x.item())
     if isinstance(x, complex):
-        return [_jsonable(x.real), _jsonable(x.imag)]
+        return [jsonable(x.real), jsonable(x.imag)]
     if isinstance(x, float) and not math.isfinite(x):
         return None if math.isnan(x) else ("inf" if x > 0 else "-inf")
     if isinstance(x, Path):
@@ -97,6 +98,6 @@ def _jsonable(x: Any) -> Any:
 
 def write_summary(path: str | Path, summary: Mapping[str, Any]) -> None:
     """Write ``summary`` as indented JSON (complex as [re, im], non-finite as null/"inf")."""
-    text = json.dumps(_jsonable(summary), indent=2, allow_nan=False) + "\n"
+    text = json.dumps(jsonable(summary), indent=2, allow_nan=False) + "\n"
     with atomic_path(path) as tmp:
         tmp.write_text(text)

@@ -1,12 +1,18 @@
 # The project's CI on GitHub Actions: the test suite (.ci/run, the same script every CI of
-# this project runs), then every shipped scenario through rectform's pytest plugin with its
-# video, the JUnit file, the HTML report, annotations and the step summary. videos/ and out/
-# are kept as one artifact per Python version, failing or not.
+# this project runs) with the locked versions, then every shipped scenario through rectform's
+# pytest plugin with its video, the JUnit file, the HTML report, annotations and the step
+# summary; videos/ and out/ are kept as one artifact per Python version, failing or not.
+# Two more jobs: the suite with numpy's and numba's CPU dispatch left free (the numbers then
+# may differ in the last bits, and the figures are held within their tolerances), and the
+# newest versions pyproject.toml allows (upstream drift fails that job, naming what moved,
+# never main). docs/reproducibility.md.
 name: ci
 
 on:
   push:
   pull_request:
+  schedule:
+    - cron: "17 5 * * 1"  # weekly: the latest-versions job sees upstream releases
 
 jobs:
   test:
@@ -40,3 +46,26 @@ jobs:
             videos/
             out/
           if-no-files-found: warn
+
+  dispatch-free:
+    runs-on: ubuntu-latest
+    steps:
+      - uses: actions/checkout@v4
+      - uses: actions/setup-python@v5
+        with:
+          python-version: "3.11"
+      - name: Test suite, CPU dispatch free
+        run: make test PYTHON=python
+        env:
+          NUMBA_CPU_NAME: host
+          NPY_DISABLE_CPU_FEATURES: ""
+
+  latest:
+    runs-on: ubuntu-latest
+    steps:
+      - uses: actions/checkout@v4
+      - uses: actions/setup-python@v5
+        with:
+          python-version: "3.12"
+      - name: Test suite, newest allowed versions
+        run: make test-latest PYTHON=python

@@ -18,6 +18,12 @@ Options
 ``--rectform-out DIR``
     Write each run's ``summary.json`` and ``trajectory.npz`` to ``DIR/<scenario>/``
     (``rectform report DIR --video-dir VIDEO_DIR`` then makes the HTML page).
+``--rectform-records DIR``
+    Compare each run at the scenario's own seed with its record ``DIR/<scenario>.json``
+    (written by ``rectform run --video-dir DIR``): the same trajectory bit for bit under the
+    same versions and CPU target, else the figures within their tolerances
+    (:mod:`sim.figures.records`); a missing or different record fails the scenario, so
+    committed media cannot go stale unnoticed.
 
 On GitHub Actions the plugin also prints ``::error`` annotations on the scenario files
 (invalid input, failed expectations) and appends a summary table to ``$GITHUB_STEP_SUMMARY``.
@@ -56,6 +62,9 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                     help="write each run's MP4, poster and plots to DIR (default: no video)")
     group.addoption("--rectform-out", metavar="DIR", default=None,
                     help="write each run's summary.json and trajectory.npz to DIR/<scenario>/")
+    group.addoption("--rectform-records", metavar="DIR", default=None,
+                    help="fail a scenario whose run differs from its committed record "
+                         "DIR/<scenario>.json (the media there are stale)")
 
 
 def parse_seeds(text: str | None) -> list[int] | int | None:
@@ -168,13 +177,27 @@ class ScenarioItem(pytest.Item):
                          ("video", video), ("plot", plot)):
             if p is not None and p.is_file():
                 self.files[label] = p
-        lines = problems(result.summary)
+        lines = problems(result.summary) + self._stale(result.summary)
         if lines:
             rel = os.path.relpath(self.path)
             shown = self.path if rel.startswith("..") else Path(rel)
             lines += [f"scenario {result.summary['scenario']} in {shown}",
                       f"replay: {replay_command(shown, result.summary['seed'])}"]
             raise ScenarioFailed("\n".join(lines))
+
+    def _stale(self, summary: dict[str, Any]) -> list[str]:
+        """Why the committed record of this run no longer describes it (``--rectform-records``)."""
+        folder = self.config.getoption("rectform_records")
+        if folder is None or self.seed is not None:
+            return []
+        from sim.figures.records import differences, read_record
+
+        path = Path(folder) / f"{summary['scenario']}.json"
+        record = read_record(path)
+        if record is None:
+            return [f"no record {path}: make videos writes it (and the media it describes)"]
+        return [f"{path} is stale ({d}); make videos draws it again"
+                for d in differences(summary, record)]
 
     def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException],
                      style: Any = None) -> str | Any:

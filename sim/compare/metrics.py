@@ -25,9 +25,11 @@ __all__ = ["DISTRIBUTED", "EXTRA_KEYS", "aggregate", "controller_row", "exit_rul
 #: |u|^2), its largest |u| (over every control step and agent), chattering (the summary's mean
 #: total variation of u per second), its events (summary ``controller.counts``; the QP
 #: ones only for controllers that solve QPs), its largest magnitudes (``controller.maxima``)
-#: and its time per agent-step (controller and sensor, microseconds).
+#: its time per agent-step (controller and sensor, microseconds) and the SHA-256 of its
+#: trajectory (what a re-run must reproduce).
 EXTRA_KEYS = ("control_effort", "peak_u", "chattering", "qp_infeasible",
-              "us_per_agent_step", "sensor_us_per_agent_step", "counts", "maxima")
+              "us_per_agent_step", "sensor_us_per_agent_step", "counts", "maxima",
+              "trajectory_sha256")
 #: Row keys whose distribution over the runs compare.json gives.
 DISTRIBUTED = ("contacts", "min_clearance", "links_lost", "final_error", "settle_time",
                "control_effort", "peak_u", "chattering", "qp_infeasible",
@@ -56,6 +58,7 @@ def controller_row(summary: Mapping[str, Any]) -> dict[str, Any]:
         "sensor_us_per_agent_step": _finite(ctl.get("sensor_us_per_agent_step")),
         "counts": counts,
         "maxima": maxima,
+        "trajectory_sha256": summary.get("trajectory_sha256"),
     }
 
 

@@ -1,7 +1,9 @@
-"""The README's results table: one Markdown row per run of an output folder.
+"""A Markdown results table: one row per run, no timings (they are the machine's, not the
+run's).
 
 ``python -m sim.report.markdown out [--video-dir videos]`` prints it from the
-``summary.json`` files that ``rectform run scenarios --out out`` wrote.
+``summary.json`` files that ``rectform run scenarios --out out`` wrote; README's table is
+this table over the committed records (:mod:`sim.figures.blocks`).
 """
 
 from __future__ import annotations
@@ -15,8 +17,7 @@ from typing import Any
 
 HEADER = ("scenario", "video", "passed", "contacts", "min clearance agents / obstacles (m)",
           "ctl - pymunk", "links lost (max d / R_m)", "final formation error",
-          "abs w1 predicted / reached", "stalls", "worst entry speed (mu3 needed / set)",
-          "wall (s)")
+          "abs w1 predicted / reached", "stalls", "worst entry speed (mu3 needed / set)")
 
 
 def _clear(x: float | None, radius: float) -> str:
@@ -25,6 +26,11 @@ def _clear(x: float | None, radius: float) -> str:
 
 def _number(x: float | None, spec: str) -> str:
     return "-" if x is None else format(x, spec)
+
+
+def _notes(never: bool, median_of: int | None) -> str:
+    notes = ["never settles"] * never + [f"median of {median_of} starts"] * bool(median_of)
+    return f" ({'; '.join(notes)})" if notes else ""
 
 
 def row(summary: Mapping[str, Any], video_dir: str = "videos") -> list[str]:
@@ -42,12 +48,11 @@ def row(summary: Mapping[str, Any], video_dir: str = "videos") -> list[str]:
         f"{_clear(c['agents']['pymunk'], radius)} / {_clear(c['obstacles']['pymunk'], radius)}",
         _number(c["max_disagreement"], ".1e"),
         f"{links['lost']} ({_number(links['max_distance'], '.2f')} / {links['R_m']:g})",
-        f"{form['final_error']:.2e}" + ("" if settle is not None else " (never settles)"),
+        f"{form['final_error']:.2e}" + _notes(settle is None, form.get("median_of")),
         f"{pred['abs_w1']:.3f} / {pred['observed']['abs_w1']:.3f}"
         + ("" if pred["reachable"] else " (unreachable)"),
         "none" if not stalls else f"{len(stalls)} from {stalls[0]['start']:.1f} s",
         f"{worst:.2f} ({_number(entry['mu3_bound'], '.2f')} / {entry['mu3']:g})",
-        f"{s['wall_time']:.1f}",
     ]
 
 

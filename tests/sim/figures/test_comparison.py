@@ -1,0 +1,47 @@
+"""docs/comparison.md's tables come from committed records of rectform compare runs; a
+seeded sample of their rows re-runs to the same trajectories."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+
+from sim.figures import comparison
+from sim.figures.blocks import Records
+
+SAMPLE, SEED, CHEAP = 5, 0, 12  # rows re-run, the sample's seed, agents of a cheap scenario
+
+
+@pytest.fixture(scope="module")
+def records(root):
+    return Records.load(root)
+
+
+def test_every_shipped_scenario_has_a_comparison_record(records):
+    assert list(records.compared) == list(records.by_name)
+    for data in records.compared.values():
+        assert set(data["controllers"]) == {"paper", "cbf", "nominal"}
+        for entry in data["controllers"].values():
+            assert all(len(r["trajectory_sha256"]) == 64 for r in entry["rows"])
+            assert "us_per_agent_step" not in entry["distributions"]  # no timings
+
+
+@pytest.mark.slow
+def test_a_seeded_sample_of_rows_runs_again_to_the_same_trajectories(root, records):
+    cheap = [name for name, rec in records.by_name.items()
+             if rec["summary"]["parameters"]["n"] <= CHEAP]
+    picked = comparison.sample(records.compared, SAMPLE, SEED, cheap)
+    assert len(picked) == SAMPLE
+    for name, label, row in picked:
+        assert comparison.rerun_row(root, records.compared[name], label, row) == []
+
+
+def test_a_row_whose_trajectory_moved_is_named(root, records):
+    name = next(n for n, r in records.by_name.items() if r["summary"]["parameters"]["n"] <= 6)
+    data = copy.deepcopy(records.compared[name])
+    row = data["controllers"]["nominal"]["rows"][0]
+    row["trajectory_sha256"] = "0" * 64  # the negative control, seen bit for bit ...
+    row["contacts"] += 1  # ... or, where the bits may differ, in its figures
+    whys = comparison.rerun_row(root, data, "nominal", row)
+    assert whys and all(f"{name} under nominal" in w for w in whys)
