@@ -40,7 +40,9 @@ def store(compare_json: Path, root: Path) -> Path:
     """Store one ``compare.json`` as the record of its scenario; the record's path."""
     data = json.loads(compare_json.read_text(encoding="utf-8"))
     path = root / RECORDS / f"{data['scenario']}.json"
-    write_record(path, _without_timings(data))
+    record = _without_timings(data)
+    record["order"] = list(data["controllers"])  # the record's keys are sorted
+    write_record(path, record)
     return path
 
 
@@ -55,7 +57,9 @@ def load(root: Path, names: Iterable[str]) -> dict[str, dict[str, Any]]:
 
 
 def _num(x: Any, spec: str = ".3g", unit: str = "") -> str:
-    return "-" if x is None else f"{float(x):{spec}}{unit}"
+    if x is None:
+        return "-"
+    return f"{int(x) if spec == 'd' else float(x):{spec}}{unit}"
 
 
 def _median(entry: Mapping[str, Any], key: str) -> Any:
@@ -70,7 +74,8 @@ def table(records: Mapping[str, Mapping[str, Any]]) -> str:
             "QP infeasible", "passed")
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for name, data in records.items():
-        for k, (label, e) in enumerate(data["controllers"].items()):
+        for k, label in enumerate(data["order"]):
+            e = data["controllers"][label]
             t, settle = e["totals"], e["distributions"]["settle_time"]
             rate = e["rates"]["passed"]
             cells = [name if k == 0 else "", label, _num(t["contacts"], "d"),
@@ -104,7 +109,7 @@ def ratios(records: Mapping[str, Mapping[str, Any]], a: str = "paper",
             name, ratio(_median(ea, "control_effort"), _median(eb, "control_effort")),
             ratio(_median(ea, "chattering"), _median(eb, "chattering")),
             ratio(ea["peak_u"], eb["peak_u"]),
-            f"{_num(ea['least_clearance'], '.3f')} / {_num(eb['least_clearance'], '.3f')} m",
+            " / ".join(_num(e["least_clearance"], ".3f", " m") for e in (ea, eb)),
         ]) + " |")
     return "\n".join(lines) + "\n"
 

@@ -14,6 +14,7 @@ def _copy(root, tmp_path):
         (tmp_path / doc).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(root / doc, tmp_path / doc)
     shutil.copytree(root / "scenarios", tmp_path / "scenarios")
+    shutil.copytree(root / "docs" / "records", tmp_path / "docs" / "records")
     (tmp_path / "videos").mkdir()
     for f in (root / "videos").glob("*.json"):
         shutil.copy(f, tmp_path / "videos" / f.name)
