@@ -1,7 +1,7 @@
 """Cost of one composite controller step: microseconds per agent-step.
 
 Agents on a unit grid (constant density), boxes 0.6 x 0.3, R_a = 0.6: row neighbours are
-0.4 apart, so the avoidance term is active for those pairs (``sim.bench.grid_controller``).
+0.4 apart, so the avoidance term is active for those pairs (``sim.pipeline.bench.grid_controller``).
 Run: ``python benchmarks/bench_controller.py [N ...]``.
 """
 
@@ -14,7 +14,7 @@ import numpy as np
 
 from controllers.geometry import bounding_radius
 from controllers.neighbours import candidate_pairs
-from sim.bench import GAINS, grid_controller
+from sim.pipeline.bench import GAINS, grid_controller
 
 
 def measure(n: int, steps: int, repeats: int = 3) -> dict[str, float]:

@@ -1,7 +1,8 @@
 """Controller time per agent-step of paper, cbf and nominal, side by side.
 
-The measurement is :func:`sim.bench.measure_controllers` (``rectform bench`` prints the same
-table after its stages); this script prints only that table, for the sizes given.
+The measurement is :func:`sim.pipeline.bench.measure_controllers` (``rectform bench``
+prints the same table after its stages); this script prints only that table, for the sizes
+given.
 Run: ``python benchmarks/bench_controllers.py [N ...]``.
 """
 
@@ -9,7 +10,7 @@ from __future__ import annotations
 
 import sys
 
-from sim.bench import CONTROLLER_SIZES, measure_controllers, print_controllers
+from sim.pipeline.bench import CONTROLLER_SIZES, measure_controllers, print_controllers
 
 
 def main(argv: list[str]) -> None:

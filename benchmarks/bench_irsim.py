@@ -63,7 +63,7 @@ print(json.dumps({"run": t2 - t0, "make": t1 - t0, "steps": t2 - t1}))
 
 RECTFORM_RUN = """\
 import json, sys, time
-from sim.runner import run
+from sim.pipeline.runner import run
 t0 = time.perf_counter()
 res = run(sys.argv[1])
 t1 = time.perf_counter()
@@ -73,7 +73,7 @@ print(json.dumps({"run": t1 - t0, "passed": bool(res.passed),
 
 STAGES = """\
 import json, sys, time
-from sim.simulation import Simulation, resolve
+from sim.pipeline.simulation import Simulation, resolve
 t0 = time.perf_counter()
 setup = resolve(sys.argv[1])
 t1 = time.perf_counter()

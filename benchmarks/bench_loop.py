@@ -22,8 +22,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import sim.simulation as simulation
-from sim.simulation import Simulation
+import sim.pipeline.simulation as simulation
+from sim.pipeline.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = [ROOT / "benchmarks" / "formation_10.yaml", ROOT / "scenarios" / "swarm_100.yaml"]

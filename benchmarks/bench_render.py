@@ -1,7 +1,7 @@
 """Render benchmark: frames/s of draw only and draw + encode. Prints figures.
 
     .venv/bin/python benchmarks/bench_render.py [--frames 150] [--sample DIR]
-        [--scenario FILE.yaml]   # wall time of sim.runner.run with and without video
+        [--scenario FILE.yaml]   # wall time of sim.pipeline.runner.run with and without video
         [--no-scenario]
 
 The wall-time run defaults to ``benchmarks/formation_10.yaml``, a 20 s, 10-agent
@@ -71,7 +71,7 @@ def bench(n, size, frames, encode, threaded=True, sample=None):
         t0 = time.perf_counter()
         if encode:
             with VideoWriter(Path(d) / "b.mp4", 30, size, threaded=threaded,
-                             channels="bgr") as vw:  # as sim.runner feeds it
+                             channels="bgr") as vw:  # as sim.pipeline.runner feeds it
                 for f in fr:
                     vw.append(r.draw(f, order="bgr"))
             mb = (Path(d) / "b.mp4").stat().st_size / 1e6
@@ -91,7 +91,7 @@ def main():
     ap.add_argument("--frames", type=int, default=150)
     ap.add_argument("--sample", type=Path, default=None, help="write a PNG of the last frame")
     ap.add_argument("--scenario", type=Path, default=Path(__file__).with_name("formation_10.yaml"),
-                    help="time sim.runner.run on this scenario with and without video")
+                    help="time sim.pipeline.runner.run on this scenario with and without video")
     ap.add_argument("--no-scenario", action="store_true", help="skip the wall-time run")
     a = ap.parse_args()
     print(f"{'size':>9} {'agents':>6} {'draw fps':>9} {'draw+encode fps':>16} "
@@ -112,7 +112,7 @@ def run_wall(path: Path, sizes=((1280, 720), (640, 480))):
     each video size (the scenario's ``video.fps``; each size its own pair of runs)."""
     import resource
 
-    from sim.runner import run
+    from sim.pipeline.runner import run
     from sim.scenario import load
 
     def cpu():

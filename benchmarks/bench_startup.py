@@ -32,7 +32,7 @@ warnings.simplefilter("ignore")
 t0 = time.perf_counter()
 import numba  # noqa: F401
 t1 = time.perf_counter()
-from sim.simulation import Simulation
+from sim.pipeline.simulation import Simulation
 def first():
     t = time.perf_counter()
     sim = Simulation("benchmarks/formation_10.yaml")

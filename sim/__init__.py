@@ -10,8 +10,9 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
-_HOMES = {"run": "sim.runner", "Result": "sim.results", "Simulation": "sim.simulation",
-          "StepInfo": "sim.simulation", "SimulationError": "sim.simulation"}
+_HOMES = {"run": "sim.pipeline.runner", "Result": "sim.record.results",
+          "Simulation": "sim.pipeline.simulation", "StepInfo": "sim.pipeline.simulation",
+          "SimulationError": "sim.pipeline.simulation"}
 __all__ = sorted(_HOMES)
 
 

@@ -76,7 +76,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _run_files(args: argparse.Namespace, ci: Session) -> int:
     from sim.ci.digest import expectation_message, table_row
-    from sim.runner import run
+    from sim.pipeline.runner import run
     from sim.scenario import ScenarioError, load
     files = _scenario_files(args.files)
     overrides = {k: v for k, v in (("fps", args.fps), ("size", args.size)) if v is not None}
@@ -188,7 +188,7 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from sim.bench import bench, print_bench
+    from sim.pipeline.bench import bench, print_bench
     figures = bench(sizes=args.sizes, steps=args.steps, controller_sizes=args.controller_sizes)
     if args.json:
         print(json.dumps(figures, indent=2))

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from sim.ci.case import Case
 from sim.ci.digest import failed_expectations, key_metrics, show
-from sim.io import atomic_path
+from sim.record.io import atomic_path
 
 # Characters XML 1.0 cannot hold even escaped (C0 controls other than tab, LF, CR).
 _ILLEGAL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")

@@ -19,7 +19,7 @@ import numpy as np
 
 from sim.compare.contenders import Contender
 from sim.compare.metrics import EXTRA_KEYS, controller_row
-from sim.runner import run
+from sim.pipeline.runner import run
 from sim.scenario import ScenarioWarning, loads
 from sim.sweep.backends import PoolBackend
 from sim.sweep.execute import execute

@@ -15,7 +15,7 @@ from typing import Any
 from urllib.parse import quote
 
 from sim.ci.digest import COLUMNS, problems, show, table_row, verdict
-from sim.io import atomic_path
+from sim.record.io import atomic_path
 from sim.report.collect import ReportError, RunEntry, SweepEntry, find_runs, find_sweeps
 
 INDEX_FILE = "index.html"

@@ -28,7 +28,7 @@ from sim.scenario.gains import GainsSpec
 from sim.scenario.leaders import LinearSpec, WaypointsSpec
 from sim.scenario.randomize import Draw, draw, magnitudes
 from sim.scenario.setup import S, Setup
-from sim.trajectory import Linear, Trajectory, Waypoints
+from sim.scenario.trajectory import Linear, Trajectory, Waypoints
 
 __all__ = ["build"]
 

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from sim.io import atomic_path
+from sim.record.io import atomic_path
 from sim.scenario.model import json_schema
 
 __all__ = ["BEGIN", "DOC", "END", "block", "markdown", "update"]

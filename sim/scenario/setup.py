@@ -15,7 +15,7 @@ from controllers.protocol import Task
 from sim.scenario.controller import ControllerSpec
 from sim.scenario.document import ScenarioSpec
 from sim.scenario.settings import Expect, Video
-from sim.trajectory import Trajectory
+from sim.scenario.trajectory import Trajectory
 
 __all__ = ["S", "Setup"]
 

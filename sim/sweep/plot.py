@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from sim.io import atomic_path
+from sim.record.io import atomic_path
 
 __all__ = ["plot", "preload"]
 

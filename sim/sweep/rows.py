@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.io import atomic_path
+from sim.record.io import atomic_path
 from sim.scenario import Scenario
 from sim.sweep.errors import SweepError
 
@@ -115,7 +115,7 @@ def row_from_summary(index: int, seed: int, summary: Mapping[str, Any]) -> dict[
     index, seed : int
         Run index and seed.
     summary : Mapping
-        :attr:`sim.runner.Result.summary` or the parsed ``summary.json``.
+        :attr:`sim.pipeline.runner.Result.summary` or the parsed ``summary.json``.
 
     Returns
     -------

@@ -15,7 +15,7 @@ from collections.abc import Callable, Container, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from sim.runner import run
+from sim.pipeline.runner import run
 from sim.scenario import Scenario, ScenarioError, ScenarioWarning, loads
 from sim.sweep.errors import SweepError
 from sim.sweep.rows import drawn_values, failed_row, row_from_summary, run_seed

@@ -12,13 +12,13 @@ from pathlib import Path
 import numpy as np
 
 from controllers.laplacian import FormationFit, left_null_vector
-from sim.io import atomic_path
-from sim.metrics import StepRecorder
+from sim.record.io import atomic_path
+from sim.record.metrics import StepRecorder
 from sim.scenario import Setup
 from sim.video.renderer import Renderer
 from sim.video.scene import Frame, Scene
 from sim.video.writer import VideoWriter
-from sim.world import World
+from sim.world.space import World
 
 __all__ = ["Frames", "open_video", "scene", "write_png"]
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from controllers.composite import CompositeController, Rectangles
 from controllers.geometry import signed_distance
-from sim.bench import GAINS, grid_controller
+from sim.pipeline.bench import GAINS, grid_controller
 
 
 def test_diagnostics_report_every_close_pair_and_every_link_exactly():

@@ -15,8 +15,8 @@ import sys
 from pathlib import Path
 
 import controllers.kernels.law
-import sim.records
-import sim.tally
+import sim.record.tally
+import sim.world.records
 from controllers.kernels.cache import source_modules
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -50,9 +50,9 @@ def test_each_kernel_is_keyed_on_the_helper_modules_it_compiles():
     assert {"controllers.kernels.arith", "controllers.kernels.distance",
             "controllers.kernels.search", "controllers.kernels.law"} <= law
     assert {"controllers.kernels.arith", "controllers.kernels.search",
-            "sim.tally"} <= set(source_modules(sim.tally.__name__))
-    assert {"controllers.kernels.search", "sim.records"} <= set(
-        source_modules(sim.records.__name__))
+            "sim.record.tally"} <= set(source_modules(sim.record.tally.__name__))
+    assert {"controllers.kernels.search", "sim.world.records"} <= set(
+        source_modules(sim.world.records.__name__))
     # only what the kernels compile: not the numpy reference or the world around them
     assert not {m for m in law if not m.startswith("controllers.kernels.")}
 
@@ -84,5 +84,5 @@ def test_the_simulator_still_imports_with_numbas_jit_disabled():
     # NUMBA_DISABLE_JIT=1 (numba's debugging switch) makes njit return the plain function,
     # which has no cache to stamp
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    subprocess.run([sys.executable, "-c", "import sim.simulation"], env=env, cwd=ROOT,
+    subprocess.run([sys.executable, "-c", "import sim.pipeline.simulation"], env=env, cwd=ROOT,
                    check=True)

@@ -16,7 +16,7 @@ from controllers.composite import CompositeController, Diagnostics, Rectangles
 from controllers.formation import FormationLaw
 from controllers.kernels import CompiledController
 from controllers.kernels import controller as compiled
-from sim.bench import GAINS, grid_controller
+from sim.pipeline.bench import GAINS, grid_controller
 
 TOL = 1e-12
 

@@ -17,7 +17,7 @@ from controllers.paper import NominalController, PaperController
 from controllers.protocol import Sensor, Task
 from controllers.registry import make_controller
 from controllers.sensing import Proximity
-from sim.bench import GAINS, grid_controller
+from sim.pipeline.bench import GAINS, grid_controller
 
 OBSTACLES = Rectangles(np.array([3.5 + 3.5j, 1.2 + 2.4j]), np.array([0.4, 0.1]),
                        np.array([1.0, 0.5]), np.array([0.5, 0.3]))

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import json
 
-from sim.bench import CONTROLLERS, measure_controllers
 from sim.cli import main
+from sim.pipeline.bench import CONTROLLERS, measure_controllers
 
 
 def test_bench_json_has_every_controller_at_each_size(capsys):
@@ -35,7 +35,7 @@ def test_no_controller_sizes_no_table(capsys):
 
 
 def test_the_centralized_filter_is_left_out_above_its_size():
-    from sim.bench import CENTRAL_MAX, _available  # daqp is a test dependency
+    from sim.pipeline.bench import CENTRAL_MAX, _available  # daqp is a test dependency
     assert "cbf_central" in _available(CENTRAL_MAX)
     assert "cbf_central" not in _available(CENTRAL_MAX + 1)
     assert set(_available()) == set(CONTROLLERS)

@@ -7,7 +7,8 @@ import subprocess
 import sys
 
 NOT_FOR_VALIDATE = ("scipy", "numba", "matplotlib", "pymunk", "pygame", "imageio",
-                    "controllers.kernels", "controllers.cbf", "controllers.qp", "sim.simulation")
+                    "controllers.kernels", "controllers.cbf", "controllers.qp",
+                    "sim.pipeline.simulation")
 
 CODE = f"""
 import sys

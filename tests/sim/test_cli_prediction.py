@@ -9,8 +9,8 @@ import pytest
 
 from sim.cli import main
 from sim.diagnose.prediction import UnreachableFormationWarning
+from sim.pipeline.simulation import Simulation
 from sim.scenario import load
-from sim.simulation import Simulation
 
 
 def test_validate_flags_the_mirror_start_and_names_the_pair(root, capsys):

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import sim.simulation as simulation
+import sim.pipeline.simulation as simulation
 from controllers.composite import CompositeController
 from controllers.sensing import Proximity
-from sim.simulation import Simulation
+from sim.pipeline.simulation import Simulation
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.yaml"))
 

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.runner import Result, run
+from sim.pipeline.runner import Result, run
+from sim.record.summary import without_timings
 from sim.scenario import load
-from sim.summary import without_timings
-from sim.world import World
+from sim.world.space import World
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))

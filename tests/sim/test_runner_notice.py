@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-import sim.runner as runner
+import sim.pipeline.runner as runner
+from sim.pipeline.simulation import Simulation
 from sim.scenario import load
-from sim.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[2]
 NOTICE = "the first step loads the law's compiled kernels"

@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.runner import run
+from sim.pipeline.runner import run
+from sim.pipeline.simulation import Simulation
+from sim.record.summary import without_timings
 from sim.scenario import Setup, load
-from sim.simulation import Simulation
-from sim.summary import without_timings
 
 ROOT = Path(__file__).resolve().parents[2]
 HEXAGON = ROOT / "tests" / "data" / "hexagon.yaml"

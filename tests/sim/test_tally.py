@@ -1,12 +1,12 @@
-"""The compiled per-step tally equals the numpy definitions in sim.metrics."""
+"""The compiled per-step tally equals the numpy definitions in sim.record.metrics."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from sim.metrics import agreement, closing_speed
-from sim.tally import tally
+from sim.record.metrics import agreement, closing_speed
+from sim.record.tally import tally
 
 
 def _pairs(rng: np.random.Generator, n: int, m: int, second: int

@@ -7,7 +7,7 @@ import pytest
 
 from controllers.composite import Rectangles
 from controllers.geometry import signed_distance
-from sim.world import AGENT_AGENT, AGENT_OBSTACLE, World
+from sim.world.space import AGENT_AGENT, AGENT_OBSTACLE, World
 
 
 def _world(p, phi, lengths, widths, obstacles=None, v=None, radius=0.6):

@@ -130,8 +130,8 @@ def test_unwritable_junit_file_is_reported_not_a_traceback(tmp_path, data_dir, c
 
 
 def test_ctrl_c_keeps_what_ran_in_the_junit_file(tmp_path, data_dir, schema, monkeypatch):
-    import sim.runner
-    real = sim.runner.run
+    import sim.pipeline.runner
+    real = sim.pipeline.runner.run
 
     def interrupted(*args, **kwargs):
         # What the runner raises on Ctrl-C: the partial result as the exception's argument.
@@ -140,7 +140,7 @@ def test_ctrl_c_keeps_what_ran_in_the_junit_file(tmp_path, data_dir, schema, mon
                            passed=False)
         raise KeyboardInterrupt(res)
 
-    monkeypatch.setattr(sim.runner, "run", interrupted)
+    monkeypatch.setattr(sim.pipeline.runner, "run", interrupted)
     _scenarios(tmp_path / "gates", (data_dir / "tiny.yaml").read_text())
     junit = tmp_path / "junit.xml"
     assert main(["run", str(tmp_path / "gates"), "--no-video", "--junit", str(junit)]) == 130

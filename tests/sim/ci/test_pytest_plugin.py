@@ -13,7 +13,7 @@ import matplotlib.figure
 import pytest
 import xmlschema
 
-import sim.runner
+import sim.pipeline.runner
 import sim.sweep
 from sim.video import canvas
 
@@ -22,7 +22,7 @@ pytest_plugins = ["pytester"]
 # be imported twice in one process: what the runs import is imported here first (pygame too:
 # a pygame forgotten after a run is not the one the renderer holds, and later tests that
 # patch pygame.draw would patch another module).
-PRELOADED = (matplotlib.figure, sim.runner, sim.sweep, canvas.pygame())
+PRELOADED = (matplotlib.figure, sim.pipeline.runner, sim.sweep, canvas.pygame())
 
 BROKEN = "expectation contacts_at_least failed: expected 1, observed 0"
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.runner import run
+from sim.pipeline.runner import run
 from sim.scenario import load
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[3] / "scenarios").glob("*.yaml"))

@@ -23,10 +23,10 @@ from sim.diagnose.prediction import (
     warn,
 )
 from sim.diagnose.stall import held_pairs, stall_detector
-from sim.results import write_summary
-from sim.runner import run
+from sim.pipeline.runner import run
+from sim.pipeline.simulation import Simulation
+from sim.record.results import write_summary
 from sim.scenario import ScenarioWarning, Setup, load, loads
-from sim.simulation import Simulation
 
 CONTRACT = {"mode", "w1", "abs_w1", "w2", "vbar", "reachable", "least_distance", "least_pair",
             "max_link_distance", "max_link_pair", "warnings", "observed"}

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import json
 
+from sim.pipeline.runner import run
 from sim.report.markdown import HEADER, main, row, table
-from sim.runner import run
 
 
 def test_a_run_gives_one_row_of_the_table(data_dir, tmp_path, capsys):

@@ -13,7 +13,7 @@ from controllers.composite import SafetyGains
 from controllers.formation import FormationLaw
 from controllers.geometry import signed_distance
 from sim.scenario import Expect, Scenario, ScenarioWarning, Video, load
-from sim.trajectory import Linear, Waypoints
+from sim.scenario.trajectory import Linear, Waypoints
 
 
 def test_hexagon_file_builds(kit):

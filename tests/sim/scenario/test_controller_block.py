@@ -9,7 +9,7 @@ import typing
 import pytest
 
 from controllers.registry import KINDS
-from sim.runner import run
+from sim.pipeline.runner import run
 from sim.scenario import ControllerSpec, ScenarioError, load, loads
 
 

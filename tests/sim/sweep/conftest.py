@@ -14,7 +14,7 @@ from typing import Any
 
 import pytest
 
-from sim.runner import run
+from sim.pipeline.runner import run
 from sim.scenario import load
 from sim.sweep import SweepReport, row_from_summary, run_seed, sweep
 
@@ -57,7 +57,7 @@ def pooled(tmp_path_factory: pytest.TempPathFactory, small: Path) -> SweepReport
 
 @pytest.fixture(scope="session")
 def sequential(small: Path) -> Rows:
-    """The same 16 runs, one after the other with sim.runner.run(path, seed=S)."""
+    """The same 16 runs, one after the other with sim.pipeline.runner.run(path, seed=S)."""
     base = load(small).seed
     rows = []
     for k in range(RUNS):

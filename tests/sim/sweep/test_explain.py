@@ -18,7 +18,7 @@ from typing import Any
 
 import pytest
 
-from sim.runner import run
+from sim.pipeline.runner import run
 from sim.scenario import load
 from sim.sweep import SweepReport, failed_row, row_from_summary, sweep, wilson
 from sim.sweep import task as sweep_task

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.runner import run
+from sim.pipeline.runner import run
 from sim.scenario import load
 from sim.sweep import ROW_KEYS, failed_row, read_rows, row_from_summary, run_seed
 

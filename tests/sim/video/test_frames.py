@@ -7,8 +7,8 @@ import dataclasses
 
 import numpy as np
 
+from sim.pipeline.simulation import Simulation
 from sim.scenario import load
-from sim.simulation import Simulation
 from sim.video.frames import Frames, scene
 from sim.video.renderer import Renderer
 

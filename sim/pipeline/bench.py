@@ -28,7 +28,7 @@ from controllers.laplacian import complex_weights
 from controllers.protocol import Controller, Sensor, Task
 from controllers.registry import make_controller
 from controllers.sensing import Proximity
-from sim.world import World
+from sim.world.space import World
 
 GAINS = SafetyGains(r_a=0.1, R_a=0.6, mu1=4.0392, mu3=5.0, r_m=4.5, R_m=6.0, mu2=0.099633,
                     mu4=1.0, eps=0.2)

@@ -14,9 +14,9 @@ from controllers.avoidance import mu3_bound
 from controllers.laplacian import fit_formation
 from sim.diagnose import prediction as predicted
 from sim.diagnose.prediction import Prediction
-from sim.metrics import StepRecorder, settle_time
+from sim.record.metrics import StepRecorder, settle_time
 from sim.scenario import Setup
-from sim.world import AGENT_AGENT, Contact
+from sim.world.space import AGENT_AGENT, Contact
 
 #: The numbers of a summary that measure this machine's speed, not the run.
 TIMINGS = (("wall_time",), ("controller", "us_per_agent_step"),

@@ -14,11 +14,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from sim.io import atomic_path
+from sim.record.io import atomic_path
 
 if TYPE_CHECKING:  # pragma: no cover
     from sim.scenario import Setup
-    from sim.world import Contact
+    from sim.world.space import Contact
 
 _EPOCH = (1980, 1, 1, 0, 0, 0)
 

@@ -24,11 +24,11 @@ from controllers.protocol import Controller, Observation, Report, Sensor
 from controllers.registry import make_controller
 from sim.diagnose.prediction import Prediction, predict, warn
 from sim.diagnose.stall import StallDetector, held_pairs, stall_detector
-from sim.metrics import StepRecorder
-from sim.results import Result
+from sim.record.metrics import StepRecorder
+from sim.record.results import Result
+from sim.record.summary import build_summary
 from sim.scenario import Scenario, Setup, load
-from sim.summary import build_summary
-from sim.world import Clearance, Contact, World
+from sim.world.space import Clearance, Contact, World
 
 
 class SimulationError(RuntimeError):

@@ -1,11 +1,12 @@
-"""The per-control-step metrics of a run in one compiled call (:class:`sim.metrics.StepRecorder`).
+"""The per-control-step metrics of a run in one compiled call
+(:class:`sim.record.metrics.StepRecorder`).
 
-What :meth:`~sim.metrics.StepRecorder.record` takes every step: the least clearances
+What :meth:`~sim.record.metrics.StepRecorder.record` takes every step: the least clearances
 (controllers' and pymunk's), the largest link distance, the agreement of the two
 measures, lost links, the control's total variation, size and peak, and the closing speed
-of every pair entering the avoidance region. :mod:`sim.metrics` keeps the numpy definitions
-(:func:`~sim.metrics.agreement`, :func:`~sim.metrics.closing_speed`); this is their loop
-form, the same numbers (``tests/sim/test_tally.py``).
+of every pair entering the avoidance region. :mod:`sim.record.metrics` keeps the numpy
+definitions (:func:`~sim.record.metrics.agreement`, :func:`~sim.record.metrics.closing_speed`);
+this is their loop form, the same numbers (``tests/sim/test_tally.py``).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ __all__ = ["tally"]
 @register_jitable
 def _agreement(ci: np.ndarray, cj: np.ndarray, cd: np.ndarray, pi: np.ndarray,
                pj: np.ndarray, pd: np.ndarray) -> tuple[float, int]:
-    """:func:`sim.metrics.agreement` of two lexicographically sorted pair lists."""
+    """:func:`sim.record.metrics.agreement` of two lexicographically sorted pair lists."""
     a = b = 0
     gap, count = 0.0, 0
     while a < len(ci) and b < len(pi):

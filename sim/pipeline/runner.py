@@ -1,5 +1,5 @@
 """``sim.run``: one scenario from start to end, with its files (summary, trajectory, video,
-plot), built on :class:`sim.simulation.Simulation`."""
+plot), built on :class:`sim.pipeline.simulation.Simulation`."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from sim.results import Result
+from sim.pipeline.simulation import Simulation, SimulationError, resolve
+from sim.record.results import Result
 from sim.scenario import Scenario, Setup
-from sim.simulation import Simulation, SimulationError, resolve
 from sim.video.frames import Frames, open_video, scene, write_png
 
 #: Seconds the first step of a run with progress may take before the run says why.

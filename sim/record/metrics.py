@@ -11,8 +11,8 @@ from collections.abc import Mapping
 import numpy as np
 
 from controllers.sensing import Near
-from sim.tally import tally
-from sim.world import Clearance
+from sim.record.tally import tally
+from sim.world.space import Clearance
 
 _NO_CONTROL = np.zeros(0, complex)  # prev_a before the first step
 

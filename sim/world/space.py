@@ -16,7 +16,7 @@ import pymunk.batch as batch
 from pymunk._chipmunk import ffi, lib  # pymunk.batch's C entry points (see _Transfer)
 
 from controllers.composite import Rectangles
-from sim.records import audit_pairs, place, read_state
+from sim.world.records import audit_pairs, place, read_state
 
 AGENT = 1
 OBSTACLE = 2
