@@ -24,6 +24,7 @@ from typing import Any
 
 import sim.pipeline.simulation as simulation
 from sim.pipeline.simulation import Simulation
+from sim.pipeline.step import Step
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = [ROOT / "benchmarks" / "formation_10.yaml", ROOT / "scenarios" / "swarm_100.yaml"]
@@ -49,19 +50,14 @@ def _full(path: Path) -> tuple[float, float]:
 
 
 def _stages(path: Path) -> tuple[float, float]:
-    """The same steps, only the stages that rectform bench times."""
+    """The same steps, only the pipeline's stages (no recorder, sampling or stall detector)."""
     sim = Simulation(path)
-    s, world, ctrl, sensor = sim.setup, sim.world, sim.controller, sim.sensor
-    u = None
+    st, dt, stages = Step(), sim.setup.dt, sim.pipeline.stages
     t0 = _clocks()
     for k in range(sim.steps + 1):
-        if u is not None:
-            world.step(u, s.dt, s.substeps)
-        t = k * s.dt
-        p, phi, v = world.state()
-        obs = sensor.observe(t, p, phi, v, ctrl.broadcast(), sim._leader_ref(t))
-        u, _ = ctrl.step(obs)
-        world.clearance(p, phi)
+        st.k, st.t = k, k * dt
+        for stage in stages:
+            stage(st)
     return _since(t0)
 
 

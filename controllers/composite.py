@@ -8,7 +8,7 @@ import numpy as np
 
 from controllers.avoidance import avoidance_control, repulsion
 from controllers.connectivity import attraction, maintenance_control
-from controllers.formation import FormationLaw, formation_rates, leader_tracking
+from controllers.formation import FormationLaw, Heard, formation_rates, leader_tracking
 from controllers.sensing import Near, Proximity, Rectangles
 
 __all__ = ["CompositeController", "Diagnostics", "Rectangles", "SafetyGains"]
@@ -113,6 +113,10 @@ class CompositeController:
         self.leader_kd = leader_kd
         self.p_tilde = np.zeros(law.n, complex)
         self.v_tilde = np.zeros(law.n, complex)
+        # communication rows whose sender is a leader, and that leader's place in leaders
+        from_leader = np.isin(law.comm[:, 1], law.leaders)
+        self._leader_rows = np.flatnonzero(from_leader)
+        self._leader_of_row = np.searchsorted(law.leaders, law.comm[from_leader, 1])
 
     def reset(self, p_tilde0: np.ndarray | None = None,
               v_tilde0: np.ndarray | None = None) -> None:
@@ -131,13 +135,14 @@ class CompositeController:
         return self.control(self.proximity(p, phi), p, v, dt, leader_ref)
 
     def control(self, near: Near, p: np.ndarray, v: np.ndarray, dt: float,
-                leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-                ) -> tuple[np.ndarray, Diagnostics]:
+                leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+                heard: Heard | None = None) -> tuple[np.ndarray, Diagnostics]:
         """:meth:`step` with the distances already measured (``self.proximity(p, phi)``).
 
         ``near`` must come from a :class:`~controllers.sensing.Proximity` with the same
         sizes, obstacles, links and cutoff (the observation of
-        :class:`controllers.protocol.Sensor` is one).
+        :class:`controllers.protocol.Sensor` is one). ``heard``: the relative positions
+        and messages as the agents received them (None: exact and instant).
         """
         law, g = self.law, self.gains
         n = law.n
@@ -147,7 +152,8 @@ class CompositeController:
                 raise ValueError("leader-follower mode needs leader_ref = (p, v, a) per leader")
             p_ref, v_ref, a_ref = leader_ref
             self.v_tilde[lead] = v_ref  # leaders broadcast their reference velocity
-        u_f, dp_tilde, dv_tilde = formation_rates(law, p, v, self.p_tilde, self.v_tilde)
+            heard = self._with_leaders(heard, v_ref)
+        u_f, dp_tilde, dv_tilde = formation_rates(law, p, v, self.p_tilde, self.v_tilde, heard)
         if len(lead):
             u_f[lead] = leader_tracking(p[lead], v[lead], p_ref, v_ref, a_ref,
                                         self.leader_kp, self.leader_kd)
@@ -174,3 +180,12 @@ class CompositeController:
         self.v_tilde = self.v_tilde + dt * dv_tilde
         return a, Diagnostics(u_f, u_c, u_a, G, zeta, avoid_active, maint_active,
                               i, j, sd, nij, oi, ok, osd, on, ld, avoid_viol, maint_viol)
+
+    def _with_leaders(self, heard: Heard | None, v_ref: np.ndarray) -> Heard | None:
+        """``heard`` with the leaders' v~ at their reference velocity: a schedule every
+        agent knows, so it does not age in transit."""
+        if heard is None or not len(self._leader_rows):
+            return heard
+        vt = heard.v_tilde.copy()
+        vt[self._leader_rows] = np.asarray(v_ref, complex)[self._leader_of_row]
+        return Heard(heard.sensed, heard.p_tilde, vt)

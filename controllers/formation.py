@@ -50,6 +50,7 @@ from controllers.laplacian import (
 __all__ = [
     "AUTO_ALPHA_FACTOR",
     "FormationLaw",
+    "Heard",
     "LocalAgent",
     "formation_rates",
     "leader_tracking",
@@ -352,26 +353,52 @@ def _check_leader_follower(law: FormationLaw) -> None:
 # ---------------------------------------------------------------------------------------
 
 
+@dataclass(frozen=True, eq=False)
+class Heard:
+    """What eq. (4) takes from the other agents at one step, one value per edge of the law.
+
+    Attributes
+    ----------
+    sensed : ndarray of complex, (E,)
+        ``p_j - p_i`` as agent i senses it, per sensing row ``(i, j)``.
+    p_tilde : ndarray of complex, (E,)
+        ``p~_i`` as agent j last heard it, per sensing row ``(i, j)`` (the message
+        ``conj(s_ij) p~_i`` travels from i to j).
+    v_tilde : ndarray of complex, (Ec,)
+        ``v~_j`` as agent i last heard it, per communication row ``(i, j)``.
+    """
+
+    sensed: NDArray[np.complex128]
+    p_tilde: NDArray[np.complex128]
+    v_tilde: NDArray[np.complex128]
+
+
 def formation_rates(
     law: FormationLaw,
     p: ArrayLike,
     v: ArrayLike,
     p_tilde: ArrayLike,
     v_tilde: ArrayLike,
+    heard: Heard | None = None,
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]:
     """Eq. (4) for all agents at once: ``(u_f, dp~/dt, dv~/dt)``, each complex ``(n,)``.
 
     Vectorized over the edge arrays (``np.bincount``). In leader-follower mode the leaders'
-    rows are 0.
+    rows are 0. ``heard`` is what each agent sensed and heard of the others; None takes it
+    from ``p`` and the states themselves (exact sensing, instant messages: the same bits).
     """
     p, v, pt, vt = (np.asarray(x, np.complex128) for x in (p, v, p_tilde, v_tilde))
     n = law.n
     i, j = law.sensing[:, 0], law.sensing[:, 1]
     ci, cj = law.comm[:, 0], law.comm[:, 1]
     s = law.s
-    dvt = segment_sum(ci, law.a * (vt[cj] - vt[ci]), n)  # eq. (4), v~ consensus
-    dpt = segment_sum(i, s * (p[i] - p[j]), n) - law.alpha * pt  # eq. (4), p~
-    messages = segment_sum(j, s.conj() * pt[i], n)  # sum_{k in N_j-} conj(s_kj) p~_k
+    if heard is None:
+        rel, pt_heard, vt_heard = p[i] - p[j], pt[i], vt[cj]
+    else:  # -(p_j - p_i) is p_i - p_j exactly
+        rel, pt_heard, vt_heard = -heard.sensed, heard.p_tilde, heard.v_tilde
+    dvt = segment_sum(ci, law.a * (vt_heard - vt[ci]), n)  # eq. (4), v~ consensus
+    dpt = segment_sum(i, s * rel, n) - law.alpha * pt  # eq. (4), p~
+    messages = segment_sum(j, s.conj() * pt_heard, n)  # sum_{k in N_j-} conj(s_kj) p~_k
     u = -law.sum_conj_s * pt + messages + vt - v  # eq. (4), u_if
     if law.leaders.size:
         u[law.leaders] = 0.0

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.composite import CompositeController, Diagnostics
+from controllers.formation import Heard
 from controllers.protocol import Controller, Observation, Report, Task, safety_counts
 
 __all__ = ["NominalController", "PaperController"]
@@ -28,9 +29,10 @@ class PaperController(Controller):
     the composite law's :class:`~controllers.composite.Diagnostics`; ``counts`` holds
     ``avoid_violations`` and ``maint_violations`` as the law counts them.
 
-    Messages: ``p_tilde`` and ``v_tilde`` (eq. 4's auxiliary states). The law's vectorized
-    form reads them from its own state, which is what the channels deliver
-    (``controllers.formation.LocalAgent`` is the per-agent form).
+    Messages: ``p_tilde`` and ``v_tilde`` (eq. 4's auxiliary states). The law reads its
+    neighbours' from ``Observation.inbox`` and the relative positions from
+    ``Observation.sensed``, as they arrived (``controllers.formation.LocalAgent`` is the
+    per-agent form).
     """
 
     safety = True
@@ -49,6 +51,12 @@ class PaperController(Controller):
             report_radius=task.report_radius, leader_kp=task.leader_kp,
             leader_kd=task.leader_kd)
         self.law.reset(task.p_tilde0, task.v_tilde0)
+        # the channel row (i, j) = "i hears j" of each message eq. (4) uses
+        n, chan = task.n, task.channels
+        keys = chan[:, 0] * n + chan[:, 1]
+        sens, comm = task.law.sensing, task.law.comm
+        self._p_rows = np.searchsorted(keys, sens[:, 1] * n + sens[:, 0])  # j hears p~_i
+        self._v_rows = np.searchsorted(keys, comm[:, 0] * n + comm[:, 1])  # i hears v~_j
 
     def _composite(self) -> CompositeController:
         if self.law is None:
@@ -62,7 +70,15 @@ class PaperController(Controller):
 
     def control(self, obs: Observation) -> tuple[NDArray[np.complex128], Diagnostics]:
         """The law's accelerations and diagnostics; advances p~ and v~ by ``obs.dt``."""
-        return self._composite().control(obs.near, obs.p, obs.v, obs.dt, obs.leader_ref)
+        law = self._composite()
+        try:
+            pt, vt = obs.inbox["p_tilde"], obs.inbox["v_tilde"]
+        except KeyError as exc:
+            raise ValueError(f"{type(self).__name__} reads its neighbours' p~ and v~ from "
+                             f"Observation.inbox, which has no {exc}: observe with the "
+                             "messages of broadcast()") from None
+        heard = Heard(obs.sensed, pt[self._p_rows], vt[self._v_rows])
+        return law.control(obs.near, obs.p, obs.v, obs.dt, obs.leader_ref, heard)
 
     def step(self, obs: Observation) -> tuple[NDArray[np.complex128], Report]:
         a, diag = self.control(obs)

@@ -31,7 +31,8 @@ from controllers.formation import FormationLaw
 from controllers.graph import unique_edges
 from controllers.sensing import Near, Proximity, Rectangles
 
-__all__ = ["Controller", "Observation", "Report", "Sensor", "Task", "safety_counts"]
+__all__ = ["Controller", "Measurement", "Observation", "Report", "Sensor", "Task",
+           "safety_counts"]
 
 LeaderRef = tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]
 
@@ -205,8 +206,31 @@ class Controller(ABC):
         """Accelerations ``(n,)`` complex (world frame, m/s^2) held over ``[t, t + dt)``."""
 
 
+@dataclass(frozen=True, eq=False)
+class Measurement:
+    """What the agents' sensors report at one step (:meth:`Sensor.measure`).
+
+    Attributes
+    ----------
+    near : Near
+        As :attr:`Observation.near`.
+    sensed : ndarray of complex, (E,)
+        As :attr:`Observation.sensed`.
+    near_dv : ndarray of complex, (P,)
+        As :attr:`Observation.near_dv`.
+    """
+
+    near: Near
+    sensed: NDArray[np.complex128]
+    near_dv: NDArray[np.complex128]
+
+
 class Sensor:
     """Builds each step's :class:`Observation` from the world's state.
+
+    :meth:`observe` is :meth:`measure` (the sensors), :meth:`deliver` (the channels) and
+    :meth:`observation` (the two put together); a simulator may alter what the first two
+    return before the third (noise, delays, lost messages).
 
     Parameters
     ----------
@@ -233,21 +257,43 @@ class Sensor:
 
         ``messages`` is what :meth:`Controller.broadcast` returned for this step.
         """
-        task, n = self.task, self.task.n
+        return self.observation(t, p, phi, v, self.measure(p, phi, v),
+                                self.deliver(messages or {}), leader_ref)
+
+    def measure(self, p: NDArray[np.complex128], phi: NDArray[np.float64],
+                v: NDArray[np.complex128]) -> Measurement:
+        """The distances, relative positions and relative velocities of poses ``(p, phi)``
+        and velocities ``v``."""
         near = self.proximity(p, phi)
-        sens = task.law.sensing
+        sens = self.task.law.sensing
+        return Measurement(near, p[sens[:, 1]] - p[sens[:, 0]], v[near.i] - v[near.j])
+
+    def deliver(self, messages: Mapping[str, NDArray[np.complex128]]
+                ) -> dict[str, NDArray[np.complex128]]:
+        """Per message name, what each channel carries: ``messages[name][j]`` for row
+        ``(i, j)`` of :attr:`channels`."""
+        n = self.task.n
         hear = self.channels[:, 1]
         inbox = {}
-        for name, x in (messages or {}).items():
+        for name, x in messages.items():
             x = np.asarray(x)
             if x.shape != (n,):
                 raise ValueError(f"broadcast()[{name!r}] must have shape ({n},) (one value "
                                  f"per agent), got {x.shape}")
             inbox[name] = x[hear]
+        return inbox
+
+    def observation(self, t: float, p: NDArray[np.complex128], phi: NDArray[np.float64],
+                    v: NDArray[np.complex128], measured: Measurement,
+                    inbox: dict[str, NDArray[np.complex128]],
+                    leader_ref: LeaderRef | None = None) -> Observation:
+        """The observation of agents at own poses ``(p, phi)`` and velocities ``v`` that
+        measured ``measured`` and heard ``inbox``."""
+        task = self.task
         return Observation(
             t=t, dt=task.dt, p=p, v=v, phi=phi, lengths=self._lengths, widths=self._widths,
-            sensing=sens, sensed=p[sens[:, 1]] - p[sens[:, 0]], near=near,
-            near_dv=v[near.i] - v[near.j], channels=self.channels, inbox=inbox,
+            sensing=task.law.sensing, sensed=measured.sensed, near=measured.near,
+            near_dv=measured.near_dv, channels=self.channels, inbox=inbox,
             leader_ref=leader_ref, radius=task.radius)
 
 

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from controllers.avoidance import dtheta_dd
 from controllers.composite import CompositeController, Diagnostics
 from controllers.connectivity import dlambda_dd
-from controllers.formation import FormationLaw, leader_tracking
+from controllers.formation import FormationLaw, Heard, leader_tracking
 from controllers.kernels import law as kernel
 from controllers.neighbours import candidate_pairs_between
 from controllers.sensing import Near, Proximity, Rectangles
@@ -94,8 +94,8 @@ class CompiledController(CompositeController):
         self._leaders = np.ascontiguousarray(law.leaders, np.int64)
 
     def control(self, near: Near, p: np.ndarray, v: np.ndarray, dt: float,
-                leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-                ) -> tuple[np.ndarray, Diagnostics]:
+                leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+                heard: Heard | None = None) -> tuple[np.ndarray, Diagnostics]:
         """:meth:`CompositeController.control`, compiled."""
         g = self.gains
         lead = self._leaders
@@ -109,6 +109,13 @@ class CompiledController(CompositeController):
             self.v_tilde[lead] = v_ref  # leaders broadcast their reference velocity
             u_lead = np.asarray(leader_tracking(p[lead], v[lead], p_ref, v_ref, a_ref,
                                                 self.leader_kp, self.leader_kd), np.complex128)
+            heard = self._with_leaders(heard, v_ref)
+        if heard is None:  # exact and instant: what eq. (4) reads from p and the states
+            sensed = p[self._sensing[:, 1]] - p[self._sensing[:, 0]]
+            pt_heard = self.p_tilde[self._sensing[:, 0]]
+            vt_heard = self.v_tilde[self._comm[:, 1]]
+        else:
+            sensed, pt_heard, vt_heard = heard.sensed, heard.p_tilde, heard.v_tilde
         dth = _derivative(near.sd, g.avoidance and _any_below(near.sd, g.R_a), dtheta_dd,
                           g.r_a, g.R_a, g.mu1, g.delta)
         dtho = _derivative(near.osd, g.avoidance and _any_below(near.osd, g.R_a), dtheta_dd,
@@ -117,7 +124,10 @@ class CompiledController(CompositeController):
                          dlambda_dd, g.r_m, g.R_m, g.mu2, g.delta)
         (a, u_f, u_c, u_a, G, zeta, avoid_active, maint_active, avoid_viol, maint_viol,
          self.p_tilde, self.v_tilde) = kernel.control(
-            p, v, self.p_tilde, self.v_tilde, self._sensing, self._s, self._comm, self._a,
+            p, v, self.p_tilde, self.v_tilde, np.ascontiguousarray(sensed, np.complex128),
+            np.ascontiguousarray(pt_heard, np.complex128),
+            np.ascontiguousarray(vt_heard, np.complex128), self._sensing, self._s, self._comm,
+            self._a,
             self._sum_conj_s, self.law.alpha, lead, u_lead, near.i, near.j, near.sd, near.n,
             dth, near.oi, near.osd, near.on, dtho, self.links, near.link_d, near.link_n, dl,
             self._gains, g.avoidance, g.maintenance, float(dt))

@@ -161,24 +161,28 @@ def _switched(u_f: np.ndarray, mu: float, z: np.ndarray, eps: float) -> np.ndarr
 
 @register_jitable
 def _formation(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
+               sensed: np.ndarray, pt_heard: np.ndarray, vt_heard: np.ndarray,
                sensing: np.ndarray, s: np.ndarray, comm: np.ndarray, a_w: np.ndarray,
                sum_conj_s: np.ndarray, alpha: float, leaders: np.ndarray, u_lead: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Eq. (4): ``u_f, dp~, dv~`` (:func:`controllers.formation.formation_rates`), with the
-    leaders' ``u_f`` rows replaced by their tracking law ``u_lead``."""
+    leaders' ``u_f`` rows replaced by their tracking law ``u_lead``. ``sensed``,
+    ``pt_heard``, ``vt_heard``: :class:`controllers.formation.Heard`'s arrays."""
     n = len(p)
     dvt, dpt, msg = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
     for q in range(len(comm)):  # eq. (4), v~ consensus
         i, j = comm[q, 0], comm[q, 1]
-        wr, wi = cmul(a_w[q], 0.0, vt[j].real - vt[i].real, vt[j].imag - vt[i].imag)
+        wr, wi = cmul(a_w[q], 0.0, vt_heard[q].real - vt[i].real,
+                      vt_heard[q].imag - vt[i].imag)
         dvt[i, 0] += wr
         dvt[i, 1] += wi
     for q in range(len(sensing)):  # eq. (4), p~, and the messages conj(s_ij) p~_i to j
         i, j = sensing[q, 0], sensing[q, 1]
-        wr, wi = cmul(s[q].real, s[q].imag, p[i].real - p[j].real, p[i].imag - p[j].imag)
+        # -(p_j - p_i) is p_i - p_j exactly
+        wr, wi = cmul(s[q].real, s[q].imag, -sensed[q].real, -sensed[q].imag)
         dpt[i, 0] += wr
         dpt[i, 1] += wi
-        wr, wi = cmul(s[q].real, -s[q].imag, pt[i].real, pt[i].imag)
+        wr, wi = cmul(s[q].real, -s[q].imag, pt_heard[q].real, pt_heard[q].imag)
         msg[j, 0] += wr
         msg[j, 1] += wi
     u_f = np.empty(n, np.complex128)
@@ -200,6 +204,7 @@ def _formation(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
 
 @cached_njit
 def control(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
+            sensed: np.ndarray, pt_heard: np.ndarray, vt_heard: np.ndarray,
             sensing: np.ndarray, s: np.ndarray, comm: np.ndarray, a_w: np.ndarray,
             sum_conj_s: np.ndarray, alpha: float, leaders: np.ndarray, u_lead: np.ndarray,
             pair_i: np.ndarray, pair_j: np.ndarray, pair_d: np.ndarray, pair_n: np.ndarray,
@@ -217,8 +222,8 @@ def control(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
     """
     r_a, R_a, r_m, R_m, mu3, mu4, eps = gains
     n = len(p)
-    u_f, dp, dv = _formation(p, v, pt, vt, sensing, s, comm, a_w, sum_conj_s, alpha,
-                             leaders, u_lead)
+    u_f, dp, dv = _formation(p, v, pt, vt, sensed, pt_heard, vt_heard, sensing, s, comm,
+                             a_w, sum_conj_s, alpha, leaders, u_lead)
     zero = np.zeros(n, np.complex128)
     G, u_c, zeta, u_a = zero, zero, zero, zero
     avoid_active, maint_active = np.zeros(n, np.bool_), np.zeros(n, np.bool_)

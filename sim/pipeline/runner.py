@@ -78,9 +78,7 @@ def _loop(sim: Simulation, frames: Frames | None, progress: bool) -> None:
                 notice.cancel()
                 notice = None
             if frames is not None:
-                frames.advance(info.t, info.p, info.phi, info.observation.near.link_d,
-                               info.report.active, sim.world, sim.recorder,
-                               info.stalled_since)
+                frames.advance(info)
             if bar is not None:
                 bar.update(1)
     finally:

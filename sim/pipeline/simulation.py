@@ -1,88 +1,45 @@
 """A scenario you can step: ``reset``, ``step``, ``done``, ``result``, ``close``.
 
-The control loop of the paper's agents, one control step per :meth:`Simulation.step`: the
-pymunk world advances under the pending control (zero-order hold over the physics substeps),
-the controller reads the poses back from the bodies and computes the next control, and
-pymunk's audit measures every close pair. :func:`sim.run` is this loop plus the outputs.
+One :meth:`Simulation.step` is one control step, an explicit pipeline of stages
+(:mod:`sim.pipeline.stages`): pymunk advances under the held actuation, pymunk's audit
+judges the state reached, the sensors measure it, the agents communicate, the controller
+says what it wants, the actuators say what the robots do. What the step computed comes
+out as one :class:`~sim.pipeline.info.StepInfo`, which the recorder, the stall detector
+and the video read. :func:`sim.run` is this loop plus the outputs.
 """
 
 from __future__ import annotations
 
-import cmath
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from controllers.kernels import CompiledController
-from controllers.kernels.controller import CompiledProximity
 from controllers.laplacian import FormationFit
-from controllers.protocol import Controller, Observation, Report, Sensor
+from controllers.protocol import Controller, Sensor
 from controllers.registry import make_controller
 from sim.diagnose.prediction import Prediction, predict, warn
 from sim.diagnose.stall import StallDetector, held_pairs, stall_detector
+from sim.pipeline.assemble import Pipeline, assemble
+from sim.pipeline.engine import COMPILED, Engine
+from sim.pipeline.info import StepInfo
+from sim.pipeline.stages import no_state
+from sim.pipeline.step import SimulationError, Step
 from sim.record.metrics import StepRecorder
 from sim.record.results import Result
 from sim.record.summary import build_summary
 from sim.scenario import Scenario, Setup, load
-from sim.world.space import Clearance, Contact, World
+from sim.world.space import World
 
+__all__ = ["Simulation", "SimulationError", "StepInfo", "resolve"]
 
-class SimulationError(RuntimeError):
-    """The state or the control became non-finite; the run stops, keeping its records."""
-
-
-@dataclass(frozen=True)
-class StepInfo:
-    """One control step: the state read back from pymunk at ``t`` and the control computed.
-
-    Attributes
-    ----------
-    t : float
-        Time of the step (s).
-    p, v : numpy.ndarray of complex, shape (n,)
-        Centres and velocities read from the bodies.
-    phi : numpy.ndarray of float, shape (n,)
-        Headings.
-    u : numpy.ndarray of complex, shape (n,)
-        Accelerations the controller commands over ``[t, t + dt)``.
-    p_tilde, v_tilde : numpy.ndarray of complex, shape (n,)
-        The formation law's auxiliary states at ``t`` (eq. 4).
-    observation : Observation
-        What the agents knew: own states, sensed relative positions, the signed distances of
-        every pair within the sensing radius and of the links, the messages heard.
-    report : Report
-        What the controller said: agents whose safety term acted, event counts (e.g. QP
-        infeasibilities), and ``detail`` (the paper's law: its ``Diagnostics``, the three
-        control terms, G and zeta).
-    clearance : Clearance
-        pymunk's clearance of every pair within the audit radius.
-    contacts : tuple of Contact
-        pymunk ``begin`` events since the previous step.
-    stalled_since : float or None
-        Start of the stall under way (the formation error stopped improving while a barrier
-        holds some agents), None when there is none.
-    """
-
-    t: float
-    p: NDArray[np.complex128]
-    phi: NDArray[np.float64]
-    v: NDArray[np.complex128]
-    u: NDArray[np.complex128]
-    p_tilde: NDArray[np.complex128]
-    v_tilde: NDArray[np.complex128]
-    observation: Observation
-    report: Report
-    clearance: Clearance
-    contacts: tuple[Contact, ...]
-    stalled_since: float | None
+_NO_FAILURES = np.zeros(0, bool)
 
 
 class Simulation:
-    """One scenario in pymunk under the composite law, stepped by the caller.
+    """One scenario in pymunk under its controller, stepped by the caller.
 
     Parameters
     ----------
@@ -90,6 +47,10 @@ class Simulation:
         What to simulate.
     seed : int, optional
         Overrides the scenario's seed (one run of a sweep).
+    engine : Engine
+        What computes the built-in controllers' law and the sensor's distances: the
+        compiled kernels (default) or :data:`~sim.pipeline.engine.REFERENCE`, the numpy
+        reference (same numbers).
 
     Examples
     --------
@@ -100,8 +61,9 @@ class Simulation:
     """
 
     def __init__(self, scenario: str | Path | Scenario | Setup, *,
-                 seed: int | None = None) -> None:
+                 seed: int | None = None, engine: Engine = COMPILED) -> None:
         self._source = scenario
+        self.engine = engine
         self.reset(seed=seed)
 
     def reset(self, seed: int | None = None) -> None:
@@ -112,13 +74,13 @@ class Simulation:
                            clearance_radius=s.clearance_radius)
         task = s.task()
         spec = s.controller
-        # the built-ins compute the law with the compiled kernels (same outputs as numpy)
         self.controller: Controller = make_controller(spec.kind, spec.target, spec.options,
-                                                      engine=CompiledController)
+                                                      engine=self.engine.law)
         self.controller.reset(task)
-        self.sensor = Sensor(task, CompiledProximity)
-        self._no_state = np.full(s.n, np.nan, complex)  # p~, v~ of a controller without them
-        self.controller_seconds = self.sensor_seconds = 0.0
+        self.sensor = Sensor(task, self.engine.proximity)
+        self.pipeline: Pipeline = assemble(s, self.world, self.controller, self.sensor)
+        self._step = Step()
+        self._no_state = no_state(s.n)  # p~, v~ of a controller without them
         self.prediction: Prediction = predict(s)  # the linear law's final formation
         warn(self.prediction, s.names)
         self.stalls: StallDetector = stall_detector(s)
@@ -129,8 +91,6 @@ class Simulation:
         self.recorder = StepRecorder(self.steps + 1, s.n, s.links, s.gains.R_a, s.gains.R_m)
         self._samples = _Samples(self.steps, max(1, round(1.0 / (s.sample_hz * s.dt))), s.n)
         self._k = 0
-        self._u: NDArray[np.complex128] | None = None
-        self._seen_contacts = 0
         self._failure: str | None = None
         self._interrupted = self._closed = False
         self._wall0 = time.perf_counter()
@@ -145,6 +105,16 @@ class Simulation:
         """Time of the next step."""
         return self._k * self.setup.dt
 
+    @property
+    def controller_seconds(self) -> float:
+        """Time in the controller's ``broadcast`` and ``step``, all steps but the first."""
+        return self.pipeline.communicate.controller_seconds + self.pipeline.control.seconds
+
+    @property
+    def sensor_seconds(self) -> float:
+        """Time in the sensors and the channels, all steps but the first."""
+        return self.pipeline.sense.seconds + self.pipeline.communicate.sensor_seconds
+
     def step(self) -> StepInfo:
         """Advance to the next control step and compute its control.
 
@@ -157,43 +127,37 @@ class Simulation:
         if self.done:
             why = "closed" if self._closed else "done"
             raise RuntimeError(f"the simulation is {why}; call reset() to start over")
-        s, world, ctrl = self.setup, self.world, self.controller
-        if self._u is not None:
-            world.step(self._u, s.dt, s.substeps)
-        t = self._k * s.dt
+        s, st = self.setup, self._step
+        st.k, st.t = self._k, self._k * s.dt
+        st.events = {}
         try:
-            p, phi, v = world.state()
-            _check_finite(t, "state", p, phi, v)
-            t0 = time.perf_counter()
-            messages = ctrl.broadcast()
-            t1 = time.perf_counter()
-            obs = self.sensor.observe(t, p, phi, v, messages, self._leader_ref(t))
-            t2 = time.perf_counter()
-            a, report = ctrl.step(obs)
-            if self._k:  # the first step loads the compiled kernels: not the controller's cost
-                self.controller_seconds += time.perf_counter() - t2 + (t1 - t0)
-                self.sensor_seconds += t2 - t1
-            a = _checked_control(t, a, s.n, type(ctrl).__name__)
+            for stage in self.pipeline.stages:
+                stage(st)
         except SimulationError as exc:
             self._failure = str(exc)
             raise
-        clearance = world.clearance(p, phi)  # pymunk's own measure of every close pair
-        self.recorder.record(t, p, v, a, obs.near, report.counts, report.maxima, clearance,
-                             s.dt)
-        # p~, v~ as the messages carried them (the law updates the leaders' v~ in place)
-        pt = messages.get("p_tilde", self._no_state)
-        vt = messages.get("v_tilde", self._no_state)
-        if self._k % self._samples.stride == 0 or self._k == self.steps:
-            self._samples.add(t, p, phi, v, pt, vt, a)
-            # the stall window is seconds long: the sampling rate resolves it
-            self.stalls.update(t, float(self._fit(p)[2]), np.abs(v),
-                               held_pairs(obs.near, s.links, *self._barriers))
-        new = tuple(world.contacts[self._seen_contacts:])
-        self._seen_contacts = len(world.contacts)
-        self._u = a
+        info = self._info(st)
+        self.recorder.record(info, s.dt)
         self._k += 1
-        return StepInfo(t, p, phi, v, a, pt, vt, obs, report, clearance, new,
-                        self.stalls.since)
+        return info
+
+    def _info(self, st: Step) -> StepInfo:
+        """The StepInfo of the step the stages just ran; samples it, feeds the stall
+        detector."""
+        s = self.setup
+        assert st.observation is not None and st.report is not None
+        assert st.truth is not None and st.clearance is not None and st.u is not None
+        # p~, v~ as the messages carried them (the law updates the leaders' v~ in place)
+        pt = st.messages.get("p_tilde", self._no_state)
+        vt = st.messages.get("v_tilde", self._no_state)
+        if self._k % self._samples.stride == 0 or self._k == self.steps:
+            self._samples.add(st.t, st.p, st.phi, st.v, pt, vt, st.a)
+            # the stall window is seconds long: the sampling rate resolves it
+            self.stalls.update(st.t, float(self._fit(st.p)[2]), np.abs(st.v),
+                               held_pairs(st.truth.near, s.links, *self._barriers))
+        return StepInfo(st.t, st.p, st.phi, st.v, st.a, st.u, pt, vt, st.observation,
+                        st.report, st.truth.near, st.clearance, st.contacts,
+                        self.stalls.since, st.events, _NO_FAILURES)
 
     def interrupt(self) -> None:
         """Mark the run as stopped by the user: :meth:`result` reports ``"interrupted"``."""
@@ -254,16 +218,6 @@ class Simulation:
         self._closed = True
         self.world.close()
 
-    def _leader_ref(self, t: float) -> tuple[NDArray[np.complex128], NDArray[np.complex128],
-                                             NDArray[np.complex128]] | None:
-        """Leaders' reference position, velocity and acceleration at ``t``."""
-        if not self.setup.leaders:
-            return None
-        refs = [traj.reference(t) for _, traj in self.setup.leaders]
-        p, v, a = (np.array([r[q] for r in refs], complex) for q in range(3))
-        return p, v, a
-
-
 class _Samples:
     """The trajectory sampled every ``stride``-th control step, and at the last one."""
 
@@ -298,31 +252,3 @@ def resolve(scenario: str | Path | Scenario | Setup, seed: int | None = None) ->
     if isinstance(scenario, str | Path):
         scenario = load(scenario)
     return scenario.build(seed=seed)
-
-
-def _checked_control(t: float, a: object, n: int, who: str) -> NDArray[np.complex128]:
-    """The controller's accelerations as ``(n,)`` complex, finite (else SimulationError)."""
-    out = np.asarray(a)
-    if out.shape != (n,) or out.dtype.kind not in "iufcm":  # np.issubdtype(np.number)
-        raise SimulationError(f"{who}.step returned accelerations of shape {out.shape} and "
-                              f"dtype {out.dtype} at t = {t:.4f} s; allowed: ({n},) complex")
-    _check_finite(t, "control", out)
-    return out.astype(np.complex128, copy=False)
-
-
-def _check_finite(t: float, what: str, *arrays: NDArray[np.generic]) -> None:
-    # One sum per array: finite unless some value is not (or a sum overflowed, which the
-    # element test below then clears). np.add.reduce: ndarray.sum's Python wrapper costs
-    # more than the sum at small n.
-    total = 0j
-    for x in arrays:
-        total += np.add.reduce(x, axis=None)
-    if cmath.isfinite(total):
-        return
-    for x in arrays:
-        bad = np.flatnonzero(~np.isfinite(x))
-        if len(bad):
-            raise SimulationError(
-                f"non-finite {what} at t = {t:.4f} s for agent {int(bad[0])} "
-                f"({len(bad)} value(s)); the run stopped and kept what it recorded. "
-                "Try a smaller timing.dt, more timing.substeps, or a larger gains.eps.")

@@ -6,13 +6,10 @@ formation error is a smooth quantity and is computed on the sampled trajectory.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import numpy as np
 
-from controllers.sensing import Near
+from sim.pipeline.info import StepInfo
 from sim.record.tally import tally
-from sim.world.space import Clearance
 
 _NO_CONTROL = np.zeros(0, complex)  # prev_a before the first step
 
@@ -106,21 +103,20 @@ class StepRecorder:
     def maint_violations(self) -> int:
         return self.counts.get("maint_violations", 0)
 
-    def record(self, t: float, p: np.ndarray, v: np.ndarray, a: np.ndarray, near: Near,
-               counts: Mapping[str, int], maxima: Mapping[str, float], clr: Clearance,
-               dt: float) -> None:
-        """One control step: the controllers' distances ``near``, pymunk's ``clr``, the
-        control ``a`` and what the controller reported (``counts``, ``maxima``)."""
+    def record(self, info: StepInfo, dt: float) -> None:
+        """One control step: its true distances, pymunk's clearance, the commanded control
+        and what the controller reported."""
+        near, clr, v, a = info.near, info.clearance, info.v, info.u
         self._inside, self._inside_obs = tally(
-            self._series, self._acc, self.k, t, dt,
+            self._series, self._acc, self.k, info.t, dt,
             near.i, near.j, near.sd, near.n, near.oi, near.ok, near.osd, near.on,
             near.link_d, clr.i, clr.j, clr.d, clr.oi, clr.ok, clr.od,
             v, a, _NO_CONTROL if self.prev_a is None else self.prev_a, self.tv, self.lost,
             self.R_a, self.R_m, self._inside, self._inside_obs)
         self.prev_a = a
-        for key, c in counts.items():
+        for key, c in info.report.counts.items():
             self.counts[key] = self.counts.get(key, 0) + int(c)
-        for key, x in maxima.items():
+        for key, x in info.report.maxima.items():
             self.maxima[key] = max(self.maxima.get(key, -np.inf), float(x))
         self.k += 1
 

@@ -12,13 +12,12 @@ from pathlib import Path
 import numpy as np
 
 from controllers.laplacian import FormationFit, left_null_vector
+from sim.pipeline.info import StepInfo
 from sim.record.io import atomic_path
-from sim.record.metrics import StepRecorder
 from sim.scenario import Setup
 from sim.video.renderer import Renderer
 from sim.video.scene import Frame, Scene
 from sim.video.writer import VideoWriter
-from sim.world.space import World
 
 __all__ = ["Frames", "open_video", "scene", "write_png"]
 
@@ -66,22 +65,24 @@ class Frames:
         self.count = int(np.floor(setup.duration * self.fps + 1e-9))
         self.m = 0
         self.prev: tuple[float, np.ndarray, np.ndarray] | None = None
-        self.seen_contacts = 0
+        self.contacts = 0  # pymunk's, so far
         self.min_clear = np.inf  # pymunk's, agents and obstacles, so far
+        self.lost = np.zeros(len(setup.links), bool)  # links that reached R_m, so far
+        self._pending: list[complex] = []  # contact points not yet shown
         self.poster_index = (2 * self.count) // 3  # README picture: well into the run
         self.poster: np.ndarray | None = None
         self._fit = FormationFit(setup.law.beta)
 
-    def advance(self, t: float, p: np.ndarray, phi: np.ndarray, link_d: np.ndarray,
-                active: np.ndarray, world: World, rec: StepRecorder,
-                stalled_since: float | None = None) -> None:
-        """The control step at ``t`` (state ``p``, ``phi``; ``rec`` has recorded it): draw
-        and write every frame due by ``t``, interpolating from the previous step.
-        ``link_d`` are the links' distances, ``active`` the agents whose safety term acts,
-        ``stalled_since`` the start of a stall under way (shown in the HUD)."""
-        k = rec.k - 1
-        self.min_clear = min(self.min_clear, rec.data["pm_clear_agents"][k],
-                             rec.data["pm_clear_obstacles"][k])
+    def advance(self, info: StepInfo) -> None:
+        """The control step ``info``: draw and write every frame due by its time,
+        interpolating from the previous step."""
+        t, p, phi = info.t, info.p, info.phi
+        clr = info.clearance
+        self.min_clear = min(self.min_clear, np.min(clr.d, initial=np.inf),
+                             np.min(clr.od, initial=np.inf))
+        self.contacts += len(info.contacts)
+        self.lost |= info.near.link_d >= self.setup.gains.R_m
+        self._pending.extend(c.point for c in info.contacts)
         while self.m < self.count and self.m / self.fps <= t + 1e-9:
             tf = self.m / self.fps
             if self.prev is None or t == self.prev[0]:
@@ -90,24 +91,23 @@ class Frames:
                 t0, p0, phi0 = self.prev
                 w = (tf - t0) / (t - t0)
                 pf, phif = p0 + w * (p - p0), phi0 + w * (phi - phi0)
-            new = world.contacts[self.seen_contacts:]
-            self.seen_contacts = len(world.contacts)
-            frame = Frame(t=tf, p=pf, phi=phif, link_d=link_d, avoid_active=active,
-                          contacts=np.array([c.point for c in new], complex),
-                          hud=self._hud(pf, world, rec),
-                          alert=None if stalled_since is None
-                          else f"STALL since {stalled_since:.1f} s: error not improving")
+            frame = Frame(t=tf, p=pf, phi=phif, link_d=info.observation.near.link_d,
+                          avoid_active=info.report.active,
+                          contacts=np.array(self._pending, complex), hud=self._hud(pf),
+                          alert=None if info.stalled_since is None
+                          else f"STALL since {info.stalled_since:.1f} s: error not improving")
+            self._pending = []  # a contact flashes once, in the first frame after it
             self._write(self.renderer.draw(frame, order=self.writer.channels))
         self.prev = (t, p, phi)
 
-    def _hud(self, p: np.ndarray, world: World, rec: StepRecorder) -> dict[str, str]:
+    def _hud(self, p: np.ndarray) -> dict[str, str]:
         """The HUD lines of a frame with positions ``p``."""
         return {
             "formation error": f"{float(self._fit(p)[2]):.3g}",
             "min clearance": (f"{self.min_clear:.3f} m" if np.isfinite(self.min_clear)
                               else f"> {self.setup.clearance_radius:g} m"),
-            "contacts": str(len(world.contacts)),
-            "links lost": str(int(rec.lost.sum())),
+            "contacts": str(self.contacts),
+            "links lost": str(int(self.lost.sum())),
         }
 
     def _write(self, image: np.ndarray) -> None:

@@ -17,9 +17,8 @@ from dataclasses import replace
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from numpy.typing import ArrayLike
 
-from sim.video.camera import Camera, grid_step
+from sim.video.camera import Camera
 from sim.video.canvas import check_order, frame_surface, pixels, pygame
 from sim.video.colours import BACKGROUND, RGB, AgentPalette
 from sim.video.layers import (
@@ -102,34 +101,6 @@ class Renderer:
         self._surfaces: dict[str, Surface] = {}  # per channel order, made when first asked
         self._last_t: float | None = None
         self._closed = False
-
-    # --- camera -----------------------------------------------------------------------------
-
-    @property
-    def mode(self) -> str | None:
-        """The camera's "fit" or "follow" (None: "auto", before the first frame)."""
-        return self.camera.mode
-
-    @property
-    def pixels_per_metre(self) -> float:
-        return self.camera.scale
-
-    @property
-    def grid_step(self) -> float:
-        """Grid spacing in metres: the smallest 1-2-5 step at least ~44 px (at 720p) wide."""
-        return grid_step(self.camera.scale, self.u)
-
-    @property
-    def show_legend(self) -> bool:
-        return self.legend.show
-
-    def world_to_screen(self, z: ArrayLike) -> np.ndarray:
-        """Complex world point(s) -> (..., 2) float pixel coordinates (x right, y down)."""
-        return self.camera.world_to_screen(z)
-
-    def screen_to_world(self, xy: ArrayLike) -> np.ndarray:
-        """(..., 2) pixel coordinates -> complex world points (inverse of world_to_screen)."""
-        return self.camera.screen_to_world(xy)
 
     # --- the frame --------------------------------------------------------------------------
 

@@ -9,23 +9,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import sim.pipeline.simulation as simulation
-from controllers.composite import CompositeController
 from controllers.sensing import Proximity
+from sim.pipeline.engine import COMPILED, REFERENCE
 from sim.pipeline.simulation import Simulation
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.yaml"))
 
 
-def _run(path: Path, steps: int | None, reference: bool,
-         monkeypatch: pytest.MonkeyPatch) -> Simulation:
-    with monkeypatch.context() as m:
-        if reference:
-            m.setattr(simulation, "CompiledController", CompositeController)
-            m.setattr(simulation, "CompiledProximity", Proximity)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            sim = Simulation(path)
+def _run(path: Path, steps: int | None, reference: bool) -> Simulation:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = Simulation(path, engine=REFERENCE if reference else COMPILED)
     assert isinstance(sim.sensor.proximity, Proximity)
     k = 0
     while not sim.done and (steps is None or k < steps):
@@ -34,9 +28,9 @@ def _run(path: Path, steps: int | None, reference: bool,
     return sim
 
 
-def _same(path: Path, steps: int | None, monkeypatch: pytest.MonkeyPatch) -> None:
-    ref = _run(path, steps, True, monkeypatch)
-    fast = _run(path, steps, False, monkeypatch)
+def _same(path: Path, steps: int | None) -> None:
+    ref = _run(path, steps, True)
+    fast = _run(path, steps, False)
     assert type(ref.sensor.proximity) is Proximity
     assert type(fast.sensor.proximity) is not Proximity  # the compiled one really ran
     assert fast.world.contacts == ref.world.contacts
@@ -47,12 +41,11 @@ def _same(path: Path, steps: int | None, monkeypatch: pytest.MonkeyPatch) -> Non
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
-def test_first_second_matches_the_reference(path: Path,
-                                            monkeypatch: pytest.MonkeyPatch) -> None:
-    _same(path, 100, monkeypatch)
+def test_first_second_matches_the_reference(path: Path) -> None:
+    _same(path, 100)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
-def test_whole_run_matches_the_reference(path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    _same(path, None, monkeypatch)
+def test_whole_run_matches_the_reference(path: Path) -> None:
+    _same(path, None)

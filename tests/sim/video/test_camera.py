@@ -24,12 +24,12 @@ def test_world_screen_roundtrip_and_y_up(make_scene):
     scene, _ = make_scene()
     r = Renderer(scene, (640, 480))
     z = np.array([0.0, 1 + 2j, -3.5 + 0.25j])
-    assert np.allclose(r.screen_to_world(r.world_to_screen(z)), z)
-    a, b = r.world_to_screen(np.array([0.0, 1j]))
+    assert np.allclose(r.camera.screen_to_world(r.camera.world_to_screen(z)), z)
+    a, b = r.camera.world_to_screen(np.array([0.0, 1j]))
     assert b[1] < a[1] and np.isclose(a[0], b[0])  # world +y is screen up
     # fit: the whole bounds box is on screen
     x0, y0, x1, y1 = scene.bounds
-    corners = r.world_to_screen(np.array([x0 + 1j * y0, x1 + 1j * y1]))
+    corners = r.camera.world_to_screen(np.array([x0 + 1j * y0, x1 + 1j * y1]))
     assert np.all(corners >= 0) and np.all(corners[:, 0] <= 640) and np.all(corners[:, 1] <= 480)
 
 
@@ -37,8 +37,8 @@ def test_auto_camera_follows_when_bounds_dwarf_the_formation(make_scene, make_fr
     scene, beta = make_scene(camera="auto")
     r = Renderer(scene, (640, 480))
     r.draw(make_frame(scene, beta, 0.0))
-    assert r.mode == "fit"
+    assert r.camera.mode == "fit"
     big = Scene(**{**scene.__dict__, "bounds": (-5.0, -50.0, 300.0, 50.0)})
     r2 = Renderer(big, (640, 480))
     r2.draw(make_frame(big, beta, 0.0))
-    assert r2.mode == "follow"
+    assert r2.camera.mode == "follow"

@@ -44,8 +44,7 @@ def test_frames_at_exact_times_interpolated_between_steps(data_dir, monkeypatch)
     while not sim.done:
         info = sim.step()
         steps.append((info.t, info.p, info.phi))
-        frames.advance(info.t, info.p, info.phi, info.observation.near.link_d,
-                       info.report.active, sim.world, sim.recorder)
+        frames.advance(info)
 
     fps = setup.video.fps
     count = int(np.floor(setup.duration * fps + 1e-9))

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sim.video.camera import grid_step
 from sim.video.colours import BACKGROUND
 from sim.video.renderer import Renderer
 from sim.video.scene import Frame, Scene
@@ -27,27 +28,27 @@ def test_agent_colour_at_centre_and_background_far_away(size, camera, make_scene
     last = fs[-1]
     assert img.shape == (size[1], size[0], 3) and img.dtype == np.uint8
     assert img.flags.c_contiguous
-    assert r.show_legend  # readable sizes keep the legend (a 320x240 thumbnail drops it)
+    assert r.legend.show  # readable sizes keep the legend (a 320x240 thumbnail drops it)
     for i in range(scene.n):
-        x, y = np.round(r.world_to_screen(last.p[i])).astype(int)
+        x, y = np.round(r.camera.world_to_screen(last.p[i])).astype(int)
         assert 0 <= x < size[0] and 0 <= y < size[1]
         assert tuple(img[y, x]) == tuple(scene.colours[i]), f"agent {i} at ({x}, {y})"
     # grid-cell centres in the right half (clear of HUD, legend, scale bar and minimap)
     # far from every pose the renderer has seen (boxes, avoidance regions, trails) and obstacles
-    step = r.grid_step
+    step = grid_step(r.camera.scale, r.u)
     seen = np.concatenate([f.p for f in fs])
     bound = float(np.max(0.5 * np.hypot(scene.lengths, scene.widths))) + scene.R_a
     checked = 0
     for sx in np.linspace(0.55, 0.95, 9) * size[0]:
         for sy in np.linspace(0.3, 0.7, 5) * size[1]:
-            q = r.screen_to_world(np.array([sx, sy]))
+            q = r.camera.screen_to_world(np.array([sx, sy]))
             q = complex((np.floor(q.real / step) + 0.5) * step,
                         (np.floor(q.imag / step) + 0.5) * step)
             if np.min(np.abs(seen - q)) < bound + 0.5 or np.any(
                     np.abs(scene.obstacles_c - q) < np.hypot(scene.obstacles_l,
                                                               scene.obstacles_w) / 2 + 0.5):
                 continue
-            x, y = np.round(r.world_to_screen(q)).astype(int)
+            x, y = np.round(r.camera.world_to_screen(q)).astype(int)
             assert tuple(img[y, x]) == BACKGROUND, (x, y)
             checked += 1
     assert checked >= 3
@@ -144,7 +145,7 @@ def test_non_finite_or_huge_poses_do_not_crash(camera, make_scene, make_frame):
                            link_d=np.array([np.nan, 1.0, 1e300]),
                            avoid_active=np.ones(3, bool), contacts=np.array([np.inf + 0j])))
         assert img.shape == (240, 320, 3)
-    x, y = np.round(r.world_to_screen(p[1])).astype(int)
+    x, y = np.round(r.camera.world_to_screen(p[1])).astype(int)
     if 0 <= x < 320 and 0 <= y < 240:
         assert tuple(img[y, x]) == tuple(scene.colours[1])
 

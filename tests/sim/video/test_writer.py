@@ -111,7 +111,7 @@ def test_decoded_video_has_the_drawn_colours(tmp_path, channels, make_scene, fra
     got = imageio.get_reader(out).get_data(7)
     # H.264 4:2:0 is lossy at edges; the colour of agents and ground must survive
     for i, z in enumerate(beta[:3] + 0.3 * fr[-1].t):
-        x, y = np.rint(ref.world_to_screen(z)).astype(int)
+        x, y = np.rint(ref.camera.world_to_screen(z)).astype(int)
         assert np.abs(got[y, x].astype(int) - want[y, x]).max() <= 12, (i, got[y, x])
     assert np.abs(got.astype(int) - want).mean() < 3
     with pytest.raises(ValueError, match="channels"):

@@ -1,0 +1,30 @@
+"""What computes the law and the distances: the compiled kernels or the numpy reference.
+
+A :class:`~sim.pipeline.simulation.Simulation` takes an :class:`Engine`; both give the same
+numbers on every shipped scenario (``tests/sim/test_compiled_runs.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from controllers.composite import CompositeController
+from controllers.kernels import CompiledController
+from controllers.kernels.controller import CompiledProximity
+from controllers.sensing import Proximity
+
+__all__ = ["COMPILED", "REFERENCE", "Engine"]
+
+
+@dataclass(frozen=True)
+class Engine:
+    """The class that computes the built-in controllers' law, and the sensor's distances."""
+
+    law: type[CompositeController]
+    proximity: type[Proximity]
+
+
+#: The numba kernels (the default).
+COMPILED = Engine(CompiledController, CompiledProximity)
+#: The numpy reference.
+REFERENCE = Engine(CompositeController, Proximity)

@@ -1,0 +1,141 @@
+"""The six stages every control step runs, in this order within one ``step()``:
+
+physics (advance over the interval the last actuation held), judge (pymunk's audit of the
+state reached), sense, communicate, control (what the controller wants), actuate (what the
+robots will do). The disturbances of a scenario add stages of their own after the one they
+act on (:mod:`sim.pipeline.assemble`); these know nothing of them.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from controllers.protocol import Controller, LeaderRef, Sensor
+from sim.pipeline.step import Step, check_finite, checked_control
+from sim.scenario.trajectory import Trajectory
+from sim.world.space import World
+
+__all__ = ["Actuate", "Communicate", "Control", "Judge", "Physics", "Sense", "leader_reference",
+           "no_state"]
+
+
+class Physics:
+    """pymunk advances one control step under the held actuation (zero-order hold over the
+    substeps), then the true state is read back from the bodies."""
+
+    def __init__(self, world: World, dt: float, substeps: int) -> None:
+        self.world, self.dt, self.substeps = world, dt, substeps
+
+    def __call__(self, s: Step) -> None:
+        if s.u is not None:
+            self.world.step(s.u if s.push is None else s.u + s.push, self.dt, self.substeps)
+        s.p, s.phi, s.v = self.world.state()
+        check_finite(s.t, "state", s.p, s.phi, s.v)
+        s.seen_p, s.seen_phi, s.seen_v = s.p, s.phi, s.v
+
+
+class Judge:
+    """pymunk's audit: the clearance of every close pair at ``t`` and the contacts since the
+    previous step. It never uses the controllers' geometry."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self._seen = 0
+
+    def __call__(self, s: Step) -> None:
+        w = self.world
+        s.clearance = w.clearance(s.p, s.phi)
+        s.contacts = tuple(w.contacts[self._seen:])
+        self._seen = len(w.contacts)
+
+
+class Sense:
+    """The sensors: distances, relative positions and relative velocities of what they see.
+
+    ``exact`` (no sensing stage): what they see is the true state, and one measurement
+    serves the controller and the records.
+    """
+
+    def __init__(self, sensor: Sensor, exact: bool) -> None:
+        self.sensor, self.exact = sensor, exact
+        self.seconds = 0.0
+
+    def __call__(self, s: Step) -> None:
+        t0 = time.perf_counter()
+        s.truth = self.sensor.measure(s.p, s.phi, s.v)
+        s.measured = (s.truth if self.exact
+                      else self.sensor.measure(s.seen_p, s.seen_phi, s.seen_v))
+        if s.k:  # the first step loads the compiled kernels: not the sensor's cost
+            self.seconds += time.perf_counter() - t0
+
+
+class Communicate:
+    """Every agent broadcasts; each channel delivers the sender's message at once (a
+    communication stage may delay or drop it)."""
+
+    def __init__(self, controller: Controller, sensor: Sensor) -> None:
+        self.controller, self.sensor = controller, sensor
+        self.controller_seconds = self.sensor_seconds = 0.0
+
+    def __call__(self, s: Step) -> None:
+        t0 = time.perf_counter()
+        s.messages = self.controller.broadcast()
+        t1 = time.perf_counter()
+        s.inbox = self.sensor.deliver(s.messages)
+        if s.k:
+            self.controller_seconds += t1 - t0
+            self.sensor_seconds += time.perf_counter() - t1
+
+
+class Control:
+    """The controller reads its observation and says what it wants: accelerations held
+    over ``[t, t + dt)`` and a report."""
+
+    def __init__(self, controller: Controller, sensor: Sensor,
+                 leader_ref: Callable[[float], LeaderRef | None]) -> None:
+        self.controller, self.sensor, self.leader_ref = controller, sensor, leader_ref
+        self.n = sensor.task.n
+        self.who = type(controller).__name__
+        self.seconds = 0.0
+
+    def __call__(self, s: Step) -> None:
+        assert s.measured is not None
+        obs = s.observation = self.sensor.observation(s.t, s.p, s.phi, s.v, s.measured,
+                                                      s.inbox, self.leader_ref(s.t))
+        t0 = time.perf_counter()
+        a, s.report = self.controller.step(obs)
+        if s.k:
+            self.seconds += time.perf_counter() - t0
+        s.a = checked_control(s.t, a, self.n, self.who)
+
+
+class Actuate:
+    """What the robots do: the controller's accelerations, as given (an actuation stage may
+    limit, perturb or delay them)."""
+
+    def __call__(self, s: Step) -> None:
+        s.u = s.a
+
+
+def leader_reference(leaders: tuple[tuple[int, Trajectory], ...]
+                     ) -> Callable[[float], LeaderRef | None]:
+    """Leaders' reference position, velocity and acceleration as a function of time."""
+    if not leaders:
+        return lambda t: None
+    trajectories = [traj for _, traj in leaders]
+
+    def at(t: float) -> LeaderRef:
+        refs = [traj.reference(t) for traj in trajectories]
+        p, v, a = (np.array([r[q] for r in refs], complex) for q in range(3))
+        return p, v, a
+
+    return at
+
+
+def no_state(n: int) -> NDArray[np.complex128]:
+    """p~, v~ of a controller without them."""
+    return np.full(n, np.nan, complex)
