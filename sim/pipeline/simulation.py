@@ -35,9 +35,6 @@ from sim.world.space import World
 
 __all__ = ["Simulation", "SimulationError", "StepInfo", "resolve"]
 
-_NO_FAILURES = np.zeros(0, bool)
-
-
 class Simulation:
     """One scenario in pymunk under its controller, stepped by the caller.
 
@@ -157,7 +154,7 @@ class Simulation:
                                held_pairs(st.truth.near, s.links, *self._barriers))
         return StepInfo(st.t, st.p, st.phi, st.v, st.a, st.u, pt, vt, st.observation,
                         st.report, st.truth.near, st.clearance, st.contacts,
-                        self.stalls.since, st.events, _NO_FAILURES)
+                        self.stalls.since, st.events, st.failed)
 
     def interrupt(self) -> None:
         """Mark the run as stopped by the user: :meth:`result` reports ``"interrupted"``."""
@@ -183,7 +180,34 @@ class Simulation:
         summary = build_summary(self.setup, self.recorder, self.world.contacts, traj,
                                 status, reason, wall, self.prediction, self.stalls.stalls(),
                                 self._controller_block())
+        if self.setup.disturbances is not None:
+            summary["disturbances"] = self._disturbances_block(traj)
         return Result(self.setup, summary, traj, list(self.world.contacts))
+
+    def _disturbances_block(self, traj: dict[str, NDArray[np.generic]]) -> dict[str, Any]:
+        """summary.json's ``disturbances``: the block as given, and what each stage did."""
+        s = self.setup
+        assert s.disturbances is not None
+        out: dict[str, Any] = {"given": s.disturbances.model_dump(mode="json"),
+                               "steps": self.recorder.k}
+        for name, stage in self.pipeline.disturbances:
+            if name == "faults":
+                out["faults"] = stage.summary()
+            else:
+                out.setdefault(name, {}).update(stage.summary())
+        if s.fault_agents:
+            out["surviving"] = self._surviving(traj)
+        return out
+
+    def _surviving(self, traj: dict[str, NDArray[np.generic]]) -> dict[str, Any]:
+        """The agents no fault struck, and their final formation error."""
+        survive = np.ones(self.setup.n, bool)
+        survive[list(self.setup.fault_agents)] = False
+        p = traj["p"]
+        error = None
+        if survive.sum() >= 2 and len(p):
+            error = float(FormationFit(self.setup.law.beta[survive])(p[-1, survive])[2])
+        return {"agents": np.flatnonzero(survive).tolist(), "final_formation_error": error}
 
     def _controller_block(self) -> dict[str, Any]:
         """summary.json's ``controller``: what ran, what it reported, what it cost."""

@@ -57,6 +57,8 @@ class Step:
         pymunk's audit at ``t`` and its contacts over the interval that ended at ``t``.
     events : dict of str to float
         What the disturbances did this step (e.g. saturated agents, messages lost).
+    failed : ndarray of bool, (n,) or (0,)
+        Agents whose fault has struck (empty without faults).
     """
 
     k: int = 0
@@ -79,6 +81,7 @@ class Step:
     clearance: Clearance | None = None
     contacts: tuple[Contact, ...] = ()
     events: dict[str, float] = field(default_factory=dict)
+    failed: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, bool))
 
 
 class Stage(Protocol):

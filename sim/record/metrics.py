@@ -69,6 +69,8 @@ class StepRecorder:
         self.maxima: dict[str, float] = {}  # the controller's magnitudes, largest
         self._inside = np.zeros(0, np.int64)
         self._inside_obs = np.zeros(0, np.int64)
+        self._steps = steps
+        self.events: dict[str, np.ndarray] = {}  # per disturbance event, its value per step
 
     @property
     def audit_pairs(self) -> int:
@@ -118,7 +120,15 @@ class StepRecorder:
             self.counts[key] = self.counts.get(key, 0) + int(c)
         for key, x in info.report.maxima.items():
             self.maxima[key] = max(self.maxima.get(key, -np.inf), float(x))
+        for key, value in info.events.items():
+            series = self.events.get(key)
+            if series is None:
+                series = self.events[key] = np.zeros(self._steps)
+            series[self.k] = value
         self.k += 1
 
     def trimmed(self) -> dict[str, np.ndarray]:
-        return {k: x[: self.k] for k, x in self.data.items()}
+        """The per-step series so far; each disturbance event as ``event_<name>``."""
+        out = {k: x[: self.k] for k, x in self.data.items()}
+        out.update({f"event_{k}": x[: self.k] for k, x in self.events.items()})
+        return out

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 import sim.scenario.bodies as bodies
 import sim.scenario.checks as checks
+import sim.scenario.disturbances as disturbances
 import sim.scenario.law as law
 from controllers.composite import Rectangles, SafetyGains
 from controllers.formation import FormationLaw
@@ -239,4 +240,8 @@ def _setup(sc: S, seed: int, r: _Resolved, acc: _Accepted) -> Setup[S]:
                           if sc.audit.clearance_radius is not None else acc.safety.R_a),
         expect=sc.expect, video=sc.video, scenario=sc, controller=sc.controller,
         drawn=magnitudes(sc.randomize, acc.draw) if sc.randomize is not None else {},
+        disturbances=sc.disturbances,
+        fault_agents=(() if sc.disturbances is None else
+                      disturbances.check(sc.disturbances, ag.names, timing.duration,
+                                         sc.where())),
     )

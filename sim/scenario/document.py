@@ -15,6 +15,7 @@ from pydantic import Field, PrivateAttr, Strict
 
 from sim.scenario.agents import Agents, ObstacleSpec
 from sim.scenario.controller import ControllerSpec
+from sim.scenario.disturbances import Disturbances
 from sim.scenario.errors import FieldPath, Where
 from sim.scenario.fields import Model, Name, Text
 from sim.scenario.gains import GainsSpec, InitialSpec
@@ -66,6 +67,10 @@ class ScenarioSpec(Model):
     audit: Audit = Field(default_factory=Audit, description="Clearance audit settings.")
     expect: Expect = Field(default_factory=Expect, description="What the run must show.")
     video: Video = Field(default_factory=Video, description="Rendering settings.")
+    disturbances: Disturbances | None = Field(
+        None, description="What real robots have: actuation limits, noise and delay, sensing "
+        "noise and delay, message latency and loss, faults, wind (docs/scenarios.md)."
+    )
     randomize: RandomizeSpec | None = Field(
         None, description="Random perturbations per run (sweeps, rectform run --seed)."
     )

@@ -13,6 +13,7 @@ from controllers.composite import Rectangles, SafetyGains
 from controllers.formation import FormationLaw
 from controllers.protocol import Task
 from sim.scenario.controller import ControllerSpec
+from sim.scenario.disturbances import Disturbances
 from sim.scenario.document import ScenarioSpec
 from sim.scenario.settings import Expect, Video
 from sim.scenario.trajectory import Trajectory
@@ -86,6 +87,10 @@ class Setup(Generic[S]):
         its name, and for each perturbation in the block the RMS and largest magnitude
         (``position_rms``, ``position_max``, ``velocity_*``, ``heading_*``, ``size_*``; see
         :func:`sim.scenario.randomize.magnitudes`). Empty without a ``randomize:`` block.
+    disturbances : Disturbances or None
+        The ``disturbances:`` block (None without one).
+    fault_agents : tuple of int
+        The agent index of each of ``disturbances.faults``.
     """
 
     name: str
@@ -119,6 +124,8 @@ class Setup(Generic[S]):
     scenario: S
     controller: ControllerSpec
     drawn: dict[str, float]
+    disturbances: Disturbances | None = None
+    fault_agents: tuple[int, ...] = ()
 
     @property
     def n(self) -> int:

@@ -1,0 +1,122 @@
+"""What the actuators make of the controller's accelerations (``disturbances.actuation``),
+in this order: gain error, noise, rate limit, saturation, delay. Each stage replaces
+``Step.u``; the controller's own ``Step.a`` is untouched."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sim.pipeline.step import Step
+
+__all__ = ["ActuationDelay", "ActuatorNoise", "GainError", "RateLimit", "Saturation"]
+
+
+class GainError:
+    """Each agent's actuation is multiplied by ``1 + gain_noise * N(0, 1)``, drawn once."""
+
+    def __init__(self, gain_noise: float, n: int, rng: np.random.Generator) -> None:
+        self.factor = 1.0 + gain_noise * rng.standard_normal(n)
+
+    def __call__(self, s: Step) -> None:
+        assert s.u is not None
+        s.u = s.u * self.factor
+
+    def summary(self) -> dict[str, Any]:
+        return {"gain": self.factor.tolist()}
+
+
+class ActuatorNoise:
+    """Gaussian noise per world axis (m/s^2), drawn per control step and held over it."""
+
+    def __init__(self, std: float, n: int, rng: np.random.Generator) -> None:
+        self.std, self.n, self.rng = std, n, rng
+
+    def __call__(self, s: Step) -> None:
+        assert s.u is not None
+        x, y = self.rng.standard_normal((2, self.n))
+        s.u = s.u + self.std * (x + 1j * y)
+
+    def summary(self) -> dict[str, Any]:
+        return {}
+
+
+class _Counted:
+    """A limit that counts the steps and agent-steps in which it acted."""
+
+    event = ""
+
+    def __init__(self) -> None:
+        self.steps = self.agent_steps = self.total = 0
+
+    def _count(self, s: Step, hit: int) -> None:
+        self.total += 1
+        if hit:
+            self.steps += 1
+            self.agent_steps += hit
+        s.events[self.event] = hit
+
+    def summary(self) -> dict[str, Any]:
+        return {self.event: {"steps": self.steps, "agent_steps": self.agent_steps,
+                             "fraction": self.steps / max(self.total, 1)}}
+
+
+class RateLimit(_Counted):
+    """The actuation changes by at most ``rate_limit * dt`` per step (it starts from 0)."""
+
+    event = "rate_limited"
+
+    def __init__(self, rate: float, dt: float, n: int) -> None:
+        super().__init__()
+        self.step = rate * dt
+        self.prev: NDArray[np.complex128] = np.zeros(n, complex)
+
+    def __call__(self, s: Step) -> None:
+        assert s.u is not None
+        d = s.u - self.prev
+        m = np.abs(d)
+        over = m > self.step
+        hit = int(np.count_nonzero(over))
+        if hit:
+            s.u = self.prev + np.where(over, d * (self.step / np.where(over, m, 1.0)), d)
+        self.prev = s.u
+        self._count(s, hit)
+
+
+class Saturation(_Counted):
+    """``|u|`` is clipped to ``max_accel`` (the direction kept)."""
+
+    event = "saturated"
+
+    def __init__(self, max_accel: float) -> None:
+        super().__init__()
+        self.max = max_accel
+
+    def __call__(self, s: Step) -> None:
+        assert s.u is not None
+        m = np.abs(s.u)
+        over = m > self.max
+        hit = int(np.count_nonzero(over))
+        if hit:
+            s.u = np.where(over, s.u * (self.max / np.where(over, m, 1.0)), s.u)
+        self._count(s, hit)
+
+
+class ActuationDelay:
+    """The actuation of ``k`` steps ago is applied (0 before the first one arrives)."""
+
+    def __init__(self, k: int, n: int) -> None:
+        self.k = k
+        self.buffer = np.zeros((k, n), complex)
+
+    def __call__(self, s: Step) -> None:
+        assert s.u is not None
+        slot = s.k % self.k
+        out = self.buffer[slot].copy()
+        self.buffer[slot] = s.u
+        s.u = out
+
+    def summary(self) -> dict[str, Any]:
+        return {"latency_steps": self.k}
