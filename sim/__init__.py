@@ -12,8 +12,9 @@ from typing import Any
 
 import controllers  # noqa: F401  # first: it fixes numpy's and numba's CPU target (determinism.py)
 
-_HOMES = {"run": "sim.runner", "Result": "sim.results", "Simulation": "sim.simulation",
-          "StepInfo": "sim.simulation", "SimulationError": "sim.simulation"}
+_HOMES = {"run": "sim.pipeline.runner", "Result": "sim.record.results",
+          "Simulation": "sim.pipeline.simulation", "StepInfo": "sim.pipeline.simulation",
+          "SimulationError": "sim.pipeline.simulation"}
 __all__ = sorted(_HOMES)
 
 

@@ -83,7 +83,7 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
         record_path,
         write_record,
     )
-    from sim.runner import run
+    from sim.pipeline.runner import run
     from sim.scenario import ScenarioError, load
     files = _scenario_files(args.files)
     overrides = {k: v for k, v in (("fps", args.fps), ("size", args.size)) if v is not None}
@@ -204,7 +204,7 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from sim.bench import bench, print_bench
+    from sim.pipeline.bench import bench, print_bench
     figures = bench(sizes=args.sizes, steps=args.steps, controller_sizes=args.controller_sizes)
     if args.json:
         print(json.dumps(figures, indent=2))
@@ -232,21 +232,16 @@ def _size(text: str) -> tuple[int, int]:
 
 
 class _Version(argparse.Action):
-    """``--version``: :func:`sim.provenance.describe`, imported only when asked for."""
+    """``--version``: :func:`sim.record.provenance.describe`, imported only when asked for."""
 
     def __call__(self, ap: argparse.ArgumentParser, *_args: object) -> None:
-        from sim.provenance import describe
+        from sim.record.provenance import describe
         print(describe())
         ap.exit()
 
 
-def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="rectform", description=(
-        "Formation control of rectangular agents (Li, Jia, Hu) in pymunk."))
-    ap.add_argument("--version", action=_Version, nargs=0,
-                    help="versions of everything that can change a result, and the CPU target")
-    sub = ap.add_subparsers(dest="command", required=True)
-
+def _run_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``rectform run``'s arguments."""
     r = sub.add_parser("run", help="run scenarios, write results and videos")
     r.add_argument("files", nargs="+", help="scenario YAML files or folders of them")
     r.add_argument("--out", help="folder for <scenario>/summary.json and trajectory.npz")
@@ -269,6 +264,16 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--report", action="store_true",
                    help="write OUT/index.html over the runs at the end (needs --out)")
     r.set_defaults(func=_cmd_run)
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="rectform", description=(
+        "Formation control of rectangular agents (Li, Jia, Hu) in pymunk."))
+    ap.add_argument("--version", action=_Version, nargs=0,
+                    help="versions of everything that can change a result, and the CPU target")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    _run_parser(sub)
 
     h = sub.add_parser("report", help="write OUT_DIR/index.html over its runs and sweeps")
     h.add_argument("out_dir", metavar="OUT_DIR", help="the --out folder of run or sweep")

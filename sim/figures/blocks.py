@@ -18,7 +18,7 @@ from typing import Any
 
 from sim.figures import comparison
 from sim.figures.records import read_record
-from sim.io import atomic_path
+from sim.record.io import atomic_path
 from sim.report.markdown import table
 
 #: The files whose figure blocks are regenerated, relative to the repository.

@@ -19,11 +19,11 @@ from typing import Any
 
 import numpy as np
 
-from sim.io import atomic_path
-from sim.provenance import MEDIA_PACKAGES, RESULT_PACKAGES
-from sim.results import jsonable
+from sim.record.io import atomic_path
+from sim.record.provenance import MEDIA_PACKAGES, RESULT_PACKAGES
+from sim.record.results import jsonable
+from sim.record.summary import without_timings
 from sim.scenario import Setup
-from sim.summary import without_timings
 from sim.sweep.rows import digest as scenario_digest
 
 #: Record format; a change of layout bumps it.
@@ -60,7 +60,7 @@ def record_path(video: str | Path) -> Path:
 
 def render_digest() -> str:
     """SHA-256 of what draws the media: sim/video's sources and the media packages' versions."""
-    from sim.provenance import versions
+    from sim.record.provenance import versions
 
     h = hashlib.sha256()
     for f in sorted(_VIDEO_SOURCES.glob("*.py")):
@@ -106,7 +106,7 @@ def perturb(setup: Setup, k: int, scale: float = PERTURBATION) -> Setup:
 
 def perturbed_runs(setup: Setup, runs: int) -> list[dict[str, Any]]:
     """The summaries of ``runs`` headless runs from :func:`perturb` starts 1 .. runs."""
-    from sim.runner import run
+    from sim.pipeline.runner import run
     from sim.scenario import ScenarioWarning
 
     with warnings.catch_warnings():  # the nominal run has shown the scenario's warnings

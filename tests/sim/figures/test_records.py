@@ -20,7 +20,7 @@ from sim.figures.records import (
     record_path,
     same_bits,
 )
-from sim.runner import run
+from sim.pipeline.runner import run
 from sim.scenario import load
 
 
@@ -56,7 +56,7 @@ def test_other_versions_compare_the_figures_within_their_tolerances(tiny):
 
 
 def test_a_free_cpu_target_is_not_taken_for_the_same_bits(tiny):
-    setup, summary = tiny
+    _, summary = tiny
     other = copy.deepcopy(summary)
     other["platform"]["determinism"]["limited"] = False
     assert not same_bits(other, summary) and same_bits(summary, summary)
