@@ -10,9 +10,10 @@ trajectory. So :func:`apply` asks both for their baseline before they are import
 - ``NUMBA_CPU_NAME=generic`` (numba then also leaves ``NUMBA_CPU_FEATURES`` empty);
 - ``NPY_DISABLE_CPU_FEATURES`` set to numpy's dispatch targets above its x86-64-v2 baseline.
 
-A variable the user has set is kept (``NUMBA_CPU_NAME=host``, ``NPY_DISABLE_CPU_FEATURES=``
-opt out). Where numpy was imported before rectform, its dispatch is already fixed:
-:func:`state` reports what is in force, and summary.json records it.
+A variable the user has set is kept, and ``RECTFORM_CPU_DISPATCH=free`` leaves both
+libraries at their defaults (the host CPU: the fastest code, and numbers that may differ from
+another machine's in the last bits). Where numpy was imported before rectform, its dispatch
+is already fixed: :func:`state` reports what is in force, and summary.json records it.
 """
 
 from __future__ import annotations
@@ -27,8 +28,15 @@ NUMBA_CPU = "generic"
 NUMPY_DISPATCH_OFF = "X86_V3,X86_V4,AVX512_ICL,AVX512_SPR"
 
 
+#: The variable that opts out: ``free`` leaves numpy's dispatch and numba's target alone.
+OPT_OUT = "RECTFORM_CPU_DISPATCH"
+
+
 def apply() -> None:
-    """Set the two variables unless the user set them (call before numpy or numba loads)."""
+    """Set the two variables unless the user set them or opted out (call before numpy or
+    numba loads)."""
+    if os.environ.get(OPT_OUT, "").lower() == "free":
+        return
     os.environ.setdefault("NUMBA_CPU_NAME", NUMBA_CPU)
     os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", NUMPY_DISPATCH_OFF)
 

@@ -57,8 +57,7 @@ jobs:
       - name: Test suite, CPU dispatch free
         run: make test PYTHON=python
         env:
-          NUMBA_CPU_NAME: host
-          NPY_DISABLE_CPU_FEATURES: ""
+          RECTFORM_CPU_DISPATCH: free
 
   latest:
     runs-on: ubuntu-latest

@@ -16,7 +16,7 @@ _PROBE = ("import sim.cli, numpy; from controllers.determinism import state; "
 def _state(env: dict[str, str]) -> dict:
     import json
     clean = {k: v for k, v in os.environ.items()
-             if k not in ("NUMBA_CPU_NAME", "NPY_DISABLE_CPU_FEATURES")}
+             if k not in ("NUMBA_CPU_NAME", "NPY_DISABLE_CPU_FEATURES", "RECTFORM_CPU_DISPATCH")}
     out = subprocess.run([sys.executable, "-c", _PROBE], env=clean | env, check=True,
                          capture_output=True, text=True, timeout=120).stdout
     return json.loads(out)
@@ -37,8 +37,10 @@ def test_rectform_holds_the_cpu_target_to_the_baseline_by_default():
 
 
 def test_a_user_can_free_the_dispatch_and_the_summary_says_so():
-    s = _state({"NUMBA_CPU_NAME": "host", "NPY_DISABLE_CPU_FEATURES": ""})
+    s = _state({"RECTFORM_CPU_DISPATCH": "free"})
     assert s["numba_cpu"] == "host" and s["limited"] is False
+    s = _state({"NPY_DISABLE_CPU_FEATURES": ""})  # one variable of the user's is kept
+    assert s["numba_cpu"] == "generic"
 
 
 def test_rectform_version_prints_every_result_package():
