@@ -57,17 +57,20 @@ lock:
 	  --custom-compile-command 'make lock' -o requirements.lock
 	rm -rf .venv-lock
 
-# The newest versions pyproject.toml allows, in a venv of their own; the suite, after a
-# list of every package that differs from the lock, so a failure names what moved.
+# The newest versions pyproject.toml allows, in a venv of their own; ruff, mypy and the
+# suite all run (one failing does not hide the others), after a list of every package that
+# differs from the lock, so a failure names what moved.
 test-latest:
 	rm -rf .venv-latest
 	$(PYTHON) -m venv .venv-latest
 	.venv-latest/bin/python -m pip install --quiet --upgrade pip
 	.venv-latest/bin/python -m pip install --quiet --upgrade -e '.[$(EXTRAS)]'
 	.venv-latest/bin/python .ci/lock_drift.py requirements.lock
-	.venv-latest/bin/ruff check .
-	.venv-latest/bin/mypy
-	.venv-latest/bin/python -m pytest -q -p no:cacheprovider
+	status=0; \
+	.venv-latest/bin/ruff check . || status=1; \
+	.venv-latest/bin/mypy || status=1; \
+	.venv-latest/bin/python -m pytest -q -p no:cacheprovider || status=1; \
+	exit $$status
 
 bench: $(STAMP)
 	$(BIN)/rectform bench
