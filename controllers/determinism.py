@@ -41,17 +41,28 @@ def apply() -> None:
     os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", NUMPY_DISPATCH_OFF)
 
 
+def numpy_fuses() -> bool:
+    """True when numpy's complex loops fuse multiply-adds (FMA) in this process: a dispatch
+    target above its x86-64-v2 baseline is active (each has FMA3). The compiled kernels
+    round as numpy does (``kernels/arith.py``), so they follow this."""
+    return bool(_umath_active())
+
+
+def _umath_active() -> list[str]:
+    try:
+        umath = importlib.import_module("numpy._core._multiarray_umath")
+    except ImportError:  # numpy 1.x
+        umath = importlib.import_module("numpy.core._multiarray_umath")
+    return [f for f in umath.__cpu_dispatch__ if umath.__cpu_features__.get(f)]
+
+
 def state() -> dict[str, object]:
     """What is in force in this process: numba's target and numpy's active dispatch.
 
     ``numpy_dispatch`` lists the dispatch targets above the baseline that numpy uses here
     (empty: baseline loops only); ``limited`` is True when both are at their baseline.
     """
-    try:
-        umath = importlib.import_module("numpy._core._multiarray_umath")
-    except ImportError:  # numpy 1.x
-        umath = importlib.import_module("numpy.core._multiarray_umath")
-    active = [f for f in umath.__cpu_dispatch__ if umath.__cpu_features__.get(f)]
+    active = _umath_active()
     cpu = os.environ.get("NUMBA_CPU_NAME") or "host"
     if "numba" in sys.modules:  # what numba read when it was imported
         cpu = getattr(importlib.import_module("numba.core.config"), "CPU_NAME", None) or "host"

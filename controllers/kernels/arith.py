@@ -3,15 +3,17 @@
 The compiled kernels reproduce the numpy reference bit for bit, so every operation whose
 numpy loop rounds differently from the obvious scalar formula has its twin here:
 
-* complex multiply: numpy's SIMD loop computes ``re = fma(ar, br, -(ai bi))`` and
-  ``im = fma(ar, bi, ai br)`` (one rounding for the first product);
-* complex absolute value: ``larger * sqrt(fma(ratio, ratio, 1))`` with
+* complex multiply: numpy's SIMD loop computes ``re = muladd(ar, br, -(ai bi))`` and
+  ``im = muladd(ar, bi, ai br)``;
+* complex absolute value: ``larger * sqrt(muladd(ratio, ratio, 1))`` with
   ``ratio = smaller / larger`` (numpy's SIMD ``absolute``), not libm's ``hypot``;
 * complex divided by a real ``r`` (promoted to ``r + 0j``): Smith's algorithm, i.e. a
   product with ``1 / r``, not a division.
 
-On a processor without FMA numpy rounds twice where these round once; the kernels then
-differ from the reference at the last bit (the tests allow 1e-12).
+``muladd`` is what numpy's loops do in this process: a fused multiply-add (one rounding)
+where its dispatch runs the AVX2/FMA loops, a product and a sum (two roundings) at its
+baseline, which rectform holds it to (``controllers/determinism.py``). :data:`FUSED` is
+fixed at import, compiled into the kernels as a constant, and part of their cache key.
 """
 
 from __future__ import annotations
@@ -25,7 +27,12 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic, register_jitable
 
-__all__ = ["cabs", "cdiv_real", "cmul", "fma"]
+from controllers.determinism import numpy_fuses
+
+__all__ = ["FUSED", "cabs", "cdiv_real", "cmul", "fma", "muladd"]
+
+#: Whether numpy's loops fuse multiply-adds here (:func:`muladd` follows them).
+FUSED = numpy_fuses()
 
 
 @intrinsic
@@ -46,9 +53,18 @@ fma = cast(Callable[[float, float, float], float], _llvm_fma)
 
 
 @register_jitable
+def muladd(a: float, b: float, c: float) -> float:
+    """``a * b + c`` rounded as numpy's loops round it here: once where they fuse, else
+    twice."""
+    if FUSED:
+        return fma(a, b, c)
+    return a * b + c
+
+
+@register_jitable
 def cmul(ar: float, ai: float, br: float, bi: float) -> tuple[float, float]:
     """``(ar + i ai) (br + i bi)`` as numpy's complex multiply rounds it."""
-    return fma(ar, br, -(ai * bi)), fma(ar, bi, ai * br)
+    return muladd(ar, br, -(ai * bi)), muladd(ar, bi, ai * br)
 
 
 @register_jitable
@@ -64,7 +80,7 @@ def cabs(re: float, im: float) -> float:
     if larger == 0.0:
         return larger
     ratio = smaller / larger
-    return math.sqrt(fma(ratio, ratio, 1.0)) * larger
+    return math.sqrt(muladd(ratio, ratio, 1.0)) * larger
 
 
 @register_jitable

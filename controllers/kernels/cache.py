@@ -20,6 +20,8 @@ from typing import Any
 
 from numba import njit
 
+from controllers.determinism import numpy_fuses
+
 __all__ = ["cached_njit", "source_modules"]
 
 #: The top-level packages whose modules count as the kernels' sources.
@@ -55,6 +57,8 @@ def source_modules(module: str) -> list[str]:
 
 def _digest(modules: list[str]) -> str:
     h = hashlib.sha256()
+    # the kernels round as numpy's loops do here (arith.FUSED): that too keys the cache
+    h.update(b"numpy-fused" if numpy_fuses() else b"numpy-baseline")
     for name in modules:
         path = sys.modules[name].__file__
         if path is None:

@@ -8,6 +8,7 @@ kernel (the negative control) beside one under :func:`cached_njit`, in a copy of
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -53,8 +54,10 @@ def test_each_kernel_is_keyed_on_the_helper_modules_it_compiles():
             "sim.record.tally"} <= set(source_modules(sim.record.tally.__name__))
     assert {"controllers.kernels.search", "sim.world.records"} <= set(
         source_modules(sim.world.records.__name__))
-    # only what the kernels compile: not the numpy reference or the world around them
-    assert not {m for m in law if not m.startswith("controllers.kernels.")}
+    # only what the kernels compile, and determinism.py, which decides how they round (its
+    # state is in the key too): not the numpy reference or the world around them
+    assert {m for m in law if not m.startswith("controllers.kernels.")} == {
+        "controllers.determinism"}
 
 
 def test_an_edit_in_a_helper_file_compiles_the_kernel_again(tmp_path):
@@ -86,3 +89,29 @@ def test_the_simulator_still_imports_with_numbas_jit_disabled():
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
     subprocess.run([sys.executable, "-c", "import sim.pipeline.simulation"], env=env, cwd=ROOT,
                    check=True)
+
+
+def test_the_kernels_round_as_numpy_does_in_either_dispatch():
+    # numpy's complex multiply fuses its multiply-adds only where its AVX2/FMA loops run;
+    # the kernels follow it both ways, and their cache keeps the two apart.
+    probe = ("import controllers, numpy as np, controllers.kernels.arith as a, json;"
+             "from numba import njit;"
+             "f = njit(lambda x, y, z, w: a.cmul(x, y, z, w));"
+             "r = np.random.default_rng(1); x = r.standard_normal((4, 2000));"
+             "m = (x[0] + 1j * x[1]) * (x[2] + 1j * x[3]);"
+             "k = [f(*x[:, i]) for i in range(2000)];"
+             "print(json.dumps([a.FUSED, all(complex(*c) == z for c, z in zip(k, m))]))")
+    clean = {k: v for k, v in os.environ.items()
+             if k not in ("RECTFORM_CPU_DISPATCH", "NPY_DISABLE_CPU_FEATURES", "NUMBA_CPU_NAME")}
+    for free in (False, True):
+        env = clean | ({"RECTFORM_CPU_DISPATCH": "free"} if free else {})
+        out = subprocess.run([sys.executable, "-c", probe], env=env, check=True,
+                             capture_output=True, text=True, timeout=120).stdout
+        fused, same = json.loads(out)
+        assert same, (free, fused)
+        assert fused == (free and _host_has_fma())
+
+
+def _host_has_fma() -> bool:
+    cpuinfo = Path("/proc/cpuinfo")
+    return cpuinfo.exists() and " fma " in cpuinfo.read_text()
