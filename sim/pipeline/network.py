@@ -49,14 +49,15 @@ class MessageNetwork:
         self.slots = self.fixed + 1  # a message sent at k has arrived by k + slots - 1
         c = len(senders)
         self.silent = silent
-        self.arrival = np.full((self.slots, c), -1, np.int64)  # -1: nothing pending
-        self.sent_at = np.full(self.slots, -1, np.int64)
-        self.ring: dict[str, NDArray[Any]] = {}
+        # per arrival step (mod slots): the send steps and channels of what arrives then
+        self.pending: list[list[tuple[int, NDArray[np.int64]]]] = [
+            [] for _ in range(self.slots)]
+        self.ring: dict[str, NDArray[Any]] = {}  # per send step (mod slots), what was sent
         self.held: dict[str, NDArray[Any]] = {}
         self.held_at = np.zeros(c, np.int64)  # send step of what each channel holds
         self.lost = self.unsent = 0
         self.max_age = 0
-        self._rows = np.arange(c)
+        self._all = np.arange(c)
 
     def __call__(self, s: Step) -> None:
         fresh, k = s.inbox, s.k
@@ -74,38 +75,38 @@ class MessageNetwork:
         s.inbox = {name: x.copy() for name, x in self.held.items()}
 
     def _send(self, s: Step, fresh: dict[str, NDArray[Any]]) -> None:
-        c, k, slot = len(self.senders), s.k, s.k % self.slots
+        c, k = len(self.senders), s.k
         sending = np.ones(c, bool)
         for agent, at in self.silent:
             if s.t >= at:
                 sending &= self.senders != agent
-        if self.span is None:
-            delay: NDArray[np.int64] | int = self.fixed
-        else:
-            drawn = self.rng.uniform(self.span[0], self.span[1], c)
-            delay = (drawn / self.dt + 0.5).astype(np.int64)  # latency_steps, per message
         lost = np.zeros(c, bool) if not self.loss else self.rng.random(c) < self.loss
         lost &= sending
-        self.lost += int(np.count_nonzero(lost))
+        n_lost = int(np.count_nonzero(lost))
+        self.lost += n_lost
         self.unsent += c - int(np.count_nonzero(sending))
-        s.events["messages_lost"] = int(np.count_nonzero(lost))
+        s.events["messages_lost"] = n_lost
         for name, x in fresh.items():
-            self.ring[name][slot] = x
-        self.sent_at[slot] = k
-        self.arrival[slot] = np.where(sending & ~lost, k + delay, -1)
+            self.ring[name][k % self.slots] = x
+        go = self._all[sending & ~lost]
+        if self.span is None:
+            self.pending[(k + self.fixed) % self.slots].append((k, go))
+            return
+        drawn = self.rng.uniform(self.span[0], self.span[1], c)[go]
+        delay = (drawn / self.dt + 0.5).astype(np.int64)  # latency_steps, per message
+        for d in range(latency_steps(self.span[0], self.dt), self.fixed + 1):
+            group = go[delay == d]
+            if len(group):
+                self.pending[(k + d) % self.slots].append((k, group))
 
     def _deliver(self, k: int) -> None:
-        ready = (self.arrival >= 0) & (self.arrival <= k)
-        sent = np.where(ready, self.sent_at[:, None], -1)
-        best = sent.argmax(axis=0)
-        newest = sent[best, self._rows]
-        newer = newest > self.held_at
-        if newer.any():
-            rows, from_slot = self._rows[newer], best[newer]
+        arriving = self.pending[k % self.slots]
+        for sent, rows in sorted(arriving, key=lambda x: x[0]):  # oldest first: newest wins
+            rows = rows[self.held_at[rows] < sent]
             for name, held in self.held.items():
-                held[rows] = self.ring[name][from_slot, rows]
-            self.held_at[rows] = newest[newer]
-        self.arrival[ready] = -1
+                held[rows] = self.ring[name][sent % self.slots, rows]
+            self.held_at[rows] = sent
+        arriving.clear()
 
     def summary(self) -> dict[str, Any]:
         return {"messages_lost": self.lost, "messages_not_sent": self.unsent,

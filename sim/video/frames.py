@@ -69,6 +69,8 @@ class Frames:
         self.min_clear = np.inf  # pymunk's, agents and obstacles, so far
         self.lost = np.zeros(len(setup.links), bool)  # links that reached R_m, so far
         self._pending: list[complex] = []  # contact points not yet shown
+        self.events: dict[str, float] = {}  # saturated agent-steps, messages lost, so far
+        self.failed = np.zeros(0, bool)
         self.poster_index = (2 * self.count) // 3  # README picture: well into the run
         self.poster: np.ndarray | None = None
         self._fit = FormationFit(setup.law.beta)
@@ -82,6 +84,10 @@ class Frames:
                              np.min(clr.od, initial=np.inf))
         self.contacts += len(info.contacts)
         self.lost |= info.near.link_d >= self.setup.gains.R_m
+        for key in ("saturated", "messages_lost"):
+            if key in info.events:
+                self.events[key] = self.events.get(key, 0.0) + info.events[key]
+        self.failed = info.failed
         self._pending.extend(c.point for c in info.contacts)
         while self.m < self.count and self.m / self.fps <= t + 1e-9:
             tf = self.m / self.fps
@@ -95,7 +101,8 @@ class Frames:
                           avoid_active=info.report.active,
                           contacts=np.array(self._pending, complex), hud=self._hud(pf),
                           alert=None if info.stalled_since is None
-                          else f"STALL since {info.stalled_since:.1f} s: error not improving")
+                          else f"STALL since {info.stalled_since:.1f} s: error not improving",
+                          failed=info.failed)
             self._pending = []  # a contact flashes once, in the first frame after it
             self._write(self.renderer.draw(frame, order=self.writer.channels))
         self.prev = (t, p, phi)
@@ -108,7 +115,21 @@ class Frames:
                               else f"> {self.setup.clearance_radius:g} m"),
             "contacts": str(self.contacts),
             "links lost": str(int(self.lost.sum())),
+            **self._disturbed(),
         }
+
+    def _disturbed(self) -> dict[str, str]:
+        """HUD lines of the disturbances that act: saturated agent-steps and messages lost
+        so far, the failed agents."""
+        out = {}
+        if "saturated" in self.events:
+            out["saturated"] = f"{int(self.events['saturated'])} agent-steps"
+        if "messages_lost" in self.events:
+            out["messages lost"] = str(int(self.events["messages_lost"]))
+        if self.failed.any():
+            names = [self.setup.names[i] for i in np.flatnonzero(self.failed)]
+            out["failed"] = ", ".join(names[:4]) + (" ..." if len(names) > 4 else "")
+        return out
 
     def _write(self, image: np.ndarray) -> None:
         self.writer.append(image)

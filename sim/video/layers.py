@@ -261,9 +261,13 @@ class Sensing:
             draw.aalines(v.surf, ARROW, True, t)
 
 
+_FAILED = (20, 20, 24)  # the cross over a failed agent
+
+
 class Agents:
     """Rotated boxes with a heading mark (a light triangle, or a line when small), leaders
-    outlined, and each agent's number at its rear when it fits (scenes of up to 40)."""
+    outlined, failed agents crossed out, and each agent's number at its rear when it fits
+    (scenes of up to 40)."""
 
     def __init__(self, scene: Scene, palette: AgentPalette, font: Font) -> None:
         n = scene.n
@@ -290,6 +294,7 @@ class Agents:
         ok = v.ok.tolist()
         draw, pal = v.pg.draw, v.palette
         lw_lead = max(2, round(2.5 * v.u))
+        failed = v.frame.failed.tolist()
         for i, pts in enumerate(boxes):
             if not ok[i]:
                 continue
@@ -302,6 +307,9 @@ class Agents:
                 draw.aalines(v.surf, pal.head[i], True, tris[i])
             else:
                 draw.aaline(v.surf, pal.edge[i], cen[i], fronts[i])
+            if failed[i]:
+                draw.line(v.surf, _FAILED, pts[0], pts[2], lw_lead)
+                draw.line(v.surf, _FAILED, pts[1], pts[3], lw_lead)
             lab = self._labels[i]
             if lab is not None:
                 tw, th = lab.get_size()

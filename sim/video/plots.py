@@ -42,8 +42,10 @@ def _series(traj: Mapping[str, np.ndarray], key: str, size: int) -> np.ndarray:
 def plot_run(path: str | os.PathLike[str], scene: Scene, traj: Mapping[str, np.ndarray],
              *, stalls: Sequence[Mapping[str, Any]] = (), dpi: int = 110) -> None:
     """Write one PNG: trajectories with start/end poses, clearance, link distance and
-    formation error vs t, with contacts marked on the time axes and ``stalls`` (each with
-    ``start`` and ``end``, as in summary.json) shaded on the formation error.
+    formation error vs t, with contacts marked on the time axes, ``stalls`` (each with
+    ``start`` and ``end``, as in summary.json) shaded on the formation error, and the steps
+    with a saturated actuator or a lost message (``event_saturated``,
+    ``event_messages_lost``) marked along its top.
 
     ``traj`` keys: "t" (T,), "p" (T, n) complex, "phi" (T, n); "tc" (S,),
     "min_clear_agents", "min_clear_obstacles", "max_link_d" (S,); "formation_error" (T,),
@@ -84,6 +86,7 @@ def plot_run(path: str | os.PathLike[str], scene: Scene, traj: Mapping[str, np.n
     for k, stall in enumerate(stalls):
         ax_f.axvspan(float(stall["start"]), float(stall["end"]), color="C3", alpha=0.15,
                      lw=0, label="stall" if k == 0 else None)
+    _event_rugs(ax_f, tc, traj)
     _contact_rugs((ax_c, ax_l, ax_f), ct, ck)
     if tc.size:
         ax_c.set_xlim(float(tc.min()), float(max(tc.max(), tc.min() + 1e-9)))
@@ -207,6 +210,26 @@ def _formation_error(ax: Axes, t: np.ndarray, ferr: np.ndarray) -> None:
     ax.set_ylabel("formation error")
     ax.set_xlabel("t [s]")
     ax.set_title("formation error |p - Pi p| / |Pi p - mean(p) 1| (log)")
+
+
+#: Disturbance events marked along the top of the formation error axis, when recorded.
+_EVENTS = {"event_saturated": ("actuation saturated", "C1"),
+           "event_messages_lost": ("messages lost", "C9")}
+
+
+def _event_rugs(ax: Axes, tc: np.ndarray, traj: Mapping[str, np.ndarray]) -> None:
+    """The control steps in which an actuator saturated or a message was lost, as rugs
+    along the top of ``ax`` (only for the disturbances a run had)."""
+    from matplotlib.transforms import blended_transform_factory
+
+    tr = blended_transform_factory(ax.transData, ax.transAxes)
+    for k, (key, (label, col)) in enumerate(_EVENTS.items()):
+        if key in traj:
+            hit = tc[_series(traj, key, tc.size) > 0]
+            if hit.size:
+                top = 1.0 - 0.07 * k
+                ax.vlines(hit, top - 0.06, top, transform=tr, color=col, lw=0.8,
+                          alpha=0.7, label=label)
 
 
 def _contact_rugs(axes: tuple[Axes, ...], ct: np.ndarray, ck: np.ndarray) -> None:

@@ -116,7 +116,8 @@ class Frame:
     the scene's links (empty: unknown, drawn neutral); ``avoid_active`` (n,) bool (default
     none); ``contacts`` complex points of the contacts that started since the last frame;
     ``hud`` extra "key: value" lines under the title and the time, in order; ``alert`` a
-    line the HUD shows last, in the alert colour (e.g. a stall under way), or None.
+    line the HUD shows last, in the alert colour (e.g. a stall under way), or None;
+    ``failed`` (n,) bool, agents whose fault has struck (drawn crossed out; default none).
     """
 
     t: float
@@ -127,10 +128,12 @@ class Frame:
     contacts: np.ndarray
     hud: Mapping[str, str]
     alert: str | None
+    failed: np.ndarray
 
     def __init__(self, t: float, p: ArrayLike, phi: ArrayLike, link_d: ArrayLike | None = None,
                  avoid_active: ArrayLike | None = None, contacts: ArrayLike | None = None,
-                 hud: Mapping[str, str] | None = None, alert: str | None = None) -> None:
+                 hud: Mapping[str, str] | None = None, alert: str | None = None,
+                 failed: ArrayLike | None = None) -> None:
         s = object.__setattr__
         s(self, "t", t)
         s(self, "p", np.asarray(p, complex).reshape(-1))
@@ -146,3 +149,7 @@ class Frame:
                              f"avoid_active {self.avoid_active.size}")
         s(self, "hud", {} if hud is None else hud)
         s(self, "alert", alert)
+        bad = np.zeros(n, bool) if failed is None or np.size(failed) == 0 else failed
+        s(self, "failed", np.asarray(bad, bool).reshape(-1))
+        if self.failed.size != n:
+            raise ValueError(f"Frame: p has {n} agents, failed {self.failed.size}")

@@ -4,6 +4,7 @@ noisy, late inputs without knowing of them."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import sys
@@ -261,3 +262,55 @@ def test_wind_pushes_by_heading_and_size() -> None:
     np.testing.assert_allclose(push, 0.6 * side * np.abs(rel) * rel / s.setup.masses)
     assert len(set(np.round(np.abs(push), 9))) > 1  # headings differ: forces differ
 
+
+
+class _Images:
+    """Takes the frames a VideoWriter would encode."""
+
+    channels = "rgb"
+
+    def __init__(self) -> None:
+        self.images: list[np.ndarray] = []
+
+    def append(self, image: np.ndarray) -> None:
+        self.images.append(image)
+
+
+def test_the_hud_and_the_video_mark_saturation_lost_messages_and_failures(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from sim.video.frames import Frames, scene
+    from sim.video.renderer import Renderer
+
+    s = sim("actuation: {max_accel: 0.3}\ncomms: {loss: 0.3}\n"
+            "faults: [{agent: 1, at: 0.5, kind: halt}]", seconds=1.0, base=SWAP)
+    renderer = Renderer(scene(s.setup), (320, 240))
+    drawn = []
+    draw = renderer.draw
+    monkeypatch.setattr(renderer, "draw", lambda f, order="rgb": drawn.append(f) or draw(f, order))
+    frames = Frames(s.setup, renderer, _Images())
+    infos = run(s)
+    for info in infos:
+        frames.advance(info)
+    last = drawn[-1]
+    assert last.hud["failed"] == "a1" and last.failed.tolist() == [False, True] + [False] * 4
+    assert not drawn[0].failed.any() and "failed" not in drawn[0].hud
+    upto = next(k for k, i in enumerate(infos) if i.t >= last.t - 1e-9)  # drawn in that step
+    lost = sum(i.events["messages_lost"] for i in infos[: upto + 1])
+    assert last.hud["messages lost"] == str(int(lost))
+    assert int(last.hud["saturated"].split()[0]) > 0
+    crossed = Renderer(scene(s.setup), (320, 240)).draw(last)
+    plain = Renderer(scene(s.setup), (320, 240)).draw(
+        dataclasses.replace(last, failed=np.zeros(6, bool)))
+    assert (crossed != plain).any()  # the cross is drawn
+
+
+def test_the_plot_marks_the_events(tmp_path: Path) -> None:
+    from sim.video.frames import scene
+    from sim.video.plots import plot_run
+
+    s = sim("actuation: {max_accel: 0.3}\ncomms: {loss: 0.3}", seconds=0.5, base=SWAP)
+    run(s)
+    traj = s.result().trajectory
+    assert traj["event_saturated"].sum() > 0 and traj["event_messages_lost"].sum() > 0
+    plot_run(tmp_path / "p.png", scene(s.setup), traj)
+    assert (tmp_path / "p.png").stat().st_size > 0

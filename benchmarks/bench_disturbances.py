@@ -1,0 +1,145 @@
+"""What the pipeline of stages and the disturbances cost per control step.
+
+    .venv/bin/python benchmarks/bench_disturbances.py [--seconds S] [--repeat R]
+
+1. No disturbance: ``Simulation.step`` (the pipeline of stage objects) against the
+   monolithic step it replaced (the same calls in one function, inlined below, on the same
+   Simulation's world, controller, sensor and recorder), on formation_10 and swarm_100:
+   ``--repeat`` alternations in this process, the median of the per-pair ratios.
+2. Every disturbance on (the issue's example block, comms latency drawn per message) at
+   N = 100 (swarm_100) and N = 1000 (a 1000-box grid), against the same scenario without
+   the block: the median ratio of ``--repeat`` alternations.
+
+Each run steps a fresh Simulation for ``--seconds`` of simulated time (its first step, which
+loads the compiled kernels, is not timed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import statistics
+import time
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from sim.diagnose.stall import held_pairs
+from sim.pipeline.info import StepInfo
+from sim.pipeline.simulation import Simulation
+from sim.pipeline.stages import leader_reference
+from sim.pipeline.step import check_finite, checked_control
+from sim.scenario import Setup, loads
+
+ROOT = Path(__file__).resolve().parents[1]
+ALL_ON = """
+disturbances:
+  actuation: {max_accel: 2.0, rate_limit: 20.0, noise: 0.05, gain_noise: 0.1, latency: 0.02}
+  sensing: {noise: 0.01, heading_noise: 0.01, dropout: 0.05, latency: 0.05, heading_bias: 0.1}
+  comms: {latency: [0.05, 0.1], loss: 0.2}
+  faults: [{agent: 3, at: 0.1, kind: halt}, {agent: 5, at: 0.1, kind: silent}]
+  environment: {wind: [1.0, 0.0], gust: {std: 0.5, tau: 2.0}}
+"""
+GRID_1000 = """
+name: grid_1000
+seed: 1
+agents: {generator: formation, count: 1000, size: [0.6, 0.3], heading: random, noise: 0.1}
+formation: {grid: {cols: 32, spacing: [1.2, 1.2]}}
+sensing: {circulant: [1, 2]}
+gains: {alpha: auto, mu3: 5.0, mu4: 1.0, r_a: 0.1, R_a: 0.6, r_m: 60.0, R_m: 80.0, eps: 0.2}
+timing: {duration: 1.0, dt: 0.01, substeps: 10}
+"""
+
+
+def _monolithic(sim: Simulation) -> Callable[[], None]:
+    """The step before it became a pipeline: the same calls in one function."""
+    s, world, ctrl, sensor, rec = sim.setup, sim.world, sim.controller, sim.sensor, sim.recorder
+    leader_ref = leader_reference(s.leaders)
+    state: dict[str, object] = {"k": 0, "u": None}
+
+    def step() -> None:
+        k = int(state["k"])  # type: ignore[call-overload]
+        if state["u"] is not None:
+            world.step(state["u"], s.dt, s.substeps)
+        t = k * s.dt
+        p, phi, v = world.state()
+        check_finite(t, "state", p, phi, v)
+        messages = ctrl.broadcast()
+        obs = sensor.observe(t, p, phi, v, messages, leader_ref(t))
+        a, report = ctrl.step(obs)
+        a = checked_control(t, a, s.n, type(ctrl).__name__)
+        clearance = world.clearance(p, phi)
+        pt = messages.get("p_tilde", sim._no_state)
+        vt = messages.get("v_tilde", sim._no_state)
+        if k % sim._samples.stride == 0 or k == sim.steps:
+            sim._samples.add(t, p, phi, v, pt, vt, a)
+            sim.stalls.update(t, float(sim._fit(p)[2]), np.abs(v),
+                              held_pairs(obs.near, s.links, *sim._barriers))
+        info = StepInfo(t, p, phi, v, a, a, pt, vt, obs, report, obs.near, clearance, (),
+                        sim.stalls.since, {}, np.zeros(0, bool))
+        rec.record(info, s.dt)
+        state["u"], state["k"] = a, k + 1
+
+    return step
+
+
+def _seconds(setup: Setup, monolithic: bool) -> float:
+    """Wall time of the steps after the first of one fresh run of ``setup``."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = Simulation(setup)
+    step = _monolithic(sim) if monolithic else sim.step
+    step()
+    t0 = time.perf_counter()
+    for _ in range(sim.steps):
+        step()
+    return (time.perf_counter() - t0) / sim.steps
+
+
+def _median_ratio(a: Setup, b: Setup, b_mono: bool, repeat: int) -> tuple[float, float, float]:
+    """Median over ``repeat`` alternations of time(a) / time(b), and the medians of each."""
+    ta, tb = [], []
+    for _ in range(repeat):
+        ta.append(_seconds(a, False))
+        tb.append(_seconds(b, b_mono))
+    ratios = [x / y for x, y in zip(ta, tb, strict=True)]
+    return statistics.median(ratios), statistics.median(ta), statistics.median(tb)
+
+
+def _cut(setup: Setup, seconds: float) -> Setup:
+    return dataclasses.replace(setup, duration=seconds)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=2.0)
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args()
+    print(f"{os.cpu_count()} cores, load average "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        texts = {"formation_10": (ROOT / "benchmarks/formation_10.yaml").read_text(),
+                 "swarm_100": (ROOT / "scenarios/swarm_100.yaml").read_text(),
+                 "grid_1000": GRID_1000}
+        built = {name: _cut(loads(text, name).build(), args.seconds)
+                 for name, text in texts.items()}
+        disturbed = {name: _cut(loads(text + ALL_ON, name).build(), args.seconds)
+                     for name, text in texts.items() if name != "formation_10"}
+    _seconds(built["formation_10"], False)  # imports done, kernels loaded
+    for name in ("formation_10", "swarm_100"):
+        r, tp, tm = _median_ratio(built[name], built[name], True, args.repeat)
+        print(f"{name}, no disturbance: pipeline {1e6 * tp:.0f} us/step, monolithic step "
+              f"{1e6 * tm:.0f} us/step: ratio {r:.3f} (median of {args.repeat})", flush=True)
+    for name, setup in disturbed.items():
+        r, td, tp = _median_ratio(setup, built[name], False, args.repeat)
+        print(f"{name}, every disturbance on: {1e6 * td:.0f} us/step, none "
+              f"{1e6 * tp:.0f} us/step: ratio {r:.3f} (median of {args.repeat})", flush=True)
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()
