@@ -51,7 +51,7 @@ def make_jobs(text: str, source: str, contenders: Sequence[Contender],
               seeds: Sequence[int]) -> list[Job]:
     """Every contender on every seed; run 0 of each keeps its trajectory."""
     runs = len(seeds)
-    return [Job(text, source, c * runs + k, seed, None, who.kind, who.target,
+    return [Job(text, source, c * runs + k, seed, who.kind, who.target,
                 dict(who.options), keep=k == 0)
             for c, who in enumerate(contenders) for k, seed in enumerate(seeds)]
 

@@ -8,28 +8,17 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import os
 import time
 import warnings
 from collections.abc import Callable, Container, Iterator, Mapping
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 from sim.pipeline.runner import run
 from sim.scenario import Scenario, ScenarioError, ScenarioWarning, loads
-from sim.sweep.errors import SweepError
 from sim.sweep.rows import drawn_values, failed_row, row_from_summary, run_seed
 
 __all__ = ["Task", "add_draw", "guarded_row", "make_tasks", "run_task", "work"]
-
-#: Faults a task can inject (tests of the failure handling).
-Fault = Literal["raise", "exit"]
-#: Exit status of a worker killed by the ``"exit"`` fault.
-FAULT_EXIT_STATUS = 70
-#: Test hook: run index -> fault. Empty in every real sweep; tests of the failure handling
-#: monkeypatch it (the parent reads it when it makes the tasks, so it reaches any worker).
-_FAULTS: Mapping[int, Fault] = {}
-
 
 @dataclass(frozen=True)
 class Task:
@@ -39,23 +28,12 @@ class Task:
     source: str
     index: int
     seed: int
-    fault: Fault | None = None
 
 
 def make_tasks(text: str, source: str, base: int, runs: int,
                done: Container[int]) -> list[Task]:
-    """The tasks of runs ``0 .. runs - 1`` not in ``done``, with seeds :func:`run_seed`.
-
-    Raises
-    ------
-    SweepError
-        The fault hook holds something other than ``"raise"`` or ``"exit"``.
-    """
-    for k, f in _FAULTS.items():
-        if f not in ("raise", "exit"):
-            raise SweepError(f"faults[{k}]: got {f!r}; allowed: 'raise' or 'exit'")
-    return [Task(text, source, k, run_seed(base, k), _FAULTS.get(k))
-            for k in range(runs) if k not in done]
+    """The tasks of runs ``0 .. runs - 1`` not in ``done``, with seeds :func:`run_seed`."""
+    return [Task(text, source, k, run_seed(base, k)) for k in range(runs) if k not in done]
 
 
 def run_task(text: str, source: str, index: int, seed: int) -> dict[str, Any]:
@@ -135,12 +113,5 @@ def add_draw(scenario: Scenario, row: dict[str, Any]) -> None:
 
 
 def work(task: Task) -> dict[str, Any]:
-    """The function a worker calls: :func:`run_task` of ``task``, or its injected fault
-    (``"exit"`` kills the worker process, ``"raise"`` raises where the run would)."""
-    if task.fault == "exit":
-        os._exit(FAULT_EXIT_STATUS)
-    if task.fault == "raise":
-        def fail() -> dict[str, Any]:
-            raise RuntimeError(f"injected fault in run {task.index}")
-        return guarded_row(task.index, task.seed, fail)
+    """The function a worker calls: :func:`run_task` of ``task``."""
     return run_task(task.text, task.source, task.index, task.seed)

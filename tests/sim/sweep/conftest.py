@@ -85,3 +85,43 @@ def no_wall() -> Callable[[Iterable[dict[str, Any]]], Rows]:
 def file_rows() -> Callable[[Path], Rows]:
     """The rows of ``out/runs.jsonl``, in file order."""
     return _file_rows
+
+
+FAULTY_JOB = """
+import os
+
+from sim.sweep.task import guarded_row, work
+
+FAULTS = {faults!r}
+
+
+def job(task):
+    \"\"\"A sweep worker's job that injects FAULTS[task.index]: "exit" kills the worker,
+    "raise" raises where the run would.\"\"\"
+    fault = FAULTS.get(task.index)
+    if fault == "exit":
+        os._exit(70)
+    if fault == "raise":
+        def fail():
+            raise RuntimeError(f"injected fault in run {{task.index}}")
+        return guarded_row(task.index, task.seed, fail)
+    return work(task)
+"""
+
+
+@pytest.fixture
+def inject(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Callable[[dict[int, str]], None]:
+    """``inject({index: "raise" | "exit"})``: the next local sweeps run their tasks through a
+    job that fails those runs (a module in a temporary folder on sys.path, which the pool's
+    worker processes inherit)."""
+    from sim.sweep import api, backends
+
+    def use(faults: dict[int, str]) -> None:
+        name = f"faulty_job_{len(faults)}_{abs(hash(tuple(sorted(faults.items()))))}"
+        (tmp_path / f"{name}.py").write_text(FAULTY_JOB.format(faults=faults))
+        monkeypatch.syspath_prepend(str(tmp_path))
+        module = __import__(name)
+        monkeypatch.setattr(api, "make_backend", lambda scheduler, workers, runs:
+                            backends.PoolBackend(min(workers or 2, runs), job=module.job))
+
+    return use

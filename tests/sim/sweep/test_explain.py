@@ -21,7 +21,6 @@ import pytest
 from sim.pipeline.runner import run
 from sim.scenario import load
 from sim.sweep import SweepReport, failed_row, row_from_summary, sweep, wilson
-from sim.sweep import task as sweep_task
 from sim.sweep.explain import BINS, by_parameter, theorem_check
 from sim.sweep.plot import plot
 from sim.sweep.stats import proportion, quantile_bins
@@ -89,8 +88,8 @@ def test_mu3_below_the_bound_is_flagged(explain: Path, tmp_path: Path) -> None:
 
 
 def test_a_crashed_run_keeps_its_draw(explained: SweepReport, explain: Path, tmp_path: Path,
-                                      monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(sweep_task, "_FAULTS", {0: "exit"})
+                                      inject: Callable[..., None]) -> None:
+    inject({0: "exit"})
     report = sweep(explain, 2, workers=1, out=tmp_path)
     crashed, ok = report.rows
     assert crashed["status"] == "crashed"

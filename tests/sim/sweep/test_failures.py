@@ -11,15 +11,14 @@ import pytest
 
 from sim.cli import main as cli_main
 from sim.sweep import SweepError, SweepReport, replay_command, sweep
-from sim.sweep import task as sweep_task
 
 Rows = list[dict[str, Any]]
 
 
 def test_failed_runs_are_recorded_and_the_rest_complete(
-        pooled: SweepReport, tmp_path: Path, small: Path, monkeypatch: pytest.MonkeyPatch,
+        pooled: SweepReport, tmp_path: Path, small: Path, inject: Callable[..., None],
         no_wall: Callable[..., Rows], file_rows: Callable[[Path], Rows]) -> None:
-    monkeypatch.setattr(sweep_task, "_FAULTS", {1: "raise", 4: "exit"})
+    inject({1: "raise", 4: "exit"})
     report = sweep(small, 6, workers=2, out=tmp_path)
     by = {r["index"]: r for r in report.rows}
     assert by[1]["status"] == "error" and "injected fault" in by[1]["reason"]
@@ -37,14 +36,10 @@ def test_failed_runs_are_recorded_and_the_rest_complete(
 @pytest.mark.parametrize("kwargs, match", [
     ({"runs": 0}, "--runs"), ({"runs": -3}, "--runs"), ({"runs": True}, "--runs"),
     ({"runs": 4, "workers": 0}, "--workers"), ({"runs": 4, "scheduler": " "}, "--scheduler"),
-    ({"runs": 4, "faults": {1: "segfault"}}, "faults"),
 ])
-def test_invalid_options(kwargs: dict, match: str, tmp_path: Path, small: Path,
-                         monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(sweep_task, "_FAULTS", kwargs.get("faults", {}))
-    options = {k: v for k, v in kwargs.items() if k != "faults"}
+def test_invalid_options(kwargs: dict, match: str, tmp_path: Path, small: Path) -> None:
     with pytest.raises(SweepError, match=match):
-        sweep(small, out=tmp_path / "o", **options)
+        sweep(small, out=tmp_path / "o", **kwargs)
     assert not (tmp_path / "o").exists()
 
 
