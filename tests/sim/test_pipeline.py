@@ -21,17 +21,18 @@ DATA = Path(__file__).resolve().parents[1] / "data"
 CORE = ["Physics", "Judge", "Sense", "Communicate", "Control", "Actuate"]
 
 #: sha256 of the 1 s trajectories (all arrays, sorted keys, dtype, shape, bytes) of the loop
-#: before it became a pipeline of stages; with no disturbance set they must not change.
+#: before it became a pipeline of stages (numpy and numba at their baseline CPU target,
+#: controllers/determinism.py); with no disturbance set they must not change.
 DIGESTS = {
-    ("tiny.yaml", "paper"): "1410f8c86dd9e426beee5e16b5c3419510df90f181b6e9f217d283f6b2933247",
+    ("tiny.yaml", "paper"): "44ac8c412e12757f525fa34078a884e016736963bc9281ca956f5fc8727f35ca",
     ("leaders.yaml", "paper"):
-        "870e54c3dea61588fa7f8355d9a494b8a7999952b8b55392313d5f9a225cf6f2",
+        "c28fd12f995c924162040665e9cb790f1c50f6ef6b23df8a4456e3e1440c60f6",
     ("compare_swap.yaml", "paper"):
-        "33c58e22aabc2df2747fbef52e9bd6892e3803fdf0a93ada64934a82afee40f5",
+        "c632a5cbdf06cf581e6390d22f55020808827fdb03726b8c3a630b7527b553c2",
     ("compare_swap.yaml", "cbf"):
-        "8820b68dd6bb133063382201e1e553a0abd064cb032dd9ecd7bf5f8e517d4632",
+        "a155a5ea2146c3b8f8cdb1cd1e86e5fec6debd28468ff42242d3301c05a75ff5",
     ("hexagon.yaml", "nominal"):
-        "0e8c392d284efc4ead28b71c2c4383d118c3240fd642960ef09296280b486a64",
+        "80f993662e38232549e70400d4518315dd6fa274b15d47cc07dc79e0cae14e2a",
 }
 
 
@@ -83,9 +84,9 @@ def test_the_engine_is_a_constructor_argument() -> None:
     assert type(compiled.controller.law) is CompiledController  # type: ignore[attr-defined]
     assert type(reference.controller.law) is REFERENCE.law  # type: ignore[attr-defined]
     assert type(reference.sensor.proximity) is REFERENCE.proximity
-    for _ in range(20):
+    for _ in range(20):  # the same law (to rounding: the kernels are built for a baseline CPU)
         a, b = compiled.step(), reference.step()
-        np.testing.assert_array_equal(a.u, b.u)
+        np.testing.assert_allclose(a.u, b.u, rtol=0, atol=1e-12)
 
 
 def test_step_info_carries_what_the_recorder_and_video_read() -> None:
