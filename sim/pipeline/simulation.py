@@ -200,7 +200,7 @@ class Simulation:
         return out
 
     def _surviving(self, traj: dict[str, NDArray[np.generic]]) -> dict[str, Any]:
-        """The agents no fault struck, and their final formation error."""
+        """The agents without a fault, and their final formation error."""
         survive = np.ones(self.setup.n, bool)
         survive[list(self.setup.fault_agents)] = False
         p = traj["p"]
