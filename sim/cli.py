@@ -119,14 +119,15 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
         try:
             with _warnings_to_stderr(f):
                 if video is not None and args.only_changed:
-                    res = run(setup, out=out, progress=not args.no_progress)
+                    res = run(setup, out=out, progress=not args.no_progress,
+                              margins=args.margins)
                     if media_current(video, plot, res.summary, setup):
                         print(f"{name}: media unchanged (same trajectory digest as "
                               f"{record_path(video)}); not drawn again", flush=True)
                         video = plot = None
                 if video is not None:
                     res = run(setup, out=out, video=video, plot=plot,
-                              progress=not args.no_progress)
+                              progress=not args.no_progress, margins=args.margins)
                     extra = perturbed_runs(setup, args.sensitivity) if args.sensitivity else []
                     write_record(record_path(video), make_record(res.summary, setup, extra))
         except KeyboardInterrupt as exc:
@@ -151,6 +152,8 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    from sim.diagnose.margins import lines as margin_lines
+    from sim.diagnose.margins import margins
     from sim.diagnose.prediction import predict, warn
     from sim.scenario import ScenarioError, load
     code = EXIT_OK
@@ -165,6 +168,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                 pred = predict(setup)
                 print(f"predicted: {f}: {_prediction_line(pred)}")
                 warn(pred, setup.names)
+                if args.margins:
+                    for line in margin_lines(margins(setup)):
+                        print(f"predicted: {f}: {line}")
         except ScenarioError as exc:
             print(f"error: {exc}", file=sys.stderr)
             code = EXIT_INVALID
@@ -231,6 +237,9 @@ def _size(text: str) -> tuple[int, int]:
     return int(w), int(h)
 
 
+_MARGINS = "the predicted latency margin and compass-bias limit (docs/robustness.md)"
+
+
 class _Version(argparse.Action):
     """``--version``: :func:`sim.record.provenance.describe`, imported only when asked for."""
 
@@ -260,6 +269,7 @@ def _run_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
                    help="with a video: also run K starts perturbed by 1e-12 m and record "
                         "the spread of their figures in <name>.json (make videos: 4)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--margins", action="store_true", help=f"record {_MARGINS} in summary.json")
     r.add_argument("--junit", metavar="FILE", help="write JUnit XML, one testcase per scenario")
     r.add_argument("--report", action="store_true",
                    help="write OUT/index.html over the runs at the end (needs --out)")
@@ -285,6 +295,7 @@ def parser() -> argparse.ArgumentParser:
     v = sub.add_parser("validate", help="check scenario files without running them")
     v.add_argument("files", nargs="+")
     v.add_argument("--seed", type=int)
+    v.add_argument("--margins", action="store_true", help=f"also print {_MARGINS}")
     v.set_defaults(func=_cmd_validate)
 
     s = sub.add_parser("schema", help="print the JSON Schema of scenario files")

@@ -20,7 +20,8 @@ SLOW_FIRST_STEP = 3.0
 
 def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
         out: str | Path | None = None, video: str | Path | None = None,
-        plot: str | Path | None = None, progress: bool = False) -> Result:
+        plot: str | Path | None = None, progress: bool = False,
+        margins: bool = False) -> Result:
     """Simulate a scenario in pymunk under the composite law and audit it.
 
     Parameters
@@ -37,6 +38,9 @@ def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
     progress : bool
         Show a progress bar (only when stdout is a terminal), and say on stderr why the
         first step is slow when it takes more than :data:`SLOW_FIRST_STEP` seconds.
+    margins : bool
+        Record the predicted latency margin and compass-bias limit in ``summary.json``
+        (:mod:`sim.diagnose.margins`).
 
     Returns
     -------
@@ -45,7 +49,7 @@ def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
         (``"interrupted"``, raised as ``KeyboardInterrupt(result)`` after the files are
         written); what was recorded until then is kept and written.
     """
-    sim = Simulation(resolve(scenario, seed))
+    sim = Simulation(resolve(scenario, seed), margins=margins)
     setup = sim.setup
     try:
         with contextlib.ExitStack() as stack:

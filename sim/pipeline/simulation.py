@@ -20,6 +20,8 @@ from numpy.typing import NDArray
 from controllers.laplacian import FormationFit
 from controllers.protocol import Controller, Sensor
 from controllers.registry import make_controller
+from sim.diagnose.margins import Margins
+from sim.diagnose.margins import margins as predict_margins
 from sim.diagnose.prediction import Prediction, predict, warn
 from sim.diagnose.stall import StallDetector, held_pairs, stall_detector
 from sim.pipeline.assemble import Pipeline, assemble
@@ -48,6 +50,9 @@ class Simulation:
         What computes the built-in controllers' law and the sensor's distances: the
         compiled kernels (default) or :data:`~sim.pipeline.engine.REFERENCE`, the numpy
         reference (same numbers).
+    margins : bool
+        Predict the latency margin and the compass-bias limit (:mod:`sim.diagnose.margins`)
+        for ``summary.json``'s ``prediction``.
 
     Examples
     --------
@@ -58,9 +63,11 @@ class Simulation:
     """
 
     def __init__(self, scenario: str | Path | Scenario | Setup, *,
-                 seed: int | None = None, engine: Engine = COMPILED) -> None:
+                 seed: int | None = None, engine: Engine = COMPILED,
+                 margins: bool = False) -> None:
         self._source = scenario
         self.engine = engine
+        self._margins = margins
         self.reset(seed=seed)
 
     def reset(self, seed: int | None = None) -> None:
@@ -80,6 +87,7 @@ class Simulation:
         self._no_state = no_state(s.n)  # p~, v~ of a controller without them
         self.prediction: Prediction = predict(s)  # the linear law's final formation
         warn(self.prediction, s.names)
+        self.margins: Margins | None = predict_margins(s) if self._margins else None
         self.stalls: StallDetector = stall_detector(s)
         g = s.gains  # a barrier that is off holds nobody
         self._barriers = (g.R_a if g.avoidance else -np.inf, g.r_m if g.maintenance else np.inf)
@@ -179,7 +187,7 @@ class Simulation:
         wall = time.perf_counter() - self._wall0
         summary = build_summary(self.setup, self.recorder, self.world.contacts, traj,
                                 status, reason, wall, self.prediction, self.stalls.stalls(),
-                                self._controller_block())
+                                self._controller_block(), self.margins)
         if self.setup.disturbances is not None:
             summary["disturbances"] = self._disturbances_block(traj)
         return Result(self.setup, summary, traj, list(self.world.contacts))

@@ -10,6 +10,8 @@ import numpy as np
 from controllers.avoidance import mu3_bound
 from controllers.laplacian import fit_formation
 from sim.diagnose import prediction as predicted
+from sim.diagnose.margins import Margins
+from sim.diagnose.margins import summary as margin_summary
 from sim.diagnose.prediction import Prediction
 from sim.record.metrics import StepRecorder, settle_time
 from sim.record.provenance import provenance
@@ -36,8 +38,10 @@ def without_timings(summary: Mapping[str, Any]) -> dict[str, Any]:
 def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
                   traj: Mapping[str, np.ndarray], status: str, reason: str | None,
                   wall: float, prediction: Prediction, stalls: list[dict[str, Any]],
-                  controller: Mapping[str, Any]) -> dict[str, Any]:
-    """The content of ``summary.json``: parameters, pymunk's verdict, metrics, expectations."""
+                  controller: Mapping[str, Any], margins: Margins | None = None
+                  ) -> dict[str, Any]:
+    """The content of ``summary.json``: parameters, pymunk's verdict, metrics, expectations
+    (and the predicted ``margins`` when given)."""
     g, law = s.gains, s.law
     series = rec.trimmed()
     n_steps = rec.k
@@ -101,8 +105,7 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
                                "maintenance": rec.maint_violations},
         "controller": dict(controller),
         "drawn": dict(s.drawn),
-        "prediction": predicted.summary(prediction, s.names,
-                                        predicted.observed(prediction, final_p, law.beta)),
+        "prediction": _prediction(s, prediction, final_p, margins),
         "stalls": stalls,
         "steps": n_steps,
         "wall_time": wall,
@@ -111,6 +114,15 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
     summary["passed"] = status == "completed" and all(
         e["passed"] for e in summary["expectations"])
     return summary
+
+
+def _prediction(s: Setup, prediction: Prediction, final_p: np.ndarray,
+                margins: Margins | None) -> dict[str, Any]:
+    """summary.json's ``prediction``: the final formation, what the run reached, and the
+    margins when they were predicted."""
+    seen = predicted.observed(prediction, final_p, s.law.beta)
+    block = predicted.summary(prediction, s.names, seen)
+    return block if margins is None else block | margin_summary(margins)
 
 
 def _nanmin(x: np.ndarray) -> float | None:
