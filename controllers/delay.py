@@ -22,9 +22,11 @@ turns each into its first delay ``tau = theta' / |omega|`` (``theta'`` the phase
 ``[0, 2 pi)``, signs of ``omega`` both swept: the coefficients are complex).
 
 The sampled map is the one rectform runs: ``p~`` and ``v~`` advance by Euler over ``dt``;
-the acceleration is held over ``dt`` while pymunk takes ``m`` semi-implicit Euler substeps
-(``v += a h; p += v h``, ``h = dt / m``), so ``p+ = p + dt v + c dt^2 u``, ``v+ = v + dt u``,
-``c = (m + 1) / (2 m)``; a message sent at step ``j`` is read at step ``j + k``. With
+the acceleration is held over ``dt`` while pymunk takes ``m`` substeps of ``h = dt / m``,
+each moving the positions with the velocities it starts from, then the velocities
+(chipmunk's order: ``p += v h; v += a h``), so ``p+ = p + dt v + c dt^2 u``,
+``v+ = v + dt u``, ``c = (m - 1) / (2 m)``; a message sent at step ``j`` is read at step
+``j + k``. With
 ``z = 1 + dt y`` the same ``mu`` gives ``y^3 + (1 + alpha) y^2 + (alpha - c dt mu) y = mu``,
 and a crossing (``theta_c``, ``phi_c = arg z``) destabilises the map from
 ``k > theta' / |phi_c|`` on: winding numbers on the torus ``(z, w)`` show that the count of
@@ -58,9 +60,6 @@ __all__ = [
     "reduced_pair",
 ]
 
-#: Latency ``L`` seconds is read ``ceil(L / dt - LATENCY_RTOL)`` control steps later (a
-#: latency of exactly ``k dt`` is ``k`` steps despite rounding of ``L / dt``).
-LATENCY_RTOL = 1e-9
 #: Samples of ``theta`` per half turn of the sweep (more: finer; doubled locally when the
 #: crossings found in a cell do not add up to its change of count).
 SWEEP_SAMPLES = 256
@@ -70,7 +69,10 @@ _PRUNE = 1.05  # a crossing whose interpolated delay exceeds the best by more is
 
 
 def latency_steps(latency: float, dt: float) -> int:
-    """Control steps a message of ``latency`` seconds waits: ``ceil(latency / dt - 1e-9)``.
+    """Control steps a message of ``latency`` seconds waits: the nearest whole number of
+    steps, halves rounded up (``floor(latency / dt + 1/2)``), the simulator's rule.
+
+    So the latencies the sampled margin ``k* dt`` admits are those below ``(k* + 1/2) dt``.
 
     Raises
     ------
@@ -81,7 +83,7 @@ def latency_steps(latency: float, dt: float) -> int:
         raise ValueError(f"latency = {latency!r} must be a finite number of seconds >= 0")
     if not (math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt = {dt!r} must be a positive time step (s)")
-    return max(0, math.ceil(latency / dt - LATENCY_RTOL))
+    return math.floor(latency / dt + 0.5)
 
 
 @dataclass(frozen=True)
@@ -125,7 +127,7 @@ class DelayMargin:
 
         return {"continuous": finite(self.continuous), "sampled": finite(self.sampled),
                 "steps": self.steps, "dt": self.dt, "substeps": self.substeps,
-                "frequency": finite(self.frequency), "rounding": "ceil(latency / dt - 1e-9)",
+                "frequency": finite(self.frequency), "rounding": "floor(latency / dt + 1/2)",
                 "note": self.note}
 
 
@@ -335,7 +337,7 @@ def delay_margin(law: FormationLaw, dt: float | None = None, substeps: int = 1, 
     if substeps < 1:
         raise ValueError(f"substeps = {substeps!r} must be >= 1")
     C, B = reduced_pair(law)
-    model = _Model(law.alpha, dt, (substeps + 1) / (2 * substeps))
+    model = _Model(law.alpha, dt, (substeps - 1) / (2 * substeps))
     radius = float(np.linalg.norm(B, 2) + np.linalg.norm(C, 2))
     omega_max, phi_max = _reach(model, radius)
     sweep = _Sweep(C, B, model)
@@ -361,7 +363,7 @@ def delay_margin(law: FormationLaw, dt: float | None = None, substeps: int = 1, 
         return DelayMargin(tau, freq, None, steps, dt, substeps, note)
     k_real = best[1][0]
     steps = math.ceil(k_real) - 1 if math.isfinite(k_real) else None
-    sampled = steps * dt if steps is not None else math.inf
+    sampled = round(steps * dt, 12) if steps is not None else math.inf
     return DelayMargin(tau, freq, sampled, steps, dt, substeps)
 
 

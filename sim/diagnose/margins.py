@@ -101,7 +101,7 @@ def lines(m: Margins) -> list[str]:
         sampled = _s(d.sampled)
     else:
         sampled = (f"{_s(d.sampled)} ({d.steps} steps of dt = {d.dt:g} s, {d.substeps} "
-                   "substeps; a latency L waits ceil(L / dt) steps)")
+                   "substeps; a latency L waits round(L / dt) steps, halves up)")
     bias = ", ".join(f"{sign}theta: " + ("none up to pi" if not math.isfinite(b)
                                          else f"{b:.4g} rad")
                      for sign, b in zip("+-", m.bias, strict=True))

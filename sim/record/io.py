@@ -1,4 +1,5 @@
-"""Atomic output: write to a temporary file beside the target, then rename."""
+"""Atomic output: write to a temporary file beside the target, then rename; and the
+generated blocks of the docs, rewritten in place between their markers."""
 
 from __future__ import annotations
 
@@ -33,3 +34,24 @@ def atomic_path(final: str | os.PathLike[str]) -> Iterator[Path]:
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
+
+
+def generated_block(text: str, begin: str, end: str) -> str:
+    """What lies between the markers ``begin`` and ``end`` of ``text``.
+
+    Raises
+    ------
+    ValueError
+        When ``text`` has no such block.
+    """
+    if begin not in text or end not in text.split(begin, 1)[1]:
+        raise ValueError(f"no {begin} ... {end} block")
+    return text.split(begin, 1)[1].split(end, 1)[0]
+
+
+def replace_generated(doc: Path, begin: str, end: str, content: str) -> None:
+    """Rewrite the block between the markers of ``doc`` with ``content``, atomically."""
+    text = doc.read_text(encoding="utf-8")
+    head, tail = text.split(begin + generated_block(text, begin, end) + end, 1)
+    with atomic_path(doc) as tmp:
+        tmp.write_text(f"{head}{begin}\n{content}{end}{tail}", encoding="utf-8")

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from sim.record.io import atomic_path
+from sim.record.io import generated_block, replace_generated
 from sim.scenario.model import json_schema
 
 __all__ = ["BEGIN", "DOC", "END", "block", "markdown", "update"]
@@ -61,18 +61,12 @@ def markdown() -> str:
 
 def block(text: str) -> str:
     """The generated part of ``text``: what lies between the markers."""
-    if BEGIN not in text or END not in text.split(BEGIN, 1)[1]:
-        raise ValueError(f"no {BEGIN} ... {END} block")
-    return text.split(BEGIN, 1)[1].split(END, 1)[0]
+    return generated_block(text, BEGIN, END)
 
 
 def update(doc: Path = DOC) -> None:
     """Rewrite the block between the markers of ``doc`` with :func:`markdown`."""
-    text = doc.read_text(encoding="utf-8")
-    old = block(text)
-    head, tail = text.split(BEGIN + old + END, 1)
-    with atomic_path(doc) as tmp:
-        tmp.write_text(f"{head}{BEGIN}\n{markdown()}{END}{tail}", encoding="utf-8")
+    replace_generated(doc, BEGIN, END, markdown())
 
 
 if __name__ == "__main__":

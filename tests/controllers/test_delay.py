@@ -32,14 +32,14 @@ def ring_law(n: int = 7, seed: int = 3, factor: float = 1.5) -> FormationLaw:
 def sampled_map(law: FormationLaw, dt: float, substeps: int, k: int, *,
                 reduced: bool = True) -> np.ndarray:
     """The ``[p, v, p~]`` map rectform runs with messages ``k`` steps old, written out:
-    Euler for p~, the semi-implicit substeps of pymunk for p and v, and a shift register of
+    Euler for p~, pymunk's substeps for p and v (p += v h, then v += a h), and a shift register of
     the sent p~. ``reduced``: p in the coordinates R^H p (the free modes removed)."""
     n, L = law.n, np.asarray(law.L_s)
     d = np.diag(L)
     SH = (np.diag(d) - L).conj().T
     R = reduced_basis(law) if reduced else np.eye(n)
     m = R.shape[1]
-    c = (substeps + 1) / (2 * substeps)
+    c = (substeps - 1) / (2 * substeps)
     size = m + n + n * (k + 1)
     T = np.zeros((size, size), complex)
     iy, iv = slice(0, m), slice(m, m + n)
@@ -68,12 +68,14 @@ def radius(T: np.ndarray) -> float:
     return float(np.abs(np.linalg.eigvals(T)).max())
 
 
-def test_latency_steps_rounds_up_and_keeps_exact_multiples():
+def test_latency_steps_rounds_to_the_nearest_step_halves_up():
     assert latency_steps(0.0, 0.01) == 0
     assert latency_steps(0.1, 0.01) == 10  # 0.1 / 0.01 = 10.000000000000002
     assert latency_steps(0.3, 0.1) == 3  # 2.9999999999999996
     assert latency_steps(0.105, 0.01) == 11
-    assert latency_steps(0.001, 0.01) == 1
+    assert latency_steps(0.104, 0.01) == 10
+    assert latency_steps(0.004, 0.01) == 0
+    assert latency_steps(0.005, 0.01) == 1
     for bad in (-0.1, math.nan, math.inf):
         with pytest.raises(ValueError, match="latency"):
             latency_steps(bad, 0.01)
@@ -221,7 +223,7 @@ def _follower_map(law: FormationLaw, dt: float, substeps: int, k: int) -> np.nda
     d = np.diag(L)[f]
     Lff = L[np.ix_(f, f)]
     SH = (np.diag(d) - Lff).conj().T
-    c = (substeps + 1) / (2 * substeps)
+    c = (substeps - 1) / (2 * substeps)
     size = nf * (k + 3)
     T = np.zeros((size, size), complex)
     U = np.zeros((nf, size), complex)

@@ -35,7 +35,7 @@ def test_theorem1_swap_margin_is_the_independent_value(swap):
     m = margins(swap)
     assert m.delay is not None
     assert round(m.delay.continuous, 4) == 0.4896
-    assert m.delay.steps == 48 and m.delay.sampled == pytest.approx(0.48)
+    assert m.delay.steps == 47 and m.delay.sampled == pytest.approx(0.47)
     assert m.bias is not None and 0 < m.bias[0] < math.pi
 
 
@@ -46,7 +46,7 @@ def test_validate_prints_the_margins_only_when_asked(root, capsys):
     assert main(["validate", "--margins", path]) == 0
     out = capsys.readouterr().out
     assert "latency margin: continuous 0.4896 s" in out
-    assert "latency margin: sampled 0.48 s (48 steps of dt = 0.01 s, 10 substeps" in out
+    assert "latency margin: sampled 0.47 s (47 steps of dt = 0.01 s, 10 substeps" in out
     assert "compass misalignment" in out
 
 
@@ -58,10 +58,10 @@ def test_summary_records_the_margin_with_margins(swap, tmp_path):
     res = sim.result()
     block = res.summary["prediction"]["delay_margin"]
     assert block["continuous"] == pytest.approx(0.48956, abs=1e-5)
-    assert block["sampled"] == pytest.approx(0.48) and block["steps"] == 48
+    assert block["sampled"] == pytest.approx(0.47) and block["steps"] == 47
     res.write(tmp_path)
     saved = json.loads((tmp_path / "summary.json").read_text())
-    assert saved["prediction"]["delay_margin"]["sampled"] == pytest.approx(0.48)
+    assert saved["prediction"]["delay_margin"]["sampled"] == pytest.approx(0.47)
     plain = Simulation(short)
     while not plain.done:
         plain.step()
