@@ -197,8 +197,11 @@ def _cubic_roots(linear: NDArray[np.complex128], mu: NDArray[np.complex128],
 
 @dataclass
 class _Sample:
+    """The roots at one ``theta``: continuous ``lam``, then (with ``dt``) sampled ``z``,
+    each flat ``(3 m,)``."""
+
     theta: float
-    roots: list[NDArray[np.complex128]]  # continuous, then sampled: flat (3 m,)
+    roots: list[NDArray[np.complex128]]
 
 
 class _Sweep:
@@ -207,17 +210,21 @@ class _Sweep:
     def __init__(self, C: NDArray[np.complex128], B: NDArray[np.complex128],
                  model: _Model) -> None:
         self.C, self.B, self.model = C, B, model
-        self.evaluations = 0
 
     def sample(self, theta: float) -> _Sample:
-        self.evaluations += 1
         mu = np.linalg.eigvals(np.exp(1j * theta) * self.B - self.C)
         lam, z = self.model.roots(mu)
         return _Sample(theta, [lam.ravel()] + ([] if z is None else [z.ravel()]))
 
 
 def _distance(kind: int, roots: NDArray[np.complex128]) -> NDArray[np.float64]:
-    return roots.real if kind == 0 else np.abs(roots) - 1.0
+    """Signed distance to instability: ``Re lam`` (kind 0) or ``|z| - 1`` (kind 1)."""
+    return np.real(roots) if kind == 0 else np.abs(roots) - 1.0
+
+
+def _dist(kind: int, r: complex) -> float:
+    """:func:`_distance` of one root."""
+    return float(_distance(kind, np.asarray(r)))
 
 
 Bracket = tuple[float, complex, float, complex]
@@ -246,10 +253,6 @@ def _crossings(sweep: _Sweep, kind: int, a: _Sample, b: _Sample, depth: int = 0
         return (_crossings(sweep, kind, a, mid, depth + 1)
                 + _crossings(sweep, kind, mid, b, depth + 1))
     return [(a.theta, complex(ra[q]), b.theta, complex(rb[nearest[q]])) for q in flips]
-
-
-def _dist(kind: int, r: complex) -> float:
-    return r.real if kind == 0 else abs(r) - 1.0
 
 
 def _interpolated(kind: int, bracket: Bracket) -> tuple[float, complex]:
@@ -282,8 +285,7 @@ def _refine(sweep: _Sweep, kind: int, bracket: Bracket) -> tuple[float, complex]
             tb, rb, fb = theta, r, f
             fa = fa / 2 if side == 1 else fa
             side = 1
-    t = fa / (fa - fb)
-    return ta + t * (tb - ta), ra + t * (rb - ra)
+    return _interpolated(kind, (ta, ra, tb, rb))
 
 
 def _delay(kind: int, theta: float, root: complex) -> float:
@@ -359,8 +361,9 @@ def delay_margin(law: FormationLaw, dt: float | None = None, substeps: int = 1, 
     if dt is None:
         return DelayMargin(tau, freq, None, None, None, substeps)
     if note:
-        steps = -1 if "unstable" in note else None
-        return DelayMargin(tau, freq, None, steps, dt, substeps, note)
+        undelayed_unstable = bool(np.any(np.abs(start.roots[1]) >= 1.0))
+        return DelayMargin(tau, freq, None, -1 if undelayed_unstable else None, dt, substeps,
+                           note)
     k_real = best[1][0]
     steps = math.ceil(k_real) - 1 if math.isfinite(k_real) else None
     sampled = round(steps * dt, 12) if steps is not None else math.inf

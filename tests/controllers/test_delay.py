@@ -248,3 +248,18 @@ def test_bad_arguments_name_the_field():
         delay_margin(law, -0.01)
     with pytest.raises(ValueError, match="substeps"):
         delay_margin(law, 0.01, 0)
+
+
+def test_no_sampled_margin_where_its_argument_does_not_hold():
+    law = ring_law()
+    coarse = delay_margin(law, 0.3, 4)  # dt max_i d_i = 1.2: the consensus claim fails
+    assert coarse.sampled is None and coarse.steps is None and "consensus" in coarse.note
+    assert coarse.continuous == delay_margin(law).continuous
+    comm = np.unique(np.concatenate([law.sensing, law.sensing[:, ::-1]]), axis=0)
+    weak = FormationLaw.build(law.beta, law.sensing, comm=comm, a=np.full(len(comm), 0.1),
+                              alpha=law.alpha)
+    m = delay_margin(weak, 0.5, 4)
+    assert m.sampled is None and m.steps == -1 and "unstable without delay" in m.note
+    assert radius(sampled_map(weak, 0.5, 4, 0)) > 1
+    assert radius(sampled_map(weak, 0.02, 4, 0)) < 1  # negative control
+    assert delay_margin(weak, 0.02, 4).note == ""
