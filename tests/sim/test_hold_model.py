@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from controllers.sensing import Rectangles
-from sim.world import World
+from sim.world.space import World
 
 
 @pytest.mark.parametrize("substeps", [1, 4, 10])

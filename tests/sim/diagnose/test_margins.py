@@ -20,8 +20,8 @@ from sim.diagnose.margins import (
     summary,
     warn_latency,
 )
+from sim.pipeline.simulation import Simulation
 from sim.scenario import load
-from sim.simulation import Simulation
 
 
 @pytest.fixture(scope="module")
