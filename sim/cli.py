@@ -152,8 +152,8 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    from sim.diagnose.margins import comms_latency, margins, warn_setup
     from sim.diagnose.margins import lines as margin_lines
-    from sim.diagnose.margins import margins
     from sim.diagnose.prediction import predict, warn
     from sim.scenario import ScenarioError, load
     code = EXIT_OK
@@ -168,9 +168,11 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                 pred = predict(setup)
                 print(f"predicted: {f}: {_prediction_line(pred)}")
                 warn(pred, setup.names)
-                if args.margins:
-                    for line in margin_lines(margins(setup)):
+                if args.margins or comms_latency(setup) is not None:
+                    m = margins(setup)
+                    for line in margin_lines(m):
                         print(f"predicted: {f}: {line}")
+                    warn_setup(setup, m)
         except ScenarioError as exc:
             print(f"error: {exc}", file=sys.stderr)
             code = EXIT_INVALID

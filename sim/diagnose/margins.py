@@ -23,8 +23,8 @@ from sim.scenario import ScenarioWarning
 if TYPE_CHECKING:  # pragma: no cover
     from sim.scenario import Setup
 
-__all__ = ["MAX_AGENTS", "LatencyMarginWarning", "Margins", "latency_message", "lines",
-           "margins", "summary", "warn_latency"]
+__all__ = ["MAX_AGENTS", "LatencyMarginWarning", "Margins", "comms_latency", "latency_message",
+           "lines", "margins", "summary", "warn_latency", "warn_setup"]
 
 #: Largest team the margins are computed for (one eigenvalue problem of size n - 2 per
 #: sweep sample; docs/performance.md has the cost).
@@ -64,6 +64,22 @@ def margins(setup: Setup) -> Margins:
         return Margins(None, None, f"not computed above {MAX_AGENTS} agents (n = {law.n})")
     return Margins(delay_margin(law, setup.dt, setup.substeps),
                    (misalignment_limit(law, 1.0), misalignment_limit(law, -1.0)))
+
+
+def comms_latency(setup: Setup) -> float | None:
+    """The scenario's fixed message latency (s): None without one, or when it is drawn per
+    message (a range: the margin is for a constant latency only)."""
+    d = setup.disturbances
+    if d is None or isinstance(d.comms.latency, tuple) or not d.comms.latency:
+        return None
+    return float(d.comms.latency)
+
+
+def warn_setup(setup: Setup, m: Margins, stacklevel: int = 2) -> None:
+    """:func:`warn_latency` for ``setup``'s fixed comms latency, when it has one."""
+    latency = comms_latency(setup)
+    if latency is not None and m.delay is not None:
+        warn_latency(latency, m.delay, stacklevel + 1)
 
 
 def _finite(x: float) -> float | None:

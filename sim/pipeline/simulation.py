@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from controllers.laplacian import FormationFit
 from controllers.protocol import Controller, Sensor
 from controllers.registry import make_controller
-from sim.diagnose.margins import Margins
+from sim.diagnose.margins import Margins, comms_latency, warn_setup
 from sim.diagnose.margins import margins as predict_margins
 from sim.diagnose.prediction import Prediction, predict, warn
 from sim.diagnose.stall import StallDetector, held_pairs, stall_detector
@@ -52,7 +52,9 @@ class Simulation:
         reference (same numbers).
     margins : bool
         Predict the latency margin and the compass-bias limit (:mod:`sim.diagnose.margins`)
-        for ``summary.json``'s ``prediction``.
+        for ``summary.json``'s ``prediction``; they are predicted anyway when the scenario
+        sets a fixed ``disturbances.comms.latency`` (and a latency beyond half the margin
+        is warned about).
 
     Examples
     --------
@@ -87,7 +89,11 @@ class Simulation:
         self._no_state = no_state(s.n)  # p~, v~ of a controller without them
         self.prediction: Prediction = predict(s)  # the linear law's final formation
         warn(self.prediction, s.names)
-        self.margins: Margins | None = predict_margins(s) if self._margins else None
+        # the margins are predicted when asked for or when messages are late
+        self.margins: Margins | None = (predict_margins(s) if self._margins
+                                        or comms_latency(s) is not None else None)
+        if self.margins is not None:
+            warn_setup(s, self.margins)
         self.stalls: StallDetector = stall_detector(s)
         g = s.gains  # a barrier that is off holds nobody
         self._barriers = (g.R_a if g.avoidance else -np.inf, g.r_m if g.maintenance else np.inf)

@@ -95,3 +95,31 @@ def test_latency_warning_beyond_half_the_margin():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         warn_latency(0.1, MARGIN)
+
+
+def _with_latency(root, tmp_path, latency: str):
+    text = (root / "scenarios" / "theorem1_swap.yaml").read_text()
+    path = tmp_path / "late.yaml"
+    path.write_text(text + f"disturbances:\n  comms: {{latency: {latency}}}\n")
+    return path
+
+
+def test_a_fixed_latency_predicts_and_warns_without_asking(root, tmp_path, capsys):
+    late = _with_latency(root, tmp_path, "0.3")
+    assert main(["validate", str(late)]) == 0
+    out, err = capsys.readouterr()
+    assert "latency margin: sampled 0.47 s" in out
+    assert "comms latency 0.3 s exceeds half the predicted latency margin 0.47 s" in err
+    setup = load(late).build()
+    with pytest.warns(LatencyMarginWarning):
+        sim = Simulation(dataclasses.replace(setup, duration=0.02))
+    while not sim.done:
+        sim.step()
+    assert sim.result().summary["prediction"]["delay_margin"]["steps"] == 47
+    # within half the margin: predicted, not warned; drawn per message: not predicted
+    assert main(["validate", str(_with_latency(root, tmp_path, "0.2"))]) == 0
+    out, err = capsys.readouterr()
+    assert "latency margin" in out and "exceeds" not in err
+    assert main(["validate", str(_with_latency(root, tmp_path, "[0.3, 0.4]"))]) == 0
+    out, err = capsys.readouterr()
+    assert "latency margin" not in out and "exceeds" not in err
