@@ -118,9 +118,10 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
         plot = None if args.no_plot or video is None else video.with_suffix(".png")
         try:
             with _warnings_to_stderr(f):
-                if video is not None and args.only_changed:
+                if video is None or args.only_changed:  # --no-video: this run only
                     res = run(setup, out=out, progress=not args.no_progress,
                               margins=args.margins)
+                if video is not None and args.only_changed:
                     if media_current(video, plot, res.summary, setup):
                         print(f"{name}: media unchanged (same trajectory digest as "
                               f"{record_path(video)}); not drawn again", flush=True)
