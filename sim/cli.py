@@ -287,6 +287,8 @@ def parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
 
     _run_parser(sub)
+    from sim.robustness.cli import add_parser as robustness_parser
+    robustness_parser(sub)
 
     h = sub.add_parser("report", help="write OUT_DIR/index.html over its runs and sweeps")
     h.add_argument("out_dir", metavar="OUT_DIR", help="the --out folder of run or sweep")
