@@ -22,6 +22,7 @@ $(STAMP): requirements.lock pyproject.toml
 # drawn again; then the figures of README.md and docs/ are written from the records.
 videos: $(STAMP)
 	$(BIN)/rectform run scenarios --video-dir videos --out out --only-changed --sensitivity 4
+	$(BIN)/rectform run scenarios/robustness --video-dir videos --out out --only-changed --sensitivity 4
 	$(BIN)/python -m sim.figures
 
 figures: $(STAMP)

@@ -1,15 +1,16 @@
-"""The measured latency margin: where the fitted growth rate of the deviation from the
-formation changes sign across latency levels (docs/robustness.md, "Measured margin").
+"""The measured latency margin and compass-bias limit: where the fitted growth rate of the
+deviation from the formation changes sign across levels (docs/robustness.md, "Measured").
 
 Near the margin the loop grows or decays at a few thousandths per second, so whether a run
 "reaches the formation" blurs over a wide band of latencies. The growth rate itself does
 not: each level runs the scenario under the formation law alone (``nominal``: no safety
-term, the linear loop) with a fixed ``comms.latency``, and the slope of
-``log |L_s p(t)|`` over the second half of the run is its rate. The measured margin is the
+term, the linear loop) with only that disturbance, a fixed ``comms.latency`` (s) or a
+common ``sensing.heading_bias`` (rad, every agent alike), and the slope of
+``log |L_s p(t)|`` over the second half of the run is its rate. The measured limit is the
 zero crossing of the rate between the last decaying and the first growing level.
 
-``python -m sim.robustness.measured FILE START:STOP:COUNT`` prints the rates and the
-crossing beside the predicted margins.
+``python -m sim.robustness.measured FILE latency|bias START:STOP:COUNT`` prints the rates
+and the crossing beside the prediction.
 """
 
 from __future__ import annotations
@@ -24,13 +25,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from controllers.delay import DelayMargin, delay_margin
+from controllers.delay import delay_margin
+from controllers.misalignment import misalignment_limit
 from sim.pipeline.simulation import Simulation
 from sim.scenario import ScenarioWarning, Setup, load
 from sim.scenario.controller import ControllerSpec
-from sim.scenario.disturbances import Comms, Disturbances
+from sim.scenario.disturbances import Comms, Disturbances, Sensing
 
-__all__ = ["FIT_FROM", "Measured", "growth_rate", "measure", "zero_crossing"]
+__all__ = ["FIT_FROM", "KINDS", "Measured", "growth_rate", "measure", "zero_crossing"]
 
 #: The rate is fitted over ``t >= FIT_FROM * duration`` (the faster modes have died out).
 FIT_FROM = 0.5
@@ -65,39 +67,49 @@ def zero_crossing(levels: Sequence[float], rates: Sequence[float]) -> float | No
 
 @dataclass(frozen=True)
 class Measured:
-    """Fitted growth rates per latency level and their zero crossing, beside the
-    prediction.
+    """Fitted growth rates per level and their zero crossing, beside the prediction.
 
     Attributes
     ----------
+    kind : str
+        ``"latency"`` (levels in s) or ``"bias"`` (a common compass bias, rad).
     levels, rates : tuple of float
-        Latencies (s) and the fitted growth rates (1/s) of ``|L_s p|``.
-    margin : float or None
-        :func:`zero_crossing` of them (s).
-    predicted : DelayMargin
-        The predicted margins of the same law at the same dt and substeps.
+        The levels and the fitted growth rates (1/s) of ``|L_s p|``.
+    limit : float or None
+        :func:`zero_crossing` of them.
+    predicted : dict of str to float or None
+        latency: ``sampled`` and ``continuous`` margins (s) of the same law at the same
+        dt and substeps; bias: ``common_bias``, the least destabilising common bias (rad).
     """
 
+    kind: str
     levels: tuple[float, ...]
     rates: tuple[float, ...]
-    margin: float | None
-    predicted: DelayMargin
+    limit: float | None
+    predicted: dict[str, float | None]
 
     def lines(self) -> list[str]:
-        """One line per level, then the measured and predicted margins."""
-        out = [f"latency {x:.4g} s: growth rate {r:+.5f} /s"
+        """One line per level, then the measured and the predicted limits."""
+        unit = "s" if self.kind == "latency" else "rad"
+        out = [f"{self.kind} {x:.4g} {unit}: growth rate {r:+.5f} /s"
                for x, r in zip(self.levels, self.rates, strict=True)]
-        m = "none in the range" if self.margin is None else f"{self.margin:.4g} s"
-        p = self.predicted
-        out.append(f"measured margin: {m}; predicted: sampled {p.sampled} s, "
-                   f"continuous {p.continuous:.4g} s")
+        m = "none in the range" if self.limit is None else f"{self.limit:.4g} {unit}"
+        p = ", ".join(f"{k} {v:.4g} {unit}" if v is not None else f"{k} none"
+                      for k, v in self.predicted.items())
+        out.append(f"measured: {m}; predicted: {p}")
         return out
 
 
-def _at_latency(setup: Setup, latency: float) -> Setup:
-    """``setup`` under the formation law alone with a fixed comms latency, nothing else."""
+#: What :func:`measure` varies: the disturbance block at a level.
+KINDS = ("latency", "bias")
+
+
+def _at(setup: Setup, kind: str, level: float) -> Setup:
+    """``setup`` under the formation law alone with that one disturbance at ``level``."""
+    d = (Disturbances(comms=Comms(latency=level)) if kind == "latency" else
+         Disturbances(sensing=Sensing(heading_bias=[level] * setup.n)))
     return dataclasses.replace(setup, controller=ControllerSpec(kind="nominal"),
-                               disturbances=Disturbances(comms=Comms(latency=latency)))
+                               disturbances=d)
 
 
 def _rate(setup: Setup) -> float:
@@ -112,13 +124,22 @@ def _rate(setup: Setup) -> float:
     return growth_rate(traj["t"], np.linalg.norm(deviation, axis=1), FIT_FROM * setup.duration)
 
 
-def measure(setup: Setup, levels: Sequence[float]) -> Measured:
-    """Run ``setup`` at each latency level (formation law alone) and fit the rates."""
+def _predicted(setup: Setup, kind: str) -> dict[str, float | None]:
+    if kind == "bias":
+        return {"common_bias": misalignment_limit(setup.law, 1.0)}
+    m = delay_margin(setup.law, setup.dt, setup.substeps)
+    return {"sampled": m.sampled, "continuous": m.continuous}
+
+
+def measure(setup: Setup, levels: Sequence[float], kind: str = "latency") -> Measured:
+    """Run ``setup`` at each level of ``kind`` (formation law alone) and fit the rates."""
+    if kind not in KINDS:
+        raise ValueError(f"kind {kind!r}: allowed: {', '.join(KINDS)}")
     if not levels or any(not math.isfinite(x) or x < 0 for x in levels):
-        raise ValueError(f"latency levels {list(levels)} must be finite seconds >= 0")
-    rates = tuple(_rate(_at_latency(setup, float(x))) for x in levels)
-    return Measured(tuple(float(x) for x in levels), rates, zero_crossing(levels, rates),
-                    delay_margin(setup.law, setup.dt, setup.substeps))
+        raise ValueError(f"levels {list(levels)} must be finite and >= 0")
+    rates = tuple(_rate(_at(setup, kind, float(x))) for x in levels)
+    return Measured(kind, tuple(float(x) for x in levels), rates,
+                    zero_crossing(levels, rates), _predicted(setup, kind))
 
 
 def _levels(text: str) -> list[float]:
@@ -127,10 +148,11 @@ def _levels(text: str) -> list[float]:
 
 
 def _main(argv: Sequence[str]) -> int:
-    if len(argv) != 2:
-        print("usage: python -m sim.robustness.measured FILE START:STOP:COUNT", file=sys.stderr)
+    if len(argv) != 3 or argv[1] not in KINDS:
+        print("usage: python -m sim.robustness.measured FILE latency|bias START:STOP:COUNT",
+              file=sys.stderr)
         return 2
-    for line in measure(load(argv[0]).build(), _levels(argv[1])).lines():
+    for line in measure(load(argv[0]).build(), _levels(argv[2]), argv[1]).lines():
         print(line)
     return 0
 

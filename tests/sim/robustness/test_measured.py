@@ -36,8 +36,19 @@ def test_measured_margin_lies_within_one_level_of_the_sampled_one(root):
     setup = load(root / "scenarios" / "robustness" / "latency_margin.yaml").build()
     m = measure(setup, [0.45, 0.50])
     assert m.rates[0] < 0 < m.rates[1]
-    assert m.predicted.sampled is not None and m.margin is not None
-    assert abs(m.margin - m.predicted.sampled) <= 0.05
-    assert math.isfinite(m.predicted.continuous)
+    sampled = m.predicted["sampled"]
+    assert sampled is not None and m.limit is not None
+    assert abs(m.limit - sampled) <= 0.05
+    assert math.isfinite(m.predicted["continuous"] or math.nan)
     with pytest.raises(ValueError, match="levels"):
         measure(setup, [-0.1])
+    with pytest.raises(ValueError, match="allowed: latency, bias"):
+        measure(setup, [0.1], "wind")
+
+
+@pytest.mark.slow
+def test_measured_bias_limit_lies_within_one_level_of_the_predicted_one(root):
+    setup = load(root / "scenarios" / "robustness" / "latency_margin.yaml").build()
+    m = measure(setup, [0.30, 0.35], "bias")
+    assert m.rates[0] < 0 < m.rates[1]
+    assert m.limit is not None and abs(m.limit - (m.predicted["common_bias"] or 0)) <= 0.05
