@@ -1,0 +1,42 @@
+# theorem1_swap where agent 3 brakes to rest at t = 8 s and stays there (disturbances.faults,
+# kind halt): the others keep sensing it and stay clear of it, and hold a hexagon bent by
+# it (the stall detector reports the error that stops improving); the survivors' formation
+# error is in summary.json (disturbances.surviving).
+name: swap_agent_halts
+description: The swap with agent 3 halting at 8 s; the others avoid it.
+seed: 7
+agents:
+  generator: formation
+  count: 6
+  size: [0.6, 0.3]
+  heading: [0.0, 0.5235987755982988, 1.0471975511965976, 1.5707963267948966, 2.0943951023931953, 2.617993877991494]
+  scale: 2.5
+  rotation: 0.3
+  noise: 0.4
+  swap: [[0, 1]]
+formation:
+  polygon: {radius: 1.0}
+sensing:
+  circulant: [1, 2]
+gains:
+  alpha: auto        # 1.5x the bound 0.8630
+  mu1: auto          # 0.9 x pi / (2 (R_a^2 - r_a^2)) = 4.0392
+  mu2: auto          # 0.999 x pi / (2 (R_m^2 - r_m^2)) = 0.099633
+  mu3: 5.0
+  mu4: 1.0
+  r_a: 0.1
+  R_a: 0.6
+  r_m: 4.5
+  R_m: 6.0
+  eps: 0.2
+initial:
+  v_tilde: [0.2, 0.1]
+disturbances:
+  faults: [{agent: 3, at: 8.0, kind: halt}]
+timing:
+  duration: 30.0
+  dt: 0.01
+  substeps: 10
+expect:
+  collision_free: true
+  connectivity_maintained: true
