@@ -4,8 +4,9 @@ A run is a folder holding ``summary.json`` (``rectform run --out OUT`` writes
 ``OUT/<scenario>/``); its MP4 is ``<video_dir>/<folder name>.mp4`` (``rectform run``'s
 ``--video-dir``) unless given explicitly, with the poster (``.poster.png``) and the plots
 (``.png``) that ``rectform run`` writes beside it. A sweep is a folder holding ``sweep.json``
-(``rectform sweep --out``), with its histogram ``sweep.png``. Only files that exist are
-listed.
+(``rectform sweep --out``), with its histogram ``sweep.png``; robustness curves a folder
+holding ``robustness.json`` (``rectform robustness --out``), with ``robustness.png``. Only
+files that exist are listed.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 SUMMARY_FILE, TRAJECTORY_FILE, SWEEP_FILE = "summary.json", "trajectory.npz", "sweep.json"
+ROBUSTNESS_FILE = "robustness.json"
 
 
 class ReportError(ValueError):
@@ -111,3 +113,17 @@ def find_sweeps(out_dir: Path) -> list[SweepEntry]:
                 files[label] = path.parent / names[key]
         sweeps.append(SweepEntry(path.parent, data, files))
     return sweeps
+
+
+def find_robustness(out_dir: Path) -> list[SweepEntry]:
+    """Every set of robustness curves under ``out_dir`` (folders with ``robustness.json``);
+    ``files``: ``report``, ``plot`` (robustness.png), ``rows`` (runs.jsonl)."""
+    found = []
+    for path in sorted(out_dir.rglob(ROBUSTNESS_FILE)):
+        data = _read_json(path, ("scenario", "runs", "curves"))
+        files = {"report": path}
+        for label, name in (("plot", "robustness.png"), ("rows", "runs.jsonl")):
+            if (path.parent / name).is_file():
+                files[label] = path.parent / name
+        found.append(SweepEntry(path.parent, data, files))
+    return found

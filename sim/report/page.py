@@ -16,7 +16,14 @@ from urllib.parse import quote
 
 from sim.ci.digest import COLUMNS, problems, show, table_row, verdict
 from sim.record.io import atomic_path
-from sim.report.collect import ReportError, RunEntry, SweepEntry, find_runs, find_sweeps
+from sim.report.collect import (
+    ReportError,
+    RunEntry,
+    SweepEntry,
+    find_robustness,
+    find_runs,
+    find_sweeps,
+)
 
 INDEX_FILE = "index.html"
 #: Contacts listed on the page per run (all of those kept are in summary.json).
@@ -170,8 +177,36 @@ def _sweep_section(sw: SweepEntry, base: Path) -> str:
             f'{d["runs"]} runs</h2>{rates}{plot}{failing}<p>files: {files}</p></section>')
 
 
+def _robustness_section(entry: SweepEntry, base: Path) -> str:
+    """Curves of ``rectform robustness``: the figure, then the collision-free rate per level
+    and controller."""
+    d = entry.data
+    parts = []
+    for curve in d["curves"]:
+        names = list(curve["controllers"])
+        rows = []
+        for q, level in enumerate(curve["levels"]):
+            cells = [show(level)]
+            for name in names:
+                cf = curve["controllers"][name][q]["collision_free"]
+                cells.append("-" if cf["rate"] is None else
+                             f"{cf['count']} / {cf['runs']} [{100 * cf['ci95'][0]:.0f}%, "
+                             f"{100 * cf['ci95'][1]:.0f}%]")
+            rows.append(cells)
+        parts.append(f"<h3>{escape(curve['key'])}: collision-free runs (Wilson 95%)</h3>"
+                     + _table([escape(curve["key"]), *map(escape, names)], rows))
+    plot = ""
+    if "plot" in entry.files:
+        src = _href(entry.files["plot"], base)
+        plot = (f'<div class="media"><a href="{src}"><img src="{src}" '
+                f'alt="robustness curves of {escape(d["scenario"])}" loading="lazy"></a></div>')
+    files = " · ".join(_link(p, base, p.name) for p in entry.files.values())
+    return (f'<section class="sweep"><h2>robustness {escape(d["scenario"])}: {d["runs"]} runs '
+            f'per point</h2>{plot}{"".join(parts)}<p>files: {files}</p></section>')
+
+
 def render(out_dir: Path, runs: Sequence[RunEntry], sweeps: Sequence[SweepEntry],
-           title: str = "rectform report") -> str:
+           title: str = "rectform report", robustness: Sequence[SweepEntry] = ()) -> str:
     """The page's HTML; links are relative to ``out_dir`` (where the page is written)."""
     runs = sorted(runs, key=lambda r: (bool(r.summary["passed"]), r.summary["scenario"],
                                        str(r.folder)))
@@ -182,6 +217,7 @@ def render(out_dir: Path, runs: Sequence[RunEntry], sweeps: Sequence[SweepEntry]
         body.append(_overview(runs, out_dir))
         body.extend(_run_section(r, out_dir) for r in runs)
     body.extend(_sweep_section(s, out_dir) for s in sweeps)
+    body.extend(_robustness_section(r, out_dir) for r in robustness)
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<title>{escape(title)}</title><style>{_STYLE}</style></head>\n<body>\n"
             + "\n".join(body) + "\n</body></html>\n")
@@ -218,11 +254,11 @@ def write_report(out_dir: str | Path, *, video_dir: str | Path | None = None,
         raise ReportError(f"{out}: not a folder; allowed: the --out folder of rectform run "
                           "or rectform sweep")
     runs = find_runs(out, Path(video_dir) if video_dir is not None else None, videos)
-    sweeps = find_sweeps(out)
-    if not runs and not sweeps:
-        raise ReportError(f"{out}: no summary.json or sweep.json under it; allowed: the --out "
-                          "folder of rectform run or rectform sweep")
+    sweeps, curves = find_sweeps(out), find_robustness(out)
+    if not runs and not sweeps and not curves:
+        raise ReportError(f"{out}: no summary.json, sweep.json or robustness.json under it; "
+                          "allowed: the --out folder of rectform run, sweep or robustness")
     page = out / INDEX_FILE
     with atomic_path(page) as tmp:
-        tmp.write_text(render(out, runs, sweeps, title), encoding="utf-8")
+        tmp.write_text(render(out, runs, sweeps, title, curves), encoding="utf-8")
     return page

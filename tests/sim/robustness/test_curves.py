@@ -8,6 +8,7 @@ import json
 import pytest
 
 from sim.cli import main
+from sim.report import write_report
 from sim.robustness import curves
 from sim.robustness.curves import ROWS_FILE, plan, run_plan
 from sim.robustness.grid import RobustnessError, parse_vary, text_at
@@ -61,6 +62,9 @@ def test_plan_runs_only_what_is_missing_and_refuses_another_plan(data_dir, tmp_p
     assert cell["collision_free"]["count"] == 1 and cell["collision_free"]["ci95"][0] > 0
     assert cell["formation_reached"]["rate"] == 1.0
     assert data["curves"][0]["predicted_margin"]["sampled"] is not None
+    page = write_report(tmp_path).read_text()
+    assert "robustness" in page and "comms.latency: collision-free runs" in page
+    assert "1 / 2 [" in page  # the cell above, with its interval
     other = plan(data_dir / "tiny.yaml", [parse_vary("comms.latency=0:0.2:3")], "paper", 2)
     with pytest.raises(RobustnessError, match="another robustness plan"):
         run_plan(other, tmp_path)
