@@ -20,7 +20,7 @@ from sim.robustness.grid import parse_vary
 from sim.robustness.measured import Measured, measure
 from sim.scenario import load
 
-__all__ = ["BEGIN", "CURVES", "DOC", "END", "MEASURED", "markdown", "update"]
+__all__ = ["BEGIN", "CURVES", "DOC", "END", "MEASURED", "markdown", "measured_table", "update"]
 
 BEGIN, END = "<!-- measured:begin -->", "<!-- measured:end -->"
 _ROOT = Path(__file__).resolve().parents[2]
@@ -32,7 +32,8 @@ LATENCY_LEVELS, BIAS_LEVELS = (0.40, 0.45, 0.50, 0.55), (0.25, 0.30, 0.35, 0.40)
 CURVES = (_ROOT / "scenarios" / "theorem1_swap.yaml", "comms.latency=0:0.6:4", 4, "paper,cbf")
 
 
-def _measured_table(m: Measured, unit: str) -> list[str]:
+def measured_table(m: Measured, unit: str) -> list[str]:
+    """Markdown lines: the rate per level, then the measured and predicted limits."""
     rows = [f"| {x:.2f} | {r:+.5f} |" for x, r in zip(m.levels, m.rates, strict=True)]
     limit = "none in the range" if m.limit is None else f"{m.limit:.4f} {unit}"
     pred = ", ".join(f"{k} {v:.4f} {unit}" for k, v in m.predicted.items() if v is not None)
@@ -62,8 +63,8 @@ def markdown(work: Path = _ROOT / "robustness" / "doc") -> str:
     setup = load(MEASURED).build()
     lines = [f"Measured on `{MEASURED.name}` (formation law alone, one disturbance at a "
              "time, rate fitted over the second half of each run):", ""]
-    lines += _measured_table(measure(setup, LATENCY_LEVELS, "latency"), "s")
-    lines += _measured_table(measure(setup, BIAS_LEVELS, "bias"), "rad")
+    lines += measured_table(measure(setup, LATENCY_LEVELS, "latency"), "s")
+    lines += measured_table(measure(setup, BIAS_LEVELS, "bias"), "rad")
     path, vary, runs, controllers = CURVES
     lines += _curve_table(run_plan(plan(path, [parse_vary(vary)], controllers, runs), work))
     return "\n".join(lines) + "\n"
