@@ -9,7 +9,6 @@ worker runs one scenario under one controller with :func:`sim.run` and returns i
 
 from __future__ import annotations
 
-import os
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -21,7 +20,7 @@ from sim.compare.contenders import Contender
 from sim.compare.metrics import EXTRA_KEYS, controller_row
 from sim.pipeline.runner import run
 from sim.scenario import ScenarioWarning, loads
-from sim.sweep.backends import PoolBackend
+from sim.sweep.backends import make_backend
 from sim.sweep.execute import execute
 from sim.sweep.rows import row_from_summary
 from sim.sweep.task import Task, guarded_row
@@ -93,16 +92,20 @@ def work(task: Task) -> dict[str, Any]:
 
 
 def run_jobs(jobs: Sequence[Job], workers: int | None,
-             on_row: Callable[[dict[str, Any]], None] | None = None) -> dict[int, dict[str, Any]]:
+             on_row: Callable[[dict[str, Any]], None] | None = None,
+             scheduler: str | None = None) -> dict[int, dict[str, Any]]:
     """Run ``jobs`` on a local pool of ``workers`` processes (default: the CPUs, at most
-    the jobs); every row by job index, a failed run's with :data:`EXTRA_KEYS` None.
+    the jobs), or on the Dask cluster at ``scheduler``; every row by job index, a failed
+    run's with :data:`EXTRA_KEYS` None.
 
     Raises
     ------
     KeyboardInterrupt
         Ctrl-C; the workers are stopped.
     sim.sweep.SweepAborted
-        The worker processes cannot start.
+        The worker processes cannot start, or the Dask cluster went away.
+    sim.sweep.SweepError
+        ``scheduler`` cannot be reached.
     """
     rows: dict[int, dict[str, Any]] = {}
 
@@ -113,7 +116,7 @@ def run_jobs(jobs: Sequence[Job], workers: int | None,
         if on_row is not None:
             on_row(row)
 
-    backend = PoolBackend(min(workers or os.cpu_count() or 1, len(jobs)), job=work)
+    backend = make_backend(scheduler, workers, len(jobs), job=work)
     clean = False
     try:
         execute(backend, jobs, record)

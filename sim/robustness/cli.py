@@ -23,7 +23,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     r.add_argument("--runs", type=int, default=20, help="seeded runs per level and controller")
     r.add_argument("--controllers", default="paper,cbf",
                    help="comma-separated, as for compare (default paper,cbf)")
-    r.add_argument("--workers", type=int, help="worker processes (default: the CPUs)")
+    r.add_argument("--workers", type=int, help="worker processes (default: the CPUs); with "
+                   "--scheduler, the most runs in flight")
+    r.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
     r.add_argument("--out", help="folder (default robustness/<file stem>); resumable")
     r.set_defaults(func=main)
 
@@ -34,6 +36,7 @@ def main(args: argparse.Namespace) -> int:
     from sim.robustness.curves import RESULT_FILE, plan, run_plan
     from sim.robustness.grid import RobustnessError, parse_vary
     from sim.robustness.plot import plot
+    from sim.sweep.errors import SweepError
     try:
         p = plan(args.file, [parse_vary(v) for v in args.vary], args.controllers, args.runs)
     except RobustnessError as exc:
@@ -41,8 +44,8 @@ def main(args: argparse.Namespace) -> int:
         return EXIT_INVALID
     out = Path(args.out) if args.out else Path("robustness") / Path(args.file).stem
     try:
-        data = run_plan(p, out, args.workers)
-    except RobustnessError as exc:
+        data = run_plan(p, out, args.workers, args.scheduler)
+    except (RobustnessError, SweepError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     except KeyboardInterrupt:

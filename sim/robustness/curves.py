@@ -123,8 +123,10 @@ def _done(out: Path, p: Plan) -> dict[int, dict[str, Any]]:
     return rows
 
 
-def run_plan(p: Plan, out: Path, workers: int | None = None) -> dict[str, Any]:
-    """Run the jobs ``out`` does not hold yet, then write and return robustness.json."""
+def run_plan(p: Plan, out: Path, workers: int | None = None,
+             scheduler: str | None = None) -> dict[str, Any]:
+    """Run the jobs ``out`` does not hold yet (local pool of ``workers``, or the Dask
+    cluster at ``scheduler``), then write and return robustness.json."""
     out.mkdir(parents=True, exist_ok=True)
     rows = _done(out, p)
     todo = [j for j in p.jobs if j.index not in rows]
@@ -136,7 +138,7 @@ def run_plan(p: Plan, out: Path, workers: int | None = None) -> dict[str, Any]:
                 f.write(json.dumps(kept) + "\n")
                 f.flush()
 
-            run_jobs(todo, workers, keep)
+            run_jobs(todo, workers, keep, scheduler)
     data = aggregate(p, rows)
     with atomic_path(out / RESULT_FILE) as tmp:
         tmp.write_text(json.dumps(data, indent=1), encoding="utf-8")

@@ -59,12 +59,14 @@ class Backend(Protocol):
         """Release the workers; with ``kill``, without waiting for the runs in flight."""
 
 
-def make_backend(scheduler: str | None, workers: int | None, runs: int) -> Backend:
+def make_backend(scheduler: str | None, workers: int | None, runs: int,
+                 job: Callable[[Task], dict[str, Any]] = work) -> Backend:
     """The Dask backend when a scheduler address is given, else a local pool of ``workers``
-    processes (default ``os.cpu_count()``, at most ``runs``)."""
+    processes (default ``os.cpu_count()``, at most ``runs``); either calls ``job`` with each
+    task."""
     if scheduler is not None:
-        return DaskBackend(scheduler, workers, runs)
-    return PoolBackend(min(workers or os.cpu_count() or 1, runs))
+        return DaskBackend(scheduler, workers, runs, job)
+    return PoolBackend(min(workers or os.cpu_count() or 1, runs), job)
 
 
 # --------------------------------------------------------------------------------------
@@ -179,7 +181,9 @@ class PoolBackend:
 class DaskBackend:
     """A Dask distributed cluster reached through its scheduler (``rectform[cluster]``)."""
 
-    def __init__(self, address: str, workers: int | None, runs: int) -> None:
+    def __init__(self, address: str, workers: int | None, runs: int,
+                 job: Callable[[Task], dict[str, Any]] = work) -> None:
+        self._job = job
         try:
             from distributed import Client, as_completed
             from distributed.comm import parse_address
@@ -204,7 +208,7 @@ class DaskBackend:
             f" ({workers} runs in flight at most)" if workers is not None else "")
 
     def submit(self, task: Task) -> Any:
-        fut = self._client.submit(work, task, pure=False)
+        fut = self._client.submit(self._job, task, pure=False)
         self._futures.append(fut)
         self._done.add(fut)
         return fut

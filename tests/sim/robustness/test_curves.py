@@ -12,6 +12,7 @@ from sim.report import write_report
 from sim.robustness import curves
 from sim.robustness.curves import ROWS_FILE, plan, run_plan
 from sim.robustness.grid import RobustnessError, parse_vary, text_at
+from sim.sweep.errors import SweepError
 
 
 def test_vary_items_parse_and_disturbance_keys_go_inside_the_block():
@@ -48,8 +49,8 @@ def test_plan_runs_only_what_is_missing_and_refuses_another_plan(data_dir, tmp_p
                                                                  monkeypatch):
     calls = []
     monkeypatch.setattr(curves, "run_jobs",
-                        lambda jobs, w, on_row: (calls.append(len(jobs)),
-                                                 _fake_rows(jobs, w, on_row)))
+                        lambda jobs, w, on_row, scheduler: (calls.append(len(jobs)),
+                                                            _fake_rows(jobs, w, on_row)))
     p = plan(data_dir / "tiny.yaml", [parse_vary("comms.latency=0:0.2:3")], "paper,nominal", 2)
     assert len(p.jobs) == 12 and p.predicted is not None
     data = run_plan(p, tmp_path)
@@ -94,3 +95,16 @@ def test_a_small_grid_runs_end_to_end(data_dir, tmp_path, capsys):
     assert [e["runs"] for e in data["curves"][0]["controllers"]["paper"]] == [1, 1]
     assert (out / "robustness.png").stat().st_size > 0
     assert "2 runs" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_a_dask_cluster_gives_the_pool_s_rows(data_dir, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    p = plan(data_dir / "tiny.yaml", [parse_vary("comms.latency=0:0.1:2")], "paper", 1)
+    pooled = run_plan(p, tmp_path / "pool", workers=1)
+    with distributed.LocalCluster(n_workers=1, processes=True, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        dask = run_plan(p, tmp_path / "dask", scheduler=cluster.scheduler_address)
+    assert dask == pooled
+    with pytest.raises(SweepError, match="--scheduler"):
+        run_plan(p, tmp_path / "bad", scheduler="foo://host:8786")
