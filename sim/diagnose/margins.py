@@ -57,13 +57,31 @@ class Margins:
     skipped: str = ""
 
 
+#: Margins already computed in this process, by law and timing (the runs of a sweep share
+#: them); at most :data:`_CACHED` are kept.
+_CACHE: dict[tuple[Any, ...], Margins] = {}
+_CACHED = 16
+
+
+def _key(setup: Setup) -> tuple[Any, ...]:
+    law = setup.law
+    arrays = (law.beta, law.sensing, law.s, law.comm, law.a, law.leaders)
+    return (*(x.tobytes() for x in arrays), law.alpha, setup.dt, setup.substeps)
+
+
 def margins(setup: Setup) -> Margins:
-    """The margins of ``setup``'s law at its ``dt`` and ``substeps``."""
+    """The margins of ``setup``'s law at its ``dt`` and ``substeps`` (computed once per
+    process for a law and timing)."""
     law = setup.law
     if law.n > MAX_AGENTS:
         return Margins(None, None, f"not computed above {MAX_AGENTS} agents (n = {law.n})")
-    return Margins(delay_margin(law, setup.dt, setup.substeps),
-                   (misalignment_limit(law, 1.0), misalignment_limit(law, -1.0)))
+    key = _key(setup)
+    if key not in _CACHE:
+        if len(_CACHE) >= _CACHED:
+            _CACHE.clear()
+        _CACHE[key] = Margins(delay_margin(law, setup.dt, setup.substeps),
+                              (misalignment_limit(law, 1.0), misalignment_limit(law, -1.0)))
+    return _CACHE[key]
 
 
 def comms_latency(setup: Setup) -> float | None:

@@ -123,3 +123,15 @@ def test_a_fixed_latency_predicts_and_warns_without_asking(root, tmp_path, capsy
     assert main(["validate", str(_with_latency(root, tmp_path, "[0.3, 0.4]"))]) == 0
     out, err = capsys.readouterr()
     assert "latency margin" not in out and "exceeds" not in err
+
+
+def test_a_law_and_timing_are_computed_once(swap, monkeypatch):
+    calls = []
+    real = margins_module.delay_margin
+    monkeypatch.setattr(margins_module, "delay_margin",
+                        lambda *a: calls.append(a) or real(*a))
+    monkeypatch.setattr(margins_module, "_CACHE", {})
+    first = margins(swap)
+    assert margins(swap) is first and len(calls) == 1
+    other = margins(dataclasses.replace(swap, dt=0.005))  # another timing: computed anew
+    assert len(calls) == 2 and other.delay is not None and other.delay.steps != 47
