@@ -103,6 +103,7 @@ def build(scenario: S, seed: int | None = None) -> Setup[S]:
     seed = _seed(seed, scenario.seed, at)
     ss_agents, ss_weights, ss_draws = np.random.SeedSequence(seed).spawn(3)
     fixed = _resolve(scenario, np.random.default_rng(ss_agents), ss_weights, at)
+    checks.check_expect(scenario.expect, law.link_pairs(fixed.sensing, fixed.comm), at)
     accepted = _draw_until_valid(scenario, fixed, np.random.default_rng(ss_draws), at)
     checks.warn(accepted.agents, accepted.safety, fixed.obstacles, at)
     setup = _setup(scenario, seed, fixed, accepted)

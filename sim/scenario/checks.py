@@ -37,6 +37,7 @@ from sim.scenario.errors import (
     g,
 )
 from sim.scenario.gains import GainsSpec
+from sim.scenario.settings import Expect
 from sim.scenario.setup import Setup
 from sim.scenario.validation import allowed_text
 
@@ -135,6 +136,14 @@ def _pair_distances(ag: Bodies, i: NDArray[np.int64], j: NDArray[np.int64]
     sd, _ = signed_distance(ag.p[i], ag.phi[i], ag.l[i], ag.w[i],
                             ag.p[j], ag.phi[j], ag.l[j], ag.w[j])
     return np.atleast_1d(sd)
+
+
+def check_expect(expect: Expect, links: NDArray[np.int64], at: Where) -> None:
+    """Refuse a links-lost bound above the links there are (no run can meet it)."""
+    want = expect.links_lost_at_least
+    if want is not None and want > len(links):
+        raise at.error(("expect", "links_lost_at_least"), f"got {want}; allowed: at most the "
+                       f"{len(links)} maintained links", "expect")
 
 
 def check_geometry(ag: Bodies, gains: SafetyGains, links: NDArray[np.int64],

@@ -11,18 +11,18 @@ from pathlib import Path
 from typing import Annotated
 
 from annotated_types import Ge, Lt
-from pydantic import Field, PrivateAttr, Strict
+from pydantic import Field, PrivateAttr, Strict, model_validator
 
 from sim.scenario.agents import Agents, ObstacleSpec
 from sim.scenario.controller import ControllerSpec
 from sim.scenario.disturbances import Disturbances
-from sim.scenario.errors import FieldPath, Where
+from sim.scenario.errors import FieldPath, Where, fail, fmt
 from sim.scenario.fields import Model, Name, Text
 from sim.scenario.gains import GainsSpec, InitialSpec
 from sim.scenario.graphs import CommunicationSpec, FormationSpec, SensingSpec
 from sim.scenario.leaders import LeaderSpec
 from sim.scenario.randomize_spec import RandomizeSpec
-from sim.scenario.settings import Audit, Expect, Timing, Video
+from sim.scenario.settings import CHECKS, Audit, Expect, Timing, Video
 
 __all__ = ["ScenarioSpec"]
 
@@ -74,6 +74,24 @@ class ScenarioSpec(Model):
     randomize: RandomizeSpec | None = Field(
         None, description="Random perturbations per run (sweeps, rectform run --seed)."
     )
+
+    @model_validator(mode="after")
+    def _expect_can_fail(self) -> ScenarioSpec:
+        """Refuse expectations that no run can fail: a gate that passes by construction
+        proves nothing (``contacts_at_least: 0`` is refused by its own bound)."""
+        e = self.expect
+        if "expect" in self.model_fields_set and not e.checks:
+            raise fail(("expect",), e.model_dump(exclude_unset=True),
+                       f"at least one check ({', '.join(CHECKS)})")
+        if e.settle_time_below is not None and e.settle_time_below >= self.timing.duration:
+            raise fail(("expect", "settle_time_below"), e.settle_time_below,
+                       f"a time below timing.duration ({fmt(self.timing.duration)}); at or above "
+                       "it the bound only asks that the error settles at all")
+        if e.no_stall is True and not (self.gains.avoidance or self.gains.maintenance):
+            raise fail(("expect", "no_stall"), True, "false, or a barrier on (gains.avoidance "
+                       "or gains.maintenance): a stall needs a pair held at a barrier, so "
+                       "with both off no run stalls")
+        return self
 
     _source: str = PrivateAttr("<scenario>")
     _path: Path | None = PrivateAttr(None)

@@ -178,8 +178,14 @@ def formation_law(b: NDArray[np.complex128], sens: NDArray[np.int64],
 
 def links(law: FormationLaw) -> NDArray[np.int64]:
     """The maintained pairs ``i < j``: the undirected union of sensing and communication."""
-    pairs = np.concatenate([np.asarray(law.sensing, np.int64).reshape(-1, 2),
-                            np.asarray(law.comm, np.int64).reshape(-1, 2)])
+    return link_pairs(law.sensing, law.comm)
+
+
+def link_pairs(sensing: NDArray[np.int64], comm: NDArray[np.int64] | None
+               ) -> NDArray[np.int64]:
+    """:func:`links` from the graphs (``comm`` None: the closure of sensing, no new pair)."""
+    parts = [sensing] if comm is None else [sensing, comm]
+    pairs = np.concatenate([np.asarray(x, np.int64).reshape(-1, 2) for x in parts])
     if pairs.size == 0:
         return np.zeros((0, 2), np.int64)
     return np.unique(np.sort(pairs, axis=1), axis=0).astype(np.int64)

@@ -10,7 +10,11 @@ from pydantic import Field, Strict, model_validator
 from sim.scenario.errors import fail
 from sim.scenario.fields import Bool, Model, NonNeg, Pos
 
-__all__ = ["Audit", "Expect", "Timing", "Video"]
+__all__ = ["CHECKS", "Audit", "Expect", "Timing", "Video"]
+
+#: The entries of ``expect:`` that are checks (the others tune them).
+CHECKS = ("collision_free", "connectivity_maintained", "formation_error_below",
+          "settle_time_below", "contacts_at_least", "links_lost_at_least", "no_stall")
 
 
 class Timing(Model):
@@ -53,11 +57,13 @@ class Expect(Model):
         None, description="The formation error settles below settle_tolerance before this (s)."
     )
     settle_tolerance: Pos = Field(0.05, description="Formation error that counts as settled.")
-    contacts_at_least: Annotated[int, Strict(), Ge(0)] | None = Field(
-        None, description="At least this many contacts (negative controls)."
+    contacts_at_least: Annotated[int, Strict(), Ge(1)] | None = Field(
+        None, description="At least this many contacts (negative controls; 0 would hold "
+        "by construction)."
     )
-    links_lost_at_least: Annotated[int, Strict(), Ge(0)] | None = Field(
-        None, description="At least this many links lost (negative controls)."
+    links_lost_at_least: Annotated[int, Strict(), Ge(1)] | None = Field(
+        None, description="At least this many links lost (negative controls; 0 would hold "
+        "by construction)."
     )
     no_stall: Bool | None = Field(
         None, description="No stall (true), or at least one (false, negative controls): a "
@@ -69,6 +75,11 @@ class Expect(Model):
         "improved by less than 1 % over this window while some pair is held at a barrier for "
         "it to count as a stall."
     )
+
+    @property
+    def checks(self) -> tuple[str, ...]:
+        """The checks given (:data:`CHECKS` that are not None)."""
+        return tuple(name for name in CHECKS if getattr(self, name) is not None)
 
 
 VideoSide = Annotated[int, Strict(), Ge(16), Le(7680), Field(multiple_of=16)]
