@@ -26,7 +26,7 @@ least-violation solution of :mod:`controllers.qp` and are counted.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib.util import find_spec
 from typing import Any
 
@@ -65,6 +65,10 @@ class CbfOptions:
         Sides of the polygon inscribed in ``|u| = u_max`` that stands for the limit.
     mode : str
         ``"decentralized"`` or ``"centralized"`` (needs the ``daqp`` package).
+    sensing_radius : float or None
+        Signed distance (m) below which a pair gets a barrier row (the ``R`` above); None =
+        the scenario's ``R_a``. Its own parameter: the audit radius only decides what
+        pymunk measures.
     """
 
     a1: float = 2.0
@@ -74,6 +78,7 @@ class CbfOptions:
     u_max: float | None = None
     u_max_sides: int = 16
     mode: str = "decentralized"
+    sensing_radius: float | None = None
 
     def __post_init__(self) -> None:
         def bad(name: str, allowed: str) -> ValueError:
@@ -83,6 +88,9 @@ class CbfOptions:
             x = getattr(self, name)
             if not (isinstance(x, int | float) and math.isfinite(x) and x > 0):
                 raise bad(name, "must be a number > 0 (1/s)")
+        x = self.sensing_radius
+        if x is not None and not (isinstance(x, int | float) and math.isfinite(x) and x > 0):
+            raise bad("sensing_radius", "must be a distance > 0 (m) or null")
         for name in ("r_safe", "r_safe_obstacle"):
             x = getattr(self, name)
             if x is not None and not (isinstance(x, int | float) and math.isfinite(x)
@@ -146,13 +154,14 @@ class CbfDetail:
 
 
 def barrier_rows(obs: Observation, r_safe: float, r_safe_obstacle: float, k1: float,
-                 k0: float) -> PairRows:
-    """The second-order CBF constraints of every pair within the sensing radius."""
+                 k0: float, radius: float) -> PairRows:
+    """The second-order CBF constraints of every pair closer than ``radius`` (the sensing
+    radius)."""
     near = obs.near
-    sel = near.sd < obs.radius
+    sel = near.sd < radius
     n, dv = near.n[sel], obs.near_dv[sel]
     b = -k1 * (n.real * dv.real + n.imag * dv.imag) - k0 * (near.sd[sel] - r_safe)
-    osel = near.osd < obs.radius
+    osel = near.osd < radius
     oi, on = near.oi[osel], near.on[osel]
     vo = obs.v[oi]
     ob = -k1 * (on.real * vo.real + on.imag * vo.imag) - k0 * (near.osd[osel] - r_safe_obstacle)
@@ -196,14 +205,17 @@ def _padded(rows: Rows, agents: NDArray[np.int64]
 
 @dataclass(frozen=True)
 class Filtered:
-    """Result of a filter: ``u``, ``slack`` and ``infeasible`` per agent, QPs solved and
-    QPs infeasible (agent QPs, or group QPs when centralized)."""
+    """Result of a filter: ``u``, ``slack`` and ``infeasible`` (not solved as posed) per
+    agent, QPs solved, QPs not solved as posed (agent QPs, or group QPs when centralized),
+    and those by status (``"infeasible"``, or a DAQP failure such as ``"cycling"``:
+    :data:`~controllers.qp.DAQP_STATUS`; the ones solved as posed are not listed)."""
 
     u: NDArray[np.complex128]
     slack: NDArray[np.float64]
     infeasible: NDArray[np.bool_]
     solved: int
     failed: int
+    statuses: dict[str, int] = field(default_factory=dict)
 
 
 def filter_decentralized(u_nom: NDArray[np.complex128], rows: Rows) -> Filtered:
@@ -216,7 +228,9 @@ def filter_decentralized(u_nom: NDArray[np.complex128], rows: Rows) -> Filtered:
         a, b, soft = _padded(rows, agents)
         sol = solve_planar(u_nom[agents], a, b, soft)
         u[agents], slack[agents], infeasible[agents] = sol.u, sol.slack, sol.infeasible
-    return Filtered(u, slack, infeasible, len(agents), int(infeasible.sum()))
+    failed = int(infeasible.sum())  # the planar QPs are exact: only infeasibility fails them
+    return Filtered(u, slack, infeasible, len(agents), failed,
+                    {"infeasible": failed} if failed else {})
 
 
 def filter_centralized(u_nom: NDArray[np.complex128], pairs: PairRows, own: Rows) -> Filtered:
@@ -238,13 +252,15 @@ def filter_centralized(u_nom: NDArray[np.complex128], pairs: PairRows, own: Rows
     lone = np.flatnonzero(np.isin(label, groups[size[groups] == 1]))
     alone = filter_decentralized(u_nom, _subset(own, lone))
     u, slack, infeasible = alone.u, alone.slack, alone.infeasible
-    failed = alone.failed
+    failed, statuses = alone.failed, dict(alone.statuses)
     for g in groups[size[groups] > 1]:
         members = np.flatnonzero(label == g)
-        x, s, inf = _group_qp(u_nom, pairs, own, members)
-        u[members], slack[members], infeasible[members] = x, s, inf
-        failed += int(inf)
-    return Filtered(u, slack, infeasible, len(groups), failed)
+        x, s, status = _group_qp(u_nom, pairs, own, members)
+        u[members], slack[members], infeasible[members] = x, s, status != "optimal"
+        if status != "optimal":
+            failed += 1
+            statuses[status] = statuses.get(status, 0) + 1
+    return Filtered(u, slack, infeasible, len(groups), failed, statuses)
 
 
 def _subset(rows: Rows, agents: NDArray[np.int64]) -> Rows:
@@ -253,7 +269,7 @@ def _subset(rows: Rows, agents: NDArray[np.int64]) -> Rows:
 
 
 def _group_qp(u_nom: NDArray[np.complex128], pairs: PairRows, own: Rows,
-              members: NDArray[np.int64]) -> tuple[NDArray[np.complex128], float, bool]:
+              members: NDArray[np.int64]) -> tuple[NDArray[np.complex128], float, str]:
     """The dense QP of one group: variables ``x, y`` of each member, in member order."""
     col = np.full(len(u_nom), -1)
     col[members] = np.arange(len(members))
@@ -269,8 +285,8 @@ def _group_qp(u_nom: NDArray[np.complex128], pairs: PairRows, own: Rows,
     b = np.concatenate([pairs.b[pk], own.b[ok]])
     soft = np.concatenate([np.ones(len(pk), bool), own.soft[ok]])
     un = u_nom[members]
-    x, s, inf = solve_dense(np.column_stack([un.real, un.imag]).ravel(), A, b, soft)
-    return x[0::2] + 1j * x[1::2], s, inf
+    x, s, status = solve_dense(np.column_stack([un.real, un.imag]).ravel(), A, b, soft)
+    return x[0::2] + 1j * x[1::2], s, status
 
 
 def binding(a: NDArray[np.complex128], b: NDArray[np.float64], x: NDArray[np.complex128]
@@ -285,7 +301,9 @@ class CbfController(Controller):
 
     Options: :class:`CbfOptions` as keyword arguments. Messages: those of the formation
     law (``p_tilde``, ``v_tilde``). :attr:`Report.counts`: ``qp_infeasible`` (agent QPs,
-    or group QPs when centralized, without a feasible point), ``qp_filtered`` (agents whose
+    or group QPs when centralized, without a feasible point), ``qp_<status>`` for a group
+    QP DAQP failed on otherwise (``qp_cycling``, ``qp_iteration_limit``, ...:
+    :data:`~controllers.qp.DAQP_STATUS`; present when it happened), ``qp_filtered`` (agents whose
     input the filter changed), ``qp_active`` (rows binding or violated at the solution:
     agents' halves of pair rows, whole pair rows when centralized), ``qp_solved`` (QPs
     that needed solving), ``avoid_violations`` and ``maint_violations``
@@ -308,15 +326,23 @@ class CbfController(Controller):
         self.nominal = NominalController(engine=engine)  # engine: as PaperController's
         self.task: Task | None = None
 
+    def sensing_radius(self, task: Task) -> float:
+        o = self.options
+        return float(task.gains.R_a if o.sensing_radius is None else o.sensing_radius)
+
     def reset(self, task: Task) -> None:
         o = self.options
+        radius = self.sensing_radius(task)
+        if radius > task.radius:
+            raise ValueError(f"cbf option sensing_radius = {radius:g} m: the task observes "
+                             f"pairs only below {task.radius:g} m (Task.report_radius)")
         r_safe = task.gains.r_a if o.r_safe is None else float(o.r_safe)
         r_obs = r_safe if o.r_safe_obstacle is None else float(o.r_safe_obstacle)
         for name, r in (("r_safe", r_safe), ("r_safe_obstacle", r_obs)):
-            if not r < task.radius:
+            if not r < radius:
                 raise ValueError(f"cbf option {name} = {r:g} must be below the sensing radius "
-                                 f"{task.radius:g} m (max of R_a and the audit radius)")
-        self.r_safe, self.r_safe_obstacle = r_safe, r_obs
+                                 f"{radius:g} m (option sensing_radius, default R_a)")
+        self.radius, self.r_safe, self.r_safe_obstacle = radius, r_safe, r_obs
         self.k1, self.k0 = o.a1 + o.a2, o.a1 * o.a2
         self.limit = (speed_polygon(task.n, o.u_max, o.u_max_sides) if o.u_max is not None
                       else Rows(np.zeros(0, np.int64), np.zeros(0, complex), np.zeros(0),
@@ -331,7 +357,8 @@ class CbfController(Controller):
         if self.task is None:
             raise RuntimeError("CbfController.reset(task) must come before step()")
         u_nom, diag = self.nominal.control(obs)
-        pairs = barrier_rows(obs, self.r_safe, self.r_safe_obstacle, self.k1, self.k0)
+        pairs = barrier_rows(obs, self.r_safe, self.r_safe_obstacle, self.k1, self.k0,
+                             self.radius)
         own = Rows.concat(pairs.obstacles, self.limit)
         if self.options.mode == "centralized":
             f = filter_centralized(u_nom, pairs, own)
@@ -342,7 +369,10 @@ class CbfController(Controller):
             f = filter_decentralized(u_nom, rows)
             active = binding(rows.a, rows.b, f.u[rows.owner])
         changed = f.u != u_nom
-        counts = {"qp_infeasible": f.failed, "qp_filtered": int(changed.sum()),
+        # each status under its own name: a DAQP cycle is no proof of infeasibility
+        failures = {f"qp_{k}": c for k, c in f.statuses.items() if k != "infeasible"}
+        counts = {"qp_infeasible": f.statuses.get("infeasible", 0), **failures,
+                  "qp_filtered": int(changed.sum()),
                   "qp_active": active, "qp_solved": f.solved,
                   **safety_counts(obs.near, self.task.gains)}
         maxima = {"qp_slack": float(f.slack.max(initial=0.0)),

@@ -194,6 +194,12 @@ class Controller(ABC):
     def reset(self, task: Task) -> None:
         """Start a run: everything fixed for its duration."""
 
+    def sensing_radius(self, task: Task) -> float:
+        """Signed distance (m) below which this controller needs a pair observed: the
+        simulator observes every pair below the larger of it and the audit radius
+        (:attr:`Task.radius`). Default: the avoidance region ``gains.R_a``."""
+        return float(task.gains.R_a)
+
     def broadcast(self) -> dict[str, NDArray[np.complex128]]:
         """Messages each agent sends this step, ``{name: (n,) complex}``, before :meth:`step`.
 

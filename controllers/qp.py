@@ -27,12 +27,18 @@ from itertools import combinations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["FEASIBILITY_RTOL", "Solution", "least_violation", "satisfied", "solve_dense",
-           "solve_planar"]
+__all__ = ["DAQP_STATUS", "FEASIBILITY_RTOL", "Solution", "least_violation", "satisfied",
+           "solve_dense", "solve_planar"]
 
 #: A point satisfies ``a . u >= b`` when ``a . u - b >= -FEASIBILITY_RTOL * scale`` with
 #: ``scale = 1 + |b| + |a| |u|``: rounding of a candidate on a line leaves ~1e-16 * scale.
 FEASIBILITY_RTOL = 1e-12
+
+#: DAQP's exit flags (its ``constants.h``) by the name a report counts them under; any
+#: other flag is ``"error"``.
+DAQP_STATUS = {2: "soft_optimal", 1: "optimal", -1: "infeasible", -2: "cycling",
+               -3: "unbounded", -4: "iteration_limit", -5: "nonconvex",
+               -6: "overdetermined"}
 
 # Below this |sin| of the angle between two constraint lines, they do not intersect.
 _PARALLEL = 1e-12
@@ -238,7 +244,7 @@ def _relaxation(A: NDArray, b: NDArray, soft: NDArray) -> tuple[NDArray[np.float
 
 
 def solve_dense(u_nom: NDArray, A: NDArray, b: NDArray, soft: NDArray) -> tuple[
-        NDArray[np.float64], float, bool]:
+        NDArray[np.float64], float, str]:
     """One QP ``min |x - u_nom|^2`` s.t. ``A x >= b`` in many real variables (DAQP).
 
     Parameters
@@ -256,8 +262,12 @@ def solve_dense(u_nom: NDArray, A: NDArray, b: NDArray, soft: NDArray) -> tuple[
     -------
     x : ndarray of float, (d,)
     slack : float
-        The relaxation (0 if feasible).
-    infeasible : bool
+        The relaxation (0 if solved as posed).
+    status : str
+        What DAQP said of the QP as posed (:data:`DAQP_STATUS`: ``"optimal"``,
+        ``"infeasible"``, ``"cycling"``, ``"iteration_limit"``, ...). Any status but
+        ``"optimal"`` gets the least-violation point: the relaxed QP's solution, or the
+        relaxation's own point where DAQP fails on that too.
     """
     try:
         import daqp
@@ -273,8 +283,9 @@ def solve_dense(u_nom: NDArray, A: NDArray, b: NDArray, soft: NDArray) -> tuple[
         return np.asarray(x, float), int(flag)
 
     x, flag = qp(b)
-    if flag == 1:
-        return x, 0.0, False
+    status = DAQP_STATUS.get(flag, "error")
+    if status == "optimal":
+        return x, 0.0, status
     x0, s = _relaxation(A, b, soft)
     x, flag = qp(np.where(soft, b - s, b))
-    return (x if flag == 1 else x0), s, True
+    return (x if flag == 1 else x0), s, status

@@ -67,11 +67,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from sim.ci.session import Session
     ci = Session(junit=args.junit, report=args.out if args.report else None,
                  video_dir=None if args.no_video else args.video_dir)
-    code = _run_files(args, ci)
-    for problem in ci.finish():
-        print(f"error: {problem}", file=sys.stderr)
-        code = code or EXIT_INVALID
-    return code
+    try:
+        code = _run_files(args, ci)
+    finally:  # a crash too leaves its JUnit file and report (then its traceback shows)
+        problems = ci.finish()
+        for problem in problems:
+            print(f"error: {problem}", file=sys.stderr)
+    return code or (EXIT_INVALID if problems else EXIT_OK)
 
 
 def _run_files(args: argparse.Namespace, ci: Session) -> int:
@@ -137,6 +139,11 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
             ci.not_run(zip(files[k + 1:], scenarios[k + 1:], strict=True),
                        "interrupted (Ctrl-C)")
             return EXIT_INTERRUPTED
+        except Exception as exc:  # a bug: recorded for CI, then raised
+            ci.crashed(f, sc, exc)
+            ci.not_run(zip(files[k + 1:], scenarios[k + 1:], strict=True),
+                       f"the run of {name} crashed")
+            raise
         ci.ran(f, sc, res.summary, out=out, video=video, plot=plot)
         rows.append(table_row(res.summary))
         if res.summary["reason"]:
@@ -332,8 +339,38 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _output_folders(args: argparse.Namespace) -> list[tuple[str, Path]]:
+    """The folders a command will write in (option, folder), known before it runs."""
+    def given(option: str, attr: str, *, parent: bool = False) -> list[tuple[str, Path]]:
+        value = getattr(args, attr, None)
+        if not value:
+            return []
+        return [(f"{option} {value}", Path(value).parent if parent else Path(value))]
+
+    if args.command == "run":
+        out = given("--out", "out") + given("--junit", "junit", parent=True)
+        if not args.no_video:
+            out += (given("--video", "video", parent=True) if args.video
+                    else given("--video-dir", "video_dir"))
+        return out
+    if args.command == "sweep":
+        return given("--out", "out") or [("the default --out sweeps/", Path("sweeps"))]
+    if args.command == "compare":
+        return (given("--out", "out") or [("the default --out comparisons/",
+                                           Path("comparisons"))]) + (
+            [] if args.no_video else given("--video", "video_path", parent=True))
+    return []
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    from sim.io import unwritable
+    for option, folder in _output_folders(args):  # before anything runs
+        why = unwritable(folder)
+        if why is not None:
+            print(f"error: {option}: cannot write in {folder} ({why}); allowed: a folder "
+                  "that can be created and written", file=sys.stderr)
+            return EXIT_INVALID
     if getattr(args, "video", None) and len(_scenario_files(args.files)) > 1:
         print("error: --video takes one scenario; use --video-dir for several",
               file=sys.stderr)

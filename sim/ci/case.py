@@ -48,6 +48,8 @@ class Case:
         Why the file is invalid input (a :class:`~sim.scenario.ScenarioError`'s text).
     skipped : str, optional
         Why it was not run (another file was invalid, the run was interrupted).
+    crash : str, optional
+        The traceback of an exception the run raised (a bug: the run has no summary).
     files : dict
         Files the run produced, by label (``"summary"``, ``"video"``, ``"poster"``, ...).
     """
@@ -57,14 +59,17 @@ class Case:
     summary: Mapping[str, Any] | None = None
     error: str | None = None
     skipped: str | None = None
+    crash: str | None = None
     files: Mapping[str, Path] = field(default_factory=dict)
 
     @property
     def kind(self) -> str:
-        """``"passed"``, ``"failed"``, ``"diverged"``, ``"interrupted"``, ``"invalid"`` or
-        ``"skipped"``."""
+        """``"passed"``, ``"failed"``, ``"diverged"``, ``"interrupted"``, ``"invalid"``,
+        ``"crashed"`` or ``"skipped"``."""
         if self.error is not None:
             return "invalid"
+        if self.crash is not None:
+            return "crashed"
         if self.summary is None:
             return "skipped"
         return verdict(self.summary)
@@ -74,6 +79,8 @@ class Case:
         """Why the case did not pass, one line each (empty when it passed)."""
         if self.error is not None:
             return self.error.splitlines()
+        if self.crash is not None:
+            return [f"the run crashed: {self.crash.splitlines()[-1]}"]
         if self.summary is None:
             return [f"not run: {self.skipped}"]
         return problems(self.summary)

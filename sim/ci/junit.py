@@ -6,8 +6,9 @@ scenario is its own ``testsuite`` holding the run's key numbers and one ``testca
 
 - ``testcase``: ``classname`` is the scenario's folder, ``name`` the scenario's name;
 - ``failure`` (type ``expectation``): one per failed expectation, expected and observed;
-- ``error``: type ``invalid`` for an invalid scenario file, or the status of a run that did
-  not complete (``diverged``, ``interrupted``) with its reason;
+- ``error``: type ``invalid`` for an invalid scenario file, type ``crash`` for a run that
+  raised (the exception, its traceback as text), or the status of a run that did not
+  complete (``diverged``, ``interrupted``) with its reason;
 - ``skipped``: a file that was not run (another file was invalid, Ctrl-C);
 - ``system-out``: the scenario file and the paths of the files the run wrote (summary,
   trajectory, MP4, poster, plot).
@@ -45,6 +46,11 @@ def _testcase(case: Case) -> tuple[ET.Element, dict[str, int]]:
     if case.error is not None:
         first = case.error.splitlines()[0] if case.error else "invalid scenario"
         ET.SubElement(tc, "error", type="invalid", message=_text(first)).text = _text(case.error)
+        counts["errors"] += 1
+    elif case.crash is not None:
+        last = case.crash.strip().splitlines()[-1] if case.crash.strip() else "crash"
+        ET.SubElement(tc, "error", type="crash", message=_text(f"the run crashed: {last}")
+                      ).text = _text(case.crash)
         counts["errors"] += 1
     elif s is None:
         ET.SubElement(tc, "skipped", message=_text(f"not run: {case.skipped}"))

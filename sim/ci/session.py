@@ -1,13 +1,15 @@
 """What ``rectform run`` writes besides the runs: JUnit XML, the HTML report, GitHub output.
 
 The command tells a :class:`Session` what became of each scenario file as it goes
-(:meth:`~Session.invalid`, :meth:`~Session.ran`, :meth:`~Session.not_run`) and calls
-:meth:`~Session.finish` once at the end, whatever the exit code.
+(:meth:`~Session.invalid`, :meth:`~Session.ran`, :meth:`~Session.crashed`,
+:meth:`~Session.not_run`) and calls :meth:`~Session.finish` once at the end, whatever the
+exit code, a crash included.
 """
 
 from __future__ import annotations
 
 import os
+import traceback
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -58,6 +60,11 @@ class Session:
         # The name a run would report (the file's stem unless the file sets one), so that
         # CI keeps one history per scenario whether it ran or not.
         self.cases.extend(Case(f, sc.name or f.stem, skipped=why) for f, sc in loaded)
+
+    def crashed(self, file: Path, scenario: Scenario, exc: BaseException) -> None:
+        """``file``'s run raised ``exc`` (a bug): an error case with its traceback."""
+        text = "".join(traceback.format_exception(exc))
+        self.cases.append(Case(file, scenario.name or file.stem, crash=text))
 
     def ran(self, file: Path, scenario: Scenario, summary: Mapping[str, Any], *,
             out: Path | None, video: Path | None, plot: Path | None) -> None:

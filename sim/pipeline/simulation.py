@@ -11,6 +11,7 @@ and the video read. :func:`sim.run` is this loop plus the outputs.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -69,10 +70,12 @@ class Simulation:
         self._source = s
         self.world = World(s.p0, s.phi0, s.v0, s.lengths, s.widths, s.masses, s.obstacles,
                            clearance_radius=s.clearance_radius)
-        task = s.task()
         spec = s.controller
         self.controller: Controller = make_controller(spec.kind, spec.target, spec.options,
                                                       engine=self.engine.law)
+        task = s.task()  # observed: what the audit compares and what the controller senses
+        task = replace(task, report_radius=max(task.report_radius,
+                                               self.controller.sensing_radius(task)))
         self.controller.reset(task)
         self.sensor = Sensor(task, self.engine.proximity)
         self.pipeline: Pipeline = assemble(s, self.world, self.controller, self.sensor)

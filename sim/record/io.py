@@ -33,3 +33,29 @@ def atomic_path(final: str | os.PathLike[str]) -> Iterator[Path]:
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
+
+
+def unwritable(folder: str | os.PathLike[str]) -> str | None:
+    """Why files cannot be written in ``folder``, or None when they can.
+
+    Nothing is created: a folder that exists gets a temporary file made and removed in it;
+    a missing one needs its nearest existing ancestor to be a folder this process may
+    write in (where the writers would create it). A command checks its output paths this
+    way before it runs anything.
+    """
+    folder = Path(folder).absolute()
+    if folder.is_dir():
+        try:
+            with tempfile.TemporaryFile(dir=folder):
+                pass
+        except OSError as exc:
+            return exc.strerror or str(exc)
+        return None
+    ancestor = folder
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        return f"{ancestor} is not a folder"
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        return f"{ancestor} is not writable"
+    return None

@@ -144,10 +144,17 @@ def _sweep_section(sw: SweepEntry, base: Path) -> str:
         label = name.replace("_", " ")
         if name == "formation_reached" and "formation_tolerance" in d:
             label += f" (< {show(d['formation_tolerance'])})"
-        lo, hi = r["ci95"]
-        rows.append([escape(label), f"{r['count']} / {r['runs']}",
-                     f"{100 * r['rate']:.1f}%", f"[{100 * lo:.1f}%, {100 * hi:.1f}%]"])
+        rate, ci = "-", "-"
+        if r["ci95"] is not None:
+            lo, hi = r["ci95"]
+            rate, ci = f"{100 * r['rate']:.1f}%", f"[{100 * lo:.1f}%, {100 * hi:.1f}%]"
+        rows.append([escape(label), f"{r['count']} / {r['runs']}", rate, ci])
     rates = _table(["rate", "runs", "rate", "95% CI (Wilson)"], rows, "rates")
+    skipped = d.get("not_ran", {})
+    if skipped.get("count"):
+        kinds = ", ".join(f"{k} {c}" for k, c in skipped["by_status"].items())
+        rates += (f"<p>{skipped['count']} run(s) without a result are in no rate "
+                  f"({escape(kinds)}).</p>")
     plot = ""
     if "plot" in sw.files:
         src = _href(sw.files["plot"], base)

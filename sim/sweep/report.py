@@ -1,10 +1,12 @@
 """The report of a sweep: rates, distributions and failing runs (``sweep.json``), the table.
 
-Rates over all runs, each with its Wilson 95% interval: collision-free (pymunk saw no
-contact and the run completed), connectivity kept (``links_lost == 0``), formation reached
-(final error below the scenario's ``expect.formation_error_below``, else
-:data:`DEFAULT_FORMATION_TOLERANCE`) and passed (every expectation of the scenario). A run
-without a result (error, invalid, crashed) counts as a failure in every rate.
+Rates over the runs that ran (completed or diverged), each with its Wilson 95% interval:
+collision-free (pymunk saw no contact and the run completed), connectivity kept
+(``links_lost == 0``), formation reached (final error below the scenario's
+``expect.formation_error_below``, else :data:`DEFAULT_FORMATION_TOLERANCE`) and passed
+(every expectation of the scenario). A run without a result (an invalid draw, an error, a
+crashed worker) is in no rate: ``not_ran`` counts those apart, by status, so that an
+invalid draw never reads as a collision or a lost link (it still fails the sweep).
 """
 
 from __future__ import annotations
@@ -76,13 +78,15 @@ def aggregate(rows: Sequence[Mapping[str, Any]], tolerance: float,
     Returns
     -------
     dict
-        ``rates``, ``statuses``, ``distributions`` (min_clearance, settle_time),
+        ``rates`` (over the runs that ran), ``not_ran`` (``count`` and ``by_status`` of the
+        runs without a result), ``statuses``, ``distributions`` (min_clearance, settle_time),
         ``theorem_check``, ``diagnoses`` and ``by_parameter`` (:mod:`sim.sweep.explain`),
         and ``failing`` (worst first, each with its replay ``command``).
     """
-    n = len(rows)
-    rates = {name: proportion(sum(1 for r in rows if test(r)), n)
+    done = [r for r in rows if r["status"] in _RAN]
+    rates = {name: proportion(sum(1 for r in done if test(r)), len(done))
              for name, test in outcomes(tolerance).items()}
+    skipped = Counter(r["status"] for r in rows if r["status"] not in _RAN)
     failing = sorted((r for r in rows if not r["passed"]), key=_severity)
     dists = {}
     for key, none_means in (("min_clearance", "beyond_audit_radius"),
@@ -92,6 +96,7 @@ def aggregate(rows: Sequence[Mapping[str, Any]], tolerance: float,
         dists[key] = {**dist, none_means: ran, "no_result": dist["missing"] - ran}
     return {
         "rates": rates,
+        "not_ran": {"count": sum(skipped.values()), "by_status": dict(skipped.most_common())},
         "statuses": dict(Counter(r["status"] for r in rows).most_common()),
         "distributions": dists,
         "theorem_check": theorem_check(rows),
@@ -176,9 +181,16 @@ def _rate_lines(d: Mapping[str, Any]) -> list[str]:
         label = _RATE_LABELS[name]
         if name == "formation_reached":
             label += f" (< {d['formation_tolerance']:g})"
-        lo, hi = r["ci95"]
-        lines.append(f"{label:<30}{r['count']:>4}/{r['runs']:<4}  {100 * r['rate']:6.1f}%  "
-                     f"[{100 * lo:.1f}%, {100 * hi:.1f}%]")
+        cells = f"{'-':>7}"
+        if r["ci95"] is not None:
+            lo, hi = r["ci95"]
+            cells = f"{100 * r['rate']:6.1f}%  [{100 * lo:.1f}%, {100 * hi:.1f}%]"
+        lines.append(f"{label:<30}{r['count']:>4}/{r['runs']:<4}  {cells}")
+    skipped = d["not_ran"]
+    if skipped["count"]:
+        kinds = ", ".join(f"{k} {c}" for k, c in skipped["by_status"].items())
+        lines.append(f"{skipped['count']} run(s) without a result, in no rate ({kinds}); "
+                     "see the failing runs")
     return lines
 
 

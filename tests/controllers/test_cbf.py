@@ -22,7 +22,7 @@ from controllers.formation import FormationLaw
 from controllers.geometry import signed_distance
 from controllers.paper import NominalController
 from controllers.protocol import Controller, Sensor, Task
-from controllers.qp import solve_planar
+from controllers.qp import solve_dense, solve_planar
 
 GAINS = SafetyGains(r_a=0.1, R_a=0.6, mu1=4.0392, mu3=5.0, r_m=4.5, R_m=6.0, mu2=0.099633,
                     mu4=1.0, eps=0.2)
@@ -109,7 +109,7 @@ def test_decentralized_halves_sum_to_the_pairwise_constraint():
     rng = np.random.default_rng(2)
     obs = Sensor(task).observe(0.0, p, phi, 0.2 * (rng.standard_normal(25)
                                                   + 1j * rng.standard_normal(25)))
-    pairs = barrier_rows(obs, 0.1, 0.1, 4.0, 4.0)
+    pairs = barrier_rows(obs, 0.1, 0.1, 4.0, 4.0, 0.6)
     rows = split_pairs(pairs)
     m = len(pairs.i)
     assert m > 20
@@ -202,7 +202,7 @@ def test_centralized_qp_is_feasible_and_no_costlier_than_the_decentralized_one()
     v = 0.2 * (rng.standard_normal(36) + 1j * rng.standard_normal(36))
     obs = Sensor(task).observe(0.0, p, phi, v)
     u_nom = 2 * (rng.standard_normal(36) + 1j * rng.standard_normal(36))
-    pairs = barrier_rows(obs, 0.1, 0.1, 4.0, 4.0)
+    pairs = barrier_rows(obs, 0.1, 0.1, 4.0, 4.0, 0.6)
     own = speed_polygon(36, 20.0, 16)
     dec = filter_decentralized(u_nom, Rows.concat(split_pairs(pairs), own))
     cen = filter_centralized(u_nom, pairs, own)
@@ -285,3 +285,72 @@ def test_centralized_mode_without_daqp_says_what_to_install(monkeypatch):
     with pytest.raises(ValueError, match=r"needs the daqp package: pip install 'rectform\[qp\]'"):
         CbfController(mode="centralized")
     CbfController()  # the default mode needs no QP library
+
+
+def test_dense_qp_statuses_are_named_by_daqp_exit_flag(monkeypatch):
+    A = np.array([[1.0, 0.0], [-1.0, 0.0]])
+    soft = np.ones(2, bool)
+    x, s, status = solve_dense(np.zeros(2), A, np.array([0.5, -1.0]), soft)
+    assert status == "optimal" and s == 0.0 and x[0] == pytest.approx(0.5)
+    # x >= 1 and x <= -1: infeasible, relaxed by 1 to x = 0
+    x, s, status = solve_dense(np.zeros(2), A, np.array([1.0, 1.0]), soft)
+    assert status == "infeasible" and s == pytest.approx(1.0) and abs(x[0]) < 1e-9
+    # a feasible QP that DAQP gives up on is not called infeasible
+    real = daqp.solve
+    flags = iter([-2, 1])
+
+    def cycling(*args, **kwargs):
+        x, f, _, info = real(*args, **kwargs)
+        return x, f, next(flags), info
+
+    monkeypatch.setattr(daqp, "solve", cycling)
+    x, s, status = solve_dense(np.zeros(2), A, np.array([0.5, -1.0]), soft)
+    assert status == "cycling" and s == 0.0 and x[0] == pytest.approx(0.5)
+
+
+def test_centralized_filter_counts_each_status_apart(monkeypatch):
+    # Group {0, 1}: u0 - u1 >= 1 and u1 - u0 >= 1, infeasible. Group {3, 4}: feasible,
+    # but DAQP is made to stop at its iteration limit on it.
+    none = Rows(np.zeros(0, np.int64), np.zeros(0, complex), np.zeros(0), np.zeros(0, bool))
+    pairs = PairRows(np.array([0, 0, 3]), np.array([1, 1, 4]),
+                     np.array([1 + 0j, -1 + 0j, 1 + 0j]), np.array([1.0, 1.0, 1.0]), none)
+    real = daqp.solve
+    forced = iter([None, None, -4])  # the two solves of group {0, 1} as DAQP answers them
+
+    def solve(*args, **kwargs):
+        x, f, flag, info = real(*args, **kwargs)
+        flag_now = next(forced, None)
+        return x, f, flag if flag_now is None else flag_now, info
+
+    monkeypatch.setattr(daqp, "solve", solve)
+    f = filter_centralized(np.zeros(6, complex), pairs, none)
+    assert f.failed == 2 and f.statuses == {"infeasible": 1, "iteration_limit": 1}
+    assert f.infeasible.tolist() == [True, True, False, True, True, False]
+    monkeypatch.setattr(daqp, "solve", real)  # negative control: as DAQP really answers
+    f = filter_centralized(np.zeros(6, complex), pairs, none)
+    assert f.failed == 1 and f.statuses == {"infeasible": 1}
+
+
+def test_cbf_sensing_radius_is_its_own_option_not_the_audit_radius():
+    # Two agents 1 m apart (sd 0.4 m), closing at 2 m/s; R_a = 0.6, observed out to 2 m.
+    law = FormationLaw.build(np.array([0, 1, 0.5 + 1j]), [(2, 0), (2, 1)], leaders=[0, 1])
+    task = Task(law, GAINS, np.full(3, 0.6), np.full(3, 0.3), dt=0.01, report_radius=2.0)
+    p = np.array([0, 1.0 + 0.0j, 0.5 + 3j])
+    v = np.array([1.0, -1.0, 0.0], complex)
+    far = np.array([0, 2.0 + 0.0j, 0.5 + 3j])  # sd 1.4 m: beyond R_a, within 1.5 m
+
+    def filtered(ctrl: CbfController, pos: np.ndarray) -> int:
+        ctrl.reset(task)
+        sensor = Sensor(task)
+        ref = (pos[:2], v[:2], np.zeros(2, complex))  # the leaders on their references
+        obs = sensor.observe(0.0, pos, np.zeros(3), v, ctrl.broadcast(), ref)
+        return ctrl.step(obs)[1].counts["qp_solved"]
+
+    assert CbfController().sensing_radius(task) == GAINS.R_a
+    assert filtered(CbfController(), far) == 0  # the audit radius adds no barrier row
+    assert filtered(CbfController(sensing_radius=1.5), far) == 2  # both halves
+    assert filtered(CbfController(), p) == 2
+    with pytest.raises(ValueError, match=r"sensing_radius = 2\.5 m: the task observes"):
+        CbfController(sensing_radius=2.5).reset(task)
+    with pytest.raises(ValueError, match="cbf option sensing_radius = 0"):
+        CbfController(sensing_radius=0)

@@ -131,6 +131,59 @@ def test_leader_follower_and_switched_off_terms_match() -> None:
     assert _compare(ref, far, phi, v, leader_ref) == []
 
 
+def _pure_sign_differences(ref: CompositeController, p: np.ndarray, phi: np.ndarray,
+                           v: np.ndarray, **gains: object) -> tuple[list[str], int]:
+    """:func:`_compare` at eps = 0 (the paper's pure sgn), where summation order may flip
+    the sign of a G or zeta that is zero up to rounding: the switched terms are compared
+    on the agents whose G (zeta) is exactly 0 in both or above 1e-9 of the largest |G|
+    (|zeta|), the rest exactly. Returns the differing fields and the agents compared."""
+    a, b = _pair(ref, eps=0.0, **gains)
+    u1, d1 = a.step(p, phi, v, 0.01)
+    u2, d2 = b.step(p, phi, v, 0.01)
+    bad = [f for f in _differences(d1, d2) if f not in ("u_c", "u_a")]
+    settled = np.ones(len(p), bool)
+    for term, field in (("u_c", "G"), ("u_a", "zeta")):
+        g1, g2 = getattr(d1, field), getattr(d2, field)
+        scale = float(np.abs(g1).max(initial=0.0))
+        ok = ((g1 == 0) & (g2 == 0)) | (np.abs(g1) > 1e-9 * scale)
+        settled &= ok
+        x, y = getattr(d1, term)[ok], getattr(d2, term)[ok]
+        if not np.allclose(x, y, rtol=TOL, atol=TOL):
+            bad.append(term)
+    for name, x, y in (("a", u1, u2), ("p_tilde", a.p_tilde, b.p_tilde),
+                       ("v_tilde", a.v_tilde, b.v_tilde)):
+        if not np.allclose(x[settled], y[settled], rtol=TOL, atol=TOL):
+            bad.append(name)
+    return bad, int(settled.sum())
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_pure_sign_at_eps_zero_matches_the_reference(seed: int) -> None:
+    n = compiled.ALL_PAIRS_MAX + 12
+    ctrl, p, phi, v = _jitter(n, seed, 0.2, 0.6)
+    a, _ = _pair(ctrl, eps=0.0)
+    _, diag = a.step(p, phi, v, 0.01)
+    assert (np.abs(diag.G) > 0).sum() > n // 4  # the avoidance term acts on many agents
+    bad, compared = _pure_sign_differences(ctrl, p, phi, v)
+    assert bad == [] and compared >= n - 2
+    # stretched links: the maintenance term's pure sign
+    far = 2.4 * p
+    _, diag = a.step(far, phi, v, 0.01)
+    assert (np.abs(diag.zeta) > 0).any()
+    bad, compared = _pure_sign_differences(ctrl, far, phi, v)
+    assert bad == [] and compared >= n - 2
+
+
+def test_pure_sign_comparison_catches_a_different_law() -> None:
+    # Negative control of the eps = 0 comparison: mu3 changed by one part in 10^9.
+    ctrl, p, phi, v = _jitter(10, 0, 0.2, 0.6)
+    a, _ = _pair(ctrl, eps=0.0)
+    _, b = _pair(ctrl, eps=0.0, mu3=GAINS.mu3 * (1 + 1e-9))
+    _, d1 = a.step(p, phi, v, 0.01)
+    _, d2 = b.step(p, phi, v, 0.01)
+    assert "u_c" in _differences(d1, d2)
+
+
 def test_a_different_law_is_caught() -> None:
     # Negative control: the comparison sees a gain changed by one part in 10^9.
     ctrl, p, phi, v = _jitter(10, 0, 0.2, 0.6)

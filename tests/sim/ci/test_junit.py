@@ -148,3 +148,28 @@ def test_ctrl_c_keeps_what_ran_in_the_junit_file(tmp_path, data_dir, schema, mon
     cases = _cases(junit)  # broken.yaml runs first (sorted), ok.yaml never starts
     assert cases["tiny_broken"].find("error").get("type") == "interrupted"
     assert cases["tiny_ok"].find("skipped").get("message") == "not run: interrupted (Ctrl-C)"
+
+
+def test_a_crashed_run_still_writes_the_junit_file(tmp_path, data_dir, monkeypatch, schema):
+    # The run raises (a bug): the JUnit file holds an error case with the traceback, the
+    # files after it are skipped, and the exception still reaches the caller.
+    import sim.runner
+
+    files = _scenarios(tmp_path / "gates", (data_dir / "tiny.yaml").read_text())
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("injected crash")
+
+    monkeypatch.setattr(sim.runner, "run", boom)
+    junit = tmp_path / "junit.xml"
+    with pytest.raises(RuntimeError, match="injected crash"):
+        main(["run", str(files["broken"]), str(files["ok"]), "--no-video", "--no-progress",
+              "--junit", str(junit)])
+    schema.validate(str(junit))
+    cases = _cases(junit)
+    error = cases["tiny_broken"].find("error")
+    assert error.get("type") == "crash"
+    assert error.get("message") == "the run crashed: RuntimeError: injected crash"
+    assert "Traceback" in error.text and "boom" in error.text
+    assert cases["tiny_ok"].find("skipped").get("message") == (
+        "not run: the run of tiny_broken crashed")

@@ -4,6 +4,7 @@ and the progress bar only on a terminal."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 from sim.sweep import SweepReport, failed_row, wilson
 from sim.sweep.execute import progress_bar
@@ -25,6 +26,28 @@ def test_failing_runs_worst_first() -> None:
     assert agg["statuses"] == {"completed": 5, "crashed": 1, "diverged": 1}
     clr = agg["distributions"]["min_clearance"]
     assert (clr["n"], clr["no_result"], clr["beyond_audit_radius"]) == (6, 1, 0)
+
+
+def test_rates_count_only_the_runs_that_ran() -> None:
+    # 3 runs ran (one collided), an invalid draw and a crashed worker: the rates are over
+    # 3, the two without a result are counted apart, and the sweep still fails.
+    ok = {**failed_row(0, 1, "completed", ""), "passed": True, "collision_free": True,
+          "links_lost": 0, "final_error": 0.01, "contacts": 0}
+    hit = {**ok, "index": 1, "passed": False, "collision_free": False, "contacts": 2}
+    rows = [ok, hit, {**ok, "index": 2}, failed_row(3, 4, "invalid", "links[0]: beyond R_m"),
+            failed_row(4, 5, "crashed", "worker died")]
+    agg = aggregate(rows, 0.05, "f.yaml")
+    free, kept = agg["rates"]["collision_free"], agg["rates"]["connectivity_kept"]
+    assert (free["count"], free["runs"], kept["count"], kept["runs"]) == (2, 3, 3, 3)
+    assert agg["not_ran"] == {"count": 2, "by_status": {"invalid": 1, "crashed": 1}}
+    assert [f["index"] for f in agg["failing"]][:2] == [3, 4]
+    text = SweepReport({"scenario": "s", "runs": 5, "resumed": 0, "backend": "b",
+                        "wall_time": 1.0, "formation_tolerance": 0.05, "audit_radius": 0.6,
+                        **agg}, tuple(rows), Path("o")).table()
+    assert "2/3" in text and "2 run(s) without a result, in no rate (invalid 1, crashed 1)" in text
+    # nothing ran: no rate, no interval
+    none = aggregate(rows[3:], 0.05, "f.yaml")
+    assert none["rates"]["passed"] == {"count": 0, "runs": 0, "rate": None, "ci95": None}
 
 
 def test_report_files_and_statistics(pooled: SweepReport, sweep_runs: int) -> None:
