@@ -20,7 +20,8 @@ class SafetyGains:
 
     Distances are signed rectangle distances ``sd`` (docs/paper.md §2). ``eps`` is the
     boundary layer of ``sgn_eps`` (0 = the paper's sgn); ``delta`` keeps the barriers away
-    from their poles.
+    from their poles. ``obstacle_avoidance`` False drops the agent-obstacle terms of eq. (5)
+    and keeps the agent-agent ones (the control that shows what the obstacle terms do).
     """
 
     r_a: float
@@ -35,6 +36,7 @@ class SafetyGains:
     delta: float = 1e-3
     avoidance: bool = True
     maintenance: bool = True
+    obstacle_avoidance: bool = True
 
 
 @dataclass(frozen=True)
@@ -163,8 +165,9 @@ class CompositeController:
         zero = np.zeros(n, complex)
         G, u_c, avoid_active, avoid_viol = zero, zero, np.zeros(n, bool), 0
         if g.avoidance:  # eq. (5)
+            keep = slice(None) if g.obstacle_avoidance else slice(0)
             rep = repulsion(n, i, j, sd, nij, g.r_a, g.R_a, g.mu1, g.delta,
-                            obs_i=oi, obs_d=osd, obs_n=on)
+                            obs_i=oi[keep], obs_d=osd[keep], obs_n=on[keep])
             G, avoid_active = rep.G, rep.active
             avoid_viol = int(rep.violations + rep.obstacle_violations)
             u_c = avoidance_control(u_f, G, g.mu3, g.eps)

@@ -118,7 +118,9 @@ class CompiledController(CompositeController):
             sensed, pt_heard, vt_heard = heard.sensed, heard.p_tilde, heard.v_tilde
         dth = _derivative(near.sd, g.avoidance and _any_below(near.sd, g.R_a), dtheta_dd,
                           g.r_a, g.R_a, g.mu1, g.delta)
-        dtho = _derivative(near.osd, g.avoidance and _any_below(near.osd, g.R_a), dtheta_dd,
+        keep = slice(None) if g.obstacle_avoidance else slice(0)  # as the reference
+        oi, osd, on = near.oi[keep], near.osd[keep], near.on[keep]
+        dtho = _derivative(osd, g.avoidance and _any_below(osd, g.R_a), dtheta_dd,
                            g.r_a, g.R_a, g.mu1, g.delta)
         dl = _derivative(near.link_d, g.maintenance and _any_above(near.link_d, g.r_m),
                          dlambda_dd, g.r_m, g.R_m, g.mu2, g.delta)
@@ -129,7 +131,7 @@ class CompiledController(CompositeController):
             np.ascontiguousarray(vt_heard, np.complex128), self._sensing, self._s, self._comm,
             self._a,
             self._sum_conj_s, self.law.alpha, lead, u_lead, near.i, near.j, near.sd, near.n,
-            dth, near.oi, near.osd, near.on, dtho, self.links, near.link_d, near.link_n, dl,
+            dth, oi, osd, on, dtho, self.links, near.link_d, near.link_n, dl,
             self._gains, g.avoidance, g.maintenance, float(dt))
         return a, Diagnostics(u_f, u_c, u_a, G, zeta, avoid_active, maint_active, near.i,
                               near.j, near.sd, near.n, near.oi, near.ok, near.osd, near.on,

@@ -11,6 +11,8 @@ from collections.abc import Mapping
 from typing import Any
 
 #: Columns of :func:`table_row`.
+from sim.certificates.verdict import problems as certificate_problems
+
 COLUMNS = ("scenario", "passed", "min clear (pymunk)", "contacts", "links lost",
            "form. error", "wall s")
 
@@ -94,9 +96,11 @@ def expectation_message(e: Mapping[str, Any]) -> str:
 
 def problems(summary: Mapping[str, Any]) -> list[str]:
     """Why a run did not pass, one line each: how it ended (if it did not complete), then
-    every failed expectation. Empty for a passing run."""
+    every failed expectation, then every certificate that does not discriminate (with
+    ``--controls``). Empty for a passing run."""
     lines = []
     if summary["status"] != "completed":
         lines.append(f"run {summary['status']}: {summary['reason']}")
     lines.extend(expectation_message(e) for e in failed_expectations(summary))
+    lines.extend(certificate_problems(summary.get("certificates") or {}))
     return lines

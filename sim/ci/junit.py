@@ -6,6 +6,9 @@ scenario is its own ``testsuite`` holding the run's key numbers and one ``testca
 
 - ``testcase``: ``classname`` is the scenario's folder, ``name`` the scenario's name;
 - ``failure`` (type ``expectation``): one per failed expectation, expected and observed;
+  (type ``certificate``, with ``--controls``): one per certificate that does not
+  discriminate, saying why; the property ``certificate.NAME`` of each certificate reads
+  ``discriminates`` or ``does not discriminate`` with the counts;
 - ``error``: type ``invalid`` for an invalid scenario file, type ``crash`` for a run that
   raised (the exception, its traceback as text), or the status of a run that did not
   complete (``diverged``, ``interrupted``) with its reason;
@@ -22,6 +25,8 @@ from collections.abc import Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 
+from sim.certificates.verdict import problems as certificate_problems
+from sim.certificates.verdict import value as certificate_value
 from sim.ci.case import Case
 from sim.ci.digest import failed_expectations, key_metrics, show
 from sim.record.io import atomic_path
@@ -61,6 +66,10 @@ def _testcase(case: Case) -> tuple[ET.Element, dict[str, int]]:
             _text("\n".join(case.problems)))
         counts["errors"] += 1
     else:
+        for line in certificate_problems(s.get("certificates") or {}):
+            ET.SubElement(tc, "failure", type="certificate", message=_text(line)).text = (
+                _text(line))
+            counts["failures"] += 1
         for e in failed_expectations(s):
             msg = f"{e['name']}: expected {show(e['expected'])}, observed {show(e['observed'])}"
             ET.SubElement(tc, "failure", type="expectation", message=_text(msg)).text = _text(
@@ -90,6 +99,9 @@ def document(cases: Sequence[Case], name: str = "rectform") -> ET.Element:
             props = ET.SubElement(suite, "properties")
             for key, value in key_metrics(case.summary).items():
                 ET.SubElement(props, "property", name=key, value=_text(show(value)))
+            for name, c in (case.summary.get("certificates") or {}).items():
+                ET.SubElement(props, "property", name=f"certificate.{name}",
+                              value=_text(certificate_value(c)))
         suite.append(tc)
         totals["tests"] += 1
         totals["failures"] += counts["failures"]

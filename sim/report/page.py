@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
+from sim.certificates.verdict import describe
 from sim.ci.digest import COLUMNS, problems, show, table_row, verdict
 from sim.record.io import atomic_path
 from sim.report.collect import ReportError, RunEntry, SweepEntry, find_runs, find_sweeps
@@ -133,8 +134,26 @@ def _run_section(run: RunEntry, base: Path) -> str:
                     ["pass" if e["passed"] else "fail" for e in s["expectations"]])
     files = " · ".join(_link(p, base, p.name) for label, p in run.files.items()
                        if label in ("summary", "trajectory", "video"))
-    return (head + meta + issues + expect + _media(run, base) + _contacts(s)
+    return (head + meta + issues + expect + _certificates(s) + _media(run, base) + _contacts(s)
             + f"<p>files: {files}</p></section>")
+
+
+def _certificates(s: Mapping[str, Any]) -> str:
+    """The certificates' negative controls (``rectform run --controls``), if run."""
+    certs = s.get("certificates")
+    if not certs:
+        return ""
+    rows, classes = [], []
+    for name, c in certs.items():
+        held = c["scenario"]
+        controls = "; ".join(f"{k['control']}: broke it {k['broke']}/{k['runs']}"
+                             for k in c["controls"]) or "no control"
+        rows.append([escape(name), f"{held['held']} / {held['runs']}", escape(controls),
+                     "discriminates" if c["discriminates"] else "DOES NOT"])
+        classes.append("pass" if c["discriminates"] else "fail")
+    table = _table(["certificate", "scenario kept it", "controls", "result"], rows,
+                   "certificates", classes)
+    return table + f"<p>{escape(describe(s['controls']))}</p>"
 
 
 def _sweep_section(sw: SweepEntry, base: Path) -> str:

@@ -127,6 +127,7 @@ def safety(gs: GainsSpec, drawn: frozenset[str], at: Where) -> SafetyGains:
     return SafetyGains(
         r_a=gs.r_a, R_a=gs.R_a, mu1=mu1, mu3=gs.mu3, r_m=gs.r_m, R_m=gs.R_m, mu2=mu2,
         mu4=gs.mu4, eps=gs.eps, delta=gs.delta, avoidance=gs.avoidance,
+        obstacle_avoidance=gs.obstacle_avoidance,
         maintenance=gs.maintenance,
     )
 

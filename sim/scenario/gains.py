@@ -41,6 +41,10 @@ class GainsSpec(Model):
     )
     avoidance: Bool = Field(True, description="Collision avoidance term on (eq. 5).")
     maintenance: Bool = Field(True, description="Communication maintenance term on (eq. 7).")
+    obstacle_avoidance: Bool = Field(
+        True, description="The agent-obstacle terms of the avoidance (eq. 5) on; false keeps "
+        "only the agent-agent terms (the control that shows what the obstacle terms do)."
+    )
     leader_kp: Pos = Field(4.0, description="Leader tracking: position gain.")
     leader_kd: Pos = Field(4.0, description="Leader tracking: velocity gain.")
 

@@ -10,6 +10,8 @@ from sim.scenario.builder import build
 from sim.scenario.controller import ControllerSpec
 from sim.scenario.document import ScenarioSpec
 from sim.scenario.errors import ScenarioError, Where
+from sim.scenario.gains import GainsSpec
+from sim.scenario.randomize_spec import RandomizeSpec
 from sim.scenario.settings import Video
 from sim.scenario.setup import Setup
 from sim.scenario.validation import issues
@@ -62,6 +64,38 @@ class Scenario(ScenarioSpec):
             raise ScenarioError(issues(e, {"controller": data}, Where(source, {}),
                                        ScenarioSpec, prefix=("controller",))) from None
         return self.model_copy(update={"controller": spec})
+
+    def with_gains(self, source: str = "command line", **changes: Any) -> Scenario:
+        """This scenario with fields of its ``gains:`` block replaced (the negative controls
+        of ``rectform run --controls``), checked by the same model as the file's own block.
+
+        Raises
+        ------
+        ScenarioError
+            A value the ``gains:`` block does not allow (named as ``gains.<field>``).
+        """
+        data = {**self.gains.model_dump(exclude_unset=True), **changes}
+        try:
+            gains = GainsSpec.model_validate(data)
+        except ValidationError as e:
+            raise ScenarioError(issues(e, {"gains": data}, Where(source, {}), ScenarioSpec,
+                                       prefix=("gains",))) from None
+        return self.model_copy(update={"gains": gains})
+
+    def with_randomize(self, block: dict[str, Any], source: str = "command line") -> Scenario:
+        """This scenario with its ``randomize:`` block replaced by ``block``.
+
+        Raises
+        ------
+        ScenarioError
+            A block the model does not allow (named as ``randomize.<field>``).
+        """
+        try:
+            spec = RandomizeSpec.model_validate(block)
+        except ValidationError as e:
+            raise ScenarioError(issues(e, {"randomize": block}, Where(source, {}),
+                                       ScenarioSpec, prefix=("randomize",))) from None
+        return self.model_copy(update={"randomize": spec})
 
     def build(self, seed: int | None = None) -> Setup[Scenario]:
         """Resolve the scenario into a :class:`Setup` (see :func:`sim.scenario.build`)."""

@@ -113,6 +113,15 @@ def test_obstacles_match(obstacles: int) -> None:
     assert (diag.obs_d < GAINS.R_a).any()
     assert (n * obstacles > compiled.ALL_OBSTACLE_PAIRS_MAX) == (obstacles == 40)
     assert _compare(ref, p, phi, v) == []
+    assert _compare(ref, p, phi, v, obstacle_avoidance=False) == []
+    # the agent-obstacle terms off: G as if no obstacle stood there, and it differs
+    a, _ = _pair(ref, obstacle_avoidance=False)
+    bare = CompositeController(ctrl.law, GAINS, ctrl.lengths, ctrl.widths, links=ctrl.links,
+                               report_radius=1.0)
+    bare.reset(v_tilde0=ctrl.v_tilde)
+    G_off = a.step(p, phi, v, 0.01)[1].G
+    assert np.array_equal(G_off, bare.step(p, phi, v, 0.01)[1].G)
+    assert not np.array_equal(G_off, diag.G)
 
 
 def test_leader_follower_and_switched_off_terms_match() -> None:

@@ -1,0 +1,192 @@
+"""The runs of ``rectform run --controls``: each claimed certificate's negative controls
+and the scenario itself on the same perturbed starts, on the sweep's process pool."""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from sim.certificates.verdict import BREAKS, CERTIFICATES, PERTURBATION, RUNS
+from sim.runner import run
+from sim.scenario import Scenario, ScenarioWarning, loads
+from sim.sweep.backends import PoolBackend
+from sim.sweep.execute import execute
+from sim.sweep.rows import run_seed
+from sim.sweep.task import Task, guarded_row
+
+__all__ = ["Control", "certify", "claimed", "controls", "work"]
+
+
+@dataclass(frozen=True)
+class Control:
+    """One negative control: what it changes and what breaks the certificate.
+
+    Attributes
+    ----------
+    certificate : str
+        ``collision_free`` or ``connectivity_maintained``.
+    label : str
+        What is switched off, as a scenario reads (``gains.avoidance: false``).
+    gains : dict
+        Fields of ``gains:`` to replace.
+    kind : str or None
+        A controller to run instead (``nominal`` for the ``cbf`` controller).
+    breaks : str
+        ``contact``, ``obstacle_contact`` or ``link_lost``.
+    """
+
+    certificate: str
+    label: str
+    gains: Mapping[str, Any] = field(default_factory=dict)
+    kind: str | None = None
+    breaks: str = "contact"
+
+
+def claimed(scenario: Scenario) -> list[str]:
+    """The certificates the scenario's ``expect:`` block claims."""
+    return [name for name in CERTIFICATES if getattr(scenario.expect, name) is True]
+
+
+def controls(scenario: Scenario, certificate: str) -> list[Control]:
+    """The negative controls of ``certificate`` in ``scenario`` (empty: none exists)."""
+    kind = scenario.controller.kind
+    if kind == "cbf":
+        return [Control(certificate, "controller.kind: nominal", kind="nominal",
+                        breaks="contact" if certificate == "collision_free" else "link_lost")]
+    if kind != "paper":
+        return []
+    if certificate == "connectivity_maintained":
+        return [Control(certificate, "gains.maintenance: false", {"maintenance": False},
+                        breaks="link_lost")]
+    out = [Control(certificate, "gains.avoidance: false", {"avoidance": False})]
+    if scenario.obstacles:
+        out.append(Control(certificate, "gains.obstacle_avoidance: false",
+                           {"obstacle_avoidance": False}, breaks="obstacle_contact"))
+    return out
+
+
+@dataclass(frozen=True)
+class _Job(Task):
+    """One perturbed start of the scenario (``control`` None) or of one control."""
+
+    control: Control | None = None
+
+
+def _outcome(summary: Mapping[str, Any]) -> dict[str, Any]:
+    contacts = summary["contacts"]
+    return {"completed": summary["status"] == "completed",
+            "contacts": int(summary["contact_count"]),
+            "obstacle_contacts": sum(1 for c in contacts if c["kind"] == "agent-obstacle"),
+            "links_lost": int(summary["links"]["lost"])}
+
+
+def work(task: Task) -> dict[str, Any]:
+    """What a pool worker does with a job: the run's outcome (contacts, agent-obstacle
+    contacts, links lost); a run that raises gives the sweep's failed row."""
+    if not isinstance(task, _Job):
+        raise TypeError(f"certificate work needs a job, got {type(task).__name__}")
+
+    def simulate() -> dict[str, Any]:
+        with warnings.catch_warnings():  # the parent showed the scenario's warnings
+            warnings.simplefilter("ignore", ScenarioWarning)
+            sc = loads(task.text, task.source).with_randomize(PERTURBATION)
+            c = task.control
+            if c is not None and c.gains:
+                sc = sc.with_gains(**c.gains)
+            if c is not None and c.kind is not None:
+                sc = sc.with_controller(c.kind)
+            summary = run(sc.build(seed=task.seed)).summary
+        return {"index": task.index, "seed": task.seed, "status": summary["status"],
+                **_outcome(summary)}
+
+    return guarded_row(task.index, task.seed, simulate)
+
+
+def _broken(row: Mapping[str, Any], how: str) -> bool | None:
+    """Whether a run broke the certificate (``how``); None when it has no result."""
+    if row.get("contacts") is None:
+        return None
+    if how == "link_lost":
+        return bool(row["links_lost"] > 0)
+    key = "obstacle_contacts" if how == "obstacle_contact" else "contacts"
+    return bool(row[key] > 0) or not row["completed"]
+
+
+def certify(text: str, source: str, scenario: Scenario, *, seed: int | None = None,
+            workers: int | None = None) -> dict[str, Any]:
+    """Run the scenario and the controls of its certificates on the perturbed starts.
+
+    Parameters
+    ----------
+    text, source : str
+        The scenario file's text and its path (the workers load it).
+    scenario : Scenario
+        The same, loaded.
+    seed : int, optional
+        The base of the seeds (default: the scenario's).
+    workers : int, optional
+        Worker processes (default: the CPUs, at most the runs).
+
+    Returns
+    -------
+    dict
+        ``perturbation`` (the ``randomize:`` block, the seeds, ``runs``, ``breaks``) and
+        ``certificates``: per claimed certificate ``discriminates``, ``control`` (the
+        controls' labels, ``;``-separated, or None), ``scenario`` (``{held, runs}``: the
+        perturbed starts that kept it) and ``controls`` (each ``{control, broke, runs,
+        discriminates}``).
+
+    Raises
+    ------
+    KeyboardInterrupt
+        Ctrl-C; the workers are stopped.
+    sim.sweep.SweepAborted
+        The worker processes cannot start.
+    """
+    names = claimed(scenario)
+    base = scenario.seed if seed is None else seed
+    seeds = [run_seed(base, k) for k in range(RUNS)]
+    plan = {name: controls(scenario, name) for name in names}
+    variants: list[Control | None] = [None] + [c for cs in plan.values() for c in cs]
+    jobs = [_Job(text, source, v * RUNS + k, seed, None, control)
+            for v, control in enumerate(variants) for k, seed in enumerate(seeds)]
+    found: dict[str, Any] = {"perturbation": {"randomize": PERTURBATION, "seeds": seeds,
+                                              "runs": RUNS, "breaks": BREAKS},
+                             "certificates": {}}
+    if not names:
+        return found
+    rows: dict[int, dict[str, Any]] = {}
+    backend = PoolBackend(min(workers or os.cpu_count() or 1, len(jobs)), job=work)
+    clean = False
+    try:
+        execute(backend, jobs, lambda row: rows.__setitem__(int(row["index"]), row))
+        clean = True
+    finally:
+        backend.close(kill=not clean)
+
+    def runs_of(v: int) -> list[dict[str, Any]]:
+        return [rows[v * RUNS + k] for k in range(RUNS)]
+
+    own = runs_of(0)
+    out = found["certificates"]
+    v = 1
+    for name in names:
+        how = "link_lost" if name == "connectivity_maintained" else "contact"
+        held = sum(1 for r in own if _broken(r, how) is False)
+        checks: list[dict[str, Any]] = []
+        for c in plan[name]:
+            broke = sum(1 for r in runs_of(v) if _broken(r, c.breaks))
+            checks.append({"control": c.label, "broke": broke, "runs": RUNS,
+                           "discriminates": broke >= BREAKS})
+            v += 1
+        out[name] = {
+            "discriminates": bool(checks) and held == RUNS
+            and all(c["discriminates"] for c in checks),
+            "control": "; ".join(c["control"] for c in checks) or None,
+            "scenario": {"held": held, "runs": RUNS},
+            "controls": checks,
+        }
+    return found
