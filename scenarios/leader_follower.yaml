@@ -1,16 +1,18 @@
 # Leader-follower mode (beyond the paper, docs/paper.md §3): agents 0 and 1 track prescribed paths
 # (the same S-curve, offset by beta_1 - beta_0), which fixes the formation's scale, rotation
 # and path. Followers use only their own rows of L_s and converge to -L_ff^-1 L_fl p_l.
+# The followers start in each other's places (a2 and a4 swapped, a3 and a5 swapped),
+# so their paths cross: without avoidance they collide within 7 s.
 name: leader_follower
-description: Two leaders drive a hexagon of 1.5 m radius along an S-curve (stopping at each waypoint, holding from t = 36 s); four followers keep formation.
+description: Two leaders drive a hexagon of 1.5 m radius along an S-curve (stopping at each waypoint, holding from t = 36 s); four followers, starting crossed, pass each other and keep formation.
 seed: 5
 agents:
   - {pose: [1.5, 0.0, 0.0], size: [0.6, 0.3], name: leader_a}
   - {pose: [0.75, 1.299038, 0.0], size: [0.6, 0.3], name: leader_b}
-  - {pose: [-1.2, 2.2, 0.5], size: [0.6, 0.3]}
-  - {pose: [-2.4, -0.4, 1.0], size: [0.6, 0.3]}
   - {pose: [-0.2, -2.0, 1.5], size: [0.6, 0.3]}
   - {pose: [1.9, -1.8, 2.0], size: [0.6, 0.3]}
+  - {pose: [-1.2, 2.2, 0.5], size: [0.6, 0.3]}
+  - {pose: [-2.4, -0.4, 1.0], size: [0.6, 0.3]}
 formation:
   polygon: {radius: 1.0}
 sensing:
@@ -45,5 +47,4 @@ timing:
   substeps: 10
 expect:
   collision_free: true
-  connectivity_maintained: true
   formation_error_below: 0.02

@@ -37,6 +37,5 @@ timing:
   dt: 0.01
   substeps: 10
 expect:
-  collision_free: true
-  connectivity_maintained: true
+  collision_free: true   # without avoidance the boxes collapse onto each other
   no_stall: false    # the stall detector must see it

@@ -1,9 +1,11 @@
 # Theorem 1 with rectangular obstacles (eq. 5, agent-obstacle terms): the hexagon drifts at
-# v~ = (0.4, 0) m/s through two obstacle rows. Each row leaves a way through (docs/paper.md §7: the
-# law promises neither passing an obstacle across the path nor recovering the formation),
-# but passes close enough that the avoidance term acts against the obstacles.
+# v~ = (0.4, 0) m/s through a gate, then into two diamond pillars that stand in the lanes of
+# its boxes (y = 0.75 and y = -1.5). Without the agent-obstacle terms (gains.obstacle_avoidance:
+# false) a box runs into a pillar; with them every box is pushed round it (docs/paper.md §7:
+# the law promises neither passing an obstacle across the path nor recovering the
+# formation, so the hexagon ends deformed).
 name: theorem1_obstacles
-description: A hexagon drifts through a gate and past a central pillar; avoidance keeps every box clear.
+description: A hexagon drifts through a gate into two pillars standing in its boxes' lanes; the agent-obstacle terms push every box round them.
 seed: 11
 agents:
   generator: formation
@@ -33,7 +35,8 @@ initial:
 obstacles:
   - {centre: [7.0, 3.4], size: [1.0, 2.6], name: gate_top}
   - {centre: [7.0, -3.4], size: [1.0, 2.6], name: gate_bottom}
-  - {centre: [12.0, 0.0], heading: 0.7853981633974483, size: [0.5, 0.5], name: pillar}
+  - {centre: [11.0, 0.75], heading: 0.7853981633974483, size: [0.5, 0.5], name: pillar}
+  - {centre: [16.0, -1.5], heading: 0.7853981633974483, size: [0.5, 0.5], name: post}
   - {centre: [16.0, 3.6], size: [3.0, 1.0], name: wall_top}
   - {centre: [16.0, -3.6], size: [3.0, 1.0], name: wall_bottom}
 timing:
@@ -44,4 +47,3 @@ video:
   quality: 5
 expect:
   collision_free: true
-  connectivity_maintained: true

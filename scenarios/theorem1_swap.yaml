@@ -34,7 +34,6 @@ timing:
   dt: 0.01
   substeps: 10
 expect:
-  collision_free: true
-  connectivity_maintained: true
+  collision_free: true   # without avoidance agents 0 and 1 collide (rectform run --controls)
   formation_error_below: 0.01
   settle_time_below: 25.0

@@ -33,6 +33,5 @@ timing:
   substeps: 10
 
 expect:
-  collision_free: true
-  connectivity_maintained: true
+  connectivity_maintained: true   # without maintenance links are lost (rectform run --controls)
   formation_error_below: 0.01

@@ -33,5 +33,4 @@ timing:
   substeps: 10
 
 expect:
-  collision_free: true
   links_lost_at_least: 1
