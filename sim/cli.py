@@ -213,12 +213,15 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _prediction_line(pred: Prediction) -> str:
-    """One line of the predicted final formation (docs/paper.md §3)."""
+    """One line of the predicted final formation and its grade (docs/paper.md §3)."""
+    from sim.diagnose.prediction import grade, notes
     scale = (f"|w1| = {abs(pred.w1):.4g} (the boxes need {pred.scale_needed:.4g})"
              if pred.leaderless else "followers' targets from the leaders")
+    kind = grade(pred).kind
+    verdict = {"reached": "reached as predicted", "cannot_form": "CANNOT FORM"}.get(
+        kind, "; ".join(notes(pred)))
     return (f"{scale}, least distance {pred.least_distance:.4g} m (R_a = {pred.R_a:g}), "
-            f"longest link {pred.max_link_distance:.4g} m (R_m = {pred.R_m:g}): "
-            + ("reachable" if pred.reachable else "NOT reachable"))
+            f"longest link {pred.max_link_distance:.4g} m (R_m = {pred.R_m:g}): {verdict}")
 
 
 def _cmd_report(args: argparse.Namespace) -> int:

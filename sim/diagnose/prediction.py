@@ -1,16 +1,31 @@
 """The predicted outcome of a scenario, before it runs (docs/paper.md §3, §4).
 
 :func:`predict` places every box of a :class:`~sim.scenario.Setup` at its predicted final
-pose (:func:`controllers.prediction.predict`); :func:`messages` explains an unreachable
-formation in words, :func:`warn` issues them as :class:`UnreachableFormationWarning`;
+pose (:func:`controllers.prediction.predict`) and :func:`grade` says what to expect:
+
+- ``reached``: the predicted formation keeps every pair R_a apart and every link below R_m;
+- ``reshaped``: it does not, but a barrier reshapes it into the same shape at another scale
+  (leaderless: the scale is free): the avoidance widens a formation too small for its boxes,
+  the maintenance shrinks one whose links would pass R_m; the grade names the barrier and
+  the range of ``|w1|`` to expect (from the scale the boxes need to the one the links
+  allow);
+- ``cannot_form``: no scale works (the boxes need more than the links allow), the leaders
+  fix a scale that does not, or the predicted scale is :data:`CANNOT_FORM_FACTOR` or more
+  times below the one the boxes need (``|w1|`` near 0, e.g. a mirror-image start): the
+  pushes on the way do not widen it that much, and avoidance holds the agents.
+
+:func:`messages` explains a ``cannot_form`` grade in words and :func:`warn` issues them as
+:class:`UnreachableFormationWarning`; :func:`notes` says how a ``reshaped`` one ends.
 :func:`summary` is the ``prediction`` block of ``summary.json`` and :func:`observed` its
-``observed`` part, from the run's final positions.
+``observed`` part, from the run's final positions. How often each grade is right is
+measured in docs/diagnostics.md.
 """
 
 from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -24,12 +39,20 @@ from sim.scenario import ScenarioWarning
 if TYPE_CHECKING:  # pragma: no cover
     from sim.scenario import Setup
 
-__all__ = ["UnreachableFormationWarning", "messages", "observed", "predict", "summary", "warn"]
+__all__ = ["CANNOT_FORM_FACTOR", "GRADES", "Grade", "UnreachableFormationWarning", "grade",
+           "messages", "notes", "observed", "predict", "summary", "warn"]
+
+#: The grades of a prediction, from best to worst.
+GRADES = ("reached", "reshaped", "cannot_form")
+#: The predicted |w1| this many times below the scale the boxes need is ``cannot_form``
+#: (tuned on the tuning seeds of docs/diagnostics.md).
+CANNOT_FORM_FACTOR = 1.45
 
 
 class UnreachableFormationWarning(ScenarioWarning):
-    """The predicted final formation puts two boxes within R_a of each other or a maintained
-    link at R_m or beyond: the law cannot reach it (docs/paper.md §3, §4)."""
+    """The formation cannot form (grade ``cannot_form``): no scale of it keeps the boxes R_a
+    apart and the links below R_m, or the one the run is headed for is far too small
+    (docs/paper.md §3, §4)."""
 
 
 def predict(setup: Setup) -> Prediction:
@@ -48,6 +71,39 @@ def predict(setup: Setup) -> Prediction:
     return predict_poses(setup.law, setup.p0, setup.v0, setup.p_tilde0, setup.v_tilde0,
                          setup.phi0, setup.lengths, setup.widths, setup.links, g.R_a, g.R_m,
                          leader_positions=p_l, leader_velocities=v_l)
+
+
+@dataclass(frozen=True)
+class Grade:
+    """What a prediction says the run will reach.
+
+    Attributes
+    ----------
+    kind : str
+        One of :data:`GRADES`.
+    barrier : str or None
+        ``"avoidance"`` (it widens the formation) or ``"maintenance"`` (it shrinks it) for
+        ``reshaped``; for ``cannot_form``, the barrier that holds the agents.
+    scale_range : tuple of float or None
+        The ``|w1|`` to expect at the end for ``reshaped`` (low, high).
+    """
+
+    kind: str
+    barrier: str | None = None
+    scale_range: tuple[float, float] | None = None
+
+
+def grade(pred: Prediction) -> Grade:
+    """The grade of a prediction (see the module docstring)."""
+    if pred.reachable:
+        return Grade("reached")
+    barrier = "avoidance" if not pred.separated else "maintenance"
+    if not pred.leaderless or pred.scale_needed >= pred.scale_limit:
+        return Grade("cannot_form", barrier)
+    w1 = abs(pred.w1)
+    if not pred.separated and pred.scale_needed >= CANNOT_FORM_FACTOR * w1:
+        return Grade("cannot_form", barrier)
+    return Grade("reshaped", barrier, (pred.scale_needed, pred.scale_limit))
 
 
 def _g(x: float) -> str:
@@ -76,9 +132,9 @@ def _too_close(pred: Prediction, names: Sequence[str]) -> str:
         f"{_who(names, pair)} would end {depth}, {_g(pred.R_a - d)} m inside "
         f"R_a = {_g(pred.R_a)} ({pred.close_pairs} pair(s) within R_a); these boxes need "
         f"|w1| >= {_g(pred.scale_needed)} ({_g(factor)} times the predicted, at arg w1 = "
-        f"{arg:.2f} rad{set_by}) to stay R_a apart. Unless the "
-        "avoidance pushes on the way widen the formation that much, avoidance holds the "
-        "agents at R_a and the formation error stays large. "
+        f"{arg:.2f} rad{set_by}) to stay R_a apart: the avoidance pushes on the way do "
+        f"not widen it that much (it takes {_g(CANNOT_FORM_FACTOR)} times or more), so "
+        "avoidance holds the agents at R_a and the formation error stays large. "
     )
     if pred.leaderless:
         return text + (
@@ -105,7 +161,8 @@ def _link_limit(pred: Prediction, names: Sequence[str]) -> str:
 
 
 def messages(pred: Prediction, names: Sequence[str] | None = None) -> list[str]:
-    """Why the predicted formation is unreachable, one message per cause (empty if it is not).
+    """Why the formation cannot form (grade ``cannot_form``), one message per cause (empty
+    for the other grades).
 
     Each message names the pair, by how much, the predicted ``|w1|`` against the scale the
     boxes need (or the links allow) and what would fix it.
@@ -117,7 +174,9 @@ def messages(pred: Prediction, names: Sequence[str] | None = None) -> list[str]:
         Agent names (``Setup.names``); default ``a0, a1, ...``.
     """
     names = _names(pred, names)
-    out = []
+    out: list[str] = []
+    if grade(pred).kind != "cannot_form":
+        return out
     if not pred.separated:
         out.append(_too_close(pred, names))
     if not pred.links_held:
@@ -130,6 +189,19 @@ def messages(pred: Prediction, names: Sequence[str] | None = None) -> list[str]:
             "a smaller R_a, smaller boxes, or a beta whose linked points are closer together "
             "relative to its other points.")
     return out
+
+
+def notes(pred: Prediction) -> list[str]:
+    """How a ``reshaped`` formation ends, one line (empty for the other grades)."""
+    g = grade(pred)
+    if g.kind != "reshaped" or g.scale_range is None:
+        return []
+    low, high = g.scale_range
+    how = ("the avoidance widens it: the boxes need" if g.barrier == "avoidance"
+           else "the maintenance shrinks it: the links allow")
+    scale = pred.scale_needed if g.barrier == "avoidance" else pred.scale_limit
+    return [f"the formation is reached at another scale: predicted |w1| = "
+            f"{_g(abs(pred.w1))}, {how} {_g(scale)}; expect |w1| in [{_g(low)}, {_g(high)})"]
 
 
 def warn(pred: Prediction, names: Sequence[str] | None = None, stacklevel: int = 2) -> None:
@@ -184,8 +256,10 @@ def summary(pred: Prediction, names: Sequence[str] | None = None,
         (complex), ``abs_w1``, ``arg_w1``, ``reachable``, ``separated``, ``links_held``,
         ``least_distance``, ``least_pair``, ``close_pairs``, ``R_a``, ``max_link_distance``,
         ``max_link_pair``, ``R_m``, ``scale_needed``, ``scale_pair``, ``scale_limit``,
-        ``warnings`` (:func:`messages`) and ``observed``.
+        ``grade`` (:func:`grade`: ``kind``, ``barrier``, ``scale_range``), ``warnings``
+        (:func:`messages`), ``notes`` (:func:`notes`) and ``observed``.
     """
+    g = grade(pred)
     return {
         "mode": "leaderless" if pred.leaderless else "leader-follower",
         "w1": pred.w1, "abs_w1": abs(pred.w1), "arg_w1": float(np.angle(pred.w1)),
@@ -198,6 +272,9 @@ def summary(pred: Prediction, names: Sequence[str] | None = None,
         "R_m": pred.R_m,
         "scale_needed": pred.scale_needed, "scale_pair": _pair(pred.scale_pair),
         "scale_limit": pred.scale_limit,
+        "grade": {"kind": g.kind, "barrier": g.barrier,
+                  "scale_range": None if g.scale_range is None else list(g.scale_range)},
         "warnings": messages(pred, names),
+        "notes": notes(pred),
         "observed": seen,
     }

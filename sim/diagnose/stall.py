@@ -6,7 +6,12 @@ A stall holds at step ``t`` when
 * the window ``(t - window, t]`` is full (the run has gone on for ``window`` seconds),
 * the least formation error inside the window is not 1 % (``improvement``) below the least
   error before it: no new low, so an error that oscillates on its way down is not a stall,
-* the error is not below ``tolerance`` (a settled formation is not a stall), and
+* the error is not below ``tolerance`` (a settled formation is not a stall), and has not
+  been since the stall's start: a stall starts at the later of the window's start and the
+  first step of the error's current stretch at or above ``tolerance``, so it never covers
+  a time the formation was within tolerance,
+* no leader's reference moved in the window (``driven``): a formation that tracks moving
+  leaders lags them, and its error follows their turns rather than a barrier, and
 * some pair was held at a barrier at some step of the window: two agents, or an agent and
   an obstacle, within ``R_a`` of each other (the avoidance term of eq. 5 is active), or a
   maintained link beyond ``r_m`` (the maintenance term of eq. 7 pulls it back from ``R_m``).
@@ -14,9 +19,11 @@ A stall holds at step ``t`` when
   nothing.
 
 A stall starts at the start of the window in which it was first seen (the last step at or
-before ``t - window``). It ends when the error makes a new low or settles (at that step), or
-when no pair has been held for a whole window (at the first step without a held pair), or at
-the last step fed. One that starts again before the previous one ended continues it.
+before ``t - window``), or later, when the error was below ``tolerance`` then (see above).
+It ends when the error makes a new low or settles (at that step), when a leader's reference
+moves (at that step: the window starts again from there), or when no pair has been held for
+a whole window (at the first step without a held pair), or at the last step fed. One that
+starts again before the previous one ended continues it.
 
 The run loop feeds one :meth:`StallDetector.update` per sample of the trajectory (the
 window is seconds long; the sampling rate resolves it)::
@@ -24,7 +31,7 @@ window is seconds long; the sampling rate resolves it)::
     detector, fit = stall_detector(setup), FormationFit(setup.law.beta)
     ...
     held = held_pairs(obs.near, setup.links, gains.R_a, gains.r_m)
-    detector.update(t, float(fit(p)[2]), np.abs(v), held)
+    detector.update(t, float(fit(p)[2]), np.abs(v), held, driven=leaders_moving)
     ...
     summary["stalls"] = detector.stalls()
 
@@ -203,6 +210,7 @@ class StallDetector:
         self._held_t = -np.inf  # last step with a held pair
         self._last_held = Held()  # its pairs
         self._released = np.inf  # first step without one after it
+        self._above = np.inf  # first step of the error's stretch at or above the tolerance
         self._stalls: list[_Stall] = []
         self._slack = 1e-9 * max(1.0, self.window)  # time rounding in t - window
 
@@ -216,7 +224,8 @@ class StallDetector:
         """Start of the stall open at the last step fed (None when there is none)."""
         return self._stalls[-1].start if self.stalled else None
 
-    def update(self, t: float, error: float, speeds: ArrayLike, held: Held) -> None:
+    def update(self, t: float, error: float, speeds: ArrayLike, held: Held, *,
+               driven: bool = False) -> None:
         """Feed one step.
 
         Parameters
@@ -229,6 +238,8 @@ class StallDetector:
             Agent speeds ``|v|``.
         held : Held
             Pairs held at a barrier at ``t`` (:func:`held_pairs`).
+        driven : bool
+            A leader's reference moves at ``t`` (its velocity or acceleration is not 0).
         """
         if not t > self._t:
             raise ValueError(f"stall detector times must increase: got t = {t!r} after "
@@ -240,12 +251,20 @@ class StallDetector:
         self._t = t
         error = float(error)
         error = error if math.isfinite(error) else np.inf
+        if error < self.tolerance:
+            self._above = np.inf
+        elif self._above == np.inf:
+            self._above = t
+        if driven:  # the leaders set the pace: start the window again
+            self._steps.clear()
+            self._lows.clear()
+            self._before = np.inf
         v = np.asarray(speeds, float)
         # v.mean() and v.max(), without their Python wrappers: the same reductions
         self._steps.append((t, error, float(np.add.reduce(v) / v.size) if v.size else 0.0,
                             float(np.maximum.reduce(v, initial=0.0))))
         stuck, barrier = self._stuck(t, error), self._held_t >= self._steps[0][0]
-        if stuck and barrier and not error < self.tolerance:
+        if stuck and barrier and not driven and not error < self.tolerance:
             self._hold(t, held)
         elif self.stalled:
             last = self._stalls[-1]
@@ -270,7 +289,9 @@ class StallDetector:
 
     def _hold(self, t: float, held: Held) -> None:
         last = self._stalls[-1] if self._stalls else None
-        start, e0, mean0, max0 = self._steps[0]  # the window's start
+        # the window's start, or the first step since which the error is above tolerance
+        start, e0, mean0, max0 = next((s for s in self._steps if s[0] >= self._above),
+                                      self._steps[-1])
         if last is None or not (last.open or start <= last.end):
             last = _Stall(start, e0, mean0, max0)
             self._stalls.append(last)

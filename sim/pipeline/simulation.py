@@ -153,8 +153,11 @@ class Simulation:
         if self._k % self._samples.stride == 0 or self._k == self.steps:
             self._samples.add(st.t, st.p, st.phi, st.v, pt, vt, st.a)
             # the stall window is seconds long: the sampling rate resolves it
+            ref = st.observation.leader_ref
+            driven = ref is not None and bool(np.any(ref[1] != 0) or np.any(ref[2] != 0))
             self.stalls.update(st.t, float(self._fit(st.p)[2]), np.abs(st.v),
-                               held_pairs(st.truth.near, s.links, *self._barriers))
+                               held_pairs(st.truth.near, s.links, *self._barriers),
+                               driven=driven)
         return StepInfo(st.t, st.p, st.phi, st.v, st.a, st.u, pt, vt, st.observation,
                         st.report, st.truth.near, st.clearance, st.contacts,
                         self.stalls.since, st.events, st.failed)

@@ -50,7 +50,7 @@ def row(summary: Mapping[str, Any], video_dir: str = "videos") -> list[str]:
         f"{links['lost']} ({_number(links['max_distance'], '.2f')} / {links['R_m']:g})",
         f"{form['final_error']:.2e}" + _notes(settle is None, form.get("median_of")),
         f"{pred['abs_w1']:.3f} / {pred['observed']['abs_w1']:.3f}"
-        + ("" if pred["reachable"] else " (unreachable)"),
+        + ("" if pred["grade"]["kind"] != "cannot_form" else " (cannot form)"),
         "none" if not stalls else f"{len(stalls)} from {stalls[0]['start']:.1f} s",
         f"{worst:.2f} ({_number(entry['mu3_bound'], '.2f')} / {entry['mu3']:g})",
     ]

@@ -96,7 +96,8 @@ def _margins(summary: Mapping[str, Any]) -> dict[str, Any]:
     entry = summary.get("entry_speed") or {}
     mu3, needed = _finite(entry.get("mu3")), _finite(entry.get("mu3_bound"))
     prediction = summary.get("prediction") or {}
-    reachable = prediction.get("reachable")
+    kind = (prediction.get("grade") or {}).get("kind")
+    reachable = None if kind is None else kind != "cannot_form"
     stalls = summary.get("stalls")
     return {
         "mu3": mu3,
@@ -125,8 +126,9 @@ def row_from_summary(index: int, seed: int, summary: Mapping[str, Any]) -> dict[
         ``reason`` is the runner's reason or, for a completed run that failed, its failed
         expectations; ``drawn`` is the summary's ``drawn``; ``mu3`` and ``mu3_needed`` are
         ``entry_speed.mu3`` and ``entry_speed.mu3_bound``, ``mu3_met`` whether the first
-        exceeds the second; ``reachable`` is ``prediction.reachable``; ``stalls`` counts
-        the summary's ``stalls``. Non-finite numbers are None.
+        exceeds the second; ``reachable`` is False when the prediction's grade is
+        ``cannot_form``; ``stalls`` counts the summary's ``stalls``. Non-finite numbers are
+        None.
     """
     return {
         "index": int(index),

@@ -16,7 +16,7 @@ from sim.scenario import load
 def test_validate_flags_the_mirror_start_and_names_the_pair(root, capsys):
     assert main(["validate", str(root / "scenarios" / "mirror_octagon_stall.yaml")]) == 0
     out, err = capsys.readouterr()
-    assert "NOT reachable" in out and "|w1| = 0.1492 (the boxes need 1.61)" in out
+    assert "CANNOT FORM" in out and "|w1| = 0.1492 (the boxes need 1.61)" in out
     assert "warning:" in err and "predicted formation unreachable" in err
     assert "agents a5 and a7" in err and "two leaders" in err
 
@@ -24,7 +24,17 @@ def test_validate_flags_the_mirror_start_and_names_the_pair(root, capsys):
 def test_validate_does_not_flag_the_swap(root, capsys):
     assert main(["validate", str(root / "scenarios" / "theorem1_swap.yaml")]) == 0
     out, err = capsys.readouterr()
-    assert ": reachable" in out
+    assert ": reached as predicted" in out
+    assert "warning" not in err
+
+
+def test_a_formation_reshaped_by_a_barrier_is_a_note_not_a_warning(root, capsys):
+    # theorem2_connectivity: the links would pass R_m at the predicted scale, the
+    # maintenance shrinks the formation (it then reaches it: final error 6e-4)
+    assert main(["validate", str(root / "scenarios" / "theorem2_connectivity.yaml")]) == 0
+    out, err = capsys.readouterr()
+    assert ("the formation is reached at another scale: predicted |w1| = 3.8, the "
+            "maintenance shrinks it: the links allow 3.74; expect |w1| in [") in out
     assert "warning" not in err
 
 

@@ -15,8 +15,11 @@ from controllers.formation import FormationLaw
 from controllers.laplacian import fit_formation
 from controllers.prediction import predict as predict_poses
 from sim.diagnose.prediction import (
+    Grade,
     UnreachableFormationWarning,
+    grade,
     messages,
+    notes,
     observed,
     predict,
     summary,
@@ -105,7 +108,15 @@ def test_a_link_beyond_R_m_names_the_link_and_the_fix(root):
     s = setup_of(root, "theorem2_connectivity_no_maintenance")
     pred = predict(s)
     assert pred.separated and not pred.links_held
-    (text,) = messages(pred, s.names)
+    assert messages(pred, s.names) == []  # reshaped (the maintenance shrinks it): a note
+    assert grade(pred) == Grade("reshaped", "maintenance",
+                                (pred.scale_needed, pred.scale_limit))
+    (note,) = notes(pred)
+    assert note.endswith(f"expect |w1| in [{pred.scale_needed:.3g}, {pred.scale_limit:.3g})")
+    # the leaders fix the scale: the same links cannot be shrunk, it cannot form
+    fixed = dataclasses.replace(pred, leaderless=False)
+    assert grade(fixed).kind == "cannot_form"
+    (text,) = messages(fixed, s.names)
     i, j = pred.max_link_pair
     assert f"link a{i}-a{j} ({i}, {j})" in text
     assert f"|w1| < {pred.scale_limit:.3g}" in text and "a larger R_m" in text

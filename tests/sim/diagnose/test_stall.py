@@ -167,3 +167,32 @@ def test_stall_detector_of_a_setup(data_dir):
     detector = stall_detector(setup)
     assert detector.window == DEFAULT_WINDOW
     assert detector.tolerance == setup.expect.settle_tolerance
+
+
+# ------------------------------------------------- only above tolerance, not driven ----------
+
+
+def test_a_stall_never_covers_a_time_within_tolerance():
+    # Settled at 0.01 (tolerance 0.05), pushed to a flat 0.2 at t = 10 s and held there: the
+    # stall starts at 10 s, not at the start of its window, and records the error then.
+    def bump(t: float) -> float:
+        return 0.01 if t < 10.0 else 0.2
+
+    (stall,) = feed(StallDetector(tolerance=0.05), bump)
+    assert abs(stall["start"] - 10.0) <= DT and stall["error"] == 0.2
+    # negative control: without the tolerance the window's start is the stall's start
+    (plain,) = feed(StallDetector(), bump)
+    assert plain["start"] < 6.0
+
+
+def test_tracking_moving_leaders_is_not_a_stall():
+    # The same plateau while the leaders move until t = 20 s: no stall before a whole
+    # window has passed with them at rest.
+    det = StallDetector()
+    for t in np.arange(round(30.0 / DT) + 1) * DT:
+        det.update(float(t), plateau(float(t)), SPEEDS, PAIR, driven=bool(t < 20.0))
+    (stall,) = det.stalls()
+    assert stall["start"] >= 20.0 - DT and stall["end"] == pytest.approx(30.0)
+    # negative control: never driven, the plateau stalls from where it flattened
+    (plain,) = feed(StallDetector(), plateau)
+    assert plain["start"] < 3.0

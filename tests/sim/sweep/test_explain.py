@@ -67,7 +67,7 @@ def test_rows_carry_the_draw_and_the_margins(explained: SweepReport, explain: Pa
     s = run(explain, seed=row["seed"]).summary
     assert row["drawn"] == s["drawn"]
     assert row["mu3_needed"] == s["entry_speed"]["mu3_bound"]
-    assert row["reachable"] is s["prediction"]["reachable"]
+    assert row["reachable"] is (s["prediction"]["grade"]["kind"] != "cannot_form")
     assert row["stalls"] == len(s["stalls"])
     assert row_from_summary(3, row["seed"], s)["drawn"] == row["drawn"]
 
