@@ -122,6 +122,7 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
         plot = None if args.no_plot or video is None else video.with_suffix(".png")
         try:
             with _warnings_to_stderr(f):
+                res = None
                 if video is not None and args.only_changed:
                     res = run(setup, out=out, progress=not args.no_progress)
                     if media_current(video, plot, res.summary, setup):
@@ -133,6 +134,8 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
                               progress=not args.no_progress)
                     extra = perturbed_runs(setup, args.sensitivity) if args.sensitivity else []
                     write_record(record_path(video), make_record(res.summary, setup, extra))
+                elif res is None:  # --no-video
+                    res = run(setup, out=out, progress=not args.no_progress)
         except KeyboardInterrupt as exc:
             if exc.args and hasattr(exc.args[0], "summary"):
                 print(f"interrupted: partial results of {name}"
@@ -170,7 +173,7 @@ def _with_controls(f: Path, sc: Scenario, summary: dict[str, Any], out: Path | N
     """The summary with the certificates' negative controls (``--controls``), rewritten
     in ``out``; a certificate that does not discriminate fails the run."""
     from sim.certificates.runs import certify
-    from sim.results import write_summary
+    from sim.record.results import write_summary
     print(f"{summary['scenario']}: running the certificates' negative controls",
           file=sys.stderr, flush=True)
     found = certify(f.read_text(encoding="utf-8"), str(f), sc, seed=args.seed,
@@ -407,7 +410,7 @@ def _output_folders(args: argparse.Namespace) -> list[tuple[str, Path]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    from sim.io import unwritable
+    from sim.record.io import unwritable
     for option, folder in _output_folders(args):  # before anything runs
         why = unwritable(folder)
         if why is not None:

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sim.certificates.verdict import BREAKS, CERTIFICATES, PERTURBATION, RUNS
-from sim.runner import run
+from sim.pipeline.runner import run
 from sim.scenario import Scenario, ScenarioWarning, loads
 from sim.sweep.backends import PoolBackend
 from sim.sweep.execute import execute

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from sim.diagnose.prediction import CANNOT_FORM_FACTOR
-from sim.runner import run
+from sim.pipeline.runner import run
 from sim.scenario import ScenarioError, ScenarioWarning, loads
 from sim.sweep.backends import PoolBackend
 from sim.sweep.execute import execute

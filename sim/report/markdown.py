@@ -49,11 +49,18 @@ def row(summary: Mapping[str, Any], video_dir: str = "videos") -> list[str]:
         _number(c["max_disagreement"], ".1e"),
         f"{links['lost']} ({_number(links['max_distance'], '.2f')} / {links['R_m']:g})",
         f"{form['final_error']:.2e}" + _notes(settle is None, form.get("median_of")),
-        f"{pred['abs_w1']:.3f} / {pred['observed']['abs_w1']:.3f}"
-        + ("" if pred["grade"]["kind"] != "cannot_form" else " (cannot form)"),
+        f"{pred['abs_w1']:.3f} / {pred['observed']['abs_w1']:.3f}" + _grade_note(pred),
         "none" if not stalls else f"{len(stalls)} from {stalls[0]['start']:.1f} s",
         f"{worst:.2f} ({_number(entry['mu3_bound'], '.2f')} / {entry['mu3']:g})",
     ]
+
+
+def _grade_note(pred: Mapping[str, Any]) -> str:
+    """`` (cannot form)`` for that grade; a record made before the grades says
+    `` (unreachable)`` where the prediction was not reachable as it stood."""
+    if "grade" not in pred:
+        return "" if pred["reachable"] else " (unreachable)"
+    return " (cannot form)" if pred["grade"]["kind"] == "cannot_form" else ""
 
 
 def table(summaries: Sequence[Mapping[str, Any]], video_dir: str = "videos") -> str:

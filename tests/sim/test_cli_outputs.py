@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from sim.cli import main
-from sim.io import unwritable
+from sim.record.io import unwritable
 
 
 def test_unwritable_says_why_and_creates_nothing(tmp_path: Path) -> None:
@@ -34,12 +34,12 @@ def test_unwritable_says_why_and_creates_nothing(tmp_path: Path) -> None:
 ])
 def test_unwritable_outputs_exit_2_before_any_run(tmp_path, data_dir, capsys, monkeypatch,
                                                   command, option):
-    import sim.runner
+    import sim.pipeline.runner
 
     def never(*args, **kwargs):  # a run would be a failure of the check
         raise AssertionError("a run started")
 
-    monkeypatch.setattr(sim.runner, "run", never)
+    monkeypatch.setattr(sim.pipeline.runner, "run", never)
     blocker = tmp_path / "file.txt"
     blocker.write_text("x")
     bad = blocker / "out"

@@ -153,14 +153,14 @@ def test_ctrl_c_keeps_what_ran_in_the_junit_file(tmp_path, data_dir, schema, mon
 def test_a_crashed_run_still_writes_the_junit_file(tmp_path, data_dir, monkeypatch, schema):
     # The run raises (a bug): the JUnit file holds an error case with the traceback, the
     # files after it are skipped, and the exception still reaches the caller.
-    import sim.runner
+    import sim.pipeline.runner
 
     files = _scenarios(tmp_path / "gates", (data_dir / "tiny.yaml").read_text())
 
     def boom(*args, **kwargs):
         raise RuntimeError("injected crash")
 
-    monkeypatch.setattr(sim.runner, "run", boom)
+    monkeypatch.setattr(sim.pipeline.runner, "run", boom)
     junit = tmp_path / "junit.xml"
     with pytest.raises(RuntimeError, match="injected crash"):
         main(["run", str(files["broken"]), str(files["ok"]), "--no-video", "--no-progress",
