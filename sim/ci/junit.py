@@ -6,8 +6,12 @@ scenario is its own ``testsuite`` holding the run's key numbers and one ``testca
 
 - ``testcase``: ``classname`` is the scenario's folder, ``name`` the scenario's name;
 - ``failure`` (type ``expectation``): one per failed expectation, expected and observed;
-- ``error``: type ``invalid`` for an invalid scenario file, or the status of a run that did
-  not complete (``diverged``, ``interrupted``) with its reason;
+  (type ``certificate``, with ``--controls``): one per certificate that does not
+  discriminate, saying why; the property ``certificate.NAME`` of each certificate reads
+  ``discriminates`` or ``does not discriminate`` with the counts;
+- ``error``: type ``invalid`` for an invalid scenario file, type ``crash`` for a run that
+  raised (the exception, its traceback as text), or the status of a run that did not
+  complete (``diverged``, ``interrupted``) with its reason;
 - ``skipped``: a file that was not run (another file was invalid, Ctrl-C);
 - ``system-out``: the scenario file and the paths of the files the run wrote (summary,
   trajectory, MP4, poster, plot).
@@ -21,6 +25,8 @@ from collections.abc import Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 
+from sim.certificates.verdict import problems as certificate_problems
+from sim.certificates.verdict import value as certificate_value
 from sim.ci.case import Case
 from sim.ci.digest import failed_expectations, key_metrics, show
 from sim.record.io import atomic_path
@@ -46,6 +52,11 @@ def _testcase(case: Case) -> tuple[ET.Element, dict[str, int]]:
         first = case.error.splitlines()[0] if case.error else "invalid scenario"
         ET.SubElement(tc, "error", type="invalid", message=_text(first)).text = _text(case.error)
         counts["errors"] += 1
+    elif case.crash is not None:
+        last = case.crash.strip().splitlines()[-1] if case.crash.strip() else "crash"
+        ET.SubElement(tc, "error", type="crash", message=_text(f"the run crashed: {last}")
+                      ).text = _text(case.crash)
+        counts["errors"] += 1
     elif s is None:
         ET.SubElement(tc, "skipped", message=_text(f"not run: {case.skipped}"))
         counts["skipped"] += 1
@@ -55,6 +66,10 @@ def _testcase(case: Case) -> tuple[ET.Element, dict[str, int]]:
             _text("\n".join(case.problems)))
         counts["errors"] += 1
     else:
+        for line in certificate_problems(s.get("certificates") or {}):
+            ET.SubElement(tc, "failure", type="certificate", message=_text(line)).text = (
+                _text(line))
+            counts["failures"] += 1
         for e in failed_expectations(s):
             msg = f"{e['name']}: expected {show(e['expected'])}, observed {show(e['observed'])}"
             ET.SubElement(tc, "failure", type="expectation", message=_text(msg)).text = _text(
@@ -84,6 +99,9 @@ def document(cases: Sequence[Case], name: str = "rectform") -> ET.Element:
             props = ET.SubElement(suite, "properties")
             for key, value in key_metrics(case.summary).items():
                 ET.SubElement(props, "property", name=key, value=_text(show(value)))
+            for name, c in (case.summary.get("certificates") or {}).items():
+                ET.SubElement(props, "property", name=f"certificate.{name}",
+                              value=_text(certificate_value(c)))
         suite.append(tc)
         totals["tests"] += 1
         totals["failures"] += counts["failures"]

@@ -11,6 +11,7 @@ and the video read. :func:`sim.run` is this loop plus the outputs.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -78,10 +79,12 @@ class Simulation:
         self._source = s
         self.world = World(s.p0, s.phi0, s.v0, s.lengths, s.widths, s.masses, s.obstacles,
                            clearance_radius=s.clearance_radius)
-        task = s.task()
         spec = s.controller
         self.controller: Controller = make_controller(spec.kind, spec.target, spec.options,
                                                       engine=self.engine.law)
+        task = s.task()  # observed: what the audit compares and what the controller senses
+        task = replace(task, report_radius=max(task.report_radius,
+                                               self.controller.sensing_radius(task)))
         self.controller.reset(task)
         self.sensor = Sensor(task, self.engine.proximity)
         self.pipeline: Pipeline = assemble(s, self.world, self.controller, self.sensor)
@@ -164,8 +167,11 @@ class Simulation:
         if self._k % self._samples.stride == 0 or self._k == self.steps:
             self._samples.add(st.t, st.p, st.phi, st.v, pt, vt, st.a)
             # the stall window is seconds long: the sampling rate resolves it
+            ref = st.observation.leader_ref
+            driven = ref is not None and bool(np.any(ref[1] != 0) or np.any(ref[2] != 0))
             self.stalls.update(st.t, float(self._fit(st.p)[2]), np.abs(st.v),
-                               held_pairs(st.truth.near, s.links, *self._barriers))
+                               held_pairs(st.truth.near, s.links, *self._barriers),
+                               driven=driven)
         return StepInfo(st.t, st.p, st.phi, st.v, st.a, st.u, pt, vt, st.observation,
                         st.report, st.truth.near, st.clearance, st.contacts,
                         self.stalls.since, st.events, st.failed)

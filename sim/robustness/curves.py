@@ -91,7 +91,7 @@ def plan(path: str | os.PathLike[str], varies: Sequence[Vary], controllers: str,
             for c, who in enumerate(contenders):
                 for k in range(runs):
                     cells.append((v, q, c, k))
-                    jobs.append(Job(level_text, source, len(jobs), run_seed(base, k), None,
+                    jobs.append(Job(level_text, source, len(jobs), run_seed(base, k),
                                     who.kind, who.target, dict(who.options)))
     key = json.dumps([text, [(x.key, x.levels) for x in varies],
                       [c.block() for c in contenders], runs])
