@@ -33,6 +33,8 @@ _VIDEO_SOURCES = Path(__file__).resolve().parents[1] / "video"
 #: The sensitivity runs' perturbation of the initial positions (m), and the relative spread
 #: of the final formation error above which a figure reports their median, not one run.
 PERTURBATION, SENSITIVE = 1e-12, 1e-2
+#: Above this many agents the sensitivity is not measured: each start is a whole run.
+SENSITIVITY_MAX_AGENTS = 1000
 #: The figures whose spread over the perturbed starts is recorded.
 SENSITIVE_FIGURES = (("formation", "final_error"), ("prediction", "observed", "abs_w1"))
 _STREAM = 0x5E15  # the sensitivity's seed stream, apart from the scenario's own draws
@@ -105,7 +107,10 @@ def perturb(setup: Setup, k: int, scale: float = PERTURBATION) -> Setup:
 
 
 def perturbed_runs(setup: Setup, runs: int) -> list[dict[str, Any]]:
-    """The summaries of ``runs`` headless runs from :func:`perturb` starts 1 .. runs."""
+    """The summaries of ``runs`` headless runs from :func:`perturb` starts 1 .. runs (none
+    above :data:`SENSITIVITY_MAX_AGENTS` agents)."""
+    if setup.n > SENSITIVITY_MAX_AGENTS:
+        return []
     from sim.pipeline.runner import run
     from sim.scenario import ScenarioWarning
 
