@@ -12,39 +12,31 @@ import numpy as np
 import pytest
 
 import sim
+from controllers.determinism import state
 from controllers.kernels import CompiledController
 from sim.pipeline.engine import REFERENCE
 from sim.pipeline.simulation import Simulation
+from sim.record.results import trajectory_digest
 from sim.scenario import load
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 CORE = ["Physics", "Judge", "Sense", "Communicate", "Control", "Actuate"]
 
-#: sha256 of the 1 s trajectories (all arrays, sorted keys, dtype, shape, bytes) of the loop
-#: before it became a pipeline of stages (numpy and numba at their baseline CPU target,
-#: controllers/determinism.py); with no disturbance set they must not change.
+#: trajectory_digest of the 1 s trajectories, with numpy and numba at their baseline CPU
+#: target (controllers/determinism.py). Taken from the loop before it became a pipeline of
+#: stages, which gave the same digests; taken again when the kernels' multiply-adds came to
+#: round as numpy's baseline loops do. With no disturbance set they must not change.
 DIGESTS = {
-    ("tiny.yaml", "paper"): "44ac8c412e12757f525fa34078a884e016736963bc9281ca956f5fc8727f35ca",
+    ("tiny.yaml", "paper"): "c7ab3fa603ed73b1a293a81d6215af265055c513118746909ee2c89d67b83302",
     ("leaders.yaml", "paper"):
-        "c28fd12f995c924162040665e9cb790f1c50f6ef6b23df8a4456e3e1440c60f6",
+        "8b9f2dba0c9afe8966ea7b8d986e04c591a6ba1b056e326a8265740410c241de",
     ("compare_swap.yaml", "paper"):
-        "c632a5cbdf06cf581e6390d22f55020808827fdb03726b8c3a630b7527b553c2",
+        "a1110270f4181ab524512327c6205741f137c415ead81ce1fca6f797162fbaa2",
     ("compare_swap.yaml", "cbf"):
-        "a155a5ea2146c3b8f8cdb1cd1e86e5fec6debd28468ff42242d3301c05a75ff5",
+        "b6b85a34420908d8ad4dd9a533563b10b134068aa7bf15f43d93b404d6797713",
     ("hexagon.yaml", "nominal"):
-        "80f993662e38232549e70400d4518315dd6fa274b15d47cc07dc79e0cae14e2a",
+        "1c89598c77f60823f0c86f33aa41a9fd1a05a221f011fb9c4c495fedd2317fcc",
 }
-
-
-def digest(traj: dict[str, np.ndarray]) -> str:
-    h = hashlib.sha256()
-    for key in sorted(traj):
-        a = np.ascontiguousarray(traj[key])
-        h.update(key.encode())
-        h.update(str(a.dtype).encode())
-        h.update(str(a.shape).encode())
-        h.update(a.tobytes())
-    return h.hexdigest()
 
 
 def short(name: str, kind: str = "paper", seconds: float = 1.0) -> sim.Simulation:
@@ -54,12 +46,13 @@ def short(name: str, kind: str = "paper", seconds: float = 1.0) -> sim.Simulatio
         return Simulation(dataclasses.replace(scenario.build(), duration=seconds))
 
 
+@pytest.mark.skipif(not state()["limited"], reason="digests of the baseline CPU target")
 @pytest.mark.parametrize("case", sorted(DIGESTS), ids=lambda c: f"{c[0]}:{c[1]}")
 def test_without_disturbances_the_trajectory_is_bit_identical(case: tuple[str, str]) -> None:
     s = short(*case)
     while not s.done:
         s.step()
-    assert digest(s.trajectory()) == DIGESTS[case]
+    assert trajectory_digest(s.trajectory()) == DIGESTS[case]
 
 
 def test_the_digest_sees_one_bit() -> None:
@@ -68,10 +61,10 @@ def test_the_digest_sees_one_bit() -> None:
     while not s.done:
         s.step()
     traj = s.trajectory()
-    before = digest(traj)
+    before = trajectory_digest(traj)
     traj["p"] = traj["p"].copy()
     traj["p"][-1, 0] = np.nextafter(traj["p"][-1, 0].real, np.inf) + 1j * traj["p"][-1, 0].imag
-    assert digest(traj) != before
+    assert trajectory_digest(traj) != before
 
 
 def test_without_disturbances_the_pipeline_is_the_six_core_stages() -> None:
