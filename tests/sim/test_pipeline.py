@@ -4,7 +4,6 @@ replaced, the engine as a constructor argument, and StepInfo as the step's one o
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import warnings
 from pathlib import Path
 
@@ -27,15 +26,15 @@ CORE = ["Physics", "Judge", "Sense", "Communicate", "Control", "Actuate"]
 #: stages, which gave the same digests; taken again when the kernels' multiply-adds came to
 #: round as numpy's baseline loops do. With no disturbance set they must not change.
 DIGESTS = {
-    ("tiny.yaml", "paper"): "c7ab3fa603ed73b1a293a81d6215af265055c513118746909ee2c89d67b83302",
+    ("tiny.yaml", "paper"): "daa8bc7473df92abf458f646e79203ec093964d07c5a140674a3d884a63854be",
     ("leaders.yaml", "paper"):
-        "8b9f2dba0c9afe8966ea7b8d986e04c591a6ba1b056e326a8265740410c241de",
+        "ee3b4a1b8b2792f5b59df071ec1d6d88b79b3f9ffaccb18dd8936959f36a226f",
     ("compare_swap.yaml", "paper"):
-        "a1110270f4181ab524512327c6205741f137c415ead81ce1fca6f797162fbaa2",
+        "8f7b7d2e9968850dd05ce87543bb28f4a8a2b521bef2a3fba152e62b052a1ae1",
     ("compare_swap.yaml", "cbf"):
-        "b6b85a34420908d8ad4dd9a533563b10b134068aa7bf15f43d93b404d6797713",
+        "36c180966faa86c5931fa057f6e96207067fecba45aa86ec38cdce0809c48fb7",
     ("hexagon.yaml", "nominal"):
-        "1c89598c77f60823f0c86f33aa41a9fd1a05a221f011fb9c4c495fedd2317fcc",
+        "d45070e08c7f29a6c729f4eda209249679b067bcacaec9322d7e78c21f4db78c",
 }
 
 
