@@ -24,7 +24,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,15 +37,17 @@ from controllers.graph import (
     unique_edges,
 )
 from controllers.laplacian import (
-    KERNEL_RTOL,
-    alpha_bound,
+    alpha_from_sigma,
     check_formation,
     communication_laplacian,
     complex_weights,
-    kernel_dimension,
     left_null_vector,
     sensing_laplacian,
+    sparse_communication_laplacian,
+    sparse_sensing_laplacian,
 )
+from controllers.spectrum import DENSE_MAX, Spectrum, SpectrumError, spectrum
+from controllers.traversal import adjacency, reachable
 
 __all__ = [
     "AUTO_ALPHA_FACTOR",
@@ -122,6 +124,42 @@ class FormationLaw:
         """Communication Laplacian ``diag(sum_j a_ij) - [a_ij]``."""
         return _readonly(communication_laplacian(self.n, self.comm, self.a))
 
+    @property
+    def dense(self) -> bool:
+        """Up to :data:`~controllers.spectrum.DENSE_MAX` agents the checks and solves use the
+        dense matrices (the reference), above it the sparse ones."""
+        return self.n <= DENSE_MAX
+
+    @cached_property
+    def sparse_L_s(self) -> Any:
+        """:attr:`L_s` as a scipy CSC matrix."""
+        return sparse_sensing_laplacian(self.n, self.sensing, self.s)
+
+    @cached_property
+    def sparse_L_c(self) -> Any:
+        """:attr:`L_c` as a scipy CSC matrix."""
+        return sparse_communication_laplacian(self.n, self.comm, self.a)
+
+    @cached_property
+    def spectrum(self) -> Spectrum:
+        """``sigma_3(L_s)`` (leaderless) or ``sigma_min(L_ff)`` (leader-follower) and the
+        upper bound on ``sigma_max`` (:mod:`controllers.spectrum`)."""
+        if self.leaders.size:
+            return spectrum(self.L_ff if self.dense else self._sparse_ff())
+        return spectrum(self.L_s if self.dense else self.sparse_L_s, self._kernel_basis())
+
+    @cached_property
+    def consensus_weights(self) -> NDArray[np.float64]:
+        """``c`` with ``c^T L_c = 0``, ``c^T 1 = 1``: ``v~`` converges to ``c^T v~(0)``."""
+        return _readonly(left_null_vector(self.L_c if self.dense else self.sparse_L_c))
+
+    def _kernel_basis(self) -> NDArray[np.complex128]:
+        return np.column_stack([np.ones(self.n), self.beta])
+
+    def _sparse_ff(self) -> Any:
+        f = self.followers
+        return self.sparse_L_s[f][:, f].tocsc()
+
     @cached_property
     def is_leader(self) -> NDArray[np.bool_]:
         """Boolean mask of the leaders."""
@@ -147,8 +185,9 @@ class FormationLaw:
 
     @cached_property
     def alpha_bound(self) -> float:
-        """Stability bound on alpha: of ``L_s`` (leaderless) or ``L_ff`` (leader-follower)."""
-        return alpha_bound(self.L_ff if self.leaders.size else self.L_s)
+        """Stability bound on alpha: of ``L_s`` (leaderless) or ``L_ff`` (leader-follower),
+        from the upper bound on ``sigma_max`` (exact on the dense path)."""
+        return alpha_from_sigma(self.spectrum.sigma_max)
 
     @cached_property
     def sum_conj_s(self) -> NDArray[np.complex128]:
@@ -158,7 +197,14 @@ class FormationLaw:
     def follower_formation(self, p_leaders: ArrayLike) -> NDArray[np.complex128]:
         """Followers' limit ``-L_ff^-1 L_fl p_l`` for stationary leaders at ``p_leaders``."""
         p_l = np.asarray(p_leaders, np.complex128).ravel()
-        return np.asarray(np.linalg.solve(self.L_ff, -self.L_fl @ p_l), np.complex128)
+        if self.dense:
+            return np.asarray(np.linalg.solve(self.L_ff, -self.L_fl @ p_l), np.complex128)
+        from scipy.sparse.linalg import splu
+
+        L = self.sparse_L_s
+        rhs = -(L[self.followers][:, self.leaders] @ p_l)
+        return np.asarray(splu(self._sparse_ff(), permc_spec="COLAMD").solve(rhs),
+                          np.complex128)
 
     # -- construction ------------------------------------------------------------------
 
@@ -232,8 +278,9 @@ class FormationLaw:
         )
 
         if lead.size == 0:
-            check_formation(n, sens, law.L_s)
-            left_null_vector(law.L_c)  # raises unless velocity consensus (spanning tree)
+            found = check_formation(n, sens, law.L_s if law.dense else law.sparse_L_s, beta)
+            object.__setattr__(law, "spectrum", found)  # the cached property, computed
+            law.consensus_weights  # noqa: B018  raises unless velocity consensus
         else:
             _check_leader_follower(law)
         value = _checked_alpha(alpha, law.alpha_bound)
@@ -315,28 +362,28 @@ def _checked_alpha(alpha: float | Literal["auto"], bound: float) -> float:
 
 
 def _check_leader_follower(law: FormationLaw) -> None:
-    """L_ff nonsingular and every follower hears a leader (communication)."""
-    n, lead, f = law.n, law.leaders, law.followers
-    dim = kernel_dimension(law.L_ff, KERNEL_RTOL)
-    if dim:
+    """L_ff nonsingular (``sigma_min`` above the threshold of
+    :func:`~controllers.spectrum.kernel_threshold`) and every follower hears a leader
+    (communication: then the follower block of ``L_c`` is nonsingular)."""
+    n, lead = law.n, law.leaders
+    try:
+        spec = law.spectrum
+    except SpectrumError as e:
+        raise GraphError(f"sigma_min(L_ff) could not be resolved: {e}") from None
+    if not spec.resolved:
         rows = law.sensing[~law.is_leader[law.sensing[:, 0]]]
         why = explain_two_roots(n, rows, roots=[int(x) for x in lead])
         cause = f"; {why}" if why else ""
         raise GraphError(
-            f"L_ff (follower rows and columns of L_s) is singular (kernel dimension {dim}): "
-            f"the leaders {{{', '.join(map(str, lead))}}} do not pin the followers{cause}"
+            f"L_ff (follower rows and columns of L_s) is singular to working precision "
+            f"(sigma_min = {spec.sigma_low:.3g}, threshold max(n, 100) eps sigma_max = "
+            f"{spec.threshold:.3g}): the leaders {{{', '.join(map(str, lead))}}} do not pin "
+            f"the followers{cause}; use a denser or better-conditioned sensing graph"
         )
-    Lc_ff = law.L_c[np.ix_(f, f)]
-    if kernel_dimension(Lc_ff, KERNEL_RTOL):
-        # followers that no leader reaches through the communication graph
-        reach = law.is_leader.copy()
-        for _ in range(n):
-            new = reach.copy()
-            new[law.comm[reach[law.comm[:, 1]], 0]] = True
-            if np.array_equal(new, reach):
-                break
-            reach = new
-        lost = np.flatnonzero(~reach)
+    # followers that no leader reaches through the communication graph (i hears j: j -> i)
+    heard = reachable(adjacency(n, law.comm[:, 1], law.comm[:, 0]), lead.tolist(), -1)
+    lost = np.flatnonzero(~heard)
+    if lost.size:
         who = (
             f"follower {lost[0]} has"
             if lost.size == 1

@@ -26,8 +26,10 @@ from controllers.traversal import (
 )
 
 __all__ = [
+    "PAIR_SEARCH_MAX",
     "GraphError",
     "as_edges",
+    "decidable",
     "explain_two_roots",
     "fmt_nodes",
     "segment_sum",
@@ -213,6 +215,73 @@ def _removal_sources(
 # G - x). The cost is those traversals plus O(n^2) per tried r1, whatever the number of pairs.
 
 
+#: Above this many nodes, 2-rootedness is decided from one dominator tree when exactly two
+#: nodes have fewer than 2 in-neighbours (they are then the only possible roots), and left
+#: to the rank of L_s otherwise (:func:`two_roots` raises): the pair search holds an
+#: ``n x n`` table (100 MB at 10,000 nodes) and takes ``O(n E)`` time.
+PAIR_SEARCH_MAX = 2000
+
+_UNDECIDED = ("2-rootedness is not decided combinatorially above " f"{PAIR_SEARCH_MAX} "
+              "agents unless exactly 2 agents have fewer than 2 sensing in-neighbours (the "
+              "forced roots); this graph of {n} agents has {k}")
+
+
+def _worst_removal(n: int, src: NDArray[np.int64], dst: NDArray[np.int64],
+                   q: list[int]) -> tuple[int, NDArray[np.int64]] | None:
+    """The removal that cuts the most nodes off from the roots ``q`` and those nodes, or None
+    when ``q`` 2-reaches every node; every node must be reachable from ``q``.
+
+    With a source ``s`` feeding the roots, removing ``x`` cuts off exactly the nodes that
+    ``x`` dominates from ``s``: the subtree of ``x`` in the dominator tree, without ``x``.
+    """
+    s = n  # the added source
+    src2 = np.concatenate([src, np.full(len(q), s, np.int64)])
+    dst2 = np.concatenate([dst, np.asarray(q, np.int64)])
+    idom = np.array(immediate_dominators(adjacency(n + 1, src2, dst2),
+                                         adjacency(n + 1, dst2, src2), s, [True] * (n + 1)))
+    idom[s] = -1
+    # subtree sizes: each node counts once on every dominator above it, nearest first
+    size = np.zeros(n + 1, np.int64)
+    depth = np.zeros(n + 1, np.int64)
+    for v in range(n):  # depth by walking up to the nearest node of known depth
+        chain = []
+        u = v
+        while u != s and depth[u] == 0:
+            chain.append(u)
+            u = int(idom[u])
+        d = depth[u] if u != s else 0
+        for w in reversed(chain):
+            d += 1
+            depth[w] = d
+    for v in np.argsort(-depth[:n], kind="stable").tolist():  # deepest first
+        if idom[v] != s:
+            size[idom[v]] += size[v] + 1
+    size[s] = 0
+    x = int(np.argmax(size[:n]))
+    if size[x] == 0:
+        return None
+    inside = np.zeros(n + 1, bool)
+    inside[x] = True
+    for v in np.argsort(depth[:n], kind="stable").tolist():  # shallowest first
+        if idom[v] >= 0 and inside[idom[v]]:
+            inside[v] = True
+    inside[x] = False
+    return x, np.flatnonzero(inside[:n])
+
+
+def _worst_by_search(n: int, src: NDArray[np.int64], dst: NDArray[np.int64], q: list[int],
+                     flow: Adjacency) -> tuple[int, NDArray[np.int64]] | None:
+    """:func:`_worst_removal` by one search per removal (the reference, small graphs)."""
+    worst: tuple[int, NDArray[np.int64]] | None = None
+    for x, lab, kx in _removal_sources(n, src, dst):
+        if np.all(np.isin(np.arange(kx), lab[q])):
+            continue
+        cut = np.flatnonzero(~reachable(flow, q, x))
+        if worst is None or cut.size > worst[1].size:
+            worst = (x, cut)
+    return worst
+
+
 def _flow(sensing: ArrayLike, n: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     edges = as_edges(n, sensing, "sensing")
     return edges[:, 1], edges[:, 0]  # row (i, j): information flows j -> i
@@ -282,10 +351,18 @@ def two_roots(n: int, sensing: ArrayLike) -> tuple[int, int] | None:
         with fewer than 2 in-neighbours are always among the returned roots; otherwise the
         first admissible pair in a deterministic search order is returned.
 
+    Raises
+    ------
+    GraphError
+        Above :data:`PAIR_SEARCH_MAX` nodes when fewer than 2 nodes have fewer than 2
+        in-neighbours (no forced pair of roots): the pair search is quadratic there.
+
     Notes
     -----
     Cost: the source components of the ``n`` graphs ``G - x`` (:func:`_removal_sources`),
-    then ``O(n^2)`` numpy work per candidate first root; see the module comment.
+    then ``O(n^2)`` numpy work per candidate first root; see the module comment. Above
+    :data:`PAIR_SEARCH_MAX` nodes with a forced pair of roots: one dominator tree, ``O(E)``
+    in practice.
     """
     src, dst = _flow(sensing, n)
     if n < 2:
@@ -293,9 +370,27 @@ def two_roots(n: int, sensing: ArrayLike) -> tuple[int, int] | None:
     if n == 2:
         return (0, 1)
     indeg = np.bincount(dst, minlength=n)
-    if np.count_nonzero(indeg < 2) > 2 or source_components(n, src, dst)[1] > 2:
+    few = np.flatnonzero(indeg < 2)
+    if few.size > 2 or source_components(n, src, dst)[1] > 2:
         return None
+    if few.size == 2 and n > PAIR_SEARCH_MAX:  # the roots are forced: one dominator tree
+        q = [int(x) for x in few]
+        if not reachable(adjacency(n, src, dst), q, -1).all():
+            return None
+        return (q[0], q[1]) if _worst_removal(n, src, dst, q) is None else None
+    if n > PAIR_SEARCH_MAX:
+        raise GraphError(_UNDECIDED.format(n=n, k=few.size))
     return _pair_search(n, src, dst)[0]
+
+
+def decidable(n: int, sensing: ArrayLike) -> bool:
+    """Whether :func:`two_roots` and :func:`explain_two_roots` answer for this graph: up to
+    :data:`PAIR_SEARCH_MAX` nodes always, above it when at least 2 nodes have fewer than 2
+    in-neighbours."""
+    if n <= PAIR_SEARCH_MAX:
+        return True
+    _, dst = _flow(sensing, n)
+    return int(np.count_nonzero(np.bincount(dst, minlength=n) < 2)) >= 2
 
 
 def explain_two_roots(n: int, sensing: ArrayLike, roots: Sequence[int] | None = None) -> str | None:
@@ -315,6 +410,11 @@ def explain_two_roots(n: int, sensing: ArrayLike, roots: Sequence[int] | None = 
     str or None
         A message naming the cause, e.g. ``"sensing graph is not 2-rooted: removing node 2
         cuts nodes 3, 4, 5 off from the roots {0, 1}"``.
+
+    Raises
+    ------
+    GraphError
+        Without ``roots``, when the graph is not :func:`decidable`.
     """
     src, dst = _flow(sensing, n)
     if roots is None:
@@ -360,6 +460,10 @@ def _search_roots(n: int, src: NDArray[np.int64], dst: NDArray[np.int64]
         groups = "; ".join("{" + fmt_nodes(np.flatnonzero(label == t)) + "}" for t in range(k))
         return (f"{k} groups of agents sense nobody outside their group ({groups}); 2 roots "
                 "cannot reach all of them")
+    if few.size == 2 and n > PAIR_SEARCH_MAX:
+        return [int(x) for x in few], ""
+    if n > PAIR_SEARCH_MAX:
+        raise GraphError(_UNDECIDED.format(n=n, k=few.size))
     pair, best = _pair_search(n, src, dst)
     if pair is not None:
         return None
@@ -377,16 +481,11 @@ def _cut_by_removal(n: int, src: NDArray[np.int64], dst: NDArray[np.int64],
     seen = reachable(flow, q, -1)
     if not seen.all():
         return f"{_nodes_word(np.flatnonzero(~seen))} cannot be reached from {roots_txt} at all"
-    worst: tuple[int, int, NDArray[np.int64]] | None = None
-    for x, lab, kx in _removal_sources(n, src, dst):
-        if np.all(np.isin(np.arange(kx), lab[q])):
-            continue
-        cut = np.flatnonzero(~reachable(flow, q, x))
-        if worst is None or cut.size > worst[1]:
-            worst = (x, cut.size, cut)
+    worst = (_worst_removal(n, src, dst, q) if n > PAIR_SEARCH_MAX
+             else _worst_by_search(n, src, dst, q, flow))
     if worst is None:
         return None
-    x, _, cut = worst
+    x, cut = worst
     if x in q:
         others = [r for r in q if r != x]
         where = (f"the other root {others[0]}" if len(others) == 1

@@ -30,22 +30,37 @@ Pure numpy + scipy: no simulator imports.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from controllers.graph import (
     GraphError,
     as_edges,
+    decidable,
     explain_two_roots,
     fmt_nodes,
     segment_sum,
     source_components,
 )
+from controllers.spectrum import (
+    Spectrum,
+    SpectrumError,
+    settling_rate,
+    sigma_max_bound,
+    sparse_laplacian,
+    spectrum,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    from scipy.sparse import csc_matrix
 
 __all__ = [
     "KERNEL_RTOL",
     "FormationFit",
     "alpha_bound",
+    "alpha_from_sigma",
     "check_formation",
     "closed_loop_matrix",
     "communication_laplacian",
@@ -55,12 +70,18 @@ __all__ = [
     "left_null_vector",
     "predicted_formation",
     "sensing_laplacian",
+    "sparse_communication_laplacian",
+    "sparse_sensing_laplacian",
 ]
 
 #: Relative tolerance of every rank decision: a singular value ``sigma`` counts as zero when
 #: ``sigma <= KERNEL_RTOL * sigma_max``. (Circulant N_i+ = {i+1, i+2}, beta on a circle,
 #: n = 1000: smallest non-zero sigma / sigma_max = 2e-5, zero ones ~1e-16.)
 KERNEL_RTOL = 1e-9
+
+#: ``|L_s x| / |x|`` above this times ``sigma_max`` for ``x`` in ``{1, beta}``: the weights
+#: do not annihilate the formation.
+_RESIDUAL_RTOL = 1e-8
 
 #: Two beta points closer than this (relative to the spread of beta) coincide.
 _COINCIDE_RTOL = 1e-12
@@ -174,6 +195,15 @@ def sensing_laplacian(n: int, sensing: ArrayLike, s: ArrayLike) -> NDArray[np.co
     return L
 
 
+def sparse_sensing_laplacian(n: int, sensing: ArrayLike, s: ArrayLike) -> csc_matrix:
+    """:func:`sensing_laplacian` as a sparse (CSC) matrix, the same entries."""
+    edges = as_edges(n, sensing, "sensing")
+    s = np.asarray(s, np.complex128).ravel()
+    if s.size != len(edges):
+        raise ValueError(f"{s.size} weights for {len(edges)} sensing edges")
+    return sparse_laplacian(n, edges[:, 0], edges[:, 1], s, segment_sum(edges[:, 0], s, n))
+
+
 def kernel_dimension(M: ArrayLike, rtol: float = KERNEL_RTOL) -> int:
     """``dim ker M`` of a square matrix by SVD: singular values ``<= rtol * sigma_max``."""
     M = np.asarray(M)
@@ -184,51 +214,105 @@ def kernel_dimension(M: ArrayLike, rtol: float = KERNEL_RTOL) -> int:
 
 
 def check_formation(
-    n: int, sensing: ArrayLike, L_s: ArrayLike, *, rtol: float = KERNEL_RTOL
-) -> None:
+    n: int, sensing: ArrayLike, L_s: Any, beta: ArrayLike | None = None
+) -> Spectrum:
     """Refuse a sensing graph / Laplacian that cannot reach the formation (docs/paper.md §3).
 
-    Two independent tests: the sensing graph must be 2-rooted (graph theory, see
-    :func:`two_roots`), and ``ker L_s`` must be 2-dimensional (``span{1, beta}``; SVD rank
-    with relative tolerance ``rtol``).
+    Two tests: the sensing graph must be 2-rooted (graph theory, see :func:`two_roots`),
+    and ``ker L_s`` must be ``span{1, beta}``: ``L_s 1 = L_s beta = 0`` and ``sigma_3(L_s)``
+    above :func:`~controllers.spectrum.kernel_threshold` (``max(n, 100) eps sigma_max``).
+    The second implies the first (a graph that is not 2-rooted has ``sigma_3 = 0`` for
+    every weight), so where 2-rootedness is not :func:`~controllers.graph.decidable` (large
+    graphs without a forced pair of roots) the rank decides alone.
+
+    Parameters
+    ----------
+    n : int
+        Number of agents.
+    sensing : array_like
+        ``(E, 2)`` sensing rows.
+    L_s : ndarray or scipy sparse matrix
+        Dense: the reference SVD; sparse: :mod:`controllers.spectrum`'s factorizations.
+    beta : array_like, optional
+        The formation (required for a sparse ``L_s``: the kernel basis ``[1, beta]``).
+
+    Returns
+    -------
+    Spectrum
+        ``sigma_3`` (``sigma_low``) and the upper bound on ``sigma_max``.
 
     Raises
     ------
     GraphError
-        Naming the cause: which node is cut off by removing which node, or the kernel
-        dimension.
+        Naming the cause: which node is cut off by removing which node, or ``sigma_3`` and
+        the kernel dimension, with what to change.
     """
-    L_s = np.asarray(L_s)
     if L_s.shape != (n, n):
         raise ValueError(f"L_s must have shape ({n}, {n}), got {L_s.shape}")
-    why = explain_two_roots(n, sensing)
-    dim = kernel_dimension(L_s, rtol)
+    dense = isinstance(L_s, np.ndarray)
+    if beta is None:
+        if not dense:
+            raise ValueError("a sparse L_s needs beta (the kernel basis [1, beta])")
+        b = np.zeros(n, np.complex128)
+    else:
+        b = np.asarray(beta, np.complex128).ravel()
+    why = explain_two_roots(n, sensing) if decidable(n, sensing) else None
+    basis = np.column_stack([np.ones(n), b])
+    try:
+        spec = spectrum(L_s, basis)
+    except SpectrumError as e:
+        raise GraphError(f"sigma_3(L_s) could not be resolved: {e}") from None
+    if dense:
+        sv = np.linalg.svd(L_s, compute_uv=False)
+        dim = int(np.count_nonzero(sv <= spec.threshold))
+        size = f"ker L_s has dimension {dim}"
+    else:
+        dim = 2 if spec.resolved else 3
+        size = f"ker L_s is larger than span{{1, beta}} (sigma_3 = {spec.sigma_low:.3g})"
+    sigma = (f"sigma_3(L_s) = {spec.sigma_low:.3g}, threshold max(n, 100) eps sigma_max = "
+             f"{spec.threshold:.3g}")
     if why is not None:
-        raise GraphError(f"{why} (ker L_s has dimension {dim})")
+        raise GraphError(f"{why} ({size})")
     if dim > 2:
         raise GraphError(
-            f"ker L_s has dimension {dim}, expected 2 (span{{1, beta}}): the graph is "
-            "2-rooted but these weights are degenerate for this beta; perturb beta or the "
-            "weights (another rng), or add sensing edges"
+            f"{size}, expected 2 (span{{1, beta}}): {sigma}: the graph is 2-rooted but the "
+            "formation is not resolved to working precision by these weights for this beta "
+            f"(it would settle in about alpha / sigma_3^2 >= "
+            f"{1.0 / max(settling_rate(1.0, spec.sigma_low), 1e-300):.3g} s); use a denser "
+            "or better-conditioned sensing graph (agents that sense farther agents, fewer "
+            "hops from the roots), two leaders, or perturb beta or the weights (another rng)"
         )
+    if beta is not None and spec.sigma_max > 0:  # the kernel the basis claims, to 1e-8
+        resid = max(float(np.linalg.norm(L_s @ x) / np.linalg.norm(x)) for x in basis.T
+                    if np.any(x))
+        if resid > _RESIDUAL_RTOL * spec.sigma_max:
+            dim = 1
     if dim < 2:
         raise GraphError(
-            f"ker L_s has dimension {dim}, expected 2 (span{{1, beta}}): the weights do not "
+            f"{size}, expected 2 (span{{1, beta}}): the weights do not "
             "satisfy sum_j s_ij (beta_j - beta_i) = 0"
         )
+    return spec
 
 
-def alpha_bound(L: ArrayLike) -> float:
+def alpha_bound(L: Any) -> float:
     """Stability bound ``(sqrt(1 + 4 lambda_max(L^H L)) - 1) / 2`` (paper eq. 4, docs/paper.md §3).
 
     ``lambda_max(L^H L) = sigma_max(L)^2``. The linear loop is stable iff alpha exceeds it
-    (Routh-Hurwitz on ``lambda^3 + (1 + alpha) lambda^2 + alpha lambda + sigma^2``).
+    (Routh-Hurwitz on ``lambda^3 + (1 + alpha) lambda^2 + alpha lambda + sigma^2``). A dense
+    ``L``: the SVD's ``sigma_max``; a sparse one: the certified upper bound of
+    :mod:`controllers.spectrum`.
     """
-    L = np.asarray(L)
-    if L.size == 0:
-        return 0.0
-    sigma = float(np.linalg.svd(L, compute_uv=False)[0])
-    return (np.sqrt(1.0 + 4.0 * sigma**2) - 1.0) / 2.0
+    if isinstance(L, np.ndarray | list):
+        L = np.asarray(L)
+        if L.size == 0:
+            return 0.0
+    return alpha_from_sigma(sigma_max_bound(L))
+
+
+def alpha_from_sigma(sigma: float) -> float:
+    """``(sqrt(1 + 4 sigma^2) - 1) / 2``: the alpha bound for ``sigma_max = sigma``."""
+    return float((np.sqrt(1.0 + 4.0 * sigma**2) - 1.0) / 2.0)
 
 
 # ---------------------------------------------------------------------------------------
@@ -251,7 +335,17 @@ def communication_laplacian(n: int, comm: ArrayLike, a: ArrayLike) -> NDArray[np
     return L
 
 
-def left_null_vector(L_c: ArrayLike) -> NDArray[np.float64]:
+def sparse_communication_laplacian(n: int, comm: ArrayLike, a: ArrayLike) -> csc_matrix:
+    """:func:`communication_laplacian` as a sparse (CSC) matrix, the same entries."""
+    edges = as_edges(n, comm, "communication")
+    a = np.asarray(a, float).ravel()
+    if a.size != len(edges):
+        raise ValueError(f"{a.size} weights for {len(edges)} communication edges")
+    return sparse_laplacian(n, edges[:, 0], edges[:, 1], a,
+                            segment_sum(edges[:, 0], a, n)).real.tocsc()
+
+
+def left_null_vector(L_c: Any) -> NDArray[np.float64]:
     """``c`` with ``c^T L_c = 0`` and ``c^T 1 = 1`` (velocity consensus weights, docs/paper.md §3).
 
     Raises
@@ -266,11 +360,18 @@ def left_null_vector(L_c: ArrayLike) -> NDArray[np.float64]:
     off-diagonal pattern of ``L_c``), so the test is exact. ``c`` solves ``L_c^T c = 0``
     with the last equation (a combination of the others) replaced by ``1^T c = 1``.
     """
-    L_c = np.asarray(L_c, float)
+    dense = isinstance(L_c, np.ndarray | list)
+    if dense:
+        L_c = np.asarray(L_c, float)
     n = L_c.shape[0]
     if L_c.shape != (n, n) or n == 0:
         raise ValueError(f"L_c must be square and non-empty, got shape {L_c.shape}")
-    rows, cols = np.nonzero(L_c)
+    if dense:
+        rows, cols = np.nonzero(L_c)
+    else:
+        coo = L_c.tocoo()
+        nz = coo.data != 0
+        rows, cols = coo.row[nz].astype(np.int64), coo.col[nz].astype(np.int64)
     off = rows != cols
     label, k = source_components(n, cols[off], rows[off])  # i hears j: flow j -> i
     if k > 1:
@@ -280,11 +381,31 @@ def left_null_vector(L_c: ArrayLike) -> NDArray[np.float64]:
             f"{groups} hear no one outside their group, so v~ reaches no consensus; add a "
             "communication edge between them"
         )
-    A = L_c.T.copy()
-    A[-1] = 1.0
+    if not dense:
+        return _sparse_left_null(L_c, int(np.flatnonzero(label == 0)[0]))
     rhs = np.zeros(n)
     rhs[-1] = 1.0
+    A = L_c.T.copy()
+    A[-1] = 1.0
     return np.linalg.solve(A, rhs)
+
+
+def _grounded(L_c: Any, r: int) -> tuple[Any, NDArray[np.int64]]:
+    """The sparse LU of ``L_c`` without row and column ``r`` (a node of the source
+    component: then it is nonsingular) and the indices kept."""
+    from scipy.sparse.linalg import splu
+
+    keep = np.setdiff1d(np.arange(L_c.shape[0]), [r])
+    return splu(L_c.tocsr()[keep][:, keep].tocsc(), permc_spec="COLAMD"), keep
+
+
+def _sparse_left_null(L_c: Any, r: int) -> NDArray[np.float64]:
+    """:func:`left_null_vector` of a sparse ``L_c``: ``c_r = 1`` and the other entries from
+    the grounded system ``c_K^T L_KK = -L_rK``, then ``c / sum(c)``."""
+    lu, keep = _grounded(L_c, r)
+    c = np.ones(L_c.shape[0])
+    c[keep] = lu.solve(-L_c.tocsr()[[r]][:, keep].toarray().ravel(), trans="T")
+    return c / c.sum()
 
 
 # ---------------------------------------------------------------------------------------
@@ -319,7 +440,7 @@ def predicted_formation(
     v0: ArrayLike,
     pt0: ArrayLike,
     vt0: ArrayLike,
-    L_c: ArrayLike,
+    L_c: Any,
     beta: ArrayLike,
 ) -> tuple[complex, complex, complex]:
     """Final formation of the linear closed loop: ``p(t) -> w1 beta + w2 1 + vbar t 1``.
@@ -354,14 +475,29 @@ def predicted_formation(
     n = beta.size
     if not all(x.size == n for x in (p0, v0, pt0, vt0)):
         raise ValueError(f"p0, v0, pt0, vt0 and beta must all have {n} entries")
-    L_c = np.asarray(L_c, float)
     c = left_null_vector(L_c)
     vbar = complex(c @ vt0)
     ones = np.ones(n)
-    drift = np.linalg.solve(L_c + np.outer(ones, c), vt0 - vbar)  # int (v~ - vbar 1) dt
+    if isinstance(L_c, np.ndarray | list):
+        L_c = np.asarray(L_c, float)
+        drift = np.linalg.solve(L_c + np.outer(ones, c), vt0 - vbar)  # int (v~ - vbar 1) dt
+    else:
+        drift = _sparse_drift(L_c, c, vt0 - vbar)
     q = p0 + (v0 - vbar) + drift
     w = np.linalg.lstsq(np.column_stack([beta, ones]), q, rcond=None)[0]
     return complex(w[0]), complex(w[1]), vbar
+
+
+def _sparse_drift(L_c: Any, c: NDArray[np.float64],
+                  r: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """``(L_c + 1 c^T)^-1 r`` for ``c^T r = 0``, without the dense rank-one term: the ``z``
+    of ``L_c z = r`` with ``c^T z = 0`` (``c^T`` times the first gives ``c^T z = 0`` back).
+    Grounded at a node ``g`` with ``c_g > 0``: its equation follows from the others."""
+    g = int(np.argmax(c))
+    lu, keep = _grounded(L_c, g)
+    z = np.zeros(L_c.shape[0], np.complex128)
+    z[keep] = lu.solve(r[keep].real) + 1j * lu.solve(r[keep].imag)
+    return np.asarray(z - (c @ z), np.complex128)
 
 
 class FormationFit:

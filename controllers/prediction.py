@@ -166,7 +166,8 @@ def final_positions(
     """
     beta = law.beta
     if not law.leaders.size:
-        w1, w2, vbar = predicted_formation(p0, v0, pt0, vt0, law.L_c, beta)
+        w1, w2, vbar = predicted_formation(p0, v0, pt0, vt0,
+                                           law.L_c if law.dense else law.sparse_L_c, beta)
         return w1 * beta + w2, w1, w2, vbar
     if leader_positions is None:
         raise ValueError("leader-follower mode needs the leaders' final reference positions")

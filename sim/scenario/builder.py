@@ -21,6 +21,7 @@ import sim.scenario.bodies as bodies
 import sim.scenario.checks as checks
 import sim.scenario.disturbances as disturbances
 import sim.scenario.law as law
+import sim.scenario.memory as memory
 from controllers.composite import Rectangles, SafetyGains
 from controllers.formation import FormationLaw
 from sim.scenario.document import ScenarioSpec
@@ -136,6 +137,7 @@ def _per_agent(value: tuple[float, float] | list[tuple[float, float]], n: int,
 def _resolve(sc: ScenarioSpec, rng: np.random.Generator, weights_seed: np.random.SeedSequence,
              at: Where) -> _Resolved:
     n = len(sc.agents) if isinstance(sc.agents, list) else sc.agents.count
+    memory.check(n, sc.timing, at)
     beta = law.beta(sc.formation, n, at)
     nominal = bodies.agents(sc.agents, beta, rng, at)
     obstacles, obstacle_names = bodies.obstacles(sc.obstacles)

@@ -198,8 +198,8 @@ def _max_closing_speed(p: NDArray[np.complex128], v: NDArray[np.complex128],
     """Largest closing speed ``-(v_i - u_k) . (p_i - q_k) / |p_i - q_k|`` over pairs (i, k)
     (i != k when ``same``), in row blocks of bounded memory."""
     best, bi, bk = 0.0, -1, -1
-    if p.size == 0 or q.size == 0:
-        return best, bi, bk
+    if p.size == 0 or q.size == 0 or (v.size and np.all(v == v[0]) and np.all(u == v[0])):
+        return best, bi, bk  # no pair closes in (a swarm starting at one velocity)
     block = max(1, 2**20 // q.size)
     for start in range(0, p.size, block):
         dp = p[start:start + block, None] - q[None, :]

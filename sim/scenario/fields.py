@@ -22,10 +22,11 @@ __all__ = [
 #: Bound on every coordinate, size and gain: far beyond any sensible scenario, small enough
 #: that squares and products stay finite.
 LIMIT = 1e9
-#: Most agents a scenario may have (and bound on every agent index). Building a scenario
-#: checks the rank and the stability bound of its n x n Laplacians with dense SVDs, O(n^3)
-#: (docs/performance.md): beyond this, validation alone would take hours.
-MAX_AGENTS = 2_000
+#: Most agents a scenario may have (and bound on every agent index): far beyond what fits
+#: in memory, which decides below it (sim.scenario.memory refuses a scenario whose run
+#: would not fit, before allocating). The checks are sparse above 200 agents, near-linear
+#: in the agents (docs/performance.md).
+MAX_AGENTS = 10_000_000
 
 Num = Annotated[float, Strict(), Ge(-LIMIT), Le(LIMIT)]
 Pos = Annotated[float, Strict(), Gt(0), Le(LIMIT)]

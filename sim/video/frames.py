@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.laplacian import FormationFit, left_null_vector
+from controllers.laplacian import FormationFit
 from sim.pipeline.info import StepInfo
 from sim.record.io import atomic_path
 from sim.scenario import Setup
@@ -40,7 +40,7 @@ def _bounds(s: Setup) -> tuple[float, float, float, float]:
         pts.append(np.array([traj.reference(t)[0] for t in ts], complex))
     if not len(s.law.leaders):
         with contextlib.suppress(Exception):
-            c = left_null_vector(s.law.L_c)
+            c = s.law.consensus_weights
             vbar = complex(c @ s.v_tilde0)
             pts.append(s.p0 + vbar * s.duration)
     z = np.concatenate([np.ravel(x) for x in pts])
