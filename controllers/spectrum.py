@@ -19,7 +19,7 @@ squares of the small singular values and fall below rounding):
   ``L_s^+ (L_s^+)^H``, whose every product is two solves with one sparse LU of ``L_s``
   without two columns ``a, b`` (the extreme points of beta: ``[1, beta]`` restricted to
   them is invertible, so ``x_a = x_b = 0`` picks one solution of ``L_s x = f``) and two rows
-  ``c, d`` (its two zero rows, the roots, when it has them; else ``a, b``): the bordered
+  ``c, d`` (its zero rows, the roots, when it has them; else ``a``, ``b``): the bordered
   matrix ``[[L_s, e_c, e_d], [e_a^T, e_b^T, 0]]`` with its borders eliminated. The same LU
   gives the left kernel ``Y``; each solution is then projected off ``span{1, beta}`` (or
   ``Y``). The solves are backward stable, so ``sigma_3`` carries a relative error of about
@@ -272,11 +272,13 @@ def _sigma_3(L: csc_matrix, basis: NDArray[np.complex128]) -> float:
     a, b = int(np.argmin(basis[:, 1].real)), int(np.argmax(basis[:, 1].real))
     if a == b:
         a, b = int(np.argmin(basis[:, 1].imag)), int(np.argmax(basis[:, 1].imag))
-    zero_rows = np.flatnonzero(np.diff(L.tocsr().indptr) == 0)
-    c, d = (int(zero_rows[0]), int(zero_rows[1])) if zero_rows.size == 2 else (a, b)
+    Lr = L.tocsr()
+    zero_rows = np.flatnonzero(np.asarray(abs(Lr).sum(axis=1)).ravel() == 0)
+    if zero_rows.size > 2:  # each is a left null vector: ker L has dimension > 2
+        return 0.0
+    c, d = [*zero_rows.tolist(), *(x for x in (a, b) if x not in zero_rows)][:2]
     cols = np.setdiff1d(np.arange(m), [a, b])
     rows = np.setdiff1d(np.arange(m), [c, d])
-    Lr = L.tocsr()
     lu = _factor(Lr[rows][:, cols])
     if lu is None:
         return 0.0
