@@ -38,6 +38,7 @@ from controllers.formation import FormationLaw
 from controllers.geometry import bounding_radius, box_table, signed_distance_indexed
 from controllers.laplacian import fit_formation, predicted_formation
 from controllers.neighbours import candidate_pairs
+from controllers.spectrum import settling_rate
 
 __all__ = [
     "Prediction",
@@ -91,6 +92,14 @@ class Prediction:
         The pair that sets ``scale_needed`` (the last one to clear ``R_a``).
     scale_limit : float
         Largest ``|w1|`` at which every link is below ``R_m`` (``inf`` without links).
+    sigma_low : float
+        ``sigma_3(L_s)`` (leaderless) or ``sigma_min(L_ff)`` (leader-follower).
+    decay_rate : float
+        Decay rate (1/s) of the slowest mode of the linear loop (docs/paper.md §3): the
+        least :func:`~controllers.spectrum.settling_rate` over ``[sigma_low, sigma_max]``
+        (taken at both ends), about ``sigma_low^2 / alpha``.
+    initial_error : float
+        The formation error at ``p0`` (docs/paper.md §5).
     """
 
     leaderless: bool
@@ -109,6 +118,20 @@ class Prediction:
     scale_needed: float
     scale_pair: Pair | None
     scale_limit: float
+    sigma_low: float
+    decay_rate: float
+    initial_error: float
+
+    def settle_time(self, tolerance: float) -> float:
+        """Time for the slowest mode to bring the formation error from
+        :attr:`initial_error` to ``tolerance``: ``ln(e0 / tol) / decay_rate`` (0 when it
+        starts below it; ``inf`` at rate 0). An upper estimate: only the share of the
+        error in the slowest mode decays this slowly."""
+        if self.initial_error <= tolerance:
+            return 0.0
+        if self.decay_rate <= 0:
+            return float("inf")
+        return float(np.log(self.initial_error / tolerance) / self.decay_rate)
 
     @property
     def separated(self) -> bool:
@@ -448,6 +471,8 @@ def predict(
     rotation = float(np.angle(w1))
     needed, needed_pair = scale_needed(law.beta, rotation, phi, lengths, widths, R_a)
     limit = scale_limit(law.beta, rotation, phi, lengths, widths, links, R_m)
+    spec = law.spectrum
+    rate = min(settling_rate(law.alpha, spec.sigma_low), settling_rate(law.alpha, spec.sigma_max))
     p.setflags(write=False)
     phi.setflags(write=False)
     return Prediction(
@@ -455,4 +480,6 @@ def predict(
         R_a=float(R_a), R_m=float(R_m), least_distance=least, least_pair=pair,
         close_pairs=int(close), max_link_distance=link_max, max_link_pair=link_pair,
         scale_needed=needed, scale_pair=needed_pair, scale_limit=limit,
+        sigma_low=spec.sigma_low, decay_rate=rate,
+        initial_error=float(fit_formation(p0, law.beta)[2]),
     )

@@ -206,7 +206,7 @@ def _certificate_lines(name: str, summary: dict[str, Any]) -> list[str]:
 def _cmd_validate(args: argparse.Namespace) -> int:
     from sim.diagnose.margins import comms_latency, margins, warn_setup
     from sim.diagnose.margins import lines as margin_lines
-    from sim.diagnose.prediction import predict, warn
+    from sim.diagnose.prediction import predict, warn, warn_settling
     from sim.scenario import ScenarioError, load
     code = EXIT_OK
     for f in _scenario_files(args.files):
@@ -219,7 +219,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                       f"{len(setup.obstacles)} obstacles")
                 pred = predict(setup)
                 print(f"predicted: {f}: {_prediction_line(pred)}")
+                print(f"settling: {f}: {_settling_line(pred, setup)}")
                 warn(pred, setup.names)
+                warn_settling(pred, setup.expect.settle_tolerance, setup.duration)
                 if args.margins or comms_latency(setup) is not None:
                     m = margins(setup)
                     for line in margin_lines(m):
@@ -229,6 +231,15 @@ def _cmd_validate(args: argparse.Namespace) -> int:
             print(f"error: {exc}", file=sys.stderr)
             code = EXIT_INVALID
     return code
+
+
+def _settling_line(pred: Prediction, setup: Setup) -> str:
+    """One line of the predicted settling (docs/paper.md §3)."""
+    which = "sigma_3" if pred.leaderless else "sigma_min(L_ff)"
+    t = pred.settle_time(setup.expect.settle_tolerance)
+    return (f"{which} {pred.sigma_low:.3g}, slowest mode {pred.decay_rate:.3g} /s, error "
+            f"{pred.initial_error:.3g} -> {setup.expect.settle_tolerance:g} in at most "
+            f"{t:.3g} s (duration {setup.duration:g} s)")
 
 
 def _prediction_line(pred: Prediction) -> str:

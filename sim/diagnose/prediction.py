@@ -39,14 +39,20 @@ from sim.scenario import ScenarioWarning
 if TYPE_CHECKING:  # pragma: no cover
     from sim.scenario import Setup
 
-__all__ = ["CANNOT_FORM_FACTOR", "GRADES", "Grade", "UnreachableFormationWarning", "grade",
-           "messages", "notes", "observed", "predict", "summary", "warn"]
+__all__ = ["CANNOT_FORM_FACTOR", "GRADES", "Grade", "SlowSettlingWarning",
+           "UnreachableFormationWarning", "grade", "messages", "notes", "observed", "predict",
+           "settling", "summary", "warn", "warn_settling"]
 
 #: The grades of a prediction, from best to worst.
 GRADES = ("reached", "reshaped", "cannot_form")
 #: The predicted |w1| this many times below the scale the boxes need is ``cannot_form``
 #: (tuned on the tuning seeds of docs/diagnostics.md).
 CANNOT_FORM_FACTOR = 1.45
+
+
+class SlowSettlingWarning(ScenarioWarning):
+    """The slowest mode of the linear loop needs longer than the scenario's duration to
+    bring the formation error to the settle tolerance (docs/paper.md §3)."""
 
 
 class UnreachableFormationWarning(ScenarioWarning):
@@ -210,6 +216,34 @@ def warn(pred: Prediction, names: Sequence[str] | None = None, stacklevel: int =
         warnings.warn(UnreachableFormationWarning(text), stacklevel=stacklevel + 1)
 
 
+def settling(pred: Prediction, tolerance: float, duration: float) -> dict[str, Any]:
+    """The predicted settling of the formation error: the ``settling`` part of the
+    ``prediction`` block (``sigma_low``, ``decay_rate``, ``time_constant``,
+    ``initial_error``, ``tolerance``, ``settle_time``, ``duration``, ``exceeds_duration``)."""
+    t = pred.settle_time(tolerance)
+    return {"sigma_low": pred.sigma_low, "decay_rate": pred.decay_rate,
+            "time_constant": 1.0 / pred.decay_rate if pred.decay_rate > 0 else float("inf"),
+            "initial_error": pred.initial_error, "tolerance": tolerance, "settle_time": t,
+            "duration": duration, "exceeds_duration": bool(t > duration)}
+
+
+def warn_settling(pred: Prediction, tolerance: float, duration: float,
+                  stacklevel: int = 2) -> None:
+    """A :class:`SlowSettlingWarning` when :func:`settling` exceeds ``duration``."""
+    t = pred.settle_time(tolerance)
+    if t > duration:
+        which = "sigma_3(L_s)" if pred.leaderless else "sigma_min(L_ff)"
+        warnings.warn(SlowSettlingWarning(
+            f"predicted settling time {_g(t)} s exceeds the duration {_g(duration)} s: the "
+            f"slowest mode of the linear loop decays at {_g(pred.decay_rate)} /s ({which} = "
+            f"{_g(pred.sigma_low)}, rate ~ sigma^2 / alpha, docs/paper.md §3), from the "
+            f"initial formation error {_g(pred.initial_error)} to {_g(tolerance)} "
+            "(expect.settle_tolerance) if the error lies in that mode. Fix: a "
+            "better-conditioned sensing graph (fewer hops from the roots, agents that sense "
+            "farther agents), a start closer to the formation, or a longer duration."),
+            stacklevel=stacklevel + 1)
+
+
 def observed(pred: Prediction, final_p: ArrayLike, beta: ArrayLike) -> dict[str, Any]:
     """What the run reached, beside the prediction: the ``observed`` block.
 
@@ -238,7 +272,8 @@ def _pair(pair: tuple[int, int] | None) -> list[int] | None:
 
 
 def summary(pred: Prediction, names: Sequence[str] | None = None,
-            seen: dict[str, Any] | None = None) -> dict[str, Any]:
+            seen: dict[str, Any] | None = None,
+            settle: dict[str, Any] | None = None) -> dict[str, Any]:
     """The ``prediction`` block of ``summary.json``.
 
     Parameters
@@ -248,6 +283,8 @@ def summary(pred: Prediction, names: Sequence[str] | None = None,
         Agent names, for the warnings.
     seen : dict, optional
         :func:`observed` of the run (``None`` before a run).
+    settle : dict, optional
+        :func:`settling` (``None`` when not given).
 
     Returns
     -------
@@ -257,7 +294,7 @@ def summary(pred: Prediction, names: Sequence[str] | None = None,
         ``least_distance``, ``least_pair``, ``close_pairs``, ``R_a``, ``max_link_distance``,
         ``max_link_pair``, ``R_m``, ``scale_needed``, ``scale_pair``, ``scale_limit``,
         ``grade`` (:func:`grade`: ``kind``, ``barrier``, ``scale_range``), ``warnings``
-        (:func:`messages`), ``notes`` (:func:`notes`) and ``observed``.
+        (:func:`messages`), ``notes`` (:func:`notes`), ``observed`` and ``settling``.
     """
     g = grade(pred)
     return {
@@ -277,4 +314,5 @@ def summary(pred: Prediction, names: Sequence[str] | None = None,
         "warnings": messages(pred, names),
         "notes": notes(pred),
         "observed": seen,
+        "settling": settle,
     }

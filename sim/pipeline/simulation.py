@@ -23,7 +23,7 @@ from controllers.protocol import Controller, Sensor
 from controllers.registry import make_controller
 from sim.diagnose.margins import Margins, comms_latency, warn_setup
 from sim.diagnose.margins import margins as predict_margins
-from sim.diagnose.prediction import Prediction, predict, warn
+from sim.diagnose.prediction import Prediction, predict, warn, warn_settling
 from sim.diagnose.stall import StallDetector, held_pairs, stall_detector
 from sim.pipeline.assemble import Pipeline, assemble
 from sim.pipeline.engine import COMPILED, Engine
@@ -92,6 +92,7 @@ class Simulation:
         self._no_state = no_state(s.n)  # p~, v~ of a controller without them
         self.prediction: Prediction = predict(s)  # the linear law's final formation
         warn(self.prediction, s.names)
+        warn_settling(self.prediction, s.expect.settle_tolerance, s.duration)
         # the margins are predicted when asked for or when messages are late
         self.margins: Margins | None = (predict_margins(s) if self._margins
                                         or comms_latency(s) is not None else None)

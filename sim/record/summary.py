@@ -122,7 +122,8 @@ def _prediction(s: Setup, prediction: Prediction, final_p: np.ndarray,
     """summary.json's ``prediction``: the final formation, what the run reached, and the
     margins when they were predicted."""
     seen = predicted.observed(prediction, final_p, s.law.beta)
-    block = predicted.summary(prediction, s.names, seen)
+    settle = predicted.settling(prediction, s.expect.settle_tolerance, s.duration)
+    block = predicted.summary(prediction, s.names, seen, settle)
     return block if margins is None else block | margin_summary(margins)
 
 
