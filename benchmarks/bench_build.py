@@ -1,42 +1,30 @@
-"""Cost of building a scenario (every check, the law, the prediction) as the swarm grows.
+"""Every stage of a run as the swarm grows: build, validate, prediction, step, audit, render.
 
-    python benchmarks/bench_build.py [--sizes 100 250 500 1000]
+    python benchmarks/bench_build.py [--sizes 1000 10000 100000] [--steps 5]
 
-Prints seconds per build of a ring of n agents, 1 m apart (the rank and stability checks of
-the n x n Laplacians are dense SVDs, O(n^3)), and the same for the prediction.
+A ring of n boxes 1 m apart, each sensing the next two (circulant [1, 2]); each stage in
+seconds and as a ratio to bare pymunk's control step of the same boxes in the same run, and
+each stage's growth exponent between consecutive sizes (sim.bench.measure_stages).
 """
 
 from __future__ import annotations
 
 import argparse
-import math
-import time
 
-from sim.diagnose.prediction import predict
-from sim.scenario import loads
+from sim.bench import measure_stages, print_stages
 
-TEMPLATE = """
-name: ring_{n}
-agents: {{generator: formation, count: {n}, size: [0.6, 0.3], heading: 0.0, scale: 1.0}}
-formation: {{polygon: {{radius: {radius}}}}}
-sensing: {{circulant: [1, 2]}}
-gains: {{alpha: auto, mu3: 5.0, mu4: 1.0, r_a: 0.1, R_a: 0.3, r_m: 4.5, R_m: 6.0, eps: 0.2}}
-timing: {{duration: 1.0}}
-"""
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", type=int, nargs="+", default=[100, 250, 500, 1000])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000])
+    ap.add_argument("--steps", type=int, default=5, help="control steps per size (best of)")
     args = ap.parse_args()
-    print(f"{'n':>6} {'build s':>9} {'predict s':>10}")
+    measure_stages(100, 1)  # imports and compiled kernels loaded: no size pays for them
+    rows = []
     for n in args.sizes:
-        sc = loads(TEMPLATE.format(n=n, radius=n / (2 * math.pi)))
-        t0 = time.perf_counter()
-        setup = sc.build()
-        t1 = time.perf_counter()
-        predict(setup)
-        t2 = time.perf_counter()
-        print(f"{n:>6} {t1 - t0:>9.2f} {t2 - t1:>10.2f}", flush=True)
+        rows.append(measure_stages(n, args.steps))
+        print(f"n = {n} done", flush=True)
+    print_stages(rows)
 
 
 if __name__ == "__main__":

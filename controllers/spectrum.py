@@ -66,9 +66,9 @@ __all__ = [
 #: 10 agents on (tests/controllers/test_spectrum.py).
 DENSE_MAX = 200
 
-#: Relative tolerance of the Lanczos iterations (ARPACK); 1e-10 leaves the bounds' slack
-#: to the residual term, which is accounted for.
+#: Relative tolerance and most steps of the Lanczos iterations for ``1 / sigma_low^2``.
 _LANCZOS_TOL = 1e-10
+_LANCZOS_STEPS = 300
 
 #: Power steps for the Ritz value of ``sigma_max``: its residual enters the bound and the
 #: inertia certifies it, so it needs no convergence of the vector (a tight cluster at the
@@ -185,21 +185,41 @@ def _start(m: int) -> NDArray[np.complex128]:
     return rng.standard_normal(m) + 1j * rng.standard_normal(m)
 
 
-def _largest_eig(matvec: Any, m: int) -> tuple[float, NDArray[np.complex128]]:
-    """Largest eigenvalue of a Hermitian positive semi-definite operator and its vector."""
-    from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh
+def _largest_eig(matvec: Any, m: int) -> float:
+    """Largest eigenvalue of a Hermitian positive semi-definite operator of order ``m``.
 
-    if m <= 2:  # ARPACK needs m > k + 1: the full matrix, column by column
-        full = np.column_stack([matvec(e) for e in np.eye(m, dtype=np.complex128)])
-        w, vec = np.linalg.eigh(0.5 * (full + full.conj().T))
-        return float(w[-1]), vec[:, -1]
-    op = LinearOperator((m, m), matvec=matvec, dtype=np.complex128)
-    try:
-        w, vec = eigsh(op, k=1, which="LA", v0=_start(m), tol=_LANCZOS_TOL,
-                       ncv=min(m - 1, 20), maxiter=max(1000, m))
-    except ArpackNoConvergence as e:
-        raise SpectrumError(f"Lanczos did not converge on a {m} x {m} Laplacian") from e
-    return float(w[0]), vec[:, 0]
+    Lanczos with full reorthogonalization from a fixed start (deterministic), in plain
+    numpy passes (no BLAS-threaded thin products, see :func:`_off`); it stops once the Ritz
+    value's residual is below :data:`_LANCZOS_TOL` of it, or once the value has settled to
+    that tolerance over 10 steps (a cluster at the top: the value converges before the
+    vector). At most :data:`_LANCZOS_STEPS` steps.
+    """
+    q = _start(m)
+    q /= np.sqrt((q.conj() * q).real.sum())
+    basis = [q]
+    alphas: list[float] = []
+    betas: list[float] = []
+    history: list[float] = []
+    for k in range(min(m, _LANCZOS_STEPS)):
+        w = matvec(basis[-1])
+        alphas.append(float((basis[-1].conj() * w).real.sum()))
+        for v in basis:  # full reorthogonalization, twice is enough
+            w = w - v * (v.conj() * w).sum()
+        for v in basis:
+            w = w - v * (v.conj() * w).sum()
+        beta = float(np.sqrt((w.conj() * w).real.sum()))
+        T = np.diag(alphas) + np.diag(betas, 1) + np.diag(betas, -1)
+        vals, vecs = np.linalg.eigh(T)
+        theta = float(vals[-1])
+        history.append(theta)
+        if beta * abs(vecs[-1, -1]) <= _LANCZOS_TOL * abs(theta) or beta == 0.0 or k + 1 == m:
+            return theta
+        if len(history) > 10 and abs(history[-1] - history[-11]) <= _LANCZOS_TOL * abs(theta):
+            return theta
+        betas.append(beta)
+        basis.append(w / beta)
+    raise SpectrumError(f"Lanczos did not converge in {_LANCZOS_STEPS} steps on an operator of "
+                        f"order {m}")
 
 
 def _sigma_max_bound(L: csc_matrix) -> float:
@@ -261,7 +281,7 @@ def _sigma_min(L: csc_matrix) -> float:
     if lu is None:
         return 0.0
     m = L.shape[0]
-    lam, _ = _largest_eig(lambda v: lu.solve(lu.solve(v, trans="H")), m)
+    lam = _largest_eig(lambda v: lu.solve(lu.solve(v, trans="H")), m)
     return float(1.0 / np.sqrt(lam)) if lam > 0 else float("inf")
 
 
@@ -294,21 +314,27 @@ def _sigma_3(L: csc_matrix, basis: NDArray[np.complex128]) -> float:
     def pinv(f: NDArray[np.complex128]) -> NDArray[np.complex128]:
         """``L^+ f``: ``L x = f - Y Y^H f`` solved with ``x_a = x_b = 0``, then projected
         off ``span{1, beta}``."""
-        g = f - Y @ (Y.conj().T @ f)
         x = np.zeros(m, np.complex128)
-        x[cols] = lu.solve(g[rows])
-        return x - V @ (V.conj().T @ x)
+        x[cols] = lu.solve(_off(Y, f)[rows])
+        return _off(V, x)
 
     def pinv_h(g: NDArray[np.complex128]) -> NDArray[np.complex128]:
         """``(L^+)^H g``: ``L^H y = g - V V^H g`` solved with ``y_c = y_d = 0``, then
         projected off ``Y``."""
-        h = g - V @ (V.conj().T @ g)
         y = np.zeros(m, np.complex128)
-        y[rows] = lu.solve(h[cols], trans="H")
-        return y - Y @ (Y.conj().T @ y)
+        y[rows] = lu.solve(_off(V, g)[cols], trans="H")
+        return _off(Y, y)
 
-    lam, _ = _largest_eig(lambda v: pinv(pinv_h(v)), m)
+    lam = _largest_eig(lambda v: pinv(pinv_h(v)), m)
     return float(1.0 / np.sqrt(lam)) if lam > 0 else float("inf")
+
+
+def _off(Q: NDArray[np.complex128], x: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """``x - Q Q^H x`` for orthonormal columns ``Q``, by elementwise sums: BLAS products of
+    these thin shapes are slower, and on a loaded machine much slower, than one pass."""
+    for q in Q.T:
+        x = x - q * (q.conj() * x).sum()
+    return x
 
 
 def settling_rate(alpha: float, sigma: float) -> float:

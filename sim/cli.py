@@ -279,7 +279,8 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     from sim.pipeline.bench import bench, print_bench
-    figures = bench(sizes=args.sizes, steps=args.steps, controller_sizes=args.controller_sizes)
+    figures = bench(sizes=args.sizes, steps=args.steps, controller_sizes=args.controller_sizes,
+                    stage_sizes=args.stage_sizes)
     if args.json:
         print(json.dumps(figures, indent=2))
     else:
@@ -384,6 +385,9 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--steps", type=int, default=50, help="control steps per size")
     b.add_argument("--controller-sizes", type=int, nargs="*", default=[10, 100, 1000],
                    help="sizes of the controllers' side-by-side table (none: no table)")
+    b.add_argument("--stage-sizes", type=int, nargs="*", default=[1000, 10000],
+                   help="sizes of the stage table: build, validate, prediction, step, audit, "
+                   "render of a ring scenario (none: no table)")
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.set_defaults(func=_cmd_bench)
 

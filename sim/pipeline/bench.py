@@ -14,6 +14,7 @@ cbf, centralized cbf) on the same grid, side by side.
 from __future__ import annotations
 
 import copy
+import itertools
 import time
 from typing import Any
 
@@ -37,8 +38,10 @@ STAGES = ("state", "controller", "audit", "physics")  # the parts of a closed-lo
 SIZES = (10, 100, 1000, 10000)  # rectform bench's default sizes
 CONTROLLER_SIZES = (10, 100, 1000)  # ... and those of its controllers side by side
 CENTRAL_MAX = 100  # rectform bench times the centralized cbf up to this size
-# FormationLaw.build checks the graph and the alpha bound with dense n x n SVDs (O(n^3));
-# above this size the grid's law is assembled from the same weights (grid_law).
+# Above this size the grid's law is assembled from the same weights (grid_law): its ring
+# over the grid's rows is 2-rooted but, beyond a few thousand agents, too ill-conditioned
+# for FormationLaw.build (sigma_3 under the threshold of controllers.spectrum), and this
+# benchmark times the per-step work, which does not depend on it.
 BUILD_MAX = 2000
 
 
@@ -154,9 +157,11 @@ def _loop(world: World, ctrl: CompositeController, steps: int) -> dict[str, floa
 
 
 def bench(sizes: list[int], steps: int = 50,
-          controller_sizes: tuple[int, ...] | list[int] = CONTROLLER_SIZES) -> dict[str, Any]:
-    """Figures for each size (same process, same bodies for the bare pymunk step), and each
-    controller's time at each of ``controller_sizes`` (:func:`measure_controllers`).
+          controller_sizes: tuple[int, ...] | list[int] = CONTROLLER_SIZES,
+          stage_sizes: tuple[int, ...] | list[int] = ()) -> dict[str, Any]:
+    """Figures for each size (same process, same bodies for the bare pymunk step), each
+    controller's time at each of ``controller_sizes`` (:func:`measure_controllers`), and
+    every stage of a run at each of ``stage_sizes`` (:func:`measure_stages`).
 
     Sizes from 10,000 on take 3 rounds instead of 5 (each round is seconds long).
     """
@@ -164,7 +169,15 @@ def bench(sizes: list[int], steps: int = 50,
             "sizes": [measure(n, max(steps, 2000 // n), 5 if n < 10000 else 3)
                       for n in sizes],
             "controllers": [measure_controllers(n, max(20, 2000 // n), kinds=_available(n))
-                            for n in controller_sizes]}
+                            for n in controller_sizes],
+            "stages": _stages(stage_sizes)}
+
+
+def _stages(sizes: tuple[int, ...] | list[int]) -> list[dict[str, Any]]:
+    """:func:`measure_stages` at each size, after one small run that loads the imports."""
+    if sizes:
+        measure_stages(100, 1)
+    return [measure_stages(n) for n in sizes]
 
 
 # name: kind, options, the law's engine and the sensor's distances (numpy or compiled); the
@@ -275,6 +288,100 @@ def print_controllers(rows: list[dict[str, Any]]) -> None:
         print(" ".join(f"{c:>{w}}" for c, w in zip(cells, width, strict=True)), flush=True)
 
 
+#: The swarm of :func:`measure_stages`: a ring of n boxes 1 m apart, each sensing the next
+#: two (circulant [1, 2]); sigma_3 = 0.66 (2 pi / n)^2, resolved up to well past 100,000.
+RING = """
+name: ring_{n}
+agents: {{generator: formation, count: {n}, size: [0.6, 0.3], heading: 0.0, scale: 1.0}}
+formation: {{polygon: {{radius: {radius}}}}}
+sensing: {{circulant: [1, 2]}}
+gains: {{alpha: auto, mu3: 5.0, mu4: 1.0, r_a: 0.1, R_a: 0.3, r_m: 4.5, R_m: 6.0, eps: 0.2}}
+timing: {{duration: 1.0}}
+"""
+#: The stages of :func:`measure_stages`: once per scenario, then once per control step.
+BUILD_STAGES = ("build", "validate", "prediction")
+STEP_STAGES = ("step", "audit", "render")
+
+
+def measure_stages(n: int, steps: int = 5) -> dict[str, Any]:
+    """Seconds of every stage of a run of the :data:`RING` scenario of n agents, and bare
+    pymunk's seconds per control step of the same boxes, in the same process.
+
+    ``build``: ``Scenario.build`` (every check, the law); ``prediction``: the predicted
+    final formation and settling time; ``validate``: what ``rectform validate`` does, the
+    two together. Per control step, best of ``steps``: ``step`` (``Simulation.step``:
+    pymunk, the controller, the audit, the records), ``audit`` (its clearance probe alone)
+    and ``render`` (one video frame at 1280 x 720). ``bare_pymunk``: the same bodies
+    stepped by pymunk alone for one control step (its substeps).
+    """
+    import math
+    import warnings
+
+    from sim.diagnose.prediction import predict
+    from sim.scenario import loads
+    from sim.pipeline.simulation import Simulation
+    from sim.video.frames import scene
+    from sim.video.renderer import Renderer
+    from sim.video.scene import Frame
+
+    sc = loads(RING.format(n=n, radius=n / (2 * math.pi)))
+    out: dict[str, Any] = {"n": n}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the ring settles in days: the settling warning
+        t0 = time.perf_counter()
+        setup = sc.build()
+        t1 = time.perf_counter()
+        pred = predict(setup)
+        pred.settle_time(setup.expect.settle_tolerance)
+        t2 = time.perf_counter()
+        sim = Simulation(setup)
+    out |= {"build": t1 - t0, "prediction": t2 - t1, "validate": t2 - t0,
+            "sigma_3": setup.law.spectrum.sigma_low}
+    best = dict.fromkeys((*STEP_STAGES, "bare_pymunk"), np.inf)
+    renderer = Renderer(scene(setup))
+    bare = World(setup.p0, setup.phi0, setup.v0, setup.lengths, setup.widths, setup.masses,
+                 Rectangles(), clearance_radius=setup.clearance_radius)
+    try:
+        for _ in range(steps):
+            t0 = time.perf_counter()
+            sim.step()
+            t1 = time.perf_counter()
+            p, phi, _ = sim.world.state()
+            sim.world.clearance(p, phi)
+            t2 = time.perf_counter()
+            renderer.draw(Frame(t=0.0, p=p, phi=phi))
+            bare.take_motion(sim.world)
+            t3 = time.perf_counter()
+            for _ in range(setup.substeps):
+                bare.space.step(setup.dt / setup.substeps)
+            t4 = time.perf_counter()
+            for key, dt in zip((*STEP_STAGES, "bare_pymunk"), (t1 - t0, t2 - t1, t3 - t2, t4 - t3),
+                               strict=True):
+                best[key] = min(best[key], dt)
+    finally:
+        renderer.close()
+        sim.close()
+    return out | best
+
+
+def print_stages(rows: list[dict[str, Any]]) -> None:
+    """The table of :func:`measure_stages`: seconds, the ratio to bare pymunk's control step,
+    and each stage's growth exponent between consecutive sizes."""
+    stages = (*BUILD_STAGES, *STEP_STAGES)
+    print("stage seconds (x bare pymunk's control step of the same boxes, same run); "
+          "ring of n boxes, circulant [1, 2]")
+    print(f"{'N':>7} {'sigma_3':>9} {'bare s':>9} "
+          + " ".join(f"{k:>20}" for k in stages))
+    for r in rows:
+        cells = [f"{r[k]:9.3g} ({r[k] / r['bare_pymunk']:7.3g}x)" for k in stages]
+        print(f"{r['n']:>7} {r['sigma_3']:>9.2g} {r['bare_pymunk']:>9.3g} "
+              + " ".join(f"{c:>20}" for c in cells))
+    for a, b in itertools.pairwise(rows):
+        growth = [np.log(b[k] / a[k]) / np.log(b["n"] / a["n"]) for k in (*stages, "bare_pymunk")]
+        print(f"growth exponent {a['n']} -> {b['n']}: " + ", ".join(
+            f"{k} {x:.2f}" for k, x in zip((*stages, "bare"), growth, strict=True)))
+
+
 def print_bench(figures: dict[str, Any]) -> None:
     repeats = "/".join(sorted({str(r["repeats"]) for r in figures["sizes"]}, reverse=True))
     print(f"microseconds per agent-step, best of {repeats} rounds "
@@ -293,3 +400,6 @@ def print_bench(figures: dict[str, Any]) -> None:
     if figures.get("controllers"):
         print()
         print_controllers(figures["controllers"])
+    if figures.get("stages"):
+        print()
+        print_stages(figures["stages"])

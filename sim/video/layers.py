@@ -43,6 +43,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CONTACT_FLASH_S",
+    "DETAIL_PX",
     "Agents",
     "ContactFlashes",
     "Layer",
@@ -58,6 +59,8 @@ __all__ = [
 ]
 
 CONTACT_FLASH_S = 0.5  # seconds a contact stays marked
+#: Boxes narrower than this on screen (pixels) are drawn filled, without the details.
+DETAIL_PX = 3.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,6 +84,16 @@ class View:
     rot: np.ndarray
     centres: np.ndarray
     avoid: list[tuple[int, list[list[float]]]]
+
+    @property
+    def detailed(self) -> bool:
+        """Level of detail by zoom: the median box is at least :data:`DETAIL_PX` pixels across
+        its short side. Below it a swarm is drawn as filled boxes only (no outlines, heading
+        marks, trails, links or sensing arrows: at that density they would cover it)."""
+        sc = self.scene
+        if sc.n == 0:
+            return True
+        return bool(np.median(np.minimum(sc.lengths, sc.widths)) * self.cam.scale >= DETAIL_PX)
 
     @classmethod
     def of(cls, pg: Any, surf: Surface, cam: Camera, u: float, scene: Scene, shapes: Shapes,
@@ -147,7 +160,7 @@ class Trails:
         self._history.clear()
 
     def __call__(self, v: View) -> None:
-        if len(self._history) < 2 or v.scene.n == 0:
+        if len(self._history) < 2 or v.scene.n == 0 or not v.detailed:
             return
         ts = np.array([h[0] for h in self._history])
         Pw = np.stack([h[1] for h in self._history])  # (T, n) complex, nan = not drawn
@@ -186,7 +199,7 @@ def links(v: View) -> None:
     """Maintained links between centres, green -> amber -> red as d goes r_m -> R_m (grey
     when the frame has no distances)."""
     sc = v.scene
-    if not sc.links.size:
+    if not sc.links.size or not v.detailed:
         return
     w = max(2, round(4 * v.u))
     if v.frame.link_d.size:
@@ -219,7 +232,7 @@ class Sensing:
 
     def __call__(self, v: View) -> None:
         sc = v.scene
-        if not sc.sensing.size:
+        if not sc.sensing.size or not v.detailed:
             return
         i, j = sc.sensing[:, 0], sc.sensing[:, 1]
         p = v.frame.p
@@ -295,6 +308,16 @@ class Agents:
         draw, pal = v.pg.draw, v.palette
         lw_lead = max(2, round(2.5 * v.u))
         failed = v.frame.failed.tolist()
+        if not v.detailed:  # a swarm at this zoom: filled boxes, leaders and failures marked
+            for i, pts in enumerate(boxes):
+                if ok[i]:
+                    draw.polygon(v.surf, pal.fill[i], pts)
+                    if self._leader[i]:
+                        draw.polygon(v.surf, (20, 20, 24), pts, lw_lead)
+                    if failed[i]:
+                        draw.line(v.surf, _FAILED, pts[0], pts[2], lw_lead)
+                        draw.line(v.surf, _FAILED, pts[1], pts[3], lw_lead)
+            return
         for i, pts in enumerate(boxes):
             if not ok[i]:
                 continue
