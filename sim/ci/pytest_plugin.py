@@ -24,6 +24,9 @@ Options
     same versions and CPU target, else the figures within their tolerances
     (:mod:`sim.figures.records`); a missing or different record fails the scenario, so
     committed media cannot go stale unnoticed.
+``--rectform-full-runs``
+    Also run the scenarios whose file has the comment line
+    ``# rectform: no-full-run-in-ci`` (collected and built, then skipped by default).
 
 On GitHub Actions the plugin also prints ``::error`` annotations on the scenario files
 (invalid input, failed expectations) and appends a summary table to ``$GITHUB_STEP_SUMMARY``.
@@ -50,6 +53,9 @@ if TYPE_CHECKING:
 # A top-level ``expect:`` key (block style) marks a file as a scenario with expectations.
 _EXPECT = re.compile(r"^expect[ \t]*:", re.MULTILINE)
 _SUFFIXES = (".yaml", ".yml")
+# A comment line ``# rectform: no-full-run-in-ci`` marks a scenario whose full run is too
+# long for CI: collected, built, and skipped unless --rectform-full-runs.
+_NO_FULL_RUN = re.compile(r"^#[ \t]*rectform:[ \t]*no-full-run-in-ci[ \t]*$", re.MULTILINE)
 _SEEDS = pytest.StashKey[list[int] | int | None]()
 
 
@@ -65,6 +71,9 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     group.addoption("--rectform-records", metavar="DIR", default=None,
                     help="fail a scenario whose run differs from its committed record "
                          "DIR/<scenario>.json (the media there are stale)")
+    group.addoption("--rectform-full-runs", action="store_true", default=False,
+                    help="also run the scenarios marked '# rectform: no-full-run-in-ci' "
+                         "(skipped by default)")
 
 
 def parse_seeds(text: str | None) -> list[int] | int | None:
@@ -104,6 +113,12 @@ def _has_expect(path: Path) -> bool:
         return False
 
 
+def full_run_in_ci(path: Path) -> bool:
+    """False for a scenario file marked ``# rectform: no-full-run-in-ci`` (test suites that
+    run every shipped scenario in full skip it too)."""
+    return not _NO_FULL_RUN.search(Path(path).read_text(encoding="utf-8", errors="replace"))
+
+
 def pytest_collect_file(file_path: Path, parent: pytest.Collector) -> pytest.Collector | None:
     if file_path.suffix in _SUFFIXES and _has_expect(file_path):
         return ScenarioFile.from_parent(parent, path=file_path)
@@ -129,17 +144,23 @@ class ScenarioFile(pytest.File):
             self.annotations = tuple(github.invalid_annotations(exc))
             raise self.CollectError(f"invalid scenario file:\n{exc}") from None
         spec = self.config.stash[_SEEDS]
+        items: list[ScenarioItem] = []
         if spec is None:
-            yield ScenarioItem.from_parent(self, name=name, scenario=scenario, seed=None,
-                                           key=name)
-            return
-        if isinstance(spec, int):
-            from sim.sweep import run_seed
-            spec = [run_seed(scenario.seed, k) for k in range(spec)]
-        for seed in spec:
-            yield ScenarioItem.from_parent(self, name=f"{name}[seed={seed}]",
-                                           scenario=scenario, seed=seed,
-                                           key=f"{name}-seed{seed}")
+            items.append(ScenarioItem.from_parent(self, name=name, scenario=scenario,
+                                                  seed=None, key=name))
+        else:
+            if isinstance(spec, int):
+                from sim.sweep import run_seed
+                spec = [run_seed(scenario.seed, k) for k in range(spec)]
+            items += [ScenarioItem.from_parent(self, name=f"{name}[seed={seed}]",
+                                               scenario=scenario, seed=seed,
+                                               key=f"{name}-seed{seed}") for seed in spec]
+        if not full_run_in_ci(self.path) and not self.config.getoption("rectform_full_runs"):
+            for item in items:
+                item.skip_reason = ("marked '# rectform: no-full-run-in-ci' (its full run is "
+                                    "long); built at collection; run it with "
+                                    "--rectform-full-runs")
+        yield from items
 
 
 class ScenarioFailed(Exception):
@@ -157,6 +178,8 @@ class ScenarioItem(pytest.Item):
         self.key = key
         self.summary: dict[str, Any] | None = None
         self.files: dict[str, Path] = {}
+        #: Set for a scenario whose full run CI skips (``# rectform: no-full-run-in-ci``).
+        self.skip_reason: str | None = None
 
     def _paths(self) -> tuple[Path | None, Path | None]:
         video_dir = self.config.getoption("rectform_video")
@@ -169,6 +192,8 @@ class ScenarioItem(pytest.Item):
         from sim.ci.digest import problems
         from sim.sweep import replay_command
 
+        if self.skip_reason is not None:
+            pytest.skip(self.skip_reason)
         video, out = self._paths()
         plot = video.with_suffix(".png") if video is not None else None
         result = sim.run(self.scenario, seed=self.seed, out=out, video=video, plot=plot)

@@ -318,8 +318,8 @@ def measure_stages(n: int, steps: int = 5) -> dict[str, Any]:
     import warnings
 
     from sim.diagnose.prediction import predict
-    from sim.scenario import loads
     from sim.pipeline.simulation import Simulation
+    from sim.scenario import loads
     from sim.video.frames import scene
     from sim.video.renderer import Renderer
     from sim.video.scene import Frame

@@ -21,7 +21,7 @@ __all__ = ["PER_AGENT_BYTES", "SAMPLE_BYTES", "check", "estimate", "memory_budge
 SAMPLE_BYTES = 88
 #: Bytes per agent of everything but the trajectory, rounded up from the peak resident
 #: memory of the 10,000-agent scenario (docs/performance.md).
-PER_AGENT_BYTES = 40_000
+PER_AGENT_BYTES = 60_000
 
 
 def samples(timing: Timing) -> int:

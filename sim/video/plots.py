@@ -99,10 +99,15 @@ def plot_run(path: str | os.PathLike[str], scene: Scene, traj: Mapping[str, np.n
         fig.savefig(tmp, format="png", dpi=dpi)
 
 
+#: Above this many agents the trajectory panel draws the paths and the end poses only, in
+#: two collections (one artist per agent and pose takes minutes at 10,000 agents).
+PLOT_DETAIL_MAX = 500
+
+
 def _trajectories(ax: Axes, scene: Scene, t: np.ndarray, p: np.ndarray,
                   phi: np.ndarray) -> None:
     """Obstacles, each agent's path, a few faint snapshots, start (dashed) and end
-    (filled) poses, the maintained links at the end."""
+    (filled) poses, the maintained links at the end (a swarm: paths and end poses)."""
     from matplotlib.patches import Polygon
 
     n = p.shape[1]
@@ -111,7 +116,17 @@ def _trajectories(ax: Axes, scene: Scene, t: np.ndarray, p: np.ndarray,
         ax.add_patch(Polygon(_box(scene.obstacles_c[k], scene.obstacles_phi[k],
                                   scene.obstacles_l[k], scene.obstacles_w[k]),
                              closed=True, fc="0.55", ec="0.3", lw=0.8, zorder=2))
-    if t.size:
+    swarm = n > PLOT_DETAIL_MAX
+    if t.size and swarm:  # paths and end poses in two collections, no snapshots or links
+        from matplotlib.collections import LineCollection, PolyCollection
+
+        rgb = np.array([cols[i] if i < len(cols) else (0.2, 0.2, 0.2) for i in range(n)])
+        paths = list(np.stack([p.real.T, p.imag.T], axis=-1))  # n paths of (T, 2)
+        ax.add_collection(LineCollection(paths, colors=rgb, linewidths=0.5, zorder=3))
+        ends = [_box(p[-1, i], phi[-1, i], scene.lengths[i], scene.widths[i])
+                for i in range(n)]
+        ax.add_collection(PolyCollection(ends, facecolors=rgb, edgecolors="none", zorder=5))
+    elif t.size:
         if scene.links.size:  # maintained links at the end pose
             ends_i, ends_j = scene.links[:, 0], scene.links[:, 1]
             for a, b in zip(p[-1, ends_i], p[-1, ends_j], strict=True):
@@ -132,11 +147,12 @@ def _trajectories(ax: Axes, scene: Scene, t: np.ndarray, p: np.ndarray,
                                  fc=c, ec="k", lw=0.8, alpha=0.9, zorder=5))
             head = p[-1, i] + np.exp(1j * phi[-1, i]) * np.array([0.0, 0.5 * ln])
             ax.plot(head.real, head.imag, color="w", lw=1.2, zorder=6)
-    ax.plot([], [], color="0.3", ls="--", lw=1.2, label="start pose")
+    if not swarm:
+        ax.plot([], [], color="0.3", ls="--", lw=1.2, label="start pose")
     ax.add_patch(Polygon(np.zeros((4, 2)), fc="0.5", ec="k", label="end pose (heading)"))
     if scene.obstacles_c.size:
         ax.add_patch(Polygon(np.zeros((4, 2)), fc="0.55", ec="0.3", label="obstacle"))
-    if scene.links.size and t.size:
+    if scene.links.size and t.size and not swarm:
         ax.plot([], [], color="0.6", ls="--", lw=0.7, label="maintained link (end)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()

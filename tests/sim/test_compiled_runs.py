@@ -10,10 +10,13 @@ import numpy as np
 import pytest
 
 from controllers.sensing import Proximity
+from sim.ci.pytest_plugin import full_run_in_ci
 from sim.pipeline.engine import COMPILED, REFERENCE
 from sim.pipeline.simulation import Simulation
 
-SCENARIOS = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.yaml"))
+# the shipped scenarios CI runs in full (swarm_10000 has its own one-second test)
+SCENARIOS = [p for p in sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.yaml"))
+             if full_run_in_ci(p)]
 
 
 def _run(path: Path, steps: int | None, reference: bool) -> Simulation:

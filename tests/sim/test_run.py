@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sim.ci.pytest_plugin import full_run_in_ci
 from sim.pipeline.runner import Result, run
 from sim.record.summary import without_timings
 from sim.scenario import load
@@ -40,8 +41,11 @@ def test_every_shipped_scenario_states_what_it_must_show(path):
     assert expect, f"{path.name} has no expect: block"
 
 
+FULL_RUNS = [p for p in SCENARIOS if full_run_in_ci(p)]  # swarm_10000: its own test
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+@pytest.mark.parametrize("path", FULL_RUNS, ids=[p.stem for p in FULL_RUNS])
 def test_collision_free_claims_rest_on_pymunk(path):
     s = scenario_result(path.stem).summary
     if not s["collision_free"]:

@@ -121,3 +121,13 @@ def test_runs_under_xdist(gates, monkeypatch):
     result.stdout.fnmatch_lines([f"*{BROKEN}*"])
     text = summary.read_text()
     assert "| tiny_ok | ✅ passed |" in text and "| tiny_broken | ❌ failed |" in text
+
+
+def test_a_scenario_marked_no_full_run_is_built_and_skipped(gates):
+    marked = "# rectform: no-full-run-in-ci\n" + (gates.path / "ok.yaml").read_text()
+    gates.makefile(".yaml", long=marked.replace("name: tiny_ok", "name: tiny_long"))
+    result = gates.runpytest("-p", "no:cacheprovider", "-rs", "-k", "tiny_ok or tiny_long")
+    result.assert_outcomes(passed=1, skipped=1, deselected=1)
+    result.stdout.fnmatch_lines(["*no-full-run-in-ci*--rectform-full-runs*"])
+    ran = gates.runpytest("-p", "no:cacheprovider", "--rectform-full-runs", "-k", "tiny_long")
+    ran.assert_outcomes(passed=1, deselected=2)

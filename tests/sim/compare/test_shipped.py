@@ -7,11 +7,12 @@ from pathlib import Path
 
 import pytest
 
+from sim.ci.pytest_plugin import full_run_in_ci
 from sim.pipeline.runner import run
 from sim.scenario import load
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[3] / "scenarios").glob("*.yaml"))
-COLLISION_FREE = [f for f in SCENARIOS if load(f).expect.collision_free]
+COLLISION_FREE = [f for f in SCENARIOS if full_run_in_ci(f) and load(f).expect.collision_free]
 
 
 def test_the_list_is_the_shipped_collision_free_scenarios():
