@@ -4,14 +4,14 @@
 
 A ring of n boxes 1 m apart, each sensing the next two (circulant [1, 2]); each stage in
 seconds and as a ratio to bare pymunk's control step of the same boxes in the same run, and
-each stage's growth exponent between consecutive sizes (sim.bench.measure_stages).
+each stage's growth exponent between consecutive sizes (sim.pipeline.bench.measure_stages).
 """
 
 from __future__ import annotations
 
 import argparse
 
-from sim.bench import measure_stages, print_stages
+from sim.pipeline.bench import measure_stages, print_stages
 
 
 def main() -> None:

@@ -258,15 +258,16 @@ def check_formation(
         b = np.asarray(beta, np.complex128).ravel()
     why = explain_two_roots(n, sensing) if decidable(n, sensing) else None
     basis = np.column_stack([np.ones(n), b])
-    try:
-        spec = spectrum(L_s, basis)
-    except SpectrumError as e:
-        raise GraphError(f"sigma_3(L_s) could not be resolved: {e}") from None
-    if dense:
+    if dense:  # one SVD: the spectrum and the kernel's dimension
         sv = np.linalg.svd(L_s, compute_uv=False)
+        spec = Spectrum.of_singular_values(sv, 2)
         dim = int(np.count_nonzero(sv <= spec.threshold))
         size = f"ker L_s has dimension {dim}"
     else:
+        try:
+            spec = spectrum(L_s, basis)
+        except SpectrumError as e:
+            raise GraphError(f"sigma_3(L_s) could not be resolved: {e}") from None
         dim = 2 if spec.resolved else 3
         size = f"ker L_s is larger than span{{1, beta}} (sigma_3 = {spec.sigma_low:.3g})"
     sigma = (f"sigma_3(L_s) = {spec.sigma_low:.3g}, threshold max(n, 100) eps sigma_max = "

@@ -118,6 +118,13 @@ class Spectrum:
     method: str
     size: int
 
+    @classmethod
+    def of_singular_values(cls, sv: NDArray[np.float64], kernel: int) -> Spectrum:
+        """The dense reference: from all singular values ``sv`` (descending) of ``L``."""
+        m = sv.size
+        return cls(float(sv[m - 1 - kernel]) if m > kernel else 0.0,
+                   float(sv[0]) if m else 0.0, kernel, "dense", m)
+
     @property
     def threshold(self) -> float:
         """:func:`kernel_threshold` of this matrix."""
@@ -159,9 +166,8 @@ def spectrum(L: Any, kernel_basis: ArrayLike | None = None) -> Spectrum:
     m = L.shape[0]
     kernel = 0 if kernel_basis is None else 2
     if isinstance(L, np.ndarray):
-        sv = np.linalg.svd(L, compute_uv=False) if m else np.zeros(0)
-        low = float(sv[m - 1 - kernel]) if m > kernel else 0.0
-        return Spectrum(low, float(sv[0]) if m else 0.0, kernel, "dense", m)
+        return Spectrum.of_singular_values(
+            np.linalg.svd(L, compute_uv=False) if m else np.zeros(0), kernel)
     L = L.tocsc()
     top = _sigma_max_bound(L)
     if kernel_basis is None:

@@ -25,7 +25,8 @@ PER_AGENT_BYTES = 60_000
 
 
 def samples(timing: Timing) -> int:
-    """Rows of the recorded trajectory (as :class:`sim.simulation.Simulation` allocates)."""
+    """Rows of the recorded trajectory, as :class:`sim.pipeline.simulation.Simulation`
+    allocates them."""
     steps = max(1, round(timing.duration / timing.dt))
     stride = max(1, round(1.0 / (timing.sample_hz * timing.dt)))
     return steps // stride + 2
