@@ -29,10 +29,12 @@ figures: $(STAMP)
 	$(BIN)/python -m sim.figures
 
 # docs/comparison.md: every shipped scenario under paper, cbf and nominal (records in
-# docs/records/compare/), and the side-by-side video of theorem1_swap.
+# docs/records/compare/; not those too long for CI's full run), and the side-by-side video
+# of theorem1_swap.
 comparison: $(STAMP)
 	rm -rf out/compare
 	for f in scenarios/*.yaml; do \
+	  grep -q '^# rectform: no-full-run-in-ci' $$f && continue; \
 	  $(BIN)/rectform compare $$f --no-video --no-progress --out out/compare/$$(basename $$f .yaml) \
 	    || [ $$? -eq 1 ] || exit 2; done
 	$(BIN)/rectform compare scenarios/theorem1_swap.yaml --no-progress --out out/compare-video \

@@ -10045,8 +10045,8 @@ timing:
 video:
   quality: 5
   camera: follow
+# It claims only its settling: no pair comes near without avoidance and maintenance is idle,
+# so a collision-free or connectivity claim would hold without the terms it certifies.
 expect:
-  collision_free: true
-  connectivity_maintained: true
   settle_tolerance: 0.001
-  settle_time_below: 8.0
+  settle_time_below: 6.0

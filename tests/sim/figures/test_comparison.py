@@ -7,6 +7,7 @@ import copy
 
 import pytest
 
+from sim.ci.pytest_plugin import full_run_in_ci
 from sim.figures import comparison
 from sim.figures.blocks import Records
 
@@ -18,8 +19,9 @@ def records(root):
     return Records.load(root)
 
 
-def test_every_shipped_scenario_has_a_comparison_record(records):
-    assert list(records.compared) == list(records.by_name)
+def test_every_shipped_scenario_has_a_comparison_record(root, records):
+    full = [n for n in records.by_name if full_run_in_ci(root / "scenarios" / f"{n}.yaml")]
+    assert list(records.compared) == full
     for data in records.compared.values():
         assert set(data["controllers"]) == {"paper", "cbf", "nominal"}
         for entry in data["controllers"].values():
