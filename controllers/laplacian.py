@@ -257,19 +257,8 @@ def check_formation(
     else:
         b = np.asarray(beta, np.complex128).ravel()
     why = explain_two_roots(n, sensing) if decidable(n, sensing) else None
-    basis = np.column_stack([np.ones(n), b])
-    if dense:  # one SVD: the spectrum and the kernel's dimension
-        sv = np.linalg.svd(L_s, compute_uv=False)
-        spec = Spectrum.of_singular_values(sv, 2)
-        dim = int(np.count_nonzero(sv <= spec.threshold))
-        size = f"ker L_s has dimension {dim}"
-    else:
-        try:
-            spec = spectrum(L_s, basis)
-        except SpectrumError as e:
-            raise GraphError(f"sigma_3(L_s) could not be resolved: {e}") from None
-        dim = 2 if spec.resolved else 3
-        size = f"ker L_s is larger than span{{1, beta}} (sigma_3 = {spec.sigma_low:.3g})"
+    basis = np.column_stack([np.ones(n), b]).astype(np.complex128)
+    spec, dim, size = _kernel(L_s, basis)
     sigma = (f"sigma_3(L_s) = {spec.sigma_low:.3g}, threshold max(n, 100) eps sigma_max = "
              f"{spec.threshold:.3g}")
     if why is not None:
@@ -294,6 +283,22 @@ def check_formation(
             "satisfy sum_j s_ij (beta_j - beta_i) = 0"
         )
     return spec
+
+
+def _kernel(L_s: Any, basis: NDArray[np.complex128]) -> tuple[Spectrum, int, str]:
+    """The spectrum of ``L_s``, the kernel's dimension (sparse: 2, or 3 for "larger") and
+    its description for a message."""
+    if isinstance(L_s, np.ndarray):  # one SVD: the spectrum and the kernel's dimension
+        sv = np.linalg.svd(L_s, compute_uv=False)
+        spec = Spectrum.of_singular_values(sv, 2)
+        dim = int(np.count_nonzero(sv <= spec.threshold))
+        return spec, dim, f"ker L_s has dimension {dim}"
+    try:
+        spec = spectrum(L_s, basis)
+    except SpectrumError as e:
+        raise GraphError(f"sigma_3(L_s) could not be resolved: {e}") from None
+    return (spec, 2 if spec.resolved else 3,
+            f"ker L_s is larger than span{{1, beta}} (sigma_3 = {spec.sigma_low:.3g})")
 
 
 def alpha_bound(L: Any) -> float:

@@ -10049,4 +10049,4 @@ expect:
   collision_free: true
   connectivity_maintained: true
   settle_tolerance: 0.001
-  settle_time_below: 8.0
+  settle_time_below: 7.0
