@@ -10,7 +10,8 @@ from sim.pipeline.bench import CONTROLLERS, measure_controllers
 
 
 def test_bench_json_has_every_controller_at_each_size(capsys):
-    assert main(["bench", "--sizes", "10", "--steps", "2", "--controller-sizes", "40", "50",
+    assert main(["bench", "--sizes", "10", "--steps", "2", "--stage-sizes",
+                 "--controller-sizes", "40", "50",
                  "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["controllers"]
     assert [r["n"] for r in rows] == [40, 50]
@@ -21,7 +22,8 @@ def test_bench_json_has_every_controller_at_each_size(capsys):
 
 
 def test_bench_prints_the_side_by_side_table(capsys):
-    assert main(["bench", "--sizes", "10", "--steps", "2", "--controller-sizes", "40"]) == 0
+    assert main(["bench", "--sizes", "10", "--steps", "2", "--stage-sizes",
+                 "--controller-sizes", "40"]) == 0
     out = capsys.readouterr().out
     head = next(line for line in out.splitlines() if line.split()[:3] == ["N", "observe",
                                                                           "obs_numba"])
@@ -30,7 +32,8 @@ def test_bench_prints_the_side_by_side_table(capsys):
 
 
 def test_no_controller_sizes_no_table(capsys):
-    assert main(["bench", "--sizes", "10", "--steps", "2", "--controller-sizes", "--json"]) == 0
+    assert main(["bench", "--sizes", "10", "--steps", "2", "--stage-sizes",
+                 "--controller-sizes", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["controllers"] == []
 
 
@@ -45,3 +48,12 @@ def test_the_filter_acts_on_the_bench_grid():
     # The scattered velocities must make the CBF solve QPs, or its column times nothing.
     r = measure_controllers(10, steps=20, repeats=1, kinds=("cbf",))
     assert r["cbf_qps"] > 0
+
+
+def test_bench_stage_table_has_every_stage_and_growth(capsys):
+    assert main(["bench", "--sizes", "10", "--steps", "2", "--controller-sizes",
+                 "--stage-sizes", "60", "120"]) == 0
+    out = capsys.readouterr().out
+    for stage in ("build", "validate", "prediction", "step", "audit", "render"):
+        assert stage in out
+    assert "growth exponent 60 -> 120: build" in out

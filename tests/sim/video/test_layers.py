@@ -180,3 +180,41 @@ def test_renderer_sets_dummy_drivers_itself(root):
                "assert os.environ['SDL_AUDIODRIVER'] == 'dummy'\n"
                "assert tuple(img[64, 80]) == (200, 10, 10)\n", root)
     assert res.returncode == 0, res.stderr
+
+
+def test_level_of_detail_by_zoom(monkeypatch, make_scene):
+    """Boxes under DETAIL_PX on screen: filled only, so sensing arrows, links and outlines add
+    no anti-aliased line; a camera close enough for the same boxes draws them (the negative
+    control)."""
+    import pygame
+
+    from sim.video.layers import DETAIL_PX
+
+    calls: list[str] = []
+    for name in ("aalines", "aaline"):
+        real = getattr(pygame.draw, name)
+
+        def spy(*a, _real=real, _name=name, **k):
+            calls.append(_name)
+            return _real(*a, **k)
+
+        monkeypatch.setattr(pygame.draw, name, spy)
+    scene, beta = make_scene(n=5, obstacles=False)
+    frame = Frame(t=0.0, p=beta, phi=np.zeros(5))
+    bare = {**scene.__dict__, "sensing": None, "links": None}
+
+    def lines(bounds: tuple[float, float, float, float] | None, detail: bool) -> int:
+        calls.clear()
+        fields = {**(scene.__dict__ if detail else bare)}
+        if bounds is not None:
+            fields["bounds"] = bounds
+        r = Renderer(Scene(**fields), (640, 480))
+        r.draw(frame)
+        assert (0.7 * r.camera.scale >= DETAIL_PX) == (bounds is None)
+        return len(calls)
+
+    far = (-3000.0, -3000.0, 3000.0, 3000.0)
+    # far: only the legend's two sample lines (sensing, link) come with the graphs
+    assert lines(far, True) - lines(far, False) <= 2
+    # near: 20 sensing arrows and 10 links
+    assert lines(None, True) - lines(None, False) >= 30
