@@ -13,7 +13,7 @@ from sim.certificates.verdict import BREAKS, CERTIFICATES, PERTURBATION, RUNS
 from sim.pipeline.runner import run
 from sim.scenario import Scenario, ScenarioWarning, loads
 from sim.sweep.backends import PoolBackend
-from sim.sweep.execute import execute
+from sim.sweep.execute import run_rows
 from sim.sweep.rows import run_seed
 from sim.sweep.task import Task, guarded_row
 
@@ -158,14 +158,7 @@ def certify(text: str, source: str, scenario: Scenario, *, seed: int | None = No
                              "certificates": {}}
     if not names:
         return found
-    rows: dict[int, dict[str, Any]] = {}
-    backend = PoolBackend(min(workers or os.cpu_count() or 1, len(jobs)), job=work)
-    clean = False
-    try:
-        execute(backend, jobs, lambda row: rows.__setitem__(int(row["index"]), row))
-        clean = True
-    finally:
-        backend.close(kill=not clean)
+    rows = run_rows(PoolBackend(min(workers or os.cpu_count() or 1, len(jobs)), job=work), jobs)
 
     def runs_of(v: int) -> list[dict[str, Any]]:
         return [rows[v * RUNS + k] for k in range(RUNS)]

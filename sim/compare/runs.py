@@ -21,7 +21,7 @@ from sim.compare.metrics import EXTRA_KEYS, controller_row
 from sim.pipeline.runner import run
 from sim.scenario import ScenarioWarning, loads
 from sim.sweep.backends import make_backend
-from sim.sweep.execute import execute
+from sim.sweep.execute import run_rows
 from sim.sweep.rows import row_from_summary
 from sim.sweep.task import Task, guarded_row
 
@@ -107,20 +107,10 @@ def run_jobs(jobs: Sequence[Job], workers: int | None,
     sim.sweep.SweepError
         ``scheduler`` cannot be reached.
     """
-    rows: dict[int, dict[str, Any]] = {}
-
     def record(row: dict[str, Any]) -> None:
         for key in EXTRA_KEYS:
             row.setdefault(key, None)
-        rows[int(row["index"])] = row
         if on_row is not None:
             on_row(row)
 
-    backend = make_backend(scheduler, workers, len(jobs), job=work)
-    clean = False
-    try:
-        execute(backend, jobs, record)
-        clean = True
-    finally:
-        backend.close(kill=not clean)
-    return rows
+    return run_rows(make_backend(scheduler, workers, len(jobs), job=work), jobs, record)

@@ -31,7 +31,7 @@ from sim.diagnose.prediction import CANNOT_FORM_FACTOR
 from sim.pipeline.runner import run
 from sim.scenario import ScenarioError, ScenarioWarning, loads
 from sim.sweep.backends import PoolBackend
-from sim.sweep.execute import execute
+from sim.sweep.execute import run_rows
 from sim.sweep.stats import wilson
 from sim.sweep.task import Task, guarded_row
 
@@ -121,14 +121,7 @@ def work(task: Task) -> dict[str, Any]:
 
 def _run_all(runs: int, workers: int | None) -> list[dict[str, Any]]:
     tasks = [Task(family(k), f"family[{k}]", k, k) for k in range(runs)]
-    rows: dict[int, dict[str, Any]] = {}
-    backend = PoolBackend(min(workers or os.cpu_count() or 1, runs), job=work)
-    clean = False
-    try:
-        execute(backend, tasks, lambda r: rows.__setitem__(int(r["index"]), r))
-        clean = True
-    finally:
-        backend.close(kill=not clean)
+    rows = run_rows(PoolBackend(min(workers or os.cpu_count() or 1, runs), job=work), tasks)
     return [rows[k] for k in range(runs)]
 
 

@@ -102,6 +102,26 @@ def execute(backend: Backend, tasks: Sequence[Task],
             loop.recover()
 
 
+def run_rows(backend: Backend, tasks: Sequence[Task],
+             on_row: Callable[[dict[str, Any]], None] | None = None) -> dict[int, dict[str, Any]]:
+    """:func:`execute` ``tasks`` on ``backend`` and close it (killing its workers unless every
+    task finished); every row by task index, ``on_row`` called with each as it comes."""
+    rows: dict[int, dict[str, Any]] = {}
+
+    def keep(row: dict[str, Any]) -> None:
+        rows[int(row["index"])] = row
+        if on_row is not None:
+            on_row(row)
+
+    clean = False
+    try:
+        execute(backend, tasks, keep)
+        clean = True
+    finally:
+        backend.close(kill=not clean)
+    return rows
+
+
 def progress_bar(progress: bool, total: int, initial: int, name: str) -> Any:
     """A tqdm bar when asked for, stdout is a terminal and tqdm is installed, else None."""
     if not progress or not sys.stdout.isatty():
