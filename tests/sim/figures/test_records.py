@@ -26,8 +26,12 @@ from sim.scenario import load
 
 @pytest.fixture(scope="module")
 def tiny(data_dir):
+    """tiny's setup and summary, as if run at the baseline CPU target (so that its record
+    is compared bit for bit whatever target this suite runs at)."""
     setup = load(data_dir / "tiny.yaml").build()
-    return setup, run(setup).summary
+    summary = copy.deepcopy(run(setup).summary)
+    summary["platform"]["determinism"]["limited"] = True
+    return setup, summary
 
 
 def test_a_record_matches_its_own_run_and_not_a_changed_one(tiny):
@@ -100,7 +104,8 @@ def test_only_changed_draws_a_video_again_only_when_its_record_moved(data_dir, t
     assert main(args) == 0
     assert "media unchanged" in capsys.readouterr().out
     assert mp4.stat().st_mtime_ns == stamp
-    record["summary"]["trajectory_sha256"] = "0" * 64  # the negative control: a stale record
+    record["summary"]["trajectory_sha256"] = "0" * 64  # the negative control: a stale record,
+    record["summary"]["contact_count"] += 1  # seen bit for bit or, at a free target, in a figure
     rec.write_text(json.dumps(record))
     assert main(args) == 0
     assert "media unchanged" not in capsys.readouterr().out
@@ -131,6 +136,7 @@ def test_the_plugin_fails_a_scenario_whose_record_is_stale(data_dir, tmp_path):
     rec = vids / "tiny.json"
     data = json.loads(rec.read_text())
     data["summary"]["trajectory_sha256"] = "f" * 64
+    data["summary"]["contact_count"] += 1  # stale either way (see above)
     rec.write_text(json.dumps(data))
     proc = pytest_run()
     assert proc.returncode == 1 and "is stale" in proc.stdout
