@@ -169,7 +169,8 @@ def differences(fresh: Mapping[str, Any], record: Mapping[str, Any]) -> list[str
     """How a fresh run's summary differs from a record: empty when it is the recorded run.
 
     Bit for bit (the trajectory digest) where :func:`same_bits`; else every figure of
-    :data:`TOLERANCES` within its tolerance.
+    :data:`TOLERANCES` within its tolerance, but a sensitive one (its spread over the
+    perturbed starts above :data:`SENSITIVE`), which is not compared.
     """
     old, fresh = record["summary"], jsonable(fresh)
     if same_bits(fresh, old):
@@ -184,8 +185,9 @@ def differences(fresh: Mapping[str, Any], record: Mapping[str, Any]) -> list[str
     for path, kind, tol in TOLERANCES:
         a, b = _get(fresh, path), _get(old, path)
         if f"{path[-1]}_spread" in spread and spread["sensitive"]:
-            # a figure that 1e-12 m of start moves by more than 1 %: twice its measured spread
-            kind, tol = "relative", 2 * spread[f"{path[-1]}_spread"]
+            # 1e-12 m of start moves it by more than 1 %: other bits give another draw of a
+            # wide distribution, which five starts cannot bound; README shows their median
+            continue
         if not _close(a, b, kind, tol):
             out.append(f"{'.'.join(path)} = {a!r}, recorded {b!r} ({kind} tolerance {tol:g})")
     return out

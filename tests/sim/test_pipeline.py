@@ -15,6 +15,7 @@ from controllers.determinism import state
 from controllers.kernels import CompiledController
 from sim.pipeline.engine import REFERENCE
 from sim.pipeline.simulation import Simulation
+from sim.record.provenance import versions
 from sim.record.results import trajectory_digest
 from sim.scenario import load
 
@@ -45,7 +46,13 @@ def short(name: str, kind: str = "paper", seconds: float = 1.0) -> sim.Simulatio
         return Simulation(dataclasses.replace(scenario.build(), duration=seconds))
 
 
-@pytest.mark.skipif(not state()["limited"], reason="digests of the baseline CPU target")
+#: The versions the digests were taken with (the lock's).
+TAKEN_WITH = {"numpy": "2.4.6", "numba": "0.68.1", "llvmlite": "0.50.0", "pymunk": "7.4.0",
+              "scipy": "1.17.1", "daqp": "0.11.0"}
+_SAME = state()["limited"] and all(versions()[k] == v for k, v in TAKEN_WITH.items())
+
+
+@pytest.mark.skipif(not _SAME, reason="digests of the lock's versions at the baseline CPU target")
 @pytest.mark.parametrize("case", sorted(DIGESTS), ids=lambda c: f"{c[0]}:{c[1]}")
 def test_without_disturbances_the_trajectory_is_bit_identical(case: tuple[str, str]) -> None:
     s = short(*case)

@@ -66,7 +66,7 @@ def test_a_free_cpu_target_is_not_taken_for_the_same_bits(tiny):
     assert not same_bits(other, summary) and same_bits(summary, summary)
 
 
-def test_a_sensitive_figure_is_held_within_twice_its_measured_spread(tiny):
+def test_a_sensitive_figure_is_not_compared_across_versions(tiny):
     setup, summary = tiny
     err = summary["formation"]["final_error"]
     fake = [copy.deepcopy(summary) for _ in range(2)]
@@ -77,10 +77,14 @@ def test_a_sensitive_figure_is_held_within_twice_its_measured_spread(tiny):
     assert record["perturbed"]["final_error_spread"] == pytest.approx(0.15)
     other = copy.deepcopy(summary)
     other["versions"]["numpy"] = "0.0.0"
-    other["formation"]["final_error"] = err * 1.25  # inside 2 x 15 %
+    other["formation"]["final_error"] = err * 3  # another draw of the deadlock
     assert differences(other, record) == []
-    other["formation"]["final_error"] = err * 1.4
+    other["contact_count"] += 1  # the counts still are
     assert differences(other, record)
+    calm = make_record(summary, setup, [copy.deepcopy(summary)])  # the negative control
+    assert not calm["perturbed"]["sensitive"]
+    other["contact_count"] -= 1
+    assert any(w.startswith("formation.final_error") for w in differences(other, calm))
 
 
 def test_perturbed_starts_are_seeded_and_tiny(tiny):
