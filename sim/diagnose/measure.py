@@ -29,6 +29,7 @@ import numpy as np
 
 from sim.diagnose.prediction import CANNOT_FORM_FACTOR
 from sim.pipeline.runner import run
+from sim.record.io import atomic_path
 from sim.scenario import ScenarioError, ScenarioWarning, loads
 from sim.sweep.backends import PoolBackend
 from sim.sweep.execute import run_rows
@@ -228,7 +229,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     else:
         rows = _run_all(args.runs, args.workers)
     if args.rows:
-        args.rows.write_text(json.dumps(rows, indent=1) + "\n")
+        with atomic_path(args.rows) as tmp:
+            tmp.write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
     ran = [r for r in rows if r.get("reached") is not None]
     tuned = tune([r for r in ran if r["index"] < TUNE])
     text = tables(rows, tuned)
@@ -236,8 +238,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.write:
         doc = DOC.read_text(encoding="utf-8")
         head, rest = doc.split(BEGIN, 1)
-        DOC.write_text(head + BEGIN + "\n" + text + "\n" + END + rest.split(END, 1)[1],
-                       encoding="utf-8")
+        with atomic_path(DOC) as tmp:
+            tmp.write_text(head + BEGIN + "\n" + text + "\n" + END + rest.split(END, 1)[1],
+                           encoding="utf-8")
     return 0
 
 

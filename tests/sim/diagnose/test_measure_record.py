@@ -1,0 +1,46 @@
+"""docs/diagnostics.md's confusion tables come from the committed per-run rows of
+``python -m sim.diagnose.measure --write --rows docs/records/diagnostics.json``; a seeded
+sample of those rows runs again to the same rows."""
+
+from __future__ import annotations
+
+import json
+import random
+
+import pytest
+
+from controllers.determinism import state
+from sim.diagnose.measure import BEGIN, DOC, END, TUNE, family, tables, tune, work
+from sim.sweep.task import Task
+
+SAMPLE, SEED = 5, 0
+
+
+@pytest.fixture(scope="module")
+def rows(root):
+    return json.loads((root / "docs" / "records" / "diagnostics.json").read_text())
+
+
+def test_the_tables_are_what_the_rows_give(rows):
+    ran = [r for r in rows if r.get("reached") is not None]
+    text = tables(rows, tune([r for r in ran if r["index"] < TUNE]))
+    block = DOC.read_text(encoding="utf-8").split(BEGIN, 1)[1].split(END, 1)[0]
+    assert block.strip() == text.strip()
+
+
+def test_an_edited_row_changes_the_tables(rows):
+    ran = [r for r in rows if r.get("reached") is not None]
+    tuned = tune([r for r in ran if r["index"] < TUNE])
+    edited = [dict(r) for r in rows]
+    held = next(r for r in edited if r["index"] >= TUNE and r.get("reached") is not None)
+    held["reached"] = not held["reached"]  # the negative control
+    assert tables(edited, tuned) != tables(rows, tuned)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not state()["limited"], reason="rows recorded at the baseline CPU target")
+def test_a_seeded_sample_of_rows_runs_again_to_the_same_rows(rows):
+    for row in random.Random(SEED).sample(rows, SAMPLE):
+        k = int(row["index"])
+        again = json.loads(json.dumps(work(Task(family(k), f"family[{k}]", k, k))))
+        assert again == row, k
