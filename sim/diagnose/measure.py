@@ -29,7 +29,7 @@ import numpy as np
 
 from sim.diagnose.prediction import CANNOT_FORM_FACTOR
 from sim.pipeline.runner import run
-from sim.record.io import atomic_path
+from sim.record.io import atomic_path, replace_generated
 from sim.scenario import ScenarioError, ScenarioWarning, loads
 from sim.sweep.backends import PoolBackend
 from sim.sweep.execute import run_rows
@@ -236,11 +236,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     text = tables(rows, tuned)
     print(text)
     if args.write:
-        doc = DOC.read_text(encoding="utf-8")
-        head, rest = doc.split(BEGIN, 1)
-        with atomic_path(DOC) as tmp:
-            tmp.write_text(head + BEGIN + "\n" + text + "\n" + END + rest.split(END, 1)[1],
-                           encoding="utf-8")
+        replace_generated(DOC, BEGIN, END, text + "\n")
     return 0
 
 

@@ -14,6 +14,7 @@ import hashlib
 import json
 import warnings
 from collections.abc import Mapping, Sequence
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +61,7 @@ def record_path(video: str | Path) -> Path:
     return Path(video).with_suffix(".json")
 
 
+@cache  # the drawing code and the media packages do not change within a process
 def render_digest() -> str:
     """SHA-256 of what draws the media: sim/video's sources and the media packages' versions."""
     from sim.record.provenance import versions

@@ -11,6 +11,7 @@ import pytest
 
 from controllers.determinism import state
 from sim.diagnose.measure import BEGIN, DOC, END, TUNE, family, tables, tune, work
+from sim.record.io import generated_block
 from sim.sweep.task import Task
 
 SAMPLE, SEED = 5, 0
@@ -24,7 +25,7 @@ def rows(root):
 def test_the_tables_are_what_the_rows_give(rows):
     ran = [r for r in rows if r.get("reached") is not None]
     text = tables(rows, tune([r for r in ran if r["index"] < TUNE]))
-    block = DOC.read_text(encoding="utf-8").split(BEGIN, 1)[1].split(END, 1)[0]
+    block = generated_block(DOC.read_text(encoding="utf-8"), BEGIN, END)
     assert block.strip() == text.strip()
 
 
