@@ -45,7 +45,8 @@ class ScenarioSpec(Model):
         "spacing}}."
     )
     sensing: SensingSpec = Field(
-        description="Sensing graph: {in_neighbours} | {edges} | {circulant}; must be 2-rooted."
+        description="Sensing graph: {in_neighbours} | {edges} | {circulant} | {bisection}; "
+        "must be 2-rooted."
     )
     communication: CommunicationSpec | None = Field(
         None, description="Communication graph (default: undirected closure of sensing, a = 1)."

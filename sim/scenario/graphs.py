@@ -50,6 +50,13 @@ class FormationSpec(Model):
         return self
 
 
+class BisectionSpec(Model):
+    """The bisection graph of a lattice (controllers/bisection.py)."""
+
+    cols: Count = Field(description="Agents per row of the lattice (agent k in row k div cols); "
+                        "the agent count must be a multiple of it, with at least 2 rows.")
+
+
 class SensingSpec(Model):
     """The directed sensing graph (row ``(i, j)``: agent i measures agent j): exactly one form."""
 
@@ -62,10 +69,15 @@ class SensingSpec(Model):
     circulant: Annotated[list[Int], MinLen(1)] | None = Field(
         None, description="Offsets o: N_i+ = {(i + o) mod n}."
     )
+    bisection: BisectionSpec | None = Field(
+        None, description="A lattice's hierarchical graph: the first row's ends are the roots, "
+        "every other agent senses the two ends of the interval it bisects (at most 2 "
+        "in-neighbours, O(log n) hops)."
+    )
 
     @model_validator(mode="after")
     def _one(self) -> SensingSpec:
-        _exactly_one(self, ("in_neighbours", "edges", "circulant"))
+        _exactly_one(self, ("in_neighbours", "edges", "circulant", "bisection"))
         return self
 
 

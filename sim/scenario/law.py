@@ -12,6 +12,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers.bisection import bisection_rows
 from controllers.formation import AUTO_ALPHA_FACTOR, FormationLaw
 from controllers.graph import GraphError
 from sim.scenario.errors import FieldPath, ScenarioError, Where, dotted, fmt, g
@@ -80,6 +81,14 @@ def _circulant(offsets_given: list[int], n: int, at: Where) -> NDArray[np.int64]
     return _sorted_edges([(i, (i + o) % n) for o in offsets for i in range(n)])
 
 
+def _bisection(cols: int, n: int, at: Where) -> NDArray[np.int64]:
+    if cols < 2 or n % cols or n // cols < 2:
+        raise at.error(("sensing", "bisection", "cols"), f"got {cols} with {n} agents; allowed: "
+                       "a divisor of the agent count, at least 2, that leaves at least 2 rows",
+                       "graph")
+    return bisection_rows(n // cols, cols)
+
+
 def sensing(s: SensingSpec, n: int, at: Where) -> NDArray[np.int64]:
     """The sensing rows ``(i, j)`` (agent i senses agent j), sorted."""
     rows: list[tuple[int, int]] = []
@@ -95,9 +104,11 @@ def sensing(s: SensingSpec, n: int, at: Where) -> NDArray[np.int64]:
     elif s.edges is not None:
         rows = [(i, j) for i, j in s.edges]
         paths = [("sensing", "edges", k) for k in range(len(rows))]
-    else:
-        assert s.circulant is not None
+    elif s.circulant is not None:
         return _circulant(s.circulant, n, at)
+    else:
+        assert s.bisection is not None
+        return _bisection(s.bisection.cols, n, at)
     _check_edges(rows, paths, n, at, "senses")
     return _sorted_edges(rows)
 
