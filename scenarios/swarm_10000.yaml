@@ -44,7 +44,7 @@ timing:
   substeps: 5
 video:
   quality: 5
-  camera: follow
+  camera: fit
 # It claims only its settling: no pair comes near without avoidance and maintenance is idle,
 # so a collision-free or connectivity claim would hold without the terms it certifies.
 expect:

@@ -12,6 +12,7 @@ __all__ = [
     "ARROW",
     "BACKGROUND",
     "CONTACT",
+    "DEVIATION_DECADES",
     "GRID",
     "GRID_AXIS",
     "LINK_LOST",
@@ -27,6 +28,7 @@ __all__ = [
     "TRAIL_BUCKETS",
     "AgentPalette",
     "agent_colours",
+    "deviation_colours",
     "link_colour",
     "link_colours",
     "mix",
@@ -144,3 +146,25 @@ class AgentPalette:
             avoid_edge=[mix(BACKGROUND, c, 0.45) for c in cols],
             trail=[[trail_colour(c, b) for b in range(TRAIL_BUCKETS)] for c in cols],
         )
+
+
+# viridis (matplotlib's), light to dark: a settled agent is light, one far from its place
+# dark, which stands out on the light background
+_DEVIATION_MAP = np.array([
+    (253, 231, 37), (170, 220, 50), (92, 200, 99), (39, 173, 129), (33, 144, 141),
+    (44, 113, 142), (59, 81, 139), (71, 44, 122), (68, 1, 84)], float)
+#: Decades the deviation colours span below the scene's deviation scale.
+DEVIATION_DECADES = 2.0
+
+
+def deviation_colours(d: np.ndarray, scale: float) -> np.ndarray:
+    """(n, 3) uint8 colours of distances ``d`` to the fitted formation: log scale from
+    ``scale / 10**DEVIATION_DECADES`` (lightest, and below) to ``scale`` (darkest, and
+    above); non-finite distances get the darkest."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = 1.0 + np.log10(np.asarray(d, float) / scale) / DEVIATION_DECADES
+    x = np.clip(np.where(np.isfinite(x), x, 1.0), 0.0, 1.0) * (len(_DEVIATION_MAP) - 1)
+    k = np.minimum(x.astype(np.int64), len(_DEVIATION_MAP) - 2)
+    w = (x - k)[:, None]
+    rgb = (1.0 - w) * _DEVIATION_MAP[k] + w * _DEVIATION_MAP[k + 1]
+    return np.rint(rgb).astype(np.uint8)

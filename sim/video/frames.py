@@ -29,7 +29,15 @@ def scene(setup: Setup) -> Scene:
                  obstacles_c=o.c, obstacles_phi=o.phi, obstacles_l=o.l, obstacles_w=o.w,
                  sensing=s.law.sensing, links=s.links, r_a=g.r_a, R_a=g.R_a, r_m=g.r_m,
                  R_m=g.R_m, bounds=_bounds(s), camera=s.video.camera,
-                 trail_seconds=s.video.trail)
+                 trail_seconds=s.video.trail, deviation_scale=_deviation_scale(s))
+
+
+def _deviation_scale(s: Setup) -> float:
+    """The top of the swarm view's deviation colours: the start's 99th percentile distance to
+    the fitted formation, to two digits (R_a if the start is the formation)."""
+    w1, w2, _ = FormationFit(s.law.beta)(s.p0)
+    d = float(np.percentile(np.abs(s.p0 - (w1 * s.law.beta + w2)), 99))
+    return float(f"{d:.2g}") if d > 0 else s.gains.R_a
 
 
 def _bounds(s: Setup) -> tuple[float, float, float, float]:
@@ -97,20 +105,22 @@ class Frames:
                 t0, p0, phi0 = self.prev
                 w = (tf - t0) / (t - t0)
                 pf, phif = p0 + w * (p - p0), phi0 + w * (phi - phi0)
+            w1, w2, err = self._fit(pf)
             frame = Frame(t=tf, p=pf, phi=phif, link_d=info.observation.near.link_d,
                           avoid_active=info.report.active,
-                          contacts=np.array(self._pending, complex), hud=self._hud(pf),
+                          contacts=np.array(self._pending, complex), hud=self._hud(err),
                           alert=None if info.stalled_since is None
                           else f"STALL since {info.stalled_since:.1f} s: error not improving",
-                          failed=info.failed)
+                          failed=info.failed,
+                          deviation=np.abs(pf - (w1 * self.setup.law.beta + w2)))
             self._pending = []  # a contact flashes once, in the first frame after it
             self._write(self.renderer.draw(frame, order=self.writer.channels))
         self.prev = (t, p, phi)
 
-    def _hud(self, p: np.ndarray) -> dict[str, str]:
-        """The HUD lines of a frame with positions ``p``."""
+    def _hud(self, error: np.ndarray) -> dict[str, str]:
+        """The HUD lines of a frame with formation error ``error``."""
         return {
-            "formation error": f"{float(self._fit(p)[2]):.3g}",
+            "formation error": f"{float(error):.3g}",
             "min clearance": (f"{self.min_clear:.3f} m" if np.isfinite(self.min_clear)
                               else f"> {self.setup.clearance_radius:g} m"),
             "contacts": str(self.contacts),

@@ -30,6 +30,7 @@ from sim.video.colours import (
     RGB,
     TRAIL_BUCKETS,
     AgentPalette,
+    deviation_colours,
     link_colours,
     mix,
     mix_rows,
@@ -309,9 +310,10 @@ class Agents:
         lw_lead = max(2, round(2.5 * v.u))
         failed = v.frame.failed.tolist()
         if not v.detailed:  # a swarm at this zoom: filled boxes, leaders and failures marked
+            fill = _swarm_fill(v)
             for i, pts in enumerate(boxes):
                 if ok[i]:
-                    draw.polygon(v.surf, pal.fill[i], pts)
+                    draw.polygon(v.surf, fill[i], pts)
                     if self._leader[i]:
                         draw.polygon(v.surf, (20, 20, 24), pts, lw_lead)
                     if failed[i]:
@@ -338,6 +340,15 @@ class Agents:
                 tw, th = lab.get_size()
                 if 0.25 * sc.lengths[i] * s > 0.5 * tw + 2 and sc.widths[i] * s > th:
                     v.surf.blit(lab, (round(rears[i][0] - tw / 2), round(rears[i][1] - th / 2)))
+
+
+def _swarm_fill(v: View) -> list[RGB]:
+    """The swarm view's box colours: by distance to the fitted formation where the scene and
+    the frame have it, else the agents' own."""
+    scale, d = v.scene.deviation_scale, v.frame.deviation
+    if scale > 0 and d.size == v.scene.n:
+        return [(int(r), int(g), int(b)) for r, g, b in deviation_colours(d, scale)]
+    return v.palette.fill
 
 
 class ContactFlashes:

@@ -19,6 +19,7 @@ from sim.video.colours import (
     ARROW,
     BACKGROUND,
     CONTACT,
+    DEVIATION_DECADES,
     LINK_LOST,
     LINK_NEAR,
     LINK_OK,
@@ -30,6 +31,7 @@ from sim.video.colours import (
     TEXT,
     TEXT_DIM,
     TRAIL_BUCKETS,
+    deviation_colours,
     mix,
     trail_colour,
 )
@@ -95,15 +97,25 @@ class Hud:
         v.surf.blit(panel, (pad, pad))
 
 
-def _legend_items(sc: Scene) -> list[tuple[str, str]]:
-    """(swatch kind, label) of each legend line: only what the scene has."""
-    items: list[tuple[str, str]] = [("agent", "agent (box, heading mark)")]
+def _legend_items(sc: Scene, detailed: bool = True) -> list[tuple[str, str]]:
+    """(swatch kind, label) of each legend line: only what the scene has, and only what is
+    drawn at that level of detail (:attr:`sim.video.layers.View.detailed`: a swarm at low
+    zoom has no heading marks, trails, links or sensing arrows)."""
+    if detailed:
+        items: list[tuple[str, str]] = [("agent", "agent (box, heading mark)")]
+    elif sc.deviation_scale > 0:
+        hi = sc.deviation_scale
+        items = [("deviation", f"agent: off the fitted formation by "
+                  f"{_fmt_len(hi / 10**DEVIATION_DECADES)} to {_fmt_len(hi)} (log)")]
+    else:
+        items = [("agent", "agent (box)")]
     if sc.leaders.size:
         items.append(("leader", "leader"))
-    items.append(("trail", f"trail (last {sc.trail_seconds:g} s)"))
-    if sc.sensing.size:
+    if detailed:
+        items.append(("trail", f"trail (last {sc.trail_seconds:g} s)"))
+    if detailed and sc.sensing.size:
         items.append(("arrow", "sensing: i senses j, arrow j -> i"))
-    if sc.links.size:
+    if detailed and sc.links.size:
         items += [("link_ok", f"link d <= r_m = {sc.r_m:g} m"),
                   ("link_near", "link r_m < d < R_m (amber -> red)"),
                   ("link_lost", f"link d >= R_m = {sc.R_m:g} m (lost)")]
@@ -135,25 +147,26 @@ def _arrow(pg: Any, surf: Surface, a: tuple[float, float], b: tuple[float, float
 
 
 class Legend:
-    """What each mark means, bottom left, drawn once per scene.
+    """What each mark means, bottom left, drawn once per scene and level of detail.
 
-    ``show`` is False when the legend would cover much of a small frame (thumbnails) or
-    when it was not asked for.
+    ``show[detailed]`` is False when that level of detail's legend would cover much of a
+    small frame (thumbnails) or when it was not asked for.
     """
 
     def __init__(self, pg: Any, scene: Scene, colour: RGB, text: Text, u: float,
                  size: tuple[int, int], show: bool = True) -> None:
-        self.surface = self._make(pg, scene, colour, text, u)
-        lw, lh = self.surface.get_size()
+        self.surfaces = {detailed: self._make(pg, scene, colour, text, u, detailed)
+                         for detailed in (True, False)}
         W, H = size
-        self.show = show and lh <= 0.45 * H and lw <= 0.4 * W
+        self.show = {k: show and s.get_height() <= 0.45 * H and s.get_width() <= 0.4 * W
+                     for k, s in self.surfaces.items()}
 
     @staticmethod
-    def _make(pg: Any, sc: Scene, c0: RGB, text: Text, u: float) -> Surface:
+    def _make(pg: Any, sc: Scene, c0: RGB, text: Text, u: float, detailed: bool) -> Surface:
         f = text.small
         lh = f.get_linesize() + round(3 * u)
         sw = round(30 * u)  # swatch width
-        items = _legend_items(sc)
+        items = _legend_items(sc, detailed)
         pad = _pad(u)
         tw = max(f.size(s)[0] for _, s in items)
         leg = _panel(pg, (pad * 3 + sw + tw, pad * 2 + lh * len(items) - round(3 * u)))
@@ -164,9 +177,10 @@ class Legend:
         return leg
 
     def __call__(self, v: View) -> None:
-        if self.show:
+        if self.show[v.detailed]:
+            surface = self.surfaces[v.detailed]
             pad = _pad(v.u)
-            v.surf.blit(self.surface, (pad, v.cam.size[1] - pad - self.surface.get_height()))
+            v.surf.blit(surface, (pad, v.cam.size[1] - pad - surface.get_height()))
 
 
 def _swatch(pg: Any, leg: Surface, kind: str, xs: tuple[int, int], cy: int, c0: RGB,
@@ -186,6 +200,11 @@ def _swatch(pg: Any, leg: Surface, kind: str, xs: tuple[int, int], cy: int, c0: 
             pg.draw.polygon(leg, mix(c0, (255, 255, 255), 0.8),
                             [tip, (tip[0] - r.height * 0.7, cy - r.height * 0.35),
                              (tip[0] - r.height * 0.7, cy + r.height * 0.35)])
+    elif kind == "deviation":  # the colour scale, light (near) to dark (far)
+        steps = np.logspace(-DEVIATION_DECADES, 0.0, sw)
+        for x, c in enumerate(deviation_colours(steps, 1.0)):
+            pg.draw.line(leg, tuple(int(k) for k in c), (x0 + x, cy - round(5 * u)),
+                         (x0 + x, cy + round(5 * u)))
     elif kind == "trail":
         B = TRAIL_BUCKETS
         for b in range(B):

@@ -50,7 +50,9 @@ class Scene:
     within 48-75 %); "auto" follows when the formation's diameter on the first frame is
     under 25 % of the bounds' geometric-mean side (bounds >= 4x the formation), and fits
     otherwise (a fixed view is also cheaper to encode). ``leaders`` (optional) get a dark
-    outline.
+    outline. ``deviation_scale`` (m, optional): where a swarm is drawn without details
+    (:attr:`sim.video.layers.View.detailed`), each box is coloured by its frame's
+    ``deviation`` on a log scale up to it; 0 keeps the agents' own colours.
     """
 
     name: str
@@ -71,6 +73,7 @@ class Scene:
     camera: str = "auto"
     trail_seconds: float = 3.0
     leaders: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    deviation_scale: float = 0.0
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -98,6 +101,9 @@ class Scene:
         if len(b) != 4 or not (b[2] > b[0] and b[3] > b[1]) or not all(map(math.isfinite, b)):
             raise ValueError(f"Scene.bounds must be (xmin, ymin, xmax, ymax), got {self.bounds}")
         s(self, "bounds", b)
+        if not (math.isfinite(self.deviation_scale) and self.deviation_scale >= 0):
+            raise ValueError(f"Scene.deviation_scale must be finite and >= 0, "
+                             f"got {self.deviation_scale}")
         if self.camera not in CAMERAS:
             raise ValueError(f"Scene.camera must be 'auto', 'fit' or 'follow', "
                              f"got {self.camera!r}")
@@ -117,7 +123,8 @@ class Frame:
     none); ``contacts`` complex points of the contacts that started since the last frame;
     ``hud`` extra "key: value" lines under the title and the time, in order; ``alert`` a
     line the HUD shows last, in the alert colour (e.g. a stall under way), or None;
-    ``failed`` (n,) bool, agents whose fault has struck (drawn crossed out; default none).
+    ``failed`` (n,) bool, agents whose fault has struck (drawn crossed out; default none);
+    ``deviation`` (n,) each agent's distance to the fitted formation (m; empty: unknown).
     """
 
     t: float
@@ -129,11 +136,12 @@ class Frame:
     hud: Mapping[str, str]
     alert: str | None
     failed: np.ndarray
+    deviation: np.ndarray
 
     def __init__(self, t: float, p: ArrayLike, phi: ArrayLike, link_d: ArrayLike | None = None,
                  avoid_active: ArrayLike | None = None, contacts: ArrayLike | None = None,
                  hud: Mapping[str, str] | None = None, alert: str | None = None,
-                 failed: ArrayLike | None = None) -> None:
+                 failed: ArrayLike | None = None, deviation: ArrayLike | None = None) -> None:
         s = object.__setattr__
         s(self, "t", t)
         s(self, "p", np.asarray(p, complex).reshape(-1))
@@ -153,3 +161,7 @@ class Frame:
         s(self, "failed", np.asarray(bad, bool).reshape(-1))
         if self.failed.size != n:
             raise ValueError(f"Frame: p has {n} agents, failed {self.failed.size}")
+        s(self, "deviation", np.asarray([] if deviation is None else deviation,
+                                        float).reshape(-1))
+        if self.deviation.size not in (0, n):
+            raise ValueError(f"Frame: p has {n} agents, deviation {self.deviation.size}")

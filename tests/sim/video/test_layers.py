@@ -28,7 +28,7 @@ def test_agent_colour_at_centre_and_background_far_away(size, camera, make_scene
     last = fs[-1]
     assert img.shape == (size[1], size[0], 3) and img.dtype == np.uint8
     assert img.flags.c_contiguous
-    assert r.legend.show  # readable sizes keep the legend (a 320x240 thumbnail drops it)
+    assert all(r.legend.show.values())  # readable sizes keep it (a 320x240 thumbnail drops it)
     for i in range(scene.n):
         x, y = np.round(r.camera.world_to_screen(last.p[i])).astype(int)
         assert 0 <= x < size[0] and 0 <= y < size[1]
@@ -218,3 +218,38 @@ def test_level_of_detail_by_zoom(monkeypatch, make_scene):
     assert lines(far, True) - lines(far, False) <= 2
     # near: 20 sensing arrows and 10 links
     assert lines(None, True) - lines(None, False) >= 30
+
+
+def test_a_swarm_is_coloured_by_distance_to_its_place_and_its_legend_lists_what_is_drawn(
+        make_scene):
+    """Below DETAIL_PX each box is filled with the colour of its distance to the fitted
+    formation (log scale up to the scene's deviation_scale); the legend then lists that scale
+    and none of the marks the swarm view leaves out. Negative controls: without a deviation
+    in the frame, or close enough for the details, boxes keep their own colours."""
+    from sim.video.colours import deviation_colours
+    from sim.video.overlays import _legend_items
+
+    scene, beta = make_scene(n=5, obstacles=False)
+    swarm = Scene(**{**scene.__dict__, "bounds": (-80.0, -60.0, 85.0, 60.0),
+                     "deviation_scale": 1.0})
+    d = np.array([0.001, 1.0, 5.0, 0.1, np.nan])
+    expected = deviation_colours(d, 1.0)
+    assert tuple(expected[0]) == (253, 231, 37) and tuple(expected[1]) == (68, 1, 84)
+    assert tuple(expected[2]) == tuple(expected[4]) == (68, 1, 84)  # beyond, and unknown
+
+    def centres(sc: Scene, deviation: np.ndarray | None) -> list[tuple[int, ...]]:
+        r = Renderer(sc, (640, 480))
+        img = r.draw(Frame(t=0.0, p=beta, phi=np.zeros(5), deviation=deviation))
+        xy = np.round(r.camera.world_to_screen(beta)).astype(int)
+        return [tuple(img[y, x]) for x, y in xy]
+
+    assert centres(swarm, d) == [tuple(c) for c in expected]
+    own = [tuple(c) for c in scene.colours]
+    assert centres(swarm, None) == own
+    assert centres(Scene(**{**scene.__dict__, "deviation_scale": 1.0}), d) == own
+
+    kinds = [k for k, _ in _legend_items(swarm, detailed=False)]
+    assert kinds == ["deviation", "avoid", "contact"]
+    assert _legend_items(swarm, detailed=False)[0][1].endswith("by 1 cm to 1 m (log)")
+    assert {"trail", "arrow", "link_ok"} <= {k for k, _ in _legend_items(swarm, detailed=True)}
+    assert [k for k, _ in _legend_items(scene, detailed=False)][0] == "agent"
