@@ -8,7 +8,11 @@ switched law (sgn, the barriers' steep derivatives) lets a last bit grow into a 
 trajectory. So :func:`apply` asks both for their baseline before they are imported:
 
 - ``NUMBA_CPU_NAME=generic`` (numba then also leaves ``NUMBA_CPU_FEATURES`` empty);
-- ``NPY_DISABLE_CPU_FEATURES`` set to numpy's dispatch targets above its x86-64-v2 baseline.
+- ``NPY_DISABLE_CPU_FEATURES`` set to numpy's dispatch targets above its x86-64-v2 baseline;
+- ``OPENBLAS_NUM_THREADS=1``: OpenBLAS (numpy's and scipy's BLAS) splits a long product's
+  sums across as many threads as the machine has cores, so from about 10,000 agents the
+  formation fit's ``p @ pinv`` can have other last bits on a machine with another core
+  count (docs/reproducibility.md).
 
 A variable the user has set is kept, and ``RECTFORM_CPU_DISPATCH=free`` leaves both
 libraries at their defaults (the host CPU: the fastest code, and numbers that may differ from
@@ -28,17 +32,22 @@ NUMBA_CPU = "generic"
 NUMPY_DISPATCH_OFF = "X86_V3,X86_V4,AVX512_ICL,AVX512_SPR"
 
 
-#: The variable that opts out: ``free`` leaves numpy's dispatch and numba's target alone.
+#: OpenBLAS threads: one, so that every sum has one order whatever the core count.
+BLAS_THREADS = "1"
+
+#: The variable that opts out: ``free`` leaves numpy's dispatch, numba's target and the BLAS
+#: threads alone.
 OPT_OUT = "RECTFORM_CPU_DISPATCH"
 
 
 def apply() -> None:
-    """Set the two variables unless the user set them or opted out (call before numpy or
+    """Set the three variables unless the user set them or opted out (call before numpy or
     numba loads)."""
     if os.environ.get(OPT_OUT, "").lower() == "free":
         return
     os.environ.setdefault("NUMBA_CPU_NAME", NUMBA_CPU)
     os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", NUMPY_DISPATCH_OFF)
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", BLAS_THREADS)
 
 
 def numpy_fuses() -> bool:
@@ -57,14 +66,19 @@ def _umath_active() -> list[str]:
 
 
 def state() -> dict[str, object]:
-    """What is in force in this process: numba's target and numpy's active dispatch.
+    """What is in force in this process: numba's target, numpy's active dispatch and the
+    BLAS threads.
 
     ``numpy_dispatch`` lists the dispatch targets above the baseline that numpy uses here
-    (empty: baseline loops only); ``limited`` is True when both are at their baseline.
+    (empty: baseline loops only); ``blas_threads`` is ``OPENBLAS_NUM_THREADS`` ("default":
+    unset, one per core); ``limited`` is True when all three are at their baseline. (A
+    process that loaded numpy before rectform keeps the BLAS threads it started with, which
+    the variable may not tell.)
     """
     active = _umath_active()
     cpu = os.environ.get("NUMBA_CPU_NAME") or "host"
     if "numba" in sys.modules:  # what numba read when it was imported
         cpu = getattr(importlib.import_module("numba.core.config"), "CPU_NAME", None) or "host"
-    return {"numba_cpu": cpu, "numpy_dispatch": active,
-            "limited": cpu == NUMBA_CPU and not active}
+    blas = os.environ.get("OPENBLAS_NUM_THREADS") or "default"
+    return {"numba_cpu": cpu, "numpy_dispatch": active, "blas_threads": blas,
+            "limited": cpu == NUMBA_CPU and not active and blas == BLAS_THREADS}

@@ -72,6 +72,7 @@ def describe() -> str:
     lines += ["", f"  platform  {m['system']} {m['machine']} ({m['implementation']})",
               f"  cpu       {m['cpu']}",
               f"  target    numba {d['numba_cpu']}, numpy dispatch "
-              f"{', '.join(d['numpy_dispatch']) or 'baseline only'}"
+              f"{', '.join(d['numpy_dispatch']) or 'baseline only'}, BLAS threads "
+              f"{d['blas_threads']}"
               f" ({'limited: identical on any x86-64 CPU' if d['limited'] else 'free'})"]
     return "\n".join(lines)

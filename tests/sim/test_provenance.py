@@ -16,7 +16,8 @@ _PROBE = ("import sim.cli, numpy; from controllers.determinism import state; "
 def _state(env: dict[str, str]) -> dict:
     import json
     clean = {k: v for k, v in os.environ.items()
-             if k not in ("NUMBA_CPU_NAME", "NPY_DISABLE_CPU_FEATURES", "RECTFORM_CPU_DISPATCH")}
+             if k not in ("NUMBA_CPU_NAME", "NPY_DISABLE_CPU_FEATURES", "RECTFORM_CPU_DISPATCH",
+                          "OPENBLAS_NUM_THREADS")}
     out = subprocess.run([sys.executable, "-c", _PROBE], env=clean | env, check=True,
                          capture_output=True, text=True, timeout=120).stdout
     return json.loads(out)
@@ -33,12 +34,16 @@ def test_the_versions_name_the_law_the_qp_and_the_physics():
 
 def test_rectform_holds_the_cpu_target_to_the_baseline_by_default():
     s = _state({})
-    assert s == {"numba_cpu": "generic", "numpy_dispatch": [], "limited": True}
+    assert s == {"numba_cpu": "generic", "numpy_dispatch": [], "blas_threads": "1",
+                 "limited": True}
 
 
 def test_a_user_can_free_the_dispatch_and_the_summary_says_so():
     s = _state({"RECTFORM_CPU_DISPATCH": "free"})
-    assert s["numba_cpu"] == "host" and s["limited"] is False
+    assert s["numba_cpu"] == "host" and s["blas_threads"] == "default"
+    assert s["limited"] is False
+    s = _state({"OPENBLAS_NUM_THREADS": "2"})  # threads alone free the sums' order
+    assert s["numba_cpu"] == "generic" and s["limited"] is False
     s = _state({"NPY_DISABLE_CPU_FEATURES": ""})  # one variable of the user's is kept
     assert s["numba_cpu"] == "generic"
 

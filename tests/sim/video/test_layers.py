@@ -252,4 +252,4 @@ def test_a_swarm_is_coloured_by_distance_to_its_place_and_its_legend_lists_what_
     assert kinds == ["deviation", "avoid", "contact"]
     assert _legend_items(swarm, detailed=False)[0][1].endswith("by 1 cm to 1 m (log)")
     assert {"trail", "arrow", "link_ok"} <= {k for k, _ in _legend_items(swarm, detailed=True)}
-    assert [k for k, _ in _legend_items(scene, detailed=False)][0] == "agent"
+    assert _legend_items(scene, detailed=False)[0][0] == "agent"
