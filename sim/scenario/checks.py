@@ -193,28 +193,45 @@ def check_geometry(ag: Bodies, gains: SafetyGains, links: NDArray[np.int64],
 
 
 def _max_closing_speed(p: NDArray[np.complex128], v: NDArray[np.complex128],
-                       q: NDArray[np.complex128], u: NDArray[np.complex128], same: bool
-                       ) -> tuple[float, int, int]:
+                       q: NDArray[np.complex128], u: NDArray[np.complex128], same: bool,
+                       entries: int = 2**20) -> tuple[float, int, int]:
     """Largest closing speed ``-(v_i - u_k) . (p_i - q_k) / |p_i - q_k|`` over pairs (i, k)
-    (i != k when ``same``), in row blocks of bounded memory."""
+    (i != k when ``same``), and the first such pair in (i, k) order; (0, -1, -1) when no
+    pair closes in.
+
+    Exact, without visiting every pair: a pair's closing speed is at most ``|v_i - u_k| <=
+    |v_i - m| + max_k |u_k - m|`` (``m`` the mean of ``u``), so rows are taken in blocks of
+    about ``entries`` pairs by that bound, largest first, and the search stops at the first block
+    whose bound is below the best speed found. A swarm whose velocities are spread evenly
+    still costs all pairs; one whose fastest movers are few costs their rows.
+    """
     best, bi, bk = 0.0, -1, -1
     if p.size == 0 or q.size == 0 or (v.size and np.all(v == v[0]) and np.all(u == v[0])):
         return best, bi, bk  # no pair closes in (a swarm starting at one velocity)
-    block = max(1, 2**20 // q.size)
+    m = u.mean()
+    # widened by far more than the rounding of the speeds and of the bound itself
+    bound = (np.abs(v - m) + np.abs(u - m).max()) * (1 + 1e-9) + 1e-300
+    order = np.argsort(-bound, kind="stable")
+    block = max(1, entries // q.size)
     for start in range(0, p.size, block):
-        dp = p[start:start + block, None] - q[None, :]
-        dv = v[start:start + block, None] - u[None, :]
+        rows = order[start:start + block]
+        if bound[rows[0]] < best:
+            break  # no later row can reach it (a tie still gets its block searched)
+        dp = p[rows, None] - q[None, :]
+        dv = v[rows, None] - u[None, :]
         dist = np.abs(dp)
         with np.errstate(invalid="ignore", divide="ignore"):
             vn = -(dv.real * dp.real + dv.imag * dp.imag) / dist
         vn = np.where(dist > 0, vn, 0.0)
         if same:
-            rows = np.arange(start, min(start + block, p.size))
-            vn[rows - start, rows] = 0.0
-        flat = int(np.argmax(vn))
-        if vn.flat[flat] > best:
-            best = float(vn.flat[flat])
-            bi, bk = start + flat // q.size, flat % q.size
+            vn[np.arange(rows.size), rows] = 0.0
+        top = float(vn.max())
+        if top > 0 and top >= best:
+            r, k = np.nonzero(vn == top)
+            first = int(np.argmin(rows[r] * q.size + k))  # the first pair in (i, k) order
+            i, j = int(rows[r[first]]), int(k[first])
+            if top > best or (i, j) < (bi, bk):
+                best, bi, bk = top, i, j
     return best, bi, bk
 
 

@@ -54,3 +54,42 @@ def test_warnings_point_at_the_caller_of_build():
     with pytest.warns(ScenarioWarning) as direct:
         build(loads(text))
     assert record[0].filename == direct[0].filename == __file__
+
+
+def _all_pairs_closing_speed(p, v, q, u, same):
+    """The reference: every pair's closing speed, the first largest in (i, k) order."""
+    import numpy as np
+    dp, dv = p[:, None] - q[None, :], v[:, None] - u[None, :]
+    dist = np.abs(dp)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vn = np.where(dist > 0, -(dv.real * dp.real + dv.imag * dp.imag) / dist, 0.0)
+    if same:
+        np.fill_diagonal(vn, 0.0)
+    flat = int(np.argmax(vn))
+    best = float(vn.flat[flat])
+    return (best, flat // q.size, flat % q.size) if best > 0 else (0.0, -1, -1)
+
+
+def test_closing_speed_search_is_the_all_pairs_maximum():
+    """The pruned search gives every pair's maximum and the same pair, ties included
+    (velocities rounded to a few values tie often; the same pair's two orders always), in
+    blocks of any size (one row, a few, all)."""
+    import numpy as np
+
+    from sim.scenario.checks import _max_closing_speed
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        n, m = int(rng.integers(1, 50)), int(rng.integers(1, 20))
+        p = np.round(rng.standard_normal(n) + 1j * rng.standard_normal(n), 1)
+        v = np.round(rng.standard_normal(n) + 1j * rng.standard_normal(n),
+                     int(rng.integers(0, 3)))
+        q = rng.standard_normal(m) + 1j * rng.standard_normal(m)
+        u = np.zeros(m, complex)
+        agents = _all_pairs_closing_speed(p, v, p, v, True)
+        obstacles = _all_pairs_closing_speed(p, v, q, u, False)
+        for entries in (1, 3 * n, 2**20):
+            assert _max_closing_speed(p, v, p, v, True, entries) == agents
+            assert _max_closing_speed(p, v, q, u, False, entries) == obstacles
+    # all diverging: no pair closes in
+    p = np.arange(5.0) + 0j
+    assert _max_closing_speed(p, p * 0.1, p, p * 0.1, True) == (0.0, -1, -1)
