@@ -292,19 +292,7 @@ class Agents:
 
     def __call__(self, v: View) -> None:
         sc, p, rot = v.scene, v.frame.p, v.rot
-        s = v.cam.scale
-        m = np.minimum(sc.lengths, sc.widths)
-        # heading mark: a light triangle in the front half, clear of the centre
-        tip = 0.5 * sc.lengths - 0.12 * m
-        base = np.maximum(tip - 0.55 * m, 0.15 * sc.lengths)
-        hw = 0.28 * sc.widths
-        tri_b = np.stack([tip + 0j, base + 1j * hw, base - 1j * hw], 1)
         boxes = v.cam.px(p[:, None] + rot[:, None] * v.shapes.box).tolist()
-        tris = v.cam.px(p[:, None] + rot[:, None] * tri_b).tolist()
-        fronts = v.cam.px(p + rot * 0.5 * sc.lengths).tolist()
-        big = (m * s >= 6).tolist()
-        rears = v.cam.px(p - rot * 0.25 * sc.lengths).tolist()
-        cen = v.centres.tolist()
         ok = v.ok.tolist()
         draw, pal = v.pg.draw, v.palette
         lw_lead = max(2, round(2.5 * v.u))
@@ -320,6 +308,18 @@ class Agents:
                         draw.line(v.surf, _FAILED, pts[0], pts[2], lw_lead)
                         draw.line(v.surf, _FAILED, pts[1], pts[3], lw_lead)
             return
+        s = v.cam.scale
+        m = np.minimum(sc.lengths, sc.widths)
+        # heading mark: a light triangle in the front half, clear of the centre
+        tip = 0.5 * sc.lengths - 0.12 * m
+        base = np.maximum(tip - 0.55 * m, 0.15 * sc.lengths)
+        hw = 0.28 * sc.widths
+        tri_b = np.stack([tip + 0j, base + 1j * hw, base - 1j * hw], 1)
+        tris = v.cam.px(p[:, None] + rot[:, None] * tri_b).tolist()
+        fronts = v.cam.px(p + rot * 0.5 * sc.lengths).tolist()
+        big = (m * s >= 6).tolist()
+        rears = v.cam.px(p - rot * 0.25 * sc.lengths).tolist()
+        cen = v.centres.tolist()
         for i, pts in enumerate(boxes):
             if not ok[i]:
                 continue

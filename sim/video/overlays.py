@@ -108,7 +108,7 @@ def _legend_items(sc: Scene, detailed: bool = True) -> list[tuple[str, str]]:
         items = [("deviation", f"agent: off the fitted formation by "
                   f"{_fmt_len(hi / 10**DEVIATION_DECADES)} to {_fmt_len(hi)} (log)")]
     else:
-        items = [("agent", "agent (box)")]
+        items = [("box", "agent (box)")]
     if sc.leaders.size:
         items.append(("leader", "leader"))
     if detailed:
@@ -190,11 +190,12 @@ def _swatch(pg: Any, leg: Surface, kind: str, xs: tuple[int, int], cy: int, c0: 
     x0, x1 = xs
     sw = x1 - x0
     lw = max(1, round(2 * u))  # the standard line width
-    if kind in ("agent", "leader"):
+    if kind in ("agent", "box", "leader"):
         r = pg.Rect(x0 + round(4 * u), cy - round(5 * u), sw - round(8 * u), round(11 * u))
         pg.draw.rect(leg, c0, r)
-        pg.draw.rect(leg, (20, 20, 20) if kind == "leader" else mix(c0, (0, 0, 0), 0.45), r,
-                     max(1, lw if kind == "leader" else 1))
+        if kind != "box":  # the swarm view's boxes are filled, without edge or heading mark
+            pg.draw.rect(leg, (20, 20, 20) if kind == "leader" else mix(c0, (0, 0, 0), 0.45),
+                         r, max(1, lw if kind == "leader" else 1))
         if kind == "agent":
             tip = (r.right - round(2 * u), cy)
             pg.draw.polygon(leg, mix(c0, (255, 255, 255), 0.8),

@@ -13,6 +13,9 @@ renderer's size, e.g. a subsurface of a wider picture shared with another render
 
 from __future__ import annotations
 
+import gc
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from typing import TYPE_CHECKING, Literal
 
@@ -60,6 +63,25 @@ def _drawable(frame: Frame) -> tuple[Frame, np.ndarray]:
     if frame.contacts.size and not np.isfinite(frame.contacts).all():
         frame = replace(frame, contacts=frame.contacts[np.isfinite(frame.contacts)])
     return frame, ok
+
+
+@contextmanager
+def _cyclic_gc_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector paused (and restored as it was).
+
+    A frame hands pygame its coordinates as lists, one per point: at 100,000 agents half a
+    million short-lived lists, and each collection their allocation triggers walks every
+    tracked object of the process (the worlds' bodies and shapes among them), so a frame
+    cost more than in proportion to its boxes. The lists hold no cycles: reference counting
+    frees them.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 class Renderer:
@@ -125,8 +147,9 @@ class Renderer:
         if self._closed:
             raise RuntimeError("Renderer.draw_on after close()")
         view = self._advance(surf, frame)
-        for layer in self.layers:
-            layer(view)
+        with _cyclic_gc_paused():
+            for layer in self.layers:
+                layer(view)
 
     def _advance(self, surf: Surface, frame: Frame) -> View:
         """Check ``frame`` against the scene, move time, camera, trails and flashes to it."""

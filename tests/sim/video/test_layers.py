@@ -204,18 +204,18 @@ def test_level_of_detail_by_zoom(monkeypatch, make_scene):
     bare = {**scene.__dict__, "sensing": None, "links": None}
 
     def lines(bounds: tuple[float, float, float, float] | None, detail: bool) -> int:
-        calls.clear()
         fields = {**(scene.__dict__ if detail else bare)}
         if bounds is not None:
             fields["bounds"] = bounds
         r = Renderer(Scene(**fields), (640, 480))
+        calls.clear()  # the lines of one frame (the legend's panels are drawn beforehand)
         r.draw(frame)
         assert (0.7 * r.camera.scale >= DETAIL_PX) == (bounds is None)
         return len(calls)
 
     far = (-3000.0, -3000.0, 3000.0, 3000.0)
-    # far: only the legend's two sample lines (sensing, link) come with the graphs
-    assert lines(far, True) - lines(far, False) <= 2
+    # far: the graphs add no line, not even to the legend (it lists only what is drawn)
+    assert lines(far, True) == lines(far, False)
     # near: 20 sensing arrows and 10 links
     assert lines(None, True) - lines(None, False) >= 30
 
@@ -252,4 +252,54 @@ def test_a_swarm_is_coloured_by_distance_to_its_place_and_its_legend_lists_what_
     assert kinds == ["deviation", "avoid", "contact"]
     assert _legend_items(swarm, detailed=False)[0][1].endswith("by 1 cm to 1 m (log)")
     assert {"trail", "arrow", "link_ok"} <= {k for k, _ in _legend_items(swarm, detailed=True)}
-    assert [k for k, _ in _legend_items(scene, detailed=False)][0] == "agent"
+    assert _legend_items(scene, detailed=False)[0][0] == "box"  # no heading mark
+
+
+def test_the_frame_shows_the_legend_of_its_level_of_detail(make_scene):
+    """Near, the detailed panel is blitted; far (boxes under DETAIL_PX), the other one."""
+    import pygame
+
+    from sim.video.overlays import _pad
+
+    scene, beta = make_scene(n=5)
+    frame = Frame(t=0.0, p=beta, phi=np.zeros(5))
+    for bounds, shown in ((None, (250, 0, 0)), ((-3000.0, -3000.0, 3000.0, 3000.0), (0, 0, 250))):
+        fields = {**scene.__dict__} if bounds is None else {**scene.__dict__, "bounds": bounds}
+        r = Renderer(Scene(**fields), (640, 480))
+        assert all(r.legend.show.values())
+        for detailed, colour in ((True, (250, 0, 0)), (False, (0, 0, 250))):
+            mark = pygame.Surface((12, 12))
+            mark.fill(colour)
+            r.legend.surfaces[detailed] = mark
+        img = r.draw(frame)
+        pad = _pad(r.u)
+        assert tuple(img[480 - pad - 6, pad + 6]) == shown
+
+
+def test_layers_run_with_the_cyclic_gc_paused(make_scene):
+    """Every layer runs with the cyclic collector off, and draw leaves it as it found it
+    (also when a layer raises)."""
+    import gc
+
+    scene, beta = make_scene()
+    r = Renderer(scene, (320, 240))
+    seen: list[bool] = []
+    r.layers.append(lambda v: seen.append(gc.isenabled()))
+    frame = Frame(t=0.0, p=beta, phi=np.zeros(beta.size))
+    assert gc.isenabled()
+    r.draw(frame)
+    assert seen == [False] and gc.isenabled()
+    gc.disable()
+    try:
+        r.draw(frame)
+        assert not gc.isenabled()  # off before: still off
+    finally:
+        gc.enable()
+
+    def fail(v):
+        raise RuntimeError("layer")
+
+    r.layers.append(fail)
+    with pytest.raises(RuntimeError, match="layer"):
+        r.draw(frame)
+    assert gc.isenabled()
