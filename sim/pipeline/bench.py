@@ -301,18 +301,26 @@ timing: {{duration: 1.0}}
 #: The stages of :func:`measure_stages`: once per scenario, then once per control step.
 BUILD_STAGES = ("build", "validate", "prediction")
 STEP_STAGES = ("step", "audit", "render")
+#: Control steps :func:`measure_stages` times per size: each per-step figure is their median.
+STAGE_STEPS = 15
+#: The per-step target: a growth exponent at most this between 10,000 and 100,000 agents.
+LINEAR_EXPONENT = 1.15
 
 
-def measure_stages(n: int, steps: int = 5) -> dict[str, Any]:
+def measure_stages(n: int, steps: int = STAGE_STEPS) -> dict[str, Any]:
     """Seconds of every stage of a run of the :data:`RING` scenario of n agents, and bare
     pymunk's seconds per control step of the same boxes, in the same process.
 
     ``build``: ``Scenario.build`` (every check, the law); ``prediction``: the predicted
     final formation and settling time; ``validate``: what ``rectform validate`` does, the
-    two together. Per control step, best of ``steps``: ``step`` (``Simulation.step``:
-    pymunk, the controller, the audit, the records), ``audit`` (its clearance probe alone)
-    and ``render`` (one video frame at 1280 x 720). ``bare_pymunk``: the same bodies
-    stepped by pymunk alone for one control step (its substeps).
+    two together (each run once). Per control step, after one untimed step and frame:
+    ``step`` (``Simulation.step``: pymunk, the controller, the audit, the records),
+    ``audit`` (its clearance probe alone), ``render`` (one video frame at 1280 x 720) and
+    ``bare_pymunk`` (the same bodies, in the same motion, stepped by pymunk alone for one
+    control step: its substeps), timed one after the other in each of ``steps`` steps.
+    Each per-step figure is the median over the steps; ``ratio`` holds each stage's ratio
+    to bare pymunk: per step (the two timed a moment apart, under the same load) and then
+    the median, for the build stages against bare pymunk's median.
     """
     import math
     import warnings
@@ -325,7 +333,7 @@ def measure_stages(n: int, steps: int = 5) -> dict[str, Any]:
     from sim.video.scene import Frame
 
     sc = loads(RING.format(n=n, radius=n / (2 * math.pi)))
-    out: dict[str, Any] = {"n": n}
+    out: dict[str, Any] = {"n": n, "steps": steps}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the ring settles in days: the settling warning
         t0 = time.perf_counter()
@@ -337,11 +345,14 @@ def measure_stages(n: int, steps: int = 5) -> dict[str, Any]:
         sim = Simulation(setup)
     out |= {"build": t1 - t0, "prediction": t2 - t1, "validate": t2 - t0,
             "sigma_3": setup.law.spectrum.sigma_low}
-    best = dict.fromkeys((*STEP_STAGES, "bare_pymunk"), np.inf)
+    timed = (*STEP_STAGES, "bare_pymunk")
+    seconds: dict[str, list[float]] = {key: [] for key in timed}
     renderer = Renderer(scene(setup))
     bare = World(setup.p0, setup.phi0, setup.v0, setup.lengths, setup.widths, setup.masses,
                  Rectangles(), clearance_radius=setup.clearance_radius)
     try:
+        sim.step()  # the first step loads the kernels, the first frame the text
+        renderer.draw(Frame(t=0.0, p=setup.p0, phi=setup.phi0))
         for _ in range(steps):
             t0 = time.perf_counter()
             sim.step()
@@ -350,36 +361,57 @@ def measure_stages(n: int, steps: int = 5) -> dict[str, Any]:
             sim.world.clearance(p, phi)
             t2 = time.perf_counter()
             renderer.draw(Frame(t=0.0, p=p, phi=phi))
-            bare.take_motion(sim.world)
             t3 = time.perf_counter()
+            bare.take_motion(sim.world)
+            t4 = time.perf_counter()
             for _ in range(setup.substeps):
                 bare.space.step(setup.dt / setup.substeps)
-            t4 = time.perf_counter()
-            for key, dt in zip((*STEP_STAGES, "bare_pymunk"), (t1 - t0, t2 - t1, t3 - t2, t4 - t3),
-                               strict=True):
-                best[key] = min(best[key], dt)
+            t5 = time.perf_counter()
+            for key, dt in zip(timed, (t1 - t0, t2 - t1, t3 - t2, t5 - t4), strict=True):
+                seconds[key].append(dt)
     finally:
         renderer.close()
         sim.close()
-    return out | best
+    base = np.array(seconds["bare_pymunk"])
+    out |= {key: float(np.median(x)) for key, x in seconds.items()}
+    ratio = {key: float(np.median(np.array(seconds[key]) / base)) for key in STEP_STAGES}
+    ratio |= {key: out[key] / out["bare_pymunk"] for key in BUILD_STAGES}
+    return out | {"ratio": ratio}
+
+
+def growth(a: dict[str, Any], b: dict[str, Any], key: str, ratio: bool = False) -> float:
+    """The growth exponent of ``key`` (its ratio to bare pymunk, with ``ratio``) between the
+    rows ``a`` and ``b`` of :func:`measure_stages`: log(b / a) / log(n_b / n_a)."""
+    x, y = (a["ratio"][key], b["ratio"][key]) if ratio else (a[key], b[key])
+    return float(np.log(y / x) / np.log(b["n"] / a["n"]))
 
 
 def print_stages(rows: list[dict[str, Any]]) -> None:
     """The table of :func:`measure_stages`: seconds, the ratio to bare pymunk's control step,
-    and each stage's growth exponent between consecutive sizes."""
+    and each stage's growth exponent between consecutive sizes; where bare pymunk itself
+    grows faster than :data:`LINEAR_EXPONENT`, also each per-step stage's exponent relative
+    to it (that of its ratio to bare pymunk: the growth that is not pymunk's)."""
+    if not rows:
+        return
     stages = (*BUILD_STAGES, *STEP_STAGES)
-    print("stage seconds (x bare pymunk's control step of the same boxes, same run); "
-          "ring of n boxes, circulant [1, 2]")
+    steps = "/".join(sorted({str(r["steps"]) for r in rows}))
+    print(f"stage seconds (x bare pymunk's control step of the same boxes, same run); ring of "
+          f"n boxes, circulant [1, 2]; per-step stages: median of {steps} control steps, the "
+          "ratio the median of the per-step ratios; build stages: one run each")
     print(f"{'N':>7} {'sigma_3':>9} {'bare s':>9} "
           + " ".join(f"{k:>20}" for k in stages))
     for r in rows:
-        cells = [f"{r[k]:9.3g} ({r[k] / r['bare_pymunk']:7.3g}x)" for k in stages]
+        cells = [f"{r[k]:9.3g} ({r['ratio'][k]:7.3g}x)" for k in stages]
         print(f"{r['n']:>7} {r['sigma_3']:>9.2g} {r['bare_pymunk']:>9.3g} "
               + " ".join(f"{c:>20}" for c in cells))
     for a, b in itertools.pairwise(rows):
-        growth = [np.log(b[k] / a[k]) / np.log(b["n"] / a["n"]) for k in (*stages, "bare_pymunk")]
         print(f"growth exponent {a['n']} -> {b['n']}: " + ", ".join(
-            f"{k} {x:.2f}" for k, x in zip((*stages, "bare"), growth, strict=True)))
+            f"{k} {growth(a, b, k):.2f}" for k in stages)
+            + f", bare {growth(a, b, 'bare_pymunk'):.2f}")
+        if growth(a, b, "bare_pymunk") > LINEAR_EXPONENT:
+            print(f"  bare pymunk grows faster than {LINEAR_EXPONENT} here; relative to it "
+                  "(the exponent of stage / bare: 0 grows as pymunk does): " + ", ".join(
+                      f"{k} {growth(a, b, k, ratio=True):+.2f}" for k in STEP_STAGES))
 
 
 def print_bench(figures: dict[str, Any]) -> None:

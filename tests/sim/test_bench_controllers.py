@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from sim.cli import main
 from sim.pipeline.bench import CONTROLLERS, measure_controllers
 
@@ -57,3 +59,26 @@ def test_bench_stage_table_has_every_stage_and_growth(capsys):
     for stage in ("build", "validate", "prediction", "step", "audit", "render"):
         assert stage in out
     assert "growth exponent 60 -> 120: build" in out
+
+
+def _row(n: int, bare: float, step: float) -> dict:
+    """A row of measure_stages: every stage ``step`` seconds, bare pymunk ``bare``."""
+    from sim.pipeline.bench import BUILD_STAGES, STEP_STAGES
+    stages = {k: step for k in (*BUILD_STAGES, *STEP_STAGES)}
+    return {"n": n, "steps": 3, "sigma_3": 1.0, "bare_pymunk": bare, **stages,
+            "ratio": {k: step / bare for k in stages}}
+
+
+def test_stage_table_shows_growth_relative_to_bare_pymunk_only_when_it_is_superlinear(capsys):
+    from sim.pipeline.bench import growth, print_stages
+    # bare pymunk x 100**1.3 from 1,000 to 100,000 agents, every stage x 100**1.4
+    a, b = _row(1000, 1.0, 2.0), _row(100000, 100**1.3, 2.0 * 100**1.4)
+    assert growth(a, b, "step") == pytest.approx(1.4)
+    assert growth(a, b, "step", ratio=True) == pytest.approx(0.1)
+    print_stages([a, b])
+    out = capsys.readouterr().out
+    assert "growth exponent 1000 -> 100000: build 1.40" in out and "bare 1.30" in out
+    assert "relative to it" in out and "step +0.10, audit +0.10, render +0.10" in out
+    # bare pymunk linear: no relative line
+    print_stages([a, _row(100000, 100.0, 2.0 * 100**1.4)])
+    assert "relative to it" not in capsys.readouterr().out
