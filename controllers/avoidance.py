@@ -38,6 +38,7 @@ from controllers.switching import switched_term
 __all__ = [
     "Repulsion",
     "avoidance_control",
+    "cancellation",
     "check_mu1",
     "dtheta_dd",
     "mu1_auto",
@@ -304,3 +305,54 @@ def avoidance_control(u_f: ArrayLike, G: ArrayLike, mu3: float, eps: float = 0.0
         Zero for agents with ``G_i = 0``.
     """
     return switched_term(u_f, mu3, G, eps)  # eq. (5), u_ic
+
+
+def cancellation(
+    G: ArrayLike,
+    i: ArrayLike,
+    j: ArrayLike,
+    d: ArrayLike,
+    r_a: float,
+    R_a: float,
+    mu1: float,
+    delta: float = 1e-3,
+    obs_i: ArrayLike | None = None,
+    obs_d: ArrayLike | None = None,
+) -> np.ndarray:
+    """How much of eq. (5)'s sum survives: ``|G_i|`` over its largest single term.
+
+    Each term of ``G_i = -sum Theta'(d_ik) n_ik`` has size ``|Theta'(d_ik)|`` (``n`` is a
+    unit vector). A ratio near 1: one neighbour dominates and ``sgn(G_i)`` points away from
+    it; near 0: opposing neighbours cancel and the direction is what is left of them (a
+    symmetric squeeze gives 0, where ``sgn 0 = 0`` pushes nowhere).
+
+    Parameters
+    ----------
+    G : array_like of complex, shape (n,)
+        ``G_i`` as the law computed it (:func:`repulsion`).
+    i, j, d : array_like, shape (P,)
+        The agent pairs and their signed distances, as given to :func:`repulsion`.
+    r_a, R_a, mu1, delta : float
+        As in :func:`dtheta_dd`.
+    obs_i, obs_d : array_like, shape (K,), optional
+        Agent-obstacle pairs.
+
+    Returns
+    -------
+    numpy.ndarray of float, shape (n,)
+        The ratio, in ``[0, 1]`` up to rounding; NaN for an agent without a pair inside
+        ``R_a``.
+    """
+    G = np.asarray(G, dtype=complex)
+    n = len(G)
+    largest = np.zeros(n)
+    w = np.abs(dtheta_dd(np.asarray(d, float), r_a, R_a, mu1, delta))  # |Theta'| per term
+    for idx in (i, j):
+        np.maximum.at(largest, np.asarray(idx, np.int64), w)
+    if obs_i is not None and obs_d is not None:
+        wo = np.abs(dtheta_dd(np.asarray(obs_d, float), r_a, R_a, mu1, delta))
+        np.maximum.at(largest, np.asarray(obs_i, np.int64), wo)
+    out = np.full(n, np.nan)
+    on = largest > 0
+    out[on] = np.abs(G[on]) / largest[on]  # eq. (5): |G_i| / max_k |Theta'(d_ik)|
+    return out

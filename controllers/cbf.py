@@ -39,7 +39,8 @@ from controllers.protocol import Controller, Observation, Report, Task, safety_c
 from controllers.qp import satisfied, solve_dense, solve_planar
 
 __all__ = ["CbfController", "CbfDetail", "CbfOptions", "Filtered", "PairRows", "Rows",
-           "barrier_rows", "binding", "filter_centralized", "filter_decentralized",
+           "barrier_rows", "binding", "entry_speed_limit", "filter_centralized",
+           "filter_decentralized",
            "speed_polygon", "split_pairs"]
 
 MODES = ("decentralized", "centralized")
@@ -151,6 +152,29 @@ class CbfDetail:
     slack: NDArray[np.float64]
     infeasible: NDArray[np.bool_]
     nominal: Diagnostics
+
+
+def entry_speed_limit(a1: float, radius: float, r_safe: float) -> float:
+    """The largest closing speed at which a pair can enter the sensing radius inside the
+    safe set of ``psi_1 = dh/dt + a1 h`` (module docstring).
+
+    At entry ``h = radius - r_safe`` and ``dh/dt = -v``: ``psi_1 >= 0`` needs
+    ``v <= a1 (radius - r_safe)``. A pair entering faster starts outside it; the filter
+    then only drives ``psi_1`` back up at rate ``a2``, which does not keep ``h >= 0``.
+
+    Parameters
+    ----------
+    a1 : float
+        Rate of the first class-K function (1/s).
+    radius, r_safe : float
+        Sensing radius and smallest allowed signed distance (m).
+
+    Returns
+    -------
+    float
+        The speed (m/s).
+    """
+    return a1 * (radius - r_safe)
 
 
 def barrier_rows(obs: Observation, r_safe: float, r_safe_obstacle: float, k1: float,

@@ -10,6 +10,8 @@ Pure numpy + scipy: no simulator imports.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -18,6 +20,7 @@ __all__ = [
     "bounding_radius",
     "box_table",
     "box_vertices",
+    "closest_features",
     "paper_distance",
     "point_box_distance",
     "signed_distance",
@@ -483,3 +486,78 @@ def _signed_pairs(Q: NDArray) -> tuple[NDArray[np.float64], NDArray[np.complex12
 def bounding_radius(l: ArrayLike, w: ArrayLike) -> NDArray[np.float64]:  # noqa: E741
     """Radius of the circle circumscribing an ``l x w`` box: ``hypot(l, w) / 2``."""
     return as_scalar(0.5 * np.hypot(np.asarray(l, dtype=float), np.asarray(w, dtype=float)))
+
+
+@dataclass(frozen=True)
+class Features:
+    """The closest features of two boxes (:func:`closest_features`).
+
+    Attributes
+    ----------
+    vertex : str
+        The vertex at one end, e.g. ``"a vertex 2"`` (vertices numbered as
+        :func:`box_vertices`).
+    feature : str
+        What it is closest to on the other box: an edge named by its outward normal in that
+        box's frame (``"b edge +x"``: the edge at ``x = +l/2``) or a vertex (``"b vertex 0"``).
+    distance : float
+        The vertex's signed distance to the other box: outside, the Euclidean distance;
+        inside, minus the distance to the nearest edge.
+    """
+
+    vertex: str
+    feature: str
+    distance: float
+
+    @property
+    def direction(self) -> str:
+        """Where the gradient of the distance comes from: the edge's normal (whichever of
+        its vertices is the closer), else the line through the two vertices."""
+        return self.feature if " edge " in self.feature else f"{self.vertex} - {self.feature}"
+
+
+def _vertex_feature(q: complex, hl: float, hw: float) -> tuple[float, str]:
+    """Signed distance of the body-frame point ``q`` to the box ``|x| <= hl, |y| <= hw``
+    and the feature that attains it (an edge ``+x``, ``-x``, ``+y``, ``-y`` or a vertex)."""
+    ox, oy = abs(q.real) - hl, abs(q.imag) - hw
+    sx, sy = "+" if q.real >= 0 else "-", "+" if q.imag >= 0 else "-"
+    if ox > 0 and oy > 0:  # beyond a corner: the distance to that vertex
+        k = {"+-": 0, "++": 1, "-+": 2, "--": 3}[sx + sy]  # as _SX, _SY
+        return float(np.hypot(ox, oy)), f"vertex {k}"
+    return float(max(ox, oy)), f"edge {sx}x" if ox >= oy else f"edge {sy}y"
+
+
+def closest_features(ca: complex, phia: float, la: float, wa: float,
+                     cb: complex, phib: float, lb: float, wb: float) -> Features:
+    """Which features of boxes a and b attain their distance (one pair, docs/paper.md §2).
+
+    Of the 8 vertex-box candidates of :func:`signed_distance` (each vertex of one box
+    against the other box), the one of least signed distance: for disjoint boxes the
+    vertex and the edge or vertex that :func:`signed_distance` measures, for overlapping
+    ones the deepest vertex and the edge it is nearest to. Where this changes between two
+    instants the distance is not smooth between them: its gradient, the direction a barrier
+    acts on, came from another feature (:attr:`Features.direction`).
+
+    Parameters
+    ----------
+    ca, phia, la, wa : complex, float, float, float
+        Box a: centre, heading, length, width.
+    cb, phib, lb, wb : complex, float, float, float
+        Box b.
+
+    Returns
+    -------
+    Features
+    """
+    boxes = {"a": (complex(ca), float(phia), float(la), float(wa)),
+             "b": (complex(cb), float(phib), float(lb), float(wb))}
+    best: Features | None = None
+    for owner, other in (("b", "a"), ("a", "b")):  # the order of signed_distance's groups
+        c, phi, l, w = boxes[owner]  # noqa: E741
+        co, phio, lo, wo = boxes[other]
+        for k, v in enumerate(box_vertices(c, phi, l, w)):
+            d, feature = _vertex_feature(complex(to_body(v, co, phio)), lo / 2, wo / 2)
+            if best is None or d < best.distance:
+                best = Features(f"{owner} vertex {k}", f"{other} {feature}", d)
+    assert best is not None
+    return best

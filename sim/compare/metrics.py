@@ -16,20 +16,23 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from sim.compare.contenders import Contender
+from sim.record.causes import FIRST, NONE_FOUND
 from sim.sweep.rows import outcomes
 from sim.sweep.stats import distribution, proportion
 
-__all__ = ["DISTRIBUTED", "EXTRA_KEYS", "aggregate", "controller_row", "exit_rule", "table"]
+__all__ = ["DISTRIBUTED", "EXTRA_KEYS", "aggregate", "controller_row", "exit_rule", "failures",
+           "table", "why"]
 
 #: What a comparison adds to a sweep row: the controller's effort (integral of the mean
 #: |u|^2), its largest |u| (over every control step and agent), chattering (the summary's mean
 #: total variation of u per second), its events (summary ``controller.counts``; the QP
 #: ones only for controllers that solve QPs), its largest magnitudes (``controller.maxima``)
-#: its time per agent-step (controller and sensor, microseconds) and the SHA-256 of its
-#: trajectory (what a re-run must reproduce).
+#: its time per agent-step (controller and sensor, microseconds), the SHA-256 of its
+#: trajectory (what a re-run must reproduce) and what preceded its contacts and lost links
+#: (summary ``failures``: :mod:`sim.record.causes`).
 EXTRA_KEYS = ("control_effort", "peak_u", "chattering", "qp_infeasible",
               "us_per_agent_step", "sensor_us_per_agent_step", "counts", "maxima",
-              "trajectory_sha256")
+              "trajectory_sha256", "failures")
 #: Row keys whose distribution over the runs compare.json gives.
 DISTRIBUTED = ("contacts", "min_clearance", "links_lost", "final_error", "settle_time",
                "control_effort", "peak_u", "chattering", "qp_infeasible",
@@ -59,6 +62,7 @@ def controller_row(summary: Mapping[str, Any]) -> dict[str, Any]:
         "counts": counts,
         "maxima": maxima,
         "trajectory_sha256": summary.get("trajectory_sha256"),
+        "failures": summary.get("failures"),
     }
 
 
@@ -75,6 +79,22 @@ def _most(values: Sequence[float | None]) -> float | None:
 def _total(rows: Sequence[Mapping[str, Any]], key: str) -> int | None:
     found = [r[key] for r in rows if r.get(key) is not None]
     return int(sum(found)) if found else None
+
+
+def failures(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
+    """What preceded the contacts and lost links of the runs: ``events`` and ``by_cause``
+    summed over the runs, ``first``: the first :data:`~sim.record.causes.FIRST` events in
+    run order, each with its ``run`` index; None when no run has the block."""
+    found = [(k, r["failures"]) for k, r in enumerate(rows) if r.get("failures") is not None]
+    if not found:
+        return None
+    by_cause: Counter[str] = Counter()
+    for _, f in found:
+        by_cause.update(f["by_cause"])
+    first = [{"run": k, **ev} for k, f in found for ev in f["first"]][:FIRST]
+    return {"events": sum(int(f["events"]) for _, f in found),
+            "by_cause": dict(sorted(by_cause.items(), key=lambda kv: (-kv[1], kv[0]))),
+            "first": first}
 
 
 def aggregate(contender: Contender, rows: Sequence[Mapping[str, Any]],
@@ -99,7 +119,7 @@ def aggregate(contender: Contender, rows: Sequence[Mapping[str, Any]],
         run has the count; ``stalls``: stretches where the formation error stopped improving
         while a pair was held at a barrier, as the sweep counts them), ``least_clearance``
         (the least over the runs), ``peak_u`` (the largest), ``distributions`` (of each of
-        :data:`DISTRIBUTED`) and the ``rows``.
+        :data:`DISTRIBUTED`), ``failures`` (:func:`failures`) and the ``rows``.
     """
     n = len(rows)
     return {
@@ -113,6 +133,7 @@ def aggregate(contender: Contender, rows: Sequence[Mapping[str, Any]],
         "least_clearance": _least([r["min_clearance"] for r in rows]),
         "peak_u": _most([r["peak_u"] for r in rows]),
         "distributions": {key: distribution(r[key] for r in rows) for key in DISTRIBUTED},
+        "failures": failures(rows),
         "rows": [dict(r) for r in rows],
     }
 
@@ -140,8 +161,21 @@ def _settle(entry: Mapping[str, Any]) -> str:
     return f"{d['median']:.3g} s{never}"
 
 
+def why(entry: Mapping[str, Any]) -> str:
+    """The table's ``why`` cell: the events (contacts and lost links) and how many of them
+    each cause preceded, most frequent first (``none`` for "none found"); ``-`` without
+    events."""
+    f = entry.get("failures")
+    if not f or not f["events"]:
+        return "-"
+    causes = ", ".join(f"{'none' if c == NONE_FOUND else c} {k}"
+                       for c, k in f["by_cause"].items())
+    return f"{f['events']}: {causes}"
+
+
 _HEAD = ("controller", "collision-free", "contacts", "least clr", "links lost", "stalls",
-         "final err", "settle", "effort", "peak |u|", "chatter", "QP infeas", "us/agent-step")
+         "final err", "settle", "effort", "peak |u|", "chatter", "QP infeas", "us/agent-step",
+         "why (events: causes)")
 
 
 def _cells(label: str, e: Mapping[str, Any]) -> list[str]:
@@ -151,7 +185,7 @@ def _cells(label: str, e: Mapping[str, Any]) -> list[str]:
             _settle(e),
             _num(_median(e, "control_effort")), _num(e["peak_u"]),
             _num(_median(e, "chattering")), _num(t["qp_infeasible"], "d"),
-            _num(_median(e, "us_per_agent_step"), ".1f")]
+            _num(_median(e, "us_per_agent_step"), ".1f"), why(e)]
 
 
 def table(data: Mapping[str, Any]) -> str:
@@ -160,7 +194,7 @@ def table(data: Mapping[str, Any]) -> str:
     Counts (contacts, links lost, stalls, QP infeasibilities) are totals over the runs,
     the least clearance the least, peak |u| the largest; final error, settle time,
     effort, chattering and time per agent-step are medians (with one run: that run's
-    values).
+    values); ``why`` is :func:`why`.
     """
     rows = [list(_HEAD)] + [_cells(label, e) for label, e in data["controllers"].items()]
     widths = [max(len(r[c]) for r in rows) for c in range(len(_HEAD))]

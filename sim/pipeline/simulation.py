@@ -30,6 +30,7 @@ from sim.pipeline.engine import COMPILED, Engine
 from sim.pipeline.info import StepInfo
 from sim.pipeline.stages import no_state
 from sim.pipeline.step import SimulationError, Step
+from sim.record.causes import CauseRecorder, rules
 from sim.record.metrics import StepRecorder
 from sim.record.results import Result
 from sim.record.summary import build_summary
@@ -104,6 +105,8 @@ class Simulation:
         self._fit = FormationFit(s.law.beta)
         self.steps = round(s.duration / s.dt)
         self.recorder = StepRecorder(self.steps + 1, s.n, s.links, s.gains.R_a, s.gains.R_m)
+        self.causes = CauseRecorder(s.gains, s.lengths, s.widths, s.obstacles, s.links,
+                                    *rules(self.controller, s.gains))
         self._samples = _Samples(self.steps, max(1, round(1.0 / (s.sample_hz * s.dt))), s.n)
         self._k = 0
         self._failure: str | None = None
@@ -153,6 +156,7 @@ class Simulation:
             raise
         info = self._info(st)
         self.recorder.record(info, s.dt)
+        self.causes.record(info)
         self._k += 1
         return info
 
@@ -201,6 +205,7 @@ class Simulation:
         summary = build_summary(self.setup, self.recorder, self.world.contacts, traj,
                                 status, reason, wall, self.prediction, self.stalls.stalls(),
                                 self._controller_block(), self.margins)
+        summary["failures"] = self.causes.block()
         if self.setup.disturbances is not None:
             summary["disturbances"] = self._disturbances_block(traj)
         return Result(self.setup, summary, traj, list(self.world.contacts))

@@ -299,3 +299,20 @@ def test_head_on_gap_closed_form():
     m = mu3_bound(v_n, R_A_IN, R_A_OUT)
     assert _head_on_min_gap(v_n, 1.05 * m) > R_A_IN
     assert _head_on_min_gap(v_n, 0.95 * m) < R_A_IN
+
+
+def test_cancellation_is_zero_for_a_symmetric_squeeze_and_one_for_a_single_neighbour():
+    from controllers.avoidance import cancellation, repulsion
+    r_a, R_a, mu1 = 0.1, 0.6, 4.0
+    # agent 1 between agents 0 and 2 at equal distances; agent 3 alone
+    i, j = np.array([0, 1]), np.array([1, 2])
+    d, n = np.array([0.3, 0.3]), np.array([-1 + 0j, -1 + 0j])
+    G = repulsion(4, i, j, d, n, r_a, R_a, mu1).G
+    ratio = cancellation(G, i, j, d, r_a, R_a, mu1)
+    assert ratio[1] == 0.0
+    assert ratio[0] == pytest.approx(1.0) and ratio[2] == pytest.approx(1.0)
+    assert np.isnan(ratio[3])
+    # the negative control: agent 2 moved out of R_a, agent 1's sum is its one term
+    d2 = np.array([0.3, 0.9])
+    G2 = repulsion(4, i, j, d2, n, r_a, R_a, mu1).G
+    assert cancellation(G2, i, j, d2, r_a, R_a, mu1)[1] == pytest.approx(1.0)

@@ -535,3 +535,33 @@ def test_signed_distance_indexed_is_signed_distance_bit_for_bit(m):
     assert (sd < 0).any() and (sd > 0).any()
     np.testing.assert_array_equal(sd, ref_sd)
     np.testing.assert_array_equal(n, ref_n)
+
+
+def test_closest_features_attain_the_signed_distance_of_disjoint_boxes():
+    from controllers.geometry import closest_features
+    rng = np.random.default_rng(4)
+    checked = 0
+    for _ in range(200):
+        a = (complex(*rng.normal(size=2)), rng.uniform(-np.pi, np.pi), *rng.uniform(0.1, 2, 2))
+        b = (complex(*rng.normal(size=2) * 3), rng.uniform(-np.pi, np.pi),
+             *rng.uniform(0.1, 2, 2))
+        sd = float(signed_distance(*a, *b)[0])
+        if sd > 0:
+            assert closest_features(*a, *b).distance == pytest.approx(sd, abs=1e-12)
+            checked += 1
+    assert checked > 50
+
+
+def test_closest_features_name_the_vertex_and_the_edge_or_vertex():
+    from controllers.geometry import closest_features
+    # b to the right of a, turned: its vertex faces a's +x end edge
+    f = closest_features(0j, 0.0, 1.0, 0.5, 2 + 0.1j, 0.3, 1.0, 0.5)
+    assert f.feature == "a edge +x" and f.vertex.startswith("b vertex")
+    assert f.direction == "a edge +x"
+    # corner to corner, diagonally apart: two vertices, the direction is the line through them
+    f = closest_features(0j, 0.0, 1.0, 1.0, 2 + 2j, 0.0, 1.0, 1.0)
+    assert {f.vertex, f.feature} == {"a vertex 1", "b vertex 3"}
+    assert f.direction == f"{f.vertex} - {f.feature}"
+    # overlapping: the deepest vertex, at minus its depth
+    f = closest_features(0j, 0.0, 1.0, 1.0, 0.9 + 0.2j, 0.0, 1.0, 1.0)
+    assert f.distance == pytest.approx(-0.1) and " edge " in f.feature

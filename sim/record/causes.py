@@ -1,0 +1,295 @@
+"""What preceded each contact and each lost link of a run, from its own records
+(docs/comparison.md, "Why a contender collides").
+
+An event is a pymunk contact (a ``begin`` event of the audit) or a maintained link reaching
+``R_m`` (once per link). It happened between two control samples; the causes are looked for
+at the sample before it (what the controller computed and held over the interval) and
+across the interval:
+
+* ``qp_infeasible``: the agent's CBF QP (or its group's) had no point satisfying its rows
+  and the least-violation rule relaxed them (:class:`controllers.cbf.CbfDetail`); the
+  evidence is the relaxation (m/s^2).
+* ``barrier_cancelled``: the paper's ``G_i`` (eq. 5) was below :data:`CANCELLED_BELOW` of
+  its largest single term (opposing neighbours cancelled,
+  :func:`controllers.avoidance.cancellation`), or ``sgn(G_i)`` did not point away from the
+  box it then touched. Only where eq. (5) acts.
+* ``entry_speed_above_mu3``: the pair entered ``R_a`` closing faster than ``mu3`` stops
+  (``mu3 < v_n^2 / (4 (R_a - r_a))``, :func:`controllers.avoidance.mu3_bound`). Only where
+  eq. (5) acts.
+* ``entry_speed_above_cbf``: the pair entered the ``cbf`` filter's sensing radius closing
+  faster than ``a1 (R - r_safe)``, outside the safe set of its barrier
+  (:func:`controllers.cbf.entry_speed_limit`). Only under ``cbf``.
+* ``vertex_switch``: the closest features of the two boxes changed between the sample and
+  the event (:func:`controllers.geometry.closest_features`) and the distance's gradient
+  turned by more than :data:`SWITCH_DEGREES`: the distance was not smooth across the
+  interval and the direction the safety term acted on was no longer the one that mattered.
+* ``none found`` when none of these holds.
+
+Per step the recorder keeps a reference to the step's record and the closing speed of each
+pair entering ``R_a``; the causes are computed only when an event happens.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from controllers.avoidance import cancellation, mu3_bound
+from controllers.cbf import CbfController, entry_speed_limit
+from controllers.composite import SafetyGains
+from controllers.geometry import Features, closest_features, signed_distance
+from controllers.paper import PaperController
+from controllers.protocol import Controller
+from controllers.sensing import Rectangles
+from sim.pipeline.info import StepInfo
+from sim.world.space import AGENT_AGENT, Contact
+
+__all__ = ["CANCELLED_BELOW", "CAUSES", "FIRST", "NONE_FOUND", "SWITCH_DEGREES",
+           "CauseRecorder", "EntryRule", "rules"]
+
+#: The causes, in the order they are listed.
+CAUSES = ("qp_infeasible", "barrier_cancelled", "entry_speed_above_mu3",
+          "entry_speed_above_cbf", "vertex_switch")
+NONE_FOUND = "none found"
+#: ``|G_i|`` below this fraction of its largest term counts as cancelled.
+CANCELLED_BELOW = 0.2
+#: A change of the closest features counts as a switch when the distance's gradient turned
+#: by more than this between the two instants (parallel edges trade closest vertices
+#: without turning it).
+SWITCH_DEGREES = 10.0
+#: Events whose evidence the block lists; the rest are counted.
+FIRST = 5
+
+
+@dataclass(frozen=True)
+class EntryRule:
+    """The entry-speed cause of a controller: its name, the radius whose crossing counts as
+    the entry, and the largest safe closing speed there (agents, obstacles)."""
+
+    cause: str
+    radius: float
+    limit: float
+    limit_obstacle: float
+
+
+def rules(controller: Controller, gains: SafetyGains) -> tuple[bool, EntryRule | None]:
+    """Which causes apply to ``controller``: whether eq. (5) acts (the paper's law with
+    avoidance on), and its entry-speed rule (the paper's mu3, the cbf filter's ``psi_1``;
+    None for any other controller)."""
+    if isinstance(controller, PaperController):
+        if not (controller.safety and gains.avoidance):
+            return False, None
+        speed = 2.0 * float(np.sqrt(gains.mu3 * (gains.R_a - gains.r_a)))  # mu3_bound, inverted
+        return True, EntryRule("entry_speed_above_mu3", gains.R_a, speed, speed)
+    if isinstance(controller, CbfController) and controller.task is not None:
+        a1, radius = controller.options.a1, controller.radius
+        return False, EntryRule("entry_speed_above_cbf", radius,
+                                entry_speed_limit(a1, radius, controller.r_safe),
+                                entry_speed_limit(a1, radius, controller.r_safe_obstacle))
+    return False, None
+
+
+@dataclass(frozen=True)
+class _Sample:
+    """What the recorder keeps of a control step: the poses (copied: a world may reuse its
+    buffers), the true distances and what the controller reported."""
+
+    t: float
+    p: np.ndarray
+    phi: np.ndarray
+    v: np.ndarray
+    info: StepInfo
+
+
+@dataclass(frozen=True)
+class _Event:
+    t: float
+    kind: str
+    i: int
+    j: int
+    obstacle: bool
+
+
+class CauseRecorder:
+    """The events of a run and their causes (module docstring).
+
+    Parameters
+    ----------
+    gains : SafetyGains
+        The scenario's gains (``r_a``, ``R_a``, ``mu1``, ``mu3``, ``delta``, ``R_m``).
+    lengths, widths : ndarray of float, (n,)
+        The agents' sizes.
+    obstacles : Rectangles
+        The static obstacles.
+    links : ndarray of int64, (K, 2)
+        The maintained links.
+    barrier : bool
+        Whether eq. (5) acts (the paper's law with avoidance on): ``barrier_cancelled`` is
+        looked for only then.
+    entry : EntryRule or None
+        The controller's entry-speed rule (:func:`rules`); None: no entry-speed cause.
+    """
+
+    def __init__(self, gains: SafetyGains, lengths: np.ndarray, widths: np.ndarray,
+                 obstacles: Rectangles, links: np.ndarray, barrier: bool,
+                 entry: EntryRule | None) -> None:
+        self.gains, self.barrier, self.entry = gains, barrier, entry
+        self.lengths, self.widths, self.obstacles = lengths, widths, obstacles
+        self.links = links
+        self.n = len(lengths)
+        self._prev: _Sample | None = None
+        self._inside = np.zeros(0, np.int64)  # keys of the pairs inside entry.radius
+        self._entry: dict[int, float] = {}  # closing speed at the latest entry, by key
+        self._lost = np.zeros(len(links), bool)
+        self.count = 0
+        self.by_cause: Counter[str] = Counter()
+        self.first: list[dict[str, Any]] = []
+
+    def record(self, info: StepInfo) -> None:
+        """One control step: explain its events from the step before, then note the pairs
+        that entered the entry rule's radius."""
+        events = [self._contact(c) for c in info.contacts]
+        crossed = info.near.link_d >= self.gains.R_m
+        new = np.flatnonzero(crossed & ~self._lost)
+        if len(new):
+            self._lost |= crossed
+            events += [_Event(info.t, "link_lost", int(self.links[k, 0]),
+                              int(self.links[k, 1]), False) for k in new]
+        now = _Sample(info.t, info.p.copy(), info.phi.copy(), info.v.copy(), info)
+        for ev in events:
+            self._add(ev, self._explain(ev, now))
+        if self.entry is not None:
+            self._entries(info, self.entry.radius)
+        self._prev = now
+
+    def block(self) -> dict[str, Any]:
+        """summary.json's ``failures``: ``events`` (how many), ``by_cause`` (events per
+        cause; an event may have several), ``first`` (the first :data:`FIRST` events with
+        their causes and evidence)."""
+        order = [*CAUSES, NONE_FOUND]
+        return {"events": self.count,
+                "by_cause": {c: self.by_cause[c] for c in order if self.by_cause[c]},
+                "first": self.first}
+
+    def _contact(self, c: Contact) -> _Event:
+        if c.kind == AGENT_AGENT:
+            return _Event(c.t, "contact", min(c.i, c.j), max(c.i, c.j), False)
+        return _Event(c.t, "contact", c.i, c.j, True)
+
+    def _add(self, ev: _Event, evidence: dict[str, dict[str, Any]]) -> None:
+        causes = [c for c in CAUSES if c in evidence] or [NONE_FOUND]
+        self.count += 1
+        self.by_cause.update(causes)
+        if len(self.first) < FIRST:
+            self.first.append({"t": ev.t, "kind": ev.kind, "pair": [ev.i, ev.j],
+                               "obstacle": ev.obstacle, "causes": causes,
+                               "evidence": evidence})
+
+    def _key(self, i: int, j: int, obstacle: bool) -> int:
+        return self.n * self.n + j * self.n + i if obstacle else i * self.n + j
+
+    def _entries(self, info: StepInfo, R_a: float) -> None:
+        """The closing speed of each pair entering ``R_a`` at this step (agents and
+        obstacles); nothing to do when the set of pairs inside did not change."""
+        near, n = info.near, self.n
+        sel, osel = near.sd < R_a, near.osd < R_a
+        keys = np.concatenate([near.i[sel] * n + near.j[sel],
+                               n * n + near.ok[osel] * n + near.oi[osel]])
+        if np.array_equal(keys, self._inside):
+            return
+        fresh = ~np.isin(keys, self._inside)
+        if fresh.any():
+            dv = np.concatenate([info.v[near.i[sel]] - info.v[near.j[sel]], info.v[near.oi[osel]]])
+            nv = np.concatenate([near.n[sel], near.on[osel]])
+            speed = -(nv.conj() * dv).real  # closing speed: -d(sd)/dt, headings held
+            self._entry.update(zip(keys[fresh].tolist(), speed[fresh].tolist(), strict=True))
+        self._inside = keys
+
+    def _explain(self, ev: _Event, now: _Sample) -> dict[str, dict[str, Any]]:
+        """The evidence of each cause that holds for ``ev``, by cause."""
+        before = self._prev
+        if before is None:  # touching at the start: nothing preceded it
+            return {}
+        out: dict[str, dict[str, Any]] = {}
+        detail = before.info.report.detail
+        agents = (ev.i,) if ev.obstacle else (ev.i, ev.j)
+        infeasible = getattr(detail, "infeasible", None)
+        slack = getattr(detail, "slack", None)
+        if infeasible is not None and slack is not None:
+            bad = [a for a in agents if infeasible[a]]
+            if bad:
+                out["qp_infeasible"] = {"agents": bad, "slack": max(float(slack[a]) for a in bad)}
+        if ev.kind == "contact":
+            sd, grads = self._pair(ev, before)
+            if self.barrier and sd is not None and sd < self.gains.R_a:
+                out.update(self._cancelled(before, grads))
+            if self.entry is not None:
+                out.update(self._entry_speed(ev, before, sd, grads))
+        (f0, n0), (f1, n1) = self._features(ev, before), self._features(ev, now)
+        turn = float(np.degrees(abs(np.angle(n1 * np.conj(n0)))))
+        if f0.direction != f1.direction and turn > SWITCH_DEGREES:
+            out["vertex_switch"] = {"before": [f0.vertex, f0.feature],
+                                    "after": [f1.vertex, f1.feature], "turn_degrees": turn}
+        return out
+
+    def _pair(self, ev: _Event, s: _Sample) -> tuple[float | None, list[tuple[int, complex]]]:
+        """The pair's signed distance at ``s`` as sensed (None when it was not within the
+        sensing radius) and the gradient of each agent of it."""
+        near = s.info.near
+        if ev.obstacle:
+            rows = np.flatnonzero((near.oi == ev.i) & (near.ok == ev.j))
+            if not len(rows):
+                return None, []
+            return float(near.osd[rows[0]]), [(ev.i, complex(near.on[rows[0]]))]
+        rows = np.flatnonzero((near.i == ev.i) & (near.j == ev.j))
+        if not len(rows):
+            return None, []
+        nv = complex(near.n[rows[0]])
+        return float(near.sd[rows[0]]), [(ev.i, nv), (ev.j, -nv)]
+
+    def _cancelled(self, before: _Sample, grads: list[tuple[int, complex]]
+                   ) -> dict[str, dict[str, Any]]:
+        """``barrier_cancelled``: an agent of the pair whose ``G_i`` (eq. 5) was cancelled,
+        or did not point away from the other box, at the sample before the contact."""
+        g, d = self.gains, before.info.report.detail
+        ratio = cancellation(d.G, d.pair_i, d.pair_j, d.pair_d, g.r_a, g.R_a, g.mu1, g.delta,
+                             d.obs_i, d.obs_d)
+        found = {}
+        for a, nv in grads:
+            Ga = complex(d.G[a])
+            away = (nv.conjugate() * Ga).real / abs(Ga) if Ga != 0 else 0.0
+            if ratio[a] < CANCELLED_BELOW or away <= 0:
+                found[str(a)] = {"ratio": float(ratio[a]), "away": float(away)}
+        return {"barrier_cancelled": found} if found else {}
+
+    def _entry_speed(self, ev: _Event, before: _Sample, sd: float | None,
+                     grads: list[tuple[int, complex]]) -> dict[str, dict[str, Any]]:
+        """The entry-speed cause: the pair's closing speed at its latest entry into the
+        rule's radius (or, entering within the last interval, at the sample before)."""
+        rule, g = self.entry, self.gains
+        assert rule is not None
+        speed = self._entry.get(self._key(ev.i, ev.j, ev.obstacle))
+        if sd is not None and sd >= rule.radius:  # it entered and touched within one step
+            dv = before.v[ev.i] - (0 if ev.obstacle else before.v[ev.j])
+            speed = float(-(grads[0][1].conjugate() * dv).real)
+        limit = rule.limit_obstacle if ev.obstacle else rule.limit
+        if speed is None or not speed > limit:
+            return {}
+        evidence: dict[str, Any] = {"entry_speed": speed, "limit": limit}
+        if rule.cause == "entry_speed_above_mu3":
+            evidence |= {"mu3": g.mu3, "mu3_needed": float(mu3_bound(speed, g.r_a, g.R_a))}
+        return {rule.cause: evidence}
+
+    def _features(self, ev: _Event, s: _Sample) -> tuple[Features, complex]:
+        """The closest features of the event's pair at ``s`` and the distance's gradient."""
+        i, j = ev.i, ev.j
+        a = (s.p[i], s.phi[i], self.lengths[i], self.widths[i])
+        if ev.obstacle:
+            o = self.obstacles
+            b = (o.c[j], o.phi[j], o.l[j], o.w[j])
+        else:
+            b = (s.p[j], s.phi[j], self.lengths[j], self.widths[j])
+        return closest_features(*a, *b), complex(signed_distance(*a, *b)[1])

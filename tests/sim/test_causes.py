@@ -1,0 +1,196 @@
+"""What preceded a contact (sim.record.causes): each cause on a purpose-built case that
+produces it, and the same case fixed as its negative control."""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import pytest
+
+import sim
+from sim.scenario import loads
+
+# Two boxes closing head-on along x, two bystanders far above and below; the paper's law
+# with the pure sgn (eps = 0).
+_HEAD_ON = """
+name: {name}
+seed: 21
+agents:
+  - {{pose: [{x0}, 0.0, 0.0], velocity: [{v}, 0.0], size: [0.5, 0.25]}}
+  - {{pose: [{x1}, 0.0, 0.0], velocity: [{v1}, 0.0], size: [0.5, 0.25]}}
+  - {{pose: [0.0, 1.8, 1.5708], size: [0.5, 0.25]}}
+  - {{pose: [0.0, -1.8, 1.5708], size: [0.5, 0.25]}}
+formation:
+  polygon: {{radius: 1.5}}
+sensing:
+  circulant: [1, 2]
+gains:
+  alpha: auto
+  mu3: {mu3}
+  mu4: 1.0
+  r_a: 0.1
+  R_a: 0.6
+  r_m: 6.5
+  R_m: 8.0
+  eps: 0.0
+timing:
+  duration: {duration}
+  dt: 0.01
+  substeps: 4
+controller: {controller}
+"""
+
+# Agent 1 stands still between agents 0 and 2, which close on it from both sides at the same
+# speed: its two barrier terms cancel exactly (G_1 = 0). The control moves agent 2 away, so
+# agent 1's barrier points away from agent 0.
+_SQUEEZE = """
+name: squeeze
+seed: 21
+agents:
+  - {{pose: [-1.5, 0.0, 0.0], velocity: [4.0, 0.0], size: [0.5, 0.25]}}
+  - {{pose: [0.0, 0.0, 0.0], size: [0.5, 0.25]}}
+  - {{pose: {third}, size: [0.5, 0.25]}}
+  - {{pose: [0.0, -3.0, 1.5708], size: [0.5, 0.25]}}
+formation:
+  points: [[-1.5, 0.0], [0.0, 0.0], [1.5, 0.0], [0.0, -3.0]]
+sensing:
+  circulant: [1, 2]
+gains:
+  alpha: auto
+  mu3: 6.0
+  mu4: 1.0
+  r_a: 0.02
+  R_a: 0.6
+  r_m: 6.5
+  R_m: 8.0
+  eps: 0.0
+timing:
+  duration: 1.0
+  dt: 0.01
+  substeps: 4
+"""
+
+# A small box moving at 3 m/s past the right end of a long one, no safety term, a control
+# period of 0.1 s: at the sample before the contact its closest features were two vertices,
+# at the contact its vertex and the long box's end edge. The control comes straight down
+# onto the long box's top edge.
+_SWITCH = """
+name: switch
+seed: 21
+agents:
+  - {{pose: [0.0, 0.0, 0.0], size: [2.0, 0.2]}}
+  - {{pose: [{x}, 0.55, 0.0], velocity: [{vx}, -3.0], size: [0.3, 0.3]}}
+  - {{pose: [-3.0, 3.0, 0.0], size: [0.3, 0.3]}}
+  - {{pose: [3.0, 3.0, 0.0], size: [0.3, 0.3]}}
+formation:
+  points: [[0.0, 0.0], [{x}, 0.55], [-3.0, 3.0], [3.0, 3.0]]
+sensing:
+  circulant: [1, 2]
+controller: {{kind: nominal}}
+gains:
+  alpha: auto
+  mu3: 5.0
+  mu4: 1.0
+  r_a: 0.1
+  R_a: 0.6
+  r_m: 6.5
+  R_m: 8.0
+timing:
+  duration: 0.5
+  dt: 0.1
+  substeps: 20
+"""
+
+
+def _failures(text: str) -> tuple[int, dict[str, Any]]:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        summary = sim.run(loads(text, "case.yaml").build()).summary
+    return int(summary["contact_count"]), summary["failures"]
+
+
+def _head_on(mu3: float, controller: str = "{kind: paper}", *, v: float = 2.5,
+             x: float = 1.5, duration: float = 1.0) -> str:
+    return _HEAD_ON.format(name="head_on", x0=-x, x1=x, v=v, v1=-v, mu3=mu3,
+                           duration=duration, controller=controller)
+
+
+def test_a_fast_head_on_pair_is_reported_above_the_mu3_bound():
+    contacts, f = _failures(_head_on(mu3=1.0))
+    assert contacts >= 1 and f["events"] == contacts
+    assert list(f["by_cause"]) == ["entry_speed_above_mu3"]
+    ev = f["first"][0]["evidence"]["entry_speed_above_mu3"]
+    assert ev["mu3"] == 1.0 and ev["mu3_needed"] > 1.0
+    assert ev["entry_speed"] > ev["limit"] == pytest.approx(2 * (1.0 * 0.5) ** 0.5)
+
+
+def test_negative_control_mu3_above_the_bound_is_not():
+    # the entry speed above (3.3 m/s) needs mu3 = 5.45: 8 is above it
+    contacts, f = _failures(_head_on(mu3=8.0))
+    assert contacts == 0 and f == {"events": 0, "by_cause": {}, "first": []}
+
+
+def test_an_agent_squeezed_between_symmetric_neighbours_has_its_barrier_cancelled():
+    contacts, f = _failures(_SQUEEZE.format(third="[1.5, 0.0, 0.0], velocity: [-4.0, 0.0]"))
+    assert contacts >= 1
+    assert list(f["by_cause"]) == ["barrier_cancelled"]
+    first = f["first"][0]
+    assert first["pair"] in ([0, 1], [1, 2])
+    assert first["evidence"]["barrier_cancelled"]["1"]["ratio"] < 0.2  # agent 1, squeezed
+
+
+def test_negative_control_one_neighbour_only_is_not_cancelled():
+    contacts, f = _failures(_SQUEEZE.format(third="[1.5, 2.0, 0.0]"))
+    assert "barrier_cancelled" not in f["by_cause"]
+    assert contacts == 0  # the squeezed agent's own barrier pushes it away in time
+
+
+def test_features_switching_between_samples_are_a_vertex_switch():
+    contacts, f = _failures(_SWITCH.format(x=1.45, vx=-3.0))
+    assert contacts == 1 and list(f["by_cause"]) == ["vertex_switch"]
+    ev = f["first"][0]["evidence"]["vertex_switch"]
+    assert ev["before"] != ev["after"] and ev["turn_degrees"] > 10
+
+
+def test_negative_control_the_same_features_before_and_at_the_contact_are_not():
+    contacts, f = _failures(_SWITCH.format(x=0.3, vx=0.0))
+    assert contacts == 1 and f["by_cause"] == {"none found": 1}
+
+
+def test_an_acceleration_limit_that_cannot_stop_the_pair_makes_the_cbf_qp_infeasible():
+    # closing at 0.9 m/s, below a1 (R_a - r_safe) = 1 m/s: the entry alone is safe
+    slow = {"v": 0.45, "x": 0.9, "duration": 3.0}
+    contacts, f = _failures(_head_on(5.0, "{kind: cbf, options: {u_max: 0.05}}", **slow))
+    assert contacts >= 1 and list(f["by_cause"]) == ["qp_infeasible"]
+    ev = f["first"][0]["evidence"]["qp_infeasible"]
+    assert ev["agents"] == [0, 1] and ev["slack"] > 0
+
+
+def test_negative_control_a_limit_that_can_stop_it_is_not_infeasible():
+    slow = {"v": 0.45, "x": 0.9, "duration": 3.0}
+    contacts, f = _failures(_head_on(5.0, "{kind: cbf, options: {u_max: 5.0}}", **slow))
+    assert contacts == 0 and "qp_infeasible" not in f["by_cause"]
+
+
+def test_a_pair_entering_the_cbf_radius_too_fast_is_reported_against_its_limit():
+    contacts, f = _failures(_head_on(5.0, "{kind: cbf}"))
+    assert contacts >= 1 and list(f["by_cause"]) == ["entry_speed_above_cbf"]
+    ev = f["first"][0]["evidence"]["entry_speed_above_cbf"]
+    assert ev["limit"] == pytest.approx(2.0 * (0.6 - 0.1)) and ev["entry_speed"] > ev["limit"]
+
+
+def test_negative_control_a_faster_barrier_rate_admits_that_entry():
+    # a1 = 8: the limit 4 m/s is above the entry speed 3.3 m/s
+    contacts, f = _failures(_head_on(5.0, "{kind: cbf, options: {a1: 8.0}}"))
+    assert f["events"] == contacts and "entry_speed_above_cbf" not in f["by_cause"]
+
+
+def test_a_link_reaching_R_m_is_an_event_once():
+    text = (_head_on(1.0, "{kind: nominal}", v=-3.0)
+            .replace("r_m: 6.5", "r_m: 3.0").replace("R_m: 8.0", "R_m: 4.0"))
+    contacts, f = _failures(text)
+    lost = [ev for ev in f["first"] if ev["kind"] == "link_lost"]
+    assert contacts == 0 and f["events"] == len(lost) >= 1
+    assert [0, 1] in [ev["pair"] for ev in lost]
+    assert len({tuple(ev["pair"]) for ev in lost}) == len(lost)  # each link once
