@@ -5,9 +5,10 @@
 For each scenario (default ``benchmarks/formation_10.yaml`` and ``scenarios/swarm_100.yaml``)
 the whole run is stepped twice, alternately, ``--repeat`` times each: once through
 ``Simulation.step`` (physics, poses, sensing, control, audit, then the loop's own work:
-finiteness checks, the step recorder, sampling, the stall detector, the step record), and
-once through the stages alone on a second Simulation of the same scenario (physics, poses,
-broadcast, observation, control, audit: what ``rectform bench`` times). Both do the same
+finiteness checks, the step recorder, the causes recorder, sampling, the stall detector,
+the step record), and once through the stages alone on a second Simulation of the same
+scenario (physics, poses, broadcast, observation, control, audit: what ``rectform bench``
+times). Both do the same
 steps on the same states (same scenario, same seed). The fastest of each is compared; an
 instrumented pass then splits the loop's share by part (the rest: finiteness checks of
 the state and the control, timers, the step record).
@@ -76,6 +77,7 @@ def _split(path: Path) -> dict[str, float]:
         return wrapper
 
     sim.recorder.record = timed("recorder", sim.recorder.record)  # type: ignore[method-assign]
+    sim.causes.record = timed("causes", sim.causes.record)  # type: ignore[method-assign]
     sim._samples.add = timed("sampling", sim._samples.add)  # type: ignore[method-assign]
     sim.stalls.update = timed("stall detector", sim.stalls.update)  # type: ignore[method-assign]
     # what the step computes for the stall detector

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from sim.figures.blocks import stale, write
-from sim.figures.comparison import store
+from sim.figures.comparison import EXAMPLE_RECORDS, RECORDS, store
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -20,10 +20,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--store-comparisons", type=Path, metavar="DIR",
                     help="first store DIR/*/compare.json as the comparison records "
                          "(make comparison)")
+    ap.add_argument("--store-examples", type=Path, metavar="DIR",
+                    help="first store DIR/*/compare.json as the records of docs/examples/ "
+                         "(make comparison)")
     args = ap.parse_args(argv)
-    if args.store_comparisons is not None:
-        for f in sorted(args.store_comparisons.glob("*/compare.json")):
-            print(f"stored {store(f, args.root)}")
+    for given, folder in ((args.store_comparisons, RECORDS),
+                          (args.store_examples, EXAMPLE_RECORDS)):
+        if given is not None:
+            for f in sorted(given.glob("*/compare.json")):
+                print(f"stored {store(f, args.root, folder)}")
     if args.check:
         problems = stale(args.root)
         for line in problems:

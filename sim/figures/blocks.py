@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sim.figures import comparison
+from sim.figures import comparison, failures
 from sim.figures.records import read_record
 from sim.record.io import atomic_path
 from sim.report.markdown import table
@@ -34,6 +34,8 @@ class Records:
     by_name: Mapping[str, Mapping[str, Any]]
     #: The comparison records (:mod:`sim.figures.comparison`), by scenario name.
     compared: Mapping[str, Mapping[str, Any]]
+    #: The comparison records of docs/examples/, by scenario name.
+    examples: Mapping[str, Mapping[str, Any]]
 
     @classmethod
     def load(cls, root: Path) -> Records:
@@ -42,7 +44,9 @@ class Records:
             rec = read_record(root / "videos" / f"{f.stem}.json")
             if rec is not None:
                 out[rec["summary"]["scenario"]] = rec
-        return cls(out, comparison.load(root, out))
+        examples = [f.stem for f in sorted((root / comparison.EXAMPLES).glob("*.yaml"))]
+        return cls(out, comparison.load(root, out),
+                   comparison.load(root, examples, comparison.EXAMPLE_RECORDS))
 
 
 def _results(records: Records) -> str:
@@ -110,6 +114,8 @@ FIGURES: dict[str, Callable[[Records], str]] = {
     "prediction": _prediction,
     "comparison": lambda r: comparison.table(r.compared),
     "comparison-ratios": lambda r: comparison.ratios(r.compared),
+    "failure-causes": lambda r: failures.table(r.examples),
+    "failure-evidence": lambda r: failures.evidence(r.examples),
 }
 
 

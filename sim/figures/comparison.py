@@ -21,6 +21,10 @@ from sim.record.provenance import provenance
 
 #: Where the comparison records live, relative to the repository.
 RECORDS = Path("docs/records/compare")
+#: The scenario files docs/comparison.md runs as a new user would (not shipped scenarios:
+#: they claim nothing) and where their comparison records live.
+EXAMPLES = Path("docs/examples")
+EXAMPLE_RECORDS = Path("docs/records/examples")
 _TIMINGS = ("us_per_agent_step", "sensor_us_per_agent_step")
 
 
@@ -36,21 +40,23 @@ def _without_timings(data: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def store(compare_json: Path, root: Path) -> Path:
-    """Store one ``compare.json`` as the record of its scenario; the record's path."""
+def store(compare_json: Path, root: Path, folder: Path = RECORDS) -> Path:
+    """Store one ``compare.json`` as the record of its scenario in ``folder`` (relative to
+    ``root``); the record's path."""
     data = json.loads(compare_json.read_text(encoding="utf-8"))
-    path = root / RECORDS / f"{data['scenario']}.json"
+    path = root / folder / f"{data['scenario']}.json"
     record = _without_timings(data)
     record["order"] = list(data["controllers"])  # the record's keys are sorted
     write_record(path, record)
     return path
 
 
-def load(root: Path, names: Iterable[str]) -> dict[str, dict[str, Any]]:
-    """The comparison records of ``names`` that exist, in that order."""
+def load(root: Path, names: Iterable[str], folder: Path = RECORDS
+         ) -> dict[str, dict[str, Any]]:
+    """The comparison records of ``names`` in ``folder`` that exist, in that order."""
     out = {}
     for name in names:
-        path = root / RECORDS / f"{name}.json"
+        path = root / folder / f"{name}.json"
         if path.is_file():
             out[name] = json.loads(path.read_text(encoding="utf-8"))
     return out

@@ -25,8 +25,9 @@ across the interval:
   interval and the direction the safety term acted on was no longer the one that mattered.
 * ``none found`` when none of these holds.
 
-Per step the recorder keeps a reference to the step's record and the closing speed of each
-pair entering ``R_a``; the causes are computed only when an event happens.
+Per step the recorder keeps a reference to the step's record and the closing speeds of the
+pairs that entered ``R_a`` (found by the step recorder's compiled tally); the causes are
+computed only when an event happens.
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ from controllers.paper import PaperController
 from controllers.protocol import Controller
 from controllers.sensing import Rectangles
 from sim.pipeline.info import StepInfo
+from sim.record.metrics import closing_speed
+from sim.record.tally import entries
 from sim.world.space import AGENT_AGENT, Contact
 
 __all__ = ["CANCELLED_BELOW", "CAUSES", "FIRST", "NONE_FOUND", "SWITCH_DEGREES",
@@ -93,18 +96,6 @@ def rules(controller: Controller, gains: SafetyGains) -> tuple[bool, EntryRule |
 
 
 @dataclass(frozen=True)
-class _Sample:
-    """What the recorder keeps of a control step: the poses (copied: a world may reuse its
-    buffers), the true distances and what the controller reported."""
-
-    t: float
-    p: np.ndarray
-    phi: np.ndarray
-    v: np.ndarray
-    info: StepInfo
-
-
-@dataclass(frozen=True)
 class _Event:
     t: float
     kind: str
@@ -140,30 +131,44 @@ class CauseRecorder:
         self.lengths, self.widths, self.obstacles = lengths, widths, obstacles
         self.links = links
         self.n = len(lengths)
-        self._prev: _Sample | None = None
-        self._inside = np.zeros(0, np.int64)  # keys of the pairs inside entry.radius
-        self._entry: dict[int, float] = {}  # closing speed at the latest entry, by key
+        self._prev: StepInfo | None = None
+        none = np.zeros(0, np.int64)
+        self._inside = (none, none)  # keys of the pairs inside a radius of its own
+        self._entry: dict[tuple[bool, int], float] = {}  # speed at the latest entry, by key
         self._lost = np.zeros(len(links), bool)
         self.count = 0
         self.by_cause: Counter[str] = Counter()
         self.first: list[dict[str, Any]] = []
 
-    def record(self, info: StepInfo) -> None:
+    def record(self, info: StepInfo, entered: tuple[np.ndarray, ...] | None = None) -> None:
         """One control step: explain its events from the step before, then note the pairs
-        that entered the entry rule's radius."""
+        that entered the entry rule's radius.
+
+        ``entered``: the pairs that entered ``R_a`` at this step with their closing speeds,
+        as :attr:`sim.record.metrics.StepRecorder.entered` has them (found here when not
+        given, or when the rule's radius is another).
+        """
+        link_d = info.near.link_d
+        if info.contacts or (len(link_d) and link_d.max() >= self.gains.R_m):
+            for ev in self._events(info):
+                self._add(ev, self._explain(ev, info))
+        if self.entry is not None:
+            if entered is None or self.entry.radius != self.gains.R_a:
+                entered = self._entered(info, self.entry.radius)
+            keys, speeds, okeys, ospeeds = entered
+            for obstacle, k, x in ((False, keys, speeds), (True, okeys, ospeeds)):
+                for key, speed in zip(k.tolist(), x.tolist(), strict=True):
+                    self._entry[obstacle, key] = speed
+        self._prev = info
+
+    def _events(self, info: StepInfo) -> list[_Event]:
+        """This step's contacts, then the links that reached ``R_m`` for the first time."""
         events = [self._contact(c) for c in info.contacts]
         crossed = info.near.link_d >= self.gains.R_m
         new = np.flatnonzero(crossed & ~self._lost)
-        if len(new):
-            self._lost |= crossed
-            events += [_Event(info.t, "link_lost", int(self.links[k, 0]),
-                              int(self.links[k, 1]), False) for k in new]
-        now = _Sample(info.t, info.p.copy(), info.phi.copy(), info.v.copy(), info)
-        for ev in events:
-            self._add(ev, self._explain(ev, now))
-        if self.entry is not None:
-            self._entries(info, self.entry.radius)
-        self._prev = now
+        self._lost |= crossed
+        return events + [_Event(info.t, "link_lost", int(self.links[k, 0]),
+                                int(self.links[k, 1]), False) for k in new]
 
     def block(self) -> dict[str, Any]:
         """summary.json's ``failures``: ``events`` (how many), ``by_cause`` (events per
@@ -188,33 +193,24 @@ class CauseRecorder:
                                "obstacle": ev.obstacle, "causes": causes,
                                "evidence": evidence})
 
-    def _key(self, i: int, j: int, obstacle: bool) -> int:
-        return self.n * self.n + j * self.n + i if obstacle else i * self.n + j
+    def _entered(self, info: StepInfo, radius: float) -> tuple[np.ndarray, ...]:
+        """The pairs that entered ``radius`` at this step (keys and closing speeds, agents
+        then obstacles), by the step recorder's kernel."""
+        near, v, n = info.near, info.v, self.n
+        _, now, keys, speeds = entries(near.i, near.j, near.sd, near.n, v, False, n, radius,
+                                       self._inside[0])
+        _, onow, okeys, ospeeds = entries(near.oi, near.ok, near.osd, near.on, v, True, n,
+                                          radius, self._inside[1])
+        self._inside = (now, onow)
+        return keys, speeds, okeys, ospeeds
 
-    def _entries(self, info: StepInfo, R_a: float) -> None:
-        """The closing speed of each pair entering ``R_a`` at this step (agents and
-        obstacles); nothing to do when the set of pairs inside did not change."""
-        near, n = info.near, self.n
-        sel, osel = near.sd < R_a, near.osd < R_a
-        keys = np.concatenate([near.i[sel] * n + near.j[sel],
-                               n * n + near.ok[osel] * n + near.oi[osel]])
-        if np.array_equal(keys, self._inside):
-            return
-        fresh = ~np.isin(keys, self._inside)
-        if fresh.any():
-            dv = np.concatenate([info.v[near.i[sel]] - info.v[near.j[sel]], info.v[near.oi[osel]]])
-            nv = np.concatenate([near.n[sel], near.on[osel]])
-            speed = -(nv.conj() * dv).real  # closing speed: -d(sd)/dt, headings held
-            self._entry.update(zip(keys[fresh].tolist(), speed[fresh].tolist(), strict=True))
-        self._inside = keys
-
-    def _explain(self, ev: _Event, now: _Sample) -> dict[str, dict[str, Any]]:
+    def _explain(self, ev: _Event, now: StepInfo) -> dict[str, dict[str, Any]]:
         """The evidence of each cause that holds for ``ev``, by cause."""
         before = self._prev
         if before is None:  # touching at the start: nothing preceded it
             return {}
         out: dict[str, dict[str, Any]] = {}
-        detail = before.info.report.detail
+        detail = before.report.detail
         agents = (ev.i,) if ev.obstacle else (ev.i, ev.j)
         infeasible = getattr(detail, "infeasible", None)
         slack = getattr(detail, "slack", None)
@@ -235,10 +231,10 @@ class CauseRecorder:
                                     "after": [f1.vertex, f1.feature], "turn_degrees": turn}
         return out
 
-    def _pair(self, ev: _Event, s: _Sample) -> tuple[float | None, list[tuple[int, complex]]]:
+    def _pair(self, ev: _Event, s: StepInfo) -> tuple[float | None, list[tuple[int, complex]]]:
         """The pair's signed distance at ``s`` as sensed (None when it was not within the
         sensing radius) and the gradient of each agent of it."""
-        near = s.info.near
+        near = s.near
         if ev.obstacle:
             rows = np.flatnonzero((near.oi == ev.i) & (near.ok == ev.j))
             if not len(rows):
@@ -250,11 +246,11 @@ class CauseRecorder:
         nv = complex(near.n[rows[0]])
         return float(near.sd[rows[0]]), [(ev.i, nv), (ev.j, -nv)]
 
-    def _cancelled(self, before: _Sample, grads: list[tuple[int, complex]]
+    def _cancelled(self, before: StepInfo, grads: list[tuple[int, complex]]
                    ) -> dict[str, dict[str, Any]]:
         """``barrier_cancelled``: an agent of the pair whose ``G_i`` (eq. 5) was cancelled,
         or did not point away from the other box, at the sample before the contact."""
-        g, d = self.gains, before.info.report.detail
+        g, d = self.gains, before.report.detail
         ratio = cancellation(d.G, d.pair_i, d.pair_j, d.pair_d, g.r_a, g.R_a, g.mu1, g.delta,
                              d.obs_i, d.obs_d)
         found = {}
@@ -265,16 +261,18 @@ class CauseRecorder:
                 found[str(a)] = {"ratio": float(ratio[a]), "away": float(away)}
         return {"barrier_cancelled": found} if found else {}
 
-    def _entry_speed(self, ev: _Event, before: _Sample, sd: float | None,
+    def _entry_speed(self, ev: _Event, before: StepInfo, sd: float | None,
                      grads: list[tuple[int, complex]]) -> dict[str, dict[str, Any]]:
         """The entry-speed cause: the pair's closing speed at its latest entry into the
         rule's radius (or, entering within the last interval, at the sample before)."""
         rule, g = self.entry, self.gains
         assert rule is not None
-        speed = self._entry.get(self._key(ev.i, ev.j, ev.obstacle))
+        n = self.n
+        key = (True, ev.j * n + ev.i) if ev.obstacle else (False, ev.i * n + ev.j)
+        speed = self._entry.get(key)
         if sd is not None and sd >= rule.radius:  # it entered and touched within one step
             dv = before.v[ev.i] - (0 if ev.obstacle else before.v[ev.j])
-            speed = float(-(grads[0][1].conjugate() * dv).real)
+            speed = float(closing_speed(np.asarray(grads[0][1]), np.asarray(dv)))
         limit = rule.limit_obstacle if ev.obstacle else rule.limit
         if speed is None or not speed > limit:
             return {}
@@ -283,7 +281,7 @@ class CauseRecorder:
             evidence |= {"mu3": g.mu3, "mu3_needed": float(mu3_bound(speed, g.r_a, g.R_a))}
         return {rule.cause: evidence}
 
-    def _features(self, ev: _Event, s: _Sample) -> tuple[Features, complex]:
+    def _features(self, ev: _Event, s: StepInfo) -> tuple[Features, complex]:
         """The closest features of the event's pair at ``s`` and the distance's gradient."""
         i, j = ev.i, ev.j
         a = (s.p[i], s.phi[i], self.lengths[i], self.widths[i])

@@ -69,6 +69,10 @@ class StepRecorder:
         self.maxima: dict[str, float] = {}  # the controller's magnitudes, largest
         self._inside = np.zeros(0, np.int64)
         self._inside_obs = np.zeros(0, np.int64)
+        none = np.zeros(0, np.int64)
+        #: The pairs that entered R_a at the last step: agents' keys ``i n + j`` and their
+        #: closing speeds, then agent i against obstacle k as ``k n + i`` and theirs.
+        self.entered: tuple[np.ndarray, ...] = (none, np.zeros(0), none, np.zeros(0))
         self._steps = steps
         self.events: dict[str, np.ndarray] = {}  # per disturbance event, its value per step
 
@@ -109,12 +113,13 @@ class StepRecorder:
         """One control step: its true distances, pymunk's clearance, the commanded control
         and what the controller reported."""
         near, clr, v, a = info.near, info.clearance, info.v, info.u
-        self._inside, self._inside_obs = tally(
+        self._inside, self._inside_obs, *entered = tally(
             self._series, self._acc, self.k, info.t, dt,
             near.i, near.j, near.sd, near.n, near.oi, near.ok, near.osd, near.on,
             near.link_d, clr.i, clr.j, clr.d, clr.oi, clr.ok, clr.od,
             v, a, _NO_CONTROL if self.prev_a is None else self.prev_a, self.tv, self.lost,
             self.R_a, self.R_m, self._inside, self._inside_obs)
+        self.entered = (entered[0], entered[1], entered[2], entered[3])
         self.prev_a = a
         for key, c in info.report.counts.items():
             self.counts[key] = self.counts.get(key, 0) + int(c)

@@ -18,7 +18,7 @@ from controllers.kernels.arith import cabs, cmul
 from controllers.kernels.cache import cached_njit
 from controllers.kernels.search import argsort, lower_bound
 
-__all__ = ["tally"]
+__all__ = ["entries", "tally"]
 
 
 @register_jitable
@@ -44,11 +44,14 @@ def _agreement(ci: np.ndarray, cj: np.ndarray, cd: np.ndarray, pi: np.ndarray,
 @register_jitable
 def _entries(i: np.ndarray, j: np.ndarray, d: np.ndarray, nv: np.ndarray, v: np.ndarray,
              obstacle: bool, n: int, radius: float, before: np.ndarray
-             ) -> tuple[float, np.ndarray]:
+             ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
     """Largest closing speed of the pairs with ``d < radius`` not inside before (0 if
-    none), and the sorted keys of the pairs inside now (:meth:`StepRecorder._entries`)."""
+    none), the sorted keys of the pairs inside now, and the keys and closing speeds of
+    those that entered (:meth:`StepRecorder.record`)."""
     keys = np.empty(len(d), np.int64)
-    m = 0
+    fresh = np.empty(len(d), np.int64)
+    speeds = np.empty(len(d))
+    m = f = 0
     speed = 0.0
     for q in range(len(d)):
         if not d[q] < radius:
@@ -62,9 +65,21 @@ def _entries(i: np.ndarray, j: np.ndarray, d: np.ndarray, nv: np.ndarray, v: np.
         a = v[i[q]]
         dvr, dvi = (a.real, a.imag) if obstacle else (a.real - v[j[q]].real,
                                                       a.imag - v[j[q]].imag)
-        speed = max(speed, -cmul(nv[q].real, -nv[q].imag, dvr, dvi)[0])
+        closing = -cmul(nv[q].real, -nv[q].imag, dvr, dvi)[0]
+        speed = max(speed, closing)
+        fresh[f], speeds[f] = key, closing
+        f += 1
     keys = keys[:m]
-    return speed, keys[argsort(keys)]
+    return speed, keys[argsort(keys)], fresh[:f], speeds[:f]
+
+
+@cached_njit
+def entries(i: np.ndarray, j: np.ndarray, d: np.ndarray, nv: np.ndarray, v: np.ndarray,
+            obstacle: bool, n: int, radius: float, before: np.ndarray
+            ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """The entries into ``radius`` alone, as :func:`tally` finds them into ``R_a``
+    (:class:`sim.record.causes.CauseRecorder` at a radius of its own)."""
+    return _entries(i, j, d, nv, v, obstacle, n, radius, before)
 
 
 @register_jitable
@@ -144,9 +159,10 @@ def tally(series: np.ndarray, acc: np.ndarray, k: int, t: float, dt: float,
     (largest). ``tv`` and ``lost`` are updated too (``tv`` only when ``prev_a`` has one
     entry per agent).
 
-    Returns the pairs inside ``R_a`` now (agents, obstacles) for the next step. Stored
-    here rather than returned: handing Python a 13-tuple to store item by item cost more
-    than the tally.
+    Returns the pairs inside ``R_a`` now (agents, obstacles) for the next step, and the
+    keys and closing speeds of the pairs that entered ``R_a`` (agents, obstacles). The rest
+    is stored here rather than returned: handing Python a 13-tuple to store item by item
+    cost more than the tally.
     """
     n = len(v)
     largest = -np.inf
@@ -165,8 +181,10 @@ def tally(series: np.ndarray, acc: np.ndarray, k: int, t: float, dt: float,
     for q in range(n):
         peak = max(peak, size[q])
     size *= size
-    worst, now = _entries(pair_i, pair_j, pair_d, pair_n, v, False, n, R_a, inside)
-    worst_obs, now_obs = _entries(obs_i, obs_k, obs_d, obs_n, v, True, n, R_a, inside_obs)
+    worst, now, fresh, speeds = _entries(pair_i, pair_j, pair_d, pair_n, v, False, n, R_a,
+                                         inside)
+    worst_obs, now_obs, fresh_obs, speeds_obs = _entries(obs_i, obs_k, obs_d, obs_n, v, True,
+                                                         n, R_a, inside_obs)
     series[0, k] = t
     series[1, k], series[2, k] = _least(pair_d), _least(obs_d)
     series[3, k], series[4, k] = _least(clr_d), _least(clr_od)
@@ -176,5 +194,5 @@ def tally(series: np.ndarray, acc: np.ndarray, k: int, t: float, dt: float,
     acc[2] = max(acc[2], worst_obs)
     acc[3] += _pairwise_sum(size) * dt / n
     acc[4] = max(acc[4], peak)
-    return now, now_obs
+    return now, now_obs, fresh, speeds, fresh_obs, speeds_obs
 

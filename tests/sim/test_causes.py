@@ -194,3 +194,13 @@ def test_a_link_reaching_R_m_is_an_event_once():
     assert contacts == 0 and f["events"] == len(lost) >= 1
     assert [0, 1] in [ev["pair"] for ev in lost]
     assert len({tuple(ev["pair"]) for ev in lost}) == len(lost)  # each link once
+
+
+def test_the_cbf_entry_is_counted_at_its_own_sensing_radius():
+    contacts, f = _failures(_head_on(5.0, "{kind: cbf, options: {sensing_radius: 0.5}}"))
+    ev = f["first"][0]["evidence"]["entry_speed_above_cbf"]
+    assert contacts >= 1 and ev["limit"] == pytest.approx(2.0 * (0.5 - 0.1))
+    # the same approach, entering later: slower (the formation law brakes the pair on the way)
+    _, at_R_a = _failures(_head_on(5.0, "{kind: cbf}"))
+    assert 0 < ev["entry_speed"] < at_R_a["first"][0]["evidence"]["entry_speed_above_cbf"][
+        "entry_speed"]

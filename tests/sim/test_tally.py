@@ -26,7 +26,7 @@ def _step(*args: object) -> tuple:
     of its series column, the compared pairs, the worst entry speeds, the pairs inside now,
     sum |a|^2 / n and max |a|."""
     series, acc = np.full((7, 1), np.nan), np.zeros(5)
-    now, now_obs = tally(series, acc, 0, 0.0, 1.0, *args)
+    now, now_obs, *_ = tally(series, acc, 0, 0.0, 1.0, *args)
     assert series[0, 0] == 0.0
     return (*series[1:, 0], int(acc[0]), acc[1], acc[2], now, now_obs, acc[3], acc[4])
 
@@ -136,7 +136,7 @@ def test_steps_fill_their_columns_and_keep_the_running_totals() -> None:
                 rng.standard_normal(n) + 1j * rng.standard_normal(n),
                 rng.standard_normal(n) + 1j * rng.standard_normal(n), prev)
         want = _step(*args, np.zeros(n), np.zeros(4, bool), 0.6, 6.0, inside, empty_i)
-        now, _ = tally(series, acc, k, 0.1 * k, 0.01, *args, np.zeros(n), np.zeros(4, bool),
+        now, *_ = tally(series, acc, k, 0.1 * k, 0.01, *args, np.zeros(n), np.zeros(4, bool),
                        0.6, 6.0, inside, empty_i)
         assert series[0, k] == 0.1 * k and tuple(series[1:, k]) == want[:6]
         np.testing.assert_array_equal(now, want[9])
