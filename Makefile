@@ -29,8 +29,9 @@ figures: $(STAMP)
 	$(BIN)/python -m sim.figures
 
 # docs/comparison.md: every shipped scenario under paper, cbf and nominal (records in
-# docs/records/compare/; not those too long for CI's full run), and the side-by-side video
-# of theorem1_swap.
+# docs/records/compare/; not those too long for CI's full run), the side-by-side video
+# of theorem1_swap, and docs/examples/ under paper, cbf, their own block (cbf centralized)
+# and nominal (records in docs/records/examples/).
 comparison: $(STAMP)
 	rm -rf out/compare
 	for f in scenarios/*.yaml; do \
@@ -39,7 +40,13 @@ comparison: $(STAMP)
 	    || [ $$? -eq 1 ] || exit 2; done
 	$(BIN)/rectform compare scenarios/theorem1_swap.yaml --no-progress --out out/compare-video \
 	  --video videos/compare_theorem1_swap.mp4 --camera follow --size 576x320
-	$(BIN)/python -m sim.figures --store-comparisons out/compare
+	rm -rf out/compare-examples
+	for f in docs/examples/*.yaml; do \
+	  $(BIN)/rectform compare $$f --controllers paper,cbf,scenario,nominal --no-video \
+	    --no-progress --out out/compare-examples/$$(basename $$f .yaml) \
+	    || [ $$? -eq 1 ] || exit 2; done
+	$(BIN)/python -m sim.figures --store-comparisons out/compare \
+	  --store-examples out/compare-examples
 
 test: $(STAMP)
 	$(BIN)/ruff check .

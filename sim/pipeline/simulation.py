@@ -156,7 +156,7 @@ class Simulation:
             raise
         info = self._info(st)
         self.recorder.record(info, s.dt)
-        self.causes.record(info, self.recorder.entered)
+        self.causes.record(info, self.recorder)
         self._k += 1
         return info
 

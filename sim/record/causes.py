@@ -46,7 +46,7 @@ from controllers.paper import PaperController
 from controllers.protocol import Controller
 from controllers.sensing import Rectangles
 from sim.pipeline.info import StepInfo
-from sim.record.metrics import closing_speed
+from sim.record.metrics import StepRecorder, closing_speed
 from sim.record.tally import entries
 from sim.world.space import AGENT_AGENT, Contact
 
@@ -140,25 +140,21 @@ class CauseRecorder:
         self.by_cause: Counter[str] = Counter()
         self.first: list[dict[str, Any]] = []
 
-    def record(self, info: StepInfo, entered: tuple[np.ndarray, ...] | None = None) -> None:
-        """One control step: explain its events from the step before, then note the pairs
-        that entered the entry rule's radius.
-
-        ``entered``: the pairs that entered ``R_a`` at this step with their closing speeds,
-        as :attr:`sim.record.metrics.StepRecorder.entered` has them (found here when not
-        given, or when the rule's radius is another).
-        """
-        link_d = info.near.link_d
-        if info.contacts or (len(link_d) and link_d.max() >= self.gains.R_m):
+    def record(self, info: StepInfo, metrics: StepRecorder) -> None:
+        """One control step, after ``metrics`` recorded it: explain its events from the
+        step before, then note the pairs that entered the entry rule's radius (those that
+        entered ``R_a`` the step recorder's tally found; another radius, found here)."""
+        if info.contacts or metrics.largest_link >= self.gains.R_m:
             for ev in self._events(info):
                 self._add(ev, self._explain(ev, info))
         if self.entry is not None:
-            if entered is None or self.entry.radius != self.gains.R_a:
-                entered = self._entered(info, self.entry.radius)
+            entered = (metrics.entered if self.entry.radius == self.gains.R_a
+                       else self._entered(info, self.entry.radius))
             keys, speeds, okeys, ospeeds = entered
-            for obstacle, k, x in ((False, keys, speeds), (True, okeys, ospeeds)):
-                for key, speed in zip(k.tolist(), x.tolist(), strict=True):
-                    self._entry[obstacle, key] = speed
+            if len(keys) or len(okeys):
+                for obstacle, k, x in ((False, keys, speeds), (True, okeys, ospeeds)):
+                    for key, speed in zip(k.tolist(), x.tolist(), strict=True):
+                        self._entry[obstacle, key] = speed
         self._prev = info
 
     def _events(self, info: StepInfo) -> list[_Event]:

@@ -82,6 +82,11 @@ class StepRecorder:
         return int(self._acc[0])
 
     @property
+    def largest_link(self) -> float:
+        """The largest maintained-link distance at the last step (-inf without links)."""
+        return float(self._series[5, self.k - 1]) if self.k else -np.inf
+
+    @property
     def worst_entry(self) -> float:
         """Largest closing speed of two agents entering ``R_a`` of each other."""
         return float(self._acc[1])
