@@ -11,7 +11,7 @@ agents:
   size: [0.6, 0.3]
   heading: random
   region: [0.0, 0.0, 4.5, 4.5]
-  min_gap: 0.05
+  min_gap: 0.12
 formation:
   grid: {cols: 6, spacing: [1.0, 1.0]}
 sensing:

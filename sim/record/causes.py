@@ -128,6 +128,9 @@ class CauseRecorder:
                  obstacles: Rectangles, links: np.ndarray, barrier: bool,
                  entry: EntryRule | None) -> None:
         self.gains, self.barrier, self.entry = gains, barrier, entry
+        # read every step: held as plain floats
+        self._R_m, self._R_a = gains.R_m, gains.R_a
+        self._radius = None if entry is None else entry.radius
         self.lengths, self.widths, self.obstacles = lengths, widths, obstacles
         self.links = links
         self.n = len(lengths)
@@ -144,13 +147,12 @@ class CauseRecorder:
         """One control step, after ``metrics`` recorded it: explain its events from the
         step before, then note the pairs that entered the entry rule's radius (those that
         entered ``R_a`` the step recorder's tally found; another radius, found here)."""
-        if info.contacts or metrics.largest_link >= self.gains.R_m:
+        if info.contacts or metrics.largest_link >= self._R_m:
             for ev in self._events(info):
                 self._add(ev, self._explain(ev, info))
-        if self.entry is not None:
-            entered = (metrics.entered if self.entry.radius == self.gains.R_a
-                       else self._entered(info, self.entry.radius))
-            keys, speeds, okeys, ospeeds = entered
+        if self._radius is not None:
+            keys, speeds, okeys, ospeeds = (metrics.entered if self._radius == self._R_a
+                                            else self._entered(info, self._radius))
             if len(keys) or len(okeys):
                 for obstacle, k, x in ((False, keys, speeds), (True, okeys, ospeeds)):
                     for key, speed in zip(k.tolist(), x.tolist(), strict=True):

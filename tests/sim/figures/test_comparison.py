@@ -47,3 +47,28 @@ def test_a_row_whose_trajectory_moved_is_named(root, records):
     row["contacts"] += 1  # ... or, where the bits may differ, in its figures
     whys = comparison.rerun_row(root, data, "nominal", row)
     assert whys and all(f"{name} under nominal" in w for w in whys)
+
+
+def test_every_example_has_a_record_under_the_four_contenders(root, records):
+    names = sorted(f.stem for f in (root / comparison.EXAMPLES).glob("*.yaml"))
+    assert names and sorted(records.examples) == names
+    for data in records.examples.values():
+        assert data["order"] == ["paper", "cbf", "scenario", "nominal"]
+        assert data["controllers"]["scenario"]["controller"]["options"] == {
+            "mode": "centralized"}
+        for entry in data["controllers"].values():
+            f = entry["failures"]
+            assert f["events"] == entry["totals"]["contacts"] + entry["totals"]["links_lost"]
+
+
+def test_the_examples_claim_nothing(root):
+    from sim.scenario import load
+    for f in sorted((root / comparison.EXAMPLES).glob("*.yaml")):
+        assert load(f).expect.model_dump(exclude_defaults=True) == {}, f.name
+
+
+@pytest.mark.slow
+def test_the_explained_cbf_run_of_an_example_runs_again_to_its_record(root, records):
+    data = records.examples["long_boxes_crossing"]
+    row = data["controllers"]["cbf"]["rows"][0]
+    assert comparison.rerun_row(root, data, "cbf", row) == []
