@@ -168,8 +168,8 @@ def why(entry: Mapping[str, Any]) -> str:
     f = entry.get("failures")
     if not f or not f["events"]:
         return "-"
-    causes = ", ".join(f"{'none' if c == NONE_FOUND else c} {k}"
-                       for c, k in f["by_cause"].items())
+    ranked = sorted(f["by_cause"].items(), key=lambda kv: (-kv[1], kv[0]))  # records sort keys
+    causes = ", ".join(f"{'none' if c == NONE_FOUND else c} {k}" for c, k in ranked)
     return f"{f['events']}: {causes}"
 
 

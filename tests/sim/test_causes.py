@@ -204,3 +204,14 @@ def test_the_cbf_entry_is_counted_at_its_own_sensing_radius():
     _, at_R_a = _failures(_head_on(5.0, "{kind: cbf}"))
     assert 0 < ev["entry_speed"] < at_R_a["first"][0]["evidence"]["entry_speed_above_cbf"][
         "entry_speed"]
+
+
+@pytest.mark.slow
+def test_the_long_boxes_crossing_fixed_as_its_evidence_says(root):
+    # docs/comparison.md: its cbf contacts follow entries above a1 (R - r_safe) = 1 m/s;
+    # a1 = 6 (limit 3 m/s) under the same centralized filter crosses without a contact
+    text = (root / "docs" / "examples" / "long_boxes_crossing.yaml").read_text()
+    fixed = text.replace("options: {mode: centralized}", "options: {mode: centralized, a1: 6.0}")
+    assert fixed != text
+    contacts, f = _failures(fixed)
+    assert contacts == 0 and f["events"] == 0

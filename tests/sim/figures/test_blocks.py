@@ -15,6 +15,7 @@ def _copy(root, tmp_path):
         shutil.copy(root / doc, tmp_path / doc)
     shutil.copytree(root / "scenarios", tmp_path / "scenarios")
     shutil.copytree(root / "docs" / "records", tmp_path / "docs" / "records")
+    shutil.copytree(root / "docs" / "examples", tmp_path / "docs" / "examples")
     (tmp_path / "videos").mkdir()
     for f in (root / "videos").glob("*.json"):
         shutil.copy(f, tmp_path / "videos" / f.name)
