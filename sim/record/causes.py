@@ -216,33 +216,18 @@ class CauseRecorder:
             bad = [a for a in agents if infeasible[a]]
             if bad:
                 out["qp_infeasible"] = {"agents": bad, "slack": max(float(slack[a]) for a in bad)}
+        (f0, sd, n0), (f1, _, n1) = self._geometry(ev, before), self._geometry(ev, now)
+        grads = [(ev.i, n0)] if ev.obstacle else [(ev.i, n0), (ev.j, -n0)]
         if ev.kind == "contact":
-            sd, grads = self._pair(ev, before)
-            if self.barrier and sd is not None and sd < self.gains.R_a:
+            if self.barrier and sd < self.gains.R_a:
                 out.update(self._cancelled(before, grads))
             if self.entry is not None:
-                out.update(self._entry_speed(ev, before, sd, grads))
-        (f0, n0), (f1, n1) = self._features(ev, before), self._features(ev, now)
+                out.update(self._entry_speed(ev, before, sd, n0))
         turn = float(np.degrees(abs(np.angle(n1 * np.conj(n0)))))
         if f0.direction != f1.direction and turn > SWITCH_DEGREES:
             out["vertex_switch"] = {"before": [f0.vertex, f0.feature],
                                     "after": [f1.vertex, f1.feature], "turn_degrees": turn}
         return out
-
-    def _pair(self, ev: _Event, s: StepInfo) -> tuple[float | None, list[tuple[int, complex]]]:
-        """The pair's signed distance at ``s`` as sensed (None when it was not within the
-        sensing radius) and the gradient of each agent of it."""
-        near = s.near
-        if ev.obstacle:
-            rows = np.flatnonzero((near.oi == ev.i) & (near.ok == ev.j))
-            if not len(rows):
-                return None, []
-            return float(near.osd[rows[0]]), [(ev.i, complex(near.on[rows[0]]))]
-        rows = np.flatnonzero((near.i == ev.i) & (near.j == ev.j))
-        if not len(rows):
-            return None, []
-        nv = complex(near.n[rows[0]])
-        return float(near.sd[rows[0]]), [(ev.i, nv), (ev.j, -nv)]
 
     def _cancelled(self, before: StepInfo, grads: list[tuple[int, complex]]
                    ) -> dict[str, dict[str, Any]]:
@@ -259,18 +244,18 @@ class CauseRecorder:
                 found[str(a)] = {"ratio": float(ratio[a]), "away": float(away)}
         return {"barrier_cancelled": found} if found else {}
 
-    def _entry_speed(self, ev: _Event, before: StepInfo, sd: float | None,
-                     grads: list[tuple[int, complex]]) -> dict[str, dict[str, Any]]:
+    def _entry_speed(self, ev: _Event, before: StepInfo, sd: float, n0: complex
+                     ) -> dict[str, dict[str, Any]]:
         """The entry-speed cause: the pair's closing speed at its latest entry into the
-        rule's radius (or, entering within the last interval, at the sample before)."""
-        rule, g = self.entry, self.gains
+        rule's radius (or, entering within the last interval, at the sample before, where
+        its distance was ``sd`` and its gradient ``n0``)."""
+        rule, g, n = self.entry, self.gains, self.n
         assert rule is not None
-        n = self.n
         key = (True, ev.j * n + ev.i) if ev.obstacle else (False, ev.i * n + ev.j)
         speed = self._entry.get(key)
-        if sd is not None and sd >= rule.radius:  # it entered and touched within one step
+        if sd >= rule.radius:  # it entered and touched within one step
             dv = before.v[ev.i] - (0 if ev.obstacle else before.v[ev.j])
-            speed = float(closing_speed(np.asarray(grads[0][1]), np.asarray(dv)))
+            speed = float(closing_speed(np.asarray(n0), np.asarray(dv)))
         limit = rule.limit_obstacle if ev.obstacle else rule.limit
         if speed is None or not speed > limit:
             return {}
@@ -279,8 +264,9 @@ class CauseRecorder:
             evidence |= {"mu3": g.mu3, "mu3_needed": float(mu3_bound(speed, g.r_a, g.R_a))}
         return {rule.cause: evidence}
 
-    def _features(self, ev: _Event, s: StepInfo) -> tuple[Features, complex]:
-        """The closest features of the event's pair at ``s`` and the distance's gradient."""
+    def _geometry(self, ev: _Event, s: StepInfo) -> tuple[Features, float, complex]:
+        """The event's pair at ``s``: its closest features, signed distance and gradient
+        (w.r.t. agent ``i``)."""
         i, j = ev.i, ev.j
         a = (s.p[i], s.phi[i], self.lengths[i], self.widths[i])
         if ev.obstacle:
@@ -288,4 +274,5 @@ class CauseRecorder:
             b = (o.c[j], o.phi[j], o.l[j], o.w[j])
         else:
             b = (s.p[j], s.phi[j], self.lengths[j], self.widths[j])
-        return closest_features(*a, *b), complex(signed_distance(*a, *b)[1])
+        sd, nv = signed_distance(*a, *b)
+        return closest_features(*a, *b), float(sd), complex(nv)

@@ -69,6 +69,18 @@ def test_the_examples_claim_nothing(root):
 
 @pytest.mark.slow
 def test_the_explained_cbf_run_of_an_example_runs_again_to_its_record(root, records):
+    # the trajectory, and what docs/comparison.md's tables say of it: its failures block
+    import sim
+    from sim.figures.records import same_bits
+    from sim.record.provenance import provenance
+    from sim.record.results import jsonable
+    from sim.scenario import load
+
     data = records.examples["long_boxes_crossing"]
     row = data["controllers"]["cbf"]["rows"][0]
-    assert comparison.rerun_row(root, data, "cbf", row) == []
+    scenario = load(root / data["source"]).with_controller("cbf", None, {})
+    summary = sim.run(scenario.build(seed=int(row["seed"]))).summary
+    if not same_bits(provenance(), data):
+        pytest.skip("other versions or CPU target than the record's: the bits may differ")
+    assert summary["trajectory_sha256"] == row["trajectory_sha256"]
+    assert jsonable(summary["failures"]) == row["failures"]
