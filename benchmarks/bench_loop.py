@@ -3,15 +3,15 @@
     .venv/bin/python benchmarks/bench_loop.py [FILE ...] [--repeat R]
 
 For each scenario (default ``benchmarks/formation_10.yaml`` and ``scenarios/swarm_100.yaml``)
-the whole run is stepped twice, alternately, ``--repeat`` times each: once through
+the whole run is stepped three times, alternately, ``--repeat`` times each: once through
 ``Simulation.step`` (physics, poses, sensing, control, audit, then the loop's own work:
 finiteness checks, the step recorder, the causes recorder, sampling, the stall detector,
-the step record), and once through the stages alone on a second Simulation of the same
+the step record), once through the stages alone on a second Simulation of the same
 scenario (physics, poses, broadcast, observation, control, audit: what ``rectform bench``
-times). Both do the same
-steps on the same states (same scenario, same seed). The fastest of each is compared; an
-instrumented pass then splits the loop's share by part (the rest: finiteness checks of
-the state and the control, timers, the step record).
+times), and once through ``Simulation.step`` with the causes recorder a no-op (what it
+adds). All do the same steps on the same states (same scenario, same seed). The fastest
+of each is compared; an instrumented pass then splits the loop's share by part (the rest:
+finiteness checks of the state and the control, timers, the step record).
 """
 
 from __future__ import annotations
@@ -42,8 +42,12 @@ def _since(start: tuple[float, float]) -> tuple[float, float]:
     return now[0] - start[0], now[1] - start[1]
 
 
-def _full(path: Path) -> tuple[float, float]:
+def _full(path: Path, causes: bool = True) -> tuple[float, float]:
+    """The whole run through ``Simulation.step``; ``causes=False``: with the causes
+    recorder (sim.record.causes) replaced by a no-op, the reference of its cost."""
     sim = Simulation(path)
+    if not causes:
+        sim.causes.record = lambda *args: None  # type: ignore[method-assign]
     t0 = _clocks()
     while not sim.done:
         sim.step()
@@ -77,7 +81,16 @@ def _split(path: Path) -> dict[str, float]:
         return wrapper
 
     sim.recorder.record = timed("recorder", sim.recorder.record)  # type: ignore[method-assign]
-    sim.causes.record = timed("causes", sim.causes.record)  # type: ignore[method-assign]
+    record_causes = timed("causes", sim.causes.record)
+    held: list[Any] = [None]
+
+    def causes(info: Any, metrics: Any) -> None:
+        # the recorder drops the previous step's record, whose arrays would be freed inside
+        # the clock; they are freed in any loop, so here after it
+        record_causes(info, metrics)
+        held[0] = info
+
+    sim.causes.record = causes  # type: ignore[method-assign]
     sim._samples.add = timed("sampling", sim._samples.add)  # type: ignore[method-assign]
     sim.stalls.update = timed("stall detector", sim.stalls.update)  # type: ignore[method-assign]
     # what the step computes for the stall detector
@@ -105,15 +118,18 @@ def main() -> None:
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
     _full(args.files[0])  # JIT caches loaded, imports done
     for path in args.files:
-        runs = [(_full(path), _stages(path)) for _ in range(args.repeat)]
-        full = (min(f[0] for f, _ in runs), min(f[1] for f, _ in runs))
-        stages = (min(s[0] for _, s in runs), min(s[1] for _, s in runs))
+        runs = [(_full(path), _stages(path), _full(path, causes=False))
+                for _ in range(args.repeat)]
+        full = (min(f[0] for f, _, _ in runs), min(f[1] for f, _, _ in runs))
+        stages = (min(s[0] for _, s, _ in runs), min(s[1] for _, s, _ in runs))
+        bare = (min(b[0] for _, _, b in runs), min(b[1] for _, _, b in runs))
         steps = Simulation(path).steps + 1
         parts = _split(path)
-        for clock, f, s in zip(("wall", "CPU"), full, stages, strict=True):
+        for clock, f, s, b in zip(("wall", "CPU"), full, stages, bare, strict=True):
             print(f"{path.name}: {steps} steps ({clock}); Simulation.step {1e6 * f / steps:.0f} "
                   f"us, stages alone {1e6 * s / steps:.0f} us per step: the loop adds "
-                  f"{100 * (f / s - 1):.1f} %")
+                  f"{100 * (f / s - 1):.1f} %; without the causes recorder "
+                  f"{1e6 * b / steps:.0f} us: it adds {100 * (f / b - 1):.1f} %")
         print("  of which (us per step): " + ", ".join(
             f"{k} {1e6 * x:.1f}" for k, x in sorted(parts.items())))
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
