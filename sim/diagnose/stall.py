@@ -1,42 +1,54 @@
-"""Stalls, detected while a run goes on: the formation error has stopped coming down while a
-barrier holds some agents (docs/paper.md §4, §5).
+"""Stalls, detected while a run goes on: agents held at a barrier while the formation error
+does not converge toward its tolerance (docs/paper.md §4, §5).
 
-A stall holds at step ``t`` when
+Progress is judged by the pace of the error's lows: its lowest value over the last
+``window`` seconds, ``m(t)``, against its lowest over the window before, ``m(t - window)``
+(lows, so an error that oscillates on its way down is judged by its troughs, and one that
+rises while the avoidance reshapes the formation by where it falls to). The low fell by
+the factor ``q = m(t) / m(t - window)`` in a window; at that pace it would take
+``windows(t) = ln(m(t) / tolerance) / ln(1 / q)`` more windows to reach ``tolerance``
+(``inf`` when it did not fall). A stall holds at step ``t`` when
 
-* the window ``(t - window, t]`` is full (the run has gone on for ``window`` seconds),
-* the least formation error inside the window is not 1 % (``improvement``) below the least
-  error before it: no new low, so an error that oscillates on its way down is not a stall,
-* the error is not below ``tolerance`` (a settled formation is not a stall), and has not
-  been since the stall's start: a stall starts at the later of the window's start and the
-  first step of the error's current stretch at or above ``tolerance``, so it never covers
-  a time the formation was within tolerance,
-* no leader's reference moved in the window (``driven``): a formation that tracks moving
-  leaders lags them, and its error follows their turns rather than a barrier, and
-* some pair was held at a barrier at some step of the window: two agents, or an agent and
-  an obstacle, within ``R_a`` of each other (the avoidance term of eq. 5 is active), or a
-  maintained link beyond ``r_m`` (the maintenance term of eq. 7 pulls it back from ``R_m``).
-  Agents held at ``R_a`` chatter across it, so a single step without a held pair proves
-  nothing.
+* both windows are full: the run has gone on for two windows since it started, since a
+  leader's reference last moved and since the error's stretch at or above ``tolerance``
+  began (a settled formation is not a stall, and a stall never covers a time the
+  formation was within tolerance),
+* the error is not converging: ``windows(t) > horizon`` (:data:`HORIZON`, tuned in
+  docs/diagnostics.md), and the low fell slower than the linear loop's slowest mode
+  (``ln(1 / q) / window < decay_rate``, docs/paper.md §3): a formation that converges as
+  fast as the linear loop predicts is never a stall, however long it takes,
+* the error is at or above ``tolerance`` and no leader's reference moves (``driven``): a
+  formation that tracks moving leaders lags them, and its error follows their turns
+  rather than a barrier, and
+* some pair was held at a barrier at some step of the last window: two agents, or an agent
+  and an obstacle, within ``R_a`` of each other (the avoidance term of eq. 5 is active), or
+  a maintained link beyond ``r_m`` (the maintenance term of eq. 7 pulls it back from
+  ``R_m``). Agents held at ``R_a`` chatter across it, so a single step without a held pair
+  proves nothing.
 
-A stall starts at the start of the window in which it was first seen (the last step at or
-before ``t - window``), or later, when the error was below ``tolerance`` then (see above).
-It ends when the error makes a new low or settles (at that step), when a leader's reference
-moves (at that step: the window starts again from there), or when no pair has been held for
-a whole window (at the first step without a held pair), or at the last step fed. One that
-starts again before the previous one ended continues it.
+A stall starts at the start of the two windows in which it was first seen (the last step
+at or before ``t - 2 window``), or later, at the start of the error's stretch above
+``tolerance``. It ends when the error converges again or settles (at that step), when a
+leader's reference moves (at that step: the windows start again from there), or when no
+pair has been held for a whole window (at the first step without a held pair), or at the
+last step fed. One that starts again before the previous one ended continues it.
+
+:attr:`StallDetector.most_windows` and :attr:`StallDetector.last_windows` keep the largest
+``windows(t)`` of the steps where all but the horizon held: a stall occurs at a horizon
+below the first, and is open at the end below the second (docs/diagnostics.md tunes the
+horizon from them).
 
 The run loop feeds one :meth:`StallDetector.update` per sample of the trajectory (the
 window is seconds long; the sampling rate resolves it)::
 
-    detector, fit = stall_detector(setup), FormationFit(setup.law.beta)
+    detector, fit = stall_detector(setup, prediction.decay_rate), FormationFit(setup.law.beta)
     ...
     held = held_pairs(obs.near, setup.links, gains.R_a, gains.r_m)
     detector.update(t, float(fit(p)[2]), np.abs(v), held, driven=leaders_moving)
     ...
     summary["stalls"] = detector.stalls()
 
-Each update costs O(1) amortised for the error (two deques) plus O(held pairs) while a stall
-is open.
+Each update costs O(1) amortised (four deques) plus O(held pairs) while a stall is open.
 """
 
 from __future__ import annotations
@@ -53,12 +65,15 @@ from controllers.sensing import Near
 if TYPE_CHECKING:  # pragma: no cover
     from sim.scenario import Setup
 
-__all__ = ["DEFAULT_WINDOW", "KINDS", "MAX_PAIRS", "Held", "StallDetector", "held_pairs",
-           "stall_detector"]
+__all__ = ["DEFAULT_WINDOW", "HORIZON", "KINDS", "MAX_PAIRS", "Held", "StallDetector",
+           "held_pairs", "stall_detector"]
 
-#: Seconds without a 1 % new low of the formation error that make a stall (when
+#: Seconds of each of the two windows whose error lows give the pace (when
 #: ``expect.stall_window`` is not given).
 DEFAULT_WINDOW = 5.0
+#: A stall's error would need more than this many windows, at the pace of its lows, to
+#: reach the tolerance (tuned on the tuning seeds of docs/diagnostics.md).
+HORIZON = 1.11
 #: Kinds of held pairs, in the order they are reported.
 KINDS = ("agent-agent", "agent-obstacle", "link")
 #: Pairs of each kind listed per stall (the count is always complete).
@@ -184,35 +199,46 @@ class StallDetector:
     Parameters
     ----------
     window : float
-        Seconds without a new low of the formation error (> 0).
-    improvement : float
-        Relative drop that counts as a new low (default 1 %).
+        Seconds of each of the two windows whose lows give the error's pace (> 0).
     tolerance : float
-        An error below this is settled, never a stall (e.g. ``expect.settle_tolerance``).
+        An error below this is settled, never a stall (> 0; ``expect.settle_tolerance``).
+    horizon : float
+        Windows within which the error, at its pace, must reach ``tolerance`` (> 0).
+    decay_rate : float
+        The linear loop's slowest decay rate (1/s, >= 0, ``Prediction.decay_rate``): an error
+        that falls at least this fast is converging. ``inf`` leaves the horizon alone.
     """
 
-    def __init__(self, window: float = DEFAULT_WINDOW, *, improvement: float = 0.01,
-                 tolerance: float = 0.0) -> None:
-        if not window > 0:
-            raise ValueError(f"stall window must be > 0 s, got {window!r}")
-        if not 0 <= improvement < 1:
-            raise ValueError(f"stall improvement must be in [0, 1), got {improvement!r}")
+    def __init__(self, window: float = DEFAULT_WINDOW, *, tolerance: float = 0.05,
+                 horizon: float = HORIZON, decay_rate: float = math.inf) -> None:
+        for name, value in (("window", window), ("tolerance", tolerance),
+                            ("horizon", horizon)):
+            if not value > 0:
+                raise ValueError(f"stall {name} must be > 0, got {value!r}")
+        if not decay_rate >= 0:
+            raise ValueError(f"stall decay_rate must be >= 0 /s, got {decay_rate!r}")
         self.window = float(window)
-        self.improvement = float(improvement)
         self.tolerance = float(tolerance)
-        # (t, error, mean speed, max speed) of the steps in the window, oldest first; once
-        # the window is full the oldest is its start, the last step at or before t - window.
+        self.horizon = float(horizon)
+        self.decay_rate = float(decay_rate)
+        # (t, error, mean speed, max speed) of the steps in the two windows, oldest first;
+        # once they are full the oldest is their start, the last step at or before
+        # t - 2 window.
         self._steps: deque[tuple[float, float, float, float]] = deque()
-        # The sliding minimum of the errors after the start: increasing errors, oldest first.
-        self._lows: deque[tuple[float, float]] = deque()
-        self._before = np.inf  # least error of the steps before the start
-        self._t = -np.inf
-        self._held_t = -np.inf  # last step with a held pair
+        # the steps of the last window, and the sliding minima of the error over the window
+        # before and the last: (t, error), increasing errors, oldest first
+        self._last: deque[tuple[float, float]] = deque()
+        self._lows: tuple[deque[tuple[float, float]], deque[tuple[float, float]]] = (
+            deque(), deque())
+        self._t = -math.inf
+        self._held_t = -math.inf  # last step with a held pair
         self._last_held = Held()  # its pairs
-        self._released = np.inf  # first step without one after it
-        self._above = np.inf  # first step of the error's stretch at or above the tolerance
+        self._released = math.inf  # first step without one after it
+        self._above = math.inf  # first step of the error's stretch at or above the tolerance
         self._stalls: list[_Stall] = []
         self._slack = 1e-9 * max(1.0, self.window)  # time rounding in t - window
+        self.most_windows = 0.0
+        self.last_windows = 0.0
 
     @property
     def stalled(self) -> bool:
@@ -250,42 +276,56 @@ class StallDetector:
             self._released = t
         self._t = t
         error = float(error)
-        error = error if math.isfinite(error) else np.inf
-        if error < self.tolerance:
-            self._above = np.inf
-        elif self._above == np.inf:
+        error = error if math.isfinite(error) else math.inf
+        settled = error < self.tolerance
+        if driven:  # the leaders set the pace: start the windows again
+            for q in (self._steps, self._last, *self._lows):
+                q.clear()
+        if settled or driven:
+            self._above = math.inf
+        elif self._above == math.inf:  # a new stretch above the tolerance
             self._above = t
-        if driven:  # the leaders set the pace: start the window again
-            self._steps.clear()
-            self._lows.clear()
-            self._before = np.inf
         v = np.asarray(speeds, float)
         # v.mean() and v.max(), without their Python wrappers: the same reductions
         self._steps.append((t, error, float(np.add.reduce(v) / v.size) if v.size else 0.0,
                             float(np.maximum.reduce(v, initial=0.0))))
-        stuck, barrier = self._stuck(t, error), self._held_t >= self._steps[0][0]
-        if stuck and barrier and not driven and not error < self.tolerance:
+        windows = self._windows(t, error)
+        barrier = self._held_t >= t - self.window - self._slack
+        self.last_windows = windows if barrier and not (settled or driven) else 0.0
+        self.most_windows = max(self.most_windows, self.last_windows)
+        if self.last_windows > self.horizon:
             self._hold(t, held)
         elif self.stalled:
             last = self._stalls[-1]
             last.open = False
             last.end = t if barrier else self._released
 
-    def _stuck(self, t: float, error: float) -> bool:
-        """Whether the window is full and its least error is no new low (see the module)."""
-        while self._lows and self._lows[-1][1] >= error:
-            self._lows.pop()
-        self._lows.append((t, error))
+    def _windows(self, t: float, error: float) -> float:
+        """Windows the error's low needs, at the pace from the window before to the last,
+        to reach the tolerance (0 until both windows are full within the stretch above the
+        tolerance, or while the low falls as fast as the linear loop's slowest mode; see
+        the module)."""
+        _push(self._lows[1], t, error)
+        self._last.append((t, error))
         edge = t - self.window + self._slack
+        while self._last[0][0] <= edge:  # from the last window to the one before
+            t0, e0 = self._last.popleft()
+            _push(self._lows[0], t0, e0)
+        for lows, start in zip(self._lows, (edge - self.window, edge), strict=True):
+            while lows and lows[0][0] <= start:
+                lows.popleft()
+        edge -= self.window
         while len(self._steps) > 1 and self._steps[1][0] <= edge:
-            self._before = min(self._before, self._steps.popleft()[1])
-        if not self._steps[0][0] <= edge:
-            return False
-        t0, e0 = self._steps[0][:2]  # the window's start
-        while self._lows[0][0] <= t0:  # the current step is later: never empties
-            self._lows.popleft()
-        before = min(self._before, e0)
-        return not self._lows[0][1] < (1.0 - self.improvement) * before
+            self._steps.popleft()
+        if not (self._above <= self._steps[0][0] <= edge and self._lows[0]):
+            return 0.0
+        before, low = self._lows[0][0][1], self._lows[1][0][1]
+        if not low < before:  # no lower than in the window before
+            return math.inf
+        fall = math.log(before / low)
+        if fall >= self.decay_rate * self.window:
+            return 0.0
+        return math.log(low / self.tolerance) / fall
 
     def _hold(self, t: float, held: Held) -> None:
         last = self._stalls[-1] if self._stalls else None
@@ -295,6 +335,7 @@ class StallDetector:
         if last is None or not (last.open or start <= last.end):
             last = _Stall(start, e0, mean0, max0)
             self._stalls.append(last)
+            last.open = False
         if not last.open:  # (re)opened: the pairs that held it before this step
             last.add(self._last_held)
         last.open = True
@@ -304,7 +345,8 @@ class StallDetector:
     def stalls(self) -> list[dict[str, Any]]:
         """Every stall so far as a plain dict (``summary.json``'s ``stalls``).
 
-        Keys: ``start`` (s, the start of the window in which it was first seen), ``end`` (s,
+        Keys: ``start`` (s, the start of the two windows in which it was first seen, or of
+        the error's stretch above the tolerance when later), ``end`` (s,
         see the module docstring), ``ongoing`` (still open at the last step fed), ``kind``
         (the kinds of held pairs joined by ``+``, from :data:`KINDS`), ``pairs`` (per kind,
         the pairs held at some step of the stall, at most :data:`MAX_PAIRS`), ``pair_counts``,
@@ -314,7 +356,16 @@ class StallDetector:
         return [s.as_dict() for s in self._stalls]
 
 
-def stall_detector(setup: Setup) -> StallDetector:
+def _push(lows: deque[tuple[float, float]], t: float, error: float) -> None:
+    """Append a step to a sliding minimum (increasing errors, oldest first)."""
+    while lows and lows[-1][1] >= error:
+        lows.pop()
+    lows.append((t, error))
+
+
+def stall_detector(setup: Setup, decay_rate: float = math.inf) -> StallDetector:
     """A :class:`StallDetector` for a run of ``setup``: the window from
-    ``expect.stall_window``, settled below ``expect.settle_tolerance``."""
-    return StallDetector(setup.expect.stall_window, tolerance=setup.expect.settle_tolerance)
+    ``expect.stall_window``, settled below ``expect.settle_tolerance``, with the linear
+    loop's slowest decay rate ``decay_rate`` (``Prediction.decay_rate``)."""
+    return StallDetector(setup.expect.stall_window, tolerance=setup.expect.settle_tolerance,
+                         decay_rate=decay_rate)

@@ -92,14 +92,14 @@ class Simulation:
         self._step = Step()
         self._no_state = no_state(s.n)  # p~, v~ of a controller without them
         self.prediction: Prediction = predict(s)  # the linear law's final formation
-        warn(self.prediction, s.names)
+        warn(self.prediction, s.names, obstacle_names=s.obstacle_names)
         warn_settling(self.prediction, s.expect.settle_tolerance, s.duration)
         # the margins are predicted when asked for or when messages are late
         self.margins: Margins | None = (predict_margins(s) if self._margins
                                         or comms_latency(s) is not None else None)
         if self.margins is not None:
             warn_setup(s, self.margins)
-        self.stalls: StallDetector = stall_detector(s)
+        self.stalls: StallDetector = stall_detector(s, self.prediction.decay_rate)
         g = s.gains  # a barrier that is off holds nobody
         self._barriers = (g.R_a if g.avoidance else -np.inf, g.r_m if g.maintenance else np.inf)
         self._fit = FormationFit(s.law.beta)

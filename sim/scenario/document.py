@@ -92,6 +92,12 @@ class ScenarioSpec(Model):
             raise fail(("expect", "no_stall"), True, "false, or a barrier on (gains.avoidance "
                        "or gains.maintenance): a stall needs a pair held at a barrier, so "
                        "with both off no run stalls")
+        if e.no_stall is True and self.timing.duration < 2 * e.stall_window:
+            raise fail(("expect", "no_stall"), True,
+                       f"false, or a timing.duration ({fmt(self.timing.duration)}) of at least "
+                       f"two expect.stall_window ({fmt(e.stall_window)}): the stall detector "
+                       "judges the error's pace from one window to the next, so a shorter "
+                       "run never stalls")
         return self
 
     _source: str = PrivateAttr("<scenario>")

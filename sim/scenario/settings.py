@@ -71,9 +71,10 @@ class Expect(Model):
         "(see stall_window)."
     )
     stall_window: Pos = Field(
-        5.0, description="Window of the stall detector (s): the formation error must have "
-        "improved by less than 1 % over this window while some pair is held at a barrier for "
-        "it to count as a stall."
+        5.0, description="Window of the stall detector (s): a stall is a pair held at a "
+        "barrier while the formation error's low, at the pace it fell from one window to "
+        "the next, would not reach settle_tolerance within a few more windows "
+        "(docs/diagnostics.md)."
     )
 
     @property

@@ -48,8 +48,8 @@ def test_expect_stall_fields_default_and_validate(kit):
                        "boolean"):
         loads(kit.HEX + "  no_stall: 'yes'\n")
     described = json_schema()["$defs"]["Expect"]["properties"]["stall_window"]["description"]
-    assert "improved by less than 1 % over this window while some pair is held at a barrier" \
-        in described
+    assert "a pair held at a barrier while the formation error's low, at the pace it fell " \
+        "from one window to the next, would not reach settle_tolerance" in described
 
 
 def test_agent_count_is_capped(kit):

@@ -29,9 +29,12 @@ def _with_expect(data_dir: Path, block: str, **replace: str) -> str:
      "expect.settle_time_below: got 1.0; allowed: a time below timing.duration (1.0)"),
     ("expect:\n  settle_time_below: 5.0", {},
      "expect.settle_time_below: got 5.0; allowed: a time below timing.duration (1.0)"),
-    ("expect:\n  no_stall: true", {"eps: 0.1": "eps: 0.1\n  avoidance: false\n"
-                                   "  maintenance: false"},
+    ("expect:\n  no_stall: true\n  stall_window: 0.5", {"eps: 0.1": "eps: 0.1\n  avoidance: "
+                                                        "false\n  maintenance: false"},
      "expect.no_stall: got true; allowed: false, or a barrier on"),
+    ("expect:\n  no_stall: true", {},
+     "expect.no_stall: got true; allowed: false, or a timing.duration (1.0) of at least two "
+     "expect.stall_window (5.0)"),
     ("expect:\n  links_lost_at_least: 4", {},
      "expect.links_lost_at_least: got 4; allowed: at most the 3 maintained links"),
 ])
@@ -47,7 +50,7 @@ def test_vacuous_expectations_are_refused(data_dir, block, replace, message):
     "expect:\n  settle_time_below: 0.9",
     "expect:\n  contacts_at_least: 1",
     "expect:\n  links_lost_at_least: 3",
-    "expect:\n  no_stall: true",
+    "expect:\n  no_stall: true\n  stall_window: 0.5",
 ])
 def test_bounds_a_run_can_fail_are_kept(data_dir, block):
     # negative control: the same entries with a bound that can fail
