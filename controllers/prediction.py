@@ -9,11 +9,12 @@ The linear closed loop of eq. (4) ends at a formation that the initial state fix
   ``-L_ff^-1 L_fl p_l`` (:meth:`~controllers.formation.FormationLaw.follower_formation`).
 
 The law does not steer headings, so the final headings are the initial ones. The avoidance
-term (eq. 5) acts while two boxes are closer than ``R_a`` and the maintenance term (eq. 7)
-keeps every maintained link below ``R_m``: a predicted formation with two boxes within ``R_a``
-or a link at ``R_m`` or beyond is not an equilibrium of the full law, and the run cannot reach
-it. Obstacles are left out: in leaderless mode their place relative to the drifting formation
-depends on time.
+term (eq. 5) acts while two boxes, or a box and an obstacle, are closer than ``R_a`` and the
+maintenance term (eq. 7) keeps every maintained link below ``R_m``: a predicted formation
+with two boxes within ``R_a``, a box within ``R_a`` of an obstacle, or a link at ``R_m`` or
+beyond is not an equilibrium of the full law, and the run cannot reach it. Static obstacles
+are checked at the end of the run: the leaderless formation has drifted by ``vbar t`` then
+(:func:`obstacle_distance`); only the final poses are checked, not the way there.
 
 This is the linear loop's prediction: while the switched terms (eqs. 5, 7) and contacts are
 silent, ``u^H (p + v)`` for ``u`` in ``span{1, beta}`` moves only with ``v~``, so the run ends
@@ -35,9 +36,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from controllers.formation import FormationLaw
-from controllers.geometry import bounding_radius, box_table, signed_distance_indexed
+from controllers.geometry import (
+    bounding_radius,
+    box_table,
+    signed_distance,
+    signed_distance_indexed,
+)
 from controllers.laplacian import fit_formation, predicted_formation
-from controllers.neighbours import candidate_pairs
+from controllers.neighbours import candidate_pairs, candidate_pairs_between
+from controllers.sensing import Rectangles
 from controllers.spectrum import settling_rate
 
 __all__ = [
@@ -45,6 +52,7 @@ __all__ = [
     "final_positions",
     "least_distance",
     "link_distances",
+    "obstacle_distance",
     "pairs_within",
     "predict",
     "scale_limit",
@@ -92,6 +100,12 @@ class Prediction:
         The pair that sets ``scale_needed`` (the last one to clear ``R_a``).
     scale_limit : float
         Largest ``|w1|`` at which every link is below ``R_m`` (``inf`` without links).
+    obstacle_distance : float
+        Least signed distance between a box and a static obstacle at the end of the run
+        (``p`` plus the drift until then), when some box is within ``R_a`` of one (``inf``
+        otherwise).
+    obstacle_pair : tuple of int or None
+        The ``(agent, obstacle)`` at ``obstacle_distance``.
     sigma_low : float
         ``sigma_3(L_s)`` (leaderless) or ``sigma_min(L_ff)`` (leader-follower).
     decay_rate : float
@@ -118,6 +132,8 @@ class Prediction:
     scale_needed: float
     scale_pair: Pair | None
     scale_limit: float
+    obstacle_distance: float
+    obstacle_pair: Pair | None
     sigma_low: float
     decay_rate: float
     initial_error: float
@@ -144,9 +160,15 @@ class Prediction:
         return self.max_link_distance is None or self.max_link_distance < self.R_m
 
     @property
+    def clear_of_obstacles(self) -> bool:
+        """No box within ``R_a`` of an obstacle at the end of the run."""
+        return self.obstacle_distance > self.R_a
+
+    @property
     def reachable(self) -> bool:
-        """The predicted formation is an equilibrium of the full law: separated, links held."""
-        return self.separated and self.links_held
+        """The predicted formation is an equilibrium of the full law: separated, links held,
+        clear of the obstacles."""
+        return self.separated and self.links_held and self.clear_of_obstacles
 
 
 def final_positions(
@@ -319,6 +341,30 @@ def link_distances(
     return sd
 
 
+def obstacle_distance(
+    p: ArrayLike, phi: ArrayLike, lengths: ArrayLike, widths: ArrayLike,
+    obstacles: Rectangles, cutoff: float,
+) -> tuple[float, Pair | None]:
+    """Least signed distance between a box and an obstacle, when some pair is within
+    ``cutoff``, and the ``(agent, obstacle)`` at it (first in lexicographic order on ties).
+
+    Returns ``(inf, None)`` when no box comes within ``cutoff`` of an obstacle (bounding
+    circles decide which pairs are measured).
+    """
+    p = np.asarray(p, np.complex128).ravel()
+    if not len(obstacles) or not p.size:
+        return float("inf"), None
+    i, k = candidate_pairs_between(p, bounding_radius(lengths, widths), obstacles.c,
+                                   bounding_radius(obstacles.l, obstacles.w), cutoff)
+    if not i.size:
+        return float("inf"), None
+    phi, lengths, widths = (np.asarray(x, float).ravel() for x in (phi, lengths, widths))
+    sd, _ = signed_distance(p[i], phi[i], lengths[i], widths[i], obstacles.c[k],
+                            obstacles.phi[k], obstacles.l[k], obstacles.w[k])
+    m = int(np.argmin(sd))  # the pairs come sorted: the first on ties
+    return float(sd[m]), (int(i[m]), int(k[m]))
+
+
 def _threshold(test: Callable[[float], bool], lo: float, hi: float) -> tuple[float, float]:
     """Bracket ``(lo, hi)`` of the scale where a monotone ``test`` turns from False to True.
 
@@ -431,8 +477,11 @@ def predict(
     R_a: float, R_m: float,
     leader_positions: ArrayLike | None = None,
     leader_velocities: ArrayLike | None = None,
+    obstacles: Rectangles | None = None,
+    final_time: float = 0.0,
 ) -> Prediction:
-    """Place every box at its predicted final pose and check it against ``R_a`` and ``R_m``.
+    """Place every box at its predicted final pose and check it against ``R_a``, ``R_m`` and
+    the obstacles.
 
     Parameters
     ----------
@@ -448,6 +497,12 @@ def predict(
         Avoidance and maintenance radii.
     leader_positions, leader_velocities : array_like of complex, optional
         Leader-follower mode: see :func:`final_positions`.
+    obstacles : Rectangles, optional
+        Static obstacles (none by default).
+    final_time : float
+        End of the run (s): the leaderless formation has drifted by ``vbar final_time``
+        relative to the obstacles then (leader-follower: ``leader_positions`` are already
+        the final ones).
 
     Returns
     -------
@@ -468,6 +523,10 @@ def predict(
         sd = link_distances(p, phi, lengths, widths, links)
         k = int(np.argmax(sd))
         link_max, link_pair = float(sd[k]), (int(links[k, 0]), int(links[k, 1]))
+    drift = vbar * final_time if not law.leaders.size else 0j
+    obs_d, obs_pair = obstacle_distance(p + drift, phi, lengths, widths,
+                                        obstacles if obstacles is not None else Rectangles(),
+                                        R_a)
     rotation = float(np.angle(w1))
     needed, needed_pair = scale_needed(law.beta, rotation, phi, lengths, widths, R_a)
     limit = scale_limit(law.beta, rotation, phi, lengths, widths, links, R_m)
@@ -480,6 +539,6 @@ def predict(
         R_a=float(R_a), R_m=float(R_m), least_distance=least, least_pair=pair,
         close_pairs=int(close), max_link_distance=link_max, max_link_pair=link_pair,
         scale_needed=needed, scale_pair=needed_pair, scale_limit=limit,
-        sigma_low=spec.sigma_low, decay_rate=rate,
+        obstacle_distance=obs_d, obstacle_pair=obs_pair, sigma_low=spec.sigma_low, decay_rate=rate,
         initial_error=float(fit_formation(p0, law.beta)[2]),
     )

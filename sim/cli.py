@@ -220,7 +220,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                 pred = predict(setup)
                 print(f"predicted: {f}: {_prediction_line(pred)}")
                 print(f"settling: {f}: {_settling_line(pred, setup)}")
-                warn(pred, setup.names)
+                warn(pred, setup.names, obstacle_names=setup.obstacle_names)
                 warn_settling(pred, setup.expect.settle_tolerance, setup.duration)
                 if args.margins or comms_latency(setup) is not None:
                     m = margins(setup)

@@ -3,16 +3,19 @@
 :func:`predict` places every box of a :class:`~sim.scenario.Setup` at its predicted final
 pose (:func:`controllers.prediction.predict`) and :func:`grade` says what to expect:
 
-- ``reached``: the predicted formation keeps every pair R_a apart and every link below R_m;
+- ``reached``: the predicted formation keeps every pair R_a apart, every link below R_m and
+  every box R_a clear of the static obstacles at the end of the run;
 - ``reshaped``: it does not, but a barrier reshapes it into the same shape at another scale
   (leaderless: the scale is free): the avoidance widens a formation too small for its boxes,
   the maintenance shrinks one whose links would pass R_m; the grade names the barrier and
   the range of ``|w1|`` to expect (from the scale the boxes need to the one the links
   allow);
-- ``cannot_form``: no scale works (the boxes need more than the links allow), the leaders
-  fix a scale that does not, or the predicted scale is :data:`CANNOT_FORM_FACTOR` or more
-  times below the one the boxes need (``|w1|`` near 0, e.g. a mirror-image start): the
-  pushes on the way do not widen it that much, and avoidance holds the agents.
+- ``cannot_form``: a box would end within R_a of an obstacle (the agent-obstacle term holds
+  it off its place, barrier ``obstacle avoidance``; the grade names the obstacle), no scale
+  works (the boxes need more than the links allow), the leaders fix a scale that does not,
+  or the predicted scale is :data:`CANNOT_FORM_FACTOR` or more times below the one the
+  boxes need (``|w1|`` near 0, e.g. a mirror-image start): the pushes on the way do not
+  widen it that much, and avoidance holds the agents.
 
 :func:`messages` explains a ``cannot_form`` grade in words and :func:`warn` issues them as
 :class:`UnreachableFormationWarning`; :func:`notes` says how a ``reshaped`` one ends.
@@ -47,7 +50,7 @@ __all__ = ["CANNOT_FORM_FACTOR", "GRADES", "Grade", "SlowSettlingWarning",
 GRADES = ("reached", "reshaped", "cannot_form")
 #: The predicted |w1| this many times below the scale the boxes need is ``cannot_form``
 #: (tuned on the tuning seeds of docs/diagnostics.md).
-CANNOT_FORM_FACTOR = 1.45
+CANNOT_FORM_FACTOR = 1.72
 
 
 class SlowSettlingWarning(ScenarioWarning):
@@ -65,7 +68,9 @@ def predict(setup: Setup) -> Prediction:
     """The predicted final poses of ``setup`` and their distances.
 
     Leader-follower mode uses the leaders' reference positions and velocities at the end of
-    the run (``setup.duration``).
+    the run (``setup.duration``); the obstacles are checked then (leaderless: after the
+    drift of ``setup.duration`` seconds). With ``gains.maintenance: false`` no link is held
+    below R_m, so none limits the scale.
     """
     p_l = v_l = None
     if setup.leaders:
@@ -75,8 +80,10 @@ def predict(setup: Setup) -> Prediction:
         v_l = np.array([r[1] for r in refs], complex)
     g = setup.gains
     return predict_poses(setup.law, setup.p0, setup.v0, setup.p_tilde0, setup.v_tilde0,
-                         setup.phi0, setup.lengths, setup.widths, setup.links, g.R_a, g.R_m,
-                         leader_positions=p_l, leader_velocities=v_l)
+                         setup.phi0, setup.lengths, setup.widths,
+                         setup.links if g.maintenance else np.zeros((0, 2), np.int64), g.R_a, g.R_m,
+                         leader_positions=p_l, leader_velocities=v_l,
+                         obstacles=setup.obstacles, final_time=setup.duration)
 
 
 @dataclass(frozen=True)
@@ -89,7 +96,8 @@ class Grade:
         One of :data:`GRADES`.
     barrier : str or None
         ``"avoidance"`` (it widens the formation) or ``"maintenance"`` (it shrinks it) for
-        ``reshaped``; for ``cannot_form``, the barrier that holds the agents.
+        ``reshaped``; for ``cannot_form``, the barrier that holds the agents
+        (``"obstacle avoidance"`` when a box would end within R_a of an obstacle).
     scale_range : tuple of float or None
         The ``|w1|`` to expect at the end for ``reshaped`` (low, high).
     """
@@ -101,7 +109,14 @@ class Grade:
 
 def grade(pred: Prediction) -> Grade:
     """The grade of a prediction (see the module docstring)."""
-    if pred.reachable:
+    if not pred.clear_of_obstacles:
+        return Grade("cannot_form", "obstacle avoidance")
+    return _shape_grade(pred)
+
+
+def _shape_grade(pred: Prediction) -> Grade:
+    """The grade of the formation among the agents alone (the obstacles left out)."""
+    if pred.separated and pred.links_held:
         return Grade("reached")
     barrier = "avoidance" if not pred.separated else "maintenance"
     if not pred.leaderless or pred.scale_needed >= pred.scale_limit:
@@ -166,22 +181,46 @@ def _link_limit(pred: Prediction, names: Sequence[str]) -> str:
     )
 
 
-def messages(pred: Prediction, names: Sequence[str] | None = None) -> list[str]:
+def _on_obstacle(pred: Prediction, names: Sequence[str],
+                 obstacle_names: Sequence[str] | None) -> str:
+    d, pair = pred.obstacle_distance, pred.obstacle_pair
+    assert pair is not None
+    i, k = pair
+    obstacle = obstacle_names[k] if obstacle_names is not None else f"o{k}"
+    depth = f"{_g(-d)} m into it" if d < 0 else f"at signed distance {_g(d)} m from it"
+    where = ("the formation's place after its drift" if pred.leaderless
+             else "the place the leaders' final references give it")
+    return (
+        f"predicted formation unreachable: at the end of the run agent {names[i]} ({i}) "
+        f"would stand {depth}, obstacle {obstacle} ({k}) lying {_g(pred.R_a - d)} m inside "
+        f"R_a = {_g(pred.R_a)} of it: the agent-obstacle term (eq. 5) holds the box off its "
+        "place and the formation ends deformed round the obstacle. Fix: move the obstacle "
+        f"off {where}, or end the run where the formation is clear of it.")
+
+
+def messages(pred: Prediction, names: Sequence[str] | None = None,
+             obstacle_names: Sequence[str] | None = None) -> list[str]:
     """Why the formation cannot form (grade ``cannot_form``), one message per cause (empty
     for the other grades).
 
-    Each message names the pair, by how much, the predicted ``|w1|`` against the scale the
-    boxes need (or the links allow) and what would fix it.
+    Each message names the pair (or the agent and the obstacle), by how much, the predicted
+    ``|w1|`` against the scale the boxes need (or the links allow) and what would fix it.
 
     Parameters
     ----------
     pred : Prediction
     names : sequence of str, optional
         Agent names (``Setup.names``); default ``a0, a1, ...``.
+    obstacle_names : sequence of str, optional
+        Obstacle names (``Setup.obstacle_names``); default ``o0, o1, ...``.
     """
     names = _names(pred, names)
     out: list[str] = []
     if grade(pred).kind != "cannot_form":
+        return out
+    if not pred.clear_of_obstacles:
+        out.append(_on_obstacle(pred, names, obstacle_names))
+    if _shape_grade(pred).kind != "cannot_form":
         return out
     if not pred.separated:
         out.append(_too_close(pred, names))
@@ -210,9 +249,10 @@ def notes(pred: Prediction) -> list[str]:
             f"{_g(abs(pred.w1))}, {how} {_g(scale)}; expect |w1| in [{_g(low)}, {_g(high)})"]
 
 
-def warn(pred: Prediction, names: Sequence[str] | None = None, stacklevel: int = 2) -> None:
+def warn(pred: Prediction, names: Sequence[str] | None = None, stacklevel: int = 2, *,
+         obstacle_names: Sequence[str] | None = None) -> None:
     """Issue every :func:`messages` entry as an :class:`UnreachableFormationWarning`."""
-    for text in messages(pred, names):
+    for text in messages(pred, names, obstacle_names):
         warnings.warn(UnreachableFormationWarning(text), stacklevel=stacklevel + 1)
 
 
@@ -273,7 +313,8 @@ def _pair(pair: tuple[int, int] | None) -> list[int] | None:
 
 def summary(pred: Prediction, names: Sequence[str] | None = None,
             seen: dict[str, Any] | None = None,
-            settle: dict[str, Any] | None = None) -> dict[str, Any]:
+            settle: dict[str, Any] | None = None,
+            obstacle_names: Sequence[str] | None = None) -> dict[str, Any]:
     """The ``prediction`` block of ``summary.json``.
 
     Parameters
@@ -285,6 +326,8 @@ def summary(pred: Prediction, names: Sequence[str] | None = None,
         :func:`observed` of the run (``None`` before a run).
     settle : dict, optional
         :func:`settling` (``None`` when not given).
+    obstacle_names : sequence of str, optional
+        Obstacle names, for the warnings.
 
     Returns
     -------
@@ -293,6 +336,8 @@ def summary(pred: Prediction, names: Sequence[str] | None = None,
         (complex), ``abs_w1``, ``arg_w1``, ``reachable``, ``separated``, ``links_held``,
         ``least_distance``, ``least_pair``, ``close_pairs``, ``R_a``, ``max_link_distance``,
         ``max_link_pair``, ``R_m``, ``scale_needed``, ``scale_pair``, ``scale_limit``,
+        ``obstacle_distance`` (``None`` when no box ends within R_a of an obstacle),
+        ``obstacle_pair`` (agent, obstacle),
         ``grade`` (:func:`grade`: ``kind``, ``barrier``, ``scale_range``), ``warnings``
         (:func:`messages`), ``notes`` (:func:`notes`), ``observed`` and ``settling``.
     """
@@ -309,9 +354,12 @@ def summary(pred: Prediction, names: Sequence[str] | None = None,
         "R_m": pred.R_m,
         "scale_needed": pred.scale_needed, "scale_pair": _pair(pred.scale_pair),
         "scale_limit": pred.scale_limit,
+        "obstacle_distance": (pred.obstacle_distance if np.isfinite(pred.obstacle_distance)
+                              else None),
+        "obstacle_pair": _pair(pred.obstacle_pair),
         "grade": {"kind": g.kind, "barrier": g.barrier,
                   "scale_range": None if g.scale_range is None else list(g.scale_range)},
-        "warnings": messages(pred, names),
+        "warnings": messages(pred, names, obstacle_names),
         "notes": notes(pred),
         "observed": seen,
         "settling": settle,

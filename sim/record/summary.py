@@ -123,7 +123,7 @@ def _prediction(s: Setup, prediction: Prediction, final_p: np.ndarray,
     margins when they were predicted."""
     seen = predicted.observed(prediction, final_p, s.law.beta)
     settle = predicted.settling(prediction, s.expect.settle_tolerance, s.duration)
-    block = predicted.summary(prediction, s.names, seen, settle)
+    block = predicted.summary(prediction, s.names, seen, settle, s.obstacle_names)
     return block if margins is None else block | margin_summary(margins)
 
 

@@ -25,7 +25,7 @@ from sim.diagnose.prediction import (
     summary,
     warn,
 )
-from sim.diagnose.stall import held_pairs, stall_detector
+from sim.diagnose.stall import HORIZON, held_pairs, stall_detector
 from sim.pipeline.runner import run
 from sim.pipeline.simulation import Simulation
 from sim.record.results import write_summary
@@ -104,8 +104,18 @@ def test_leaders_too_close_are_told_to_move_apart(root):
     assert f"{pred.scale_needed / abs(pred.w1):.3g} times farther apart" in text
 
 
+def test_without_maintenance_no_link_limits_the_scale(root):
+    # the control of theorem2_connectivity: the same start, the maintenance term off, so the
+    # run ends at the predicted w1 with its long links lost (not pulled in)
+    off, on = (predict(setup_of(root, name)) for name in (
+        "theorem2_connectivity_no_maintenance", "theorem2_connectivity"))
+    assert off.w1 == on.w1 and not on.links_held
+    assert off.links_held and off.max_link_distance is None and off.scale_limit == np.inf
+    assert grade(off) == Grade("reached") and grade(on).kind == "reshaped"
+
+
 def test_a_link_beyond_R_m_names_the_link_and_the_fix(root):
-    s = setup_of(root, "theorem2_connectivity_no_maintenance")
+    s = setup_of(root, "theorem2_connectivity")
     pred = predict(s)
     assert pred.separated and not pred.links_held
     assert messages(pred, s.names) == []  # reshaped (the maintenance shrinks it): a note
@@ -120,6 +130,42 @@ def test_a_link_beyond_R_m_names_the_link_and_the_fix(root):
     i, j = pred.max_link_pair
     assert f"link a{i}-a{j} ({i}, {j})" in text
     assert f"|w1| < {pred.scale_limit:.3g}" in text and "a larger R_m" in text
+
+
+def hexagon_with(data_dir, centre: complex) -> Setup:
+    """tests/data/hexagon.yaml (it drifts at v~ = (0.2, 0.1) m/s for 60 s) with its wall,
+    a 0.4 m square, moved to ``centre``."""
+    text = (data_dir / "hexagon.yaml").read_text().replace(
+        "{centre: [20.0, 0.0], size: [1.0, 4.0], name: wall}",
+        f"{{centre: [{centre.real}, {centre.imag}], size: [0.4, 0.4], name: wall}}")
+    return loads(text).build()
+
+
+def test_an_obstacle_on_the_predicted_formation_cannot_form_and_is_named(data_dir):
+    plain = hexagon_with(data_dir, 100 + 100j)
+    base = predict(plain)
+    assert grade(base).kind == "reached" and base.obstacle_pair is None
+    end = base.p + base.vbar * plain.duration  # where the drift has taken it at the end
+    assert abs(base.vbar - (0.2 + 0.1j)) < 1e-9
+    centre = end.mean()
+    # on agent 2's final place, and 0.3 m beyond it from the formation's centre: within R_a
+    for shift in (0.0, 0.3):
+        at = end[2] + shift * (end[2] - centre) / abs(end[2] - centre)
+        s = hexagon_with(data_dir, at)
+        pred = predict(s)
+        assert pred.obstacle_pair == (2, 0) and pred.obstacle_distance < s.gains.R_a
+        assert pred.separated and pred.links_held and not pred.reachable
+        assert grade(pred) == Grade("cannot_form", "obstacle avoidance")
+        (text,) = messages(pred, s.names, s.obstacle_names)
+        assert "agent a2 (2)" in text and "obstacle wall (0)" in text
+        assert summary(pred, s.names)["obstacle_pair"] == [2, 0]
+    # negative controls: moved 2 m farther out; on agent 2's final place of a run half as
+    # long, which ends before the drift takes the formation there
+    far = hexagon_with(data_dir, end[2] + 2.0 * (end[2] - centre) / abs(end[2] - centre))
+    short = dataclasses.replace(hexagon_with(data_dir, end[2]), duration=30.0)
+    for s in (far, short):
+        pred = predict(s)
+        assert grade(pred).kind == "reached" and pred.obstacle_distance == np.inf
 
 
 def test_no_scale_at_all_is_said_so():
@@ -159,8 +205,8 @@ def test_summary_block_has_the_contract_keys_and_is_json(root, tmp_path):
 def run_with_stalls(setup: Setup):
     """Step a run, feeding the stall detector as the run loop will, and the per-step error."""
     sim = Simulation(setup)
-    detector = stall_detector(setup)
-    t, err = [], []
+    detector = stall_detector(setup, sim.prediction.decay_rate)
+    t, err, seen = [], [], []
     while not sim.done:
         info = sim.step()
         e = float(fit_formation(info.p, setup.law.beta)[2])
@@ -169,21 +215,26 @@ def run_with_stalls(setup: Setup):
                                    setup.gains.r_m))
         t.append(info.t)
         err.append(e)
-    return sim.result(), detector, np.array(t), np.array(err)
+        seen.append(detector.stalled)
+    return sim.result(), detector, np.array(t), np.array(err), np.array(seen)
 
 
 def test_the_mirror_start_stalls_where_its_error_stops_coming_down(root):
-    s = dataclasses.replace(setup_of(root, "mirror_octagon_stall"), duration=10.0)
-    res, detector, t, err = run_with_stalls(s)
+    s = dataclasses.replace(setup_of(root, "mirror_octagon_stall"), duration=12.0)
+    res, detector, t, err, seen = run_with_stalls(s)
     assert res.summary["collision_free"]
     (stall,) = detector.stalls()
-    # The window of the first detection starts where the error came within 1 % of its
-    # lowest value before the detection.
-    seen = int(np.searchsorted(t, stall["start"] + detector.window - 1e-9))
-    low = err[: seen + 1].min()
-    expected = t[np.argmax(err[: seen + 1] <= low / 0.99)]
-    assert abs(stall["start"] - expected) <= s.dt + 1e-12
-    assert stall["ongoing"] and stall["end"] == pytest.approx(10.0)
+    # Seen at the first step whose two windows are full (from t = 0, the error far above
+    # the tolerance all along), and reported from their start
+    first = t[np.argmax(seen)]
+    assert first == pytest.approx(2 * detector.window, abs=s.dt) and stall["start"] == 0.0
+    assert seen[t >= first].all()
+    # from the first window's low to the second's, the tolerance is more than HORIZON
+    # windows away
+    w, tol = detector.window, s.expect.settle_tolerance
+    low0, low1 = err[(t > 0) & (t <= w)].min(), err[(t > w) & (t <= 2 * w)].min()
+    assert low1 >= low0 or np.log(low1 / tol) / np.log(low0 / low1) > HORIZON
+    assert stall["ongoing"] and stall["end"] == pytest.approx(12.0)
     assert stall["kind"] == "agent-agent" and stall["error"] > 5
     # Still nowhere near the formation: the predicted one is smaller than the boxes.
     assert res.summary["formation"]["final_error"] > 5
@@ -191,7 +242,7 @@ def test_the_mirror_start_stalls_where_its_error_stops_coming_down(root):
 
 def test_a_converging_run_never_stalls(root):
     s = dataclasses.replace(setup_of(root, "theorem1_swap"), duration=12.0)
-    res, detector, _, err = run_with_stalls(s)
+    res, detector, _, err, _ = run_with_stalls(s)
     assert err[-1] < 0.2 * err[0]
     assert res.summary["min_clearance"]["agents"]["controllers"] < s.gains.R_a  # pairs met
     assert detector.stalls() == []
