@@ -1,11 +1,12 @@
 # Theorem 1 with rectangular obstacles (eq. 5, agent-obstacle terms): the hexagon drifts at
 # v~ = (0.4, 0) m/s through a gate, then into two diamond pillars that stand in the lanes of
 # its boxes (y = 0.75 and y = -1.5). Without the agent-obstacle terms (gains.obstacle_avoidance:
-# false) a box runs into a pillar; with them every box is pushed round it (docs/paper.md §7:
-# the law promises neither passing an obstacle across the path nor recovering the
-# formation, so the hexagon ends deformed).
+# false) a box runs into a pillar; with them every box is pushed round it, the hexagon is
+# deformed while it passes (a stall: boxes held at the pillars, the error not converging) and
+# forms again behind them (docs/paper.md §7: the law promises neither passing an obstacle
+# across the path nor recovering the formation; here the run shows both).
 name: theorem1_obstacles
-description: A hexagon drifts through a gate into two pillars standing in its boxes' lanes; the agent-obstacle terms push every box round them.
+description: A hexagon drifts through a gate into two pillars standing in its boxes' lanes; the agent-obstacle terms push every box round them and the hexagon forms again behind them.
 seed: 11
 agents:
   generator: formation
@@ -35,12 +36,10 @@ initial:
 obstacles:
   - {centre: [7.0, 3.4], size: [1.0, 2.6], name: gate_top}
   - {centre: [7.0, -3.4], size: [1.0, 2.6], name: gate_bottom}
-  - {centre: [11.0, 0.75], heading: 0.7853981633974483, size: [0.5, 0.5], name: pillar}
-  - {centre: [16.0, -1.5], heading: 0.7853981633974483, size: [0.5, 0.5], name: post}
-  - {centre: [16.0, 3.6], size: [3.0, 1.0], name: wall_top}
-  - {centre: [16.0, -3.6], size: [3.0, 1.0], name: wall_bottom}
+  - {centre: [10.0, 0.75], heading: 0.7853981633974483, size: [0.5, 0.5], name: pillar}
+  - {centre: [14.0, -1.5], heading: 0.7853981633974483, size: [0.5, 0.5], name: post}
 timing:
-  duration: 50.0
+  duration: 60.0
   dt: 0.01
   substeps: 10
 video:
