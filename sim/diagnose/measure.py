@@ -5,9 +5,10 @@ rotation and noise, mirror-image starts, sensing graph, an obstacle, a drift), r
 (:data:`DURATION` s, on the sweep's process pool) and sets what the diagnostics said
 against what the run did: the prediction's ``cannot_form`` grade and the stalls, each a
 claim that the formation is not reached (final error at or above the settle tolerance).
-The first :data:`TUNE` runs tune :data:`~sim.diagnose.prediction.CANNOT_FORM_FACTOR` (the
-threshold that maximises the smaller of precision and recall there); the others, held
-out, are reported: precision, recall and false alarm rate with Wilson 95 % intervals.
+The first :data:`TUNE` runs tune :data:`~sim.diagnose.prediction.CANNOT_FORM_FACTOR` and
+the stall detector's :data:`~sim.diagnose.stall.HORIZON` (each the threshold that maximises
+the smaller of precision and recall there); the others, held out, are reported: precision,
+recall and false alarm rate with Wilson 95 % intervals.
 ``--write`` puts the tables in docs/diagnostics.md (between its markers).
 """
 
@@ -28,7 +29,8 @@ from typing import Any
 import numpy as np
 
 from sim.diagnose.prediction import CANNOT_FORM_FACTOR
-from sim.pipeline.runner import run
+from sim.diagnose.stall import HORIZON
+from sim.pipeline.simulation import Simulation
 from sim.record.io import atomic_path, replace_generated
 from sim.scenario import ScenarioError, ScenarioWarning, loads
 from sim.sweep.backends import PoolBackend
@@ -36,10 +38,10 @@ from sim.sweep.execute import run_rows
 from sim.sweep.stats import wilson
 from sim.sweep.task import Task, guarded_row
 
-__all__ = ["DURATION", "RUNS", "TOLERANCE", "TUNE", "confusion", "family", "main", "tables",
-           "work"]
+__all__ = ["DURATION", "RUNS", "TOLERANCE", "TUNE", "confusion", "family", "main", "stalled",
+           "tables", "tune", "tune_horizon", "work"]
 
-RUNS, TUNE = 200, 100
+RUNS, TUNE = 300, 100
 #: Seconds simulated per run, and the final error below which the formation is reached.
 DURATION, TOLERANCE = 15.0, 0.05
 BASE_SEED = 2026
@@ -101,20 +103,27 @@ def work(task: Task) -> dict[str, Any]:
     def simulate() -> dict[str, Any]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ScenarioWarning)
-            s = run(loads(task.text, task.source).build()).summary
+            sim = Simulation(loads(task.text, task.source).build())
+        while not sim.done:
+            sim.step()
+        s = sim.result().summary
         pred = s["prediction"]
         w1 = pred["abs_w1"]
-        stalls = s["stalls"]
         return {
             "index": task.index, "seed": task.seed, "status": s["status"],
             "final_error": s["formation"]["final_error"],
             "reached": s["formation"]["final_error"] < TOLERANCE,
             "grade": pred["grade"]["kind"], "scale_range": pred["grade"]["scale_range"],
             "separated": pred["separated"], "links_held": pred["links_held"],
+            "clear_of_obstacles": (pred["obstacle_distance"] is None
+                                   or pred["obstacle_distance"] > pred["R_a"]),
             "factor": pred["scale_needed"] / w1 if w1 > 0 else math.inf,
             "no_scale": pred["scale_needed"] >= pred["scale_limit"],
             "observed_w1": pred["observed"]["abs_w1"],
-            "stalled": bool(stalls), "stalled_at_end": bool(stalls and stalls[-1]["ongoing"]),
+            # a stall occurs at a horizon below the first, is open at the end below the
+            # second (the rows do not depend on the horizon the code has)
+            "stall_windows": sim.stalls.most_windows,
+            "stall_windows_end": sim.stalls.last_windows,
         }
 
     return guarded_row(task.index, task.seed, simulate)
@@ -128,7 +137,8 @@ def _run_all(runs: int, workers: int | None) -> list[dict[str, Any]]:
 
 def cannot_form(row: Mapping[str, Any], factor: float) -> bool:
     """The ``cannot_form`` grade of a row's prediction with the threshold ``factor``."""
-    return bool(row["no_scale"] or (not row["separated"] and row["factor"] >= factor))
+    return bool(not row["clear_of_obstacles"] or row["no_scale"]
+                or (not row["separated"] and row["factor"] >= factor))
 
 
 def _cannot_form_at(factor: float, row: Mapping[str, Any]) -> bool:
@@ -151,23 +161,42 @@ def confusion(rows: Sequence[Mapping[str, Any]],
             "recall": rate(tp, tp + fn), "false_alarm_rate": rate(fp, fp + tn)}
 
 
-def tune(rows: Sequence[Mapping[str, Any]]) -> float:
-    """The factor that maximises min(precision, recall) of ``cannot_form`` on ``rows``.
+def stalled(row: Mapping[str, Any], horizon: float) -> bool:
+    """Whether a row's run stalls with the stall detector's horizon ``horizon``."""
+    return bool(row["stall_windows"] > horizon)
 
-    The candidates are the midpoints between consecutive factors seen (a threshold on a
-    seen value would decide that run by a rounding); among equal scores, the higher
-    precision, then the lower factor.
+
+def _threshold(rows: Sequence[Mapping[str, Any]], key: str, default: float,
+               claim: Callable[[float, Mapping[str, Any]], bool]) -> float:
+    """The threshold on ``row[key]`` that maximises min(precision, recall) of ``claim``.
+
+    The candidates are the midpoints between consecutive finite values seen (a threshold on
+    a seen value would decide that run by a rounding); among equal scores, the higher
+    precision, then the lower threshold; ``default`` when there are none.
     """
-    seen: list[float] = sorted({float(r["factor"]) for r in rows
-                                if math.isfinite(r["factor"])})
-    best, best_key = CANNOT_FORM_FACTOR, (-1.0, -1.0)
+    seen: list[float] = sorted({float(r[key]) for r in rows if math.isfinite(r[key])})
+    best, best_key = default, (-1.0, -1.0)
     for lo, hi in itertools.pairwise(seen):
         f = (lo + hi) / 2
-        c = confusion(rows, functools.partial(_cannot_form_at, f))
+        c = confusion(rows, functools.partial(claim, f))
         p, rec = c["precision"]["rate"] or 0.0, c["recall"]["rate"] or 0.0
         if (min(p, rec), p) > best_key:
             best, best_key = f, (min(p, rec), p)
     return best
+
+
+def tune(rows: Sequence[Mapping[str, Any]]) -> float:
+    """The factor that maximises min(precision, recall) of ``cannot_form`` on ``rows``."""
+    return _threshold(rows, "factor", CANNOT_FORM_FACTOR, _cannot_form_at)
+
+
+def _stalled_at(horizon: float, row: Mapping[str, Any]) -> bool:
+    return stalled(row, horizon)
+
+
+def tune_horizon(rows: Sequence[Mapping[str, Any]]) -> float:
+    """The stall horizon that maximises min(precision, recall) of "any stall" on ``rows``."""
+    return _threshold(rows, "stall_windows", HORIZON, _stalled_at)
 
 
 def _cell(r: Mapping[str, Any]) -> str:
@@ -177,21 +206,23 @@ def _cell(r: Mapping[str, Any]) -> str:
     return f"{r['rate']:.2f} [{lo:.2f}, {hi:.2f}] ({r['k']}/{r['n']})"
 
 
-def tables(rows: Sequence[Mapping[str, Any]], tuned: float) -> str:
-    """The Markdown the docs hold: held-out confusion tables and the reshaped check."""
+def tables(rows: Sequence[Mapping[str, Any]], tuned: float, tuned_horizon: float) -> str:
+    """The Markdown the docs hold: held-out confusion tables and the reshaped check
+    (``tuned`` and ``tuned_horizon``: the factor and the horizon the tuning runs give)."""
     ran = [r for r in rows if r.get("reached") is not None]
     held = [r for r in ran if r["index"] >= TUNE]
     claims = {
         f"prediction `cannot_form` (factor {CANNOT_FORM_FACTOR:g})":
             lambda r: cannot_form(r, CANNOT_FORM_FACTOR),
-        "any stall": lambda r: r["stalled"],
-        "a stall still open at the end": lambda r: r["stalled_at_end"],
+        f"any stall (horizon {HORIZON:g})": lambda r: stalled(r, HORIZON),
+        "a stall still open at the end": lambda r: r["stall_windows_end"] > HORIZON,
     }
     lines = [f"Held-out runs {TUNE}..{len(rows) - 1} ({len(held)} ran; "
              f"{sum(not r['reached'] for r in held)} did not reach the formation, final "
              f"error >= {TOLERANCE:g} after {DURATION:g} s). Factor tuned on runs "
              f"0..{TUNE - 1}: {tuned:.3g}; the code's `CANNOT_FORM_FACTOR`: "
-             f"{CANNOT_FORM_FACTOR:g}.", "",
+             f"{CANNOT_FORM_FACTOR:g}. Stall horizon tuned on them: {tuned_horizon:.3g} "
+             f"windows; the code's `HORIZON`: {HORIZON:g}.", "",
              "| claim: not reached | TP | FP | FN | TN | precision | recall | false alarm rate |",
              "|---|---|---|---|---|---|---|---|"]
     for label, claim in claims.items():
@@ -200,7 +231,7 @@ def tables(rows: Sequence[Mapping[str, Any]], tuned: float) -> str:
                      f"{_cell(c['precision'])} | {_cell(c['recall'])} | "
                      f"{_cell(c['false_alarm_rate'])} |")
     def graded(r: Mapping[str, Any]) -> str:  # the grade with the code's factor
-        if r["separated"] and r["links_held"]:
+        if r["separated"] and r["links_held"] and r["clear_of_obstacles"]:
             return "reached"
         return "cannot_form" if cannot_form(r, CANNOT_FORM_FACTOR) else "reshaped"
 
@@ -232,8 +263,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         with atomic_path(args.rows) as tmp:
             tmp.write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
     ran = [r for r in rows if r.get("reached") is not None]
-    tuned = tune([r for r in ran if r["index"] < TUNE])
-    text = tables(rows, tuned)
+    tuning = [r for r in ran if r["index"] < TUNE]
+    text = tables(rows, tune(tuning), tune_horizon(tuning))
     print(text)
     if args.write:
         replace_generated(DOC, BEGIN, END, text + "\n")

@@ -10,7 +10,7 @@ import random
 import pytest
 
 from controllers.determinism import state
-from sim.diagnose.measure import BEGIN, DOC, END, TUNE, family, tables, tune, work
+from sim.diagnose.measure import BEGIN, DOC, END, TUNE, family, tables, tune, tune_horizon, work
 from sim.record.io import generated_block
 from sim.sweep.task import Task
 
@@ -22,20 +22,23 @@ def rows(root):
     return json.loads((root / "docs" / "records" / "diagnostics.json").read_text())
 
 
+def tuned(rows) -> tuple[float, float]:
+    tuning = [r for r in rows if r.get("reached") is not None and r["index"] < TUNE]
+    return tune(tuning), tune_horizon(tuning)
+
+
 def test_the_tables_are_what_the_rows_give(rows):
-    ran = [r for r in rows if r.get("reached") is not None]
-    text = tables(rows, tune([r for r in ran if r["index"] < TUNE]))
+    text = tables(rows, *tuned(rows))
     block = generated_block(DOC.read_text(encoding="utf-8"), BEGIN, END)
     assert block.strip() == text.strip()
 
 
 def test_an_edited_row_changes_the_tables(rows):
-    ran = [r for r in rows if r.get("reached") is not None]
-    tuned = tune([r for r in ran if r["index"] < TUNE])
+    factor, horizon = tuned(rows)
     edited = [dict(r) for r in rows]
     held = next(r for r in edited if r["index"] >= TUNE and r.get("reached") is not None)
     held["reached"] = not held["reached"]  # the negative control
-    assert tables(edited, tuned) != tables(rows, tuned)
+    assert tables(edited, factor, horizon) != tables(rows, factor, horizon)
 
 
 @pytest.mark.slow
