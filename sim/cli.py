@@ -250,8 +250,13 @@ def _prediction_line(pred: Prediction) -> str:
     kind = grade(pred).kind
     verdict = {"reached": "reached as predicted", "cannot_form": "CANNOT FORM"}.get(
         kind, "; ".join(notes(pred)))
+    links = ("no link held below R_m" if pred.max_link_distance is None
+             else f"longest link {pred.max_link_distance:.4g} m (R_m = {pred.R_m:g})")
+    obstacle = ("" if pred.obstacle_pair is None else
+                f", agent {pred.obstacle_pair[0]} at {pred.obstacle_distance:.4g} m from "
+                f"obstacle {pred.obstacle_pair[1]} at the end")
     return (f"{scale}, least distance {pred.least_distance:.4g} m (R_a = {pred.R_a:g}), "
-            f"longest link {pred.max_link_distance:.4g} m (R_m = {pred.R_m:g}): {verdict}")
+            f"{links}{obstacle}: {verdict}")
 
 
 def _cmd_report(args: argparse.Namespace) -> int:

@@ -38,6 +38,31 @@ def test_a_formation_reshaped_by_a_barrier_is_a_note_not_a_warning(root, capsys)
     assert "warning" not in err
 
 
+def test_validate_without_maintenance_reads_no_link_limit(root, capsys):
+    # the maintenance term off: no link is held below R_m, so none limits the scale
+    path = root / "scenarios" / "theorem2_connectivity_no_maintenance.yaml"
+    assert main(["validate", str(path)]) == 0
+    out, err = capsys.readouterr()
+    assert "no link held below R_m: reached as predicted" in out and "warning" not in err
+
+
+def test_validate_names_an_obstacle_on_the_predicted_formation(data_dir, tmp_path, capsys):
+    # tests/data/hexagon.yaml drifts for 60 s: a post where agent a0 ends, about (14.8, 4.5)
+    text = (data_dir / "hexagon.yaml").read_text().replace(
+        "{centre: [20.0, 0.0], size: [1.0, 4.0], name: wall}",
+        "{centre: [14.8, 4.5], size: [0.4, 0.4], name: post}")
+    f = tmp_path / "post.yaml"
+    f.write_text(text)
+    assert main(["validate", str(f)]) == 0
+    out, err = capsys.readouterr()
+    assert "from obstacle 0 at the end: CANNOT FORM" in out
+    assert "obstacle post (0)" in err and "agent-obstacle term" in err
+    # negative control: the file's own wall, clear of where it ends
+    assert main(["validate", str(data_dir / "hexagon.yaml")]) == 0
+    out, err = capsys.readouterr()
+    assert "(R_m = 6): reached as predicted" in out and "warning" not in err
+
+
 def test_a_simulation_of_an_unreachable_formation_warns_and_records_it(root):
     setup = load(root / "scenarios" / "mirror_octagon_stall.yaml").build()
     with pytest.warns(UnreachableFormationWarning, match="a5 and a7"):
