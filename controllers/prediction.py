@@ -114,6 +114,10 @@ class Prediction:
         (taken at both ends), about ``sigma_low^2 / alpha``.
     initial_error : float
         The formation error at ``p0`` (docs/paper.md §5).
+    leave_law : tuple of int
+        Agents that stop following the law during the run (a fault); the predicted final
+        formation assumes every agent follows it to the end, so with any it predicts
+        nothing (set by the caller, who knows the run's faults; default none).
     """
 
     leaderless: bool
@@ -137,6 +141,7 @@ class Prediction:
     sigma_low: float
     decay_rate: float
     initial_error: float
+    leave_law: tuple[int, ...] = ()
 
     def settle_time(self, tolerance: float) -> float:
         """Time for the slowest mode to bring the formation error from

@@ -218,7 +218,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                       f"alpha {law.alpha:.4g} (bound {law.alpha_bound:.4g}), "
                       f"{len(setup.obstacles)} obstacles")
                 pred = predict(setup)
-                print(f"predicted: {f}: {_prediction_line(pred)}")
+                print(f"predicted: {f}: {_prediction_line(pred, setup.names)}")
                 print(f"settling: {f}: {_settling_line(pred, setup)}")
                 warn(pred, setup.names, obstacle_names=setup.obstacle_names)
                 warn_settling(pred, setup.expect.settle_tolerance, setup.duration)
@@ -242,14 +242,14 @@ def _settling_line(pred: Prediction, setup: Setup) -> str:
             f"{t:.3g} s (duration {setup.duration:g} s)")
 
 
-def _prediction_line(pred: Prediction) -> str:
+def _prediction_line(pred: Prediction, names: Sequence[str]) -> str:
     """One line of the predicted final formation and its grade (docs/paper.md §3)."""
     from sim.diagnose.prediction import grade, notes
     scale = (f"|w1| = {abs(pred.w1):.4g} (the boxes need {pred.scale_needed:.4g})"
              if pred.leaderless else "followers' targets from the leaders")
     kind = grade(pred).kind
     verdict = {"reached": "reached as predicted", "cannot_form": "CANNOT FORM"}.get(
-        kind, "; ".join(notes(pred)))
+        kind, "; ".join(notes(pred, names)))
     links = ("no link held below R_m" if pred.max_link_distance is None
              else f"longest link {pred.max_link_distance:.4g} m (R_m = {pred.R_m:g})")
     obstacle = ("" if pred.obstacle_pair is None else

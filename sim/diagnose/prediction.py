@@ -10,6 +10,8 @@ pose (:func:`controllers.prediction.predict`) and :func:`grade` says what to exp
   the maintenance shrinks one whose links would pass R_m; the grade names the barrier and
   the range of ``|w1|`` to expect (from the scale the boxes need to the one the links
   allow);
+- ``unpredicted``: an agent stops following the law during the run (``disturbances.faults``):
+  where it ends, and so the formation the others can reach, depends on the run;
 - ``cannot_form``: a box would end within R_a of an obstacle (the agent-obstacle term holds
   it off its place, barrier ``obstacle avoidance``; the grade names the obstacle), no scale
   works (the boxes need more than the links allow), the leaders fix a scale that does not,
@@ -18,7 +20,8 @@ pose (:func:`controllers.prediction.predict`) and :func:`grade` says what to exp
   widen it that much, and avoidance holds the agents.
 
 :func:`messages` explains a ``cannot_form`` grade in words and :func:`warn` issues them as
-:class:`UnreachableFormationWarning`; :func:`notes` says how a ``reshaped`` one ends.
+:class:`UnreachableFormationWarning`; :func:`notes` says how a ``reshaped`` one ends, or why
+an ``unpredicted`` one is not predicted.
 :func:`summary` is the ``prediction`` block of ``summary.json`` and :func:`observed` its
 ``observed`` part, from the run's final positions. How often each grade is right is
 measured in docs/diagnostics.md.
@@ -28,7 +31,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -46,8 +49,8 @@ __all__ = ["CANNOT_FORM_FACTOR", "GRADES", "Grade", "SlowSettlingWarning",
            "UnreachableFormationWarning", "grade", "messages", "notes", "observed", "predict",
            "settling", "summary", "warn", "warn_settling"]
 
-#: The grades of a prediction, from best to worst.
-GRADES = ("reached", "reshaped", "cannot_form")
+#: The grades of a prediction, from best to worst (``unpredicted``: no claim).
+GRADES = ("reached", "reshaped", "cannot_form", "unpredicted")
 #: The predicted |w1| this many times below the scale the boxes need is ``cannot_form``
 #: (tuned on the tuning seeds of docs/diagnostics.md).
 CANNOT_FORM_FACTOR = 1.72
@@ -79,11 +82,21 @@ def predict(setup: Setup) -> Prediction:
         p_l = np.array([r[0] for r in refs], complex)
         v_l = np.array([r[1] for r in refs], complex)
     g = setup.gains
-    return predict_poses(setup.law, setup.p0, setup.v0, setup.p_tilde0, setup.v_tilde0,
+    pred = predict_poses(setup.law, setup.p0, setup.v0, setup.p_tilde0, setup.v_tilde0,
                          setup.phi0, setup.lengths, setup.widths,
                          setup.links if g.maintenance else np.zeros((0, 2), np.int64), g.R_a, g.R_m,
                          leader_positions=p_l, leader_velocities=v_l,
                          obstacles=setup.obstacles, final_time=setup.duration)
+    return replace(pred, leave_law=_leaving(setup))
+
+
+def _leaving(setup: Setup) -> tuple[int, ...]:
+    """The agents a fault takes off the law (a ``silent`` one keeps following it)."""
+    d = setup.disturbances
+    if d is None:
+        return ()
+    return tuple(sorted({i for f, i in zip(d.faults, setup.fault_agents, strict=True)
+                         if f.kind != "silent"}))
 
 
 @dataclass(frozen=True)
@@ -109,6 +122,8 @@ class Grade:
 
 def grade(pred: Prediction) -> Grade:
     """The grade of a prediction (see the module docstring)."""
+    if pred.leave_law:
+        return Grade("unpredicted")
     if not pred.clear_of_obstacles:
         return Grade("cannot_form", "obstacle avoidance")
     return _shape_grade(pred)
@@ -236,9 +251,16 @@ def messages(pred: Prediction, names: Sequence[str] | None = None,
     return out
 
 
-def notes(pred: Prediction) -> list[str]:
-    """How a ``reshaped`` formation ends, one line (empty for the other grades)."""
+def notes(pred: Prediction, names: Sequence[str] | None = None) -> list[str]:
+    """How a ``reshaped`` formation ends, or why an ``unpredicted`` one is not predicted, one
+    line (empty for the other grades)."""
     g = grade(pred)
+    if g.kind == "unpredicted":
+        who = ", ".join(_names(pred, names)[i] for i in pred.leave_law)
+        one = len(pred.leave_law) == 1
+        return [f"not predicted: {who} {'leaves' if one else 'leave'} the law during the run "
+                "(disturbances.faults); the formation the others can reach depends on where "
+                f"{'it ends' if one else 'they end'} up"]
     if g.kind != "reshaped" or g.scale_range is None:
         return []
     low, high = g.scale_range
@@ -360,7 +382,7 @@ def summary(pred: Prediction, names: Sequence[str] | None = None,
         "grade": {"kind": g.kind, "barrier": g.barrier,
                   "scale_range": None if g.scale_range is None else list(g.scale_range)},
         "warnings": messages(pred, names, obstacle_names),
-        "notes": notes(pred),
+        "notes": notes(pred, names),
         "observed": seen,
         "settling": settle,
     }

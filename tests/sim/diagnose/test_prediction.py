@@ -77,6 +77,21 @@ def test_the_theorem_scenario_is_reachable_and_not_warned(root):
     assert messages(pred, s.names) == [] and no_warnings(pred, s.names) == []
 
 
+def test_an_agent_that_leaves_the_law_makes_the_prediction_no_claim(root):
+    """swap_agent_halts (agent 3 halts at 8 s) is the swap, which is graded reached: with the
+    fault the grade is `unpredicted`, its note names the agent, and nothing is warned; a
+    `silent` fault (the agent keeps following the law) leaves the grade (negative control)."""
+    text = (root / "scenarios" / "robustness" / "swap_agent_halts.yaml").read_text()
+    halted = predict(loads(text).build())
+    assert grade(halted).kind == "unpredicted" and halted.leave_law == (3,)
+    assert notes(halted) == ["not predicted: a3 leaves the law during the run "
+                             "(disturbances.faults); the formation the others can reach "
+                             "depends on where it ends up"]
+    assert messages(halted) == []
+    silent = predict(loads(text.replace("kind: halt", "kind: silent")).build())
+    assert silent.leave_law == () and grade(silent).kind == "reached" and notes(silent) == []
+
+
 def test_leader_follower_uses_the_leaders_final_references(root):
     s = setup_of(root, "leader_follower")
     pred = predict(s)
