@@ -16,12 +16,12 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from sim.compare.contenders import Contender
-from sim.record.causes import FIRST, NONE_FOUND
+from sim.record.causes import FIRST, why
 from sim.sweep.rows import outcomes
 from sim.sweep.stats import distribution, proportion
 
 __all__ = ["DISTRIBUTED", "EXTRA_KEYS", "aggregate", "controller_row", "exit_rule", "failures",
-           "table", "why"]
+           "table"]
 
 #: What a comparison adds to a sweep row: the controller's effort (integral of the mean
 #: |u|^2), its largest |u| (over every control step and agent), chattering (the summary's mean
@@ -159,18 +159,6 @@ def _settle(entry: Mapping[str, Any]) -> str:
         return "never"
     never = f" ({d['missing']} never)" if d["missing"] else ""
     return f"{d['median']:.3g} s{never}"
-
-
-def why(entry: Mapping[str, Any]) -> str:
-    """The table's ``why`` cell: the events (contacts and lost links) and how many of them
-    each cause preceded, most frequent first (``none`` for "none found"); ``-`` without
-    events."""
-    f = entry.get("failures")
-    if not f or not f["events"]:
-        return "-"
-    ranked = sorted(f["by_cause"].items(), key=lambda kv: (-kv[1], kv[0]))  # records sort keys
-    causes = ", ".join(f"{'none' if c == NONE_FOUND else c} {k}" for c, k in ranked)
-    return f"{f['events']}: {causes}"
 
 
 _HEAD = ("controller", "collision-free", "contacts", "least clr", "links lost", "stalls",

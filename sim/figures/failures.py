@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from sim.compare.metrics import why
+from sim.record.causes import why
 
 __all__ = ["evidence", "label", "table"]
 

@@ -33,6 +33,7 @@ computed only when an event happens.
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -51,7 +52,7 @@ from sim.record.tally import entries
 from sim.world.space import AGENT_AGENT, Contact
 
 __all__ = ["CANCELLED_BELOW", "CAUSES", "FIRST", "NONE_FOUND", "SWITCH_DEGREES",
-           "CauseRecorder", "EntryRule", "rules"]
+           "CauseRecorder", "EntryRule", "rules", "why"]
 
 #: The causes, in the order they are listed.
 CAUSES = ("qp_infeasible", "barrier_cancelled", "entry_speed_above_mu3",
@@ -276,3 +277,15 @@ class CauseRecorder:
             b = (s.p[j], s.phi[j], self.lengths[j], self.widths[j])
         sd, nv = signed_distance(*a, *b)
         return closest_features(*a, *b), float(sd), complex(nv)
+
+
+def why(entry: Mapping[str, Any]) -> str:
+    """The table's ``why`` cell: the events (contacts and lost links) and how many of them
+    each cause preceded, most frequent first (``none`` for "none found"); ``-`` without
+    events."""
+    f = entry.get("failures")
+    if not f or not f["events"]:
+        return "-"
+    ranked = sorted(f["by_cause"].items(), key=lambda kv: (-kv[1], kv[0]))  # records sort keys
+    causes = ", ".join(f"{'none' if c == NONE_FOUND else c} {k}" for c, k in ranked)
+    return f"{f['events']}: {causes}"

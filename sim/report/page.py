@@ -16,6 +16,7 @@ from urllib.parse import quote
 
 from sim.certificates.verdict import describe
 from sim.ci.digest import COLUMNS, problems, show, table_row, verdict
+from sim.record.causes import why
 from sim.record.io import atomic_path
 from sim.report.collect import (
     ReportError,
@@ -106,11 +107,20 @@ def _media(run: RunEntry, base: Path) -> str:
     return f'<div class="media">{"".join(parts)}</div>' if parts else ""
 
 
+def _failures(summary: Mapping[str, Any]) -> str:
+    """What preceded the run's contacts and lost links (summary.json ``failures``)."""
+    cell = why(summary)
+    if cell == "-":
+        return ""
+    return ("<p>What preceded them (contacts and lost links: causes found at the control "
+            f"sample before each, docs/comparison.md): {escape(cell)}.</p>")
+
+
 def _contacts(summary: Mapping[str, Any]) -> str:
     kept = summary["contacts"]
     total = summary["contact_count"]
     if not total:
-        return "<p>No contact (pymunk).</p>"
+        return "<p>No contact (pymunk).</p>" + _failures(summary)
     rows = [[escape(show(c["t"])), escape(str(c["kind"])), escape(str(c["i"])),
              escape(str(c["j"])), escape(", ".join(show(x) for x in c["point"])),
              escape(show(c["depth"]))] for c in kept[:CONTACTS_SHOWN]]
@@ -119,7 +129,7 @@ def _contacts(summary: Mapping[str, Any]) -> str:
             + ".</p>") if total > len(rows) else ""
     table = _table(["t (s)", "kind", "i", "j", "point (m)", "depth (m)"], rows, "contacts")
     return (f"<details><summary>{total} contact(s) (pymunk)</summary>{table}{more}"
-            "</details>")
+            "</details>" + _failures(summary))
 
 
 def _run_section(run: RunEntry, base: Path) -> str:

@@ -149,10 +149,16 @@ def test_contacts_are_listed(site, tmp_path):
                      {"t": 0.5, "kind": "agent-obstacle", "i": 1, "j": 0, "point": [0.0, 2.0],
                       "depth": 0.002}]
     s["contact_count"] = 2
+    assert s["failures"]["events"] == 0  # the passing run had none
+    s["failures"] = {"events": 2, "by_cause": {"vertex_switch": 1, "none found": 1},
+                     "first": []}
     (folder / "summary.json").write_text(json.dumps(s))
     page = _parse(write_report(tmp_path / "out"))
     assert "2 contact(s) (pymunk)" in page.text
     assert "agent-obstacle" in page.text and "1.5, -0.5" in page.text
+    # what preceded them, as compare's why column says it; nothing said without events
+    assert "What preceded them" in page.text and "2: none 1, vertex_switch 1" in page.text
+    assert "What preceded" not in _parse(site["page"]).text
 
 
 def test_report_subcommand(site, capsys, monkeypatch):
