@@ -66,6 +66,9 @@ def _count(x: Any) -> str:
 
 def _says(cause: str, x: Mapping[str, Any]) -> str:
     """One cause's evidence in words."""
+    if cause == "avoidance_off":
+        pair = "an agent and an obstacle" if x["obstacle"] else "two agents"
+        return f"no term keeps {pair} apart"
     if cause == "qp_infeasible":
         return f"agents {x['agents']} relaxed by {x['slack']:.3g} m/s^2"
     if cause == "barrier_cancelled":

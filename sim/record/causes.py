@@ -52,10 +52,10 @@ from sim.record.tally import entries
 from sim.world.space import AGENT_AGENT, Contact
 
 __all__ = ["CANCELLED_BELOW", "CAUSES", "FIRST", "NONE_FOUND", "SWITCH_DEGREES",
-           "CauseRecorder", "EntryRule", "rules", "why"]
+           "CauseRecorder", "EntryRule", "Guard", "rules", "why"]
 
 #: The causes, in the order they are listed.
-CAUSES = ("qp_infeasible", "barrier_cancelled", "entry_speed_above_mu3",
+CAUSES = ("avoidance_off", "qp_infeasible", "barrier_cancelled", "entry_speed_above_mu3",
           "entry_speed_above_cbf", "vertex_switch")
 NONE_FOUND = "none found"
 #: ``|G_i|`` below this fraction of its largest term counts as cancelled.
@@ -69,6 +69,22 @@ FIRST = 5
 
 
 @dataclass(frozen=True)
+class Guard:
+    """Which causes apply to a controller (:func:`rules`).
+
+    ``barrier``: eq. (5) acts (``barrier_cancelled`` is looked for); ``entry``: its
+    entry-speed rule, or None; ``agents``, ``obstacles``: whether the paper's law has a term
+    that keeps two agents, an agent and an obstacle apart (False: ``avoidance_off``; True for
+    any other controller, whose safety is its own).
+    """
+
+    barrier: bool
+    entry: EntryRule | None
+    agents: bool = True
+    obstacles: bool = True
+
+
+@dataclass(frozen=True)
 class EntryRule:
     """The entry-speed cause of a controller: its name, the radius whose crossing counts as
     the entry, and the largest safe closing speed there (agents, obstacles)."""
@@ -79,21 +95,24 @@ class EntryRule:
     limit_obstacle: float
 
 
-def rules(controller: Controller, gains: SafetyGains) -> tuple[bool, EntryRule | None]:
+def rules(controller: Controller, gains: SafetyGains) -> Guard:
     """Which causes apply to ``controller``: whether eq. (5) acts (the paper's law with
-    avoidance on), and its entry-speed rule (the paper's mu3, the cbf filter's ``psi_1``;
-    None for any other controller)."""
+    avoidance on), its entry-speed rule (the paper's mu3, the cbf filter's ``psi_1``; None
+    for any other controller) and, for the paper's law, which pairs no term keeps apart
+    (``nominal``, ``gains.avoidance: false``, ``gains.obstacle_avoidance: false``)."""
     if isinstance(controller, PaperController):
         if not (controller.safety and gains.avoidance):
-            return False, None
+            return Guard(False, None, agents=False, obstacles=False)
         speed = 2.0 * float(np.sqrt(gains.mu3 * (gains.R_a - gains.r_a)))  # mu3_bound, inverted
-        return True, EntryRule("entry_speed_above_mu3", gains.R_a, speed, speed)
+        return Guard(True, EntryRule("entry_speed_above_mu3", gains.R_a, speed, speed),
+                     obstacles=gains.obstacle_avoidance)
     if isinstance(controller, CbfController) and controller.task is not None:
         a1, radius = controller.options.a1, controller.radius
-        return False, EntryRule("entry_speed_above_cbf", radius,
-                                entry_speed_limit(a1, radius, controller.r_safe),
-                                entry_speed_limit(a1, radius, controller.r_safe_obstacle))
-    return False, None
+        return Guard(False, EntryRule("entry_speed_above_cbf", radius,
+                                      entry_speed_limit(a1, radius, controller.r_safe),
+                                      entry_speed_limit(a1, radius,
+                                                        controller.r_safe_obstacle)))
+    return Guard(False, None)
 
 
 @dataclass(frozen=True)
@@ -118,17 +137,15 @@ class CauseRecorder:
         The static obstacles.
     links : ndarray of int64, (K, 2)
         The maintained links.
-    barrier : bool
-        Whether eq. (5) acts (the paper's law with avoidance on): ``barrier_cancelled`` is
-        looked for only then.
-    entry : EntryRule or None
-        The controller's entry-speed rule (:func:`rules`); None: no entry-speed cause.
+    guard : Guard
+        Which causes apply (:func:`rules`).
     """
 
     def __init__(self, gains: SafetyGains, lengths: np.ndarray, widths: np.ndarray,
-                 obstacles: Rectangles, links: np.ndarray, barrier: bool,
-                 entry: EntryRule | None) -> None:
-        self.gains, self.barrier, self.entry = gains, barrier, entry
+                 obstacles: Rectangles, links: np.ndarray, guard: Guard) -> None:
+        self.gains, self.guard = gains, guard
+        self.barrier, self.entry = guard.barrier, guard.entry
+        entry = guard.entry
         # read every step: held as plain floats
         self._R_m, self._R_a = gains.R_m, gains.R_a
         self._radius = None if entry is None else entry.radius
@@ -209,6 +226,9 @@ class CauseRecorder:
         if before is None:  # touching at the start: nothing preceded it
             return {}
         out: dict[str, dict[str, Any]] = {}
+        if ev.kind == "contact" and not (self.guard.obstacles if ev.obstacle
+                                         else self.guard.agents):
+            out["avoidance_off"] = {"obstacle": ev.obstacle}
         detail = before.report.detail
         agents = (ev.i,) if ev.obstacle else (ev.i, ev.j)
         infeasible = getattr(detail, "infeasible", None)

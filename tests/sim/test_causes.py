@@ -147,15 +147,31 @@ def test_negative_control_one_neighbour_only_is_not_cancelled():
 
 
 def test_features_switching_between_samples_are_a_vertex_switch():
+    # nominal: no term keeps the boxes apart, which the contact also says
     contacts, f = _failures(_SWITCH.format(x=1.45, vx=-3.0))
-    assert contacts == 1 and list(f["by_cause"]) == ["vertex_switch"]
+    assert contacts == 1 and list(f["by_cause"]) == ["avoidance_off", "vertex_switch"]
     ev = f["first"][0]["evidence"]["vertex_switch"]
     assert ev["before"] != ev["after"] and ev["turn_degrees"] > 10
 
 
 def test_negative_control_the_same_features_before_and_at_the_contact_are_not():
     contacts, f = _failures(_SWITCH.format(x=0.3, vx=0.0))
-    assert contacts == 1 and f["by_cause"] == {"none found": 1}
+    assert contacts == 1 and f["by_cause"] == {"avoidance_off": 1}
+
+
+def test_a_contact_without_an_avoidance_term_says_so():
+    """nominal and the paper's law with gains.avoidance false have no term that keeps the
+    pair apart; the paper's law with it on (mu3 below the entry bound, so it still
+    collides) is not reported as off (negative control)."""
+    for controller in ("{kind: nominal}", "{kind: paper}"):
+        text = _head_on(mu3=8.0, controller=controller)
+        if controller == "{kind: paper}":
+            text = text.replace("  eps: 0.0", "  eps: 0.0\n  avoidance: false")
+        contacts, f = _failures(text)
+        assert contacts >= 1 and f["by_cause"]["avoidance_off"] == f["events"], controller
+        assert f["first"][0]["evidence"]["avoidance_off"] == {"obstacle": False}
+    contacts, f = _failures(_head_on(mu3=1.0))
+    assert contacts >= 1 and "avoidance_off" not in f["by_cause"]
 
 
 def test_an_acceleration_limit_that_cannot_stop_the_pair_makes_the_cbf_qp_infeasible():
