@@ -69,6 +69,8 @@ def _says(cause: str, x: Mapping[str, Any]) -> str:
     if cause == "avoidance_off":
         pair = "an agent and an obstacle" if x["obstacle"] else "two agents"
         return f"no term keeps {pair} apart"
+    if cause == "maintenance_off":
+        return "no term holds the link below R_m"
     if cause == "qp_infeasible":
         return f"agents {x['agents']} relaxed by {x['slack']:.3g} m/s^2"
     if cause == "barrier_cancelled":

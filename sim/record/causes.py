@@ -55,8 +55,8 @@ __all__ = ["CANCELLED_BELOW", "CAUSES", "FIRST", "NONE_FOUND", "SWITCH_DEGREES",
            "CauseRecorder", "EntryRule", "Guard", "rules", "why"]
 
 #: The causes, in the order they are listed.
-CAUSES = ("avoidance_off", "qp_infeasible", "barrier_cancelled", "entry_speed_above_mu3",
-          "entry_speed_above_cbf", "vertex_switch")
+CAUSES = ("avoidance_off", "maintenance_off", "qp_infeasible", "barrier_cancelled",
+          "entry_speed_above_mu3", "entry_speed_above_cbf", "vertex_switch")
 NONE_FOUND = "none found"
 #: ``|G_i|`` below this fraction of its largest term counts as cancelled.
 CANCELLED_BELOW = 0.2
@@ -74,14 +74,17 @@ class Guard:
 
     ``barrier``: eq. (5) acts (``barrier_cancelled`` is looked for); ``entry``: its
     entry-speed rule, or None; ``agents``, ``obstacles``: whether the paper's law has a term
-    that keeps two agents, an agent and an obstacle apart (False: ``avoidance_off``; True for
-    any other controller, whose safety is its own).
+    that keeps two agents, an agent and an obstacle apart (False: ``avoidance_off``);
+    ``links``: whether it has one that holds a link below R_m (False: ``maintenance_off``;
+    also for the cbf filter, which has no connectivity constraint). True for any other
+    controller, whose safety is its own.
     """
 
     barrier: bool
     entry: EntryRule | None
     agents: bool = True
     obstacles: bool = True
+    links: bool = True
 
 
 @dataclass(frozen=True)
@@ -99,19 +102,23 @@ def rules(controller: Controller, gains: SafetyGains) -> Guard:
     """Which causes apply to ``controller``: whether eq. (5) acts (the paper's law with
     avoidance on), its entry-speed rule (the paper's mu3, the cbf filter's ``psi_1``; None
     for any other controller) and, for the paper's law, which pairs no term keeps apart
-    (``nominal``, ``gains.avoidance: false``, ``gains.obstacle_avoidance: false``)."""
+    (``nominal``, ``gains.avoidance: false``, ``gains.obstacle_avoidance: false``) and
+    whether a term holds its links (not under ``nominal``, ``gains.maintenance: false`` or
+    the cbf filter)."""
     if isinstance(controller, PaperController):
+        links = controller.safety and gains.maintenance
         if not (controller.safety and gains.avoidance):
-            return Guard(False, None, agents=False, obstacles=False)
+            return Guard(False, None, agents=False, obstacles=False, links=links)
         speed = 2.0 * float(np.sqrt(gains.mu3 * (gains.R_a - gains.r_a)))  # mu3_bound, inverted
         return Guard(True, EntryRule("entry_speed_above_mu3", gains.R_a, speed, speed),
-                     obstacles=gains.obstacle_avoidance)
+                     obstacles=gains.obstacle_avoidance, links=links)
     if isinstance(controller, CbfController) and controller.task is not None:
         a1, radius = controller.options.a1, controller.radius
         return Guard(False, EntryRule("entry_speed_above_cbf", radius,
                                       entry_speed_limit(a1, radius, controller.r_safe),
                                       entry_speed_limit(a1, radius,
-                                                        controller.r_safe_obstacle)))
+                                                        controller.r_safe_obstacle)),
+                     links=False)  # the filter has no connectivity constraint
     return Guard(False, None)
 
 
@@ -229,6 +236,8 @@ class CauseRecorder:
         if ev.kind == "contact" and not (self.guard.obstacles if ev.obstacle
                                          else self.guard.agents):
             out["avoidance_off"] = {"obstacle": ev.obstacle}
+        if ev.kind == "link_lost" and not self.guard.links:
+            out["maintenance_off"] = {}
         detail = before.report.detail
         agents = (ev.i,) if ev.obstacle else (ev.i, ev.j)
         infeasible = getattr(detail, "infeasible", None)

@@ -210,6 +210,12 @@ def test_a_link_reaching_R_m_is_an_event_once():
     assert contacts == 0 and f["events"] == len(lost) >= 1
     assert [0, 1] in [ev["pair"] for ev in lost]
     assert len({tuple(ev["pair"]) for ev in lost}) == len(lost)  # each link once
+    # nominal has no maintenance term, which each lost link says
+    assert f["by_cause"] == {"maintenance_off": f["events"]}
+    # negative control: the paper's law loses the link too (faster than mu4 can hold), but
+    # its maintenance term is on
+    _, paper = _failures(text.replace("{kind: nominal}", "{kind: paper}"))
+    assert paper["events"] >= 1 and "maintenance_off" not in paper["by_cause"]
 
 
 def test_the_cbf_entry_is_counted_at_its_own_sensing_radius():
