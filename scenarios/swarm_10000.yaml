@@ -43,7 +43,7 @@ timing:
   dt: 0.01
   substeps: 5
 video:
-  quality: 5
+  quality: 4
   camera: fit
 # It claims only its settling: no pair comes near without avoidance and maintenance is idle,
 # so a collision-free or connectivity claim would hold without the terms it certifies.

@@ -43,6 +43,6 @@ timing:
   dt: 0.01
   substeps: 10
 video:
-  quality: 5
+  quality: 4
 expect:
   collision_free: true

@@ -21,6 +21,18 @@ def test_every_scenario_has_a_results_row_and_a_video():
         assert (ROOT / "videos" / f"{path.stem}.mp4").exists(), path.stem
 
 
+#: Largest committed MP4: the repository stays cheap to clone (a scenario's ``video.quality``
+#: is the lever).
+MP4_BYTES = 3_000_000
+
+
+def test_every_committed_video_stays_small():
+    videos = sorted((ROOT / "videos").glob("*.mp4"))
+    assert videos
+    big = [f"{v.name}: {v.stat().st_size} B" for v in videos if v.stat().st_size > MP4_BYTES]
+    assert not big, big
+
+
 def test_every_linked_file_exists():
     for target in re.findall(r"\]\(([^)#]+)\)", README):
         if "://" not in target:
