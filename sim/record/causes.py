@@ -151,11 +151,9 @@ class CauseRecorder:
     def __init__(self, gains: SafetyGains, lengths: np.ndarray, widths: np.ndarray,
                  obstacles: Rectangles, links: np.ndarray, guard: Guard) -> None:
         self.gains, self.guard = gains, guard
-        self.barrier, self.entry = guard.barrier, guard.entry
-        entry = guard.entry
         # read every step: held as plain floats
         self._R_m, self._R_a = gains.R_m, gains.R_a
-        self._radius = None if entry is None else entry.radius
+        self._radius = None if guard.entry is None else guard.entry.radius
         self.lengths, self.widths, self.obstacles = lengths, widths, obstacles
         self.links = links
         self.n = len(lengths)
@@ -249,9 +247,9 @@ class CauseRecorder:
         (f0, sd, n0), (f1, _, n1) = self._geometry(ev, before), self._geometry(ev, now)
         grads = [(ev.i, n0)] if ev.obstacle else [(ev.i, n0), (ev.j, -n0)]
         if ev.kind == "contact":
-            if self.barrier and sd < self.gains.R_a:
+            if self.guard.barrier and sd < self.gains.R_a:
                 out.update(self._cancelled(before, grads))
-            if self.entry is not None:
+            if self.guard.entry is not None:
                 out.update(self._entry_speed(ev, before, sd, n0))
         turn = float(np.degrees(abs(np.angle(n1 * np.conj(n0)))))
         if f0.direction != f1.direction and turn > SWITCH_DEGREES:
@@ -279,7 +277,7 @@ class CauseRecorder:
         """The entry-speed cause: the pair's closing speed at its latest entry into the
         rule's radius (or, entering within the last interval, at the sample before, where
         its distance was ``sd`` and its gradient ``n0``)."""
-        rule, g, n = self.entry, self.gains, self.n
+        rule, g, n = self.guard.entry, self.gains, self.n
         assert rule is not None
         key = (True, ev.j * n + ev.i) if ev.obstacle else (False, ev.i * n + ev.j)
         speed = self._entry.get(key)
