@@ -9,7 +9,8 @@ STAMP  := $(VENV)/.installed
 UV     := uv==0.13.15
 EXTRAS := test,progress,cluster,qp
 
-.PHONY: videos test lint bench clean lock test-latest figures comparison
+.PHONY: videos test lint bench clean lock test-latest figures comparison docs robustness-doc \
+	diagnostics certificates
 
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,10 +24,27 @@ $(STAMP): requirements.lock pyproject.toml
 videos: $(STAMP)
 	$(BIN)/rectform run scenarios --video-dir videos --out out --only-changed --sensitivity 4
 	$(BIN)/rectform run scenarios/robustness --video-dir videos --out out --only-changed --sensitivity 4
-	$(BIN)/python -m sim.figures
+	$(BIN)/python -m tools.figures
 
 figures: $(STAMP)
-	$(BIN)/python -m sim.figures
+	$(BIN)/python -m tools.figures
+
+# The repository's own generators (tools/, not installed): the generated blocks of docs/
+# (the field reference, the table of margins; robustness-doc runs for a few minutes), the
+# diagnostics' measured rates (docs/records/diagnostics.json) and the certificate record
+# (scenarios/certificates.json).
+docs: $(STAMP)
+	$(BIN)/python -m tools.schema_doc
+	$(BIN)/python -m tools.margin_table
+
+robustness-doc: $(STAMP)
+	$(BIN)/python -m tools.robustness_doc
+
+diagnostics: $(STAMP)
+	$(BIN)/python -m tools.diagnostics --write --rows docs/records/diagnostics.json
+
+certificates: $(STAMP)
+	$(BIN)/python -m tools.certificate_record
 
 # docs/comparison.md: every shipped scenario under paper, cbf and nominal (records in
 # docs/records/compare/; not those too long for CI's full run), the side-by-side video
@@ -45,7 +63,7 @@ comparison: $(STAMP)
 	  $(BIN)/rectform compare $$f --controllers paper,cbf,scenario,nominal --no-video \
 	    --no-progress --out out/compare-examples/$$(basename $$f .yaml) \
 	    || [ $$? -eq 1 ] || exit 2; done
-	$(BIN)/python -m sim.figures --store-comparisons out/compare \
+	$(BIN)/python -m tools.figures --store-comparisons out/compare \
 	  --store-examples out/compare-examples
 
 test: $(STAMP)
@@ -84,7 +102,6 @@ test-latest:
 
 bench: $(STAMP)
 	$(BIN)/rectform bench
-	$(BIN)/python benchmarks/bench_controller.py
 	$(BIN)/python benchmarks/bench_render.py
 
 clean:

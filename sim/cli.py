@@ -152,7 +152,7 @@ def _run_one(setup: Setup, out: Path | None, video: Path | None, plot: Path | No
              args: argparse.Namespace) -> tuple[Result, Path | None, Path | None]:
     """One scenario's run, with its video and record unless they are current
     (``--only-changed``); the video and plot paths that were drawn."""
-    from sim.figures.records import (
+    from sim.ci.media import (
         make_record,
         media_current,
         perturbed_runs,

@@ -1,6 +1,6 @@
 """The README is a front page that stays true: its Python example runs, every shipped
 scenario has a results row and a video, and every document it links exists (the scenario
-field reference lives in docs/scenarios.md: tests/sim/scenario/test_schema_doc.py)."""
+field reference lives in docs/scenarios.md: tests/tools/test_schema_doc.py)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The certificate record of the shipped scenarios: ``python -m sim.certificates.record``.
+"""The certificate record of the shipped scenarios: ``python -m tools.certificate_record``.
 
 Runs :func:`~sim.certificates.runs.certify` on every ``scenarios/*.yaml`` and writes
 ``scenarios/certificates.json``: per scenario the SHA-256 of its validated content (so a
@@ -23,7 +23,7 @@ from sim.sweep.rows import digest
 
 __all__ = ["RECORD", "SCENARIOS", "build_record", "check_record", "main"]
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 RECORD = SCENARIOS / "certificates.json"
 
 
@@ -54,7 +54,7 @@ def check_record(record: Mapping[str, Any], files: Sequence[Path]) -> list[str]:
             out.append(f"{name}: not in the record")
             continue
         if entry["sha256"] != digest(sc):
-            out.append(f"{name}: changed since the record (python -m sim.certificates.record)")
+            out.append(f"{name}: changed since the record (python -m tools.certificate_record)")
         certs = entry["certificates"]
         if sorted(certs) != sorted(claimed(sc)):
             out.append(f"{name}: claims {sorted(claimed(sc))}, the record has {sorted(certs)}")

@@ -1,4 +1,4 @@
-"""How often the diagnostics are right: ``python -m sim.diagnose.measure``.
+"""How often the diagnostics are right: ``python -m tools.diagnostics``.
 
 Draws :data:`RUNS` leaderless scenarios from a seed (agent count, box sizes, start scale,
 rotation and noise, mirror-image starts, sensing graph, an obstacle, a drift), runs each
@@ -45,7 +45,7 @@ RUNS, TUNE = 300, 100
 #: Seconds simulated per run, and the final error below which the formation is reached.
 DURATION, TOLERANCE = 15.0, 0.05
 BASE_SEED = 2026
-DOC = Path(__file__).resolve().parents[2] / "docs" / "diagnostics.md"
+DOC = Path(__file__).resolve().parents[1] / "docs" / "diagnostics.md"
 BEGIN, END = "<!-- measure:begin -->", "<!-- measure:end -->"
 
 
@@ -248,7 +248,7 @@ def tables(rows: Sequence[Mapping[str, Any]], tuned: float, tuned_horizon: float
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sim.diagnose.measure", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m tools.diagnostics", description=__doc__)
     ap.add_argument("--runs", type=int, default=RUNS)
     ap.add_argument("--workers", type=int)
     ap.add_argument("--rows", type=Path, help="also write the rows (JSON) here")

@@ -1,8 +1,8 @@
 """The tables of docs/robustness.md: the predicted margins of a scenario's law against alpha.
 
-``python -m sim.diagnose.margin_table [FILE]`` rewrites the block between the markers of
+``python -m tools.margin_table [FILE]`` rewrites the block between the markers of
 FILE (default: the repository's docs/robustness.md) with the tables for
-scenarios/theorem1_swap.yaml; ``tests/sim/diagnose/test_margin_table.py`` checks that the
+scenarios/theorem1_swap.yaml; ``tests/tools/test_margin_table.py`` checks that the
 file is current. Same law (graph and weights), alpha at each multiple of its bound.
 """
 
@@ -25,7 +25,7 @@ from sim.scenario import Setup, load
 __all__ = ["BEGIN", "DOC", "END", "FACTORS", "SCENARIO", "markdown", "update"]
 
 BEGIN, END = "<!-- margins:begin -->", "<!-- margins:end -->"
-_ROOT = Path(__file__).resolve().parents[2]
+_ROOT = Path(__file__).resolve().parents[1]
 #: The document that holds the tables, and the scenario they are computed for.
 DOC = _ROOT / "docs" / "robustness.md"
 SCENARIO = _ROOT / "scenarios" / "theorem1_swap.yaml"

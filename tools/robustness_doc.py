@@ -1,8 +1,8 @@
-"""The measured part of docs/robustness.md, regenerated: ``python -m sim.robustness.doc``.
+"""The measured part of docs/robustness.md, regenerated: ``python -m tools.robustness_doc``.
 
 Rewrites the block between the markers of docs/robustness.md (or FILE) with the measured
 latency margin and compass-bias limit of ``scenarios/robustness/latency_margin.yaml``
-(:mod:`sim.robustness.measured`) beside their predictions, and the robustness curves of
+(:mod:`tools.robustness_measured`) beside their predictions, and the robustness curves of
 ``scenarios/theorem1_swap.yaml`` against the comms latency (:mod:`sim.robustness.curves`),
 as tables. Takes a few minutes (dozens of runs); the curves' runs are kept in
 ``robustness/doc`` so a second call only redraws.
@@ -17,13 +17,13 @@ from typing import Any
 from sim.record.io import replace_generated
 from sim.robustness.curves import plan, run_plan
 from sim.robustness.grid import parse_vary
-from sim.robustness.measured import Measured, measure
 from sim.scenario import load
+from tools.robustness_measured import Measured, measure
 
 __all__ = ["BEGIN", "CURVES", "DOC", "END", "MEASURED", "markdown", "measured_table", "update"]
 
 BEGIN, END = "<!-- measured:begin -->", "<!-- measured:end -->"
-_ROOT = Path(__file__).resolve().parents[2]
+_ROOT = Path(__file__).resolve().parents[1]
 DOC = _ROOT / "docs" / "robustness.md"
 #: The linear loop measured, its levels (latency s, bias rad).
 MEASURED = _ROOT / "scenarios" / "robustness" / "latency_margin.yaml"

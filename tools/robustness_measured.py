@@ -9,7 +9,7 @@ common ``sensing.heading_bias`` (rad, every agent alike), and the slope of
 ``log |L_s p(t)|`` over the second half of the run is its rate. The measured limit is the
 zero crossing of the rate between the last decaying and the first growing level.
 
-``python -m sim.robustness.measured FILE latency|bias START:STOP:COUNT`` prints the rates
+``python -m tools.robustness_measured FILE latency|bias START:STOP:COUNT`` prints the rates
 and the crossing beside the prediction.
 """
 
@@ -149,7 +149,7 @@ def _levels(text: str) -> list[float]:
 
 def _main(argv: Sequence[str]) -> int:
     if len(argv) != 3 or argv[1] not in KINDS:
-        print("usage: python -m sim.robustness.measured FILE latency|bias START:STOP:COUNT",
+        print("usage: python -m tools.robustness_measured FILE latency|bias START:STOP:COUNT",
               file=sys.stderr)
         return 2
     for line in measure(load(argv[0]).build(), _levels(argv[2]), argv[1]).lines():

@@ -1,8 +1,8 @@
 """The scenario field reference of docs/scenarios.md, generated from the JSON Schema.
 
-``python -m sim.scenario.schema_doc [FILE]`` rewrites the block between the markers in
+``python -m tools.schema_doc [FILE]`` rewrites the block between the markers in
 FILE (default: the repository's docs/scenarios.md), atomically;
-``tests/sim/scenario/test_schema_doc.py`` checks that the file is current.
+``tests/tools/test_schema_doc.py`` checks that the file is current.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ __all__ = ["BEGIN", "DOC", "END", "block", "markdown", "update"]
 
 BEGIN, END = "<!-- schema:begin -->", "<!-- schema:end -->"
 #: The document that holds the field reference.
-DOC = Path(__file__).resolve().parents[2] / "docs" / "scenarios.md"
+DOC = Path(__file__).resolve().parents[1] / "docs" / "scenarios.md"
 
 
 def _type(p: dict[str, Any]) -> str:

@@ -1,7 +1,7 @@
 # The swap's law (theorem1_swap: the same hexagon, so the same weights, and alpha auto = 1.5x
 # the bound) at a scale where no two boxes meet, under the formation law alone: the linear
 # loop whose latency margin and compass-bias limit docs/robustness.md predicts and measures
-# (python -m sim.robustness.measured). Here the messages are 0.2 s old.
+# (python -m tools.robustness_measured). Here the messages are 0.2 s old.
 name: latency_margin
 description: The swap's law, boxes far apart, no safety term, messages 0.2 s old.
 seed: 7

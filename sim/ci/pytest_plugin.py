@@ -22,7 +22,7 @@ Options
     Compare each run at the scenario's own seed with its record ``DIR/<scenario>.json``
     (written by ``rectform run --video-dir DIR``): the same trajectory bit for bit under the
     same versions and CPU target, else the figures within their tolerances
-    (:mod:`sim.figures.records`); a missing or different record fails the scenario, so
+    (:mod:`sim.ci.media`); a missing or different record fails the scenario, so
     committed media cannot go stale unnoticed.
 ``--rectform-full-runs``
     Also run the scenarios whose file has the comment line
@@ -215,7 +215,7 @@ class ScenarioItem(pytest.Item):
         folder = self.config.getoption("rectform_records")
         if folder is None or self.seed is not None:
             return []
-        from sim.figures.records import differences, read_record
+        from sim.ci.media import differences, read_record
 
         path = Path(folder) / f"{summary['scenario']}.json"
         record = read_record(path)

@@ -3,7 +3,7 @@ run's).
 
 ``python -m sim.report.markdown out [--video-dir videos]`` prints it from the
 ``summary.json`` files that ``rectform run scenarios --out out`` wrote; README's table is
-this table over the committed records (:mod:`sim.figures.blocks`).
+this table over the committed records (:mod:`tools.figures.blocks`).
 """
 
 from __future__ import annotations

@@ -16,8 +16,7 @@ line lookup), ``fields`` (field types and limits), the schema by topic (``agents
 (bounded YAML parsing), ``randomize`` (draws of the ``randomize:`` block), ``bodies`` and ``law``
 (resolution into arrays and the law), ``checks`` (semantic checks and warnings), ``setup``
 (the Setup), ``builder`` (:func:`build`, the randomize retry loop), ``model``
-(:class:`Scenario`, :func:`json_schema`), ``loading`` (:func:`load`, :func:`loads`) and
-``schema_doc`` (the field reference of docs/scenarios.md).
+(:class:`Scenario`, :func:`json_schema`) and ``loading`` (:func:`load`, :func:`loads`).
 """
 
 from __future__ import annotations

@@ -1,12 +1,12 @@
-"""sim.diagnose.measure: the drawn family, the confusion counts and the tuning."""
+"""tools.diagnostics: the drawn family, the confusion counts and the tuning."""
 
 from __future__ import annotations
 
 import math
 
-from sim.diagnose.measure import cannot_form, confusion, family, stalled, tune, tune_horizon
 from sim.diagnose.prediction import CANNOT_FORM_FACTOR, grade, predict
 from sim.scenario import loads
+from tools.diagnostics import cannot_form, confusion, family, stalled, tune, tune_horizon
 
 
 def test_the_family_is_drawn_from_its_seed_and_valid():

@@ -1,5 +1,5 @@
 """docs/diagnostics.md's confusion tables come from the committed per-run rows of
-``python -m sim.diagnose.measure --write --rows docs/records/diagnostics.json``; a seeded
+``python -m tools.diagnostics --write --rows docs/records/diagnostics.json``; a seeded
 sample of those rows runs again to the same rows."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ import random
 import pytest
 
 from controllers.determinism import state
-from sim.diagnose.measure import BEGIN, DOC, END, TUNE, family, tables, tune, tune_horizon, work
 from sim.record.io import generated_block
 from sim.sweep.task import Task
+from tools.diagnostics import BEGIN, DOC, END, TUNE, family, tables, tune, tune_horizon, work
 
 SAMPLE, SEED = 5, 0
 

@@ -1,17 +1,17 @@
-"""docs/robustness.md's table of margins is the one sim.diagnose.margin_table computes."""
+"""docs/robustness.md's table of margins is the one tools.margin_table computes."""
 
 from __future__ import annotations
 
 import pytest
 
-from sim.diagnose.margin_table import BEGIN, DOC, END, markdown, update
 from sim.record.io import generated_block
+from tools.margin_table import BEGIN, DOC, END, markdown, update
 
 
 def test_the_doc_is_current():
     text = DOC.read_text(encoding="utf-8")
     assert generated_block(text, BEGIN, END).strip() == markdown().strip(), (
-        "docs/robustness.md is stale: run python -m sim.diagnose.margin_table")
+        "docs/robustness.md is stale: run python -m tools.margin_table")
 
 
 def test_the_table_holds_the_independent_value():

@@ -1,4 +1,4 @@
-"""docs/robustness.md's measured block: written by sim.robustness.doc, and quoting the
+"""docs/robustness.md's measured block: written by tools.robustness_doc, and quoting the
 predictions the code makes today (re-measuring takes minutes: the rates are not re-run)."""
 
 from __future__ import annotations
@@ -6,9 +6,9 @@ from __future__ import annotations
 from controllers.delay import delay_margin
 from controllers.misalignment import misalignment_limit
 from sim.record.io import generated_block
-from sim.robustness.doc import BEGIN, DOC, END, MEASURED, measured_table
-from sim.robustness.measured import Measured
 from sim.scenario import load
+from tools.robustness_doc import BEGIN, DOC, END, MEASURED, measured_table
+from tools.robustness_measured import Measured
 
 
 def test_the_measured_block_quotes_todays_predictions():

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from sim.robustness.measured import growth_rate, measure, zero_crossing
 from sim.scenario import load
+from tools.robustness_measured import growth_rate, measure, zero_crossing
 
 
 def test_growth_rate_fits_the_tail_of_an_exponential():

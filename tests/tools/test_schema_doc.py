@@ -5,12 +5,12 @@ from __future__ import annotations
 import pytest
 
 from sim.scenario import json_schema
-from sim.scenario.schema_doc import BEGIN, DOC, END, block, markdown, update
+from tools.schema_doc import BEGIN, DOC, END, block, markdown, update
 
 
 def test_field_reference_is_current():
     assert block(DOC.read_text()).strip() == markdown().strip(), \
-        "run: python -m sim.scenario.schema_doc"
+        "run: python -m tools.schema_doc"
 
 
 def test_every_block_and_field_has_a_row():

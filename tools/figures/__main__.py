@@ -1,4 +1,4 @@
-"""``python -m sim.figures [--check]``: write (or check) the figures of README.md and docs/
+"""``python -m tools.figures [--check]``: write (or check) the figures of README.md and docs/
 from the committed run records (``make figures``; docs/reproducibility.md)."""
 
 from __future__ import annotations
@@ -8,12 +8,12 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from sim.figures.blocks import stale, write
-from sim.figures.comparison import EXAMPLE_RECORDS, RECORDS, store
+from tools.figures.blocks import stale, write
+from tools.figures.comparison import EXAMPLE_RECORDS, RECORDS, store
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sim.figures", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m tools.figures", description=__doc__)
     ap.add_argument("--check", action="store_true",
                     help="write nothing; exit 1 naming each figure that differs")
     ap.add_argument("--root", type=Path, default=Path("."), help="the repository")

@@ -2,8 +2,8 @@
 
 A figure is a block of a Markdown file between ``<!-- figure: NAME -->`` and
 ``<!-- /figure: NAME -->``; :data:`FIGURES` makes each one from the committed run records
-(``videos/<scenario>.json``, written by ``make videos``). ``python -m sim.figures`` writes
-them; ``python -m sim.figures --check`` names every figure that no longer matches what its
+(``videos/<scenario>.json``, written by ``make videos``). ``python -m tools.figures`` writes
+them; ``python -m tools.figures --check`` names every figure that no longer matches what its
 records give, the test suite runs that check, so a hand edit or a stale figure fails.
 """
 
@@ -16,10 +16,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sim.figures import comparison, failures
-from sim.figures.records import read_record
+from sim.ci.media import read_record
 from sim.record.io import atomic_path
 from sim.report.markdown import table
+from tools.figures import comparison, failures
 
 #: The files whose figure blocks are regenerated, relative to the repository.
 DOCUMENTS = ("README.md", "docs/reproducibility.md", "docs/comparison.md", "docs/paper.md")
@@ -32,7 +32,7 @@ class Records:
     """The committed records of the shipped scenarios, by scenario name, in file order."""
 
     by_name: Mapping[str, Mapping[str, Any]]
-    #: The comparison records (:mod:`sim.figures.comparison`), by scenario name.
+    #: The comparison records (:mod:`tools.figures.comparison`), by scenario name.
     compared: Mapping[str, Mapping[str, Any]]
     #: The comparison records of docs/examples/, by scenario name.
     examples: Mapping[str, Mapping[str, Any]]
@@ -139,7 +139,7 @@ def stale(root: Path, documents: Sequence[str] = DOCUMENTS) -> list[str]:
         for m in _BLOCK.finditer(text):
             if fresh[m["name"]] != m["body"]:
                 out.append(f"{doc}: figure {m['name']!r} differs from what "
-                           "videos/*.json give (python -m sim.figures writes it)")
+                           "videos/*.json give (python -m tools.figures writes it)")
     return out
 
 

@@ -16,7 +16,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from sim.figures.records import same_bits, write_record
+from sim.ci.media import same_bits, write_record
 from sim.record.provenance import provenance
 
 #: Where the comparison records live, relative to the repository.

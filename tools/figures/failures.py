@@ -1,7 +1,7 @@
 """docs/comparison.md's "Why a contender collides": the scenarios of docs/examples/ under
 each controller, the events of each run (contacts, lost links) and the causes found before
 them (:mod:`sim.record.causes`), from the committed records of their ``rectform compare``
-runs (``docs/records/examples/``, :mod:`sim.figures.comparison`)."""
+runs (``docs/records/examples/``, :mod:`tools.figures.comparison`)."""
 
 from __future__ import annotations
 

@@ -10,8 +10,7 @@ import sys
 
 import pytest
 
-from sim.cli import main
-from sim.figures.records import (
+from sim.ci.media import (
     differences,
     make_record,
     media_current,
@@ -20,6 +19,7 @@ from sim.figures.records import (
     record_path,
     same_bits,
 )
+from sim.cli import main
 from sim.pipeline.runner import run
 from sim.scenario import load
 

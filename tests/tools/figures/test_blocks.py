@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import shutil
 
-from sim.figures.__main__ import main
-from sim.figures.blocks import DOCUMENTS, FIGURES, stale
+from tools.figures.__main__ import main
+from tools.figures.blocks import DOCUMENTS, FIGURES, stale
 
 
 def _copy(root, tmp_path):
@@ -52,4 +52,4 @@ def test_a_record_that_moved_makes_its_figure_stale(root, tmp_path):
     rec = tree / "videos" / "theorem1_swap.json"
     rec.write_text(rec.read_text().replace('"contact_count": 0', '"contact_count": 7', 1))
     assert stale(tree) == ["README.md: figure 'results' differs from what videos/*.json "
-                           "give (python -m sim.figures writes it)"]
+                           "give (python -m tools.figures writes it)"]

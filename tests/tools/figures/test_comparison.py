@@ -8,8 +8,8 @@ import copy
 import pytest
 
 from sim.ci.pytest_plugin import full_run_in_ci
-from sim.figures import comparison
-from sim.figures.blocks import Records
+from tools.figures import comparison
+from tools.figures.blocks import Records
 
 SAMPLE, SEED, CHEAP = 5, 0, 12  # rows re-run, the sample's seed, agents of a cheap scenario
 
@@ -71,7 +71,7 @@ def test_the_examples_claim_nothing(root):
 def test_the_explained_cbf_run_of_an_example_runs_again_to_its_record(root, records):
     # the trajectory, and what docs/comparison.md's tables say of it: its failures block
     import sim
-    from sim.figures.records import same_bits
+    from sim.ci.media import same_bits
     from sim.record.provenance import provenance
     from sim.record.results import jsonable
     from sim.scenario import load
