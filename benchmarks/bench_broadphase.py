@@ -53,7 +53,7 @@ def measure(n: int, rounds: int) -> dict[str, float | bool]:
             t0 = time.perf_counter()
             w.step(np.zeros(n, complex), DT, SUBSTEPS)
             t1 = time.perf_counter()
-            p, phi, _ = w.state()
+            p, phi, _, _ = w.state()
             c = w.clearance(p, phi)
             t2 = time.perf_counter()
             seconds[f"{k} step"].append(t1 - t0)

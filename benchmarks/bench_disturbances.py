@@ -65,7 +65,7 @@ def _monolithic(sim: Simulation) -> Callable[[], None]:
         if state["u"] is not None:
             world.step(state["u"], s.dt, s.substeps)
         t = k * s.dt
-        p, phi, v = world.state()
+        p, phi, v, _ = world.state()
         check_finite(t, "state", p, phi, v)
         messages = ctrl.broadcast()
         obs = sensor.observe(t, p, phi, v, messages, leader_ref(t))

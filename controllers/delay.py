@@ -25,8 +25,8 @@ The sampled map is the one rectform runs: ``p~`` and ``v~`` advance by Euler ove
 the acceleration is held over ``dt`` while pymunk takes ``m`` substeps of ``h = dt / m``,
 each moving the positions with the velocities it starts from, then the velocities
 (chipmunk's order: ``p += v h; v += a h``), so ``p+ = p + dt v + c dt^2 u``,
-``v+ = v + dt u``, ``c = (m - 1) / (2 m)``; a message sent at step ``j`` is read at step
-``j + k``. With
+``v+ = v + dt u``, ``c = (m - 1) / (2 m)`` (:class:`controllers.dynamics.HoldMap`); a
+message sent at step ``j`` is read at step ``j + k``. With
 ``z = 1 + dt y`` the same ``mu`` gives ``y^3 + (1 + alpha) y^2 + (alpha - c dt mu) y = mu``,
 and a crossing (``theta_c``, ``phi_c = arg z``) destabilises the map from
 ``k > theta' / |phi_c|`` on: winding numbers on the torus ``(z, w)`` show that the count of
@@ -49,6 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers.dynamics import hold_coefficient
 from controllers.formation import FormationLaw
 
 __all__ = [
@@ -336,10 +337,9 @@ def delay_margin(law: FormationLaw, dt: float | None = None, substeps: int = 1, 
     """
     if dt is not None and not (math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt = {dt!r} must be a positive time step (s)")
-    if substeps < 1:
-        raise ValueError(f"substeps = {substeps!r} must be >= 1")
+    c = hold_coefficient(substeps)  # the sampled map (controllers.dynamics.HoldMap)
     C, B = reduced_pair(law)
-    model = _Model(law.alpha, dt, (substeps - 1) / (2 * substeps))
+    model = _Model(law.alpha, dt, c)
     radius = float(np.linalg.norm(B, 2) + np.linalg.norm(C, 2))
     omega_max, phi_max = _reach(model, radius)
     sweep = _Sweep(C, B, model)

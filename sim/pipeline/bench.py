@@ -143,7 +143,7 @@ def _loop(world: World, ctrl: CompositeController, steps: int) -> dict[str, floa
     acc = dict.fromkeys(STAGES, 0.0)
     for _ in range(steps):
         t0 = time.perf_counter()
-        p, phi, v = world.state()
+        p, phi, v, _ = world.state()
         t1 = time.perf_counter()
         a, _ = ctrl.step(p, phi, v, DT)
         t2 = time.perf_counter()
@@ -357,7 +357,7 @@ def measure_stages(n: int, steps: int = STAGE_STEPS) -> dict[str, Any]:
             t0 = time.perf_counter()
             sim.step()
             t1 = time.perf_counter()
-            p, phi, _ = sim.world.state()
+            p, phi, _, _ = sim.world.state()
             sim.world.clearance(p, phi)
             t2 = time.perf_counter()
             renderer.draw(Frame(t=0.0, p=p, phi=phi))

@@ -35,6 +35,7 @@ from sim.record.metrics import StepRecorder
 from sim.record.results import Result
 from sim.record.summary import build_summary
 from sim.scenario import Scenario, Setup, load
+from sim.world.dynamics import load as load_dynamics
 from sim.world.space import World
 
 __all__ = ["Simulation", "SimulationError", "StepInfo", "resolve"]
@@ -78,8 +79,9 @@ class Simulation:
         """Start over from the initial state (``seed`` redraws a randomized scenario)."""
         s = self.setup = resolve(self._source, seed)
         self._source = s
+        dynamics = load_dynamics(s.dynamics.model)
         self.world = World(s.p0, s.phi0, s.v0, s.lengths, s.widths, s.masses, s.obstacles,
-                           clearance_radius=s.clearance_radius)
+                           clearance_radius=s.clearance_radius, dynamics=dynamics)
         spec = s.controller
         self.controller: Controller = make_controller(spec.kind, spec.target, spec.options,
                                                       engine=self.engine.law)
@@ -95,8 +97,10 @@ class Simulation:
         warn(self.prediction, s.names, obstacle_names=s.obstacle_names)
         warn_settling(self.prediction, s.expect.settle_tolerance, s.duration)
         # the margins are predicted when asked for or when messages are late
-        self.margins: Margins | None = (predict_margins(s) if self._margins
-                                        or comms_latency(s) is not None else None)
+        # the margins analyse the sampled double integrator (controllers.dynamics.HoldMap)
+        self.margins: Margins | None = (
+            predict_margins(s) if dynamics.model.sampled
+            and (self._margins or comms_latency(s) is not None) else None)
         if self.margins is not None:
             warn_setup(s, self.margins)
         self.stalls: StallDetector = stall_detector(s, self.prediction.decay_rate)

@@ -33,7 +33,7 @@ class Physics:
     def __call__(self, s: Step) -> None:
         if s.u is not None:
             self.world.step(s.u if s.push is None else s.u + s.push, self.dt, self.substeps)
-        s.p, s.phi, s.v = self.world.state()
+        s.p, s.phi, s.v, s.omega = self.world.state()
         check_finite(s.t, "state", s.p, s.phi, s.v)
         s.seen_p, s.seen_phi, s.seen_v = s.p, s.phi, s.v
 

@@ -37,8 +37,8 @@ class Step:
     ----------
     k, t : int, float
         Step index and time (s).
-    p, phi, v : ndarray
-        The true state at ``t`` (physics).
+    p, phi, v, omega : ndarray
+        The true state at ``t`` (physics; ``omega`` the angular velocities).
     seen_p, seen_phi, seen_v : ndarray
         The state the sensors see (physics sets the true state; a sensing stage may delay
         or perturb it).
@@ -66,6 +66,7 @@ class Step:
     p: _C = field(default_factory=lambda: _NONE_C)
     phi: _F = field(default_factory=lambda: _NONE_F)
     v: _C = field(default_factory=lambda: _NONE_C)
+    omega: _F = field(default_factory=lambda: _NONE_F)
     seen_p: _C = field(default_factory=lambda: _NONE_C)
     seen_phi: _F = field(default_factory=lambda: _NONE_F)
     seen_v: _C = field(default_factory=lambda: _NONE_C)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Generic, TypeVar
 
@@ -15,6 +15,7 @@ from controllers.protocol import Task
 from sim.scenario.controller import ControllerSpec
 from sim.scenario.disturbances import Disturbances
 from sim.scenario.document import ScenarioSpec
+from sim.scenario.dynamics import DynamicsSpec
 from sim.scenario.settings import Expect, Video
 from sim.scenario.trajectory import Trajectory
 
@@ -91,6 +92,8 @@ class Setup(Generic[S]):
         The ``disturbances:`` block (None without one).
     fault_agents : tuple of int
         The agent index of each of ``disturbances.faults``.
+    dynamics : DynamicsSpec
+        The ``dynamics:`` block (the double integrator without one).
     """
 
     name: str
@@ -126,6 +129,7 @@ class Setup(Generic[S]):
     drawn: dict[str, float]
     disturbances: Disturbances | None = None
     fault_agents: tuple[int, ...] = ()
+    dynamics: DynamicsSpec = field(default_factory=DynamicsSpec)
 
     @property
     def n(self) -> int:

@@ -20,8 +20,10 @@ __all__ = ["audit_pairs", "place", "read_state"]
 
 @cached_njit
 def read_state(records: np.ndarray, stride: int, rows: np.ndarray, pos: int, ang: int,
-               vel: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Centres, headings and velocities of the bodies in ``rows`` of the flat records.
+               vel: int, omega: int
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Centres, headings, velocities and angular velocities of the bodies in ``rows`` of
+    the flat records.
 
     Complex values as numpy forms ``x + 1j * y`` (``1j * y`` rounds to ``0 y - 0 + i y``).
     """
@@ -29,6 +31,7 @@ def read_state(records: np.ndarray, stride: int, rows: np.ndarray, pos: int, ang
     p = np.empty(n, np.complex128)
     phi = np.empty(n)
     v = np.empty(n, np.complex128)
+    w = np.empty(n)
     for k in range(n):
         r = rows[k] * stride
         x, y = records[r + pos], records[r + pos + 1]
@@ -36,7 +39,8 @@ def read_state(records: np.ndarray, stride: int, rows: np.ndarray, pos: int, ang
         phi[k] = records[r + ang]
         x, y = records[r + vel], records[r + vel + 1]
         v[k] = complex(x + (0.0 * y - 0.0), 0.0 + y)
-    return p, phi, v
+        w[k] = records[r + omega]
+    return p, phi, v, w
 
 
 @cached_njit

@@ -8,6 +8,7 @@ the clearance of every close pair. Neither uses the geometry of ``controllers/``
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,24 +17,26 @@ import pymunk.batch as batch
 from pymunk._chipmunk import ffi, lib  # pymunk.batch's C entry points (see _Transfer)
 
 from controllers.composite import Rectangles
+from sim.world.dynamics import Actuation, Dynamics, Fleet, State
+from sim.world.dynamics.double_integrator import DoubleIntegrator
 from sim.world.records import audit_pairs, place, read_state
 
 AGENT = 1
 OBSTACLE = 2
 # pymunk.batch reads and writes every body in one C call: per-body Python access cost
 # 1.1-2.2 us per body and dominated the loop. Records follow chipmunk's iteration order.
-_STATE = batch.BodyFields.POSITION | batch.BodyFields.ANGLE | batch.BodyFields.VELOCITY
+# The state every model reads back (controllers.dynamics.STATE), and every field a step
+# integrates: also the probe's placement (so nothing moves) and a motion copy.
+_STATE = (batch.BodyFields.POSITION | batch.BodyFields.ANGLE | batch.BodyFields.VELOCITY
+          | batch.BodyFields.ANGULAR_VELOCITY)
 _STATE_LAYOUT = batch.get_body_layout(_STATE)
-_FORCE_LAYOUT = batch.get_body_layout(batch.BodyFields.FORCE)
 _POS = _STATE_LAYOUT[batch.BodyFields.POSITION][0]  # column of x (y follows)
 _ANG = _STATE_LAYOUT[batch.BodyFields.ANGLE][0]
 _VEL = _STATE_LAYOUT[batch.BodyFields.VELOCITY][0]
-_FX = _FORCE_LAYOUT[batch.BodyFields.FORCE][0]
-# Every field a step integrates: the probe's placement (so nothing moves) and a motion copy.
-_PLACE = _STATE | batch.BodyFields.ANGULAR_VELOCITY
-_PLACE_LAYOUT = batch.get_body_layout(_PLACE)
-_PLACE_POS = _PLACE_LAYOUT[batch.BodyFields.POSITION][0]
-_PLACE_ANG = _PLACE_LAYOUT[batch.BodyFields.ANGLE][0]
+_OMEGA = _STATE_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]
+# What a model writes: forces, and torques for a model that applies them.
+_FORCE = batch.BodyFields.FORCE
+_WRENCH = batch.BodyFields.FORCE | batch.BodyFields.TORQUE
 _NEAR = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
          | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.DISTANCE_1
          | batch.ArbiterFields.DISTANCE_2)
@@ -152,11 +155,15 @@ class World:
         Static boxes.
     clearance_radius : float
         :meth:`clearance` measures every pair closer than this.
+    dynamics : callable
+        Makes the dynamics model from the :class:`~sim.world.dynamics.Fleet` (a
+        :class:`~sim.world.dynamics.Dynamics` subclass; default the double integrator).
     """
 
     def __init__(self, p0: np.ndarray, phi0: np.ndarray, v0: np.ndarray,
                  lengths: np.ndarray, widths: np.ndarray, masses: np.ndarray,
-                 obstacles: Rectangles, *, clearance_radius: float) -> None:
+                 obstacles: Rectangles, *, clearance_radius: float,
+                 dynamics: Callable[[Fleet], Dynamics] = DoubleIntegrator) -> None:
         self.space = pymunk.Space()
         self.space.gravity = (0.0, 0.0)
         self.space.damping = 1.0
@@ -180,9 +187,16 @@ class World:
         ids = _batch_ids(self.space)
         self._records, self._rows = len(ids), _rows_of(ids, self.bodies)
         self._state = _Transfer(self.space, _STATE)
+        self.dynamics = dynamics(Fleet(self.masses, np.array([b.moment for b in self.bodies]),
+                                       self.lengths, self.widths))
+        wrench = _WRENCH if self.dynamics.torques else _FORCE
+        layout = batch.get_body_layout(wrench)
         # Static rows stay 0; the agents' rows are written before each substep.
-        self._force_rec = np.zeros((self._records, _FORCE_LAYOUT.float_stride))
-        self._force = _Transfer(self.space, batch.BodyFields.FORCE, self._force_rec.ravel())
+        force_rec = np.zeros((self._records, layout.float_stride))
+        self._actuation = Actuation(
+            force_rec, self._rows, layout[_FORCE][0],
+            layout[batch.BodyFields.TORQUE][0] if self.dynamics.torques else None)
+        self._force = _Transfer(self.space, wrench, force_rec.ravel())
         self._stepped = False
         self._probe = _ClearanceProbe(p0, phi0, self.lengths, self.widths, obstacles,
                                       clearance_radius)
@@ -213,23 +227,28 @@ class World:
             point, depth = complex(np.nan, np.nan), 0.0
         self.contacts.append(Contact(self.time, kind, i, j, point, depth))
 
-    def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Poses read back from the bodies: centres (complex), headings, velocities."""
-        return read_state(self._state.get_bodies(), _STATE_LAYOUT.float_stride, self._rows,
-                          _POS, _ANG, _VEL)
+    def state(self) -> State:
+        """The state read back from the bodies in one batched transfer: centres (complex),
+        headings, velocities (complex), angular velocities."""
+        return State(*read_state(self._state.get_bodies(), _STATE_LAYOUT.float_stride,
+                                 self._rows, _POS, _ANG, _VEL, _OMEGA))
 
-    def step(self, accel: np.ndarray, dt: float, substeps: int) -> None:
-        """Hold ``accel`` (complex, per agent) for ``dt``, over ``substeps`` physics steps.
+    def step(self, command: np.ndarray, dt: float, substeps: int) -> None:
+        """Hold ``command`` (per agent, of the model's command space) for ``dt``, over
+        ``substeps`` physics steps.
 
-        pymunk clears forces after every ``space.step``, so the force F = m a is set again
-        before each substep (zero-order hold); static bodies get 0.
+        The model writes the forces (and torques) once, and again before each substep if it
+        has a substep hook. pymunk clears forces after every ``space.step``, so the records
+        are written into the bodies before each substep (zero-order hold); static bodies
+        get 0.
         """
-        force = self.masses * accel
-        rec = self._force_rec
-        rec[self._rows, _FX] = force.real
-        rec[self._rows, _FX + 1] = force.imag
+        out = self._actuation
+        self.dynamics.command(command, out)
+        hook = self.dynamics.substep
         h = dt / substeps
         for _ in range(substeps):
+            if hook is not None:
+                hook(h, self.state, out)
             self._force.set_bodies()
             _step(self.space, h, not self._stepped)
             self._stepped = True
@@ -242,14 +261,14 @@ class World:
         bodies in the motion the closed loop gave them).
         """
         mine, theirs = batch.Buffer(), batch.Buffer()
-        batch.get_space_bodies(self.space, _PLACE, mine)
-        batch.get_space_bodies(other.space, _PLACE, theirs)
-        stride = _PLACE_LAYOUT.float_stride
+        batch.get_space_bodies(self.space, _STATE, mine)
+        batch.get_space_bodies(other.space, _STATE, theirs)
+        stride = _STATE_LAYOUT.float_stride
         rec = np.frombuffer(mine.float_buf(), float).reshape(-1, stride).copy()
         rec[self._rows] = np.frombuffer(theirs.float_buf(), float).reshape(-1, stride)[other._rows]
         buf = batch.Buffer()
         buf.set_float_buf(rec.ravel())
-        batch.set_space_bodies(self.space, _PLACE, buf)
+        batch.set_space_bodies(self.space, _STATE, buf)
 
     def clearance(self, p: np.ndarray, phi: np.ndarray) -> Clearance:
         """pymunk's clearance of every pair closer than ``clearance_radius``.
@@ -341,7 +360,7 @@ class _ClearanceProbe:
         # Static rows keep the obstacles' poses and every velocity stays 0; the agents'
         # poses are written each step.
         buf = batch.Buffer()
-        batch.get_space_bodies(self.space, _PLACE, buf)
+        batch.get_space_bodies(self.space, _STATE, buf)
         self._record = np.frombuffer(buf.float_buf(), float).reshape(records, -1).copy()
         # Body id -> code: agent k -> k, obstacle k -> n + k.
         code = np.empty(records, np.int64)
@@ -350,13 +369,13 @@ class _ClearanceProbe:
         order = np.argsort(ids)
         self._ids, self._code = ids[order], code[order]
         self._n, self._k = n, len(obstacle_shapes)
-        self._place = _Transfer(self.space, _PLACE, self._record.ravel())
+        self._place = _Transfer(self.space, _STATE, self._record.ravel())
         self._near = _Transfer(self.space, _NEAR)
         self._stepped = False
 
     def measure(self, p: np.ndarray, phi: np.ndarray) -> Clearance:
         """Place the copies at ``p``, ``phi`` and collect every touching pair."""
-        place(self._record, self._rows, _PLACE_POS, _PLACE_ANG, np.asarray(p, np.complex128),
+        place(self._record, self._rows, _POS, _ANG, np.asarray(p, np.complex128),
               np.asarray(phi, float))
         self._place.set_bodies()
         _step(self.space, 1.0, not self._stepped)  # nothing moves: only collision detection

@@ -128,7 +128,7 @@ def test_force_is_held_over_substeps():
     a = np.array([1.0 + 0.5j])
     for _ in range(100):
         world.step(a, 0.01, 10)
-    p, _, v = world.state()
+    p, _, v, _ = world.state()
     assert v[0] == pytest.approx(1.0 + 0.5j, abs=1e-12)
     assert p[0] == pytest.approx(0.5 * (1.0 + 0.5j), rel=2e-3)  # 0.5 a t^2, t = 1
 

@@ -1,0 +1,112 @@
+"""A dynamics model is one module and one row of sim.world.dynamics.MODELS: a toy model
+added by that row alone is accepted by ``validate``, drives ``run``, and its per-substep
+hook (one batched read, forces and torques rewritten) moves the bodies as it says."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from controllers.dynamics import ACCELERATION, Model
+from controllers.sensing import Rectangles
+from sim.cli import EXIT_OK, main
+from sim.world.dynamics import MODELS, Actuation, Dynamics, State
+from sim.world.dynamics.base import SubstepHook
+from sim.world.dynamics.double_integrator import DoubleIntegrator
+from sim.world.space import World
+
+K = 5.0  # the toy's drag rate (1/s)
+
+
+class Damped(Dynamics):
+    """Toy: the double integrator with linear drag on both motions, ``F = m (u - K v)`` and
+    ``tau = -K I omega``, recomputed before every substep from the state read back then."""
+
+    model = Model("damped", (ACCELERATION,), False)
+    torques = True
+
+    def command(self, u: np.ndarray, out: Actuation) -> None:
+        self.u = u
+
+    @property
+    def substep(self) -> SubstepHook:
+        return self._drag
+
+    def _drag(self, h: float, read: Callable[[], State], out: Actuation) -> None:
+        s = read()
+        out.set(self.fleet.masses * (self.u - K * s.v), -K * self.fleet.moments * s.omega)
+
+
+@pytest.fixture
+def damped(monkeypatch: pytest.MonkeyPatch) -> str:
+    monkeypatch.setitem(MODELS, "damped", f"{__name__}:Damped")
+    return "damped"
+
+
+def _world(model: type[Dynamics]) -> World:
+    n = 3
+    return World(10.0 * np.arange(n) + 0j, np.zeros(n), np.array([1.0, 2j, -1 + 1j]),
+                 np.full(n, 0.6), np.full(n, 0.3), np.full(n, 2.0), Rectangles(),
+                 clearance_radius=0.5, dynamics=model)
+
+
+def _spin(world: World, omega: float) -> None:
+    for body in world.bodies:
+        body.angular_velocity = omega
+
+
+@pytest.mark.parametrize("substeps", [1, 5])
+def test_the_hook_runs_before_every_substep_on_the_state_of_then(substeps: int) -> None:
+    dt, h = 0.01, 0.01 / substeps
+    toy, plain = _world(Damped), _world(DoubleIntegrator)
+    for w in (toy, plain):
+        _spin(w, 2.0)
+    v0 = toy.state().v
+    for _ in range(4):
+        for w in (toy, plain):
+            w.step(np.zeros(3, complex), dt, substeps)
+    decay = (1.0 - K * h) ** (4 * substeps)  # chipmunk: v += h F / m, once per substep
+    s = toy.state()
+    np.testing.assert_allclose(s.v, v0 * decay, rtol=1e-12)
+    np.testing.assert_allclose(s.omega, 2.0 * decay, rtol=1e-12)
+    s = plain.state()  # negative control: no drag, no torque
+    np.testing.assert_array_equal(s.v, v0)
+    np.testing.assert_array_equal(s.omega, np.full(3, 2.0))
+
+
+def _scenario(tmp_path: Path, data_dir: Path, model: str | None) -> Path:
+    doc = yaml.safe_load((data_dir / "tiny.yaml").read_text())
+    doc["initial"] = {"v_tilde": [0.4, 0.2]}  # the fleet drifts: drag slows it
+    if model is not None:
+        doc["dynamics"] = {"model": model}
+    out = tmp_path / f"{model}.yaml"
+    out.write_text(yaml.safe_dump(doc))
+    return out
+
+
+def test_a_toy_model_validates_and_runs(tmp_path: Path, data_dir: Path, damped: str,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    toy, plain = _scenario(tmp_path, data_dir, damped), _scenario(tmp_path, data_dir, None)
+    assert main(["validate", str(toy)]) == EXIT_OK
+    final = {}
+    for path in (toy, plain):
+        out = tmp_path / path.stem
+        assert main(["run", str(path), "--no-video", "--out", str(out)]) == EXIT_OK
+        assert json.loads((out / "tiny" / "summary.json").read_text())["collision_free"]
+        final[path.stem] = np.load(out / "tiny" / "trajectory.npz")["p"][-1]
+    drift = np.abs(final[damped] - final["None"]).max()
+    assert drift > 1e-3  # the toy's drag moved the boxes elsewhere
+
+
+def test_an_unknown_model_exits_2_naming_the_table(tmp_path: Path, data_dir: Path,
+                                                   damped: str,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["validate", str(_scenario(tmp_path, data_dir, "hovercraft"))]) == 2
+    err = capsys.readouterr().err
+    assert "dynamics.model" in err and "hovercraft" in err
+    assert "double_integrator, damped" in err
