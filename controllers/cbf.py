@@ -35,7 +35,14 @@ from numpy.typing import NDArray
 
 from controllers.composite import CompositeController, Diagnostics
 from controllers.paper import NominalController
-from controllers.protocol import Controller, Observation, Report, Task, safety_counts
+from controllers.protocol import (
+    Controller,
+    EntryRule,
+    Observation,
+    Report,
+    Task,
+    safety_counts,
+)
 from controllers.qp import satisfied, solve_dense, solve_planar
 
 __all__ = ["CbfController", "CbfDetail", "CbfOptions", "Filtered", "PairRows", "Rows",
@@ -373,6 +380,16 @@ class CbfController(Controller):
                                 np.zeros(0, bool)))
         self.nominal.reset(task)
         self.task = task
+
+    def entry_rule(self) -> EntryRule | None:
+        """A pair entering the sensing radius faster than :func:`entry_speed_limit` starts
+        outside the barrier's safe set."""
+        if self.task is None:
+            return None
+        a1, radius = self.options.a1, self.radius
+        return EntryRule("entry_speed_above_cbf", radius,
+                         entry_speed_limit(a1, radius, self.r_safe),
+                         entry_speed_limit(a1, radius, self.r_safe_obstacle))
 
     def broadcast(self) -> dict[str, NDArray[np.complex128]]:
         return self.nominal.broadcast()

@@ -14,9 +14,9 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from controllers.composite import CompositeController, Diagnostics
+from controllers.composite import CompositeController, Diagnostics, SafetyGains
 from controllers.formation import Heard
-from controllers.protocol import Controller, Observation, Report, Task, safety_counts
+from controllers.protocol import Controller, EntryRule, Observation, Report, Task, safety_counts
 
 __all__ = ["NominalController", "PaperController"]
 
@@ -42,6 +42,7 @@ class PaperController(Controller):
         outputs (``controllers.kernels.CompiledController``)."""
         self.engine = engine
         self.law: CompositeController | None = None
+        self.gains: SafetyGains | None = None  # as the law applies them (reset)
 
     def reset(self, task: Task) -> None:
         g = task.gains if self.safety else replace(task.gains, avoidance=False,
@@ -51,12 +52,22 @@ class PaperController(Controller):
             report_radius=task.report_radius, leader_kp=task.leader_kp,
             leader_kd=task.leader_kd)
         self.law.reset(task.p_tilde0, task.v_tilde0)
+        self.gains = g
         # the channel row (i, j) = "i hears j" of each message eq. (4) uses
         n, chan = task.n, task.channels
         keys = chan[:, 0] * n + chan[:, 1]
         sens, comm = task.law.sensing, task.law.comm
         self._p_rows = np.searchsorted(keys, sens[:, 1] * n + sens[:, 0])  # j hears p~_i
         self._v_rows = np.searchsorted(keys, comm[:, 0] * n + comm[:, 1])  # i hears v~_j
+
+    def entry_rule(self) -> EntryRule | None:
+        """Where eq. (5) acts: the closing speed at ``R_a`` above which ``mu3`` cannot stop
+        the pair before ``r_a`` (:func:`~controllers.avoidance.mu3_bound`, inverted)."""
+        g = self.gains
+        if g is None or not g.avoidance:
+            return None
+        speed = 2.0 * float(np.sqrt(g.mu3 * (g.R_a - g.r_a)))
+        return EntryRule("entry_speed_above_mu3", g.R_a, speed, speed)
 
     def _composite(self) -> CompositeController:
         if self.law is None:

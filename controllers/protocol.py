@@ -31,7 +31,7 @@ from controllers.formation import FormationLaw
 from controllers.graph import unique_edges
 from controllers.sensing import Near, Proximity, Rectangles
 
-__all__ = ["Controller", "Measurement", "Observation", "Report", "Sensor", "Task",
+__all__ = ["Controller", "EntryRule", "Measurement", "Observation", "Report", "Sensor", "Task",
            "safety_counts"]
 
 LeaderRef = tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]
@@ -182,6 +182,19 @@ class Report:
     detail: Any = None
 
 
+@dataclass(frozen=True)
+class EntryRule:
+    """A controller's rule for the speed at which a pair may come within its reach: the
+    failure cause it names when broken, the radius (m of signed distance) whose crossing
+    counts as the entry, and the largest safe closing speed there (m/s) between agents and
+    between an agent and an obstacle (:meth:`Controller.entry_rule`)."""
+
+    cause: str
+    radius: float
+    limit: float
+    limit_obstacle: float
+
+
 class Controller(ABC):
     """Base class of a controller: :meth:`reset`, then :meth:`broadcast` and :meth:`step`
     once per control step.
@@ -199,6 +212,11 @@ class Controller(ABC):
         simulator observes every pair below the larger of it and the audit radius
         (:attr:`Task.radius`). Default: the avoidance region ``gains.R_a``."""
         return float(task.gains.R_a)
+
+    def entry_rule(self) -> EntryRule | None:
+        """After :meth:`reset`: the entry-speed rule the run's failure causes check
+        (``sim/record/causes.py``), or None when the controller has none (the default)."""
+        return None
 
     def broadcast(self) -> dict[str, NDArray[np.complex128]]:
         """Messages each agent sends this step, ``{name: (n,) complex}``, before :meth:`step`.

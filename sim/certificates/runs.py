@@ -9,6 +9,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from controllers.registry import row
 from sim.certificates.verdict import BREAKS, CERTIFICATES, PERTURBATION, RUNS
 from sim.pipeline.runner import run
 from sim.scenario import Scenario, ScenarioWarning, loads
@@ -33,7 +34,7 @@ class Control:
     gains : dict
         Fields of ``gains:`` to replace.
     kind : str or None
-        A controller to run instead (``nominal`` for the ``cbf`` controller).
+        A controller to run instead (the kind a filter filters: ``nominal`` for ``cbf``).
     breaks : str
         ``contact``, ``obstacle_contact`` or ``link_lost``.
     """
@@ -51,18 +52,23 @@ def claimed(scenario: Scenario) -> list[str]:
 
 
 def controls(scenario: Scenario, certificate: str) -> list[Control]:
-    """The negative controls of ``certificate`` in ``scenario`` (empty: none exists)."""
-    kind = scenario.controller.kind
-    if kind == "cbf":
-        return [Control(certificate, "controller.kind: nominal", kind="nominal",
-                        breaks="contact" if certificate == "collision_free" else "link_lost")]
-    if kind != "paper":
+    """The negative controls of ``certificate`` in ``scenario`` (empty: none exists), from
+    the safety terms of its controller's row (:data:`controllers.registry.BUILTIN`): a filter
+    is replaced by the kind it filters; the paper's terms are switched off one at a time
+    (maintenance for connectivity; avoidance, and obstacle avoidance where there are
+    obstacles, for collisions); a user class or a kind without terms has none."""
+    r = row(scenario.controller.kind)
+    if r is None:
         return []
+    if r.unfiltered is not None:
+        return [Control(certificate, f"controller.kind: {r.unfiltered}", kind=r.unfiltered,
+                        breaks="contact" if certificate == "collision_free" else "link_lost")]
     if certificate == "connectivity_maintained":
-        return [Control(certificate, "gains.maintenance: false", {"maintenance": False},
-                        breaks="link_lost")]
-    out = [Control(certificate, "gains.avoidance: false", {"avoidance": False})]
-    if scenario.obstacles:
+        return ([Control(certificate, "gains.maintenance: false", {"maintenance": False},
+                         breaks="link_lost")] if "maintenance" in r.terms else [])
+    out = ([Control(certificate, "gains.avoidance: false", {"avoidance": False})]
+           if "avoidance" in r.terms else [])
+    if scenario.obstacles and "obstacle_avoidance" in r.terms:
         out.append(Control(certificate, "gains.obstacle_avoidance: false",
                            {"obstacle_avoidance": False}, breaks="obstacle_contact"))
     return out

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from controllers.registry import BUILTIN, make_controller
+from controllers.registry import BUILTIN, PYTHON, make_controller
 from sim.compare.errors import CompareError
 from sim.scenario import Scenario
 
@@ -61,7 +61,7 @@ def _one(name: str, scenario: Scenario) -> Contender:
         spec = scenario.controller
         return Contender(SCENARIO, spec.kind, spec.target, dict(spec.options or {}))
     if ":" in name:
-        return Contender(name.rpartition(":")[2], "python", name)
+        return Contender(name.rpartition(":")[2], PYTHON, name)
     raise CompareError(f"--controllers: got {name!r}; allowed: {ALLOWED}")
 
 

@@ -16,6 +16,9 @@ from __future__ import annotations
 import copy
 import itertools
 import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from importlib.util import find_spec
 from typing import Any
 
 import numpy as np
@@ -27,7 +30,7 @@ from controllers.kernels import CompiledController
 from controllers.kernels.controller import CompiledProximity
 from controllers.laplacian import complex_weights
 from controllers.protocol import Controller, Sensor, Task
-from controllers.registry import make_controller
+from controllers.registry import BUILTIN, BenchVariant, make_controller
 from controllers.sensing import Proximity
 from sim.world.space import World
 
@@ -37,7 +40,6 @@ DT, SUBSTEPS = 0.01, 10
 STAGES = ("state", "controller", "audit", "physics")  # the parts of a closed-loop step
 SIZES = (10, 100, 1000, 10000)  # rectform bench's default sizes
 CONTROLLER_SIZES = (10, 100, 1000)  # ... and those of its controllers side by side
-CENTRAL_MAX = 100  # rectform bench times the centralized cbf up to this size
 # Above this size the grid's law is assembled from the same weights (grid_law): its ring
 # over the grid's rows is 2-rooted but, beyond a few thousand agents, too ill-conditioned
 # for FormationLaw.build (sigma_3 under the threshold of controllers.spectrum), and this
@@ -180,30 +182,46 @@ def _stages(sizes: tuple[int, ...] | list[int]) -> list[dict[str, Any]]:
     return [measure_stages(n) for n in sizes]
 
 
-# name: kind, options, the law's engine and the sensor's distances (numpy or compiled); the
-# *_numba ones are what runs use (the simulator builds the built-ins on the compiled law)
-CONTROLLERS: dict[str, tuple[str, dict[str, Any], type[CompositeController], type[Proximity]]] = {
-    "paper": ("paper", {}, CompositeController, Proximity),
-    "paper_numba": ("paper", {}, CompiledController, CompiledProximity),
-    "nominal": ("nominal", {}, CompositeController, Proximity),
-    "nominal_numba": ("nominal", {}, CompiledController, CompiledProximity),
-    "cbf": ("cbf", {}, CompositeController, Proximity),
-    "cbf_numba": ("cbf", {}, CompiledController, CompiledProximity),
-    "cbf_central": ("cbf", {"mode": "centralized"}, CompositeController, Proximity),
-}
+@dataclass(frozen=True)
+class Timed:
+    """One controller :func:`measure_controllers` times: its kind and options, the law's
+    engine and the sensor's distances (numpy or compiled), the largest fleet it is timed at
+    (None: any), the modules it needs, and whether it solves QPs (a ``qps`` column)."""
+
+    kind: str
+    options: Mapping[str, Any]
+    engine: type[CompositeController]
+    proximity: type[Proximity]
+    max_n: int | None
+    modules: tuple[str, ...]
+    qps: bool
+
+
+def controllers() -> dict[str, Timed]:
+    """What ``rectform bench`` times, by name, from the registry's rows
+    (:data:`controllers.registry.BUILTIN`, each row's ``bench`` variants); a variant timed
+    on the compiled law too gets a ``<name>_numba`` twin, which is what runs use (the
+    simulator builds the built-ins on the compiled law)."""
+    out: dict[str, Timed] = {}
+    for kind, r in BUILTIN.items():
+        qps = "filter" in r.terms
+        for b in r.bench or (BenchVariant(kind),):
+            modules = (*r.modules, *b.modules)
+            out[b.name] = Timed(kind, b.options, CompositeController, Proximity, b.max_n,
+                                modules, qps)
+            if b.compiled:
+                out[f"{b.name}_numba"] = Timed(kind, b.options, CompiledController,
+                                               CompiledProximity, b.max_n, modules, False)
+    return out
 
 
 def _available(n: int | None = None) -> tuple[str, ...]:
-    """:data:`CONTROLLERS` but the centralized cbf when its QP solver (daqp) is missing or,
-    given ``n``, above :data:`CENTRAL_MAX` agents (one dense QP of most of the agents there:
-    rounds of minutes)."""
-    try:
-        import daqp  # noqa: F401
-    except ImportError:
-        return tuple(k for k in CONTROLLERS if k != "cbf_central")
-    if n is not None and n > CENTRAL_MAX:
-        return tuple(k for k in CONTROLLERS if k != "cbf_central")
-    return tuple(CONTROLLERS)
+    """:func:`controllers` but those whose modules are missing (an optional extra, the
+    centralized cbf's QP solver daqp) or, given ``n``, whose largest fleet is below n (the
+    centralized cbf: one dense QP of most of the agents, rounds of minutes above 100)."""
+    return tuple(k for k, c in controllers().items()
+                 if all(find_spec(m) is not None for m in c.modules)
+                 and (n is None or c.max_n is None or n <= c.max_n))
 
 
 def _control_loop(ctrl: Controller, sensor: Sensor, p: np.ndarray, phi: np.ndarray,
@@ -229,7 +247,7 @@ def _control_loop(ctrl: Controller, sensor: Sensor, p: np.ndarray, phi: np.ndarr
 
 def measure_controllers(n: int, steps: int, repeats: int = 3,
                         kinds: tuple[str, ...] | None = None) -> dict[str, Any]:
-    """Microseconds per agent-step of each controller (:data:`CONTROLLERS`) at n agents.
+    """Microseconds per agent-step of each controller (:func:`controllers`) at n agents.
 
     Agents on the grid of :func:`grid_controller`, each controller in its own closed loop on
     a numpy double integrator (no pymunk), from the same state with scattered velocities
@@ -247,9 +265,11 @@ def measure_controllers(n: int, steps: int, repeats: int = 3,
     v0 = 0.3 * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
     out: dict[str, Any] = {"n": n, "steps": steps, "repeats": repeats}
     observe = {Proximity: np.inf, CompiledProximity: np.inf}
+    table = controllers()
     for name in kinds or _available():
-        kind, options, engine, proximity = CONTROLLERS[name]
-        ctrl = make_controller(kind, options=options, engine=engine)
+        timed = table[name]
+        ctrl = make_controller(timed.kind, options=timed.options, engine=timed.engine)
+        proximity = timed.proximity
         ctrl.reset(task)
         sensor = Sensor(task, proximity)
         # into motion (and caches warm), then every round replays the same steps
@@ -272,13 +292,14 @@ def print_controllers(rows: list[dict[str, Any]]) -> None:
     """The side-by-side table of :func:`measure_controllers` figures, one line per size."""
     if not rows:
         return
-    names = [k for k in CONTROLLERS if any(k in r for r in rows)]
-    qps = [k for k in ("cbf", "cbf_central") if k in names]
+    table = controllers()
+    names = [k for k in table if any(k in r for r in rows)]
+    qps = [k for k in names if table[k].qps]
     print(f"controller microseconds per agent-step, best of {rows[0]['repeats']} rounds "
           "(closed loop on a double integrator; observe = the shared sensor; "
           "qps = QPs solved per step)")
     head = ["N", "observe", "obs_numba", *names,
-            *("central qps" if k == "cbf_central" else f"{k} qps" for k in qps)]
+            *(f"{k} qps" for k in qps)]
     width = [max(11, len(h)) for h in head]
     print(" ".join(f"{h:>{w}}" for h, w in zip(head, width, strict=True)))
     for r in rows:

@@ -106,7 +106,7 @@ class Simulation:
         self.steps = round(s.duration / s.dt)
         self.recorder = StepRecorder(self.steps + 1, s.n, s.links, s.gains.R_a, s.gains.R_m)
         self.causes = CauseRecorder(s.gains, s.lengths, s.widths, s.obstacles, s.links,
-                                    rules(self.controller, s.gains))
+                                    rules(spec.kind, self.controller, s.gains))
         self._samples = _Samples(self.steps, max(1, round(1.0 / (s.sample_hz * s.dt))), s.n)
         self._k = 0
         self._failure: str | None = None

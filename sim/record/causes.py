@@ -40,11 +40,10 @@ from typing import Any
 import numpy as np
 
 from controllers.avoidance import cancellation, mu3_bound
-from controllers.cbf import CbfController, entry_speed_limit
 from controllers.composite import SafetyGains
 from controllers.geometry import Features, closest_features, signed_distance
-from controllers.paper import PaperController
-from controllers.protocol import Controller
+from controllers.protocol import Controller, EntryRule
+from controllers.registry import row
 from controllers.sensing import Rectangles
 from sim.pipeline.info import StepInfo
 from sim.record.metrics import StepRecorder, closing_speed
@@ -87,39 +86,26 @@ class Guard:
     links: bool = True
 
 
-@dataclass(frozen=True)
-class EntryRule:
-    """The entry-speed cause of a controller: its name, the radius whose crossing counts as
-    the entry, and the largest safe closing speed there (agents, obstacles)."""
-
-    cause: str
-    radius: float
-    limit: float
-    limit_obstacle: float
-
-
-def rules(controller: Controller, gains: SafetyGains) -> Guard:
-    """Which causes apply to ``controller``: whether eq. (5) acts (the paper's law with
-    avoidance on), its entry-speed rule (the paper's mu3, the cbf filter's ``psi_1``; None
-    for any other controller) and, for the paper's law, which pairs no term keeps apart
-    (``nominal``, ``gains.avoidance: false``, ``gains.obstacle_avoidance: false``) and
-    whether a term holds its links (not under ``nominal``, ``gains.maintenance: false`` or
-    the cbf filter)."""
-    if isinstance(controller, PaperController):
-        links = controller.safety and gains.maintenance
-        if not (controller.safety and gains.avoidance):
-            return Guard(False, None, agents=False, obstacles=False, links=links)
-        speed = 2.0 * float(np.sqrt(gains.mu3 * (gains.R_a - gains.r_a)))  # mu3_bound, inverted
-        return Guard(True, EntryRule("entry_speed_above_mu3", gains.R_a, speed, speed),
-                     obstacles=gains.obstacle_avoidance, links=links)
-    if isinstance(controller, CbfController) and controller.task is not None:
-        a1, radius = controller.options.a1, controller.radius
-        return Guard(False, EntryRule("entry_speed_above_cbf", radius,
-                                      entry_speed_limit(a1, radius, controller.r_safe),
-                                      entry_speed_limit(a1, radius,
-                                                        controller.r_safe_obstacle)),
-                     links=False)  # the filter has no connectivity constraint
-    return Guard(False, None)
+def rules(kind: str, controller: Controller, gains: SafetyGains) -> Guard:
+    """Which causes apply to ``controller`` of ``kind``, from the safety terms of its row
+    (:data:`controllers.registry.BUILTIN`) and the scenario's gains: whether eq. (5) acts
+    (the ``avoidance`` term with ``gains.avoidance``), which pairs no term keeps apart (a
+    kind without ``avoidance`` or ``filter``, or the gain switched off) and whether a term
+    holds its links (``maintenance`` with ``gains.maintenance``; a filter holds none); the
+    entry-speed rule is the controller's own (:meth:`Controller.entry_rule`). A user class
+    (no row) keeps its safety to itself: every guard on."""
+    r = row(kind)
+    entry = controller.entry_rule()
+    if r is None:
+        return Guard(False, entry)
+    links = "maintenance" in r.terms and gains.maintenance
+    if "filter" in r.terms:
+        return Guard(False, entry, links=links)
+    avoid = "avoidance" in r.terms and gains.avoidance
+    if not avoid:
+        return Guard(False, None, agents=False, obstacles=False, links=links)
+    return Guard(True, entry, obstacles="obstacle_avoidance" in r.terms
+                 and gains.obstacle_avoidance, links=links)
 
 
 @dataclass(frozen=True)

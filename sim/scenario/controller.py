@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 from pydantic import Field, Strict, StringConstraints, model_validator
 
+from controllers.registry import BUILTIN, PYTHON, kinds, row
 from sim.scenario.errors import fail
 from sim.scenario.fields import Bool, Model, Name, Num
 
@@ -14,15 +15,18 @@ __all__ = ["ControllerSpec"]
 Target = Annotated[str, Strict(), StringConstraints(
     max_length=200, pattern=r"^[A-Za-z_][A-Za-z0-9_.]*:[A-Za-z_][A-Za-z0-9_]*$")]
 Option = Bool | Annotated[int, Strict()] | Num | Name | list[Num] | None
+if TYPE_CHECKING:
+    KindName = str
+else:  # the registry's kinds, read when the schema is built
+    KindName = Literal[kinds()]
 
 
 class ControllerSpec(Model):
     """The controller of a run; absent = the paper's law."""
 
-    kind: Literal["paper", "cbf", "nominal", "python"] = Field(
-        "paper", description="paper: eq. 3/6 (formation, avoidance, maintenance); cbf: the "
-        "formation law filtered by a control-barrier-function QP on the exact rectangles; "
-        "nominal: the formation law alone, no safety term; python: your class (target)."
+    kind: KindName = Field(
+        "paper", description="; ".join([*(f"{k}: {r.summary}" for k, r in BUILTIN.items()),
+                                        f"{PYTHON}: your class (target)."])
     )
     target: Target | None = Field(
         None, description="For kind python: 'package.module:Class', a subclass of "
@@ -36,8 +40,9 @@ class ControllerSpec(Model):
 
     @model_validator(mode="after")
     def _target(self) -> ControllerSpec:
-        if self.kind == "python" and self.target is None:
+        user = row(self.kind) is None  # a user class: no row of the registry
+        if user and self.target is None:
             raise fail(("target",), None, "a 'package.module:Class' for kind python")
-        if self.kind != "python" and self.target is not None:
+        if not user and self.target is not None:
             raise fail(("target",), self.target, f"no target for kind {self.kind}")
         return self

@@ -8,6 +8,8 @@ halves up). docs/scenarios.md describes each key's semantics.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Annotated, Literal, Union
 
 from annotated_types import Ge, Le, Lt
@@ -16,8 +18,8 @@ from pydantic import Discriminator, Field, Strict, Tag, model_validator
 from sim.scenario.errors import Where, fail
 from sim.scenario.fields import Index, Model, Name, NonNeg, Num, Pos, Vec2, is_list, tagger
 
-__all__ = ["Actuation", "Comms", "Disturbances", "Environment", "Fault", "Gust",
-           "Sensing", "check", "latency_steps"]
+__all__ = ["EFFECTS", "SLOTS", "STAGES", "Actuation", "Comms", "Disturbances", "Environment",
+           "Fault", "Gust", "Sensing", "Stage", "check", "effects", "latency_steps", "stages"]
 
 Probability = Annotated[float, Strict(), Ge(0), Lt(1)]
 Seconds = Annotated[float, Strict(), Ge(0), Le(3600.0)]
@@ -182,3 +184,88 @@ def check(d: Disturbances, names: tuple[str, ...], duration: float,
                            f"(0 <= at <= timing.duration = {duration:g} s)", "disturbances")
         agents.append(i)
     return tuple(agents)
+
+
+#: What a disturbance stage does to the loop: ``noise`` (random errors), ``latency`` (late
+#: data), ``loss`` (missing data), ``fault`` (agents failing), ``bound`` (a limit on the
+#: actuation, ``max_accel`` among them), ``force`` (a force besides the actuation).
+EFFECTS = ("noise", "latency", "loss", "fault", "bound", "force")
+#: Where a stage acts in the control step (sim/pipeline/assemble.py): after the world's
+#: state is read and before the sensed view is formed, after it, on the messages, on the
+#: actuation, on failing agents, on the world.
+SLOTS = ("sensing_before", "sensing_after", "comms", "actuation", "faults", "environment")
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One kind of disturbance stage: its class (``"package.module:Class"``, imported when a
+    run builds it), where it acts (:data:`SLOTS`), what it does (:data:`EFFECTS`) and when a
+    ``disturbances:`` block switches it on (``on(block, dt)``)."""
+
+    target: str
+    slot: str
+    effects: frozenset[str]
+    on: Callable[[Disturbances, float], bool]
+
+
+def _bias(d: Disturbances, dt: float) -> bool:
+    b = d.sensing.heading_bias
+    return isinstance(b, list) or bool(b)
+
+
+def _comms(d: Disturbances, dt: float) -> bool:
+    c = d.comms
+    hi = c.latency[1] if isinstance(c.latency, tuple) else c.latency
+    return bool(latency_steps(hi, dt) or c.loss or any(f.kind == "silent" for f in d.faults))
+
+
+def _wind(d: Disturbances, dt: float) -> bool:
+    e = d.environment
+    return not (e.wind == (0.0, 0.0) and (e.gust is None or not e.gust.std))
+
+
+#: The disturbance stages by name, in the order they act within each slot.
+STAGES: dict[str, Stage] = {
+    "sensing.latency": Stage("sim.pipeline.sensing:SensingDelay", "sensing_before",
+                             frozenset({"latency"}),
+                             lambda d, dt: bool(latency_steps(d.sensing.latency, dt))),
+    "sensing.noise": Stage("sim.pipeline.sensing:PoseNoise", "sensing_before",
+                           frozenset({"noise"}),
+                           lambda d, dt: bool(d.sensing.noise or d.sensing.heading_noise)),
+    "sensing.heading_bias": Stage("sim.pipeline.sensing:HeadingBias", "sensing_after",
+                                  frozenset({"noise"}), _bias),
+    "sensing.dropout": Stage("sim.pipeline.sensing:Dropout", "sensing_after",
+                             frozenset({"loss"}), lambda d, dt: bool(d.sensing.dropout)),
+    "comms": Stage("sim.pipeline.network:MessageNetwork", "comms",
+                   frozenset({"latency", "loss"}), _comms),
+    "actuation.gain_noise": Stage("sim.pipeline.actuation:GainError", "actuation",
+                                  frozenset({"noise"}),
+                                  lambda d, dt: bool(d.actuation.gain_noise)),
+    "actuation.noise": Stage("sim.pipeline.actuation:ActuatorNoise", "actuation",
+                             frozenset({"noise"}), lambda d, dt: bool(d.actuation.noise)),
+    "actuation.rate_limit": Stage("sim.pipeline.actuation:RateLimit", "actuation",
+                                  frozenset({"bound"}),
+                                  lambda d, dt: bool(d.actuation.rate_limit)),
+    "actuation.max_accel": Stage("sim.pipeline.actuation:Saturation", "actuation",
+                                 frozenset({"bound"}),
+                                 lambda d, dt: bool(d.actuation.max_accel)),
+    "actuation.latency": Stage("sim.pipeline.actuation:ActuationDelay", "actuation",
+                               frozenset({"latency"}),
+                               lambda d, dt: bool(latency_steps(d.actuation.latency, dt))),
+    "faults": Stage("sim.pipeline.faults:Faults", "faults", frozenset({"fault"}),
+                    lambda d, dt: bool(d.faults)),
+    "environment": Stage("sim.pipeline.environment:Wind", "environment",
+                         frozenset({"force"}), _wind),
+}
+
+
+def stages(d: Disturbances | None, dt: float) -> list[str]:
+    """The names of the stages ``d`` switches on (:data:`STAGES`), in their order."""
+    if d is None:
+        return []
+    return [name for name, x in STAGES.items() if x.on(d, dt)]
+
+
+def effects(d: Disturbances | None, dt: float) -> frozenset[str]:
+    """What the stages ``d`` switches on do, together (:data:`EFFECTS`)."""
+    return frozenset().union(*(STAGES[name].effects for name in stages(d, dt)))

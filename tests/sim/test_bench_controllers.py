@@ -8,7 +8,7 @@ import json
 import pytest
 
 from sim.cli import main
-from sim.pipeline.bench import CONTROLLERS, measure_controllers
+from sim.pipeline.bench import controllers, measure_controllers
 
 
 def test_bench_json_has_every_controller_at_each_size(capsys):
@@ -40,10 +40,12 @@ def test_no_controller_sizes_no_table(capsys):
 
 
 def test_the_centralized_filter_is_left_out_above_its_size():
-    from sim.pipeline.bench import CENTRAL_MAX, _available  # daqp is a test dependency
-    assert "cbf_central" in _available(CENTRAL_MAX)
-    assert "cbf_central" not in _available(CENTRAL_MAX + 1)
-    assert set(_available()) == set(CONTROLLERS)
+    from sim.pipeline.bench import _available  # daqp is a test dependency
+    largest = controllers()["cbf_central"].max_n
+    assert largest == 100
+    assert "cbf_central" in _available(largest)
+    assert "cbf_central" not in _available(largest + 1)
+    assert set(_available()) == set(controllers())
 
 
 def test_the_filter_acts_on_the_bench_grid():

@@ -8,7 +8,7 @@ import typing
 
 import pytest
 
-from controllers.registry import KINDS
+from controllers.registry import kinds
 from sim.pipeline.runner import run
 from sim.scenario import ControllerSpec, ScenarioError, load, loads
 
@@ -20,7 +20,7 @@ def tiny_with(data_dir, block: str):
 
 def test_the_schema_offers_exactly_the_registered_kinds():
     kind = ControllerSpec.model_fields["kind"].annotation
-    assert typing.get_args(kind) == KINDS
+    assert typing.get_args(kind) == kinds()
 
 
 def test_the_default_is_the_papers_law(data_dir):
