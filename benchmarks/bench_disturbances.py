@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sim.core.info import StepInfo
 from sim.diagnose.stall import held_pairs
-from sim.pipeline.info import StepInfo
 from sim.pipeline.simulation import Simulation
 from sim.pipeline.stages import leader_reference
 from sim.pipeline.step import check_finite, checked_control

@@ -67,15 +67,28 @@ def _print_table(rows: list[list[str]]) -> None:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from sim.ci.session import Session
-    ci = Session(junit=args.junit, report=args.out if args.report else None,
-                 video_dir=None if args.no_video else args.video_dir)
+    ci = Session(junit=args.junit)
     try:
         code = _run_files(args, ci)
     finally:  # a crash too leaves its JUnit file and report (then its traceback shows)
         problems = ci.finish()
+        if args.report and any(c.summary is not None for c in ci.cases):
+            problems.extend(_write_report(Path(args.out), ci.videos,
+                                          None if args.no_video else Path(args.video_dir)))
         for problem in problems:
             print(f"error: {problem}", file=sys.stderr)
     return code or (EXIT_INVALID if problems else EXIT_OK)
+
+
+def _write_report(out: Path, videos: dict[str, Path], video_dir: Path | None) -> list[str]:
+    """``rectform run --report``: OUT/index.html over the runs; the problem met, if any."""
+    from sim.report import ReportError, write_report
+    try:
+        page = write_report(out, video_dir=video_dir, videos=videos)
+    except (OSError, ReportError) as exc:
+        return [f"cannot write the report in {out}: {exc}"]
+    print(f"report: {page}", flush=True)
+    return []
 
 
 def _run_files(args: argparse.Namespace, ci: Session) -> int:
@@ -315,10 +328,10 @@ _MARGINS = "the predicted latency margin and compass-bias limit (docs/robustness
 
 
 class _Version(argparse.Action):
-    """``--version``: :func:`sim.record.provenance.describe`, imported only when asked for."""
+    """``--version``: :func:`sim.core.provenance.describe`, imported only when asked for."""
 
     def __call__(self, ap: argparse.ArgumentParser, *_args: object) -> None:
-        from sim.record.provenance import describe
+        from sim.core.provenance import describe
         print(describe())
         ap.exit()
 
@@ -453,7 +466,7 @@ def _output_folders(args: argparse.Namespace) -> list[tuple[str, Path]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    from sim.record.io import unwritable
+    from sim.core.io import unwritable
     for option, folder in _output_folders(args):  # before anything runs
         why = unwritable(folder)
         if why is not None:

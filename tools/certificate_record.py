@@ -17,7 +17,7 @@ from typing import Any
 
 from sim.certificates.runs import certify, claimed
 from sim.certificates.verdict import lines, problems
-from sim.record.io import atomic_path
+from sim.core.io import atomic_path
 from sim.scenario import load
 from sim.sweep.rows import digest
 

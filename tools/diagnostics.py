@@ -28,15 +28,16 @@ from typing import Any
 
 import numpy as np
 
+from sim.core.io import atomic_path
 from sim.diagnose.prediction import CANNOT_FORM_FACTOR
 from sim.diagnose.stall import HORIZON
 from sim.pipeline.simulation import Simulation
-from sim.record.io import atomic_path, replace_generated
 from sim.scenario import ScenarioError, ScenarioWarning, loads
 from sim.sweep.backends import PoolBackend
 from sim.sweep.execute import run_rows
 from sim.sweep.stats import wilson
 from sim.sweep.task import Task, guarded_row
+from tools.doc_block import replace_generated
 
 __all__ = ["DURATION", "RUNS", "TOLERANCE", "TUNE", "confusion", "family", "main", "stalled",
            "tables", "tune", "tune_horizon", "work"]

@@ -19,8 +19,8 @@ import numpy as np
 from controllers.delay import delay_margin
 from controllers.formation import FormationLaw
 from controllers.misalignment import misalignment_limit
-from sim.record.io import replace_generated
 from sim.scenario import Setup, load
+from tools.doc_block import replace_generated
 
 __all__ = ["BEGIN", "DOC", "END", "FACTORS", "SCENARIO", "markdown", "update"]
 

@@ -14,10 +14,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from sim.record.io import replace_generated
 from sim.robustness.curves import plan, run_plan
 from sim.robustness.grid import parse_vary
 from sim.scenario import load
+from tools.doc_block import replace_generated
 from tools.robustness_measured import Measured, measure
 
 __all__ = ["BEGIN", "CURVES", "DOC", "END", "MEASURED", "markdown", "measured_table", "update"]

@@ -12,8 +12,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from sim.record.io import generated_block, replace_generated
 from sim.scenario.model import json_schema
+from tools.doc_block import generated_block, replace_generated
 
 __all__ = ["BEGIN", "DOC", "END", "block", "markdown", "update"]
 

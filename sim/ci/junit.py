@@ -29,7 +29,7 @@ from sim.certificates.verdict import problems as certificate_problems
 from sim.certificates.verdict import value as certificate_value
 from sim.ci.case import Case
 from sim.ci.digest import failed_expectations, key_metrics, show
-from sim.record.io import atomic_path
+from sim.core.io import atomic_path
 
 # Characters XML 1.0 cannot hold even escaped (C0 controls other than tab, LF, CR).
 _ILLEGAL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")

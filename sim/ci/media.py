@@ -20,9 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from sim.record.io import atomic_path
-from sim.record.provenance import MEDIA_PACKAGES, RESULT_PACKAGES
-from sim.record.results import jsonable
+from sim.core.io import atomic_path, jsonable
+from sim.core.provenance import MEDIA_PACKAGES, RESULT_PACKAGES
 from sim.record.summary import without_timings
 from sim.scenario import Setup
 from sim.sweep.rows import digest as scenario_digest
@@ -64,7 +63,7 @@ def record_path(video: str | Path) -> Path:
 @cache  # the drawing code and the media packages do not change within a process
 def render_digest() -> str:
     """SHA-256 of what draws the media: sim/video's sources and the media packages' versions."""
-    from sim.record.provenance import versions
+    from sim.core.provenance import versions
 
     h = hashlib.sha256()
     for f in sorted(_VIDEO_SOURCES.glob("*.py")):

@@ -188,15 +188,15 @@ class ScenarioItem(pytest.Item):
                 Path(out_dir) / self.key if out_dir else None)
 
     def runtest(self) -> None:
-        import sim
         from sim.ci.digest import problems
+        from sim.pipeline.runner import run
         from sim.sweep import replay_command
 
         if self.skip_reason is not None:
             pytest.skip(self.skip_reason)
         video, out = self._paths()
         plot = video.with_suffix(".png") if video is not None else None
-        result = sim.run(self.scenario, seed=self.seed, out=out, video=video, plot=plot)
+        result = run(self.scenario, seed=self.seed, out=out, video=video, plot=plot)
         self.summary = result.summary
         for label, p in (("summary", out / "summary.json" if out else None),
                          ("video", video), ("plot", plot)):

@@ -1,9 +1,11 @@
-"""What ``rectform run`` writes besides the runs: JUnit XML, the HTML report, GitHub output.
+"""What ``rectform run`` writes besides the runs: JUnit XML and GitHub output.
 
 The command tells a :class:`Session` what became of each scenario file as it goes
 (:meth:`~Session.invalid`, :meth:`~Session.ran`, :meth:`~Session.crashed`,
 :meth:`~Session.not_run`) and calls :meth:`~Session.finish` once at the end, whatever the
-exit code, a crash included.
+exit code, a crash included. The HTML report over the runs (``--report``) is the
+command's to write (:mod:`sim.report` reads this layer's rows, not the reverse), from
+:attr:`Session.videos`.
 """
 
 from __future__ import annotations
@@ -27,23 +29,17 @@ class Session:
     ----------
     junit : path, optional
         JUnit XML file to write (``--junit``).
-    report : path, optional
-        Output folder whose ``index.html`` to write (``--report`` with ``--out``).
-    video_dir : path, optional
-        Where the report looks for the MP4s of runs not made by this command.
     env : mapping
         The environment (GitHub Actions variables).
     """
 
-    def __init__(self, junit: str | Path | None = None, report: str | Path | None = None,
-                 video_dir: str | Path | None = None,
+    def __init__(self, junit: str | Path | None = None,
                  env: Mapping[str, str] = os.environ) -> None:
         self.junit = Path(junit) if junit is not None else None
-        self.report = Path(report) if report is not None else None
-        self.video_dir = Path(video_dir) if video_dir is not None else None
         self.env = env
         self.cases: list[Case] = []
-        self._videos: dict[str, Path] = {}
+        #: The MP4 each run drew, by the name of its output folder (or its scenario).
+        self.videos: dict[str, Path] = {}
 
     def _annotate(self, lines: Iterable[str]) -> None:
         if github.annotating(self.env):
@@ -74,7 +70,7 @@ class Session:
             files.update({"summary": out / "summary.json", "trajectory": out / "trajectory.npz"})
         if video is not None:
             files.update({"video": video, "poster": video.with_suffix(".poster.png")})
-            self._videos[out.name if out is not None else summary["scenario"]] = video
+            self.videos[out.name if out is not None else summary["scenario"]] = video
         if plot is not None:
             files["plot"] = plot
         files = {k: p for k, p in files.items() if p.is_file()}
@@ -84,22 +80,14 @@ class Session:
         self._annotate(github.expectation_annotations(file, summary, lines, self.env))
 
     def finish(self) -> list[str]:
-        """Write the JUnit file, the report and the step summary; the problems met, if any
-        (each output is tried even when another fails)."""
-        from sim.report import ReportError, write_report
-
+        """Write the JUnit file and the step summary; the problems met, if any (each output
+        is tried even when another fails)."""
         problems = []
         if self.junit is not None:
             try:
                 write_junit(self.junit, self.cases)
             except OSError as exc:
                 problems.append(f"cannot write the JUnit file {self.junit}: {exc}")
-        if self.report is not None and any(c.summary is not None for c in self.cases):
-            try:
-                page = write_report(self.report, video_dir=self.video_dir, videos=self._videos)
-                print(f"report: {page}", flush=True)
-            except (OSError, ReportError) as exc:
-                problems.append(f"cannot write the report in {self.report}: {exc}")
         if self.cases:
             try:
                 github.append_step_summary(

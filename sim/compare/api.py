@@ -19,7 +19,7 @@ from sim.compare.metrics import aggregate, exit_rule, table
 from sim.compare.plot import plot
 from sim.compare.runs import make_jobs, run_jobs
 from sim.compare.video import PANE, describe, write_video
-from sim.record.provenance import provenance
+from sim.core.provenance import provenance
 from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads, read_text
 from sim.sweep.execute import progress_bar
 from sim.sweep.report import DEFAULT_FORMATION_TOLERANCE, write_report

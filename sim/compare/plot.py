@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.record.io import atomic_path
+from sim.core.io import atomic_path
 
 __all__ = ["COLOURS", "plot"]
 

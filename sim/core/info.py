@@ -5,13 +5,16 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from controllers.protocol import Observation, Report
 from controllers.sensing import Near
-from sim.world.space import Clearance, Contact
+
+if TYPE_CHECKING:  # the world's records, named in annotations only: core imports no layer
+    from sim.world.space import Clearance, Contact
 
 __all__ = ["StepInfo"]
 

@@ -1,13 +1,17 @@
-"""Atomic output: write to a temporary file beside the target, then rename; and the
-generated blocks of the docs, rewritten in place between their markers."""
+"""Atomic output (write to a temporary file beside the target, then rename), a folder's
+writability, and values as JSON holds them."""
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 
 @contextlib.contextmanager
@@ -36,27 +40,6 @@ def atomic_path(final: str | os.PathLike[str]) -> Iterator[Path]:
         raise
 
 
-def generated_block(text: str, begin: str, end: str) -> str:
-    """What lies between the markers ``begin`` and ``end`` of ``text``.
-
-    Raises
-    ------
-    ValueError
-        When ``text`` has no such block.
-    """
-    if begin not in text or end not in text.split(begin, 1)[1]:
-        raise ValueError(f"no {begin} ... {end} block")
-    return text.split(begin, 1)[1].split(end, 1)[0]
-
-
-def replace_generated(doc: Path, begin: str, end: str, content: str) -> None:
-    """Rewrite the block between the markers of ``doc`` with ``content``, atomically."""
-    text = doc.read_text(encoding="utf-8")
-    head, tail = text.split(begin + generated_block(text, begin, end) + end, 1)
-    with atomic_path(doc) as tmp:
-        tmp.write_text(f"{head}{begin}\n{content}{end}{tail}", encoding="utf-8")
-
-
 def unwritable(folder: str | os.PathLike[str]) -> str | None:
     """Why files cannot be written in ``folder``, or None when they can.
 
@@ -81,3 +64,22 @@ def unwritable(folder: str | os.PathLike[str]) -> str | None:
     if not os.access(ancestor, os.W_OK | os.X_OK):
         return f"{ancestor} is not writable"
     return None
+
+
+def jsonable(x: Any) -> Any:
+    """``x`` as JSON can hold it: complex as [re, im], NaN as null, inf as "inf"."""
+    if isinstance(x, Mapping):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, np.generic):
+        return jsonable(x.item())
+    if isinstance(x, complex):
+        return [jsonable(x.real), jsonable(x.imag)]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None if math.isnan(x) else ("inf" if x > 0 else "-inf")
+    if isinstance(x, Path):
+        return str(x)
+    return x

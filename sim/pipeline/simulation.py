@@ -4,7 +4,7 @@ One :meth:`Simulation.step` is one control step, an explicit pipeline of stages
 (:mod:`sim.pipeline.stages`): pymunk advances under the held actuation, pymunk's audit
 judges the state reached, the sensors measure it, the agents communicate, the controller
 says what it wants, the actuators say what the robots do. What the step computed comes
-out as one :class:`~sim.pipeline.info.StepInfo`, which the recorder, the stall detector
+out as one :class:`~sim.core.info.StepInfo`, which the recorder, the stall detector
 and the video read. :func:`sim.run` is this loop plus the outputs.
 """
 
@@ -21,13 +21,13 @@ from numpy.typing import NDArray
 from controllers.laplacian import FormationFit
 from controllers.protocol import Controller, Sensor
 from controllers.registry import make_controller
+from sim.core.info import StepInfo
 from sim.diagnose.margins import Margins, comms_latency, warn_setup
 from sim.diagnose.margins import margins as predict_margins
 from sim.diagnose.prediction import Prediction, predict, warn, warn_settling
 from sim.diagnose.stall import StallDetector, held_pairs, stall_detector
 from sim.pipeline.assemble import Pipeline, assemble
 from sim.pipeline.engine import COMPILED, Engine
-from sim.pipeline.info import StepInfo
 from sim.pipeline.stages import no_state
 from sim.pipeline.step import SimulationError, Step
 from sim.record.causes import CauseRecorder, rules

@@ -31,7 +31,7 @@ class Step:
 
     One object lives for a run: ``u`` (the actuation held over ``[t, t + dt)``) carries
     over to the next step's physics. Stages replace arrays, never write into them: a
-    :class:`~sim.pipeline.info.StepInfo` keeps the ones of its step.
+    :class:`~sim.core.info.StepInfo` keeps the ones of its step.
 
     Attributes
     ----------

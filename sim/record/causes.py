@@ -46,7 +46,7 @@ from controllers.geometry import Features, closest_features, signed_distance
 from controllers.paper import PaperController
 from controllers.protocol import Controller
 from controllers.sensing import Rectangles
-from sim.pipeline.info import StepInfo
+from sim.core.info import StepInfo
 from sim.record.metrics import StepRecorder, closing_speed
 from sim.record.tally import entries
 from sim.world.space import AGENT_AGENT, Contact

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim.pipeline.info import StepInfo
+from sim.core.info import StepInfo
 from sim.record.tally import tally
 
 _NO_CONTROL = np.zeros(0, complex)  # prev_a before the first step

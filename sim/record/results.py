@@ -6,7 +6,6 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-import math
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -15,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from sim.record.io import atomic_path
+from sim.core.io import atomic_path, jsonable
 
 if TYPE_CHECKING:  # pragma: no cover
     from sim.scenario import Setup
@@ -75,25 +74,6 @@ def write_npz(path: str | Path, arrays: Mapping[str, np.ndarray]) -> None:
             info = zipfile.ZipInfo(f"{name}.npy", date_time=_EPOCH)
             info.compress_type = zipfile.ZIP_DEFLATED
             zf.writestr(info, buf.getvalue())
-
-
-def jsonable(x: Any) -> Any:
-    """``x`` as JSON can hold it: complex as [re, im], NaN as null, inf as "inf"."""
-    if isinstance(x, Mapping):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, np.generic):
-        return jsonable(x.item())
-    if isinstance(x, complex):
-        return [jsonable(x.real), jsonable(x.imag)]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None if math.isnan(x) else ("inf" if x > 0 else "-inf")
-    if isinstance(x, Path):
-        return str(x)
-    return x
 
 
 def write_summary(path: str | Path, summary: Mapping[str, Any]) -> None:

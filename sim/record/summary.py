@@ -9,12 +9,12 @@ import numpy as np
 
 from controllers.avoidance import mu3_bound
 from controllers.laplacian import fit_formation
+from sim.core.provenance import provenance
 from sim.diagnose import prediction as predicted
 from sim.diagnose.margins import Margins
 from sim.diagnose.margins import summary as margin_summary
 from sim.diagnose.prediction import Prediction
 from sim.record.metrics import StepRecorder, settle_time
-from sim.record.provenance import provenance
 from sim.record.results import trajectory_digest
 from sim.scenario import Setup
 from sim.world.space import AGENT_AGENT, Contact

@@ -16,8 +16,8 @@ from urllib.parse import quote
 
 from sim.certificates.verdict import describe
 from sim.ci.digest import COLUMNS, problems, show, table_row, verdict
+from sim.core.io import atomic_path
 from sim.record.causes import why
-from sim.record.io import atomic_path
 from sim.report.collect import (
     ReportError,
     RunEntry,

@@ -24,8 +24,8 @@ import numpy as np
 from sim.compare.contenders import Contender, parse_controllers
 from sim.compare.errors import CompareError
 from sim.compare.runs import Job, run_jobs
+from sim.core.io import atomic_path
 from sim.diagnose.margins import margins
-from sim.record.io import atomic_path
 from sim.robustness.grid import RobustnessError, Vary, text_at
 from sim.scenario import Scenario, ScenarioError, loads
 from sim.sweep.report import DEFAULT_FORMATION_TOLERANCE

@@ -8,7 +8,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from sim.record.io import atomic_path
+from sim.core.io import atomic_path
 
 __all__ = ["plot"]
 

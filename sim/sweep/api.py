@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.record.provenance import provenance
+from sim.core.provenance import provenance
 from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads
 from sim.sweep.backends import Backend, make_backend
 from sim.sweep.errors import SweepError

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sim.record.io import atomic_path
+from sim.core.io import atomic_path
 from sim.sweep.errors import EXIT_FAILED, EXIT_OK
 from sim.sweep.explain import by_parameter, diagnoses, theorem_check
 from sim.sweep.rows import ROWS_FILE, outcomes

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.record.io import atomic_path
+from sim.core.io import atomic_path
 from sim.scenario import Scenario
 from sim.sweep.errors import SweepError
 

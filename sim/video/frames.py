@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from controllers.laplacian import FormationFit
-from sim.pipeline.info import StepInfo
-from sim.record.io import atomic_path
+from sim.core.info import StepInfo
+from sim.core.io import atomic_path
 from sim.scenario import Setup
 from sim.video.renderer import Renderer
 from sim.video.scene import Frame, Scene

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from sim.record.io import atomic_path
+from sim.core.io import atomic_path
 from sim.video.scene import Scene
 from sim.video.shapes import box_body
 

@@ -14,7 +14,7 @@ from typing import Literal
 
 import numpy as np
 
-from sim.record.io import atomic_path
+from sim.core.io import atomic_path
 from sim.video.canvas import check_order
 
 __all__ = ["VideoWriter"]

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from sim.cli import main
-from sim.record.io import unwritable
+from sim.core.io import unwritable
 
 
 def test_unwritable_says_why_and_creates_nothing(tmp_path: Path) -> None:

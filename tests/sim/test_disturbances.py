@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.pipeline.info import StepInfo
+from sim.core.info import StepInfo
 from sim.pipeline.simulation import Simulation
 from sim.scenario import loads
 

@@ -13,9 +13,9 @@ import pytest
 import sim
 from controllers.determinism import state
 from controllers.kernels import CompiledController
+from sim.core.provenance import versions
 from sim.pipeline.engine import REFERENCE
 from sim.pipeline.simulation import Simulation
-from sim.record.provenance import versions
 from sim.record.results import trajectory_digest
 from sim.scenario import load
 

@@ -7,7 +7,7 @@ import os
 import subprocess
 import sys
 
-from sim.record.provenance import MEDIA_PACKAGES, RESULT_PACKAGES, provenance, versions
+from sim.core.provenance import MEDIA_PACKAGES, RESULT_PACKAGES, provenance, versions
 
 _PROBE = ("import sim.cli, numpy; from controllers.determinism import state; "
           "import json; print(json.dumps(state()))")

@@ -10,9 +10,9 @@ import random
 import pytest
 
 from controllers.determinism import state
-from sim.record.io import generated_block
 from sim.sweep.task import Task
 from tools.diagnostics import BEGIN, DOC, END, TUNE, family, tables, tune, tune_horizon, work
+from tools.doc_block import generated_block
 
 SAMPLE, SEED = 5, 0
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from sim.record.io import generated_block
+from tools.doc_block import generated_block
 from tools.margin_table import BEGIN, DOC, END, markdown, update
 
 

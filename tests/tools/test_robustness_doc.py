@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from controllers.delay import delay_margin
 from controllers.misalignment import misalignment_limit
-from sim.record.io import generated_block
 from sim.scenario import load
+from tools.doc_block import generated_block
 from tools.robustness_doc import BEGIN, DOC, END, MEASURED, measured_table
 from tools.robustness_measured import Measured
 

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from sim.ci.media import read_record
-from sim.record.io import atomic_path
+from sim.core.io import atomic_path
 from sim.report.markdown import table
 from tools.figures import comparison, failures
 

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from sim.ci.media import same_bits, write_record
-from sim.record.provenance import provenance
+from sim.core.provenance import provenance
 
 #: Where the comparison records live, relative to the repository.
 RECORDS = Path("docs/records/compare")

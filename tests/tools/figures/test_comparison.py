@@ -72,8 +72,8 @@ def test_the_explained_cbf_run_of_an_example_runs_again_to_its_record(root, reco
     # the trajectory, and what docs/comparison.md's tables say of it: its failures block
     import sim
     from sim.ci.media import same_bits
-    from sim.record.provenance import provenance
-    from sim.record.results import jsonable
+    from sim.core.io import jsonable
+    from sim.core.provenance import provenance
     from sim.scenario import load
 
     data = records.examples["long_boxes_crossing"]

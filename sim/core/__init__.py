@@ -1,0 +1,1 @@
+"""What every layer of sim/ shares; it imports nothing of sim/ but itself."""
