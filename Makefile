@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 UV     := uv==0.13.15
 EXTRAS := test,progress,cluster,qp
 
-.PHONY: videos test lint bench clean lock test-latest figures comparison docs robustness-doc \
+.PHONY: videos test check-media lint bench clean lock test-latest figures comparison docs robustness-doc \
 	diagnostics certificates
 
 $(STAMP): requirements.lock pyproject.toml
@@ -66,10 +66,18 @@ comparison: $(STAMP)
 	$(BIN)/python -m tools.figures --store-comparisons out/compare \
 	  --store-examples out/compare-examples
 
+# The unit suite (tests/; `pytest -m "not slow"` is its quick part), then the committed
+# media and records against the code.
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/mypy
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q tests
+	$(MAKE) check-media
+
+# Every shipped scenario runs in full and is held to its record beside its video
+# (videos/<name>.json): a code change that moves a trajectory fails here until `make videos`.
+check-media: $(STAMP)
+	$(BIN)/python -m pytest -q scenarios --rectform-records videos
 
 # The lock: one version of every package for every Python the workflow tests (3.11 and
 # 3.12), resolved for the oldest and then held across the others, with hashes.

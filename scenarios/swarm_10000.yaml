@@ -8,7 +8,7 @@
 # slowest mode decays at about sigma_3^2 / alpha = 8.2e-5 /s (rectform validate warns): what
 # settles within the run is the noise's share in the faster modes, which is most of it.
 # The maintained links span the lattice (R_m beyond its diagonal), so maintenance is idle.
-# CI builds it and runs one simulated second (tests/sim/test_swarm_10000.py); the scenario
+# CI builds it and runs one simulated second (tests/sim/pipeline/test_swarm_10000.py); the scenario
 # collection (pytest scenarios/) builds it and skips its full run, marked by this line:
 # rectform: no-full-run-in-ci
 name: swarm_10000

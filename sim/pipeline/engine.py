@@ -1,7 +1,7 @@
 """What computes the law and the distances: the compiled kernels or the numpy reference.
 
 A :class:`~sim.pipeline.simulation.Simulation` takes an :class:`Engine`; both give the same
-numbers on every shipped scenario (``tests/sim/test_compiled_runs.py``).
+numbers on every shipped scenario (``tests/sim/pipeline/test_compiled_runs.py``).
 """
 
 from __future__ import annotations

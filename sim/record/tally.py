@@ -6,7 +6,7 @@ What :meth:`~sim.record.metrics.StepRecorder.record` takes every step: the least
 measures, lost links, the control's total variation, size and peak, and the closing speed
 of every pair entering the avoidance region. :mod:`sim.record.metrics` keeps the numpy
 definitions (:func:`~sim.record.metrics.agreement`, :func:`~sim.record.metrics.closing_speed`);
-this is their loop form, the same numbers (``tests/sim/test_tally.py``).
+this is their loop form, the same numbers (``tests/sim/record/test_tally.py``).
 """
 
 from __future__ import annotations

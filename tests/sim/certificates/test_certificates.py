@@ -15,7 +15,7 @@ from sim.cli import main
 from sim.scenario import load, loads
 from tools.certificate_record import RECORD, check_record
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def test_each_certificate_gets_the_control_that_switches_its_term_off(data_dir):

@@ -15,7 +15,7 @@ from sim.pipeline.engine import COMPILED, REFERENCE
 from sim.pipeline.simulation import Simulation
 
 # the shipped scenarios CI runs in full (swarm_10000 has its own one-second test)
-SCENARIOS = [p for p in sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.yaml"))
+SCENARIOS = [p for p in sorted((Path(__file__).resolve().parents[3] / "scenarios").glob("*.yaml"))
              if full_run_in_ci(p)]
 
 

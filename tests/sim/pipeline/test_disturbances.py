@@ -19,7 +19,7 @@ from sim.core.info import StepInfo
 from sim.pipeline.simulation import Simulation
 from sim.scenario import loads
 
-DATA = Path(__file__).resolve().parents[1] / "data"
+DATA = Path(__file__).resolve().parents[2] / "data"
 CORE = ["Physics", "Judge", "Sense", "Communicate", "Control", "Actuate"]
 BASE = (DATA / "tiny.yaml").read_text()  # three agents in formation
 SWAP = (DATA / "compare_swap.yaml").read_text()  # six agents on the move

@@ -19,7 +19,7 @@ from sim.pipeline.simulation import Simulation
 from sim.record.results import trajectory_digest
 from sim.scenario import load
 
-DATA = Path(__file__).resolve().parents[1] / "data"
+DATA = Path(__file__).resolve().parents[2] / "data"
 CORE = ["Physics", "Judge", "Sense", "Communicate", "Control", "Actuate"]
 
 #: trajectory_digest of the 1 s trajectories, with numpy and numba at their baseline CPU

@@ -19,7 +19,7 @@ from sim.record.summary import without_timings
 from sim.scenario import load
 from sim.world.space import World
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
 HEXAGON = ROOT / "tests" / "data" / "hexagon.yaml"
 

@@ -13,7 +13,7 @@ import sim.pipeline.runner as runner
 from sim.pipeline.simulation import Simulation
 from sim.scenario import load
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 NOTICE = "the first step loads the law's compiled kernels"
 
 

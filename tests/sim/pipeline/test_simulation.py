@@ -13,7 +13,7 @@ from sim.pipeline.simulation import Simulation
 from sim.record.summary import without_timings
 from sim.scenario import Setup, load
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 HEXAGON = ROOT / "tests" / "data" / "hexagon.yaml"
 SWAP_NO_AVOIDANCE = ROOT / "scenarios" / "theorem1_swap_no_avoidance.yaml"
 

@@ -13,7 +13,7 @@ from sim.diagnose.prediction import SlowSettlingWarning
 from sim.pipeline.simulation import Simulation
 from sim.scenario import load
 
-SWARM = Path(__file__).parents[2] / "scenarios" / "swarm_10000.yaml"
+SWARM = Path(__file__).parents[3] / "scenarios" / "swarm_10000.yaml"
 
 
 @pytest.mark.slow
