@@ -105,7 +105,7 @@ test-latest:
 	status=0; \
 	.venv-latest/bin/ruff check . || status=1; \
 	.venv-latest/bin/mypy || status=1; \
-	.venv-latest/bin/python -m pytest -q -p no:cacheprovider || status=1; \
+	.venv-latest/bin/python -m pytest -q -p no:cacheprovider --rectform-records videos || status=1; \
 	exit $$status
 
 bench: $(STAMP)
