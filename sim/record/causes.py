@@ -45,7 +45,7 @@ from controllers.geometry import Features, closest_features, signed_distance
 from controllers.protocol import Controller, EntryRule
 from controllers.registry import row
 from controllers.sensing import Rectangles
-from sim.pipeline.info import StepInfo
+from sim.core.info import StepInfo
 from sim.record.metrics import StepRecorder, closing_speed
 from sim.record.tally import entries
 from sim.world.space import AGENT_AGENT, Contact

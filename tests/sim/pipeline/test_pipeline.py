@@ -13,13 +13,13 @@ import pytest
 import sim
 from controllers.determinism import state
 from controllers.kernels import CompiledController
+from sim.core.provenance import versions
 from sim.pipeline.engine import REFERENCE
 from sim.pipeline.simulation import Simulation
-from sim.record.provenance import versions
 from sim.record.results import trajectory_digest
 from sim.scenario import load
 
-DATA = Path(__file__).resolve().parents[1] / "data"
+DATA = Path(__file__).resolve().parents[2] / "data"
 CORE = ["Physics", "Judge", "Sense", "Communicate", "Control", "Actuate"]
 
 #: trajectory_digest of the 1 s trajectories, with numpy and numba at their baseline CPU
