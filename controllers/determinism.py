@@ -39,12 +39,20 @@ BLAS_THREADS = "1"
 #: threads alone.
 OPT_OUT = "RECTFORM_CPU_DISPATCH"
 
+#: The BLAS threads OpenBLAS started with when numpy (which loads it) was imported before
+#: :func:`apply` set the variable (a Dask worker imports numpy first): "default", and the
+#: variable, set too late for this process, no longer tells. None: the variable tells.
+_blas_at_load: str | None = None
+
 
 def apply() -> None:
     """Set the three variables unless the user set them or opted out (call before numpy or
     numba loads)."""
+    global _blas_at_load
     if os.environ.get(OPT_OUT, "").lower() == "free":
         return
+    if "numpy" in sys.modules and "OPENBLAS_NUM_THREADS" not in os.environ:
+        _blas_at_load = "default"
     os.environ.setdefault("NUMBA_CPU_NAME", NUMBA_CPU)
     os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", NUMPY_DISPATCH_OFF)
     os.environ.setdefault("OPENBLAS_NUM_THREADS", BLAS_THREADS)
@@ -71,14 +79,14 @@ def state() -> dict[str, object]:
 
     ``numpy_dispatch`` lists the dispatch targets above the baseline that numpy uses here
     (empty: baseline loops only); ``blas_threads`` is ``OPENBLAS_NUM_THREADS`` ("default":
-    unset, one per core); ``limited`` is True when all three are at their baseline. (A
-    process that loaded numpy before rectform keeps the BLAS threads it started with, which
-    the variable may not tell.)
+    unset, or set only after numpy loaded OpenBLAS: one per core); ``limited`` is True when
+    all three are at their baseline. A process that imported numpy before rectform keeps
+    the dispatch and the BLAS threads it started with, and is reported so.
     """
     active = _umath_active()
     cpu = os.environ.get("NUMBA_CPU_NAME") or "host"
     if "numba" in sys.modules:  # what numba read when it was imported
         cpu = getattr(importlib.import_module("numba.core.config"), "CPU_NAME", None) or "host"
-    blas = os.environ.get("OPENBLAS_NUM_THREADS") or "default"
+    blas = _blas_at_load or os.environ.get("OPENBLAS_NUM_THREADS") or "default"
     return {"numba_cpu": cpu, "numpy_dispatch": active, "blas_threads": blas,
             "limited": cpu == NUMBA_CPU and not active and blas == BLAS_THREADS}

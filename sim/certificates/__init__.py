@@ -17,10 +17,10 @@ to switch off, so their certificates have no control and do not discriminate.
 
 The scenario and every control run from the same :data:`RUNS` perturbed starts: the
 scenario's ``randomize:`` block is replaced by :data:`PERTURBATION` (initial positions and
-headings), drawn from the seeds :func:`sim.sweep.run_seed` ``(seed, k)``. A certificate
+headings), drawn from the seeds :func:`sim.batch.rows.run_seed` ``(seed, k)``. A certificate
 *discriminates* when the scenario keeps it in all :data:`RUNS` runs and each of its
-controls breaks it in at least :data:`BREAKS` of them. The runs go to the sweep's process
-pool (:mod:`sim.sweep.execute`).
+controls breaks it in at least :data:`BREAKS` of them. The runs go to the batch layer's
+process pool (:mod:`sim.batch`).
 
 Modules: :mod:`~sim.certificates.verdict` (the rule, its constants and the lines that
 report it: plain dicts, light to import) and :mod:`~sim.certificates.runs` (the controls

@@ -15,11 +15,11 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from sim.batch.rows import digest
 from sim.certificates.runs import certify, claimed
 from sim.certificates.verdict import lines, problems
 from sim.record.io import atomic_path
 from sim.scenario import load
-from sim.sweep.rows import digest
 
 __all__ = ["RECORD", "SCENARIOS", "build_record", "check_record", "main"]
 

@@ -1,21 +1,21 @@
 """The runs of ``rectform run --controls``: each claimed certificate's negative controls
-and the scenario itself on the same perturbed starts, on the sweep's process pool."""
+and the scenario itself on the same perturbed starts, on the batch layer's process pool
+(:mod:`sim.batch`)."""
 
 from __future__ import annotations
 
-import os
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from sim.batch.backends import make_backend
+from sim.batch.execute import run_rows
+from sim.batch.rows import run_seed
+from sim.batch.task import Task, guarded_row
 from sim.certificates.verdict import BREAKS, CERTIFICATES, PERTURBATION, RUNS
 from sim.pipeline.runner import run
 from sim.scenario import Scenario, ScenarioWarning, loads
-from sim.sweep.backends import PoolBackend
-from sim.sweep.execute import run_rows
-from sim.sweep.rows import run_seed
-from sim.sweep.task import Task, guarded_row
 
 __all__ = ["Control", "certify", "claimed", "controls", "work"]
 
@@ -143,7 +143,7 @@ def certify(text: str, source: str, scenario: Scenario, *, seed: int | None = No
     ------
     KeyboardInterrupt
         Ctrl-C; the workers are stopped.
-    sim.sweep.SweepAborted
+    sim.batch.errors.BatchAborted
         The worker processes cannot start.
     """
     names = claimed(scenario)
@@ -158,7 +158,7 @@ def certify(text: str, source: str, scenario: Scenario, *, seed: int | None = No
                              "certificates": {}}
     if not names:
         return found
-    rows = run_rows(PoolBackend(min(workers or os.cpu_count() or 1, len(jobs)), job=work), jobs)
+    rows = run_rows(make_backend(None, workers, len(jobs), job=work), jobs)
 
     def runs_of(v: int) -> list[dict[str, Any]]:
         return [rows[v * RUNS + k] for k in range(RUNS)]

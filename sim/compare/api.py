@@ -13,17 +13,18 @@ from typing import Any
 
 import numpy as np
 
+from sim.batch.execute import progress_bar
+from sim.batch.rows import run_seed, unlimited_warning
 from sim.compare.contenders import Contender, parse_controllers
-from sim.compare.errors import EXIT_FAILED, EXIT_OK, CompareError
+from sim.compare.errors import CompareError
 from sim.compare.metrics import aggregate, exit_rule, table
 from sim.compare.plot import plot
 from sim.compare.runs import make_jobs, run_jobs
 from sim.compare.video import PANE, describe, write_video
+from sim.core.errors import ExitCode
 from sim.record.provenance import provenance
 from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads, read_text
-from sim.sweep.execute import progress_bar
 from sim.sweep.report import DEFAULT_FORMATION_TOLERANCE, write_report
-from sim.sweep.rows import run_seed
 from sim.video.scene import CAMERAS
 
 __all__ = ["REPORT_FILE", "CompareReport", "compare"]
@@ -59,7 +60,7 @@ class CompareReport:
     @property
     def exit_code(self) -> int:
         """0 when it holds, else 1."""
-        return EXIT_FAILED if self.problems else EXIT_OK
+        return ExitCode.FAILED if self.problems else ExitCode.OK
 
 
 def _check(runs: Any, workers: Any, pane: tuple[int, int], camera: str | None) -> None:
@@ -142,7 +143,7 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
         Invalid input; nothing was run.
     KeyboardInterrupt
         Ctrl-C; the workers are stopped and nothing is written.
-    sim.sweep.SweepAborted
+    sim.batch.errors.BatchAborted
         The local worker processes cannot start.
     """
     wall0 = time.perf_counter()
@@ -161,6 +162,9 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
     finally:
         if bar is not None:
             bar.close()
+    warning = unlimited_warning(rows.values())
+    if warning is not None:
+        say(warning)
     n = len(seeds)
     grouped = {c.label: [rows[i * n + k] for k in range(n)] for i, c in enumerate(contenders)}
     series, trajectories = _split(grouped)

@@ -4,11 +4,9 @@ exit code."""
 from __future__ import annotations
 
 import argparse
-import sys
 
+from sim.batch.cli import run_command, stderr
 from sim.compare.api import compare
-from sim.compare.errors import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALID, CompareError
-from sim.sweep.errors import SweepAborted
 
 __all__ = ["main"]
 
@@ -26,27 +24,21 @@ def main(args: argparse.Namespace) -> int:
     -------
     int
         0 the comparison holds, 1 it does not (a run did not complete, or the reference
-        controller broke the scenario's expectations), 2 invalid input, 130 interrupted.
+        controller broke the scenario's expectations), 2 invalid input, 130 interrupted
+        (:class:`~sim.core.errors.ExitCode`).
     """
-    def log(msg: str) -> None:
-        print(msg, file=sys.stderr, flush=True)
-
     extra = {"pane": args.size} if args.size is not None else {}
-    try:
+
+    def body() -> int:
         report = compare(args.file, args.controllers, runs=args.runs, workers=args.workers,
                          out=args.out, video=not args.no_video, video_path=args.video_path,
-                         camera=args.camera, progress=not args.no_progress, log=log, **extra)
-    except CompareError as exc:
-        log(f"error: {exc}")
-        return EXIT_INVALID
-    except KeyboardInterrupt:
-        log("interrupted: compare.json not written")
-        return EXIT_INTERRUPTED
-    except SweepAborted as exc:
-        log(f"error: {exc}")
-        return EXIT_FAILED
-    print(report.table(), flush=True)
-    for problem in report.problems:
-        log(f"{report.data['scenario']}: {problem}")
-    print(f"compare: {report.out / 'compare.json'}", flush=True)
-    return report.exit_code
+                         camera=args.camera, progress=not args.no_progress, log=stderr,
+                         **extra)
+        print(report.table(), flush=True)
+        for problem in report.problems:
+            stderr(f"{report.data['scenario']}: {problem}")
+        print(f"compare: {report.out / 'compare.json'}", flush=True)
+        return report.exit_code
+
+    return run_command(body, interrupted="interrupted: compare.json not written",
+                       resumable=False)

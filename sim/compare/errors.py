@@ -1,13 +1,11 @@
-"""What a comparison can end with: its exit codes and its invalid-input error."""
+"""What a comparison refuses: its invalid-input error."""
 
 from __future__ import annotations
 
-__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_INVALID", "EXIT_OK", "CompareError"]
+from sim.core.errors import RectformError
 
-#: Exit codes of ``rectform compare`` (the same as ``rectform run``'s): the comparison holds
-#: (docs/comparison.md says when), it does not, invalid input (nothing was run), interrupted.
-EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
+__all__ = ["CompareError"]
 
 
-class CompareError(ValueError):
+class CompareError(RectformError, ValueError):
     """Invalid comparison input (controllers, options, scenario); nothing was run."""

@@ -4,8 +4,8 @@ aggregate over its runs (compare.json), the printed table and the exit rule.
 A run's row is the sweep's (:func:`sim.sweep.row_from_summary`: contacts, pymunk's least
 clearance, links lost, settle time, final formation error, status) plus what tells
 controllers apart (:data:`EXTRA_KEYS`). Over several runs, rates carry Wilson 95 %
-intervals (:func:`sim.sweep.stats.proportion`) and every metric its distribution
-(:func:`sim.sweep.stats.distribution`).
+intervals (:func:`sim.batch.stats.proportion`) and every metric its distribution
+(:func:`sim.batch.stats.distribution`).
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ from collections import Counter
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from sim.batch.rows import outcomes
+from sim.batch.stats import distribution, proportion
 from sim.compare.contenders import Contender
 from sim.record.causes import FIRST, why
-from sim.sweep.rows import outcomes
-from sim.sweep.stats import distribution, proportion
 
 __all__ = ["DISTRIBUTED", "EXTRA_KEYS", "aggregate", "controller_row", "exit_rule", "failures",
            "table"]

@@ -1,10 +1,11 @@
-"""The runs of a comparison: every controller on the same seeds, on the sweep's process pool.
+"""The runs of a comparison: every controller on the same seeds, on the batch layer.
 
 Run ``k`` of every controller has the same seed: the scenario's own without ``--runs``
-(the run ``rectform run FILE`` does), else :func:`sim.sweep.run_seed` ``(seed, k)``, the
-seeds of ``rectform sweep``. The jobs go to :class:`sim.sweep.backends.PoolBackend` through
-:func:`sim.sweep.execute.execute` (dead workers, retries and Ctrl-C handled there); each
-worker runs one scenario under one controller with :func:`sim.run` and returns its row.
+(the run ``rectform run FILE`` does), else :func:`sim.batch.rows.run_seed` ``(seed, k)``,
+the seeds of ``rectform sweep``. The jobs go to a backend of
+:func:`sim.batch.backends.make_backend` through :func:`sim.batch.execute.execute` (dead
+workers, retries and Ctrl-C handled there); each worker runs one scenario under one
+controller with :func:`sim.run` and returns its row.
 """
 
 from __future__ import annotations
@@ -16,14 +17,14 @@ from typing import Any
 
 import numpy as np
 
+from sim.batch.backends import make_backend
+from sim.batch.execute import run_rows
+from sim.batch.rows import row_from_summary
+from sim.batch.task import Task, guarded_row
 from sim.compare.contenders import Contender
 from sim.compare.metrics import EXTRA_KEYS, controller_row
 from sim.pipeline.runner import run
 from sim.scenario import ScenarioWarning, loads
-from sim.sweep.backends import make_backend
-from sim.sweep.execute import run_rows
-from sim.sweep.rows import row_from_summary
-from sim.sweep.task import Task, guarded_row
 
 __all__ = ["VIDEO_KEYS", "Job", "make_jobs", "run_jobs", "work"]
 
@@ -102,9 +103,9 @@ def run_jobs(jobs: Sequence[Job], workers: int | None,
     ------
     KeyboardInterrupt
         Ctrl-C; the workers are stopped.
-    sim.sweep.SweepAborted
+    sim.batch.errors.BatchAborted
         The worker processes cannot start, or the Dask cluster went away.
-    sim.sweep.SweepError
+    sim.batch.errors.BatchError
         ``scheduler`` cannot be reached.
     """
     def record(row: dict[str, Any]) -> None:

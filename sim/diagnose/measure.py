@@ -2,9 +2,10 @@
 
 Draws :data:`RUNS` leaderless scenarios from a seed (agent count, box sizes, start scale,
 rotation and noise, mirror-image starts, sensing graph, an obstacle, a drift), runs each
-(:data:`DURATION` s, on the sweep's process pool) and sets what the diagnostics said
-against what the run did: the prediction's ``cannot_form`` grade and the stalls, each a
-claim that the formation is not reached (final error at or above the settle tolerance).
+(:data:`DURATION` s, on the process pool of :mod:`sim.batch`) and sets what the
+diagnostics said against what the run did: the prediction's ``cannot_form`` grade and
+the stalls, each a claim that the formation is not reached (final error at or above the
+settle tolerance).
 The first :data:`TUNE` runs tune :data:`~sim.diagnose.prediction.CANNOT_FORM_FACTOR` and
 the stall detector's :data:`~sim.diagnose.stall.HORIZON` (each the threshold that maximises
 the smaller of precision and recall there); the others, held out, are reported: precision,
@@ -19,7 +20,6 @@ import functools
 import itertools
 import json
 import math
-import os
 import sys
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -28,15 +28,15 @@ from typing import Any
 
 import numpy as np
 
+from sim.batch.backends import make_backend
+from sim.batch.execute import run_rows
+from sim.batch.stats import wilson
+from sim.batch.task import Task, guarded_row
 from sim.diagnose.prediction import CANNOT_FORM_FACTOR
 from sim.diagnose.stall import HORIZON
 from sim.pipeline.simulation import Simulation
 from sim.record.io import atomic_path, replace_generated
 from sim.scenario import ScenarioError, ScenarioWarning, loads
-from sim.sweep.backends import PoolBackend
-from sim.sweep.execute import run_rows
-from sim.sweep.stats import wilson
-from sim.sweep.task import Task, guarded_row
 
 __all__ = ["DURATION", "RUNS", "TOLERANCE", "TUNE", "confusion", "family", "main", "stalled",
            "tables", "tune", "tune_horizon", "work"]
@@ -131,7 +131,7 @@ def work(task: Task) -> dict[str, Any]:
 
 def _run_all(runs: int, workers: int | None) -> list[dict[str, Any]]:
     tasks = [Task(family(k), f"family[{k}]", k, k) for k in range(runs)]
-    rows = run_rows(PoolBackend(min(workers or os.cpu_count() or 1, runs), job=work), tasks)
+    rows = run_rows(make_backend(None, workers, runs, job=work), tasks)
     return [rows[k] for k in range(runs)]
 
 

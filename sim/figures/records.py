@@ -20,12 +20,12 @@ from typing import Any
 
 import numpy as np
 
+from sim.batch.rows import digest as scenario_digest
 from sim.record.io import atomic_path
 from sim.record.provenance import MEDIA_PACKAGES, RESULT_PACKAGES
 from sim.record.results import jsonable
 from sim.record.summary import without_timings
 from sim.scenario import Setup
-from sim.sweep.rows import digest as scenario_digest
 
 #: Record format; a change of layout bumps it.
 FORMAT = 1

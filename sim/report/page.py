@@ -208,6 +208,13 @@ def _sweep_section(sw: SweepEntry, base: Path) -> str:
                    + _table(["run", "seed", "status", "min clearance", "replay"], frows)
                    + more)
     files = " · ".join(_link(p, base, p.name) for p in sw.files.values())
+    odd = d.get("unlimited") or []
+    if odd:  # rows whose worker was not held to the baseline CPU target
+        failing += (f'<p class="fail">{len(odd)} of {d["runs"]} runs ran in a process not '
+                    "held to the baseline CPU target (runs "
+                    f"{escape(', '.join(map(str, odd[:20])))}{', ...' * (len(odd) > 20)}): "
+                    "their numbers may differ in the last bits from <code>rectform run "
+                    "--seed</code>; start Dask workers with <code>rectform worker</code>.</p>")
     cls = "pass" if not fails else "fail"
     return (f'<section class="sweep {cls}"><h2>sweep {escape(d["scenario"])}: '
             f'{d["runs"]} runs</h2>{rates}{plot}{failing}<p>files: {files}</p></section>')

@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 __all__ = ["PLOT_FILE", "add_parser", "main"]
 
 PLOT_FILE = "robustness.png"
-EXIT_OK, EXIT_INVALID, EXIT_INTERRUPTED = 0, 2, 130
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -31,27 +29,23 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 
 def main(args: argparse.Namespace) -> int:
-    """Plan, run what is missing, write robustness.json and robustness.png."""
+    """Plan, run what is missing, write robustness.json and robustness.png; the exit code
+    (:class:`~sim.core.errors.ExitCode`: 0 written, 1 the cluster lost runs, 2 invalid
+    input, 130 interrupted)."""
     # imported here: ``rectform --help`` builds this parser and must stay light
+    from sim.batch.cli import run_command
+    from sim.core.errors import ExitCode
     from sim.robustness.curves import RESULT_FILE, plan, run_plan
-    from sim.robustness.grid import RobustnessError, parse_vary
+    from sim.robustness.grid import parse_vary
     from sim.robustness.plot import plot
-    from sim.sweep.errors import SweepError
-    try:
-        p = plan(args.file, [parse_vary(v) for v in args.vary], args.controllers, args.runs)
-    except RobustnessError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INVALID
     out = Path(args.out) if args.out else Path("robustness") / Path(args.file).stem
-    try:
+
+    def body() -> int:
+        p = plan(args.file, [parse_vary(v) for v in args.vary], args.controllers, args.runs)
         data = run_plan(p, out, args.workers, args.scheduler)
-    except (RobustnessError, SweepError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INVALID
-    except KeyboardInterrupt:
-        print(f"interrupted: the finished runs are kept in {out}; run again to resume",
-              file=sys.stderr)
-        return EXIT_INTERRUPTED
-    plot(out / PLOT_FILE, data)
-    print(f"wrote {out / RESULT_FILE} and {out / PLOT_FILE} ({len(p.jobs)} runs)")
-    return EXIT_OK
+        plot(out / PLOT_FILE, data)
+        print(f"wrote {out / RESULT_FILE} and {out / PLOT_FILE} ({len(p.jobs)} runs)")
+        return ExitCode.OK
+
+    return run_command(body, interrupted=f"interrupted: the finished runs are kept in {out}; "
+                       "run again to resume")

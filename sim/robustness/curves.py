@@ -1,7 +1,7 @@
 """Robustness curves: every controller at every level of every ``--vary``, N seeded runs each,
 on the comparison's process pool, resumable (docs/robustness.md, "Measured curves").
 
-Run ``k`` of every cell has the sweep's seed :func:`sim.sweep.rows.run_seed` ``(seed, k)``.
+Run ``k`` of every cell has the sweep's seed :func:`sim.batch.rows.run_seed` ``(seed, k)``.
 Each finished run is appended to ``OUT/runs.jsonl`` at once; a second call with the same
 file, levels, controllers and runs does only the runs that file does not hold yet (a
 different plan refuses to mix with it). ``OUT/robustness.json`` holds, per key, controller
@@ -14,13 +14,23 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from sim.batch.cli import stderr
+from sim.batch.rows import (
+    ROWS_FILE,
+    RowWriter,
+    read_rows,
+    rewrite_rows,
+    run_seed,
+    unlimited_warning,
+)
+from sim.batch.stats import proportion
 from sim.compare.contenders import Contender, parse_controllers
 from sim.compare.errors import CompareError
 from sim.compare.runs import Job, run_jobs
@@ -29,17 +39,16 @@ from sim.record.io import atomic_path
 from sim.robustness.grid import RobustnessError, Vary, text_at
 from sim.scenario import Scenario, ScenarioError, loads
 from sim.sweep.report import DEFAULT_FORMATION_TOLERANCE
-from sim.sweep.rows import run_seed
-from sim.sweep.stats import proportion
 
 __all__ = ["RESULT_FILE", "ROWS_FILE", "Plan", "aggregate", "plan", "run_plan"]
 
-ROWS_FILE, RESULT_FILE = "runs.jsonl", "robustness.json"
+RESULT_FILE = "robustness.json"
 #: The key whose curves carry the predicted latency margins.
 LATENCY = ("disturbances", "comms", "latency")
-#: What a row keeps of the comparison's (the plotted series are dropped).
+#: What a row keeps of the comparison's (the plotted series are dropped; ``determinism`` is
+#: the CPU target of the process that ran it), and the digest of the plan it belongs to.
 _KEPT = ("index", "seed", "status", "collision_free", "contacts", "links_lost", "final_error",
-         "passed")
+         "passed", "determinism", "plan")
 
 
 @dataclass(frozen=True)
@@ -107,38 +116,44 @@ def _predicted(scenario: Scenario, varies: Sequence[Vary]) -> dict[str, Any] | N
     return None if m is None else m.as_dict()
 
 
-def _done(out: Path, p: Plan) -> dict[int, dict[str, Any]]:
-    """The rows ``out`` already holds for this plan (refusing another plan's)."""
+def _done(out: Path, p: Plan, log: Callable[[str], None]) -> dict[int, dict[str, Any]]:
+    """The rows ``out`` already holds for this plan (refusing another plan's; a truncated
+    or damaged line is dropped and its run done again)."""
     rows_path = out / ROWS_FILE
-    if not rows_path.exists():
-        return {}
-    rows = {}
-    for line in rows_path.read_text(encoding="utf-8").splitlines():
-        row = json.loads(line)
-        if row.get("plan") != p.digest:
-            raise RobustnessError(f"{rows_path} holds the runs of another robustness plan "
-                                  "(file, --vary, --controllers or --runs differ); give "
-                                  "another --out")
-        rows[int(row["index"])] = row
+    rows, dropped = read_rows(rows_path, _KEPT)
+    if any(row["plan"] != p.digest for row in rows.values()):
+        raise RobustnessError(f"{rows_path} holds the runs of another robustness plan "
+                              "(file, --vary, --controllers or --runs differ); give "
+                              "another --out")
+    if dropped:
+        log(f"note: {rows_path}: ignored {dropped} truncated or damaged line(s); those runs "
+            "are done again")
+        rewrite_rows(rows_path, sorted(rows.values(), key=lambda r: r["index"]), _KEPT)
     return rows
 
 
-def run_plan(p: Plan, out: Path, workers: int | None = None,
-             scheduler: str | None = None) -> dict[str, Any]:
+def run_plan(p: Plan, out: Path, workers: int | None = None, scheduler: str | None = None,
+             log: Callable[[str], None] = stderr) -> dict[str, Any]:
     """Run the jobs ``out`` does not hold yet (local pool of ``workers``, or the Dask
     cluster at ``scheduler``), then write and return robustness.json."""
     out.mkdir(parents=True, exist_ok=True)
-    rows = _done(out, p)
+    rows = _done(out, p, log)
     todo = [j for j in p.jobs if j.index not in rows]
     if todo:
-        with (out / ROWS_FILE).open("a", encoding="utf-8") as f:
-            def keep(row: dict[str, Any]) -> None:
-                kept = {k: row.get(k) for k in _KEPT} | {"plan": p.digest}
-                rows[int(row["index"])] = kept
-                f.write(json.dumps(kept) + "\n")
-                f.flush()
+        writer = RowWriter(out / ROWS_FILE, _KEPT)
 
+        def keep(row: dict[str, Any]) -> None:
+            kept = {k: row.get(k) for k in _KEPT} | {"plan": p.digest}
+            rows[int(row["index"])] = kept
+            writer.write(kept)
+
+        try:
             run_jobs(todo, workers, keep, scheduler)
+        finally:
+            writer.close()
+    warning = unlimited_warning(rows.values())
+    if warning is not None:
+        log(warning)
     data = aggregate(p, rows)
     with atomic_path(out / RESULT_FILE) as tmp:
         tmp.write_text(json.dumps(data, indent=1), encoding="utf-8")

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from sim.core.errors import RectformError
 from sim.scenario import Scenario, ScenarioError, loads
 
 __all__ = ["DISTURBANCE_BLOCKS", "RobustnessError", "Vary", "parse_vary", "text_at"]
@@ -24,7 +25,7 @@ __all__ = ["DISTURBANCE_BLOCKS", "RobustnessError", "Vary", "parse_vary", "text_
 DISTURBANCE_BLOCKS = ("actuation", "sensing", "comms", "faults", "environment")
 
 
-class RobustnessError(ValueError):
+class RobustnessError(RectformError, ValueError):
     """Invalid ``rectform robustness`` input (nothing was run)."""
 
 

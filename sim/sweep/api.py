@@ -13,11 +13,20 @@ from typing import Any
 
 import numpy as np
 
+from sim.batch.backends import Backend, make_backend
+from sim.batch.errors import BatchError
+from sim.batch.execute import collect, progress_bar
+from sim.batch.rows import (
+    ROWS_FILE,
+    commit_out,
+    digest,
+    existing_rows,
+    run_seed,
+    unlimited_warning,
+)
+from sim.batch.task import Task, add_draw, make_tasks
 from sim.record.provenance import provenance
 from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads
-from sim.sweep.backends import Backend, make_backend
-from sim.sweep.errors import SweepError
-from sim.sweep.execute import collect, progress_bar
 from sim.sweep.plot import plot, preload
 from sim.sweep.report import (
     DEFAULT_FORMATION_TOLERANCE,
@@ -27,8 +36,6 @@ from sim.sweep.report import (
     aggregate,
     write_report,
 )
-from sim.sweep.rows import ROWS_FILE, commit_out, digest, existing_rows, run_seed
-from sim.sweep.task import Task, add_draw, make_tasks
 
 __all__ = ["PROBE_RUNS", "sweep"]
 
@@ -59,7 +66,7 @@ class _Plan:
 def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None,
           scheduler: str | None = None, out: str | os.PathLike[str] | None = None,
           progress: bool = False, log: Callable[[str], None] | None = None) -> SweepReport:
-    """Run a scenario ``runs`` times with seeds :func:`~sim.sweep.rows.run_seed` and report.
+    """Run a scenario ``runs`` times with seeds :func:`~sim.batch.rows.run_seed` and report.
 
     Parameters
     ----------
@@ -87,12 +94,12 @@ def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None
 
     Raises
     ------
-    SweepError
+    BatchError
         Invalid options, unreadable or invalid scenario, a ``randomize:`` block none of the
         first runs can draw, or an ``out`` holding another sweep; raised before any run.
-    SweepInterrupted
+    BatchInterrupted
         Ctrl-C; the finished rows are kept.
-    SweepAborted
+    BatchAborted
         The Dask cluster lost runs, or local workers cannot start; the finished rows are
         kept.
 
@@ -115,6 +122,9 @@ def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None
     data = _report_data(plan, final, description)
     data["wall_time"] = time.perf_counter() - wall0
     data["files"] = {"rows": ROWS_FILE, "histogram": PLOT_FILE}
+    warning = unlimited_warning(final)
+    if warning is not None:
+        say(warning)
     matplotlib.join()
     plot(plan.out / PLOT_FILE, final, plan.first.name, plan.first.gains.r_a,
          data["by_parameter"])
@@ -126,14 +136,14 @@ def _check_int(name: str, value: Any, *, optional: bool = False) -> None:
     if value is None and optional:
         return
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-        raise SweepError(f"{name}: got {value!r}; allowed: an integer >= 1")
+        raise BatchError(f"{name}: got {value!r}; allowed: an integer >= 1")
 
 
 def _check_options(runs: Any, workers: Any, scheduler: Any) -> None:
     _check_int("--runs", runs)
     _check_int("--workers", workers, optional=True)
     if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
-        raise SweepError(f"--scheduler: got {scheduler!r}; allowed: an address such as "
+        raise BatchError(f"--scheduler: got {scheduler!r}; allowed: an address such as "
                          "tcp://host:8786")
 
 
@@ -143,9 +153,9 @@ def _load(path: str | os.PathLike[str]) -> tuple[str, Scenario]:
         text = Path(path).read_text(encoding="utf-8")
         return text, loads(text, str(path))
     except OSError as exc:
-        raise SweepError(f"{path}: cannot read the file: {exc}") from None
+        raise BatchError(f"{path}: cannot read the file: {exc}") from None
     except ScenarioError as exc:
-        raise SweepError(str(exc)) from None
+        raise BatchError(str(exc)) from None
 
 
 def _probe(scenario: Scenario, base: int, runs: int,
@@ -169,7 +179,7 @@ def _probe(scenario: Scenario, base: int, runs: int,
         if first is None:
             first = setup
     if first is None:
-        raise SweepError(f"{errors[0]}\n(none of the first {len(errors)} runs gives a valid "
+        raise BatchError(f"{errors[0]}\n(none of the first {len(errors)} runs gives a valid "
                          "scenario; no run was started)")
     if errors:
         log(f"warning: {len(errors)} of the first {min(runs, PROBE_RUNS)} runs give invalid "

@@ -4,7 +4,7 @@ theorem check of docs/paper.md §4.
 The parameters are those the ``randomize:`` block drew (each row's ``drawn``: randomized
 gains by name, perturbation magnitudes as ``position_rms``, ``position_max``, ...). For
 each, the runs are split into :data:`BINS` equal-count bins of its value
-(:func:`~sim.sweep.stats.quantile_bins`) and every outcome is rated per bin with its Wilson
+(:func:`~sim.batch.stats.quantile_bins`) and every outcome is rated per bin with its Wilson
 95% interval: a rate that moves across the bins points at the parameter.
 
 The theorem check compares the collision-free rate of the runs whose mu3 exceeded the mu3
@@ -21,8 +21,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from sim.sweep.rows import Outcome, outcomes
-from sim.sweep.stats import proportion, quantile_bins
+from sim.batch.rows import Outcome, outcomes
+from sim.batch.stats import proportion, quantile_bins
 
 __all__ = ["BINS", "MU3_BOUND", "by_parameter", "diagnoses", "theorem_check"]
 

@@ -21,11 +21,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from sim.batch.rows import ROWS_FILE, outcomes, unlimited, unlimited_warning
+from sim.batch.stats import distribution, proportion
+from sim.core.errors import ExitCode
 from sim.record.io import atomic_path
-from sim.sweep.errors import EXIT_FAILED, EXIT_OK
 from sim.sweep.explain import by_parameter, diagnoses, theorem_check
-from sim.sweep.rows import ROWS_FILE, outcomes
-from sim.sweep.stats import distribution, proportion
 
 __all__ = ["DEFAULT_FORMATION_TOLERANCE", "PLOT_FILE", "REPORT_FILE", "SweepReport",
            "aggregate", "replay_command", "write_report"]
@@ -81,7 +81,9 @@ def aggregate(rows: Sequence[Mapping[str, Any]], tolerance: float,
         ``rates`` (over the runs that ran), ``not_ran`` (``count`` and ``by_status`` of the
         runs without a result), ``statuses``, ``distributions`` (min_clearance, settle_time),
         ``theorem_check``, ``diagnoses`` and ``by_parameter`` (:mod:`sim.sweep.explain`),
-        and ``failing`` (worst first, each with its replay ``command``).
+        ``failing`` (worst first, each with its replay ``command``) and ``unlimited``
+        (the runs whose process was not held to the baseline CPU target,
+        :func:`sim.batch.rows.unlimited`).
     """
     done = [r for r in rows if r["status"] in _RAN]
     rates = {name: proportion(sum(1 for r in done if test(r)), len(done))
@@ -104,6 +106,7 @@ def aggregate(rows: Sequence[Mapping[str, Any]], tolerance: float,
         "by_parameter": by_parameter(rows, tolerance),
         "failing": [{**{k: r[k] for k in _FAILING_KEYS},
                      "command": replay_command(path, r["seed"])} for r in failing],
+        "unlimited": unlimited(rows),
     }
 
 
@@ -126,7 +129,8 @@ class SweepReport:
         ``theorem_check`` (collision-free rate with mu3 above and below the bound of
         docs/paper.md §4), ``diagnoses`` (runs predicted unreachable, runs that stalled),
         ``by_parameter`` (outcome rates per bin of each drawn
-        parameter), ``failing`` (worst first, each with its replay ``command``).
+        parameter), ``failing`` (worst first, each with its replay ``command``),
+        ``unlimited`` (runs whose process was not held to the baseline CPU target).
     rows : tuple of dict
         The ``runs`` rows, by index.
     out : pathlib.Path
@@ -145,7 +149,7 @@ class SweepReport:
     @property
     def exit_code(self) -> int:
         """0 if every run passed, else 1."""
-        return EXIT_OK if self.passed else EXIT_FAILED
+        return ExitCode.OK if self.passed else ExitCode.FAILED
 
     @property
     def rates(self) -> dict[str, dict[str, Any]]:
@@ -170,6 +174,9 @@ class SweepReport:
         lines.append("")
         lines += _failing_lines(d)
         lines.append("")
+        warning = unlimited_warning(self.rows)
+        if warning is not None:
+            lines += [warning, ""]
         lines.append(f"rows: {self.out / ROWS_FILE}; report: {self.out / REPORT_FILE}, "
                      f"{self.out / PLOT_FILE}")
         return "\n".join(lines)

@@ -48,6 +48,22 @@ def test_a_user_can_free_the_dispatch_and_the_summary_says_so():
     assert s["numba_cpu"] == "generic"
 
 
+def test_a_process_that_imported_numpy_first_is_not_limited():
+    # what a plain Dask worker is: numpy (and OpenBLAS) loaded before rectform set the
+    # variables, which then come too late for this process
+    import json
+    clean = {k: v for k, v in os.environ.items()
+             if k not in ("NUMBA_CPU_NAME", "NPY_DISABLE_CPU_FEATURES", "RECTFORM_CPU_DISPATCH",
+                          "OPENBLAS_NUM_THREADS")}
+    probe = ("import numpy, sim.cli; from controllers.determinism import state; "
+             "import json, os; print(json.dumps([state(), os.environ['OPENBLAS_NUM_THREADS']]))")
+    out = subprocess.run([sys.executable, "-c", probe], env=clean, check=True,
+                         capture_output=True, text=True, timeout=120).stdout
+    s, variable = json.loads(out)
+    assert variable == "1"  # set for the processes it starts, which it does limit
+    assert s["blas_threads"] == "default" and s["limited"] is False
+
+
 def test_rectform_version_prints_every_result_package():
     out = subprocess.run([sys.executable, "-m", "sim.cli", "--version"], check=True,
                          capture_output=True, text=True, timeout=60).stdout

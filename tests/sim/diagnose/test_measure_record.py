@@ -10,9 +10,9 @@ import random
 import pytest
 
 from controllers.determinism import state
+from sim.batch.task import Task
 from sim.diagnose.measure import BEGIN, DOC, END, TUNE, family, tables, tune, tune_horizon, work
 from sim.record.io import generated_block
-from sim.sweep.task import Task
 
 SAMPLE, SEED = 5, 0
 

@@ -7,12 +7,12 @@ import json
 
 import pytest
 
+from sim.batch.errors import BatchError
 from sim.cli import main
 from sim.report import write_report
 from sim.robustness import curves
 from sim.robustness.curves import ROWS_FILE, plan, run_plan
 from sim.robustness.grid import RobustnessError, parse_vary, text_at
-from sim.sweep.errors import SweepError
 
 
 def test_vary_items_parse_and_disturbance_keys_go_inside_the_block():
@@ -71,6 +71,22 @@ def test_plan_runs_only_what_is_missing_and_refuses_another_plan(data_dir, tmp_p
         run_plan(other, tmp_path)
 
 
+def test_a_truncated_line_is_dropped_and_its_run_done_again(data_dir, tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setattr(curves, "run_jobs",
+                        lambda jobs, w, on_row, scheduler: (calls.append(len(jobs)),
+                                                            _fake_rows(jobs, w, on_row)))
+    p = plan(data_dir / "tiny.yaml", [parse_vary("comms.latency=0:0.2:3")], "paper", 1)
+    first = run_plan(p, tmp_path)
+    path = tmp_path / ROWS_FILE
+    text = path.read_text()
+    path.write_text(text[: len(text) - 20])  # killed while writing its last row
+    said = []
+    assert run_plan(p, tmp_path, log=said.append) == first
+    assert calls == [3, 1] and "ignored 1 truncated" in said[0]
+    assert len(path.read_text().splitlines()) == 3
+
+
 def test_bad_input_exits_2_naming_it(data_dir, tmp_path, capsys):
     tiny = str(data_dir / "tiny.yaml")
     assert main(["robustness", tiny, "--out", str(tmp_path)]) == 2
@@ -106,5 +122,5 @@ def test_a_dask_cluster_gives_the_pool_s_rows(data_dir, tmp_path):
                                   dashboard_address=None) as cluster:
         dask = run_plan(p, tmp_path / "dask", scheduler=cluster.scheduler_address)
     assert dask == pooled
-    with pytest.raises(SweepError, match="--scheduler"):
+    with pytest.raises(BatchError, match="--scheduler"):
         run_plan(p, tmp_path / "bad", scheduler="foo://host:8786")

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from sim.cli import EXIT_INVALID, EXIT_OK, main
+from sim.cli import main
+from sim.core.errors import ExitCode
 from sim.scenario import MAX_AGENTS, MAX_BYTES, MAX_DEPTH, MAX_NODES
 
 HANG = 20.0  # seconds: far beyond any answer, short enough to fail instead of hanging
@@ -117,7 +118,7 @@ def test_hostile_document_exits_2_with_a_message(name, tmp_path, capsys):
     path = tmp_path / "hostile.yaml"
     path.write_bytes(make())
     code, err = _validate(path, capsys)
-    assert code == EXIT_INVALID, err
+    assert code == ExitCode.INVALID, err
     assert err.startswith(f"error: {path}{expected}"), err
     assert "Traceback" not in err
 
@@ -125,7 +126,7 @@ def test_hostile_document_exits_2_with_a_message(name, tmp_path, capsys):
 def test_a_valid_file_still_passes(capsys):
     # negative control: the same path through the CLI accepts a good file
     code, err = _validate(DATA / "hexagon.yaml", capsys)
-    assert code == EXIT_OK and err == ""
+    assert code == ExitCode.OK and err == ""
 
 
 def test_the_alias_bomb_is_refused_by_the_installed_cli(tmp_path):
@@ -133,5 +134,5 @@ def test_the_alias_bomb_is_refused_by_the_installed_cli(tmp_path):
     path.write_bytes(_laughs())
     done = subprocess.run([sys.executable, "-m", "sim.cli", "validate", str(path)],
                           capture_output=True, text=True, timeout=HANG)
-    assert done.returncode == EXIT_INVALID
+    assert done.returncode == ExitCode.INVALID
     assert "YAML nodes once its aliases are expanded" in done.stderr

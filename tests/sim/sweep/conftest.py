@@ -90,7 +90,7 @@ def file_rows() -> Callable[[Path], Rows]:
 FAULTY_JOB = """
 import os
 
-from sim.sweep.task import guarded_row, work
+from sim.batch.task import guarded_row, work
 
 FAULTS = {faults!r}
 
@@ -114,7 +114,8 @@ def inject(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Callable[[dict[in
     """``inject({index: "raise" | "exit"})``: the next local sweeps run their tasks through a
     job that fails those runs (a module in a temporary folder on sys.path, which the pool's
     worker processes inherit)."""
-    from sim.sweep import api, backends
+    from sim.batch import backends
+    from sim.sweep import api
 
     def use(faults: dict[int, str]) -> None:
         name = f"faulty_job_{len(faults)}_{abs(hash(tuple(sorted(faults.items()))))}"

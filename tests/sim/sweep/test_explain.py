@@ -18,12 +18,12 @@ from typing import Any
 
 import pytest
 
+from sim.batch.stats import proportion, quantile_bins
 from sim.pipeline.runner import run
 from sim.scenario import load
 from sim.sweep import SweepReport, failed_row, row_from_summary, sweep, wilson
 from sim.sweep.explain import BINS, by_parameter, theorem_check
 from sim.sweep.plot import plot
-from sim.sweep.stats import proportion, quantile_bins
 
 Rows = list[dict[str, Any]]
 RUNS = 8

@@ -6,8 +6,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from sim.batch.execute import progress_bar
 from sim.sweep import SweepReport, failed_row, wilson
-from sim.sweep.execute import progress_bar
 from sim.sweep.report import aggregate
 
 

@@ -1,4 +1,4 @@
-"""sim/sweep/task.py: a worker process parses a sweep's scenario text once for all its runs."""
+"""sim/batch/task.py: a worker process parses a sweep's scenario text once for all its runs."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ from typing import Any
 
 import pytest
 
+from sim.batch import task as sweep_task
 from sim.scenario import Scenario, load
 from sim.sweep import run_seed, run_task
-from sim.sweep import task as sweep_task
 
 Rows = list[dict[str, Any]]
 

@@ -1,12 +1,12 @@
-"""Where the runs of a sweep execute: a local process pool or a Dask distributed cluster.
+"""Where the runs of a batch execute: a local process pool or a Dask distributed cluster.
 
-Both backends take :class:`~sim.sweep.task.Task` objects and return futures; the task loop
-(:mod:`sim.sweep.execute`) asks each finished future for its :data:`Outcome`.
+Both backends take :class:`~sim.batch.task.Task` objects and return futures; the task loop
+(:mod:`sim.batch.execute`) asks each finished future for its :data:`Outcome`.
 
 The local pool uses :class:`concurrent.futures.ProcessPoolExecutor` with the ``forkserver``
 start method where the platform has it, else ``spawn``; never ``fork`` (pymunk and BLAS
 threads). Its workers ignore SIGINT (Ctrl-C is the parent's business) and exit by
-themselves when the sweep process dies. When a worker dies the pool is rebuilt
+themselves when the parent process dies. When a worker dies the pool is rebuilt
 (:meth:`PoolBackend.restart`). Dask retries killed tasks itself and reports ``KilledWorker``.
 """
 
@@ -23,9 +23,9 @@ from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.connection import wait as wait_for
 from typing import Any, Protocol
 
-from sim.sweep.errors import SweepAborted, SweepError
-from sim.sweep.rows import failed_row
-from sim.sweep.task import Task, work
+from sim.batch.errors import BatchAborted, BatchError
+from sim.batch.rows import failed_row
+from sim.batch.task import Task, work
 
 __all__ = ["Backend", "DaskBackend", "Outcome", "PoolBackend", "make_backend"]
 
@@ -75,7 +75,7 @@ def make_backend(scheduler: str | None, workers: int | None, runs: int,
 
 
 def _watch_parent() -> None:
-    """Exit the worker as soon as the sweep process is gone (even killed with SIGKILL).
+    """Exit the worker as soon as the parent process is gone (even killed with SIGKILL).
 
     ``multiprocessing.parent_process().sentinel`` (spawn and forkserver children) becomes
     ready when the parent's end of the pipe closes, i.e. when the parent dies.
@@ -102,7 +102,7 @@ def _mp_context() -> mp.context.BaseContext:
     else spawn; fork is never used (pymunk / BLAS threads)."""
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(["sim.sweep"])
+        ctx.set_forkserver_preload(["sim.batch.task"])
         return ctx
     return mp.get_context("spawn")
 
@@ -110,8 +110,8 @@ def _mp_context() -> mp.context.BaseContext:
 class PoolBackend:
     """A local ProcessPoolExecutor, rebuilt when a worker dies.
 
-    ``job`` is the function a worker calls with each task (default :func:`~sim.sweep.task.work`;
-    another must be a module-level function taking a :class:`~sim.sweep.task.Task`, or a
+    ``job`` is the function a worker calls with each task (default :func:`~sim.batch.task.work`;
+    another must be a module-level function taking a :class:`~sim.batch.task.Task`, or a
     subclass of it, and returning a row).
     """
 
@@ -124,7 +124,7 @@ class PoolBackend:
 
     def _new(self) -> cf.ProcessPoolExecutor:
         """A new pool, checked with a no-op task: a pool whose workers cannot even start
-        (e.g. a script without ``if __name__ == "__main__":``) aborts the sweep instead of
+        (e.g. a script without ``if __name__ == "__main__":``) aborts the batch instead of
         marking every run as crashed."""
         pool = cf.ProcessPoolExecutor(self.slots, mp_context=self._ctx,
                                       initializer=_worker_init)
@@ -132,8 +132,8 @@ class PoolBackend:
             pool.submit(_ping).result()
         except BrokenProcessPool:
             pool.shutdown(wait=True, cancel_futures=True)
-            raise SweepAborted("the local worker processes cannot start (see their errors "
-                               "above; scripts using sim.sweep need "
+            raise BatchAborted("the local worker processes cannot start (see their errors "
+                               "above; scripts running batches need "
                                "'if __name__ == \"__main__\":')") from None
         return pool
 
@@ -189,17 +189,17 @@ class DaskBackend:
             from distributed.comm import parse_address
             from distributed.comm.registry import get_backend
         except ImportError:
-            raise SweepError("--scheduler needs dask.distributed: pip install "
+            raise BatchError("--scheduler needs dask.distributed: pip install "
                              "'rectform[cluster]'") from None
         try:
             get_backend(parse_address(address)[0])
         except ValueError as exc:
-            raise SweepError(f"--scheduler: got {address!r}; allowed: an address such as "
+            raise BatchError(f"--scheduler: got {address!r}; allowed: an address such as "
                              f"tcp://host:8786 ({exc})") from None
         try:
             self._client = Client(address, timeout="20s", set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
-            raise SweepError(f"cannot connect to the Dask scheduler at {address!r}: "
+            raise BatchError(f"cannot connect to the Dask scheduler at {address!r}: "
                              f"{exc}") from None
         self._done = as_completed(loop=self._client.loop)
         self._futures: list[Any] = []

@@ -1,4 +1,4 @@
-"""The rows of a sweep: one per run, built from its summary, kept in ``runs.jsonl``.
+"""The rows of a sweep or comparison: one per run, built from its summary, kept in ``runs.jsonl``.
 
 A row is appended, flushed and fsynced as its run finishes, so a killed sweep loses at most
 the line it was writing. A rerun with the same output folder reads the rows back
@@ -12,26 +12,27 @@ import hashlib
 import json
 import math
 import os
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from sim.batch.errors import BatchError
 from sim.record.io import atomic_path
 from sim.scenario import Scenario
-from sim.sweep.errors import SweepError
 
 __all__ = ["META_FILE", "ROWS_FILE", "ROW_KEYS", "RowWriter", "commit_out", "digest",
            "drawn_values", "existing_rows", "failed_row", "outcomes", "read_rows",
-           "row_from_summary", "run_seed"]
+           "rewrite_rows", "row_from_summary", "run_seed", "unlimited", "unlimited_warning"]
 
 #: Keys of a row of ``runs.jsonl``, in order: the outcome, then what explains it (the
 #: parameters the ``randomize:`` block drew, the mu3 margin of docs/paper.md §4, the
-#: predicted reachability of the formation and the stalls seen).
+#: predicted reachability of the formation and the stalls seen), then the CPU target of the
+#: process that ran it (``determinism``, :func:`controllers.determinism.state`).
 ROW_KEYS = ("index", "seed", "passed", "collision_free", "contacts", "min_clearance",
             "links_lost", "settle_time", "final_error", "wall_time", "status", "reason",
-            "drawn", "mu3", "mu3_needed", "mu3_met", "reachable", "stalls")
+            "drawn", "mu3", "mu3_needed", "mu3_met", "reachable", "stalls", "determinism")
 #: The keys of :data:`ROW_KEYS` a run without a summary leaves None (``drawn`` aside).
 _MARGIN_KEYS = ("mu3", "mu3_needed", "mu3_met", "reachable", "stalls")
 ROWS_FILE, META_FILE = "runs.jsonl", "meta.json"
@@ -127,8 +128,9 @@ def row_from_summary(index: int, seed: int, summary: Mapping[str, Any]) -> dict[
         expectations; ``drawn`` is the summary's ``drawn``; ``mu3`` and ``mu3_needed`` are
         ``entry_speed.mu3`` and ``entry_speed.mu3_bound``, ``mu3_met`` whether the first
         exceeds the second; ``reachable`` is False when the prediction's grade is
-        ``cannot_form``; ``stalls`` counts the summary's ``stalls``. Non-finite numbers are
-        None.
+        ``cannot_form``; ``stalls`` counts the summary's ``stalls``; ``determinism`` is the
+        summary's ``platform.determinism``, the CPU target of the process that ran it (None
+        when the summary lacks it). Non-finite numbers are None.
     """
     return {
         "index": int(index),
@@ -145,11 +147,13 @@ def row_from_summary(index: int, seed: int, summary: Mapping[str, Any]) -> dict[
         "reason": _reason(summary),
         "drawn": drawn_values(summary.get("drawn")),
         **_margins(summary),
+        "determinism": (summary.get("platform") or {}).get("determinism"),
     }
 
 
 def failed_row(index: int, seed: int, status: str, reason: str, wall_time: float = 0.0,
-               drawn: Mapping[str, float] | None = None) -> dict[str, Any]:
+               drawn: Mapping[str, float] | None = None,
+               determinism: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The row of a run that produced no summary (it raised, was invalid or crashed).
 
     Parameters
@@ -164,6 +168,9 @@ def failed_row(index: int, seed: int, status: str, reason: str, wall_time: float
         Seconds spent before the failure.
     drawn : Mapping, optional
         What the ``randomize:`` block drew for it, when that is known (``Setup.drawn``).
+    determinism : Mapping, optional
+        The CPU target of the process that ran it, when that is known (a crashed run's
+        process is gone).
 
     Returns
     -------
@@ -174,7 +181,31 @@ def failed_row(index: int, seed: int, status: str, reason: str, wall_time: float
     return {"index": int(index), "seed": int(seed), "passed": False, "collision_free": False,
             "contacts": None, "min_clearance": None, "links_lost": None, "settle_time": None,
             "final_error": None, "wall_time": float(wall_time), "status": status,
-            "reason": reason, "drawn": drawn_values(drawn), **dict.fromkeys(_MARGIN_KEYS)}
+            "reason": reason, "drawn": drawn_values(drawn), **dict.fromkeys(_MARGIN_KEYS),
+            "determinism": None if determinism is None else dict(determinism)}
+
+
+def unlimited(rows: Iterable[Mapping[str, Any]]) -> list[int]:
+    """The indices of the rows whose process was not held to the baseline CPU target
+    (``determinism.limited`` false): their numbers may differ in the last bits from the
+    same run anywhere else. A row that does not know its process is not among them."""
+    return sorted(int(r["index"]) for r in rows
+                  if isinstance(r.get("determinism"), Mapping)
+                  and r["determinism"].get("limited") is False)
+
+
+def unlimited_warning(rows: Iterable[Mapping[str, Any]]) -> str | None:
+    """The warning a batch gives when some of its rows are :func:`unlimited`; None if none."""
+    rows = list(rows)
+    found = unlimited(rows)
+    if not found:
+        return None
+    shown = ", ".join(map(str, found[:10])) + (", ..." if len(found) > 10 else "")
+    return (f"warning: {len(found)} of {len(rows)} runs ran in a process not held to the "
+            f"baseline CPU target (runs {shown}): their numbers may differ in the last bits "
+            "from rectform run --seed and from a local pool. Start Dask workers with "
+            "'rectform worker SCHEDULER' (docs/sweeps.md), and leave RECTFORM_CPU_DISPATCH "
+            "unset")
 
 
 def outcomes(tolerance: float) -> dict[str, Outcome]:
@@ -206,20 +237,24 @@ def outcomes(tolerance: float) -> dict[str, Outcome]:
 # --------------------------------------------------------------------------------------
 
 
-def _valid_row(obj: Any) -> bool:
-    return (isinstance(obj, dict) and all(k in obj for k in ROW_KEYS)
+def _valid_row(obj: Any, keys: Sequence[str]) -> bool:
+    return (isinstance(obj, dict) and all(k in obj for k in keys)
             and isinstance(obj["index"], int) and not isinstance(obj["index"], bool)
             and obj["index"] >= 0 and isinstance(obj["seed"], int)
-            and isinstance(obj["drawn"], dict))
+            and ("drawn" not in keys or isinstance(obj["drawn"], dict)))
 
 
-def read_rows(path: str | os.PathLike[str]) -> tuple[dict[int, dict[str, Any]], int]:
+def read_rows(path: str | os.PathLike[str],
+              keys: Sequence[str] = ROW_KEYS) -> tuple[dict[int, dict[str, Any]], int]:
     """Read the rows of a ``runs.jsonl``, tolerating a truncated or damaged line.
 
     Parameters
     ----------
     path : path
         The file (a missing file has no rows).
+    keys : sequence of str
+        The keys every row has (default :data:`ROW_KEYS`; ``index`` and ``seed`` among
+        them).
 
     Returns
     -------
@@ -227,7 +262,7 @@ def read_rows(path: str | os.PathLike[str]) -> tuple[dict[int, dict[str, Any]], 
         Valid rows by index (the first one of an index that appears twice).
     dropped : int
         Lines that were ignored: truncated, not JSON, not a row (e.g. a row written before
-        a key of :data:`ROW_KEYS` existed), or a duplicated index.
+        a key of ``keys`` existed), or a duplicated index.
     """
     path = Path(path)
     if not path.exists():
@@ -245,31 +280,36 @@ def read_rows(path: str | os.PathLike[str]) -> tuple[dict[int, dict[str, Any]], 
         except (ValueError, UnicodeDecodeError):
             dropped += 1
             continue
-        if not _valid_row(obj) or obj["index"] in rows:
+        if not _valid_row(obj, keys) or obj["index"] in rows:
             dropped += 1
             continue
         rows[obj["index"]] = obj
     return rows, dropped
 
 
-def _dumps(row: Mapping[str, Any]) -> str:
-    return json.dumps({k: row[k] for k in ROW_KEYS}, allow_nan=False)
+def _dumps(row: Mapping[str, Any], keys: Sequence[str] = ROW_KEYS) -> str:
+    return json.dumps({k: row[k] for k in keys}, allow_nan=False)
 
 
-def _rewrite_rows(path: Path, rows: Iterable[Mapping[str, Any]]) -> None:
+def rewrite_rows(path: Path, rows: Iterable[Mapping[str, Any]],
+                 keys: Sequence[str] = ROW_KEYS) -> None:
+    """Replace ``path`` (atomically) by ``rows``: what a rerun does after
+    :func:`read_rows` dropped damaged lines, so that new rows are appended to whole ones."""
     with atomic_path(path) as tmp:
-        tmp.write_text("".join(_dumps(r) + "\n" for r in rows), encoding="utf-8")
+        tmp.write_text("".join(_dumps(r, keys) + "\n" for r in rows), encoding="utf-8")
 
 
 class RowWriter:
-    """Appends rows to ``runs.jsonl``: one line each, flushed and fsynced."""
+    """Appends rows to ``runs.jsonl``: one line each (its ``keys``, default
+    :data:`ROW_KEYS`), flushed and fsynced."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, keys: Sequence[str] = ROW_KEYS) -> None:
         self._f = path.open("a", encoding="utf-8")
+        self._keys = tuple(keys)
 
     def write(self, row: Mapping[str, Any]) -> None:
-        """Append one row (keys :data:`ROW_KEYS`) and make it durable."""
-        self._f.write(_dumps(row) + "\n")
+        """Append one row and make it durable."""
+        self._f.write(_dumps(row, self._keys) + "\n")
         self._f.flush()
         os.fsync(self._f.fileno())
 
@@ -297,10 +337,10 @@ def _check_meta(out: Path, meta: Mapping[str, Any]) -> None:
     try:
         old = json.loads(meta_path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
-        raise SweepError(f"{meta_path}: unreadable ({exc}); remove it or use another "
+        raise BatchError(f"{meta_path}: unreadable ({exc}); remove it or use another "
                          "--out") from None
     if old.get("scenario_sha256") != meta["scenario_sha256"]:
-        raise SweepError(
+        raise BatchError(
             f"{out} holds runs of a different scenario ({old.get('source')!r}, seed "
             f"{old.get('seed')}; the content differs from {meta['source']!r}, or was "
             "validated by another rectform version); use another --out or remove the folder")
@@ -328,20 +368,20 @@ def existing_rows(out: Path, meta: Mapping[str, Any],
 
     Raises
     ------
-    SweepError
+    BatchError
         ``out`` is a file, holds another scenario's sweep, or rows of other seeds.
     """
     if out.exists() and not out.is_dir():
-        raise SweepError(f"--out {out}: exists and is not a folder")
+        raise BatchError(f"--out {out}: exists and is not a folder")
     _check_meta(out, meta)
     rows_path = out / ROWS_FILE
     try:
         rows, dropped = read_rows(rows_path)
     except OSError as exc:
-        raise SweepError(f"{rows_path}: unreadable ({exc})") from None
+        raise BatchError(f"{rows_path}: unreadable ({exc})") from None
     for k, r in rows.items():
         if r["seed"] != run_seed(base, k):
-            raise SweepError(
+            raise BatchError(
                 f"{rows_path}: run {k} has seed {r['seed']}, but this sweep gives it "
                 f"{run_seed(base, k)} (another scenario seed?); use another --out")
     return rows, dropped
@@ -354,7 +394,7 @@ def commit_out(out: Path, meta: Mapping[str, Any], rows: Mapping[int, Mapping[st
     if dropped:
         log(f"note: {rows_path}: ignored {dropped} truncated, damaged or incomplete line(s); "
             "those runs are done again")
-        _rewrite_rows(rows_path, sorted(rows.values(), key=lambda r: r["index"]))
+        rewrite_rows(rows_path, sorted(rows.values(), key=lambda r: r["index"]))
     if not (out / META_FILE).exists():
         with atomic_path(out / META_FILE) as tmp:
             tmp.write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")

@@ -1,5 +1,5 @@
-"""The task loop of a sweep: keep the backend busy, record each row as it finishes, survive
-dead workers, and turn Ctrl-C into :class:`~sim.sweep.errors.SweepInterrupted`.
+"""The task loop of a batch: keep the backend busy, record each row as it finishes, survive
+dead workers, and turn Ctrl-C into :class:`~sim.batch.errors.BatchInterrupted`.
 
 At most ``backend.slots`` tasks are in flight. When a local worker dies the pool breaks:
 every task in flight is settled, the pool is rebuilt, and the tasks that were in flight are
@@ -14,10 +14,10 @@ from collections.abc import Callable, MutableMapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from sim.sweep.backends import Backend
-from sim.sweep.errors import SweepAborted, SweepInterrupted
-from sim.sweep.rows import ROWS_FILE, RowWriter, failed_row
-from sim.sweep.task import Task
+from sim.batch.backends import Backend
+from sim.batch.errors import BatchAborted, BatchInterrupted
+from sim.batch.rows import ROWS_FILE, RowWriter, failed_row
+from sim.batch.task import Task
 
 __all__ = ["collect", "execute", "progress_bar"]
 
@@ -48,7 +48,7 @@ class _Loop:
         elif kind == "interrupt":
             raise KeyboardInterrupt
         else:
-            raise SweepAborted(value)
+            raise BatchAborted(value)
         return False
 
     def fill(self) -> bool:
@@ -89,7 +89,7 @@ def execute(backend: Backend, tasks: Sequence[Task],
     ------
     KeyboardInterrupt
         Ctrl-C (also when a worker reports one).
-    SweepAborted
+    BatchAborted
         The backend lost runs (the Dask cluster went away).
     """
     loop = _Loop(backend, tasks, on_row)
@@ -158,9 +158,9 @@ def collect(backend: Backend | None, tasks: Sequence[Task],
 
     Raises
     ------
-    SweepInterrupted
+    BatchInterrupted
         Ctrl-C; every row finished before it is in ``runs.jsonl``.
-    SweepAborted
+    BatchAborted
         The backend lost runs.
     """
     writer = RowWriter(out / ROWS_FILE)
@@ -182,6 +182,6 @@ def collect(backend: Backend | None, tasks: Sequence[Task],
             execute(backend, tasks, on_row)
     except KeyboardInterrupt:
         done = sum(1 for k in rows if k < runs)
-        raise SweepInterrupted(out / ROWS_FILE, done, runs) from None
+        raise BatchInterrupted(out / ROWS_FILE, done, runs) from None
     finally:
         writer.close()

@@ -1,4 +1,4 @@
-"""Statistics of a sweep's rows: Wilson intervals of rates, distributions of metrics, and
+"""Statistics of a batch's rows: Wilson intervals of rates, distributions of metrics, and
 equal-count (quantile) bins of a drawn parameter."""
 
 from __future__ import annotations

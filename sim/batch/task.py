@@ -1,4 +1,4 @@
-"""One run of a sweep as a worker executes it (local process or Dask), and the task list.
+"""One run of a batch as a worker executes it (local process or Dask), and the task list.
 
 A task carries the scenario *text*, not its path, so a Dask worker needs rectform installed
 but no shared file system.
@@ -14,9 +14,10 @@ from collections.abc import Callable, Container, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from controllers.determinism import state
+from sim.batch.rows import drawn_values, failed_row, row_from_summary, run_seed
 from sim.pipeline.runner import run
 from sim.scenario import Scenario, ScenarioError, ScenarioWarning, loads
-from sim.sweep.rows import drawn_values, failed_row, row_from_summary, run_seed
 
 __all__ = ["Task", "add_draw", "guarded_row", "make_tasks", "run_task", "work"]
 
@@ -46,13 +47,13 @@ def run_task(text: str, source: str, index: int, seed: int) -> dict[str, Any]:
     source : str
         Its path as given (error messages, and the scenario name when it has no ``name:``).
     index, seed : int
-        Run index and seed (:func:`~sim.sweep.rows.run_seed`).
+        Run index and seed (:func:`~sim.batch.rows.run_seed`).
 
     Returns
     -------
     dict
-        The row (:func:`~sim.sweep.rows.row_from_summary` or
-        :func:`~sim.sweep.rows.failed_row`). Every exception of the run becomes a failed
+        The row (:func:`~sim.batch.rows.row_from_summary` or
+        :func:`~sim.batch.rows.failed_row`). Every exception of the run becomes a failed
         row; only KeyboardInterrupt propagates (without its payload).
     """
     drawn: dict[str, float] = {}
@@ -87,17 +88,18 @@ def _quiet() -> Iterator[None]:
 def guarded_row(index: int, seed: int, body: Callable[[], dict[str, Any]],
              drawn: Mapping[str, float] | None = None) -> dict[str, Any]:
     """``body()``, with every exception but KeyboardInterrupt turned into a failed row
-    (carrying ``drawn``, what was drawn before the failure)."""
+    (carrying ``drawn``, what was drawn before the failure, and this process's CPU target)."""
     t0 = time.perf_counter()
     try:
         return body()
     except KeyboardInterrupt:
         raise KeyboardInterrupt(f"run {index} interrupted") from None
     except ScenarioError as exc:
-        return failed_row(index, seed, "invalid", str(exc), time.perf_counter() - t0, drawn)
+        return failed_row(index, seed, "invalid", str(exc), time.perf_counter() - t0, drawn,
+                          state())
     except Exception as exc:
         return failed_row(index, seed, "error", f"{type(exc).__name__}: {exc}",
-                          time.perf_counter() - t0, drawn)
+                          time.perf_counter() - t0, drawn, state())
 
 
 def add_draw(scenario: Scenario, row: dict[str, Any]) -> None:

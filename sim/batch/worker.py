@@ -1,0 +1,96 @@
+"""Dask workers whose processes run at the baseline CPU target: ``rectform worker SCHEDULER``.
+
+numpy fixes its SIMD dispatch and OpenBLAS its thread count when numpy is imported, and a
+plain ``dask worker`` imports numpy before it ever runs a rectform task: its runs then
+differ from the local pool's in the last bits (controllers/determinism.py). Two ways start
+workers that agree with the pool bit for bit:
+
+- ``rectform worker SCHEDULER``: sets the variables of
+  :func:`controllers.determinism.apply` and becomes ``dask worker`` (the same process),
+  whose processes inherit them;
+- ``dask worker --preload-nanny sim.batch.worker SCHEDULER``: the nanny imports this module
+  (which sets the variables) before it spawns the worker processes.
+
+Either way every worker process also loads this module as a preload (:func:`dask_setup`),
+which logs a warning when its process is not limited all the same.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+from typing import Any
+
+from controllers.determinism import state
+from sim.batch.errors import BatchError
+from sim.core.errors import ExitCode
+
+__all__ = ["add_parser", "command", "dask_setup", "main"]
+
+#: This module, as ``dask worker --preload`` and ``--preload-nanny`` name it.
+PRELOAD = __name__
+_log = logging.getLogger("distributed.worker")
+
+
+def command(scheduler: str, nworkers: int, nthreads: int) -> list[str]:
+    """The ``dask worker`` command ``rectform worker`` becomes."""
+    return [sys.executable, "-m", "distributed.cli.dask_worker", scheduler,
+            "--nworkers", str(nworkers), "--nthreads", str(nthreads), "--preload", PRELOAD]
+
+
+def dask_setup(worker: Any) -> None:
+    """Dask's preload hook, in every worker process (and the nanny, with
+    ``--preload-nanny``): warn in the worker's log when this process is not limited."""
+    det = state()
+    if not det["limited"]:
+        _log.warning("rectform: this process is not held to the baseline CPU target (%s); "
+                     "its runs may differ in the last bits from a local pool's. Start it "
+                     "with 'rectform worker SCHEDULER' (docs/sweeps.md)", det)
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``rectform worker``'s arguments."""
+    w = sub.add_parser("worker", help="start a Dask worker whose processes give the local "
+                       "pool's bits (docs/sweeps.md)")
+    w.add_argument("scheduler", help="the Dask scheduler's address, e.g. tcp://host:8786")
+    w.add_argument("--nworkers", type=int, default=1, help="worker processes (default 1)")
+    w.add_argument("--nthreads", type=int, default=1,
+                   help="threads per worker process (default 1: runs hold the GIL)")
+    w.set_defaults(func=main)
+
+
+def _check(args: argparse.Namespace) -> None:
+    for name in ("nworkers", "nthreads"):
+        value = getattr(args, name)
+        if value < 1:
+            raise BatchError(f"--{name}: got {value}; allowed: an integer >= 1")
+    try:
+        from distributed.comm import parse_address
+        from distributed.comm.registry import get_backend
+    except ImportError:
+        raise BatchError("rectform worker needs dask.distributed: pip install "
+                         "'rectform[cluster]'") from None
+    try:
+        get_backend(parse_address(args.scheduler)[0])
+    except ValueError as exc:
+        raise BatchError(f"scheduler: got {args.scheduler!r}; allowed: an address such as "
+                         f"tcp://host:8786 ({exc})") from None
+
+
+def main(args: argparse.Namespace) -> int:
+    """Check the arguments, then become ``dask worker`` with the baseline CPU target in
+    its environment (returns only on invalid input: exit code 2)."""
+    from sim.batch.cli import run_command
+
+    def body() -> int:
+        _check(args)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        # importing rectform applied the variables to os.environ, which the exec passes on
+        cmd = command(args.scheduler, args.nworkers, args.nthreads)
+        os.execv(cmd[0], cmd)
+        return ExitCode.FAILED  # pragma: no cover - execv does not return
+
+    return run_command(body, interrupted="interrupted")
