@@ -42,7 +42,12 @@ def command(scheduler: str, nworkers: int, nthreads: int) -> list[str]:
 
 def dask_setup(worker: Any) -> None:
     """Dask's preload hook, in every worker process (and the nanny, with
-    ``--preload-nanny``): warn in the worker's log when this process is not limited."""
+    ``--preload-nanny``): warn in the worker's log when a worker process is not limited
+    (the nanny runs no task; importing this module set the variables it passes on)."""
+    from distributed import Nanny
+
+    if isinstance(worker, Nanny):
+        return
     det = state()
     if not det["limited"]:
         _log.warning("rectform: this process is not held to the baseline CPU target (%s); "

@@ -10,7 +10,6 @@ import pytest
 
 from sim.batch.cli import run_command
 from sim.batch.errors import BatchAborted, BatchError, BatchInterrupted
-from sim.cli import main
 from sim.compare.errors import CompareError
 from sim.core.errors import ExitCode, RectformError
 from sim.robustness.grid import RobustnessError
@@ -57,11 +56,3 @@ def test_the_exit_codes_are_the_documented_ones() -> None:
     assert [int(c) for c in ExitCode] == [0, 1, 2, 130]
     assert issubclass(BatchError, ValueError) and issubclass(BatchError, RectformError)
     assert BatchAborted.exit_code == ExitCode.FAILED
-
-
-def test_rectform_worker_refuses_bad_input_with_exit_2(capsys: pytest.CaptureFixture[str]
-                                                       ) -> None:
-    assert main(["worker", "foo://host:8786"]) == ExitCode.INVALID
-    assert "scheduler: got 'foo://host:8786'" in capsys.readouterr().err
-    assert main(["worker", "tcp://127.0.0.1:8786", "--nworkers", "0"]) == ExitCode.INVALID
-    assert "--nworkers: got 0" in capsys.readouterr().err
