@@ -29,6 +29,7 @@ from typing import Any
 
 from numba_floor import start_up
 
+from sim.batch.backends import PRELOAD
 from sim.scenario import load
 from sim.sweep import SweepReport, sweep
 from sim.sweep.plot import plot
@@ -64,7 +65,8 @@ def _stages(file: str, report: SweepReport, wall: float) -> None:
     """The one-worker sweep's serial chain, each stage timed apart (module docstring);
     ``wall`` is the sweep's."""
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", "import sim.sweep"], check=True, cwd=ROOT)
+    subprocess.run([sys.executable, "-c", f"import {', '.join(PRELOAD)}"], check=True,
+                   cwd=ROOT)
     start = time.perf_counter() - t0
     numba = start_up()
     walls = [r["wall_time"] for r in report.rows]
@@ -74,7 +76,8 @@ def _stages(file: str, report: SweepReport, wall: float) -> None:
              load(file).build().gains.r_a, report.data["by_parameter"])
         figure = time.perf_counter() - t0
     total = start + sum(walls) + figure
-    print(f"  one worker, stage by stage: a worker's start (import sim.sweep) {start:.2f} s; "
+    print(f"  one worker, stage by stage: a worker's start (import {', '.join(PRELOAD)}) "
+          f"{start:.2f} s; "
           f"the runs {sum(walls):.2f} s (the first {walls[0]:.2f} s, numba's start-up alone "
           f"{numba:.2f} s; median {sorted(walls)[len(walls) // 2]:.3f} s); sweep.png "
           f"{figure:.2f} s: {total:.2f} s of the sweep's {wall:.2f} s", flush=True)

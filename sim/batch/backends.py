@@ -27,8 +27,10 @@ from sim.batch.errors import BatchAborted, BatchError
 from sim.batch.rows import failed_row
 from sim.batch.task import Task, work
 
-__all__ = ["Backend", "DaskBackend", "Outcome", "PoolBackend", "make_backend"]
+__all__ = ["PRELOAD", "Backend", "DaskBackend", "Outcome", "PoolBackend", "make_backend"]
 
+#: What the forkserver imports once for every local worker: the seeded run and its models.
+PRELOAD = ("sim.batch.task",)
 #: What a finished future gave: ("row", row) | ("broken", reason) | ("abort", message) |
 #: ("interrupt", None).
 Outcome = tuple[str, Any]
@@ -102,7 +104,7 @@ def _mp_context() -> mp.context.BaseContext:
     else spawn; fork is never used (pymunk / BLAS threads)."""
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(["sim.batch.task"])
+        ctx.set_forkserver_preload(list(PRELOAD))
         return ctx
     return mp.get_context("spawn")
 

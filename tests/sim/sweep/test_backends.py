@@ -1,4 +1,4 @@
-"""sim/sweep/backends.py: a local pool and a Dask cluster give the rows of sequential runs,
+"""sim/batch/backends.py: a local pool and a Dask cluster give the rows of sequential runs,
 and ``rectform run --seed`` replays any of them."""
 
 from __future__ import annotations

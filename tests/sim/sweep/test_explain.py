@@ -1,4 +1,4 @@
-"""Sweeps explain failures (sim/sweep/rows.py, explain.py, stats.py, report.py, plot.py):
+"""Sweeps explain failures (sim/batch/rows.py, stats.py; sim/sweep/explain.py, report, plot):
 every row carries its draw and its mu3 margin, sweep.json rates the outcomes per bin of
 each drawn parameter and checks the theorem, with hand-checked binning and Wilson bounds
 and a negative control.

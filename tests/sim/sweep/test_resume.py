@@ -1,4 +1,4 @@
-"""sim/sweep/rows.py and execute.py: a rerun resumes after a truncated file and after Ctrl-C,
+"""sim/batch/rows.py and execute.py: a rerun resumes after a truncated file and after Ctrl-C,
 and refuses an output folder of another sweep."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""sim/sweep/rows.py: the run seeds, a row from a run's summary, reading runs.jsonl back."""
+"""sim/batch/rows.py: the run seeds, a row from a run's summary, reading runs.jsonl back."""
 
 from __future__ import annotations
 

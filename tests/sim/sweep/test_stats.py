@@ -1,4 +1,4 @@
-"""sim/sweep/stats.py: Wilson intervals and distributions against hand values."""
+"""sim/batch/stats.py: Wilson intervals and distributions against hand values."""
 
 from __future__ import annotations
 
