@@ -21,4 +21,7 @@ all plan onto it. The modules, in the order a batch uses them:
 ``errors``, ``cli``
     What a batch can end with, and :func:`~sim.batch.cli.run_command`, which every batch
     command ends through (one message and :class:`~sim.core.errors.ExitCode` per outcome).
+``worker``
+    ``rectform worker SCHEDULER`` and the Dask preload: workers whose processes run at the
+    baseline CPU target, so that a cluster's rows are the local pool's bit for bit.
 """
