@@ -20,11 +20,11 @@ from typing import Any
 
 import numpy as np
 
+from sim.batch.rows import digest as scenario_digest
 from sim.core.io import atomic_path, jsonable
 from sim.core.provenance import MEDIA_PACKAGES, RESULT_PACKAGES
 from sim.record.summary import without_timings
 from sim.scenario import Setup
-from sim.sweep.rows import digest as scenario_digest
 
 #: Record format; a change of layout bumps it.
 FORMAT = 1

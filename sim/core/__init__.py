@@ -1,1 +1,2 @@
-"""What every layer of sim/ shares; it imports nothing of sim/ but itself."""
+"""What every layer of sim/ shares: StepInfo, atomic writes, provenance, the error base class
+and exit codes. It imports nothing of sim/ but itself."""

@@ -10,7 +10,7 @@ import random
 import pytest
 
 from controllers.determinism import state
-from sim.sweep.task import Task
+from sim.batch.task import Task
 from tools.diagnostics import BEGIN, DOC, END, TUNE, family, tables, tune, tune_horizon, work
 from tools.doc_block import generated_block
 

@@ -1,4 +1,4 @@
-"""Sweeps explain failures (sim/sweep/rows.py, explain.py, stats.py, report.py, plot.py):
+"""Sweeps explain failures (sim/batch/rows.py, stats.py; sim/sweep/explain.py, report, plot):
 every row carries its draw and its mu3 margin, sweep.json rates the outcomes per bin of
 each drawn parameter and checks the theorem, with hand-checked binning and Wilson bounds
 and a negative control.
@@ -18,12 +18,12 @@ from typing import Any
 
 import pytest
 
+from sim.batch.stats import proportion, quantile_bins
 from sim.pipeline.runner import run
 from sim.scenario import load
 from sim.sweep import SweepReport, failed_row, row_from_summary, sweep, wilson
 from sim.sweep.explain import BINS, by_parameter, theorem_check
 from sim.sweep.plot import plot
-from sim.sweep.stats import proportion, quantile_bins
 
 Rows = list[dict[str, Any]]
 RUNS = 8
