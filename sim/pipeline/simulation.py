@@ -29,7 +29,7 @@ from sim.pipeline.assemble import Pipeline, assemble
 from sim.pipeline.engine import COMPILED, Engine
 from sim.pipeline.info import StepInfo
 from sim.pipeline.stages import no_state
-from sim.pipeline.step import SimulationError, Step
+from sim.pipeline.step import SimulationError, Stage, Step
 from sim.record.causes import CauseRecorder, rules
 from sim.record.metrics import StepRecorder
 from sim.record.results import Result
@@ -90,6 +90,9 @@ class Simulation:
         self.sensor = Sensor(task, self.engine.proximity)
         self.pipeline: Pipeline = assemble(s, self.world, self.controller, self.sensor)
         self._step = Step()
+        # observe() runs the stages before this index, step() the rest
+        self._split = self.pipeline.stages.index(self.pipeline.control) + 1
+        self._observed = False
         self._no_state = no_state(s.n)  # p~, v~ of a controller without them
         self.prediction: Prediction = predict(s)  # the linear law's final formation
         warn(self.prediction, s.names, obstacle_names=s.obstacle_names)
@@ -133,8 +136,35 @@ class Simulation:
         """Time in the sensors and the channels, all steps but the first."""
         return self.pipeline.sense.seconds + self.pipeline.communicate.sensor_seconds
 
+    def observe(self) -> Step:
+        """Run the next control step up to and including its controller; :meth:`step`
+        finishes it.
+
+        Between the two a caller may replace ``Step.a``, the command the actuators receive
+        this step (:mod:`sim.env` puts a policy's actions there); the returned
+        :class:`~sim.pipeline.step.Step` is otherwise read-only. Calling it again before
+        :meth:`step` returns the same step.
+
+        Raises
+        ------
+        SimulationError
+            As :meth:`step`.
+        """
+        st = self._step
+        if self._observed:
+            return st
+        if self.done:
+            why = "closed" if self._closed else "done"
+            raise RuntimeError(f"the simulation is {why}; call reset() to start over")
+        st.k, st.t = self._k, self._k * self.setup.dt
+        st.events = {}
+        self._run(self.pipeline.stages[: self._split])
+        self._observed = True
+        return st
+
     def step(self) -> StepInfo:
-        """Advance to the next control step and compute its control.
+        """Advance to the next control step and compute its control (or finish the step
+        :meth:`observe` began).
 
         Raises
         ------
@@ -142,23 +172,22 @@ class Simulation:
             When the state or the control becomes non-finite; :meth:`result` then reports
             ``status == "diverged"`` with what was recorded until then.
         """
-        if self.done:
-            why = "closed" if self._closed else "done"
-            raise RuntimeError(f"the simulation is {why}; call reset() to start over")
-        s, st = self.setup, self._step
-        st.k, st.t = self._k, self._k * s.dt
-        st.events = {}
-        try:
-            for stage in self.pipeline.stages:
-                stage(st)
-        except SimulationError as exc:
-            self._failure = str(exc)
-            raise
+        st = self.observe()
+        self._run(self.pipeline.stages[self._split:])
+        self._observed = False
         info = self._info(st)
-        self.recorder.record(info, s.dt)
+        self.recorder.record(info, self.setup.dt)
         self.causes.record(info, self.recorder)
         self._k += 1
         return info
+
+    def _run(self, stages: list[Stage]) -> None:
+        try:
+            for stage in stages:
+                stage(self._step)
+        except SimulationError as exc:
+            self._failure = str(exc)
+            raise
 
     def _info(self, st: Step) -> StepInfo:
         """The StepInfo of the step the stages just ran; samples it, feeds the stall

@@ -1,0 +1,76 @@
+"""The action of one agent: the command its dynamics accepts, as a Gymnasium space.
+
+This module is the one place the environment learns what a robot can be told. Today's
+robots are double integrators driven by a world-frame acceleration (m/s^2), so the command
+is a ``Box`` of shape ``(2,)``; a dynamics model with another command (wheel speeds, a
+force and a torque) supplies its own :class:`Command` here and nothing else changes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium.spaces import Box
+from numpy.typing import NDArray
+
+__all__ = ["Command", "acceleration"]
+
+
+@dataclass(frozen=True, eq=False)
+class Command:
+    """What each agent is told per control step.
+
+    Attributes
+    ----------
+    low, high : ndarray of float64
+        Bounds of each component (``-inf``, ``inf``: unbounded).
+    limit : float or None
+        ``|command|`` the actuators deliver at most (the scenario's
+        ``disturbances.actuation.max_accel``), None: unbounded.
+    """
+
+    low: NDArray[np.float64]
+    high: NDArray[np.float64]
+    limit: float | None
+
+    def space(self) -> Box:
+        """A new action space (float64); the environment keeps one per agent, so that
+        seeding one agent's space does not reseed another's."""
+        return Box(self.low, self.high, dtype=np.float64)
+
+    def commands(self, actions: Mapping[str, object], names: Sequence[str],
+                 live: NDArray[np.bool_]) -> NDArray[np.complex128]:
+        """The world-frame accelerations ``(n,)`` complex of ``actions``, keyed by agent name.
+
+        Agents not ``live`` get 0 here (the environment brakes them); a live agent without
+        an action, or an action of the wrong shape or not finite, is a ValueError naming it.
+        Values beyond :attr:`limit` are left to the actuators' saturation, which clips
+        ``|u|`` and counts it (``saturated``) as any run counts it.
+        """
+        out = np.zeros(len(names), complex)
+        for i in np.flatnonzero(live).tolist():
+            name = names[i]
+            if name not in actions:
+                raise ValueError(f"step(actions): no action for live agent {name!r}; "
+                                 "allowed: one action per agent of env.agents")
+            x = np.asarray(actions[name], float)
+            if x.shape != self.low.shape or not np.all(np.isfinite(x)):
+                raise ValueError(f"step(actions): the action of {name!r} is {x!r}; allowed: "
+                                 f"{self.low.size} finite floats (ax, ay) in m/s^2")
+            out[i] = complex(x[0], x[1])
+        return out
+
+
+def acceleration(limit: float | None) -> Command:
+    """The double integrator's command: ``(ax, ay)`` in m/s^2, world frame.
+
+    Bounded by ``[-limit, limit]`` on each axis (the square around the disc
+    ``|u| <= limit`` the actuators saturate to), unbounded when ``limit`` is None.
+    """
+    if limit is not None and not (math.isfinite(limit) and limit > 0):
+        raise ValueError(f"u_max = {limit!r}; allowed: an acceleration > 0 (m/s^2) or None")
+    high = np.full(2, np.inf if limit is None else float(limit))
+    return Command(-high, high, limit)
