@@ -71,9 +71,10 @@ def _acted(setup) -> set[str]:
 
 
 @pytest.mark.parametrize(("path", "duration", "term"), [
-    (SWAP, 1.5, "avoid_active"), (CONNECTIVITY, 0.3, "maint_active")], ids=["swap", "links"])
-def test_the_per_agent_law_matches_rectform_run(path, duration, term):
-    setup = _short(path, duration)
+    (SWAP, 1.5, "avoid_active"), (CONNECTIVITY, 0.3, "maint_active"),
+    ("post", 0.3, "avoid_active")], ids=["swap", "links", "obstacle"])
+def test_the_per_agent_law_matches_rectform_run(path, duration, term, post_beside_a0):
+    setup = _short(post_beside_a0 if path == "post" else path, duration)
     assert term in _acted(setup)  # the avoidance (eq. 5) or maintenance (eq. 7) term acts
     ref = sim.run(setup).trajectory
     env = parallel_env(setup, max_neighbors=setup.n - 1)

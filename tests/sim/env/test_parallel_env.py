@@ -71,6 +71,19 @@ def test_an_agent_sees_only_its_rows():
         assert np.array_equal(sd, np.sort(o.near.sd[inside]))
 
 
+def test_an_agent_sees_the_obstacles_within_its_radius(post_beside_a0):
+    env = parallel_env(post_beside_a0, duration=0.05)
+    obs, _ = env.reset()
+    o = env.observation
+    rows = obs["a0"]["obstacles"][obs["a0"]["obstacles_mask"] > 0]
+    mine = (o.near.oi == 0) & (o.near.osd < o.radius)
+    assert len(rows) == 1 and rows[0, 0] == pytest.approx(0.25, abs=1e-9)
+    assert np.array_equal(rows[:, 1] + 1j * rows[:, 2], o.near.on[mine])
+    for i, a in enumerate(env.agents):  # each agent its own rows, none of the others'
+        seen = np.count_nonzero((o.near.oi == i) & (o.near.osd < o.radius))
+        assert obs[a]["obstacles_mask"].sum() == seen
+
+
 def test_the_actuators_limit_bounds_the_actions_and_counts_saturation():
     env = parallel_env(SATURATED, duration=0.05)
     env.reset()
