@@ -51,17 +51,26 @@ class Command:
         ``|u|`` and counts it (``saturated``) as any run counts it.
         """
         out = np.zeros(len(names), complex)
-        for i in np.flatnonzero(live).tolist():
-            name = names[i]
-            if name not in actions:
-                raise ValueError(f"step(actions): no action for live agent {name!r}; "
-                                 "allowed: one action per agent of env.agents")
-            x = np.asarray(actions[name], float)
-            if x.shape != self.low.shape or not np.all(np.isfinite(x)):
-                raise ValueError(f"step(actions): the action of {name!r} is {x!r}; allowed: "
-                                 f"{self.low.size} finite floats (ax, ay) in m/s^2")
-            out[i] = complex(x[0], x[1])
+        live_names = [names[i] for i in np.flatnonzero(live).tolist()]
+        missing = [name for name in live_names if name not in actions]
+        if missing:
+            raise ValueError(f"step(actions): no action for live agent {missing[0]!r}; "
+                             "allowed: one action per agent of env.agents")
+        rows = [np.asarray(actions[name], float) for name in live_names]
+        for name, x in zip(live_names, rows, strict=True):
+            if x.shape != self.low.shape:
+                self._refuse(name, x)
+        if rows:
+            xy = np.stack(rows)
+            bad = ~np.isfinite(xy).all(axis=1)
+            if bad.any():
+                self._refuse(live_names[int(np.argmax(bad))], xy[bad][0])
+            out[live] = xy[:, 0] + 1j * xy[:, 1]
         return out
+
+    def _refuse(self, name: str, x: NDArray[np.float64]) -> None:
+        raise ValueError(f"step(actions): the action of {name!r} is {x!r}; allowed: "
+                         f"{self.low.size} finite floats (ax, ay) in m/s^2")
 
 
 def acceleration(limit: float | None) -> Command:

@@ -94,57 +94,69 @@ class Layout:
             spaces[f"{key}_mask"] = Box(0.0, 1.0, (m[key],), np.float64)
         return Dict(spaces)
 
+    @cached_property
+    def _tables(self) -> dict[str, tuple[NDArray[np.int64], _F]]:
+        """Per fixed padded array, the source row of each agent's slot (0 where padded)
+        and the mask of the slots that hold one."""
+        return {"sensed": _table(self.sensed_rows, self.sizes["sensed"]),
+                "inbox": _table(self.channel_rows, self.sizes["inbox"]),
+                "links": _table(self.link_rows, self.sizes["links"])}
+
     def observe(self, obs: Observation, agents: list[int]) -> dict[int, dict[str, _F]]:
-        """Each of ``agents``' observation, from its rows of ``obs`` alone."""
-        m = self.sizes
-        near, inside = obs.near, obs.near.sd < obs.radius
-        o_inside = near.osd < obs.radius
-        sensed_rows, channel_rows, link_rows = (self.sensed_rows, self.channel_rows,
-                                                self.link_rows)
-        inbox = (np.stack([_xy(obs.inbox[name]) for name in self.messages], axis=1)
-                 .reshape(len(obs.channels), -1) if self.messages
-                 else np.zeros((len(obs.channels), 0)))
-        out = {}
-        for i in agents:
-            # the agent's side of each pair: d sd / d p_i and v_i - v_other
-            mine = inside & ((near.i == i) | (near.j == i))
-            sign = np.where(near.i[mine] == i, 1.0, -1.0)
-            pairs = np.column_stack([near.sd[mine], _xy(sign * near.n[mine]),
-                                     _xy(sign * obs.near_dv[mine])])
-            rows = link_rows[i]
-            lsign = np.where(self.task.links[rows, 0] == i, 1.0, -1.0)
-            ob = o_inside & (near.oi == i)
-            parts = {
-                "sensed": _xy(obs.sensed[sensed_rows[i]]),
-                "inbox": inbox[channel_rows[i]],
-                "near": _nearest(pairs, self.k),
-                "obstacles": _nearest(np.column_stack([near.osd[ob], _xy(near.on[ob])]),
-                                      self.k),
-                "links": np.column_stack([near.link_d[rows], _xy(lsign * near.link_n[rows])]),
-            }
-            one: dict[str, _F] = {
-                "velocity": _xy(obs.v[i:i + 1])[0],
-                "heading": np.array([np.cos(obs.phi[i]), np.sin(obs.phi[i])]),
-            }
-            for key, x in parts.items():
-                one[key], one[f"{key}_mask"] = _padded(x, m[key], self._cols(key))
-            out[i] = one
-        return out
+        """Each of ``agents``' observation, from its rows of ``obs`` alone (computed for
+        the fleet at once, then split by agent)."""
+        n, near, links = self.task.n, obs.near, self.task.links
+        inbox = (np.concatenate([_xy(obs.inbox[name]) for name in self.messages], axis=1)
+                 if self.messages else np.zeros((len(obs.channels), 0)))
+        fleet = {"velocity": _xy(obs.v), "heading": np.column_stack([np.cos(obs.phi),
+                                                                     np.sin(obs.phi)])}
+        idx, mask = self._tables["links"]
+        sign = np.where(links[idx, 0] == np.arange(n)[:, None], 1.0, -1.0) if len(links) \
+            else np.ones(idx.shape)
+        fixed = {"sensed": _xy(obs.sensed), "inbox": inbox,
+                 "links": np.column_stack([near.link_d, _xy(near.link_n)])}
+        for key, src in fixed.items():
+            idx, mask = self._tables[key]
+            rows = src[idx] if len(src) else np.zeros((*idx.shape, src.shape[1]))
+            if key == "links":  # the gradient with respect to this end of the link
+                rows[..., 1:] *= sign[..., None]
+            fleet[key], fleet[f"{key}_mask"] = rows * mask[..., None], mask
+        # each agent pair within the radius twice, once from each end: d sd / d p_own and
+        # v_own - v_other
+        inside = near.sd < obs.radius
+        i, j = near.i[inside], near.j[inside]
+        both = np.concatenate([near.n[inside], -near.n[inside]])
+        dv = np.concatenate([obs.near_dv[inside], -obs.near_dv[inside]])
+        pairs = np.column_stack([np.tile(near.sd[inside], 2), _xy(both), _xy(dv)])
+        fleet["near"], fleet["near_mask"] = _nearest(np.concatenate([i, j]), pairs, n,
+                                                     self.k)
+        seen = near.osd < obs.radius
+        fleet["obstacles"], fleet["obstacles_mask"] = _nearest(
+            near.oi[seen], np.column_stack([near.osd[seen], _xy(near.on[seen])]), n, self.k)
+        return {a: {key: x[a] for key, x in fleet.items()} for a in agents}
 
     def _cols(self, key: str) -> int:
         """Columns of the padded array ``key``: two per message in the inbox."""
         return 2 * len(self.messages) if key == "inbox" else _PADDED[key]
 
 
-def _nearest(rows: _F, k: int) -> _F:
-    """The ``k`` rows of least signed distance (column 0), nearest first (stable order)."""
-    return rows[np.argsort(rows[:, 0], kind="stable")[:k]]
+def _table(rows: list[NDArray[np.int64]], size: int) -> tuple[NDArray[np.int64], _F]:
+    """Agent ``a``'s ``rows[a]`` in the first slots of a row of ``size`` (0 beyond), and
+    the mask of the slots filled."""
+    idx, mask = np.zeros((len(rows), size), np.int64), np.zeros((len(rows), size))
+    for a, r in enumerate(rows):
+        idx[a, :len(r)], mask[a, :len(r)] = r, 1.0
+    return idx, mask
 
 
-def _padded(x: _F, rows: int, cols: int) -> tuple[_F, _F]:
-    """``x`` in ``rows`` rows (zeros below), and the mask of the rows it filled."""
-    out, mask = np.zeros((rows, cols)), np.zeros(rows)
-    m = len(x)
-    out[:m] = x.reshape(m, cols)
-    mask[:m] = 1.0
+def _nearest(owner: NDArray[np.int64], rows: _F, n: int, k: int) -> tuple[_F, _F]:
+    """Per agent, its ``k`` rows (``owner``) of least signed distance (column 0), nearest
+    first, padded with zeros, and the mask of the slots filled."""
+    order = np.lexsort((rows[:, 0], owner))
+    who = owner[order]
+    rank = np.arange(len(order)) - np.searchsorted(who, np.arange(n))[who]
+    keep = rank < k
+    out, mask = np.zeros((n, k, rows.shape[1])), np.zeros((n, k))
+    out[who[keep], rank[keep]] = rows[order[keep]]
+    mask[who[keep], rank[keep]] = 1.0
     return out, mask
