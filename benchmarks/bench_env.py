@@ -20,10 +20,10 @@ from pathlib import Path
 
 import sim
 from sim.env import ControllerPolicy, parallel_env
-from sim.scenario import load
+from sim.scenario import Setup, load
 
 
-def simulation_steps(setup: sim.scenario.Setup) -> list[float]:  # type: ignore[name-defined]
+def simulation_steps(setup: Setup) -> list[float]:
     run = sim.Simulation(setup)
     run.step()
     out = []
@@ -34,7 +34,7 @@ def simulation_steps(setup: sim.scenario.Setup) -> list[float]:  # type: ignore[
     return out
 
 
-def env_steps(setup: sim.scenario.Setup) -> list[float]:  # type: ignore[name-defined]
+def env_steps(setup: Setup) -> list[float]:
     env = parallel_env(setup)
     env.reset()
     policy = ControllerPolicy(env)
