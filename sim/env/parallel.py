@@ -90,8 +90,7 @@ class RectformEnv(ParallelEnv[str, dict[str, NDArray[np.float64]], NDArray[np.fl
     """
 
     metadata: ClassVar[dict[str, Any]] = {"name": "rectform_v0",
-                                          "render_modes": ["rgb_array"],
-                                          "is_parallelizable": True}
+                                          "render_modes": ["rgb_array"]}
     simulation: Simulation
     setup: Setup
     task: Task
@@ -150,7 +149,7 @@ class RectformEnv(ParallelEnv[str, dict[str, NDArray[np.float64]], NDArray[np.fl
         """A new run at t = 0, observed up to its first command."""
         setup = self._prepared(resolve(self._source, self._seed if seed is None else seed))
         if hasattr(self, "simulation"):
-            self.simulation.close()
+            self.close()  # another seed may draw other sizes: a renderer of its own
         self.simulation = Simulation(setup)
         self.setup, self.task = setup, self.simulation.sensor.task
         self.command: Command = acceleration(_limit(setup))
@@ -163,7 +162,17 @@ class RectformEnv(ParallelEnv[str, dict[str, NDArray[np.float64]], NDArray[np.fl
     def step(self, actions: Mapping[str, object]) -> tuple[
             dict[str, dict[str, NDArray[np.float64]]], dict[str, float], dict[str, bool],
             dict[str, bool], dict[str, dict[str, Any]]]:
-        """One control step under ``actions`` (one per agent of :attr:`agents`)."""
+        """One control step under ``actions`` (one per agent of :attr:`agents`).
+
+        At the duration every agent is truncated and the run is closed as ``rectform run``
+        closes it: the command recorded at t = duration, which nothing applies, is the
+        scenario controller's.
+
+        Raises
+        ------
+        SimulationError
+            The state became non-finite (the summary then says ``diverged``).
+        """
         if not self.agents:
             raise RuntimeError("the episode is over; call reset() to start another")
         s, sim, st = self.setup, self.simulation, self._st
