@@ -14,6 +14,7 @@ import pytest
 
 pytest.importorskip("pettingzoo")
 
+from gymnasium.utils.env_checker import data_equivalence
 from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 from sim.env import parallel_env
@@ -39,6 +40,23 @@ def test_pettingzoo_api(path):
 @pytest.mark.parametrize("path", THREE, ids=lambda p: p.stem)
 def test_pettingzoo_seed(path):
     parallel_seed_test(functools.partial(parallel_env, path, duration=0.1), num_cycles=20)
+
+
+def _episode(seed: int) -> list:
+    """Everything swap_message_loss's environment returns under seeded random actions."""
+    env = parallel_env(LOSS, duration=0.3)
+    out = [env.reset(seed=seed)]
+    for i, a in enumerate(env.agents):
+        env.action_space(a).seed(i)
+    while env.agents:
+        out.append(env.step({a: env.action_space(a).sample() for a in env.agents}))
+    return out
+
+
+def test_the_same_seed_gives_the_same_bits():
+    # parallel_seed_test compares with np.allclose (1e-5): this is the exact check
+    assert data_equivalence(_episode(3), _episode(3), exact=True)
+    assert not data_equivalence(_episode(3), _episode(4), exact=True)  # another draw
 
 
 def test_observations_lie_in_their_spaces_and_spaces_are_cached():
