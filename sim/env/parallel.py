@@ -25,8 +25,7 @@ from controllers.protocol import Observation, Task
 from sim.env.actions import Command, acceleration
 from sim.env.observations import Layout
 from sim.env.rewards import Progress, Reward, Transition, contact_counts, lost_links
-from sim.pipeline.info import StepInfo
-from sim.pipeline.simulation import Simulation, resolve
+from sim.pipeline.simulation import Simulation, StepInfo, resolve
 from sim.pipeline.step import Step
 from sim.scenario import Scenario, Setup
 from sim.scenario.disturbances import Disturbances

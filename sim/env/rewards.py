@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from controllers.sensing import Near
-from sim.pipeline.info import StepInfo
+from sim.pipeline.simulation import StepInfo
 from sim.scenario import Setup
 from sim.world.space import AGENT_AGENT, Contact
 
