@@ -10,7 +10,7 @@ from __future__ import annotations
 try:
     import gymnasium  # noqa: F401
     import pettingzoo  # noqa: F401
-except ImportError as exc:  # pragma: no cover - exercised by a test that hides pettingzoo
+except ImportError as exc:  # tests/sim/env hide pettingzoo to see this message
     raise ImportError(f"sim.env needs the optional extra 'env' ({exc.name} is missing): "
                       "pip install 'rectform[env]'") from exc
 
