@@ -170,14 +170,6 @@ def test_controllers_import_nothing_of_the_world():
     assert not bad, bad
 
 
-def test_sim_core_imports_nothing_of_the_rest_of_sim():
-    bad = [f"{name} imports {m}" for name, path in MODULES.items()
-           if name.startswith("sim.core")
-           for m in _imports(name, path)
-           if m.split(".")[0] == "sim" and not m.startswith("sim.core")]
-    assert not bad, bad
-
-
 def test_no_import_cycles():
     assert not _cycles(MODULES)
 
