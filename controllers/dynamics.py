@@ -13,6 +13,15 @@ velocities it starts from, then the velocities (chipmunk's order: ``p += v h; v 
     p+ = p + dt v + c dt^2 u,   v+ = v + dt u,   c = (m - 1) / (2 m)
 
 (:class:`HoldMap`), which ``tests/sim/test_hold_model.py`` checks against pymunk to 1e-12.
+
+The unicycle (a differential-drive box, axle at its centre ``x``, heading ``theta``,
+forward speed ``v``, angular rate ``omega``, moment ``I``) moves only along its heading; the
+controller drives the point ``p = x + d e^{i theta}`` ahead of it (docs/robots.md), whose
+acceleration under a force ``F`` along the heading and a torque ``tau`` is::
+
+    p'' = e^{i theta} (F/m - d omega^2 + i (v omega + d tau / I))
+
+so :func:`projected_wrench` gives ``p'' = a`` exactly, in continuous time.
 Pure numpy.
 """
 
@@ -23,7 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ACCELERATION", "DOUBLE_INTEGRATOR", "STATE", "HoldMap", "Model", "hold_coefficient"]
+__all__ = ["ACCELERATION", "DOUBLE_INTEGRATOR", "STATE", "UNICYCLE", "HoldMap", "Model",
+           "hold_coefficient", "projected_point", "projected_wrench"]
 
 #: The command of eq. (2): one world-frame acceleration per agent, complex ``(n,)`` (m/s^2).
 ACCELERATION = "acceleration"
@@ -65,7 +75,11 @@ class HoldMap:
     def __call__(self, p: _C, v: _C, u: _C) -> tuple[_C, _C]:
         """``(p+, v+)`` after one control step under ``u``."""
         dt = self.dt
-        return p + dt * v + self.c * dt * dt * u, v + dt * u
+        return p + dt * v + self.c * dt * dt * u, self.velocity(v, u)
+
+    def velocity(self, v: _C, u: _C) -> _C:
+        """``v+ = v + dt u``."""
+        return v + self.dt * u
 
 
 @dataclass(frozen=True)
@@ -91,3 +105,25 @@ class Model:
 #: Eq. (2): the box is pushed at its centre by ``F = m u``; the heading never changes
 #: unless a contact turns it.
 DOUBLE_INTEGRATOR = Model("double_integrator", (ACCELERATION,), True)
+#: A differential-drive box driven through its projected point: the controller's
+#: acceleration is that point's; the sampled map is not :class:`HoldMap` (the wrench follows
+#: the heading within the step).
+UNICYCLE = Model("unicycle", (ACCELERATION,), False)
+
+_F = NDArray[np.float64]
+
+
+def projected_point(x: _C, heading: _C, v: _C, omega: _F, d: _F) -> tuple[_C, _C]:
+    """Position and velocity of ``p = x + d e^{i theta}``: ``p' = x' + i d omega e^{i theta}``
+    (``heading`` is ``e^{i theta}``)."""
+    return x + d * heading, v + 1j * d * omega * heading
+
+
+def projected_wrench(a: _C, heading: _C, forward: _F, omega: _F, m: _F, inertia: _F,
+                     d: _F) -> tuple[_F, _F]:
+    """Force along the heading and torque that make the projected point's acceleration
+    ``a``: ``F = m (Re(e^{-i theta} a) + d omega^2)``, ``tau = (I / d)(Im(e^{-i theta} a) -
+    v omega)`` (module docstring)."""
+    local = heading.conj() * a
+    return (m * (local.real + d * omega * omega),
+            (inertia / d) * (local.imag - forward * omega))

@@ -9,9 +9,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers.dynamics import HoldMap
 from sim.pipeline.step import Step
 
-__all__ = ["ActuationDelay", "ActuatorNoise", "GainError", "RateLimit", "Saturation"]
+__all__ = ["ActuationDelay", "ActuatorNoise", "GainError", "RateLimit", "Saturation",
+           "SpeedLimit"]
 
 
 class GainError:
@@ -101,6 +103,30 @@ class Saturation(_Counted):
         hit = int(np.count_nonzero(over))
         if hit:
             s.u = np.where(over, s.u * (self.max / np.where(over, m, 1.0)), s.u)
+        self._count(s, hit)
+
+
+class SpeedLimit(_Counted):
+    """The double integrator's ``dynamics.max_speed``: where the held actuation would take
+    ``|v|`` above it by the end of the step (``v+`` of :class:`HoldMap`), it is replaced by
+    the one that reaches the limit in the same direction. It acts after every actuation
+    disturbance, on what the robot applies."""
+
+    event = "speed_limited"
+
+    def __init__(self, max_speed: NDArray[np.float64], dt: float) -> None:
+        super().__init__()
+        self.max, self.hold = max_speed, HoldMap(dt)
+
+    def __call__(self, s: Step) -> None:
+        assert s.u is not None
+        ahead = self.hold.velocity(s.v, s.u)
+        m = np.abs(ahead)
+        over = m > self.max
+        hit = int(np.count_nonzero(over))
+        if hit:
+            reach = ahead * (self.max / np.where(over, m, 1.0))
+            s.u = np.where(over, (reach - s.v) / self.hold.dt, s.u)
         self._count(s, hit)
 
 

@@ -10,7 +10,14 @@ from typing import Any
 import numpy as np
 
 from controllers.protocol import Controller, Sensor
-from sim.pipeline.actuation import ActuationDelay, ActuatorNoise, GainError, RateLimit, Saturation
+from sim.pipeline.actuation import (
+    ActuationDelay,
+    ActuatorNoise,
+    GainError,
+    RateLimit,
+    Saturation,
+    SpeedLimit,
+)
 from sim.pipeline.environment import Wind
 from sim.pipeline.faults import Faults
 from sim.pipeline.network import MessageNetwork
@@ -28,6 +35,7 @@ from sim.pipeline.step import Stage
 from sim.pipeline.streams import stream
 from sim.scenario import Setup
 from sim.scenario.disturbances import Disturbances, latency_steps
+from sim.scenario.dynamics import limits, model_of
 from sim.world.space import World
 
 __all__ = ["Pipeline", "assemble"]
@@ -39,7 +47,8 @@ class Pipeline:
 
     ``disturbances`` are the stages a ``disturbances:`` block added, with the name of the
     block each belongs to; each has a ``summary()`` for summary.json (none without the
-    block).
+    block). ``dynamics`` are the stages of the ``dynamics:`` block (the double
+    integrator's speed limit), for summary.json's ``dynamics`` block.
     """
 
     stages: list[Stage]
@@ -47,6 +56,7 @@ class Pipeline:
     communicate: Communicate
     control: Control
     disturbances: list[tuple[str, Any]] = field(default_factory=list)
+    dynamics: list[SpeedLimit] = field(default_factory=list)
 
     def names(self) -> list[str]:
         """The stages' class names, in order."""
@@ -59,16 +69,26 @@ def assemble(setup: Setup, world: World, controller: Controller, sensor: Sensor)
     early, late = _sensing_before(setup, d), _sensing_after(setup, d)
     sense = Sense(sensor, exact=not (early or late))
     communicate = Communicate(controller, sensor)
-    control = Control(controller, sensor, leader_reference(setup.leaders))
+    control = Control(controller, sensor, leader_reference(setup.leaders),
+                      world.dynamics.controlled)
     comms, actuation = _comms(setup, d, sensor), _actuation(setup, d)
+    own = _speed_limit(setup)
     faults, environment = _faults(setup, d), _environment(setup, d)
     stages: list[Stage] = [Physics(world, setup.dt, setup.substeps), Judge(world), *early,
                            sense, *late, communicate, *comms, control, Actuate(),
-                           *actuation, *faults, *environment]
+                           *actuation, *own, *faults, *environment]
     groups = {"sensing": early + late, "comms": comms, "actuation": actuation,
               "faults": faults, "environment": environment}
     return Pipeline(stages, sense, communicate, control,
-                    [(name, x) for name, xs in groups.items() for x in xs])
+                    [(name, x) for name, xs in groups.items() for x in xs], own)
+
+
+def _speed_limit(setup: Setup) -> list[Any]:
+    """The double integrator's own speed limit (``dynamics.max_speed``), where one is set."""
+    if model_of(setup.dynamics) != "double_integrator":
+        return []
+    cap = limits(setup.dynamics)["max_speed"]
+    return [SpeedLimit(cap, setup.dt)] if np.isfinite(cap).any() else []
 
 
 def _sensing_before(setup: Setup, d: Disturbances) -> list[Any]:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,7 @@ from sim.record.metrics import StepRecorder
 from sim.record.results import Result
 from sim.record.summary import build_summary
 from sim.scenario import Scenario, Setup, load
+from sim.scenario.dynamics import limits, model_of
 from sim.world.dynamics import load as load_dynamics
 from sim.world.space import World
 
@@ -79,9 +81,10 @@ class Simulation:
         """Start over from the initial state (``seed`` redraws a randomized scenario)."""
         s = self.setup = resolve(self._source, seed)
         self._source = s
-        dynamics = load_dynamics(s.dynamics.model)
+        dynamics = load_dynamics(model_of(s.dynamics))
         self.world = World(s.p0, s.phi0, s.v0, s.lengths, s.widths, s.masses, s.obstacles,
-                           clearance_radius=s.clearance_radius, dynamics=dynamics)
+                           clearance_radius=s.clearance_radius,
+                           dynamics=partial(dynamics, limits=limits(s.dynamics)))
         spec = s.controller
         self.controller: Controller = make_controller(spec.kind, spec.target, spec.options,
                                                       engine=self.engine.law)
@@ -96,8 +99,8 @@ class Simulation:
         self.prediction: Prediction = predict(s)  # the linear law's final formation
         warn(self.prediction, s.names, obstacle_names=s.obstacle_names)
         warn_settling(self.prediction, s.expect.settle_tolerance, s.duration)
-        # the margins are predicted when asked for or when messages are late
-        # the margins analyse the sampled double integrator (controllers.dynamics.HoldMap)
+        # the margins are predicted when asked for or when messages are late; they analyse
+        # the sampled double integrator (controllers.dynamics.HoldMap)
         self.margins: Margins | None = (
             predict_margins(s) if dynamics.model.sampled
             and (self._margins or comms_latency(s) is not None) else None)
@@ -212,6 +215,8 @@ class Simulation:
         summary["failures"] = self.causes.block()
         if self.setup.disturbances is not None:
             summary["disturbances"] = self._disturbances_block(traj)
+        if self.setup.dynamics:
+            summary["dynamics"] = self._dynamics_block()
         return Result(self.setup, summary, traj, list(self.world.contacts))
 
     def _disturbances_block(self, traj: dict[str, NDArray[np.generic]]) -> dict[str, Any]:
@@ -227,6 +232,14 @@ class Simulation:
                 out.setdefault(name, {}).update(stage.summary())
         if s.fault_agents:
             out["surviving"] = self._surviving(traj)
+        return out
+
+    def _dynamics_block(self) -> dict[str, Any]:
+        """summary.json's ``dynamics``: the model and what its limits did."""
+        out: dict[str, Any] = {"model": model_of(self.setup.dynamics),
+                               **self.world.dynamics.summary()}
+        for stage in self.pipeline.dynamics:
+            out |= stage.summary()
         return out
 
     def _surviving(self, traj: dict[str, NDArray[np.generic]]) -> dict[str, Any]:

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from controllers.protocol import Controller, LeaderRef, Sensor
 from sim.pipeline.step import Step, check_finite, checked_control
 from sim.scenario.trajectory import Trajectory
+from sim.world.dynamics import State
 from sim.world.space import World
 
 __all__ = ["Actuate", "Communicate", "Control", "Judge", "Physics", "Sense", "leader_reference",
@@ -93,18 +94,24 @@ class Communicate:
 
 class Control:
     """The controller reads its observation and says what it wants: accelerations held
-    over ``[t, t + dt)`` and a report."""
+    over ``[t, t + dt)`` and a report. Its own position and velocity are those of the point
+    its dynamics model drives (the centre, for the double integrator); the geometry it
+    senses is that of the boxes."""
 
     def __init__(self, controller: Controller, sensor: Sensor,
-                 leader_ref: Callable[[float], LeaderRef | None]) -> None:
+                 leader_ref: Callable[[float], LeaderRef | None],
+                 point: Callable[[State], tuple[NDArray[np.complex128],
+                                                NDArray[np.complex128]]]) -> None:
         self.controller, self.sensor, self.leader_ref = controller, sensor, leader_ref
+        self.point = point  # the point the command drives (the dynamics model's)
         self.n = sensor.task.n
         self.who = type(controller).__name__
         self.seconds = 0.0
 
     def __call__(self, s: Step) -> None:
         assert s.measured is not None
-        obs = s.observation = self.sensor.observation(s.t, s.p, s.phi, s.v, s.measured,
+        p, v = self.point(State(s.p, s.phi, s.v, s.omega))
+        obs = s.observation = self.sensor.observation(s.t, p, s.phi, v, s.measured,
                                                       s.inbox, self.leader_ref(s.t))
         t0 = time.perf_counter()
         a, s.report = self.controller.step(obs)

@@ -25,7 +25,7 @@ import sim.scenario.memory as memory
 from controllers.composite import Rectangles, SafetyGains
 from controllers.formation import FormationLaw
 from sim.scenario.document import ScenarioSpec
-from sim.scenario.dynamics import DynamicsSpec
+from sim.scenario.dynamics import per_agent
 from sim.scenario.errors import ScenarioError, Where, fmt
 from sim.scenario.gains import GainsSpec
 from sim.scenario.leaders import LinearSpec, WaypointsSpec
@@ -245,7 +245,7 @@ def _setup(sc: S, seed: int, r: _Resolved, acc: _Accepted) -> Setup[S]:
         expect=sc.expect, video=sc.video, scenario=sc, controller=sc.controller,
         drawn=magnitudes(sc.randomize, acc.draw) if sc.randomize is not None else {},
         disturbances=sc.disturbances,
-        dynamics=sc.dynamics or DynamicsSpec(),
+        dynamics=per_agent(sc.dynamics, len(ag.names), sc.where()),
         fault_agents=(() if sc.disturbances is None else
                       disturbances.check(sc.disturbances, ag.names, timing.duration,
                                          sc.where())),

@@ -16,7 +16,7 @@ from pydantic import Field, PrivateAttr, Strict, model_validator
 from sim.scenario.agents import Agents, ObstacleSpec
 from sim.scenario.controller import ControllerSpec
 from sim.scenario.disturbances import Disturbances
-from sim.scenario.dynamics import DynamicsSpec
+from sim.scenario.dynamics import DynamicsBlock
 from sim.scenario.errors import FieldPath, Where, fail, fmt
 from sim.scenario.fields import Model, Name, Text
 from sim.scenario.gains import GainsSpec, InitialSpec
@@ -67,10 +67,11 @@ class ScenarioSpec(Model):
     )
     # An absent block is left out of the dump, so the content digest of a scenario that
     # names no model (sim.sweep.rows.digest) is the one it has without the block.
-    dynamics: DynamicsSpec | None = Field(
+    dynamics: DynamicsBlock | None = Field(
         None, exclude_if=lambda d: d is None,
-        description="How the boxes move under the command: {model} (default: the double "
-        "integrator of eq. 2)."
+        description="How the boxes move under the command: {model, preset, max_speed, ...} "
+        "for the fleet, or a list of them, one per agent (default: the double integrator of "
+        "eq. 2)."
     )
     timing: Timing = Field(description="duration, dt, substeps, sample_hz.")
     audit: Audit = Field(default_factory=Audit, description="Clearance audit settings.")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Generic, TypeVar
 
@@ -92,8 +92,9 @@ class Setup(Generic[S]):
         The ``disturbances:`` block (None without one).
     fault_agents : tuple of int
         The agent index of each of ``disturbances.faults``.
-    dynamics : DynamicsSpec
-        The ``dynamics:`` block (the double integrator without one).
+    dynamics : tuple of DynamicsSpec
+        The ``dynamics:`` block, one resolved block per agent (none: the double
+        integrator, :func:`~sim.scenario.dynamics.per_agent`).
     """
 
     name: str
@@ -129,7 +130,7 @@ class Setup(Generic[S]):
     drawn: dict[str, float]
     disturbances: Disturbances | None = None
     fault_agents: tuple[int, ...] = ()
-    dynamics: DynamicsSpec = field(default_factory=DynamicsSpec)
+    dynamics: tuple[DynamicsSpec, ...] = ()
 
     @property
     def n(self) -> int:

@@ -37,6 +37,8 @@ _OMEGA = _STATE_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]
 # What a model writes: forces, and torques for a model that applies them.
 _FORCE = batch.BodyFields.FORCE
 _WRENCH = batch.BodyFields.FORCE | batch.BodyFields.TORQUE
+_MOTION = batch.BodyFields.VELOCITY | batch.BodyFields.ANGULAR_VELOCITY  # a hook's write
+_MOTION_LAYOUT = batch.get_body_layout(_MOTION)
 _NEAR = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
          | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.DISTANCE_1
          | batch.ArbiterFields.DISTANCE_2)
@@ -197,6 +199,8 @@ class World:
             force_rec, self._rows, layout[_FORCE][0],
             layout[batch.BodyFields.TORQUE][0] if self.dynamics.torques else None)
         self._force = _Transfer(self.space, wrench, force_rec.ravel())
+        self._hook = self.dynamics.substep
+        self._bodies = _Bodies(self) if self._hook is not None else None
         self._stepped = False
         self._probe = _ClearanceProbe(p0, phi0, self.lengths, self.widths, obstacles,
                                       clearance_radius)
@@ -244,11 +248,12 @@ class World:
         """
         out = self._actuation
         self.dynamics.command(command, out)
-        hook = self.dynamics.substep
+        hook, bodies = self._hook, self._bodies
         h = dt / substeps
         for _ in range(substeps):
             if hook is not None:
-                hook(h, self.state, out)
+                assert bodies is not None
+                hook(h, bodies, out)
             self._force.set_bodies()
             _step(self.space, h, not self._stepped)
             self._stepped = True
@@ -277,6 +282,26 @@ class World:
         copies (see :class:`_ClearanceProbe`), every distance is chipmunk's.
         """
         return self._probe.measure(p, phi)
+
+
+class _Bodies:
+    """A world's agents as a substep hook reaches them (:class:`~sim.world.dynamics.Bodies`):
+    one batched read of the state, one batched write of the velocities."""
+
+    def __init__(self, world: World) -> None:
+        self.read = world.state
+        self._rows = world._rows
+        self._rec = np.zeros((world._records, _MOTION_LAYOUT.float_stride))  # static: 0
+        self._v = _MOTION_LAYOUT[batch.BodyFields.VELOCITY][0]
+        self._w = _MOTION_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]
+        self._write = _Transfer(world.space, _MOTION, self._rec.ravel())
+
+    def set_velocities(self, v: np.ndarray, omega: np.ndarray) -> None:
+        rec, rows = self._rec, self._rows
+        rec[rows, self._v] = v.real
+        rec[rows, self._v + 1] = v.imag
+        rec[rows, self._w] = omega
+        self._write.set_bodies()
 
 
 def _add_boxes(space: pymunk.Space, p0: np.ndarray, phi0: np.ndarray, v0: np.ndarray,

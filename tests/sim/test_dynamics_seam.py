@@ -5,7 +5,6 @@ hook (one batched read, forces and torques rewritten) moves the bodies as it say
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -15,8 +14,7 @@ import yaml
 from controllers.dynamics import ACCELERATION, Model
 from controllers.sensing import Rectangles
 from sim.cli import EXIT_OK, main
-from sim.world.dynamics import MODELS, Actuation, Dynamics, State
-from sim.world.dynamics.base import SubstepHook
+from sim.world.dynamics import MODELS, Actuation, Bodies, Dynamics, SubstepHook
 from sim.world.dynamics.double_integrator import DoubleIntegrator
 from sim.world.space import World
 
@@ -37,8 +35,8 @@ class Damped(Dynamics):
     def substep(self) -> SubstepHook:
         return self._drag
 
-    def _drag(self, h: float, read: Callable[[], State], out: Actuation) -> None:
-        s = read()
+    def _drag(self, h: float, bodies: Bodies, out: Actuation) -> None:
+        s = bodies.read()
         out.set(self.fleet.masses * (self.u - K * s.v), -K * self.fleet.moments * s.omega)
 
 
@@ -109,4 +107,4 @@ def test_an_unknown_model_exits_2_naming_the_table(tmp_path: Path, data_dir: Pat
     assert main(["validate", str(_scenario(tmp_path, data_dir, "hovercraft"))]) == 2
     err = capsys.readouterr().err
     assert "dynamics.model" in err and "hovercraft" in err
-    assert "double_integrator, damped" in err
+    assert "one of double_integrator, unicycle, damped" in err

@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import importlib
 
-from sim.world.dynamics.base import Actuation, Dynamics, Fleet, State
+from sim.world.dynamics.base import Actuation, Bodies, Dynamics, Fleet, State, SubstepHook
 
-__all__ = ["MODELS", "Actuation", "Dynamics", "Fleet", "State", "load"]
+__all__ = ["MODELS", "Actuation", "Bodies", "Dynamics", "Fleet", "State", "SubstepHook", "load"]
 
 #: ``dynamics.model`` -> ``"module:Class"`` of a :class:`Dynamics` subclass.
 MODELS: dict[str, str] = {
     "double_integrator": "sim.world.dynamics.double_integrator:DoubleIntegrator",
+    "unicycle": "sim.world.dynamics.unicycle:Unicycle",
 }
 
 

@@ -4,16 +4,16 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import ClassVar, NamedTuple
+from typing import Any, ClassVar, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from controllers.dynamics import Model
 
-__all__ = ["Actuation", "Dynamics", "Fleet", "State"]
+__all__ = ["Actuation", "Bodies", "Dynamics", "Fleet", "State", "SubstepHook"]
 
 _C = NDArray[np.complex128]
 _F = NDArray[np.float64]
@@ -63,9 +63,20 @@ class Actuation:
             rec[rows, self._tau] = torque
 
 
-#: A per-substep hook: ``hook(h, read, out)`` with the substep ``h`` (s), ``read()`` the
-#: state in one batched transfer, ``out`` the actuation to rewrite.
-SubstepHook = Callable[[float, Callable[[], State], Actuation], None]
+class Bodies(Protocol):
+    """The agents' bodies as a substep hook reaches them: each call is one batched transfer
+    of every body."""
+
+    def read(self) -> State:
+        """The state now."""
+
+    def set_velocities(self, v: _C, omega: _F) -> None:
+        """Replace the velocities (complex, m/s) and angular velocities (rad/s)."""
+
+
+#: A per-substep hook: ``hook(h, bodies, out)`` with the substep ``h`` (s), the
+#: :class:`Bodies` and the actuation ``out`` to rewrite.
+SubstepHook = Callable[[float, Bodies, Actuation], None]
 
 
 class Dynamics(ABC):
@@ -74,7 +85,8 @@ class Dynamics(ABC):
     within the step, one hook per substep (:attr:`substep`), never a per-body callback.
 
     Subclasses set :attr:`model` (the controllers' view: command, sampled map) and
-    :attr:`torques`, and are constructed with the :class:`Fleet`.
+    :attr:`torques`, and are constructed with the :class:`Fleet` and the per-agent figures
+    of the scenario's ``dynamics:`` block (``limits``: name -> ``(n,)`` array).
     """
 
     #: What a controller may know of the model.
@@ -82,8 +94,18 @@ class Dynamics(ABC):
     #: Whether the model applies torques (the world then transfers them).
     torques: ClassVar[bool] = False
 
-    def __init__(self, fleet: Fleet) -> None:
+    def __init__(self, fleet: Fleet, limits: Mapping[str, _F] | None = None) -> None:
         self.fleet = fleet
+        self.limits = dict(limits or {})
+
+    def controlled(self, state: State) -> tuple[_C, _C]:
+        """The position and velocity of the point each agent's command drives (the centre
+        unless the model drives another)."""
+        return state.p, state.v
+
+    def summary(self) -> dict[str, Any]:
+        """What the model did over the run, for summary.json's ``dynamics`` block."""
+        return {}
 
     @abstractmethod
     def command(self, u: _C, out: Actuation) -> None:
