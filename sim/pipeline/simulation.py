@@ -114,7 +114,8 @@ class Simulation:
         self.recorder = StepRecorder(self.steps + 1, s.n, s.links, s.gains.R_a, s.gains.R_m)
         self.causes = CauseRecorder(s.gains, s.lengths, s.widths, s.obstacles, s.links,
                                     rules(self.controller, s.gains))
-        self._samples = _Samples(self.steps, max(1, round(1.0 / (s.sample_hz * s.dt))), s.n)
+        self._samples = _Samples(self.steps, max(1, round(1.0 / (s.sample_hz * s.dt))), s.n,
+                                 omega=bool(s.dynamics))
         self._k = 0
         self._failure: str | None = None
         self._interrupted = self._closed = False
@@ -177,7 +178,7 @@ class Simulation:
         pt = st.messages.get("p_tilde", self._no_state)
         vt = st.messages.get("v_tilde", self._no_state)
         if self._k % self._samples.stride == 0 or self._k == self.steps:
-            self._samples.add(st.t, st.p, st.phi, st.v, pt, vt, st.a)
+            self._samples.add(st.t, st.p, st.phi, st.v, pt, vt, st.a, st.omega)
             # the stall window is seconds long: the sampling rate resolves it
             ref = st.observation.leader_ref
             driven = ref is not None and bool(np.any(ref[1] != 0) or np.any(ref[2] != 0))
@@ -286,9 +287,13 @@ class Simulation:
         self.world.close()
 
 class _Samples:
-    """The trajectory sampled every ``stride``-th control step, and at the last one."""
+    """The trajectory sampled every ``stride``-th control step, and at the last one.
 
-    def __init__(self, steps: int, stride: int, n: int) -> None:
+    ``omega`` (the angular rates) is recorded for a scenario with a ``dynamics:`` block; a
+    trajectory without one has the arrays, and so the digest, it has without the block.
+    """
+
+    def __init__(self, steps: int, stride: int, n: int, *, omega: bool) -> None:
         self.stride = stride
         m = steps // stride + 2
         self.count = 0
@@ -296,14 +301,18 @@ class _Samples:
                                                      "phi": np.zeros((m, n))}
         for key in ("p", "v", "p_tilde", "v_tilde", "u"):
             self.data[key] = np.zeros((m, n), complex)
+        if omega:
+            self.data["omega"] = np.zeros((m, n))
 
     def add(self, t: float, p: NDArray[np.complex128], phi: NDArray[np.float64],
             v: NDArray[np.complex128], pt: NDArray[np.complex128], vt: NDArray[np.complex128],
-            a: NDArray[np.complex128]) -> None:
+            a: NDArray[np.complex128], omega: NDArray[np.float64]) -> None:
         m, d = self.count, self.data
         d["t"][m] = t
         d["p"][m], d["phi"][m], d["v"][m] = p, phi, v
         d["p_tilde"][m], d["v_tilde"][m], d["u"][m] = pt, vt, a
+        if "omega" in d:
+            d["omega"][m] = omega
         self.count += 1
 
     def arrays(self) -> dict[str, NDArray[np.generic]]:

@@ -39,8 +39,10 @@ def test_unicycle_runs_are_deterministic_and_report_their_wheels() -> None:
     assert block["model"] == "unicycle"
     assert block["max_lateral_slip"] < 1e-9  # no contact in these three seconds
     assert block["max_wheel_speed_reached"] <= 12.0 * (1 + 1e-12)
+    omega = first.trajectory["omega"]
+    assert omega.shape == first.trajectory["phi"].shape and np.abs(omega).max() > 0.1
     plain = _run()
-    assert "dynamics" not in plain.summary
+    assert "dynamics" not in plain.summary and "omega" not in plain.trajectory
     assert plain.summary["trajectory_sha256"] != first.summary["trajectory_sha256"]
 
 
