@@ -15,6 +15,7 @@ from controllers.laplacian import FormationFit
 from sim.pipeline.info import StepInfo
 from sim.record.io import atomic_path
 from sim.scenario import Setup
+from sim.scenario.dynamics import limits
 from sim.video.renderer import Renderer
 from sim.video.scene import Frame, Scene
 from sim.video.writer import VideoWriter
@@ -29,7 +30,8 @@ def scene(setup: Setup) -> Scene:
                  obstacles_c=o.c, obstacles_phi=o.phi, obstacles_l=o.l, obstacles_w=o.w,
                  sensing=s.law.sensing, links=s.links, r_a=g.r_a, R_a=g.R_a, r_m=g.r_m,
                  R_m=g.R_m, bounds=_bounds(s), camera=s.video.camera,
-                 trail_seconds=s.video.trail, deviation_scale=_deviation_scale(s))
+                 trail_seconds=s.video.trail, deviation_scale=_deviation_scale(s),
+                 projection=limits(s.dynamics).get("projection", np.zeros(0)))
 
 
 def _deviation_scale(s: Setup) -> float:

@@ -280,8 +280,8 @@ _FAILED = (20, 20, 24)  # the cross over a failed agent
 
 class Agents:
     """Rotated boxes with a heading mark (a light triangle, or a line when small), leaders
-    outlined, failed agents crossed out, and each agent's number at its rear when it fits
-    (scenes of up to 40)."""
+    outlined, failed agents crossed out, each agent's number at its rear when it fits
+    (scenes of up to 40), and for robots driven through a projected point, that point."""
 
     def __init__(self, scene: Scene, palette: AgentPalette, font: Font) -> None:
         n = scene.n
@@ -320,6 +320,8 @@ class Agents:
         big = (m * s >= 6).tolist()
         rears = v.cam.px(p - rot * 0.25 * sc.lengths).tolist()
         cen = v.centres.tolist()
+        points = v.cam.px(p + rot * sc.projection).tolist() if len(sc.projection) else None
+        dot = max(2, round(2.0 * v.u))
         for i, pts in enumerate(boxes):
             if not ok[i]:
                 continue
@@ -332,6 +334,8 @@ class Agents:
                 draw.aalines(v.surf, pal.head[i], True, tris[i])
             else:
                 draw.aaline(v.surf, pal.edge[i], cen[i], fronts[i])
+            if points is not None:  # the point the controller drives
+                draw.circle(v.surf, (20, 20, 24), points[i], dot)
             if failed[i]:
                 draw.line(v.surf, _FAILED, pts[0], pts[2], lw_lead)
                 draw.line(v.surf, _FAILED, pts[1], pts[3], lw_lead)

@@ -53,6 +53,8 @@ class Scene:
     outline. ``deviation_scale`` (m, optional): where a swarm is drawn without details
     (:attr:`sim.video.layers.View.detailed`), each box is coloured by its frame's
     ``deviation`` on a log scale up to it; 0 keeps the agents' own colours.
+    ``projection`` (m per agent, optional): for robots driven through a point ahead of their
+    centre (docs/robots.md), that point is marked with a dot; empty draws none.
     """
 
     name: str
@@ -74,6 +76,7 @@ class Scene:
     trail_seconds: float = 3.0
     leaders: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     deviation_scale: float = 0.0
+    projection: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __post_init__(self) -> None:
         s = object.__setattr__
