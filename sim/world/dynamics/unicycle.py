@@ -28,9 +28,11 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from numba.extending import register_jitable
 from numpy.typing import NDArray
 
 from controllers.dynamics import UNICYCLE, projected_point, projected_wrench
+from controllers.kernels.cache import cached_njit
 from sim.world.dynamics.base import Actuation, Bodies, Dynamics, Fleet, State, SubstepHook
 
 __all__ = ["Unicycle"]
@@ -71,35 +73,22 @@ class Unicycle(Dynamics):
 
     def _drive(self, h: float, bodies: Bodies, out: Actuation) -> None:
         s = bodies.read()
-        heading = np.exp(1j * s.phi)
-        moving = heading if self.moving is None else self.moving
-        along = moving.conj() * s.v
-        forward, omega = along.real, s.omega
-        self.max_slip = max(self.max_slip, float(np.abs(along.imag).max(initial=0.0)))
-        wheel = self._wheels(forward, omega)
-        over = wheel > self.max_wheel
-        if over.any():
-            scale = np.where(over, self.max_wheel / np.where(over, wheel, 1.0), 1.0)
-            forward, omega = forward * scale, omega * scale
-            self.saturated_substeps += 1
-            self.saturated_agent_substeps += int(np.count_nonzero(over))
-        forward = np.clip(forward, -self.max_speed, self.max_speed)
-        omega = np.clip(omega, -self.max_omega, self.max_omega)
-        self.max_wheel_seen = max(self.max_wheel_seen,
-                                  float(self._wheels(forward, omega).max(initial=0.0)))
-        bodies.set_velocities(heading * forward, omega)
+        first = self.moving is None
+        moving = self.u if self.moving is None else self.moving  # unread when first
+        f = self.fleet
+        heading, v, omega, force, torque, slip, over, wheel = _drive(
+            s.phi, s.v, s.omega, moving, first, self.u, f.masses, f.moments, self.d, self.r,
+            self.base, self.max_wheel, self.max_speed, self.max_omega, self.max_force,
+            self.max_torque)
+        bodies.set_velocities(v, omega)
+        out.set(force, torque)
         self.moving = heading
         self.substeps += 1
-        f = self.fleet
-        force, torque = projected_wrench(self.u, heading, forward, omega, f.masses, f.moments,
-                                         self.d)
-        out.set(heading * np.clip(force, -self.max_force, self.max_force),
-                np.clip(torque, -self.max_torque, self.max_torque))
-
-    def _wheels(self, forward: _F, omega: _F) -> _F:
-        """The faster wheel's speed, ``max |v +- omega b / 2| / r`` (rad/s)."""
-        half = 0.5 * self.base * omega
-        return np.maximum(np.abs(forward + half), np.abs(forward - half)) / self.r
+        self.max_slip = max(self.max_slip, slip)
+        self.max_wheel_seen = max(self.max_wheel_seen, wheel)
+        if over:
+            self.saturated_substeps += 1
+            self.saturated_agent_substeps += over
 
     def summary(self) -> dict[str, Any]:
         return {"wheel_saturated": {"substeps": self.saturated_substeps,
@@ -107,3 +96,41 @@ class Unicycle(Dynamics):
                                     "fraction": self.saturated_substeps / max(self.substeps, 1)},
                 "max_wheel_speed_reached": self.max_wheel_seen,
                 "max_lateral_slip": self.max_slip}
+
+
+_wrench = register_jitable(projected_wrench)
+
+
+@cached_njit
+def _drive(phi: _F, v: _C, omega: _F, moving: _C, first: bool, u: _C, m: _F, inertia: _F,
+           d: _F, r: _F, base: _F, max_wheel: _F, max_speed: _F, max_omega: _F,
+           max_force: _F, max_torque: _F) -> tuple[_C, _C, _F, _C, _F, float, int, float]:
+    """One substep's pass over every agent (module docstring, steps 1-3): the headings,
+    the velocities and angular velocities to write, the world-frame forces and torques,
+    and the largest lateral slip (m/s), the count of agents whose wheels were scaled and
+    the fastest wheel (rad/s). ``moving`` is the headings of the last pass (unread when
+    ``first``: the bodies have not moved under the model yet)."""
+    n = len(phi)
+    heading = np.exp(1j * phi)
+    if first:
+        moving = heading
+    forward, w = np.empty(n), np.empty(n)
+    slip, over, fastest = 0.0, 0, 0.0
+    for k in range(n):
+        along = moving[k].conjugate() * v[k]
+        slip = max(slip, abs(along.imag))
+        fk, wk = along.real, omega[k]
+        half = 0.5 * base[k] * wk
+        wheel = max(abs(fk + half), abs(fk - half)) / r[k]
+        if wheel > max_wheel[k]:
+            fk, wk = fk * (max_wheel[k] / wheel), wk * (max_wheel[k] / wheel)
+            over += 1
+        fk = min(max(fk, -max_speed[k]), max_speed[k])
+        wk = min(max(wk, -max_omega[k]), max_omega[k])
+        half = 0.5 * base[k] * wk
+        fastest = max(fastest, max(abs(fk + half), abs(fk - half)) / r[k])
+        forward[k], w[k] = fk, wk
+    force, torque = _wrench(u, heading, forward, w, m, inertia, d)
+    force = np.minimum(np.maximum(force, -max_force), max_force)
+    torque = np.minimum(np.maximum(torque, -max_torque), max_torque)
+    return heading, heading * forward, w, heading * force, torque, slip, over, fastest
