@@ -80,6 +80,10 @@ class DynamicsSpec(Model):
         # The table, not a Literal: a model is added by one row of MODELS.
         if self.model not in MODELS:
             raise fail(("model",), self.model, f"one of {', '.join(MODELS)}")
+        if self.model not in ("double_integrator", "unicycle") and self.max_speed is not None:
+            raise fail(("max_speed",), self.max_speed,
+                       f"no max_speed for model {self.model} (double_integrator and unicycle "
+                       "have one)")
         if self.model != "unicycle":
             for name in ("preset", *UNICYCLE_FIELDS):
                 if getattr(self, name) is not None:

@@ -101,6 +101,17 @@ def test_a_toy_model_validates_and_runs(tmp_path: Path, data_dir: Path, damped: 
     assert drift > 1e-3  # the toy's drag moved the boxes elsewhere
 
 
+def test_a_limit_the_toy_does_not_enforce_is_refused(tmp_path: Path, data_dir: Path,
+                                                     damped: str,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    path = _scenario(tmp_path, data_dir, damped)
+    doc = yaml.safe_load(path.read_text())
+    doc["dynamics"]["max_speed"] = 1.0
+    path.write_text(yaml.safe_dump(doc))
+    assert main(["validate", str(path)]) == 2
+    assert "no max_speed for model damped" in capsys.readouterr().err
+
+
 def test_an_unknown_model_exits_2_naming_the_table(tmp_path: Path, data_dir: Path,
                                                    damped: str,
                                                    capsys: pytest.CaptureFixture[str]) -> None:
