@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from controllers.protocol import Controller, Sensor
+from sim.pipeline.actuation import SpeedLimit
 from sim.pipeline.stages import (
     Actuate,
     Communicate,
@@ -25,6 +26,7 @@ from sim.pipeline.step import Stage
 from sim.pipeline.streams import stream
 from sim.scenario import Setup
 from sim.scenario.disturbances import SLOTS, STAGES, Disturbances, latency_steps, stages
+from sim.scenario.dynamics import limits, model_of
 from sim.world.space import World
 
 __all__ = ["ARGS", "Pipeline", "assemble"]
@@ -36,7 +38,8 @@ class Pipeline:
 
     ``disturbances`` are the stages a ``disturbances:`` block added, with the name of the
     block each belongs to; each has a ``summary()`` for summary.json (none without the
-    block).
+    block). ``dynamics`` are the stages of the ``dynamics:`` block (the double
+    integrator's speed limit), for summary.json's ``dynamics`` block.
     """
 
     stages: list[Stage]
@@ -44,6 +47,7 @@ class Pipeline:
     communicate: Communicate
     control: Control
     disturbances: list[tuple[str, Any]] = field(default_factory=list)
+    dynamics: list[SpeedLimit] = field(default_factory=list)
 
     def names(self) -> list[str]:
         """The stages' class names, in order."""
@@ -63,15 +67,25 @@ def assemble(setup: Setup, world: World, controller: Controller, sensor: Sensor)
     early, late = slots["sensing_before"], slots["sensing_after"]
     sense = Sense(sensor, exact=not (early or late))
     communicate = Communicate(controller, sensor)
-    control = Control(controller, sensor, leader_reference(setup.leaders))
+    control = Control(controller, sensor, leader_reference(setup.leaders),
+                      world.dynamics.controlled)
+    own = _speed_limit(setup)
     stages_: list[Stage] = [Physics(world, setup.dt, setup.substeps), Judge(world), *early,
                             sense, *late, communicate, *slots["comms"], control, Actuate(),
-                            *slots["actuation"], *slots["faults"], *slots["environment"]]
+                            *slots["actuation"], *own, *slots["faults"], *slots["environment"]]
     groups = {"sensing": early + late, "comms": slots["comms"],
               "actuation": slots["actuation"], "faults": slots["faults"],
               "environment": slots["environment"]}
     return Pipeline(stages_, sense, communicate, control,
-                    [(name, x) for name, xs in groups.items() for x in xs])
+                    [(name, x) for name, xs in groups.items() for x in xs], own)
+
+
+def _speed_limit(setup: Setup) -> list[Any]:
+    """The double integrator's own speed limit (``dynamics.max_speed``), where one is set."""
+    if model_of(setup.dynamics) != "double_integrator":
+        return []
+    cap = limits(setup.dynamics)["max_speed"]
+    return [SpeedLimit(cap, setup.dt)] if np.isfinite(cap).any() else []
 
 
 def _bias(setup: Setup, d: Disturbances, sensor: Sensor) -> tuple[Any, ...]:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,7 @@ from sim.record.metrics import StepRecorder
 from sim.record.results import Result
 from sim.record.summary import build_summary
 from sim.scenario import Scenario, Setup, load
+from sim.scenario.dynamics import limits, model_of
 from sim.world.dynamics import load as load_dynamics
 from sim.world.space import World
 
@@ -79,9 +81,10 @@ class Simulation:
         """Start over from the initial state (``seed`` redraws a randomized scenario)."""
         s = self.setup = resolve(self._source, seed)
         self._source = s
-        dynamics = load_dynamics(s.dynamics.model)
+        dynamics = load_dynamics(model_of(s.dynamics))
         self.world = World(s.p0, s.phi0, s.v0, s.lengths, s.widths, s.masses, s.obstacles,
-                           clearance_radius=s.clearance_radius, dynamics=dynamics)
+                           clearance_radius=s.clearance_radius,
+                           dynamics=partial(dynamics, limits=limits(s.dynamics)))
         spec = s.controller
         self.controller: Controller = make_controller(spec.kind, spec.target, spec.options,
                                                       engine=self.engine.law)
@@ -99,8 +102,8 @@ class Simulation:
         self.prediction: Prediction = predict(s)  # the linear law's final formation
         warn(self.prediction, s.names, obstacle_names=s.obstacle_names)
         warn_settling(self.prediction, s.expect.settle_tolerance, s.duration)
-        # the margins are predicted when asked for or when messages are late
-        # the margins analyse the sampled double integrator (controllers.dynamics.HoldMap)
+        # the margins are predicted when asked for or when messages are late; they analyse
+        # the sampled double integrator (controllers.dynamics.HoldMap)
         self.margins: Margins | None = (
             predict_margins(s) if dynamics.model.sampled
             and (self._margins or comms_latency(s) is not None) else None)
@@ -114,7 +117,8 @@ class Simulation:
         self.recorder = StepRecorder(self.steps + 1, s.n, s.links, s.gains.R_a, s.gains.R_m)
         self.causes = CauseRecorder(s.gains, s.lengths, s.widths, s.obstacles, s.links,
                                     rules(spec.kind, self.controller, s.gains))
-        self._samples = _Samples(self.steps, max(1, round(1.0 / (s.sample_hz * s.dt))), s.n)
+        self._samples = _Samples(self.steps, max(1, round(1.0 / (s.sample_hz * s.dt))), s.n,
+                                 omega=bool(s.dynamics))
         self._k = 0
         self._failure: str | None = None
         self._interrupted = self._closed = False
@@ -203,7 +207,7 @@ class Simulation:
         pt = st.messages.get("p_tilde", self._no_state)
         vt = st.messages.get("v_tilde", self._no_state)
         if self._k % self._samples.stride == 0 or self._k == self.steps:
-            self._samples.add(st.t, st.p, st.phi, st.v, pt, vt, st.a)
+            self._samples.add(st.t, st.p, st.phi, st.v, pt, vt, st.a, st.omega)
             # the stall window is seconds long: the sampling rate resolves it
             ref = st.observation.leader_ref
             driven = ref is not None and bool(np.any(ref[1] != 0) or np.any(ref[2] != 0))
@@ -241,6 +245,8 @@ class Simulation:
         summary["failures"] = self.causes.block()
         if self.setup.disturbances is not None:
             summary["disturbances"] = self._disturbances_block(traj)
+        if self.setup.dynamics:
+            summary["dynamics"] = self._dynamics_block()
         return Result(self.setup, summary, traj, list(self.world.contacts))
 
     def _disturbances_block(self, traj: dict[str, NDArray[np.generic]]) -> dict[str, Any]:
@@ -256,6 +262,14 @@ class Simulation:
                 out.setdefault(name, {}).update(stage.summary())
         if s.fault_agents:
             out["surviving"] = self._surviving(traj)
+        return out
+
+    def _dynamics_block(self) -> dict[str, Any]:
+        """summary.json's ``dynamics``: the model and what its limits did."""
+        out: dict[str, Any] = {"model": model_of(self.setup.dynamics),
+                               **self.world.dynamics.summary()}
+        for stage in self.pipeline.dynamics:
+            out |= stage.summary()
         return out
 
     def _surviving(self, traj: dict[str, NDArray[np.generic]]) -> dict[str, Any]:
@@ -302,9 +316,13 @@ class Simulation:
         self.world.close()
 
 class _Samples:
-    """The trajectory sampled every ``stride``-th control step, and at the last one."""
+    """The trajectory sampled every ``stride``-th control step, and at the last one.
 
-    def __init__(self, steps: int, stride: int, n: int) -> None:
+    ``omega`` (the angular rates) is recorded for a scenario with a ``dynamics:`` block; a
+    trajectory without one has the arrays, and so the digest, it has without the block.
+    """
+
+    def __init__(self, steps: int, stride: int, n: int, *, omega: bool) -> None:
         self.stride = stride
         m = steps // stride + 2
         self.count = 0
@@ -312,14 +330,18 @@ class _Samples:
                                                      "phi": np.zeros((m, n))}
         for key in ("p", "v", "p_tilde", "v_tilde", "u"):
             self.data[key] = np.zeros((m, n), complex)
+        if omega:
+            self.data["omega"] = np.zeros((m, n))
 
     def add(self, t: float, p: NDArray[np.complex128], phi: NDArray[np.float64],
             v: NDArray[np.complex128], pt: NDArray[np.complex128], vt: NDArray[np.complex128],
-            a: NDArray[np.complex128]) -> None:
+            a: NDArray[np.complex128], omega: NDArray[np.float64]) -> None:
         m, d = self.count, self.data
         d["t"][m] = t
         d["p"][m], d["phi"][m], d["v"][m] = p, phi, v
         d["p_tilde"][m], d["v_tilde"][m], d["u"][m] = pt, vt, a
+        if "omega" in d:
+            d["omega"][m] = omega
         self.count += 1
 
     def arrays(self) -> dict[str, NDArray[np.generic]]:

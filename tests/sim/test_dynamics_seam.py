@@ -5,7 +5,6 @@ hook (one batched read, forces and torques rewritten) moves the bodies as it say
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -14,9 +13,9 @@ import yaml
 
 from controllers.dynamics import ACCELERATION, Model
 from controllers.sensing import Rectangles
-from sim.cli import EXIT_OK, main
-from sim.world.dynamics import MODELS, Actuation, Dynamics, State
-from sim.world.dynamics.base import SubstepHook
+from sim.cli import main
+from sim.core.errors import ExitCode
+from sim.world.dynamics import MODELS, Actuation, Bodies, Dynamics, SubstepHook
 from sim.world.dynamics.double_integrator import DoubleIntegrator
 from sim.world.space import World
 
@@ -37,8 +36,8 @@ class Damped(Dynamics):
     def substep(self) -> SubstepHook:
         return self._drag
 
-    def _drag(self, h: float, read: Callable[[], State], out: Actuation) -> None:
-        s = read()
+    def _drag(self, h: float, bodies: Bodies, out: Actuation) -> None:
+        s = bodies.read()
         out.set(self.fleet.masses * (self.u - K * s.v), -K * self.fleet.moments * s.omega)
 
 
@@ -92,15 +91,26 @@ def _scenario(tmp_path: Path, data_dir: Path, model: str | None) -> Path:
 def test_a_toy_model_validates_and_runs(tmp_path: Path, data_dir: Path, damped: str,
                                         capsys: pytest.CaptureFixture[str]) -> None:
     toy, plain = _scenario(tmp_path, data_dir, damped), _scenario(tmp_path, data_dir, None)
-    assert main(["validate", str(toy)]) == EXIT_OK
+    assert main(["validate", str(toy)]) == ExitCode.OK
     final = {}
     for path in (toy, plain):
         out = tmp_path / path.stem
-        assert main(["run", str(path), "--no-video", "--out", str(out)]) == EXIT_OK
+        assert main(["run", str(path), "--no-video", "--out", str(out)]) == ExitCode.OK
         assert json.loads((out / "tiny" / "summary.json").read_text())["collision_free"]
         final[path.stem] = np.load(out / "tiny" / "trajectory.npz")["p"][-1]
     drift = np.abs(final[damped] - final["None"]).max()
     assert drift > 1e-3  # the toy's drag moved the boxes elsewhere
+
+
+def test_a_limit_the_toy_does_not_enforce_is_refused(tmp_path: Path, data_dir: Path,
+                                                     damped: str,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    path = _scenario(tmp_path, data_dir, damped)
+    doc = yaml.safe_load(path.read_text())
+    doc["dynamics"]["max_speed"] = 1.0
+    path.write_text(yaml.safe_dump(doc))
+    assert main(["validate", str(path)]) == 2
+    assert "no max_speed for model damped" in capsys.readouterr().err
 
 
 def test_an_unknown_model_exits_2_naming_the_table(tmp_path: Path, data_dir: Path,
@@ -109,4 +119,4 @@ def test_an_unknown_model_exits_2_naming_the_table(tmp_path: Path, data_dir: Pat
     assert main(["validate", str(_scenario(tmp_path, data_dir, "hovercraft"))]) == 2
     err = capsys.readouterr().err
     assert "dynamics.model" in err and "hovercraft" in err
-    assert "double_integrator, damped" in err
+    assert "one of double_integrator, unicycle, damped" in err
