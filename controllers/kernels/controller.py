@@ -2,7 +2,8 @@
 
 :class:`CompiledController` is a :class:`~controllers.composite.CompositeController` whose
 ``proximity`` and ``control`` run :mod:`controllers.kernels.law`; the barrier derivatives
-are the reference's own functions (numpy) on the pairs inside the barriers' bands.
+run :mod:`controllers.kernels.barrier` (numpy's own ``tan`` and powers on the pairs inside
+the barriers' bands).
 """
 
 from __future__ import annotations
@@ -11,9 +12,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.avoidance import dtheta_dd
-from controllers.composite import CompositeController, Diagnostics
+from controllers.composite import CompositeController, Diagnostics, SafetyGains
 from controllers.connectivity import dlambda_dd
 from controllers.formation import FormationLaw, Heard, leader_tracking
+from controllers.kernels import barrier
 from controllers.kernels import law as kernel
 from controllers.neighbours import candidate_pairs_between
 from controllers.sensing import Near, Proximity, Rectangles
@@ -116,14 +118,13 @@ class CompiledController(CompositeController):
             vt_heard = self.v_tilde[self._comm[:, 1]]
         else:
             sensed, pt_heard, vt_heard = heard.sensed, heard.p_tilde, heard.v_tilde
-        dth = _derivative(near.sd, g.avoidance and _any_below(near.sd, g.R_a), dtheta_dd,
-                          g.r_a, g.R_a, g.mu1, g.delta)
+        dth = _avoid(near.sd, g)
         keep = slice(None) if g.obstacle_avoidance else slice(0)  # as the reference
         oi, osd, on = near.oi[keep], near.osd[keep], near.on[keep]
-        dtho = _derivative(osd, g.avoidance and _any_below(osd, g.R_a), dtheta_dd,
-                           g.r_a, g.R_a, g.mu1, g.delta)
-        dl = _derivative(near.link_d, g.maintenance and _any_above(near.link_d, g.r_m),
-                         dlambda_dd, g.r_m, g.R_m, g.mu2, g.delta)
+        dtho = _avoid(osd, g)
+        dl = near.link_d
+        if g.maintenance:  # eq. (7)'s Lambda'
+            dl = _or(barrier.dlambda(near.link_d, g.r_m, g.R_m, g.mu2, g.delta), dl)
         (a, u_f, u_c, u_a, G, zeta, avoid_active, maint_active, avoid_viol, maint_viol,
          self.p_tilde, self.v_tilde) = kernel.control(
             p, v, self.p_tilde, self.v_tilde, np.ascontiguousarray(sensed, np.complex128),
@@ -138,16 +139,13 @@ class CompiledController(CompositeController):
                               near.link_d, int(avoid_viol), int(maint_viol))
 
 
-def _any_below(d: NDArray[np.float64], bound: float) -> bool:
-    return len(d) > 0 and float(d.min()) < bound
-
-
-def _any_above(d: NDArray[np.float64], bound: float) -> bool:
-    return len(d) > 0 and float(d.max()) > bound
-
-
-def _derivative(d: NDArray[np.float64], needed: bool, f: object, *args: float
-                ) -> NDArray[np.float64]:
-    """``f(d, *args)`` (the reference's barrier derivative) when some pair is in its band;
+def _avoid(d: NDArray[np.float64], g: SafetyGains) -> NDArray[np.float64]:
+    """Eq. (5)'s Theta' of ``d`` when avoidance acts and some pair is in its band;
     otherwise ``d`` itself, which the kernel does not read."""
-    return np.asarray(f(d, *args), np.float64) if needed else d  # type: ignore[operator]
+    if not g.avoidance:
+        return d
+    return _or(barrier.dtheta(d, g.r_a, g.R_a, g.mu1, g.delta), d)
+
+
+def _or(x: NDArray[np.float64] | None, d: NDArray[np.float64]) -> NDArray[np.float64]:
+    return d if x is None else x
