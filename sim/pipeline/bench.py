@@ -90,17 +90,20 @@ def grid_law(beta: np.ndarray, sensing: np.ndarray, rng: np.random.Generator
                         alpha=alpha, leaders=np.zeros(0, np.int64))
 
 
-def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
+def measure(n: int, steps: int, repeats: int = 7) -> dict[str, Any]:
     """Time ``steps`` closed-loop control steps of n agents, split by stage.
 
     A first ``steps`` steps set the agents in motion; every round then replays the next
     ``steps`` from that same state (world and controller), so that all rounds do the same
-    work and the fastest one is the figure (the ``timeit`` convention). After each
-    closed-loop round pymunk alone steps the same bodies for as long: coasting from that
-    state (``bare_pymunk``, the ratio's reference) and at rest (``bare_pymunk_at_rest``).
-    Bodies in relative motion cost chipmunk more per step than bodies at rest, so only the
-    first is the cost of these bodies' physics. The bare rounds interleave with the
-    closed-loop rounds, so that load from other processes inflates no side alone.
+    work. After each closed-loop round pymunk alone steps the same bodies for as long:
+    coasting from that state (``bare_pymunk``, the ratio's reference) and at rest
+    (``bare_pymunk_at_rest``). Bodies in relative motion cost chipmunk more per step than
+    bodies at rest, so only the first is the cost of these bodies' physics. The bare rounds
+    alternate with the closed-loop rounds, so that load from other processes inflates no
+    side alone. Each figure is the median over the rounds (the machine is shared: a best of
+    rounds rewards the round that ran while others slept); ``total`` is the sum of the
+    stages' medians and ``ratio_per_round`` the median of each round's total over the bare
+    round beside it.
     """
     ctrl, p0, phi0 = grid_controller(n)
 
@@ -112,8 +115,8 @@ def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
     _loop(world, ctrl, steps)  # into motion, caches warm
     start.take_motion(world)
     ctrl0 = copy.deepcopy(ctrl)
-    best: dict[str, float] = {"total": np.inf}
-    bare = {"bare_pymunk": np.inf, "bare_pymunk_at_rest": np.inf}
+    rounds: dict[str, list[float]] = {key: [] for key in (*STAGES, "bare_pymunk",
+                                                          "bare_pymunk_at_rest")}
     contacts = 0
     for _ in range(repeats):
         world.take_motion(start)
@@ -121,20 +124,23 @@ def measure(n: int, steps: int, repeats: int = 5) -> dict[str, Any]:
         before = len(world.contacts)
         acc = _loop(world, copy.deepcopy(ctrl0), steps)
         contacts = len(world.contacts) - before  # the same in every round
-        acc["total"] = sum(acc.values())
-        best = min(best, acc, key=lambda x: x["total"])
         for key, w in (("bare_pymunk", coast), ("bare_pymunk_at_rest", rest)):
             t0 = time.perf_counter()
             for _ in range(steps * SUBSTEPS):
                 w.space.step(DT / SUBSTEPS)
-            bare[key] = min(bare[key], time.perf_counter() - t0)  # SUBSTEPS steps each
-    best |= bare
-    per = {key: 1e6 * x / steps / n for key, x in best.items()}
+            acc[key] = time.perf_counter() - t0  # SUBSTEPS steps each
+        for key, x in acc.items():
+            rounds[key].append(x)
+    med = {key: float(np.median(x)) for key, x in rounds.items()}
+    med["total"] = sum(med[key] for key in STAGES)
+    per = {key: 1e6 * x / steps / n for key, x in med.items()}
+    totals = np.sum([rounds[key] for key in STAGES], axis=0)
     return {
         "n": n, "steps": steps, "repeats": repeats, "substeps": SUBSTEPS,
         "contacts": contacts, "us_per_agent_step": per,
-        "ratio_to_bare_pymunk": best["total"] / best["bare_pymunk"],
-        "ratio_to_bare_pymunk_at_rest": best["total"] / best["bare_pymunk_at_rest"],
+        "ratio_to_bare_pymunk": med["total"] / med["bare_pymunk"],
+        "ratio_to_bare_pymunk_at_rest": med["total"] / med["bare_pymunk_at_rest"],
+        "ratio_per_round": float(np.median(totals / np.array(rounds["bare_pymunk"]))),
     }
 
 
@@ -163,10 +169,10 @@ def bench(sizes: list[int], steps: int = 50,
     controller's time at each of ``controller_sizes`` (:func:`measure_controllers`), and
     every stage of a run at each of ``stage_sizes`` (:func:`measure_stages`).
 
-    Sizes from 10,000 on take 3 rounds instead of 5 (each round is seconds long).
+    Sizes from 10,000 on take 3 rounds instead of 7 (each round is seconds long).
     """
     return {"dt": DT, "substeps": SUBSTEPS,
-            "sizes": [measure(n, max(steps, 2000 // n), 5 if n < 10000 else 3)
+            "sizes": [measure(n, max(steps, 2000 // n), 7 if n < 10000 else 3)
                       for n in sizes],
             "controllers": [measure_controllers(n, max(20, 2000 // n), kinds=_available(n))
                             for n in controller_sizes],
@@ -416,19 +422,21 @@ def print_stages(rows: list[dict[str, Any]]) -> None:
 
 def print_bench(figures: dict[str, Any]) -> None:
     repeats = "/".join(sorted({str(r["repeats"]) for r in figures["sizes"]}, reverse=True))
-    print(f"microseconds per agent-step, best of {repeats} rounds "
+    print(f"microseconds per agent-step, median of {repeats} alternated rounds "
           f"(control dt {figures['dt']} s, "
           f"{figures['substeps']} physics substeps)")
     cols = (*STAGES, "total", "bare_pymunk", "bare_pymunk_at_rest")
     heads = (*STAGES, "total", "bare", "bare@rest")
     print(f"{'N':>6} " + " ".join(f"{c:>10}" for c in heads)
-          + f" {'x bare':>7} {'x @rest':>7}")
+          + f" {'x bare':>7} {'x @rest':>7} {'per round':>9}")
     for r in figures["sizes"]:
         us = r["us_per_agent_step"]
         print(f"{r['n']:>6} " + " ".join(f"{us[c]:>10.2f}" for c in cols)
-              + f" {r['ratio_to_bare_pymunk']:>7.1f} {r['ratio_to_bare_pymunk_at_rest']:>7.1f}")
+              + f" {r['ratio_to_bare_pymunk']:>7.2f} {r['ratio_to_bare_pymunk_at_rest']:>7.2f}"
+              + f" {r['ratio_per_round']:>9.2f}")
     print("bare: pymunk alone, the same bodies coasting from the same poses and velocities;"
-          " bare@rest: the same bodies at rest")
+          " bare@rest: the same bodies at rest; per round: the median of each round's total"
+          " over the bare round beside it")
     if figures.get("controllers"):
         print()
         print_controllers(figures["controllers"])
