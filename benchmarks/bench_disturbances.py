@@ -10,15 +10,25 @@
    N = 100 (swarm_100) and N = 1000 (a 1000-box grid), against the same scenario without
    the block: the median ratio of ``--repeat`` alternations.
 
-Each run steps a fresh Simulation for ``--seconds`` of simulated time (its first step, which
-loads the compiled kernels, is not timed).
+Each run steps a fresh Simulation for ``--seconds`` of simulated time (its first two steps,
+which load the compiled kernels, are not timed), once timed in wall time and once in this
+thread's CPU time; each line gives both ratios.
+
+``--profile N [N ...]``: instead, one run of each size N (10: formation_10, 100: swarm_100,
+1000: the grid) with and without every disturbance, under cProfile, printing each stage's
+share and the calls that take the most time of their own (numpy and compiled calls among
+them), in microseconds of this thread's CPU time per control step (the time other jobs
+had the core left out). The profiler's clock costs about 1 us per Python call, so these
+figures say where the time goes, the ratios above what it costs.
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
 import dataclasses
 import os
+import pstats
 import statistics
 import time
 import warnings
@@ -86,37 +96,81 @@ def _monolithic(sim: Simulation) -> Callable[[], None]:
     return step
 
 
-def _seconds(setup: Setup, monolithic: bool) -> float:
-    """Wall time of the steps after the first of one fresh run of ``setup``."""
+def _seconds(setup: Setup, monolithic: bool, clock: Callable[[], float] = time.perf_counter
+             ) -> float:
+    """Seconds per step (wall, or ``clock``) of the steps after the first two of one fresh
+    run of ``setup`` (the first loads the compiled kernels, the second the message
+    network's)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sim = Simulation(setup)
     step = _monolithic(sim) if monolithic else sim.step
     step()
-    t0 = time.perf_counter()
-    for _ in range(sim.steps):
+    step()
+    t0 = clock()
+    for _ in range(sim.steps - 1):
         step()
-    return (time.perf_counter() - t0) / sim.steps
+    return (clock() - t0) / (sim.steps - 1)
 
 
-def _median_ratio(a: Setup, b: Setup, b_mono: bool, repeat: int) -> tuple[float, float, float]:
-    """Median over ``repeat`` alternations of time(a) / time(b), and the medians of each."""
-    ta, tb = [], []
+def _median_ratio(a: Setup, b: Setup, b_mono: bool, repeat: int
+                  ) -> tuple[float, float, float, float]:
+    """Median over ``repeat`` alternations of time(a) / time(b), the medians of each (wall
+    time), and the median ratio of this thread's CPU times (the time other jobs had the
+    core left out: on a shared machine the steadier figure)."""
+    ta, tb, ca, cb = [], [], [], []
     for _ in range(repeat):
         ta.append(_seconds(a, False))
         tb.append(_seconds(b, b_mono))
+        ca.append(_seconds(a, False, time.thread_time))
+        cb.append(_seconds(b, b_mono, time.thread_time))
     ratios = [x / y for x, y in zip(ta, tb, strict=True)]
-    return statistics.median(ratios), statistics.median(ta), statistics.median(tb)
+    cpu = [x / y for x, y in zip(ca, cb, strict=True)]
+    return (statistics.median(ratios), statistics.median(ta), statistics.median(tb),
+            statistics.median(cpu))
 
 
 def _cut(setup: Setup, seconds: float) -> Setup:
     return dataclasses.replace(setup, duration=seconds)
 
 
+def _profile(setup: Setup, top: int) -> None:
+    """One run of ``setup`` under cProfile: per stage and per call, us per control step."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = Simulation(setup)
+    sim.step()
+    prof = cProfile.Profile(time.thread_time_ns, 1e-9)  # CPU time: not the others' jobs
+    prof.enable()
+    for _ in range(sim.steps):
+        sim.step()
+    prof.disable()
+    stats = pstats.Stats(prof)
+    rows = stats.stats  # type: ignore[attr-defined]
+    per = 1e6 / sim.steps
+    stages = {type(x).__name__: type(x).__call__ for x in sim.pipeline.stages}
+    own = {code: row for code, row in rows.items()}
+    cells = []
+    for name, fn in stages.items():
+        code = fn.__code__
+        key = (code.co_filename, code.co_firstlineno, code.co_name)
+        if key in own:
+            cells.append(f"{name} {per * own[key][3]:.0f}")
+    print("  stages (with what they call): " + ", ".join(cells))
+    total = per * sum(row[2] for row in rows.values())
+    print(f"  every call's own time: {total:.0f} us per step; the {top} largest:")
+    ranked = sorted(rows.items(), key=lambda kv: -kv[1][2])[:top]
+    for (path, line, fn), (_, calls, tt, _ct, _) in ranked:
+        where = fn if path == "~" else f"{Path(path).name}:{line}({fn})"
+        print(f"    {per * tt:8.1f} us  {calls / sim.steps:5.1f} calls  {where}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=2.0)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--profile", type=int, nargs="+", choices=(10, 100, 1000))
+    ap.add_argument("--top", type=int, default=12)
     args = ap.parse_args()
     print(f"{os.cpu_count()} cores, load average "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
@@ -128,16 +182,29 @@ def main() -> None:
         built = {name: _cut(loads(text, name).build(), args.seconds)
                  for name, text in texts.items()}
         disturbed = {name: _cut(loads(text + ALL_ON, name).build(), args.seconds)
-                     for name, text in texts.items() if name != "formation_10"}
+                     for name, text in texts.items()}
+    if args.profile:
+        _seconds(built["formation_10"], False)  # imports done, kernels loaded
+        names = {10: "formation_10", 100: "swarm_100", 1000: "grid_1000"}
+        for n in args.profile:
+            for label, setup in (("no disturbance", built[names[n]]),
+                                 ("every disturbance on", disturbed[names[n]])):
+                print(f"{names[n]} (N = {n}), {label}, cProfile, {args.seconds} s:", flush=True)
+                _profile(setup, args.top)
+        return
     _seconds(built["formation_10"], False)  # imports done, kernels loaded
     for name in ("formation_10", "swarm_100"):
-        r, tp, tm = _median_ratio(built[name], built[name], True, args.repeat)
+        r, tp, tm, c = _median_ratio(built[name], built[name], True, args.repeat)
         print(f"{name}, no disturbance: pipeline {1e6 * tp:.0f} us/step, monolithic step "
-              f"{1e6 * tm:.0f} us/step: ratio {r:.3f} (median of {args.repeat})", flush=True)
+              f"{1e6 * tm:.0f} us/step: ratio {r:.3f}, CPU {c:.3f} (median of {args.repeat})",
+              flush=True)
     for name, setup in disturbed.items():
-        r, td, tp = _median_ratio(setup, built[name], False, args.repeat)
+        if name == "formation_10":
+            continue
+        r, td, tp, c = _median_ratio(setup, built[name], False, args.repeat)
         print(f"{name}, every disturbance on: {1e6 * td:.0f} us/step, none "
-              f"{1e6 * tp:.0f} us/step: ratio {r:.3f} (median of {args.repeat})", flush=True)
+              f"{1e6 * tp:.0f} us/step: ratio {r:.3f}, CPU {c:.3f} (median of {args.repeat})",
+              flush=True)
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 

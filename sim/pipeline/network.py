@@ -5,6 +5,9 @@ time.
 Before its first message from a sender arrives, a receiver holds that sender's message of
 step 0 (its initial p~0 and v~0, which the task gives every agent), so a delayed run starts
 from the same state as an undelayed one. The age of what each channel holds is recorded.
+
+The schedule (which message each channel holds, sent when) is one compiled call per step,
+:func:`_schedule`; the random draws stay the stage's own numpy calls, in the same order.
 """
 
 from __future__ import annotations
@@ -14,10 +17,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers.kernels.cache import cached_njit
 from sim.pipeline.step import Step
 from sim.scenario.disturbances import latency_steps
 
 __all__ = ["MessageNetwork"]
+
+_NO_DRAWS = np.zeros(0)
 
 
 class MessageNetwork:
@@ -49,15 +55,13 @@ class MessageNetwork:
         self.slots = self.fixed + 1  # a message sent at k has arrived by k + slots - 1
         c = len(senders)
         self.silent = silent
-        # per arrival step (mod slots): the send steps and channels of what arrives then
-        self.pending: list[list[tuple[int, NDArray[np.int64]]]] = [
-            [] for _ in range(self.slots)]
         self.ring: dict[str, NDArray[Any]] = {}  # per send step (mod slots), what was sent
         self.held: dict[str, NDArray[Any]] = {}
         self.held_at = np.zeros(c, np.int64)  # send step of what each channel holds
+        # per channel and arrival step (mod slots): the newest send step arriving then
+        self.arriving = np.full((c, self.slots), -1, np.int64)
         self.lost = self.unsent = 0
         self.max_age = 0
-        self._all = np.arange(c)
 
     def __call__(self, s: Step) -> None:
         fresh, k = s.inbox, s.k
@@ -66,50 +70,73 @@ class MessageNetwork:
             self.ring = {name: np.zeros((self.slots, len(x)), x.dtype)
                          for name, x in fresh.items()}
             s.events["messages_lost"] = 0
+            age = 0
         else:
-            self._send(s, fresh)
-            self._deliver(k)
-        age = int((k - self.held_at).max(initial=0))
+            for name, x in fresh.items():
+                self.ring[name][k % self.slots] = x
+            sending = self._sending(s.t)
+            # the draws: this stage's stream, in this order (losses, then latencies)
+            u = self.rng.random(len(sending)) if self.loss else _NO_DRAWS
+            drawn = (self.rng.uniform(self.span[0], self.span[1], len(sending))
+                     if self.span is not None else _NO_DRAWS)
+            rows, slot, age, n_lost, n_unsent = _schedule(
+                k, sending, u, self.loss, drawn, self.dt, self.fixed, self.arriving,
+                self.held_at)
+            self.lost += n_lost
+            self.unsent += n_unsent
+            s.events["messages_lost"] = n_lost
+            for name, held in self.held.items():  # newest by send time wins
+                held[rows] = self.ring[name][slot, rows]
         self.max_age = max(self.max_age, age)
         s.events["message_age"] = age * self.dt
         s.inbox = {name: x.copy() for name, x in self.held.items()}
 
-    def _send(self, s: Step, fresh: dict[str, NDArray[Any]]) -> None:
-        c, k = len(self.senders), s.k
-        sending = np.ones(c, bool)
+    def _sending(self, t: float) -> NDArray[np.bool_]:
+        """Which channels' senders still send at ``t`` (silent faults)."""
+        sending = np.ones(len(self.senders), bool)
         for agent, at in self.silent:
-            if s.t >= at:
+            if t >= at:
                 sending &= self.senders != agent
-        lost = np.zeros(c, bool) if not self.loss else self.rng.random(c) < self.loss
-        lost &= sending
-        n_lost = int(np.count_nonzero(lost))
-        self.lost += n_lost
-        self.unsent += c - int(np.count_nonzero(sending))
-        s.events["messages_lost"] = n_lost
-        for name, x in fresh.items():
-            self.ring[name][k % self.slots] = x
-        go = self._all[sending & ~lost]
-        if self.span is None:
-            self.pending[(k + self.fixed) % self.slots].append((k, go))
-            return
-        drawn = self.rng.uniform(self.span[0], self.span[1], c)[go]
-        delay = (drawn / self.dt + 0.5).astype(np.int64)  # latency_steps, per message
-        for d in range(latency_steps(self.span[0], self.dt), self.fixed + 1):
-            group = go[delay == d]
-            if len(group):
-                self.pending[(k + d) % self.slots].append((k, group))
-
-    def _deliver(self, k: int) -> None:
-        arriving = self.pending[k % self.slots]
-        for sent, rows in sorted(arriving, key=lambda x: x[0]):  # oldest first: newest wins
-            rows = rows[self.held_at[rows] < sent]
-            for name, held in self.held.items():
-                held[rows] = self.ring[name][sent % self.slots, rows]
-            self.held_at[rows] = sent
-        arriving.clear()
+        return sending
 
     def summary(self) -> dict[str, Any]:
         return {"messages_lost": self.lost, "messages_not_sent": self.unsent,
                 "max_message_age": self.max_age * self.dt,
                 "latency_steps": ([latency_steps(self.span[0], self.dt), self.fixed]
                                   if self.span is not None else self.fixed)}
+
+
+@cached_njit
+def _schedule(k: int, sending: np.ndarray, u: np.ndarray, loss: float, drawn: np.ndarray,
+              dt: float, fixed: int, arriving: np.ndarray, held_at: np.ndarray) -> tuple:
+    """Send step ``k``'s messages and deliver what arrives at ``k``.
+
+    A channel's message is sent if ``sending``, lost if ``u < loss`` (``u`` empty: none
+    lost), and takes ``latency_steps(drawn)`` steps (``drawn`` empty: ``fixed``). Updates
+    ``arriving`` (per channel and arrival step mod slots, the newest send step arriving
+    then: later sends overwrite earlier ones, so the newest wins) and ``held_at`` (the
+    send step of what each channel holds; a message replaces it only if sent later).
+    Returns the channels whose held message is replaced, the ring slots they take it from,
+    the age in steps of the oldest message held, and the messages lost and not sent.
+    """
+    c, slots = arriving.shape
+    here = k % slots
+    rows = np.empty(c, np.int64)
+    slot = np.empty(c, np.int64)
+    m = age = lost = unsent = 0
+    for ch in range(c):
+        if not sending[ch]:
+            unsent += 1
+        elif len(u) and u[ch] < loss:
+            lost += 1
+        else:
+            delay = int(drawn[ch] / dt + 0.5) if len(drawn) else fixed  # latency_steps
+            arriving[ch, (k + delay) % slots] = k
+        sent = arriving[ch, here]
+        arriving[ch, here] = -1
+        if sent >= 0 and held_at[ch] < sent:
+            rows[m], slot[m] = ch, sent % slots
+            m += 1
+            held_at[ch] = sent
+        age = max(age, k - held_at[ch])
+    return rows[:m], slot[:m], age, lost, unsent
