@@ -14,12 +14,13 @@ Each run steps a fresh Simulation for ``--seconds`` of simulated time (its first
 which load the compiled kernels, are not timed), once timed in wall time and once in this
 thread's CPU time; each line gives both ratios.
 
-``--profile N [N ...]``: instead, one run of each size N (10: formation_10, 100: swarm_100,
-1000: the grid) with and without every disturbance, under cProfile, printing each stage's
-share and the calls that take the most time of their own (numpy and compiled calls among
-them), in microseconds of this thread's CPU time per control step (the time other jobs
-had the core left out). The profiler's clock costs about 1 us per Python call, so these
-figures say where the time goes, the ratios above what it costs.
+``--profile N [N ...]``: instead, for each size N (10: formation_10, 100: swarm_100, 1000:
+the grid) with and without every disturbance, one run with each stage timed (median
+microseconds per step), then one under cProfile, printing the calls that take the most
+time of their own (numpy and compiled calls among them) per control step; both in this
+thread's CPU time (the time other jobs had the core left out). The profiler's clock costs
+a few microseconds per Python call, so its figures say where the time goes, not what it
+costs.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ from sim.diagnose.stall import held_pairs
 from sim.pipeline.info import StepInfo
 from sim.pipeline.simulation import Simulation
 from sim.pipeline.stages import leader_reference
-from sim.pipeline.step import check_finite, checked_control
+from sim.pipeline.step import Stage, Step, check_finite, checked_control
 from sim.scenario import Setup, loads
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -134,8 +135,36 @@ def _cut(setup: Setup, seconds: float) -> Setup:
     return dataclasses.replace(setup, duration=seconds)
 
 
+def _stage_times(setup: Setup) -> dict[str, float]:
+    """One run of ``setup`` with each stage wrapped in a timer of this thread's CPU time:
+    the median us per step of each stage (the first two steps left out)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sim = Simulation(setup)
+    times: dict[str, list[float]] = {}
+
+    def timed(stage: Stage) -> Stage:
+        name = type(stage).__name__
+        times[name] = []
+
+        def call(s: Step) -> None:
+            t0 = time.thread_time()
+            stage(s)
+            times[name].append(time.thread_time() - t0)
+        return call
+
+    sim.pipeline.stages[:] = [timed(x) for x in sim.pipeline.stages]
+    while not sim.done:
+        sim.step()
+    return {name: 1e6 * statistics.median(x[2:]) for name, x in times.items()}
+
+
 def _profile(setup: Setup, top: int) -> None:
-    """One run of ``setup`` under cProfile: per stage and per call, us per control step."""
+    """Each stage's CPU time per step (:func:`_stage_times`), then one run under cProfile:
+    the calls with the most time of their own, us per control step."""
+    stages = _stage_times(setup)
+    print(f"  stages, CPU us per step (median): {sum(stages.values()):.0f} in all; "
+          + ", ".join(f"{k} {v:.0f}" for k, v in stages.items()))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sim = Simulation(setup)
@@ -145,20 +174,10 @@ def _profile(setup: Setup, top: int) -> None:
     for _ in range(sim.steps):
         sim.step()
     prof.disable()
-    stats = pstats.Stats(prof)
-    rows = stats.stats  # type: ignore[attr-defined]
+    rows = pstats.Stats(prof).stats  # type: ignore[attr-defined]
     per = 1e6 / sim.steps
-    stages = {type(x).__name__: type(x).__call__ for x in sim.pipeline.stages}
-    own = {code: row for code, row in rows.items()}
-    cells = []
-    for name, fn in stages.items():
-        code = fn.__code__
-        key = (code.co_filename, code.co_firstlineno, code.co_name)
-        if key in own:
-            cells.append(f"{name} {per * own[key][3]:.0f}")
-    print("  stages (with what they call): " + ", ".join(cells))
     total = per * sum(row[2] for row in rows.values())
-    print(f"  every call's own time: {total:.0f} us per step; the {top} largest:")
+    print(f"  cProfile: every call's own time {total:.0f} us per step; the {top} largest:")
     ranked = sorted(rows.items(), key=lambda kv: -kv[1][2])[:top]
     for (path, line, fn), (_, calls, tt, _ct, _) in ranked:
         where = fn if path == "~" else f"{Path(path).name}:{line}({fn})"
@@ -189,7 +208,7 @@ def main() -> None:
         for n in args.profile:
             for label, setup in (("no disturbance", built[names[n]]),
                                  ("every disturbance on", disturbed[names[n]])):
-                print(f"{names[n]} (N = {n}), {label}, cProfile, {args.seconds} s:", flush=True)
+                print(f"{names[n]} (N = {n}), {label}, {args.seconds} s:", flush=True)
                 _profile(setup, args.top)
         return
     _seconds(built["formation_10"], False)  # imports done, kernels loaded

@@ -57,7 +57,7 @@ def assemble(setup: Setup, world: World, controller: Controller, sensor: Sensor)
     """The pipeline of ``setup``: core stages, with its disturbances' stages in place."""
     d = setup.disturbances or Disturbances()
     early, late = _sensing_before(setup, d), _sensing_after(setup, d)
-    sense = Sense(sensor, exact=not (early or late))
+    sense = Sense(sensor, exact=not early)  # the stages after it replace what it measured
     communicate = Communicate(controller, sensor)
     control = Control(controller, sensor, leader_reference(setup.leaders))
     comms, actuation = _comms(setup, d, sensor), _actuation(setup, d)

@@ -56,8 +56,9 @@ class Judge:
 class Sense:
     """The sensors: distances, relative positions and relative velocities of what they see.
 
-    ``exact`` (no sensing stage): what they see is the true state, and one measurement
-    serves the controller and the records.
+    ``exact`` (no sensing stage before this one): what they see is the true state, and one
+    measurement serves the controller and the records (the stages after this one, compass
+    bias and dropout, replace ``Step.measured`` and leave ``Step.truth`` as measured).
     """
 
     def __init__(self, sensor: Sensor, exact: bool) -> None:

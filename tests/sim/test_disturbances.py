@@ -314,3 +314,29 @@ def test_the_plot_marks_the_events(tmp_path: Path) -> None:
     assert traj["event_saturated"].sum() > 0 and traj["event_messages_lost"].sum() > 0
     plot_run(tmp_path / "p.png", scene(s.setup), traj)
     assert (tmp_path / "p.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("block, measures", [
+    ("sensing: {heading_bias: 0.2, dropout: 0.3}", 1),  # after Sense: one measurement
+    ("sensing: {noise: 0.01}", 2),  # before it: the true and the sensed state
+])
+def test_the_records_keep_the_true_geometry(block: str, measures: int) -> None:
+    s = sim(block, seconds=0.2, base=SWAP)
+    calls = []
+    measure = s.sensor.measure
+
+    def counted(*args: object) -> object:
+        calls.append(1)
+        return measure(*args)  # type: ignore[arg-type]
+
+    s.sensor.measure = counted  # type: ignore[method-assign]
+    infos = run(s)
+    assert len(calls) == measures * len(infos)
+    for info in infos[::5]:
+        true = measure(info.p, info.phi, info.v).near
+        np.testing.assert_array_equal(info.near.sd, true.sd)
+        np.testing.assert_array_equal(info.near.link_d, true.link_d)
+    # negative control: what the controller sensed is not the truth
+    sensed = [i.observation.sensed for i in infos[1:]]
+    truth = [measure(i.p, i.phi, i.v).sensed for i in infos[1:]]
+    assert any(not np.array_equal(a, b) for a, b in zip(sensed, truth, strict=True))
