@@ -11,9 +11,9 @@ same order (so the same bits; see :mod:`controllers.kernels.arith`):
   (:class:`controllers.formation.LocalAgent`), the sums ``G_i`` (eq. 5) and ``zeta_i``
   (eq. 7) over each agent's pairs, the switched terms and the Euler step of p~, v~.
 
-The barrier derivatives ``Theta'`` and ``Lambda'`` (``tan`` and powers) stay numpy calls
-between the two: numpy's vectorized transcendental functions round differently from the
-scalar ones a compiled loop would call.
+The barrier derivatives ``Theta'`` and ``Lambda'`` come between the two
+(:mod:`controllers.kernels.barrier`: their ``tan`` and powers are numpy's calls, whose
+vectorized loops round differently from the scalar ones a compiled loop would call).
 """
 
 from __future__ import annotations
