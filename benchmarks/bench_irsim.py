@@ -7,9 +7,12 @@ IR-SIM (``ir-sim`` and ``pyrvo``, its ORCA backend) is installed into a temporar
 simulate 20 s: rectform ``benchmarks/formation_10.yaml`` (10 boxes 0.6 x 0.3, the
 composite law, 2000 control steps of 0.01 s, 10 physics substeps each, no video) and IR-SIM
 10 omnidirectional rectangles 0.6 x 0.3 under ORCA swapping across a circle (200 steps of
-0.1 s, no plotting). "run" is what a user waits for after the imports: rectform
-``sim.run(path)`` (load, build, simulate, summary), IR-SIM ``irsim.make`` plus the steps.
-The two alternate, ``--repeat`` times each in fresh processes; the figure is the fastest.
+0.1 s, no plotting). "process" is what a user waits for: the whole process, timed from
+outside, rectform ``rectform run FILE --no-video --no-plot --no-progress --out DIR`` (the
+CLI, with its warm compile cache, its summary and trajectory written) and IR-SIM a Python
+process importing ``irsim`` and running ``irsim.make`` plus the steps; "run" is the same
+after the imports (rectform ``sim.run(path)``). The two alternate, ``--repeat`` times each
+in fresh processes; each figure is the median, the ratio the median of the per-pair ratios.
 One more rectform process then times the run stage by stage, and ``numba_floor.py`` the
 first call of a one-line kernel in a process of its own: numba's start-up, which the first
 step pays before rectform's kernels load.
@@ -20,10 +23,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
 import textwrap
+import time
 from pathlib import Path
 
 from numba_floor import start_up
@@ -109,6 +114,14 @@ def _timed(python: str, code: str, arg: str, cwd: Path) -> dict[str, float]:
     return json.loads(out.strip().splitlines()[-1])
 
 
+def _process(argv: list[str], cwd: Path) -> float:
+    """Wall seconds of one whole process (start-up, imports, run, exit)."""
+    env = dict(os.environ, MPLBACKEND="Agg")
+    t0 = time.perf_counter()
+    subprocess.run(argv, check=True, capture_output=True, cwd=cwd, env=env)
+    return time.perf_counter() - t0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
@@ -121,19 +134,31 @@ def main() -> None:
         scenario = str(ROOT / "benchmarks" / "formation_10.yaml")
         print(f"{os.cpu_count()} cores, load average "
               f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}", flush=True)
-        ours, theirs = [], []
+        ours, theirs, whole, whole_irsim = [], [], [], []
+        cli = [sys.executable, "-c", "from sim.cli import entry; entry()", "run", scenario,
+               "--no-video", "--no-plot", "--no-progress", "--out", str(Path(tmp) / "out")]
+        irsim_process = [irsim_python, "-c", IRSIM_RUN, str(world)]
+        _process(cli, ROOT)  # the compile cache warm
         for _ in range(args.repeat):  # alternate, so that load hits both alike
             ours.append(_timed(sys.executable, RECTFORM_RUN, scenario, ROOT))
             theirs.append(_timed(irsim_python, IRSIM_RUN, str(world), Path(tmp)))
-        r = min(x["run"] for x in ours)
-        i = min(x["run"] for x in theirs)
+            whole.append(_process(cli, ROOT))
+            whole_irsim.append(_process(irsim_process, Path(tmp)))
+        med = statistics.median
+        r, i = med(x["run"] for x in ours), med(x["run"] for x in theirs)
+        pr, pi = med(whole), med(whole_irsim)
+        ratio = med(a / b for a, b in zip(whole, whole_irsim, strict=True))
+        ratio_run = med(a["run"] / b["run"] for a, b in zip(ours, theirs, strict=True))
         print(textwrap.dedent(f"""\
-            rectform formation_10 (2000 control steps, 20000 pymunk steps): run {r:.3f} s
+            rectform formation_10 (2000 control steps, 20000 pymunk steps): process {pr:.3f} s
+                (each: {', '.join(f"{x:.3f}" for x in whole)}), run {r:.3f} s
                 (each: {', '.join(f"{x['run']:.3f}" for x in ours)}; passed {ours[0]['passed']})
-            IR-SIM ORCA, 10 rectangles (200 steps): run {i:.3f} s
+            IR-SIM ORCA, 10 rectangles (200 steps): process {pi:.3f} s
+                (each: {', '.join(f"{x:.3f}" for x in whole_irsim)}), run {i:.3f} s
                 (each: {', '.join(f"{x['run']:.3f}" for x in theirs)}; make \
-{min(x['make'] for x in theirs):.3f} s, steps {min(x['steps'] for x in theirs):.3f} s)
-            ratio rectform / IR-SIM: {r / i:.2f}x"""))
+{med(x['make'] for x in theirs):.3f} s, steps {med(x['steps'] for x in theirs):.3f} s)
+            ratio rectform / IR-SIM: process {ratio:.2f}x, run {ratio_run:.2f}x \
+(medians of the pairs)"""))
         st = _timed(sys.executable, STAGES, scenario, ROOT)
         floor = start_up()
         print(textwrap.dedent(f"""\
