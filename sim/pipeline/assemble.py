@@ -65,7 +65,7 @@ def assemble(setup: Setup, world: World, controller: Controller, sensor: Sensor)
         slots[row.slot].append(getattr(importlib.import_module(module), cls)(
             *ARGS[name](setup, d, sensor)))
     early, late = slots["sensing_before"], slots["sensing_after"]
-    sense = Sense(sensor, exact=not (early or late))
+    sense = Sense(sensor, exact=not early)  # the stages after it replace what it measured
     communicate = Communicate(controller, sensor)
     control = Control(controller, sensor, leader_reference(setup.leaders),
                       world.dynamics.controlled)
