@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from controllers.braking import brake_bound, entry_speed, least_closing, stopping_distance
 from controllers.composite import CompositeController, Diagnostics
 from controllers.paper import NominalController
 from controllers.protocol import (
@@ -48,9 +49,10 @@ from controllers.qp import satisfied, solve_dense, solve_planar
 __all__ = ["CbfController", "CbfDetail", "CbfOptions", "Filtered", "PairRows", "Rows",
            "barrier_rows", "binding", "entry_speed_limit", "filter_centralized",
            "filter_decentralized",
-           "speed_polygon", "split_pairs"]
+           "full_brake", "speed_polygon", "speed_rows", "split_pairs"]
 
 MODES = ("decentralized", "centralized")
+BARRIERS = ("hocbf", "braking")
 
 
 @dataclass(frozen=True)
@@ -73,10 +75,19 @@ class CbfOptions:
         Sides of the polygon inscribed in ``|u| = u_max`` that stands for the limit.
     mode : str
         ``"decentralized"`` or ``"centralized"`` (needs the ``daqp`` package).
-    sensing_radius : float or None
+    sensing_radius : float, "auto" or None
         Signed distance (m) below which a pair gets a barrier row (the ``R`` above); None =
         the scenario's ``R_a``. Its own parameter: the audit radius only decides what
-        pymunk measures.
+        pymunk measures. ``"auto"`` (``barrier: braking`` with ``v_max``): the least radius
+        at which a pair closing at ``2 v_max`` enters inside the safe set, plus one step's
+        travel (:meth:`CbfController.sensing_radius`).
+    barrier : str
+        ``"hocbf"``: the second-order barrier on ``h = sd - r_safe`` (module docstring);
+        ``"braking"``: the braking-distance barrier of :mod:`controllers.braking` (needs
+        ``u_max``).
+    v_max : float or None
+        Speed limit (m/s): hard rows ``|v + dt u| <= v_max`` (the inscribed polygon of
+        ``u_max_sides`` sides, :func:`speed_rows`); None = none.
     """
 
     a1: float = 2.0
@@ -86,7 +97,9 @@ class CbfOptions:
     u_max: float | None = None
     u_max_sides: int = 16
     mode: str = "decentralized"
-    sensing_radius: float | None = None
+    sensing_radius: float | str | None = None
+    barrier: str = "hocbf"
+    v_max: float | None = None
 
     def __post_init__(self) -> None:
         def bad(name: str, allowed: str) -> ValueError:
@@ -96,9 +109,18 @@ class CbfOptions:
             x = getattr(self, name)
             if not (isinstance(x, int | float) and math.isfinite(x) and x > 0):
                 raise bad(name, "must be a number > 0 (1/s)")
+        if self.barrier not in BARRIERS:
+            raise bad("barrier", f"must be one of {', '.join(BARRIERS)}")
         x = self.sensing_radius
-        if x is not None and not (isinstance(x, int | float) and math.isfinite(x) and x > 0):
-            raise bad("sensing_radius", "must be a distance > 0 (m) or null")
+        if x == "auto":
+            if self.barrier != "braking" or self.v_max is None:
+                raise bad("sensing_radius", "'auto' needs barrier: braking and v_max")
+        elif x is not None and not (isinstance(x, int | float) and not isinstance(x, bool)
+                                    and math.isfinite(x) and x > 0):
+            raise bad("sensing_radius", "must be a distance > 0 (m), 'auto' or null")
+        if self.v_max is not None and not (isinstance(self.v_max, int | float)
+                                           and math.isfinite(self.v_max) and self.v_max > 0):
+            raise bad("v_max", "must be a speed > 0 (m/s) or null")
         for name in ("r_safe", "r_safe_obstacle"):
             x = getattr(self, name)
             if x is not None and not (isinstance(x, int | float) and math.isfinite(x)
@@ -111,6 +133,9 @@ class CbfOptions:
             raise bad("u_max_sides", "must be an integer >= 3")
         if self.mode not in MODES:
             raise bad("mode", f"must be one of {', '.join(MODES)}")
+        if self.barrier == "braking" and self.u_max is None:
+            raise bad("u_max", "barrier: braking needs an acceleration bound u_max > 0 "
+                      "(m/s^2), the deceleration it plans with")
 
 
 @dataclass(frozen=True)
@@ -214,6 +239,29 @@ def speed_polygon(n: int, u_max: float, sides: int) -> Rows:
     c = u_max * math.cos(math.pi / sides)
     return Rows(np.repeat(np.arange(n, dtype=np.int64), sides), np.tile(-e, n),
                 np.full(n * sides, -c), np.zeros(n * sides, bool))
+
+
+def speed_rows(v: NDArray[np.complex128], dt: float, v_max: float, sides: int,
+               agents: NDArray[np.int64]) -> Rows:
+    """``|v + dt u| <= v_max`` for ``agents`` as the inscribed polygon, hard rows
+    ``-e_k . u >= min((e_k . v - c) / dt, 0)``, ``c = v_max cos(pi / sides)``: an agent
+    already faster than the polygon along ``e_k`` may not speed up along it, so ``u = 0``
+    always satisfies them (as hard rows must) and they never trade against the barrier."""
+    k = np.arange(sides)
+    e = np.exp(1j * (2 * np.pi * (k + 0.5) / sides))
+    va = v[agents]
+    ev = e[None, :].real * va[:, None].real + e[None, :].imag * va[:, None].imag
+    c = v_max * math.cos(math.pi / sides)
+    return Rows(np.repeat(agents, sides), np.tile(-e, len(agents)),
+                np.minimum((ev - c) / dt, 0.0).ravel(), np.zeros(len(agents) * sides, bool))
+
+
+def full_brake(v: NDArray[np.complex128], brake: float, dt: float) -> NDArray[np.complex128]:
+    """The maximal-braking input: against the velocity, at ``brake`` (m/s^2) or just
+    enough to stop within the step."""
+    speed = np.abs(v)
+    scale = np.minimum(brake, speed / dt) / np.maximum(speed, 1e-300)
+    return np.asarray(-v * scale)
 
 
 def _padded(rows: Rows, agents: NDArray[np.int64]
@@ -357,8 +405,34 @@ class CbfController(Controller):
         self.nominal = NominalController(engine=engine)  # engine: as PaperController's
         self.task: Task | None = None
 
+    def _bounds(self, task: Task) -> tuple[float, float, float]:
+        """``r_safe``, ``r_safe_obstacle`` and, under ``barrier: braking``, each agent's
+        braking bound (:func:`~controllers.braking.brake_bound`; 0 otherwise)."""
+        o = self.options
+        r_safe = task.gains.r_a if o.r_safe is None else float(o.r_safe)
+        r_obs = r_safe if o.r_safe_obstacle is None else float(o.r_safe_obstacle)
+        brake = (brake_bound(o.u_max, o.u_max_sides, task.accel_limit)
+                 if o.barrier == "braking" and o.u_max is not None else 0.0)
+        return r_safe, r_obs, brake
+
+    def _radius_needed(self, task: Task) -> float | None:
+        """Under ``barrier: braking`` with ``v_max``: the least sensing radius at which a
+        pair closing at ``2 v_max`` (an obstacle: ``v_max``) enters inside the safe set,
+        one step's travel before it is first seen; None otherwise."""
+        o = self.options
+        if o.barrier != "braking" or o.v_max is None:
+            return None
+        r_safe, r_obs, brake = self._bounds(task)
+        v, dt, m = float(o.v_max), task.dt, task.substeps
+        pair = r_safe + float(stopping_distance(2 * v, 2 * brake, dt, m)) + 2 * v * dt
+        return max(pair, r_obs + float(stopping_distance(v, brake, dt, m)) + v * dt)
+
     def sensing_radius(self, task: Task) -> float:
         o = self.options
+        if o.sensing_radius == "auto":
+            needed = self._radius_needed(task)
+            assert needed is not None  # CbfOptions: auto needs braking and v_max
+            return needed
         return float(task.gains.R_a if o.sensing_radius is None else o.sensing_radius)
 
     def reset(self, task: Task) -> None:
@@ -367,13 +441,19 @@ class CbfController(Controller):
         if radius > task.radius:
             raise ValueError(f"cbf option sensing_radius = {radius:g} m: the task observes "
                              f"pairs only below {task.radius:g} m (Task.report_radius)")
-        r_safe = task.gains.r_a if o.r_safe is None else float(o.r_safe)
-        r_obs = r_safe if o.r_safe_obstacle is None else float(o.r_safe_obstacle)
+        r_safe, r_obs, brake = self._bounds(task)
         for name, r in (("r_safe", r_safe), ("r_safe_obstacle", r_obs)):
             if not r < radius:
                 raise ValueError(f"cbf option {name} = {r:g} must be below the sensing radius "
                                  f"{radius:g} m (option sensing_radius, default R_a)")
+        needed = self._radius_needed(task)
+        if needed is not None and radius < needed:
+            raise ValueError(f"cbf option sensing_radius = {radius:g} m is too small for "
+                             f"v_max = {o.v_max:g} m/s under barrier: braking (braking at "
+                             f"{brake:g} m/s^2 each): a pair must be seen from {needed:.4g} m "
+                             "on (or sensing_radius: auto)")
         self.radius, self.r_safe, self.r_safe_obstacle = radius, r_safe, r_obs
+        self.brake = brake
         self.k1, self.k0 = o.a1 + o.a2, o.a1 * o.a2
         self.limit = (speed_polygon(task.n, o.u_max, o.u_max_sides) if o.u_max is not None
                       else Rows(np.zeros(0, np.int64), np.zeros(0, complex), np.zeros(0),
@@ -382,11 +462,20 @@ class CbfController(Controller):
         self.task = task
 
     def entry_rule(self) -> EntryRule | None:
-        """A pair entering the sensing radius faster than :func:`entry_speed_limit` starts
-        outside the barrier's safe set."""
-        if self.task is None:
+        """A pair entering the sensing radius faster than :func:`entry_speed_limit` (under
+        ``barrier: braking``, :func:`~controllers.braking.entry_speed`) starts outside the
+        barrier's safe set."""
+        t = self.task
+        if t is None:
             return None
-        a1, radius = self.options.a1, self.radius
+        radius = self.radius
+        if self.options.barrier == "braking":
+            return EntryRule("entry_speed_above_cbf", radius,
+                             entry_speed(radius - self.r_safe, 2 * self.brake, t.dt,
+                                         t.substeps),
+                             entry_speed(radius - self.r_safe_obstacle, self.brake, t.dt,
+                                         t.substeps))
+        a1 = self.options.a1
         return EntryRule("entry_speed_above_cbf", radius,
                          entry_speed_limit(a1, radius, self.r_safe),
                          entry_speed_limit(a1, radius, self.r_safe_obstacle))
@@ -395,12 +484,17 @@ class CbfController(Controller):
         return self.nominal.broadcast()
 
     def step(self, obs: Observation) -> tuple[NDArray[np.complex128], Report]:
-        if self.task is None:
+        task = self.task
+        if task is None:
             raise RuntimeError("CbfController.reset(task) must come before step()")
         u_nom, diag = self.nominal.control(obs)
-        pairs = barrier_rows(obs, self.r_safe, self.r_safe_obstacle, self.k1, self.k0,
-                             self.radius)
-        own = Rows.concat(pairs.obstacles, self.limit)
+        braking = self.options.barrier == "braking"
+        if braking:
+            pairs, own = self._braking_rows(obs, u_nom, task)
+        else:
+            pairs = barrier_rows(obs, self.r_safe, self.r_safe_obstacle, self.k1, self.k0,
+                                 self.radius)
+            own = Rows.concat(pairs.obstacles, self.limit)
         if self.options.mode == "centralized":
             f = filter_centralized(u_nom, pairs, own)
             active = (binding(pairs.n, pairs.b, f.u[pairs.i] - f.u[pairs.j])
@@ -409,14 +503,57 @@ class CbfController(Controller):
             rows = Rows.concat(split_pairs(pairs), own)
             f = filter_decentralized(u_nom, rows)
             active = binding(rows.a, rows.b, f.u[rows.owner])
-        changed = f.u != u_nom
+        u = f.u
+        fallback: dict[str, int] = {}
+        if braking:  # no point satisfies the rows: the stated fallback, maximal braking
+            u = u.copy()
+            stop = np.flatnonzero(f.infeasible)
+            u[stop] = full_brake(obs.v[stop], self.brake, obs.dt)
+            fallback = {"qp_braked": len(stop)}
+        changed = u != u_nom
         # each status under its own name: a DAQP cycle is no proof of infeasibility
         failures = {f"qp_{k}": c for k, c in f.statuses.items() if k != "infeasible"}
-        counts = {"qp_infeasible": f.statuses.get("infeasible", 0), **failures,
+        counts = {"qp_infeasible": f.statuses.get("infeasible", 0), **failures, **fallback,
                   "qp_filtered": int(changed.sum()),
                   "qp_active": active, "qp_solved": f.solved,
-                  **safety_counts(obs.near, self.task.gains)}
+                  **safety_counts(obs.near, task.gains)}
         maxima = {"qp_slack": float(f.slack.max(initial=0.0)),
-                  "qp_correction": float(np.abs(f.u - u_nom).max(initial=0.0))}
-        return f.u, Report(active=changed, counts=counts, maxima=maxima,
-                           detail=CbfDetail(u_nom, f.slack, f.infeasible, diag))
+                  "qp_correction": float(np.abs(u - u_nom).max(initial=0.0))}
+        return u, Report(active=changed, counts=counts, maxima=maxima,
+                         detail=CbfDetail(u_nom, f.slack, f.infeasible, diag))
+
+    def _braking_rows(self, obs: Observation, u_nom: NDArray[np.complex128], task: Task
+                      ) -> tuple[PairRows, Rows]:
+        """The braking barrier's pair rows between followers, and each follower's own rows:
+        obstacles, a pair with a leader (which does not filter: the follower takes the whole
+        row, the leader's nominal input on the right), ``u_max`` and ``v_max``."""
+        near, lead = obs.near, task.law.is_leader
+        sel = near.sd < self.radius
+        i, j, n, dv = near.i[sel], near.j[sel], near.n[sel], obs.near_dv[sel]
+        li, lj = lead[i], lead[j]
+        keep = ~(li & lj)
+        i, j, n, li, lj = i[keep], j[keep], n[keep], li[keep], lj[keep]
+        rate = (n.real * dv.real + n.imag * dv.imag)[keep]
+        sides = np.where(li | lj, 1.0, 2.0)  # how many of the two brake
+        b = least_closing(near.sd[sel][keep], rate, self.r_safe, sides * self.brake, obs.dt,
+                          task.substeps)
+        both = ~(li | lj)
+        follower, leader = np.where(lj, i, j), np.where(lj, j, i)
+        sign = np.where(lj, 1.0, -1.0)  # the follower's side of n . (u_i - u_j) >= b
+        one = ~both
+        nl = n[one] * sign[one]
+        ul = u_nom[leader[one]]
+        led = Rows(follower[one], nl, b[one] + (nl.real * ul.real + nl.imag * ul.imag),
+                   np.ones(int(one.sum()), bool))
+        osel = (near.osd < self.radius) & ~lead[near.oi]
+        oi, on = near.oi[osel], near.on[osel]
+        vo = obs.v[oi]
+        ob = least_closing(near.osd[osel], on.real * vo.real + on.imag * vo.imag,
+                           self.r_safe_obstacle, self.brake, obs.dt, task.substeps)
+        obstacles = Rows(oi, on, ob, np.ones(len(oi), bool))
+        own = [obstacles, led, _subset(self.limit, np.flatnonzero(~lead))]
+        if self.options.v_max is not None:
+            own.append(speed_rows(obs.v, obs.dt, float(self.options.v_max),
+                                  self.options.u_max_sides, np.flatnonzero(~lead)))
+        return (PairRows(i[both], j[both], n[both], b[both], obstacles),
+                Rows.concat(*own))

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -32,7 +32,7 @@ from controllers.graph import unique_edges
 from controllers.sensing import Near, Proximity, Rectangles
 
 __all__ = ["Controller", "EntryRule", "Measurement", "Observation", "Report", "Sensor", "Task",
-           "safety_counts"]
+           "observed", "safety_counts"]
 
 LeaderRef = tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]
 
@@ -62,6 +62,10 @@ class Task:
         Initial auxiliary states of eq. (4) (default 0).
     leader_kp, leader_kd : float
         Tracking gains of the leaders in leader-follower mode.
+    substeps : int
+        Physics substeps per control period over which the acceleration is held.
+    accel_limit : float or None
+        The actuators' saturation ``|u| <= accel_limit`` (m/s^2), None when none.
     """
 
     law: FormationLaw
@@ -76,6 +80,8 @@ class Task:
     v_tilde0: NDArray[np.complex128] | None = None
     leader_kp: float = 4.0
     leader_kd: float = 4.0
+    substeps: int = 1
+    accel_limit: float | None = None
 
     def __post_init__(self) -> None:
         n = self.law.n
@@ -228,6 +234,13 @@ class Controller(ABC):
     @abstractmethod
     def step(self, obs: Observation) -> tuple[NDArray[np.complex128], Report]:
         """Accelerations ``(n,)`` complex (world frame, m/s^2) held over ``[t, t + dt)``."""
+
+
+def observed(task: Task, controller: Controller) -> Task:
+    """``task`` observing every pair ``controller`` needs: its report radius raised to the
+    controller's :meth:`~Controller.sensing_radius`."""
+    return replace(task, report_radius=max(task.report_radius,
+                                           controller.sensing_radius(task)))
 
 
 @dataclass(frozen=True, eq=False)

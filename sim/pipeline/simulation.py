@@ -11,7 +11,6 @@ and the video read. :func:`sim.run` is this loop plus the outputs.
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.laplacian import FormationFit
-from controllers.protocol import Controller, Sensor
+from controllers.protocol import Controller, Sensor, observed
 from controllers.registry import make_controller
 from sim.diagnose.margins import Margins, comms_latency, warn_setup
 from sim.diagnose.margins import margins as predict_margins
@@ -83,9 +82,8 @@ class Simulation:
         spec = s.controller
         self.controller: Controller = make_controller(spec.kind, spec.target, spec.options,
                                                       engine=self.engine.law)
-        task = s.task()  # observed: what the audit compares and what the controller senses
-        task = replace(task, report_radius=max(task.report_radius,
-                                               self.controller.sensing_radius(task)))
+        # observed: what the audit compares and what the controller senses
+        task = observed(s.task(), self.controller)
         self.controller.reset(task)
         self.sensor = Sensor(task, self.engine.proximity)
         self.pipeline: Pipeline = assemble(s, self.world, self.controller, self.sensor)

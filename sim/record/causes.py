@@ -17,8 +17,9 @@ across the interval:
   (``mu3 < v_n^2 / (4 (R_a - r_a))``, :func:`controllers.avoidance.mu3_bound`). Only where
   eq. (5) acts.
 * ``entry_speed_above_cbf``: the pair entered the ``cbf`` filter's sensing radius closing
-  faster than ``a1 (R - r_safe)``, outside the safe set of its barrier
-  (:func:`controllers.cbf.entry_speed_limit`). Only under ``cbf``.
+  faster than ``a1 (R - r_safe)`` (under ``barrier: braking``: the speed whose braking
+  distance is ``R - r_safe``), outside the safe set of its barrier
+  (:meth:`controllers.cbf.CbfController.entry_rule`). Only under ``cbf``.
 * ``vertex_switch``: the closest features of the two boxes changed between the sample and
   the event (:func:`controllers.geometry.closest_features`) and the distance's gradient
   turned by more than :data:`SWITCH_DEGREES`: the distance was not smooth across the

@@ -35,7 +35,7 @@ class ControllerSpec(Model):
     options: dict[Name, Option] = Field(
         default_factory=dict, max_length=64, description="Keyword arguments of the "
         "controller's constructor (cbf: a1, a2, r_safe, r_safe_obstacle, u_max, u_max_sides, "
-        "mode; see docs/controllers.md)."
+        "mode, sensing_radius, barrier, v_max; see docs/controllers.md)."
     )
 
     @model_validator(mode="after")

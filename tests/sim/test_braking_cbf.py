@@ -1,0 +1,51 @@
+"""``controller: {kind: cbf, options: {barrier: braking}}`` in a run: on the long thin boxes
+of docs/examples/long_boxes_crossing.yaml under an acceleration bound, the second-order
+barrier collides and the braking barrier does not; a block without the bound it plans with,
+or with a sensing radius too small for its speed limit, exits 2 naming the field."""
+
+from __future__ import annotations
+
+import pytest
+
+from sim.cli import main
+from sim.pipeline.runner import run
+from sim.scenario import loads
+
+EXAMPLE = "docs/examples/long_boxes_crossing.yaml"
+HOCBF = "{mode: decentralized, u_max: 2.0}"
+BRAKING = "{mode: decentralized, barrier: braking, u_max: 2.0, v_max: 1.0, sensing_radius: auto}"
+
+
+def _crossing(root, options: str, duration: float = 4.0):
+    text = (root / EXAMPLE).read_text()
+    text = text.replace("  options: {mode: centralized}", f"  options: {options}")
+    return loads(text.replace("duration: 20.0", f"duration: {duration}"), EXAMPLE)
+
+
+def test_the_braking_barrier_keeps_apart_the_boxes_the_hocbf_lets_collide(root):
+    # both under the same bound |u| <= 2 m/s^2: the HOCBF's fixed rates cannot stop pairs
+    # that enter its radius fast (negative control), the braking barrier plans with it
+    hocbf = run(_crossing(root, HOCBF).build()).summary
+    assert hocbf["contact_count"] >= 1
+    braking = run(_crossing(root, BRAKING).build()).summary
+    assert braking["contact_count"] == 0
+    counts = braking["controller"]["counts"]
+    assert counts["qp_braked"] == counts["qp_infeasible"]  # every infeasible QP braked
+    assert braking["controller"]["maxima"]["qp_correction"] > 0  # the filter acted
+
+
+@pytest.mark.parametrize(("options", "words"), [
+    ("{barrier: braking}", "controller.options: cbf option u_max = None: barrier: braking "
+     "needs an acceleration bound"),
+    ("{barrier: braking, u_max: 2.0, v_max: 1.0, sensing_radius: 0.3}",
+     "sensing_radius = 0.3 m is too small for v_max = 1 m/s under barrier: braking"),
+    ("{barrier: braking, u_max: 2.0, sensing_radius: auto}", "'auto' needs barrier: braking "
+     "and v_max"),
+])
+def test_bad_braking_blocks_exit_2_naming_the_field(root, tmp_path, capsys, options, words):
+    text = (root / EXAMPLE).read_text().replace("  options: {mode: centralized}",
+                                               f"  options: {options}")
+    f = tmp_path / "bad.yaml"
+    f.write_text(text)
+    assert main(["validate", str(f)]) == 2
+    assert words in capsys.readouterr().err
