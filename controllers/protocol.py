@@ -66,6 +66,8 @@ class Task:
         Physics substeps per control period over which the acceleration is held.
     accel_limit : float or None
         The actuators' saturation ``|u| <= accel_limit`` (m/s^2), None when none.
+    p0 : ndarray of complex, (n,), optional
+        The agents' initial positions, for a controller that must check its start.
     """
 
     law: FormationLaw
@@ -82,6 +84,7 @@ class Task:
     leader_kd: float = 4.0
     substeps: int = 1
     accel_limit: float | None = None
+    p0: NDArray[np.complex128] | None = None
 
     def __post_init__(self) -> None:
         n = self.law.n

@@ -108,6 +108,9 @@ BUILTIN: dict[str, Kind] = {
                                     max_n=100, modules=("daqp",)))),
     "nominal": Kind("controllers.paper:NominalController",
                     "the formation law alone, no safety term"),
+    "orca": Kind("controllers.orca:OrcaController", "RVO2's ORCA on each box's enclosing "
+                 "disc, tracking the formation law's preferred velocity", frozenset({"filter"}),
+                 unfiltered="nominal", extra="orca", modules=("pyrvo",)),
 }
 
 

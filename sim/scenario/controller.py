@@ -35,7 +35,9 @@ class ControllerSpec(Model):
     options: dict[Name, Option] = Field(
         default_factory=dict, max_length=64, description="Keyword arguments of the "
         "controller's constructor (cbf: a1, a2, r_safe, r_safe_obstacle, u_max, u_max_sides, "
-        "mode, sensing_radius, barrier, v_max; see docs/controllers.md)."
+        "mode, sensing_radius, barrier, v_max; orca: neighbor_dist, max_neighbors, "
+        "time_horizon, time_horizon_obst, max_speed, radius_margin, pref_gain, u_max; see "
+        "docs/controllers.md)."
     )
 
     @model_validator(mode="after")

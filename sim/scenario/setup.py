@@ -137,6 +137,6 @@ class Setup(Generic[S]):
         return Task(self.law, self.gains, self.lengths, self.widths, self.links, self.obstacles,
                     dt=self.dt, report_radius=self.clearance_radius, p_tilde0=self.p_tilde0,
                     v_tilde0=self.v_tilde0, leader_kp=self.leader_kp,
-                    leader_kd=self.leader_kd, substeps=self.substeps,
+                    leader_kd=self.leader_kd, substeps=self.substeps, p0=self.p0,
                     accel_limit=(self.disturbances.actuation.max_accel or None
                                  if self.disturbances is not None else None))

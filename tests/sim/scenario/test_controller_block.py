@@ -32,7 +32,8 @@ def test_the_default_is_the_papers_law(data_dir):
 
 
 @pytest.mark.parametrize(("block", "field", "words"), [
-    ("controller: {kind: mpc}\n", "controller.kind", "'paper', 'cbf', 'nominal' or 'python'"),
+    ("controller: {kind: mpc}\n", "controller.kind",
+     "'paper', 'cbf', 'nominal', 'orca' or 'python'"),
     ("controller: {kind: python}\n", "controller.target", "package.module:Class"),
     ("controller: {kind: paper, target: 'a.b:C'}\n", "controller.target", "no target"),
     ("controller: {kind: python, target: 'not a target'}\n", "controller.target", "pattern"),
