@@ -27,7 +27,7 @@ from controllers.composite import CompositeController
 from controllers.paper import NominalController
 from controllers.protocol import Controller, Observation, Report, Task, safety_counts
 
-__all__ = ["OrcaController", "OrcaInapplicable", "OrcaOptions", "disc_radii"]
+__all__ = ["OrcaController", "OrcaDetail", "OrcaInapplicable", "OrcaOptions", "disc_radii"]
 
 
 class OrcaInapplicable(ValueError):
@@ -67,6 +67,15 @@ class OrcaOptions:
         if u is not None and not (isinstance(u, int | float) and math.isfinite(u) and u > 0):
             raise ValueError(f"orca option u_max = {u!r}: must be an acceleration > 0 "
                              "(m/s^2) or null")
+
+
+@dataclass(frozen=True)
+class OrcaDetail:
+    """:attr:`Report.detail` of the ``orca`` controller: ORCA's velocities ``v_orca`` and
+    the agents whose acceleration was ``clipped`` short of reaching them."""
+
+    v_orca: NDArray[np.complex128]
+    clipped: NDArray[np.bool_]
 
 
 def disc_radii(lengths: NDArray[np.float64], widths: NDArray[np.float64],
@@ -190,4 +199,5 @@ class OrcaController(Controller):
         counts = {"orca_clipped": int(clipped.sum()), "orca_lines": int(lines),
                   **safety_counts(obs.near, task.gains)}
         return u, Report(active=np.abs(v_new - pref) > 1e-12, counts=counts,
-                         maxima={"orca_correction": float(np.abs(v_new - pref).max(initial=0.0))})
+                         maxima={"orca_correction": float(np.abs(v_new - pref).max(initial=0.0))},
+                         detail=OrcaDetail(v_new, clipped))

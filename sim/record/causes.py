@@ -9,6 +9,9 @@ across the interval:
 * ``qp_infeasible``: the agent's CBF QP (or its group's) had no point satisfying its rows
   and the least-violation rule relaxed them (:class:`controllers.cbf.CbfDetail`); the
   evidence is the relaxation (m/s^2).
+* ``velocity_untracked``: the ``orca`` controller's velocity for an agent of the pair needed
+  more acceleration than its bound gave, so the acceleration was clipped short of it
+  (:class:`controllers.orca.OrcaDetail`); the evidence is the agents.
 * ``barrier_cancelled``: the paper's ``G_i`` (eq. 5) was below :data:`CANCELLED_BELOW` of
   its largest single term (opposing neighbours cancelled,
   :func:`controllers.avoidance.cancellation`), or ``sgn(G_i)`` did not point away from the
@@ -55,8 +58,9 @@ __all__ = ["CANCELLED_BELOW", "CAUSES", "FIRST", "NONE_FOUND", "SWITCH_DEGREES",
            "CauseRecorder", "EntryRule", "Guard", "rules", "why"]
 
 #: The causes, in the order they are listed.
-CAUSES = ("avoidance_off", "maintenance_off", "qp_infeasible", "barrier_cancelled",
-          "entry_speed_above_mu3", "entry_speed_above_cbf", "vertex_switch")
+CAUSES = ("avoidance_off", "maintenance_off", "qp_infeasible", "velocity_untracked",
+          "barrier_cancelled", "entry_speed_above_mu3", "entry_speed_above_cbf",
+          "vertex_switch")
 NONE_FOUND = "none found"
 #: ``|G_i|`` below this fraction of its largest term counts as cancelled.
 CANCELLED_BELOW = 0.2
@@ -231,6 +235,11 @@ class CauseRecorder:
             bad = [a for a in agents if infeasible[a]]
             if bad:
                 out["qp_infeasible"] = {"agents": bad, "slack": max(float(slack[a]) for a in bad)}
+        clipped = getattr(detail, "clipped", None)
+        if clipped is not None:
+            short = [a for a in agents if clipped[a]]
+            if short:
+                out["velocity_untracked"] = {"agents": short}
         (f0, sd, n0), (f1, _, n1) = self._geometry(ev, before), self._geometry(ev, now)
         grads = [(ev.i, n0)] if ev.obstacle else [(ev.i, n0), (ev.j, -n0)]
         if ev.kind == "contact":

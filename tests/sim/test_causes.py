@@ -237,3 +237,17 @@ def test_the_long_boxes_crossing_fixed_as_its_evidence_says(root):
     assert fixed != text
     contacts, f = _failures(fixed)
     assert contacts == 0 and f["events"] == 0
+
+
+def test_an_orca_velocity_the_bound_cannot_reach_is_reported_untracked():
+    pytest.importorskip("pyrvo")
+    contacts, f = _failures(_head_on(5.0, "{kind: orca, options: {u_max: 0.5, "
+                                          "max_speed: 3.0}}"))
+    assert contacts >= 1 and "velocity_untracked" in f["by_cause"]
+    assert f["first"][0]["evidence"]["velocity_untracked"]["agents"]
+
+
+def test_negative_control_an_unbounded_orca_tracks_its_velocities():
+    pytest.importorskip("pyrvo")
+    _, f = _failures(_head_on(5.0, "{kind: orca, options: {max_speed: 3.0}}"))
+    assert "velocity_untracked" not in f["by_cause"]
