@@ -187,7 +187,7 @@ def test_make_controller_builds_builtins_and_user_classes():
 
 
 @pytest.mark.parametrize(("args", "message"), [
-    (("lqr",), "controller kind 'lqr': allowed paper, cbf, nominal, python"),
+    (("lqr",), "controller kind 'lqr': allowed paper, cbf, nominal, orca, python"),
     (("python",), "needs target"),
     (("python", "controllers.examples.speed_cap"), "expected 'package.module:Class'"),
     (("python", "no_such_module:X"), "cannot import 'no_such_module'"),

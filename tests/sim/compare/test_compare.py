@@ -121,8 +121,8 @@ def test_the_plot_is_written(swap):
 
 
 @pytest.mark.parametrize(("value", "says"), [
-    ("paper,bogus", "--controllers: got 'bogus'; allowed: paper, cbf, nominal, scenario or "
-                    "package.module:Class"),
+    ("paper,bogus", "--controllers: got 'bogus'; allowed: paper, cbf, nominal, orca, "
+                    "scenario or package.module:Class"),
     ("paper,,cbf", "allowed: a comma-separated list of paper, cbf, nominal"),
     ("cbf,cbf", "cbf listed twice"),
     ("nosuch.module:Ctrl", "cannot import 'nosuch.module'"),
