@@ -9,6 +9,9 @@ across the interval:
 * ``qp_infeasible``: the agent's CBF QP (or its group's) had no point satisfying its rows
   and the least-violation rule relaxed them (:class:`controllers.cbf.CbfDetail`); the
   evidence is the relaxation (m/s^2).
+* ``velocity_untracked``: the ``orca`` controller's velocity for an agent of the pair needed
+  more acceleration than its bound gave, so the acceleration was clipped short of it
+  (:class:`controllers.orca.OrcaDetail`); the evidence is the agents.
 * ``barrier_cancelled``: the paper's ``G_i`` (eq. 5) was below :data:`CANCELLED_BELOW` of
   its largest single term (opposing neighbours cancelled,
   :func:`controllers.avoidance.cancellation`), or ``sgn(G_i)`` did not point away from the
@@ -17,8 +20,9 @@ across the interval:
   (``mu3 < v_n^2 / (4 (R_a - r_a))``, :func:`controllers.avoidance.mu3_bound`). Only where
   eq. (5) acts.
 * ``entry_speed_above_cbf``: the pair entered the ``cbf`` filter's sensing radius closing
-  faster than ``a1 (R - r_safe)``, outside the safe set of its barrier
-  (:func:`controllers.cbf.entry_speed_limit`). Only under ``cbf``.
+  faster than ``a1 (R - r_safe)`` (under ``barrier: braking``: the speed whose braking
+  distance is ``R - r_safe``), outside the safe set of its barrier
+  (:meth:`controllers.cbf.CbfController.entry_rule`). Only under ``cbf``.
 * ``vertex_switch``: the closest features of the two boxes changed between the sample and
   the event (:func:`controllers.geometry.closest_features`) and the distance's gradient
   turned by more than :data:`SWITCH_DEGREES`: the distance was not smooth across the
@@ -54,8 +58,9 @@ __all__ = ["CANCELLED_BELOW", "CAUSES", "FIRST", "NONE_FOUND", "SWITCH_DEGREES",
            "CauseRecorder", "EntryRule", "Guard", "rules", "why"]
 
 #: The causes, in the order they are listed.
-CAUSES = ("avoidance_off", "maintenance_off", "qp_infeasible", "barrier_cancelled",
-          "entry_speed_above_mu3", "entry_speed_above_cbf", "vertex_switch")
+CAUSES = ("avoidance_off", "maintenance_off", "qp_infeasible", "velocity_untracked",
+          "barrier_cancelled", "entry_speed_above_mu3", "entry_speed_above_cbf",
+          "vertex_switch")
 NONE_FOUND = "none found"
 #: ``|G_i|`` below this fraction of its largest term counts as cancelled.
 CANCELLED_BELOW = 0.2
@@ -230,6 +235,11 @@ class CauseRecorder:
             bad = [a for a in agents if infeasible[a]]
             if bad:
                 out["qp_infeasible"] = {"agents": bad, "slack": max(float(slack[a]) for a in bad)}
+        clipped = getattr(detail, "clipped", None)
+        if clipped is not None:
+            short = [a for a in agents if clipped[a]]
+            if short:
+                out["velocity_untracked"] = {"agents": short}
         (f0, sd, n0), (f1, _, n1) = self._geometry(ev, before), self._geometry(ev, now)
         grads = [(ev.i, n0)] if ev.obstacle else [(ev.i, n0), (ev.j, -n0)]
         if ev.kind == "contact":
