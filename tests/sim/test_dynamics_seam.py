@@ -1,10 +1,14 @@
 """A dynamics model is one module and one row of sim.world.dynamics.MODELS: a toy model
-added by that row alone is accepted by ``validate``, drives ``run``, and its per-substep
-hook (one batched read, forces and torques rewritten) moves the bodies as it says."""
+added by that row alone is accepted by ``validate``, drives ``run``, ``compare`` and the
+negative controls of ``--controls``, and its per-substep hook (one batched read, forces and
+torques rewritten) moves the bodies as it says."""
 
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -120,3 +124,66 @@ def test_an_unknown_model_exits_2_naming_the_table(tmp_path: Path, data_dir: Pat
     err = capsys.readouterr().err
     assert "dynamics.model" in err and "hovercraft" in err
     assert "one of double_integrator, unicycle, damped" in err
+
+
+#: The toy model as a module of its own, and the sitecustomize that adds its row of MODELS
+#: in every process (the pools' workers of --controls and compare too).
+TOY = '''
+from controllers.dynamics import ACCELERATION, Model
+from sim.world.dynamics import Dynamics
+
+
+class Drag(Dynamics):
+    model = Model("drag", (ACCELERATION,), False)
+    torques = True
+
+    def command(self, u, out):
+        self.u = u
+
+    @property
+    def substep(self):
+        return self._drag
+
+    def _drag(self, h, bodies, out):
+        s = bodies.read()
+        out.set(self.fleet.masses * (self.u - 0.2 * s.v), -0.2 * self.fleet.moments * s.omega)
+'''
+SITE = 'from sim.world.dynamics import MODELS\nMODELS["drag"] = "toy_drag:Drag"\n'
+
+
+def _rectform(root: Path, toy: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(toy), str(root)])}
+    code = f"import sys; from sim.cli import entry; sys.argv = ['rectform', *{args!r}]; entry()"
+    return subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True,
+                          text=True, timeout=540, env=env)
+
+
+@pytest.mark.slow
+def test_a_toy_model_added_by_one_row_goes_through_compare_and_controls(
+        root: Path, data_dir: Path, tmp_path: Path) -> None:
+    toy = tmp_path / "toy"
+    toy.mkdir()
+    (toy / "toy_drag.py").write_text(TOY)
+    (toy / "sitecustomize.py").write_text(SITE)
+    scenario = tmp_path / "drag_swap.yaml"
+    scenario.write_text((data_dir / "compare_swap.yaml").read_text().replace(
+        "name: compare_swap", "name: drag_swap") + "dynamics: {model: drag}\n")
+
+    out = tmp_path / "run"
+    res = _rectform(root, toy, "run", str(scenario), "--no-video", "--no-progress",
+                    "--controls", "--workers", "2", "--out", str(out))
+    # the run keeps its promise; each certificate is judged beside its negative control
+    # under the toy's dynamics (one that does not discriminate there fails the run: exit 1)
+    assert res.returncode in (0, 1), res.stdout + res.stderr
+    assert "certificate collision_free" in res.stdout, res.stdout
+    summary = json.loads((out / "drag_swap" / "summary.json").read_text())
+    assert summary["contact_count"] == 0
+    assert summary["certificates"]["collision_free"]["control"] == "gains.avoidance: false"
+
+    res = _rectform(root, toy, "compare", str(scenario), "--controllers", "paper,nominal",
+                    "--no-video", "--no-progress", "--workers", "2", "--out",
+                    str(tmp_path / "compare"))
+    assert res.returncode in (0, 1), res.stderr
+    data = json.loads((tmp_path / "compare" / "compare.json").read_text())
+    assert data["controllers"]["paper"]["totals"]["contacts"] == 0
+    assert data["controllers"]["nominal"]["totals"]["contacts"] >= 1  # the control fires
