@@ -1,22 +1,26 @@
 """The action of one agent: the command its dynamics accepts, as a Gymnasium space.
 
-This module is the one place the environment learns what a robot can be told. Today's
-robots are double integrators driven by a world-frame acceleration (m/s^2), so the command
-is a ``Box`` of shape ``(2,)``; a dynamics model with another command (wheel speeds, a
-force and a torque) supplies its own :class:`Command` here and nothing else changes.
+This module is the one place the environment learns what a robot can be told: the scenario's
+dynamics model declares the commands it accepts (``controllers.dynamics.Model.commands``),
+and :data:`COMMANDS` gives each a Gymnasium space. Both built-in models take a world-frame
+acceleration (m/s^2: the box's for the double integrator, its projected point's for the
+unicycle), a ``Box`` of shape ``(2,)``; a model with another command (wheel speeds, a force
+and a torque) adds its row here and nothing else changes.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from gymnasium.spaces import Box
 from numpy.typing import NDArray
 
-__all__ = ["Command", "acceleration"]
+from controllers.dynamics import ACCELERATION, Model
+
+__all__ = ["COMMANDS", "Command", "acceleration", "command_for"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,3 +87,22 @@ def acceleration(limit: float | None) -> Command:
         raise ValueError(f"u_max = {limit!r}; allowed: an acceleration > 0 (m/s^2) or None")
     high = np.full(2, np.inf if limit is None else float(limit))
     return Command(-high, high, limit)
+
+
+#: Each command a dynamics model may accept -> its action space, given the actuators' bound.
+COMMANDS: dict[str, Callable[[float | None], Command]] = {ACCELERATION: acceleration}
+
+
+def command_for(model: Model, limit: float | None) -> Command:
+    """The action of an agent under ``model``: the first of its commands with a space here.
+
+    Raises
+    ------
+    ValueError
+        The model accepts no command this module knows (naming the model and both lists).
+    """
+    for name in model.commands:
+        if name in COMMANDS:
+            return COMMANDS[name](limit)
+    raise ValueError(f"dynamics model {model.name!r} takes {', '.join(model.commands)}; "
+                     f"the environment's actions are one of {', '.join(COMMANDS)}")

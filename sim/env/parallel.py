@@ -22,7 +22,7 @@ from pettingzoo import ParallelEnv
 
 from controllers.laplacian import FormationFit
 from controllers.protocol import Observation, Task
-from sim.env.actions import Command, acceleration
+from sim.env.actions import Command, acceleration, command_for
 from sim.env.observations import Layout
 from sim.env.rewards import Progress, Reward, Transition, contact_counts, lost_links
 from sim.pipeline.simulation import Simulation, StepInfo, resolve
@@ -151,7 +151,8 @@ class RectformEnv(ParallelEnv[str, dict[str, NDArray[np.float64]], NDArray[np.fl
             self.close()  # another seed may draw other sizes: a renderer of its own
         self.simulation = Simulation(setup)
         self.setup, self.task = setup, self.simulation.sensor.task
-        self.command: Command = acceleration(_limit(setup))
+        self.command: Command = command_for(self.simulation.world.dynamics.model,
+                                            _limit(setup))
         self._fit = FormationFit(setup.law.beta)
         self._live = np.ones(setup.n, bool)
         self._frozen = np.zeros(setup.n, bool)

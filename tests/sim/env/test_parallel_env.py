@@ -19,6 +19,7 @@ from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 from sim.env import parallel_env
 from sim.scenario import load
+from sim.scenario import loads as load_text
 
 ROOT = Path(__file__).resolve().parents[3]
 SWAP = ROOT / "scenarios" / "theorem1_swap.yaml"
@@ -233,3 +234,25 @@ def test_without_pettingzoo_the_import_names_the_extra(monkeypatch):
         monkeypatch.delitem(sys.modules, name)
     with pytest.raises(ImportError, match=r"optional extra 'env'.*rectform\[env\]"):
         importlib.import_module("sim.env")
+
+
+def _unicycle_swap():
+    import yaml
+    doc = yaml.safe_load(SWAP.read_text())
+    doc["dynamics"] = {"model": "unicycle", "projection": 0.15, "wheel_radius": 0.05,
+                       "wheel_base": 0.3, "max_wheel_speed": 40.0}
+    doc.pop("expect", None)
+    return load_text(yaml.safe_dump(doc))
+
+
+def test_the_action_is_the_command_the_dynamics_model_accepts(monkeypatch):
+    from controllers.dynamics import Model
+    from sim.env import actions
+
+    env = parallel_env(_unicycle_swap(), duration=0.2)
+    parallel_api_test(env, num_cycles=30)  # the projected point's acceleration, a Box (2,)
+    env.reset(seed=0)
+    assert env.action_space(env.possible_agents[0]).shape == (2,)
+    # negative control: a model whose command has no space here is refused naming both
+    with pytest.raises(ValueError, match=r"takes wheel_speeds.*one of acceleration"):
+        actions.command_for(Model("tank", ("wheel_speeds",), False), None)
