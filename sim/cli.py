@@ -14,12 +14,13 @@ import sys
 import warnings
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 # Commands import what they need (pydantic, numpy, the simulator) when they run, so that
 # --help and schema start fast.
 if TYPE_CHECKING:
     from sim.ci.session import Session
+    from sim.core.summary import Summary as SummaryType
     from sim.diagnose.prediction import Prediction
     from sim.record.results import Result
     from sim.scenario import Scenario, Setup
@@ -59,10 +60,9 @@ def _warnings_to_stderr(f: Path) -> Iterator[None]:
 
 
 def _print_table(rows: list[list[str]]) -> None:
-    from sim.ci.digest import COLUMNS as _COLUMNS
-    widths = [max(len(r[c]) for r in [list(_COLUMNS), *rows]) for c in range(len(_COLUMNS))]
-    for r in [list(_COLUMNS), *rows]:
-        print("  ".join(x.ljust(w) for x, w in zip(r, widths, strict=True)), flush=True)
+    from sim.ci.digest import COLUMNS
+    from sim.core.table import text
+    print(text(COLUMNS, rows), end="", flush=True)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -80,6 +80,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _run_files(args: argparse.Namespace, ci: Session) -> int:
     from sim.ci.digest import expectation_message, table_row
+    from sim.record.results import Result
     from sim.scenario import ScenarioError, load
     files = _scenario_files(args.files)
     overrides = {k: v for k, v in (("fps", args.fps), ("size", args.size)) if v is not None}
@@ -116,11 +117,18 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
         try:
             with _warnings_to_stderr(f):
                 res, video, plot = _run_one(setup, out, video, plot, args)
+            if args.controls:
+                res = _with_controls(f, sc, res, args)
+                if out is not None:
+                    res.write(out)
         except KeyboardInterrupt as exc:
-            if exc.args and hasattr(exc.args[0], "summary"):
+            partial = exc.args[0] if exc.args and isinstance(exc.args[0], Result) else None
+            if partial is not None:
+                if args.controls and out is not None:
+                    partial.write(out)
                 print(f"interrupted: partial results of {name}"
                       + (f" kept in {out}" if out else ""), file=sys.stderr)
-                ci.ran(f, sc, exc.args[0].summary, out=out, video=video, plot=plot)
+                ci.ran(f, sc, partial.summary, out=out, video=video, plot=plot)
             ci.not_run(zip(files[k + 1:], scenarios[k + 1:], strict=True),
                        "interrupted (Ctrl-C)")
             return EXIT_INTERRUPTED
@@ -131,7 +139,6 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
             raise
         summary = res.summary
         if args.controls:
-            summary = _with_controls(f, sc, summary, out, args)
             notes.extend(_certificate_lines(name, summary))
         ci.ran(f, sc, summary, out=out, video=video, plot=plot)
         rows.append(table_row(summary))
@@ -151,7 +158,8 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
 def _run_one(setup: Setup, out: Path | None, video: Path | None, plot: Path | None,
              args: argparse.Namespace) -> tuple[Result, Path | None, Path | None]:
     """One scenario's run, with its video and record unless they are current
-    (``--only-changed``); the video and plot paths that were drawn."""
+    (``--only-changed``); the video and plot paths that were drawn. With ``--controls`` the
+    run writes nothing in ``out``: the summary is written once, with the certificates."""
     from sim.figures.records import (
         make_record,
         media_current,
@@ -161,6 +169,8 @@ def _run_one(setup: Setup, out: Path | None, video: Path | None, plot: Path | No
     )
     from sim.pipeline.runner import run
     res = None
+    if args.controls:
+        out = None
     if video is not None and args.only_changed:
         res = run(setup, out=out, progress=not args.no_progress, margins=args.margins)
         if media_current(video, plot, res.summary, setup):
@@ -177,25 +187,25 @@ def _run_one(setup: Setup, out: Path | None, video: Path | None, plot: Path | No
     return res, video, plot
 
 
-def _with_controls(f: Path, sc: Scenario, summary: dict[str, Any], out: Path | None,
-                   args: argparse.Namespace) -> dict[str, Any]:
-    """The summary with the certificates' negative controls (``--controls``), rewritten
-    in ``out``; a certificate that does not discriminate fails the run."""
+def _with_controls(f: Path, sc: Scenario, res: Result, args: argparse.Namespace) -> Result:
+    """The run with the certificates' negative controls (``--controls``) in its summary; a
+    certificate that does not discriminate fails the run. Ctrl-C during the controls raises
+    ``KeyboardInterrupt(res)``: the run as it was, without them."""
+    import dataclasses
+
     from sim.certificates.runs import certify
-    from sim.record.results import write_summary
-    print(f"{summary['scenario']}: running the certificates' negative controls",
+    from sim.record.summary import with_certificates
+    print(f"{res.summary['scenario']}: running the certificates' negative controls",
           file=sys.stderr, flush=True)
-    found = certify(f.read_text(encoding="utf-8"), str(f), sc, seed=args.seed,
-                    workers=args.workers)
-    certs = found["certificates"]
-    summary = {**summary, "controls": found["perturbation"], "certificates": certs,
-               "passed": summary["passed"] and all(c["discriminates"] for c in certs.values())}
-    if out is not None:
-        write_summary(out / "summary.json", summary)
-    return summary
+    try:
+        found = certify(f.read_text(encoding="utf-8"), str(f), sc, seed=args.seed,
+                        workers=args.workers)
+    except KeyboardInterrupt:
+        raise KeyboardInterrupt(res) from None
+    return dataclasses.replace(res, summary=with_certificates(res.summary, found))
 
 
-def _certificate_lines(name: str, summary: dict[str, Any]) -> list[str]:
+def _certificate_lines(name: str, summary: SummaryType) -> list[str]:
     from sim.certificates.verdict import describe, lines
     certs = summary["certificates"]
     if not certs:
@@ -274,7 +284,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_schema(args: argparse.Namespace) -> int:
-    if args.fresh:
+    if args.summary:
+        from sim.core.summary import json_schema as summary_schema
+        print(json.dumps(summary_schema(), indent=2))
+    elif args.fresh:
         from sim.scenario import json_schema
         print(json.dumps(json_schema(), indent=2))
     else:
@@ -380,9 +393,12 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--margins", action="store_true", help=f"also print {_MARGINS}")
     v.set_defaults(func=_cmd_validate)
 
-    s = sub.add_parser("schema", help="print the JSON Schema of scenario files")
+    s = sub.add_parser("schema", help="print the JSON Schema of scenario files "
+                       "(or of summary.json)")
     s.add_argument("--fresh", action="store_true",
                    help="generate it from the scenario model (what the shipped file holds)")
+    s.add_argument("--summary", action="store_true",
+                   help="the JSON Schema of summary.json (sim/core/summary.py) instead")
     s.set_defaults(func=_cmd_schema)
 
     b = sub.add_parser("bench", help="time controller, physics and audit per agent-step")

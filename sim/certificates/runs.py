@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from sim.certificates.verdict import BREAKS, CERTIFICATES, PERTURBATION, RUNS
+from sim.core.summary import Summary
 from sim.pipeline.runner import run
 from sim.scenario import Scenario, ScenarioWarning, loads
 from sim.sweep.backends import PoolBackend
@@ -75,7 +76,7 @@ class _Job(Task):
     control: Control | None = None
 
 
-def _outcome(summary: Mapping[str, Any]) -> dict[str, Any]:
+def _outcome(summary: Summary) -> dict[str, Any]:
     contacts = summary["contacts"]
     return {"completed": summary["status"] == "completed",
             "contacts": int(summary["contact_count"]),

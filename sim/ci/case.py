@@ -6,9 +6,9 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from sim.ci.digest import COLUMNS, problems, table_row, verdict
+from sim.core.summary import Summary
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,7 @@ class Case:
 
     file: Path
     name: str
-    summary: Mapping[str, Any] | None = None
+    summary: Summary | None = None
     error: str | None = None
     skipped: str | None = None
     crash: str | None = None

@@ -10,27 +10,29 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-#: Columns of :func:`table_row`.
 from sim.certificates.verdict import problems as certificate_problems
+
+#: Columns of :func:`table_row`.
+from sim.core.summary import Summary
 
 COLUMNS = ("scenario", "passed", "min clear (pymunk)", "contacts", "links lost",
            "form. error", "wall s")
 
 
-def least_clearance(summary: Mapping[str, Any]) -> float | None:
+def least_clearance(summary: Summary) -> float | None:
     """pymunk's least clearance to agents and obstacles (m); None beyond the audit radius."""
     clr = summary["min_clearance"]
     pm = [x for x in (clr["agents"]["pymunk"], clr["obstacles"]["pymunk"]) if x is not None]
     return min(pm) if pm else None
 
 
-def clearance_text(summary: Mapping[str, Any]) -> str:
+def clearance_text(summary: Summary) -> str:
     """:func:`least_clearance` to 4 decimals, or ``>R`` with R the audit radius."""
     least = least_clearance(summary)
     return f"{least:.4f}" if least is not None else f">{summary['min_clearance']['audit_radius']}"
 
 
-def verdict(summary: Mapping[str, Any]) -> str:
+def verdict(summary: Summary) -> str:
     """``"passed"``, ``"failed"`` (an expectation failed) or the status of a run that did not
     complete (``"diverged"``, ``"interrupted"``)."""
     if summary["passed"]:
@@ -43,7 +45,7 @@ def _number(x: Any, spec: str) -> str:
     return "none" if x is None else format(float(x), spec)
 
 
-def table_row(summary: Mapping[str, Any]) -> list[str]:
+def table_row(summary: Summary) -> list[str]:
     """One row of the terminal table, under :data:`COLUMNS`."""
     word = verdict(summary)
     status = {"passed": "yes", "failed": "NO"}.get(word, word.upper())
@@ -53,7 +55,7 @@ def table_row(summary: Mapping[str, Any]) -> list[str]:
             _number(summary["wall_time"], ".1f")]
 
 
-def key_metrics(summary: Mapping[str, Any]) -> dict[str, Any]:
+def key_metrics(summary: Summary) -> dict[str, Any]:
     """The numbers a CI page shows for a run, by name.
 
     Keys: ``contacts``, ``least_clearance`` (m, pymunk; None beyond the audit radius),
@@ -83,7 +85,7 @@ def show(value: Any) -> str:
     return str(value)
 
 
-def failed_expectations(summary: Mapping[str, Any]) -> list[Mapping[str, Any]]:
+def failed_expectations(summary: Summary) -> list[Mapping[str, Any]]:
     """The entries of ``summary["expectations"]`` that did not pass, in order."""
     return [e for e in summary["expectations"] if not e["passed"]]
 
@@ -94,7 +96,7 @@ def expectation_message(e: Mapping[str, Any]) -> str:
             f"observed {show(e['observed'])}")
 
 
-def problems(summary: Mapping[str, Any]) -> list[str]:
+def problems(summary: Summary) -> list[str]:
     """Why a run did not pass, one line each: how it ended (if it did not complete), then
     every failed expectation, then every certificate that does not discriminate (with
     ``--controls``). Empty for a passing run."""

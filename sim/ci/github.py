@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING
 
 from sim.ci.case import Row
 from sim.ci.digest import COLUMNS, expectation_message, failed_expectations
+from sim.core import table
+from sim.core.summary import Summary
 
 if TYPE_CHECKING:
     from sim.scenario import ScenarioError
@@ -67,7 +69,7 @@ def invalid_annotations(exc: ScenarioError, env: Mapping[str, str] = os.environ)
     return out
 
 
-def expectation_annotations(file: str | Path, summary: Mapping[str, object],
+def expectation_annotations(file: str | Path, summary: Summary,
                             lines: Mapping[str, int | None],
                             env: Mapping[str, str] = os.environ) -> list[str]:
     """One annotation per failed expectation (on its line of the ``expect:`` block), or one for
@@ -97,12 +99,9 @@ _MARK = {"passed": "✅ passed", "failed": "❌ failed", "invalid": "❌ invalid
 def summary_markdown(rows: Sequence[Row], title: str = "rectform") -> str:
     """The step summary: one table row per scenario, then what each failing one broke."""
     passed = sum(1 for r in rows if r.kind == "passed")
+    cells = [[r.cells[0], _MARK.get(r.kind, f"❌ {r.kind}"), *r.cells[2:]] for r in rows]
     lines = [f"### {title}: {passed} of {len(rows)} scenarios passed", "",
-             "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
-    for r in rows:
-        cells = list(r.cells)
-        cells[1] = _MARK.get(r.kind, f"❌ {r.kind}")
-        lines.append("| " + " | ".join(_cell(x) for x in cells) + " |")
+             table.markdown(COLUMNS, cells).rstrip("\n")]
     failing = [r for r in rows if r.kind not in ("passed", "skipped")]
     if failing:
         lines.append("")

@@ -47,6 +47,8 @@ from typing import TYPE_CHECKING, Any
 
 import pytest
 
+from sim.core.summary import Summary
+
 if TYPE_CHECKING:
     from sim.scenario import Scenario
 
@@ -176,7 +178,7 @@ class ScenarioItem(pytest.Item):
         self.scenario = scenario
         self.seed = seed
         self.key = key
-        self.summary: dict[str, Any] | None = None
+        self.summary: Summary | None = None
         self.files: dict[str, Path] = {}
         #: Set for a scenario whose full run CI skips (``# rectform: no-full-run-in-ci``).
         self.skip_reason: str | None = None
@@ -210,7 +212,7 @@ class ScenarioItem(pytest.Item):
                       f"replay: {replay_command(shown, result.summary['seed'])}"]
             raise ScenarioFailed("\n".join(lines))
 
-    def _stale(self, summary: dict[str, Any]) -> list[str]:
+    def _stale(self, summary: Summary) -> list[str]:
         """Why the committed record of this run no longer describes it (``--rectform-records``)."""
         folder = self.config.getoption("rectform_records")
         if folder is None or self.seed is not None:

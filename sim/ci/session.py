@@ -12,11 +12,11 @@ import os
 import traceback
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
 
 from sim.ci import github
 from sim.ci.case import Case
 from sim.ci.junit import write_junit
+from sim.core.summary import Summary
 from sim.scenario import Scenario, ScenarioError
 
 
@@ -66,7 +66,7 @@ class Session:
         text = "".join(traceback.format_exception(exc))
         self.cases.append(Case(file, scenario.name or file.stem, crash=text))
 
-    def ran(self, file: Path, scenario: Scenario, summary: Mapping[str, Any], *,
+    def ran(self, file: Path, scenario: Scenario, summary: Summary, *,
             out: Path | None, video: Path | None, plot: Path | None) -> None:
         """``file`` ran: its summary and where the run's files were asked to go."""
         files: dict[str, Path] = {}

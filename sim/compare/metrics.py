@@ -16,6 +16,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from sim.compare.contenders import Contender
+from sim.core.table import text
 from sim.record.causes import FIRST, why
 from sim.sweep.rows import outcomes
 from sim.sweep.stats import distribution, proportion
@@ -184,15 +185,12 @@ def table(data: Mapping[str, Any]) -> str:
     effort, chattering and time per agent-step are medians (with one run: that run's
     values); ``why`` is :func:`why`.
     """
-    rows = [list(_HEAD)] + [_cells(label, e) for label, e in data["controllers"].items()]
-    widths = [max(len(r[c]) for r in rows) for c in range(len(_HEAD))]
-    lines = ["  ".join(x.ljust(w) for x, w in zip(r, widths, strict=True)).rstrip()
-             for r in rows]
+    rows = [_cells(label, e) for label, e in data["controllers"].items()]
     runs = data["runs"]
     head = (f"{data['scenario']}: {runs} run{'s' * (runs > 1)} per controller"
             + (" (totals, least clearance, largest |u|, medians of the rest)"
                if runs > 1 else ""))
-    return "\n".join([head, *lines])
+    return head + "\n" + text(_HEAD, rows).rstrip("\n")
 
 
 def exit_rule(data: Mapping[str, Any]) -> list[str]:

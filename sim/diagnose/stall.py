@@ -55,12 +55,13 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from controllers.sensing import Near
+from sim.core.summary import Stall
 
 if TYPE_CHECKING:  # pragma: no cover
     from sim.scenario import Setup
@@ -179,7 +180,7 @@ class _Stall:
             if len(arr):
                 seen.update(map(tuple, arr.tolist()))
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self) -> Stall:
         kinds = [k for k, seen in zip(KINDS, self.pairs, strict=True) if seen]
         return {
             "start": self.start, "end": self.end, "ongoing": self.open,
@@ -342,7 +343,7 @@ class StallDetector:
         last.end = t
         last.add(held)
 
-    def stalls(self) -> list[dict[str, Any]]:
+    def stalls(self) -> list[Stall]:
         """Every stall so far as a plain dict (``summary.json``'s ``stalls``).
 
         Keys: ``start`` (s, the start of the two windows in which it was first seen, or of

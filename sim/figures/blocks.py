@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from sim.core.summary import Summary, check_version
 from sim.figures import comparison, failures
 from sim.figures.records import read_record
 from sim.record.io import atomic_path
@@ -56,14 +57,14 @@ def _results(records: Records) -> str:
     return table(summaries, "videos")
 
 
-def _with_medians(record: Mapping[str, Any]) -> dict[str, Any]:
+def _with_medians(record: Mapping[str, Any]) -> Summary:
     """The record's summary, its sensitive figures replaced by their median over the nominal
     and the perturbed starts (``median_of`` says over how many)."""
-    summary = dict(record["summary"])
+    summary = check_version(record["summary"], "record").copy()
     spread = record.get("perturbed")
     if not spread or not spread["sensitive"]:
         return summary
-    form = dict(summary["formation"])
+    form = summary["formation"].copy()
     errors = [form["final_error"], *spread["final_error"]]
     form["final_error"], form["median_of"] = statistics.median(errors), len(errors)
     pred = dict(summary["prediction"])

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from sim.core.summary import SCHEMA_VERSION, Summary
 from sim.record.io import atomic_path
 from sim.record.provenance import MEDIA_PACKAGES, RESULT_PACKAGES
 from sim.record.results import jsonable
@@ -74,8 +75,8 @@ def render_digest() -> str:
     return h.hexdigest()
 
 
-def make_record(summary: Mapping[str, Any], setup: Setup,
-                perturbed: Sequence[Mapping[str, Any]] = ()) -> dict[str, Any]:
+def make_record(summary: Summary, setup: Setup,
+                perturbed: Sequence[Summary] = ()) -> dict[str, Any]:
     """The record of a run: its summary without timings, the digests of its inputs, and the
     figures of the ``perturbed`` runs (:func:`perturbed_runs`), if any."""
     record: dict[str, Any] = {"format": FORMAT,
@@ -108,7 +109,7 @@ def perturb(setup: Setup, k: int, scale: float = PERTURBATION) -> Setup:
     return dataclasses.replace(setup, p0=p0)
 
 
-def perturbed_runs(setup: Setup, runs: int) -> list[dict[str, Any]]:
+def perturbed_runs(setup: Setup, runs: int) -> list[Summary]:
     """The summaries of ``runs`` headless runs from :func:`perturb` starts 1 .. runs (none
     above :data:`SENSITIVITY_MAX_AGENTS` agents)."""
     if setup.n > SENSITIVITY_MAX_AGENTS:
@@ -136,7 +137,7 @@ def read_record(path: str | Path) -> dict[str, Any] | None:
     return data if isinstance(data, dict) and data.get("format") == FORMAT else None
 
 
-def media_current(video: str | Path, plot: str | Path | None, summary: Mapping[str, Any],
+def media_current(video: str | Path, plot: str | Path | None, summary: Summary,
                   setup: Setup) -> bool:
     """True when the media of ``video`` (its poster, and ``plot`` if asked for) exist and
     their record says they show this run, drawn by this code: nothing to draw again."""
@@ -167,14 +168,19 @@ def _get(summary: Mapping[str, Any], path: tuple[str, ...]) -> Any:
     return x
 
 
-def differences(fresh: Mapping[str, Any], record: Mapping[str, Any]) -> list[str]:
+def differences(fresh: Summary, record: Mapping[str, Any]) -> list[str]:
     """How a fresh run's summary differs from a record: empty when it is the recorded run.
 
-    Bit for bit (the trajectory digest) where :func:`same_bits`; else every figure of
-    :data:`TOLERANCES` within its tolerance, but a sensitive one (its spread over the
+    A record of another summary ``schema_version`` differs whatever it holds (it is drawn
+    again). Bit for bit (the trajectory digest) where :func:`same_bits`; else every figure
+    of :data:`TOLERANCES` within its tolerance, but a sensitive one (its spread over the
     perturbed starts above :data:`SENSITIVE`), which is not compared.
     """
     old, fresh = record["summary"], jsonable(fresh)
+    found = old.get("schema_version")
+    if found != SCHEMA_VERSION:
+        return [f"recorded summary of schema_version {'none' if found is None else found}; "
+                f"this rectform writes schema_version {SCHEMA_VERSION}"]
     if same_bits(fresh, old):
         if fresh["trajectory_sha256"] == old["trajectory_sha256"]:
             return []

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from controllers.laplacian import FormationFit
 from controllers.protocol import Controller, Sensor
 from controllers.registry import make_controller
+from sim.core.summary import Status
 from sim.diagnose.margins import Margins, comms_latency, warn_setup
 from sim.diagnose.margins import margins as predict_margins
 from sim.diagnose.prediction import Prediction, predict, warn, warn_settling
@@ -192,6 +193,7 @@ class Simulation:
         :class:`SimulationError`, ``"interrupted"`` after :meth:`interrupt`, and ``"stopped"``
         when the caller stopped stepping early.
         """
+        status: Status
         if self._failure is not None:
             status, reason = "diverged", self._failure
         elif self._interrupted:
@@ -202,12 +204,12 @@ class Simulation:
             status, reason = "stopped", f"stopped at t = {self.t:g} s of {self.setup.duration:g} s"
         traj = self.trajectory()
         wall = time.perf_counter() - self._wall0
+        disturbances = (self._disturbances_block(traj) if self.setup.disturbances is not None
+                        else None)
         summary = build_summary(self.setup, self.recorder, self.world.contacts, traj,
                                 status, reason, wall, self.prediction, self.stalls.stalls(),
-                                self._controller_block(), self.margins)
-        summary["failures"] = self.causes.block()
-        if self.setup.disturbances is not None:
-            summary["disturbances"] = self._disturbances_block(traj)
+                                self._controller_block(), self.causes.block(), disturbances,
+                                self.margins)
         return Result(self.setup, summary, traj, list(self.world.contacts))
 
     def _disturbances_block(self, traj: dict[str, NDArray[np.generic]]) -> dict[str, Any]:

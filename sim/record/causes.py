@@ -46,6 +46,7 @@ from controllers.geometry import Features, closest_features, signed_distance
 from controllers.paper import PaperController
 from controllers.protocol import Controller
 from controllers.sensing import Rectangles
+from sim.core.summary import Failures
 from sim.pipeline.info import StepInfo
 from sim.record.metrics import StepRecorder, closing_speed
 from sim.record.tally import entries
@@ -191,7 +192,7 @@ class CauseRecorder:
         return events + [_Event(info.t, "link_lost", int(self.links[k, 0]),
                                 int(self.links[k, 1]), False) for k in new]
 
-    def block(self) -> dict[str, Any]:
+    def block(self) -> Failures:
         """summary.json's ``failures``: ``events`` (how many), ``by_cause`` (events per
         cause; an event may have several), ``first`` (the first :data:`FIRST` events with
         their causes and evidence)."""

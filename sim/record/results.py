@@ -18,6 +18,7 @@ import numpy as np
 from sim.record.io import atomic_path
 
 if TYPE_CHECKING:  # pragma: no cover
+    from sim.core.summary import Summary
     from sim.scenario import Setup
     from sim.world.space import Contact
 
@@ -30,7 +31,7 @@ class Result:
     (as in trajectory.npz), pymunk's contacts and how the run ended."""
 
     setup: Setup
-    summary: dict[str, Any]
+    summary: Summary
     trajectory: dict[str, np.ndarray]
     contacts: list[Contact] = field(default_factory=list)
 

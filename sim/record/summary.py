@@ -9,12 +9,22 @@ import numpy as np
 
 from controllers.avoidance import mu3_bound
 from controllers.laplacian import fit_formation
+from sim.core.summary import (
+    SCHEMA_VERSION,
+    Certificate,
+    Expectation,
+    Failures,
+    Parameters,
+    Stall,
+    Status,
+    Summary,
+)
 from sim.diagnose import prediction as predicted
 from sim.diagnose.margins import Margins
 from sim.diagnose.margins import summary as margin_summary
 from sim.diagnose.prediction import Prediction
 from sim.record.metrics import StepRecorder, settle_time
-from sim.record.provenance import provenance
+from sim.record.provenance import machine, versions
 from sim.record.results import trajectory_digest
 from sim.scenario import Setup
 from sim.world.space import AGENT_AGENT, Contact
@@ -36,12 +46,15 @@ def without_timings(summary: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
-                  traj: Mapping[str, np.ndarray], status: str, reason: str | None,
-                  wall: float, prediction: Prediction, stalls: list[dict[str, Any]],
-                  controller: Mapping[str, Any], margins: Margins | None = None
-                  ) -> dict[str, Any]:
-    """The content of ``summary.json``: parameters, pymunk's verdict, metrics, expectations
-    (and the predicted ``margins`` when given)."""
+                  traj: Mapping[str, np.ndarray], status: Status, reason: str | None,
+                  wall: float, prediction: Prediction, stalls: list[Stall],
+                  controller: Mapping[str, Any], failures: Failures,
+                  disturbances: Mapping[str, Any] | None = None,
+                  margins: Margins | None = None) -> Summary:
+    """The content of ``summary.json``: parameters, pymunk's verdict, metrics, expectations,
+    what preceded failures (and the disturbances' block and the predicted ``margins`` when
+    given). The one place a summary is made; :func:`with_certificates` adds the verdicts of
+    ``rectform run --controls`` to it."""
     g, law = s.gains, s.law
     series = rec.trimmed()
     n_steps = rec.k
@@ -53,26 +66,17 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
     v_final = traj["v"][-1] if len(traj["v"]) else s.v0
     worst = rec.worst_entry
     lost_pairs = s.links[rec.lost].tolist()
-    summary: dict[str, Any] = {
+    summary: Summary = {
+        "schema_version": SCHEMA_VERSION,
         "scenario": s.name,
-        "source": s.source,
+        "source": None if s.source is None else str(s.source),
         "seed": s.seed,
         "status": status,
         "reason": reason,
         "trajectory_sha256": trajectory_digest(traj),
-        **provenance(),
-        "parameters": {
-            "n": law.n, "mode": "leader-follower" if len(law.leaders) else "leaderless",
-            "leaders": law.leaders, "alpha": law.alpha, "alpha_bound": law.alpha_bound,
-            "r_a": g.r_a, "R_a": g.R_a, "mu1": g.mu1, "mu3": g.mu3,
-            "r_m": g.r_m, "R_m": g.R_m, "mu2": g.mu2, "mu4": g.mu4,
-            "eps": g.eps, "delta": g.delta, "avoidance": g.avoidance,
-            "obstacle_avoidance": g.obstacle_avoidance,
-            "maintenance": g.maintenance, "dt": s.dt, "substeps": s.substeps,
-            "duration": s.duration, "clearance_radius": s.clearance_radius,
-            "sensing_edges": len(law.sensing), "maintained_links": len(s.links),
-            "obstacles": len(s.obstacles),
-        },
+        "versions": dict(versions()),
+        "platform": dict(machine()),
+        "parameters": _parameters(s),
         "collision_free": status == "completed" and not contacts,
         "contact_count": len(contacts),
         "contacts": [{"t": c.t, "kind": "agent-agent" if c.kind == AGENT_AGENT
@@ -97,7 +101,7 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
         "entry_speed": {
             "worst_agents": worst, "worst_obstacles": rec.worst_entry_obstacle,
             "mu3": g.mu3,
-            "mu3_bound": mu3_bound(max(worst, rec.worst_entry_obstacle), g.r_a, g.R_a),
+            "mu3_bound": float(mu3_bound(max(worst, rec.worst_entry_obstacle), g.r_a, g.R_a)),
         },
         "chattering": {"mean": float(rec.tv.mean()) / max(duration, 1e-12),
                        "max": float(rec.tv.max(initial=0.0)) / max(duration, 1e-12)},
@@ -110,11 +114,34 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
         "stalls": stalls,
         "steps": n_steps,
         "wall_time": wall,
+        "expectations": [],
+        "passed": False,
+        "failures": failures,
     }
+    if disturbances is not None:
+        summary["disturbances"] = dict(disturbances)
     summary["expectations"] = evaluate(s.expect, summary)
     summary["passed"] = status == "completed" and all(
         e["passed"] for e in summary["expectations"])
     return summary
+
+
+def _parameters(s: Setup) -> Parameters:
+    """summary.json's ``parameters``: the law's and the run's, as the scenario resolved them."""
+    g, law = s.gains, s.law
+    return {
+        "n": law.n, "mode": "leader-follower" if len(law.leaders) else "leaderless",
+        "leaders": [int(k) for k in law.leaders], "alpha": law.alpha,
+        "alpha_bound": law.alpha_bound,
+        "r_a": g.r_a, "R_a": g.R_a, "mu1": g.mu1, "mu3": g.mu3,
+        "r_m": g.r_m, "R_m": g.R_m, "mu2": g.mu2, "mu4": g.mu4,
+        "eps": g.eps, "delta": g.delta, "avoidance": g.avoidance,
+        "obstacle_avoidance": g.obstacle_avoidance,
+        "maintenance": g.maintenance, "dt": s.dt, "substeps": s.substeps,
+        "duration": s.duration, "clearance_radius": s.clearance_radius,
+        "sensing_edges": len(law.sensing), "maintained_links": len(s.links),
+        "obstacles": len(s.obstacles),
+    }
 
 
 def _prediction(s: Setup, prediction: Prediction, final_p: np.ndarray,
@@ -137,7 +164,19 @@ def _nanmax(x: np.ndarray) -> float | None:
     return float(x.max()) if len(x) else None
 
 
-def evaluate(expect: Any, summary: dict[str, Any]) -> list[dict[str, Any]]:
+def with_certificates(summary: Summary, found: Mapping[str, Any]) -> Summary:
+    """``summary`` with the certificates' negative controls (``rectform run --controls``,
+    :func:`sim.certificates.runs.certify`'s result); a certificate that does not
+    discriminate fails the run."""
+    certs: dict[str, Certificate] = found["certificates"]
+    out = summary.copy()
+    out["controls"] = found["perturbation"]
+    out["certificates"] = certs
+    out["passed"] = summary["passed"] and all(c["discriminates"] for c in certs.values())
+    return out
+
+
+def evaluate(expect: Any, summary: Summary) -> list[Expectation]:
     """Check each expectation of the scenario's ``expect:`` block against the summary."""
     settle = summary["formation"]["settle_time"]
     observed = {
@@ -158,7 +197,7 @@ def evaluate(expect: Any, summary: dict[str, Any]) -> list[dict[str, Any]]:
         "links_lost_at_least": lambda want, got: got >= want,
         "no_stall": lambda want, got: got == want,
     }
-    out = []
+    out: list[Expectation] = []
     for name, check in checks.items():
         want = getattr(expect, name, None)
         if want is None:

@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from sim.core.summary import Summary, SummaryVersionError, check_version
+
 SUMMARY_FILE, TRAJECTORY_FILE, SWEEP_FILE = "summary.json", "trajectory.npz", "sweep.json"
 ROBUSTNESS_FILE = "robustness.json"
 
@@ -33,7 +35,7 @@ class RunEntry:
     """
 
     folder: Path
-    summary: dict[str, Any]
+    summary: Summary
     files: dict[str, Path] = field(default_factory=dict)
 
     @property
@@ -88,7 +90,10 @@ def find_runs(out_dir: Path, video_dir: Path | None = None,
     runs = []
     for path in sorted(out_dir.rglob(SUMMARY_FILE)):
         folder = path.parent
-        summary = _read_json(path, ("scenario", "status", "passed", "expectations"))
+        try:
+            summary = check_version(_read_json(path, ()), path)
+        except SummaryVersionError as e:
+            raise ReportError(str(e)) from None
         files = {"summary": path}
         if (folder / TRAJECTORY_FILE).is_file():
             files["trajectory"] = folder / TRAJECTORY_FILE

@@ -9,11 +9,13 @@ this table over the committed records (:mod:`sim.figures.blocks`).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
+
+from sim.core.summary import Summary, read_summary
+from sim.core.table import markdown
 
 HEADER = ("scenario", "video", "passed", "contacts", "min clearance agents / obstacles (m)",
           "ctl - pymunk", "links lost (max d / R_m)", "final formation error",
@@ -33,7 +35,7 @@ def _notes(never: bool, median_of: int | None) -> str:
     return f" ({'; '.join(notes)})" if notes else ""
 
 
-def row(summary: Mapping[str, Any], video_dir: str = "videos") -> list[str]:
+def row(summary: Summary, video_dir: str = "videos") -> list[str]:
     """The cells of one run's row."""
     s, c = summary, summary["min_clearance"]
     radius = c["audit_radius"]
@@ -63,11 +65,9 @@ def _grade_note(pred: Mapping[str, Any]) -> str:
     return " (cannot form)" if pred["grade"]["kind"] == "cannot_form" else ""
 
 
-def table(summaries: Sequence[Mapping[str, Any]], video_dir: str = "videos") -> str:
+def table(summaries: Sequence[Summary], video_dir: str = "videos") -> str:
     """The Markdown table of ``summaries``, in the given order."""
-    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
-    lines += ["| " + " | ".join(row(s, video_dir)) + " |" for s in summaries]
-    return "\n".join(lines) + "\n"
+    return markdown(HEADER, [row(s, video_dir) for s in summaries])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -80,7 +80,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not files:
         print(f"error: no <scenario>/summary.json under {args.out_dir}", file=sys.stderr)
         return 2
-    print(table([json.loads(f.read_text()) for f in files], args.video_dir), end="")
+    try:
+        summaries = [read_summary(f) for f in files]
+    except (OSError, ValueError) as exc:  # SummaryVersionError is a ValueError
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(table(summaries, args.video_dir), end="")
     return 0
 
 

@@ -16,6 +16,8 @@ from urllib.parse import quote
 
 from sim.certificates.verdict import describe
 from sim.ci.digest import COLUMNS, problems, show, table_row, verdict
+from sim.core import table
+from sim.core.summary import Complex, Summary, as_complex
 from sim.record.causes import why
 from sim.record.io import atomic_path
 from sim.report.collect import (
@@ -61,14 +63,7 @@ def _link(target: Path, base: Path, text: str) -> str:
 def _table(heads: Sequence[str], rows: Sequence[Sequence[str]], cls: str = "",
            row_classes: Sequence[str] | None = None) -> str:
     """A table of already escaped cells."""
-    head = "".join(f"<th>{escape(h)}</th>" for h in heads)
-    body = []
-    for k, row in enumerate(rows):
-        rc = f' class="{row_classes[k]}"' if row_classes else ""
-        body.append(f"<tr{rc}>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>")
-    attr = f' class="{cls}"' if cls else ""
-    return (f"<table{attr}><thead><tr>{head}</tr></thead><tbody>" + "".join(body)
-            + "</tbody></table>")
+    return table.html(heads, rows, cls, row_classes, raw=True)
 
 
 def _anchor(run: RunEntry, base: Path) -> str:
@@ -76,17 +71,14 @@ def _anchor(run: RunEntry, base: Path) -> str:
 
 
 def _overview(runs: Sequence[RunEntry], base: Path) -> str:
-    body = []
+    rows = []
     for run in runs:
         cells = [escape(x) for x in table_row(run.summary)]
-        cls = "pass" if run.summary["passed"] else "fail"
-        name = f'<td><a href="#{_anchor(run, base)}">{cells[0]}</a></td>'
-        word = f'<td class="verdict">{escape(verdict(run.summary).upper())}</td>'
-        rest = "".join(f"<td>{c}</td>" for c in cells[2:])
-        body.append(f'<tr class="{cls}">{name}{word}{rest}</tr>')
-    head = "".join(f"<th>{escape(h)}</th>" for h in (COLUMNS[0], "result", *COLUMNS[2:]))
-    return (f'<table class="runs"><thead><tr>{head}</tr></thead><tbody>' + "".join(body)
-            + "</tbody></table>")
+        rows.append([f'<a href="#{_anchor(run, base)}">{cells[0]}</a>',
+                     escape(verdict(run.summary).upper()), *cells[2:]])
+    return table.html((COLUMNS[0], "result", *COLUMNS[2:]), rows, "runs",
+                      ["pass" if r.summary["passed"] else "fail" for r in runs],
+                      ["", "verdict"] + [""] * (len(COLUMNS) - 2), raw=True)
 
 
 def _media(run: RunEntry, base: Path) -> str:
@@ -107,7 +99,7 @@ def _media(run: RunEntry, base: Path) -> str:
     return f'<div class="media">{"".join(parts)}</div>' if parts else ""
 
 
-def _failures(summary: Mapping[str, Any]) -> str:
+def _failures(summary: Summary) -> str:
     """What preceded the run's contacts and lost links (summary.json ``failures``)."""
     cell = why(summary)
     if cell == "-":
@@ -116,13 +108,18 @@ def _failures(summary: Mapping[str, Any]) -> str:
             f"sample before each, docs/comparison.md): {escape(cell)}.</p>")
 
 
-def _contacts(summary: Mapping[str, Any]) -> str:
+def _point(x: Complex) -> str:
+    z = as_complex(x)
+    return f"{show(z.real)}, {show(z.imag)}"
+
+
+def _contacts(summary: Summary) -> str:
     kept = summary["contacts"]
     total = summary["contact_count"]
     if not total:
         return "<p>No contact (pymunk).</p>" + _failures(summary)
     rows = [[escape(show(c["t"])), escape(str(c["kind"])), escape(str(c["i"])),
-             escape(str(c["j"])), escape(", ".join(show(x) for x in c["point"])),
+             escape(str(c["j"])), escape(_point(c["point"])),
              escape(show(c["depth"]))] for c in kept[:CONTACTS_SHOWN]]
     more = (f"<p>{total - len(rows)} more in summary.json"
             + (" (which keeps the first " + str(len(kept)) + ")" if len(kept) < total else "")

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from sim.core.summary import Summary
 from sim.record.io import atomic_path
 from sim.scenario import Scenario
 from sim.sweep.errors import SweepError
@@ -66,7 +67,7 @@ def _finite(x: Any) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def _min_clearance(summary: Mapping[str, Any]) -> float | None:
+def _min_clearance(summary: Summary) -> float | None:
     """pymunk's (independent) minimum clearance over agent pairs and agent-obstacle pairs."""
     clr = summary["min_clearance"]
     vals = [_finite(clr[k]["pymunk"]) for k in ("agents", "obstacles")]
@@ -74,7 +75,7 @@ def _min_clearance(summary: Mapping[str, Any]) -> float | None:
     return min(found) if found else None
 
 
-def _reason(summary: Mapping[str, Any]) -> str | None:
+def _reason(summary: Summary) -> str | None:
     """The runner's reason or, for a completed run that failed, its failed expectations."""
     reason = summary.get("reason")
     if reason is None and not summary["passed"]:
@@ -89,7 +90,7 @@ def drawn_values(drawn: Mapping[str, Any] | None) -> dict[str, float | None]:
     return {str(k): _finite(v) for k, v in sorted((drawn or {}).items())}
 
 
-def _margins(summary: Mapping[str, Any]) -> dict[str, Any]:
+def _margins(summary: Summary) -> dict[str, Any]:
     """What explains the outcome: mu3 against the mu3 the run's worst entry speed needed
     (collision-free needs mu3 > v_n^2 / (4 (R_a - r_a)), docs/paper.md §4), the predicted
     reachability and the number of stalls; None where the summary lacks it."""
@@ -108,7 +109,7 @@ def _margins(summary: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def row_from_summary(index: int, seed: int, summary: Mapping[str, Any]) -> dict[str, Any]:
+def row_from_summary(index: int, seed: int, summary: Summary) -> dict[str, Any]:
     """The ``runs.jsonl`` row of a run from its summary (live or read from summary.json).
 
     Parameters
