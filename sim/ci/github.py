@@ -10,6 +10,7 @@ them to point at a line of the diff.
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -88,8 +89,13 @@ def expectation_annotations(file: str | Path, summary: Summary,
     return out
 
 
-def _cell(text: str) -> str:
-    return text.replace("|", "\\|").replace("\n", " ")
+def _inline(text: str) -> str:
+    """``text`` as literal CommonMark inline text on one line: each character that could
+    start emphasis, a link, code, HTML or a table cell's end is backslash-escaped."""
+    text = re.sub(r"([\\`*_\[\]<>|#!~&])", r"\\\1", text.replace("\n", " "))
+    # nor may it start a list of its own
+    text = re.sub(r"^([-+=])", r"\\\1", text)
+    return re.sub(r"^(\d+)([.)])", r"\1\\\2", text)
 
 
 _MARK = {"passed": "✅ passed", "failed": "❌ failed", "invalid": "❌ invalid",
@@ -97,17 +103,19 @@ _MARK = {"passed": "✅ passed", "failed": "❌ failed", "invalid": "❌ invalid
 
 
 def summary_markdown(rows: Sequence[Row], title: str = "rectform") -> str:
-    """The step summary: one table row per scenario, then what each failing one broke."""
+    """The step summary (CommonMark with GitHub's tables): a heading, one table row per
+    scenario, then for each failing one a paragraph naming it and a list of what it broke,
+    each block apart from the next by a blank line (a line that follows a list item
+    without one continues that item)."""
     passed = sum(1 for r in rows if r.kind == "passed")
-    cells = [[r.cells[0], _MARK.get(r.kind, f"❌ {r.kind}"), *r.cells[2:]] for r in rows]
+    cells = [[r.cells[0], _MARK.get(r.kind, f"❌ {r.cells[1] or r.kind}"), *r.cells[2:]]
+             for r in rows]
     lines = [f"### {title}: {passed} of {len(rows)} scenarios passed", "",
              table.markdown(COLUMNS, cells).rstrip("\n")]
-    failing = [r for r in rows if r.kind not in ("passed", "skipped")]
-    if failing:
-        lines.append("")
-    for r in failing:
-        lines.append(f"**{_cell(r.name)}** (`{_cell(r.file)}`):")
-        lines.extend(f"- {_cell(p)}" for p in r.problems)
+    for r in rows:
+        if r.kind not in ("passed", "skipped"):
+            lines += ["", f"**{_inline(r.name)}** ({_inline(r.file)}):", ""]
+            lines.extend(f"- {_inline(p)}" for p in r.problems)
     return "\n".join(lines) + "\n\n"
 
 

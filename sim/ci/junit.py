@@ -5,10 +5,13 @@ GitLab also reads). That schema allows ``properties`` on a ``testsuite`` only, s
 scenario is its own ``testsuite`` holding the run's key numbers and one ``testcase``:
 
 - ``testcase``: ``classname`` is the scenario's folder, ``name`` the scenario's name;
-- ``failure`` (type ``expectation``): one per failed expectation, expected and observed;
-  (type ``certificate``, with ``--controls``): one per certificate that does not
-  discriminate, saying why; the property ``certificate.NAME`` of each certificate reads
-  ``discriminates`` or ``does not discriminate`` with the counts;
+- ``failure``: at most one per testcase, so that every reader counts one failed test per
+  failed scenario (a reader counts ``failure`` elements, not testcases). It lists every
+  broken promise: each failed expectation (expected and observed) and, with ``--controls``,
+  each certificate that does not discriminate; its ``type`` names their kinds
+  (``expectation``, ``certificate`` or both) and its message counts them. The property
+  ``certificate.NAME`` of each certificate reads ``discriminates`` or ``does not
+  discriminate`` with the counts;
 - ``error``: type ``invalid`` for an invalid scenario file, type ``crash`` for a run that
   raised (the exception, its traceback as text), or the status of a run that did not
   complete (``diverged``, ``interrupted``) with its reason;
@@ -29,6 +32,7 @@ from sim.certificates.verdict import problems as certificate_problems
 from sim.certificates.verdict import value as certificate_value
 from sim.ci.case import Case
 from sim.ci.digest import failed_expectations, key_metrics, show
+from sim.core.summary import Summary
 from sim.record.io import atomic_path
 
 # Characters XML 1.0 cannot hold even escaped (C0 controls other than tab, LF, CR).
@@ -66,19 +70,31 @@ def _testcase(case: Case) -> tuple[ET.Element, dict[str, int]]:
             _text("\n".join(case.problems)))
         counts["errors"] += 1
     else:
-        for line in certificate_problems(s.get("certificates") or {}):
-            ET.SubElement(tc, "failure", type="certificate", message=_text(line)).text = (
-                _text(line))
-            counts["failures"] += 1
-        for e in failed_expectations(s):
-            msg = f"{e['name']}: expected {show(e['expected'])}, observed {show(e['observed'])}"
-            ET.SubElement(tc, "failure", type="expectation", message=_text(msg)).text = _text(
-                f"expectation {e['name']}\nexpected: {show(e['expected'])}\n"
-                f"observed: {show(e['observed'])}")
+        failure = _failure(s)
+        if failure is not None:
+            tc.append(failure)
             counts["failures"] += 1
     out = [f"scenario: {case.file}"] + [f"{label}: {p}" for label, p in case.files.items()]
     ET.SubElement(tc, "system-out").text = _text("\n".join(out))
     return tc, counts
+
+
+def _failure(s: Summary) -> ET.Element | None:
+    """The one ``failure`` of a completed run that broke promises (None when it kept all)."""
+    broken = [(f"{e['name']}: expected {show(e['expected'])}, observed {show(e['observed'])}",
+               f"expectation {e['name']}\nexpected: {show(e['expected'])}\n"
+               f"observed: {show(e['observed'])}") for e in failed_expectations(s)]
+    kinds = ["expectation"] * bool(broken)
+    certs = certificate_problems(s.get("certificates") or {})
+    broken += [(line, line) for line in certs]
+    kinds += ["certificate"] * bool(certs)
+    if not broken:
+        return None
+    head = broken[0][0] if len(broken) == 1 else (
+        f"{len(broken)} promises broken: " + "; ".join(msg for msg, _ in broken))
+    failure = ET.Element("failure", type=" ".join(kinds), message=_text(head))
+    failure.text = _text("\n\n".join(text for _, text in broken))
+    return failure
 
 
 def document(cases: Sequence[Case], name: str = "rectform") -> ET.Element:

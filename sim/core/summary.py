@@ -21,7 +21,9 @@ from typing import Any, Literal, NotRequired
 from typing_extensions import TypedDict
 
 #: The version of the layout below; a summary of another version is refused
-#: (:func:`check_version`). It changes when a key is removed, renamed or changes meaning.
+#: (:func:`check_version`). It changes when a key is removed, renamed or changes meaning;
+#: a key added within a version is optional (``NotRequired``), so that every reader of the
+#: version still reads every summary of it.
 SCHEMA_VERSION = 1
 
 #: complex in memory, [re, im] in summary.json.
@@ -151,12 +153,26 @@ class Stall(TypedDict):
 
 
 class Expectation(TypedDict):
-    """One promise of the scenario's ``expect:`` block, and what the run showed."""
+    """One promise of the scenario's ``expect:`` block, and what the run showed.
+
+    A run that did not complete judges none: ``passed`` is None, ``not_judged`` says how
+    it ended (``"interrupted at t = 2.31 s"``) and ``observed`` is what was measured until
+    then.
+    """
 
     name: str
     expected: bool | float | int
     observed: bool | float | int | None
-    passed: bool
+    passed: bool | None
+    not_judged: NotRequired[str]
+
+
+class PeakSpeed(TypedDict):
+    """The largest speed of any agent at any control step (m/s), whose and when."""
+
+    value: float
+    agent: int
+    t: float
 
 
 class Failures(TypedDict):
@@ -226,6 +242,11 @@ class Summary(TypedDict):
     expectations: list[Expectation]
     passed: bool
     failures: Failures
+    #: absent in a summary of no step
+    peak_speed: NotRequired[PeakSpeed]
+    #: the time (s) of the last control step of a run that did not complete: every
+    #: figure is measured up to it
+    measured_until: NotRequired[float]
     disturbances: NotRequired[dict[str, Any]]
     #: ``rectform run --controls``: the perturbed starts, and each certificate's verdict.
     controls: NotRequired[dict[str, Any]]

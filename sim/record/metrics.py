@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sim.core.summary import PeakSpeed
 from sim.pipeline.info import StepInfo
 from sim.record.tally import tally
 
@@ -75,6 +76,7 @@ class StepRecorder:
         self.entered: tuple[np.ndarray, ...] = (none, np.zeros(0), none, np.zeros(0))
         self._steps = steps
         self.events: dict[str, np.ndarray] = {}  # per disturbance event, its value per step
+        self._peak = (0.0, 0, 0.0)  # the largest |v|: value, agent, t
 
     @property
     def audit_pairs(self) -> int:
@@ -107,6 +109,12 @@ class StepRecorder:
         return float(self._acc[4])
 
     @property
+    def peak_speed(self) -> PeakSpeed:
+        """The largest ``|v|`` of any agent at any step (m/s), the agent and the time."""
+        value, agent, t = self._peak
+        return {"value": value, "agent": agent, "t": t}
+
+    @property
     def avoid_violations(self) -> int:
         return self.counts.get("avoid_violations", 0)
 
@@ -126,6 +134,11 @@ class StepRecorder:
             self.R_a, self.R_m, self._inside, self._inside_obs)
         self.entered = (entered[0], entered[1], entered[2], entered[3])
         self.prev_a = a
+        if len(v):
+            speed = np.abs(v)
+            i = int(np.argmax(speed))
+            if speed[i] > self._peak[0]:
+                self._peak = (float(speed[i]), i, float(info.t))
         for key, c in info.report.counts.items():
             self.counts[key] = self.counts.get(key, 0) + int(c)
         for key, x in info.report.maxima.items():

@@ -120,10 +120,22 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
     }
     if disturbances is not None:
         summary["disturbances"] = dict(disturbances)
-    summary["expectations"] = evaluate(s.expect, summary)
-    summary["passed"] = status == "completed" and all(
-        e["passed"] for e in summary["expectations"])
+    if rec.k:
+        summary["peak_speed"] = rec.peak_speed
+    _judge(summary, s.expect, duration)
     return summary
+
+
+def _judge(summary: Summary, expect: Any, until: float) -> None:
+    """The expectations and the verdict of ``summary``; a run that did not complete (its
+    last control step at ``until``) judges none and says to when it was measured."""
+    status = summary["status"]
+    note = None
+    if status != "completed":
+        summary["measured_until"] = until
+        note = f"{status} at t = {until:.4g} s"
+    summary["expectations"] = evaluate(expect, summary, note)
+    summary["passed"] = note is None and all(e["passed"] for e in summary["expectations"])
 
 
 def _parameters(s: Setup) -> Parameters:
@@ -176,11 +188,17 @@ def with_certificates(summary: Summary, found: Mapping[str, Any]) -> Summary:
     return out
 
 
-def evaluate(expect: Any, summary: Summary) -> list[Expectation]:
-    """Check each expectation of the scenario's ``expect:`` block against the summary."""
+def evaluate(expect: Any, summary: Summary, not_judged: str | None = None
+             ) -> list[Expectation]:
+    """Check each expectation of the scenario's ``expect:`` block against the summary.
+
+    A run that ended early (``not_judged`` says how, e.g. ``"interrupted at t = 2.3 s"``)
+    is not judged: each expectation has ``passed`` None, ``not_judged`` and what was
+    observed up to then.
+    """
     settle = summary["formation"]["settle_time"]
     observed = {
-        "collision_free": summary["collision_free"],
+        "collision_free": summary["contact_count"] == 0,
         "connectivity_maintained": summary["links"]["lost"] == 0,
         "formation_error_below": summary["formation"]["final_error"],
         "settle_time_below": settle,
@@ -203,6 +221,10 @@ def evaluate(expect: Any, summary: Summary) -> list[Expectation]:
         if want is None:
             continue
         got = observed[name]
-        out.append({"name": name, "expected": want, "observed": got,
-                    "passed": bool(check(want, got))})
+        if not_judged is None:
+            out.append({"name": name, "expected": want, "observed": got,
+                        "passed": bool(check(want, got))})
+        else:
+            out.append({"name": name, "expected": want, "observed": got, "passed": None,
+                        "not_judged": not_judged})
     return out

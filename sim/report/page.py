@@ -15,11 +15,11 @@ from typing import Any
 from urllib.parse import quote
 
 from sim.certificates.verdict import describe
-from sim.ci.digest import COLUMNS, problems, show, table_row, verdict
+from sim.ci.digest import COLUMNS, problems, result_word, show, table_row, verdict
 from sim.core import table
 from sim.core.summary import Complex, Summary, as_complex
-from sim.record.causes import why
 from sim.record.io import atomic_path
+from sim.report import glossary
 from sim.report.collect import (
     ReportError,
     RunEntry,
@@ -47,6 +47,8 @@ section.fail { border-top-color: #b00020; }
 .media { display: flex; flex-wrap: wrap; gap: 1em; align-items: flex-start; }
 video, .media img { max-width: 640px; width: 100%; height: auto; border: 1px solid #ccc; }
 ul.problems li { color: #b00020; }
+tr.unjudged td, p.partial { color: #8a5a00; }
+dt { font-weight: bold; } dd { margin: 0 0 0.4em 1.5em; }
 code { background: #f3f3f3; padding: 0 0.2em; }
 """
 
@@ -100,12 +102,43 @@ def _media(run: RunEntry, base: Path) -> str:
 
 
 def _failures(summary: Summary) -> str:
-    """What preceded the run's contacts and lost links (summary.json ``failures``)."""
-    cell = why(summary)
-    if cell == "-":
+    """What preceded the run's contacts and lost links (summary.json ``failures``), in
+    plain words (the glossary at the end of the page explains each)."""
+    f = summary["failures"]
+    if not f["events"]:
         return ""
-    return ("<p>What preceded them (contacts and lost links: causes found at the control "
-            f"sample before each, docs/comparison.md): {escape(cell)}.</p>")
+    return (f"<p>What preceded them ({f['events']} contacts and lost links; causes found at "
+            "the control sample before each, see the glossary below): "
+            f"{escape(glossary.counted(f['by_cause']))}.</p>")
+
+
+def _glossary() -> str:
+    """The failure causes in plain words, one line each."""
+    items = "".join(f"<dt>{escape(words)} <code>{escape(key)}</code></dt><dd>{escape(line)}</dd>"
+                    for key, (words, line) in glossary.CAUSES.items())
+    return ('<section class="glossary"><h2>Glossary of failure causes</h2>'
+            f"<dl>{items}</dl></section>")
+
+
+def _motion(s: Summary) -> str:
+    """Peak speed, the mu3 the worst entry needed beside the one set, and the stalls."""
+    peak = s.get("peak_speed")
+    entry = s["entry_speed"]
+    speed = ("" if peak is None else f"Peak speed {peak['value']:.3g} m/s (agent "
+             f"{peak['agent']} at t = {peak['t']:.3g} s). ")
+    worst = max(entry["worst_agents"], entry["worst_obstacles"])
+    html = (f"<p>{speed}Worst entry into R_a at {worst:.3g} m/s: it needed mu3 &ge; "
+            f"{escape(show(entry['mu3_bound']))} (v^2 / (4 (R_a - r_a))); mu3 is "
+            f"{escape(show(entry['mu3']))}.</p>")
+    stalls = s["stalls"]
+    if not stalls:
+        return html + "<p>No stall.</p>"
+    rows = [[show(x["start"]), show(x["end"]) + " (open at the end)" * x["ongoing"],
+             x["kind"], show(x["error"])] for x in stalls]
+    return (html + f"<p>{len(stalls)} stall(s): agents held at a barrier while the formation "
+            "error fell slower than the linear law predicts (docs/diagnostics.md).</p>"
+            + table.html(["from (s)", "to (s)", "held pairs", "error at start"], rows,
+                         "stalls"))
 
 
 def _point(x: Complex) -> str:
@@ -139,17 +172,23 @@ def _run_section(run: RunEntry, base: Path) -> str:
     meta = (f"<p>source <code>{escape(str(s.get('source')))}</code>, seed "
             f"<code>{escape(show(s.get('seed')))}</code>, status "
             f"<code>{escape(str(s['status']))}</code></p>")
+    if "measured_until" in s:
+        meta += (f'<p class="partial">Measured up to t = {s["measured_until"]:.4g} s of '
+                 f'{s["parameters"]["duration"]:g} s ({escape(str(s["status"]))}): every '
+                 "figure below is partial and no expectation is judged.</p>")
     issues = "".join(f"<li>{escape(p)}</li>" for p in problems(s))
     issues = f'<ul class="problems">{issues}</ul>' if issues else ""
-    expect = _table(["expectation", "expected", "observed", "result"],
+    observed = "observed so far" if "measured_until" in s else "observed"
+    expect = _table(["expectation", "expected", observed, "result"],
                     [[escape(str(e["name"])), escape(show(e["expected"])),
-                      escape(show(e["observed"])), "pass" if e["passed"] else "FAIL"]
+                      escape(show(e["observed"])), escape(result_word(e))]
                      for e in s["expectations"]], "expect",
-                    ["pass" if e["passed"] else "fail" for e in s["expectations"]])
+                    ["unjudged" if e["passed"] is None else "pass" if e["passed"] else "fail"
+                     for e in s["expectations"]])
     files = " · ".join(_link(p, base, p.name) for label, p in run.files.items()
                        if label in ("summary", "trajectory", "video"))
-    return (head + meta + issues + expect + _certificates(s) + _media(run, base) + _contacts(s)
-            + f"<p>files: {files}</p></section>")
+    return (head + meta + issues + expect + _certificates(s) + _motion(s) + _media(run, base)
+            + _contacts(s) + f"<p>files: {files}</p></section>")
 
 
 def _certificates(s: Mapping[str, Any]) -> str:
@@ -251,6 +290,8 @@ def render(out_dir: Path, runs: Sequence[RunEntry], sweeps: Sequence[SweepEntry]
         body.extend(_run_section(r, out_dir) for r in runs)
     body.extend(_sweep_section(s, out_dir) for s in sweeps)
     body.extend(_robustness_section(r, out_dir) for r in robustness)
+    if runs:
+        body.append(_glossary())
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<title>{escape(title)}</title><style>{_STYLE}</style></head>\n<body>\n"
             + "\n".join(body) + "\n</body></html>\n")

@@ -1,14 +1,90 @@
 """On GitHub Actions: ``::error`` annotations on the scenario file's line, and the step
-summary table; neither anywhere else."""
+summary (CommonMark, rendered here by markdown-it-py as GitHub renders it: a heading, the
+table, one paragraph and one list per failing scenario); neither anywhere else."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
+from markdown_it import MarkdownIt
 
-from sim.ci.github import error_command
+from sim.ci.case import Row
+from sim.ci.digest import COLUMNS
+from sim.ci.github import error_command, summary_markdown
 from sim.cli import main
+
+#: CommonMark with GitHub's pipe tables.
+MD = MarkdownIt("commonmark").enable("table")
+
+
+def _text(inline) -> str:
+    """The rendered text of an inline token."""
+    return "".join(c.content if c.type in ("text", "code_inline") else " "
+                   for c in inline.children if c.type in ("text", "code_inline", "softbreak"))
+
+
+def structure(markdown: str) -> list[tuple[str, object]]:
+    """The top-level blocks of ``markdown`` as rendered: ``("heading", text)``,
+    ``("table", rows of cell texts)``, ``("paragraph", text)``, ``("list", item texts)``."""
+    out: list[tuple[str, object]] = []
+    tokens = MD.parse(markdown)
+    for k, tok in enumerate(tokens):
+        if tok.level != 0 or not tok.type.endswith("_open"):
+            continue
+        end = next(j for j in range(k + 1, len(tokens))
+                   if tokens[j].level == 0 and tokens[j].type == tok.type[:-5] + "_close")
+        inner = tokens[k + 1:end]
+        inlines = [_text(t) for t in inner if t.type == "inline"]
+        if tok.type == "heading_open":
+            out.append(("heading", inlines[0]))
+        elif tok.type == "paragraph_open":
+            out.append(("paragraph", inlines[0]))
+        elif tok.type == "bullet_list_open":
+            out.append(("list", inlines))
+        elif tok.type == "table_open":
+            cells, row = [], []
+            for t in inner:
+                if t.type == "tr_close":
+                    cells.append(row)
+                    row = []
+                elif t.type == "inline":
+                    row.append(_text(t))
+            out.append(("table", cells))
+    return out
+
+
+def _row(name: str, kind: str, problems: list[str]) -> Row:
+    return Row(name, f"gates/{name}.yaml", kind, [name, kind, *["1"] * (len(COLUMNS) - 2)],
+               problems)
+
+
+ROWS = [_row("ok", "passed", []),
+        _row("two_broken", "failed", ["expectation a_b failed: expected 1, observed 0",
+                                      "- *starts* like a list | with a pipe"]),
+        _row("typo", "invalid", ["1. gains.mu3: got -1; allowed: > 0 [see <docs>]"])]
+
+
+def test_the_step_summary_renders_as_commonmark_blocks():
+    assert structure(summary_markdown(ROWS)) == [
+        ("heading", "rectform: 1 of 3 scenarios passed"),
+        ("table", [list(COLUMNS), ["ok", "✅ passed", *["1"] * (len(COLUMNS) - 2)],
+                   ["two_broken", "❌ failed", *["1"] * (len(COLUMNS) - 2)],
+                   ["typo", "❌ invalid", *["1"] * (len(COLUMNS) - 2)]]),
+        ("paragraph", "two_broken (gates/two_broken.yaml):"),
+        ("list", ["expectation a_b failed: expected 1, observed 0",
+                  "- *starts* like a list | with a pipe"]),
+        ("paragraph", "typo (gates/typo.yaml):"),
+        ("list", ["1. gains.mu3: got -1; allowed: > 0 [see <docs>]"]),
+    ]
+
+
+def test_the_structure_check_fires_on_blocks_without_blank_lines():
+    # Negative control: the next scenario's name right under a list item continues it.
+    text = summary_markdown(ROWS).replace("\n\n**", "\n**")
+    blocks = structure(text)
+    assert ("paragraph", "typo (gates/typo.yaml):") not in blocks
+    assert blocks != structure(summary_markdown(ROWS))
 
 
 def _line_of(path: Path, text: str) -> int:
@@ -68,7 +144,8 @@ def test_failed_expectations_annotated_and_summarised(gates, actions, capsys):
     assert len(rows) == 2
     assert any(r.startswith("| tiny_ok | ✅ passed |") for r in rows)
     assert any(r.startswith("| tiny_broken | ❌ failed |") for r in rows)
-    assert "- expectation contacts_at_least failed: expected 1, observed 0" in text
+    assert ("list", ["expectation contacts_at_least failed: expected 1, observed 0"]) in (
+        structure(text.removeprefix("earlier step\n")))
 
 
 def test_nothing_for_github_outside_github(gates, monkeypatch, capsys):

@@ -1,11 +1,13 @@
-"""``rectform run --junit``: one testcase per scenario, failures exactly where expectations
-failed, errors for invalid input and diverged runs, valid against the common JUnit schema."""
+"""``rectform run --junit``: one testcase per scenario, one failure per failed scenario
+listing every broken promise (counts that add up in junitparser, as a CI page counts),
+errors for invalid input and diverged runs, valid against the common JUnit schema."""
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import junitparser
 import pytest
 import xmlschema
 
@@ -19,22 +21,32 @@ def schema(data_dir: Path) -> xmlschema.XMLSchema:
     return xmlschema.XMLSchema(data_dir / "junit.xsd")
 
 
-def _scenarios(folder: Path, tiny: str) -> dict[str, Path]:
-    """A passing and a failing scenario in ``folder``."""
+def _scenarios(folder: Path, tiny: str, twice: bool = False) -> dict[str, Path]:
+    """A passing and a failing scenario in ``folder`` (and, if ``twice``, a scenario that
+    breaks two promises and one more that passes)."""
     folder.mkdir(parents=True, exist_ok=True)
     ok = folder / "ok.yaml"
     ok.write_text(tiny.replace("name: tiny", "name: tiny_ok"))
     bad = folder / "broken.yaml"
     bad.write_text(tiny.replace("name: tiny", "name: tiny_broken")
                    .replace("collision_free: true", "contacts_at_least: 1"))
-    return {"ok": ok, "broken": bad}
+    files = {"ok": ok, "broken": bad}
+    if twice:
+        files["twice"] = folder / "twice.yaml"
+        files["twice"].write_text(
+            tiny.replace("name: tiny", "name: tiny_twice")
+            .replace("collision_free: true", "contacts_at_least: 1\n  links_lost_at_least: 1"))
+        files["ok2"] = folder / "ok2.yaml"
+        files["ok2"].write_text(tiny.replace("name: tiny", "name: tiny_ok2"))
+    return files
+
 
 
 @pytest.fixture(scope="module")
 def ran(tmp_path_factory: pytest.TempPathFactory, data_dir: Path) -> dict[str, object]:
     """One ``rectform run --junit`` over a passing and a failing scenario (no video)."""
     tmp = tmp_path_factory.mktemp("junit")
-    files = _scenarios(tmp / "gates", (data_dir / "tiny.yaml").read_text())
+    files = _scenarios(tmp / "gates", (data_dir / "tiny.yaml").read_text(), twice=True)
     junit = tmp / "reports" / "junit.xml"
     code = main(["run", str(tmp / "gates"), "--no-video", "--no-progress",
                  "--out", str(tmp / "out"), "--junit", str(junit)])
@@ -49,14 +61,45 @@ def _cases(path: Path) -> dict[str, ET.Element]:
 def test_one_testcase_per_scenario_failures_where_expectations_failed(ran):
     assert ran["code"] == 1
     cases = _cases(ran["junit"])
-    assert set(cases) == {"tiny_ok", "tiny_broken"}
+    assert set(cases) == {"tiny_ok", "tiny_ok2", "tiny_broken", "tiny_twice"}
     assert {tc.get("classname") for tc in cases.values()} == {"gates"}
     assert cases["tiny_ok"].find("failure") is None and cases["tiny_ok"].find("error") is None
     (failure,) = cases["tiny_broken"].findall("failure")
     assert failure.get("message") == "contacts_at_least: expected 1, observed 0"
     assert "expected: 1" in failure.text and "observed: 0" in failure.text
     root = ET.parse(ran["junit"]).getroot()
-    assert (root.get("tests"), root.get("failures"), root.get("errors")) == ("2", "1", "0")
+    assert (root.get("tests"), root.get("failures"), root.get("errors")) == ("4", "2", "0")
+
+
+def test_two_broken_promises_are_one_failure_listing_both(ran):
+    (failure,) = _cases(ran["junit"])["tiny_twice"].findall("failure")
+    assert failure.get("type") == "expectation"
+    assert failure.get("message") == (
+        "2 promises broken: contacts_at_least: expected 1, observed 0; "
+        "links_lost_at_least: expected 1, observed 0")
+    assert "expectation contacts_at_least" in failure.text
+    assert "expectation links_lost_at_least" in failure.text
+
+
+def test_the_counts_add_up_in_junitparser(ran, counts_add_up):
+    assert counts_add_up(ran["junit"]) == []
+    xml = junitparser.JUnitXml.fromfile(str(ran["junit"]))
+    passed = [c.name for s in xml for c in s if c.is_passed]
+    assert sorted(passed) == ["tiny_ok", "tiny_ok2"]  # 2 of 4, as pytest counts them
+
+
+def test_the_count_check_fires_on_two_failures_in_one_testcase(ran, tmp_path, counts_add_up):
+    # Negative control: the layout that read as 3 failures of 4 scenarios (two of which
+    # failed), a second failure element in the testcase of a two-promise scenario.
+    text = ran["junit"].read_text()
+    start = text.index('<testcase classname="gates" name="tiny_twice"')
+    at = text.index("<failure", start)
+    two = tmp_path / "two.xml"
+    two.write_text(text[:at] + '<failure type="expectation" message="x">x</failure>'
+                   + text[at:])
+    found = counts_add_up(two)
+    assert "testcase tiny_twice has 2 results" in found
+    assert any(f.startswith("testsuites says (4, 2, 0), holds (4, 3, 0)") for f in found)
 
 
 def test_key_metrics_and_paths(ran):

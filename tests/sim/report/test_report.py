@@ -156,9 +156,13 @@ def test_contacts_are_listed(site, tmp_path):
     page = _parse(write_report(tmp_path / "out"))
     assert "2 contact(s) (pymunk)" in page.text
     assert "agent-obstacle" in page.text and "1.5, -0.5" in page.text
-    # what preceded them, as compare's why column says it; nothing said without events
-    assert "What preceded them" in page.text and "2: none 1, vertex_switch 1" in page.text
+    # what preceded them, in the glossary's plain words; nothing said without events
+    assert "What preceded them (2 contacts and lost links" in page.text
+    assert "no cause found (1), boxes turned corner to edge (1)" in page.text
     assert "What preceded" not in _parse(site["page"]).text
+    # the glossary explains each cause, with its key as in summary.json
+    assert "Glossary of failure causes" in page.text
+    assert "came in too fast for mu3  entry_speed_above_mu3" in page.text
 
 
 def test_report_subcommand(site, capsys, monkeypatch):
