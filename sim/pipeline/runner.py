@@ -82,7 +82,8 @@ def _loop(sim: Simulation, frames: Frames | None, progress: bool) -> None:
                 notice.cancel()
                 notice = None
             if frames is not None:
-                frames.advance(info)
+                rec = sim.recorder
+                frames.advance(info, max(rec.worst_entry, rec.worst_entry_obstacle))
             if bar is not None:
                 bar.update(1)
     finally:

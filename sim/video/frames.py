@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from controllers.avoidance import mu3_bound
 from controllers.laplacian import FormationFit
 from sim.pipeline.info import StepInfo
 from sim.record.io import atomic_path
@@ -19,7 +20,14 @@ from sim.video.renderer import Renderer
 from sim.video.scene import Frame, Scene
 from sim.video.writer import VideoWriter
 
-__all__ = ["Frames", "open_video", "scene", "write_png"]
+__all__ = ["Frames", "open_video", "scene", "stall_alert", "write_png"]
+
+
+def stall_alert(since: float) -> str:
+    """The video's alert while a stall is open (:mod:`sim.diagnose.stall`): agents held at
+    a barrier and an error that falls slower than the linear law's slowest mode, or not
+    at all (it may still be falling)."""
+    return f"STALL since {since:.1f} s: held at a barrier, error falls slower than predicted"
 
 
 def scene(setup: Setup) -> Scene:
@@ -79,14 +87,19 @@ class Frames:
         self._pending: list[complex] = []  # contact points not yet shown
         self.events: dict[str, float] = {}  # saturated agent-steps, messages lost, so far
         self.failed = np.zeros(0, bool)
+        self.peak_speed = 0.0  # the largest |v| of any agent, so far
+        self.worst_entry = 0.0  # the largest closing speed into R_a, so far
         self.poster_index = (2 * self.count) // 3  # README picture: well into the run
         self.poster: np.ndarray | None = None
         self._fit = FormationFit(setup.law.beta)
 
-    def advance(self, info: StepInfo) -> None:
+    def advance(self, info: StepInfo, worst_entry: float = 0.0) -> None:
         """The control step ``info``: draw and write every frame due by its time,
-        interpolating from the previous step."""
+        interpolating from the previous step. ``worst_entry`` is the largest closing speed
+        into R_a so far (m/s, the step recorder's), for the HUD's mu3 needed."""
         t, p, phi = info.t, info.p, info.phi
+        self.peak_speed = max(self.peak_speed, float(np.max(np.abs(info.v), initial=0.0)))
+        self.worst_entry = max(self.worst_entry, worst_entry)
         clr = info.clearance
         self.min_clear = min(self.min_clear, np.min(clr.d, initial=np.inf),
                              np.min(clr.od, initial=np.inf))
@@ -110,7 +123,7 @@ class Frames:
                           avoid_active=info.report.active,
                           contacts=np.array(self._pending, complex), hud=self._hud(err),
                           alert=None if info.stalled_since is None
-                          else f"STALL since {info.stalled_since:.1f} s: error not improving",
+                          else stall_alert(info.stalled_since),
                           failed=info.failed,
                           deviation=np.abs(pf - (w1 * self.setup.law.beta + w2)))
             self._pending = []  # a contact flashes once, in the first frame after it
@@ -118,13 +131,18 @@ class Frames:
         self.prev = (t, p, phi)
 
     def _hud(self, error: np.ndarray) -> dict[str, str]:
-        """The HUD lines of a frame with formation error ``error``."""
+        """The HUD lines of a frame with formation error ``error``: the figures of the run's
+        table so far (peak speed; the mu3 the worst entry into R_a needed, v^2 / (4 (R_a -
+        r_a)), beside the one set)."""
+        g = self.setup.gains
         return {
             "formation error": f"{float(error):.3g}",
             "min clearance": (f"{self.min_clear:.3f} m" if np.isfinite(self.min_clear)
                               else f"> {self.setup.clearance_radius:g} m"),
             "contacts": str(self.contacts),
             "links lost": str(int(self.lost.sum())),
+            "peak speed": f"{self.peak_speed:.2f} m/s",
+            "mu3 needed / set": f"{mu3_bound(self.worst_entry, g.r_a, g.R_a):.3g} / {g.mu3:g}",
             **self._disturbed(),
         }
 

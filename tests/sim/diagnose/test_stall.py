@@ -280,3 +280,25 @@ def test_tracking_moving_leaders_is_not_a_stall():
     # negative control: never driven, the plateau stalls from where it flattened
     (plain,) = feed(StallDetector(horizon=H), plateau)
     assert plain["start"] < 3.0
+
+
+def test_a_slowly_falling_error_held_at_a_barrier_is_a_stall_and_its_alert_says_so():
+    # A cart grid held at a rack from the start, whose error fell from 1.58 to 0.55 over
+    # 18 s (0.059 /s) while the linear loop's slowest mode decays at 0.127 /s: the rule
+    # flags it (the error falls, at less than half the law's pace), so the alert must not
+    # say the error is not improving.
+    from sim.video.frames import stall_alert
+
+    rate = np.log(1.58 / 0.55) / 18.0
+
+    def falling(t: float) -> float:
+        return float(1.58 * np.exp(-rate * t))
+
+    (stall,) = feed(StallDetector(decay_rate=0.127), falling, duration=20.0)
+    assert stall["start"] == 0.0 and stall["ongoing"]
+    alert = stall_alert(stall["start"])
+    assert alert == ("STALL since 0.0 s: held at a barrier, error falls slower than "
+                     "predicted")
+    assert "not improving" not in alert
+    # negative control: the law predicted no faster than this error falls, no stall
+    assert feed(StallDetector(decay_rate=0.05), falling, duration=20.0) == []

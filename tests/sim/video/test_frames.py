@@ -44,7 +44,7 @@ def test_frames_at_exact_times_interpolated_between_steps(data_dir, monkeypatch)
     while not sim.done:
         info = sim.step()
         steps.append((info.t, info.p, info.phi))
-        frames.advance(info)
+        frames.advance(info, max(sim.recorder.worst_entry, sim.recorder.worst_entry_obstacle))
 
     fps = setup.video.fps
     count = int(np.floor(setup.duration * fps + 1e-9))
@@ -65,8 +65,15 @@ def test_frames_at_exact_times_interpolated_between_steps(data_dir, monkeypatch)
             moving += np.abs(p1 - p0).max() > 1e-6  # there interpolation shows
             assert np.allclose(f.p, p0 + w * (p1 - p0), rtol=0, atol=1e-12)
             assert np.allclose(f.phi, phi0 + w * (phi1 - phi0), rtol=0, atol=1e-12)
-        assert list(f.hud) == ["formation error", "min clearance", "contacts", "links lost"]
+        assert list(f.hud) == ["formation error", "min clearance", "contacts", "links lost",
+                               "peak speed", "mu3 needed / set"]
     assert between >= count // 2 and moving >= count // 2
+    # the HUD's speed figures, so far, end as the run's summary's
+    summary = sim.result().summary
+    entry = summary["entry_speed"]
+    assert frames.peak_speed == summary["peak_speed"]["value"] > 0
+    assert frames.worst_entry == max(entry["worst_agents"], entry["worst_obstacles"])
+    assert drawn[-1].hud["mu3 needed / set"].endswith(f" / {entry['mu3']:g}")
     assert len(writer.images) == count
     assert all(im.shape == (128, 160, 3) for im in writer.images)
     # the poster is frame 2 count // 3, in RGB
