@@ -15,6 +15,7 @@ from sim.batch.execute import run_rows
 from sim.batch.rows import run_seed
 from sim.batch.task import Task, guarded_row
 from sim.certificates.verdict import BREAKS, CERTIFICATES, PERTURBATION, RUNS
+from sim.core.summary import Summary
 from sim.pipeline.runner import run
 from sim.scenario import Scenario, ScenarioWarning, loads
 
@@ -81,7 +82,7 @@ class _Job(Task):
     control: Control | None = None
 
 
-def _outcome(summary: Mapping[str, Any]) -> dict[str, Any]:
+def _outcome(summary: Summary) -> dict[str, Any]:
     contacts = summary["contacts"]
     return {"completed": summary["status"] == "completed",
             "contacts": int(summary["contact_count"]),

@@ -50,6 +50,7 @@ from controllers.protocol import Controller, EntryRule
 from controllers.registry import row
 from controllers.sensing import Rectangles
 from sim.core.info import StepInfo
+from sim.core.summary import Failures
 from sim.record.metrics import StepRecorder, closing_speed
 from sim.record.tally import entries
 from sim.world.space import AGENT_AGENT, Contact
@@ -182,7 +183,7 @@ class CauseRecorder:
         return events + [_Event(info.t, "link_lost", int(self.links[k, 0]),
                                 int(self.links[k, 1]), False) for k in new]
 
-    def block(self) -> dict[str, Any]:
+    def block(self) -> Failures:
         """summary.json's ``failures``: ``events`` (how many), ``by_cause`` (events per
         cause; an event may have several), ``first`` (the first :data:`FIRST` events with
         their causes and evidence)."""

@@ -9,7 +9,17 @@ import numpy as np
 
 from controllers.avoidance import mu3_bound
 from controllers.laplacian import fit_formation
-from sim.core.provenance import provenance
+from sim.core.provenance import machine, versions
+from sim.core.summary import (
+    SCHEMA_VERSION,
+    Certificate,
+    Expectation,
+    Failures,
+    Parameters,
+    Stall,
+    Status,
+    Summary,
+)
 from sim.diagnose import prediction as predicted
 from sim.diagnose.margins import Margins
 from sim.diagnose.margins import summary as margin_summary
@@ -36,12 +46,16 @@ def without_timings(summary: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
-                  traj: Mapping[str, np.ndarray], status: str, reason: str | None,
-                  wall: float, prediction: Prediction, stalls: list[dict[str, Any]],
-                  controller: Mapping[str, Any], margins: Margins | None = None
-                  ) -> dict[str, Any]:
-    """The content of ``summary.json``: parameters, pymunk's verdict, metrics, expectations
-    (and the predicted ``margins`` when given)."""
+                  traj: Mapping[str, np.ndarray], status: Status, reason: str | None,
+                  wall: float, prediction: Prediction, stalls: list[Stall],
+                  controller: Mapping[str, Any], failures: Failures,
+                  disturbances: Mapping[str, Any] | None = None,
+                  margins: Margins | None = None,
+                  dynamics: Mapping[str, Any] | None = None) -> Summary:
+    """The content of ``summary.json``: parameters, pymunk's verdict, metrics, expectations,
+    what preceded failures (and the disturbances' and the dynamics' blocks and the predicted
+    ``margins`` when given). The one place a summary is made; :func:`with_certificates` adds
+    the verdicts of ``rectform run --controls`` to it."""
     g, law = s.gains, s.law
     series = rec.trimmed()
     n_steps = rec.k
@@ -53,26 +67,17 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
     v_final = traj["v"][-1] if len(traj["v"]) else s.v0
     worst = rec.worst_entry
     lost_pairs = s.links[rec.lost].tolist()
-    summary: dict[str, Any] = {
+    summary: Summary = {
+        "schema_version": SCHEMA_VERSION,
         "scenario": s.name,
-        "source": s.source,
+        "source": None if s.source is None else str(s.source),
         "seed": s.seed,
         "status": status,
         "reason": reason,
         "trajectory_sha256": trajectory_digest(traj),
-        **provenance(),
-        "parameters": {
-            "n": law.n, "mode": "leader-follower" if len(law.leaders) else "leaderless",
-            "leaders": law.leaders, "alpha": law.alpha, "alpha_bound": law.alpha_bound,
-            "r_a": g.r_a, "R_a": g.R_a, "mu1": g.mu1, "mu3": g.mu3,
-            "r_m": g.r_m, "R_m": g.R_m, "mu2": g.mu2, "mu4": g.mu4,
-            "eps": g.eps, "delta": g.delta, "avoidance": g.avoidance,
-            "obstacle_avoidance": g.obstacle_avoidance,
-            "maintenance": g.maintenance, "dt": s.dt, "substeps": s.substeps,
-            "duration": s.duration, "clearance_radius": s.clearance_radius,
-            "sensing_edges": len(law.sensing), "maintained_links": len(s.links),
-            "obstacles": len(s.obstacles),
-        },
+        "versions": dict(versions()),
+        "platform": dict(machine()),
+        "parameters": _parameters(s),
         "collision_free": status == "completed" and not contacts,
         "contact_count": len(contacts),
         "contacts": [{"t": c.t, "kind": "agent-agent" if c.kind == AGENT_AGENT
@@ -97,7 +102,7 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
         "entry_speed": {
             "worst_agents": worst, "worst_obstacles": rec.worst_entry_obstacle,
             "mu3": g.mu3,
-            "mu3_bound": mu3_bound(max(worst, rec.worst_entry_obstacle), g.r_a, g.R_a),
+            "mu3_bound": float(mu3_bound(max(worst, rec.worst_entry_obstacle), g.r_a, g.R_a)),
         },
         "chattering": {"mean": float(rec.tv.mean()) / max(duration, 1e-12),
                        "max": float(rec.tv.max(initial=0.0)) / max(duration, 1e-12)},
@@ -110,11 +115,48 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
         "stalls": stalls,
         "steps": n_steps,
         "wall_time": wall,
+        "expectations": [],
+        "passed": False,
+        "failures": failures,
     }
-    summary["expectations"] = evaluate(s.expect, summary)
-    summary["passed"] = status == "completed" and all(
-        e["passed"] for e in summary["expectations"])
+    if disturbances is not None:
+        summary["disturbances"] = dict(disturbances)
+    if dynamics is not None:
+        summary["dynamics"] = dict(dynamics)
+    if rec.k:
+        summary["peak_speed"] = rec.peak_speed
+    _judge(summary, s.expect, duration)
     return summary
+
+
+def _judge(summary: Summary, expect: Any, until: float) -> None:
+    """The expectations and the verdict of ``summary``; a run that did not complete (its
+    last control step at ``until``) judges none and says to when it was measured."""
+    status = summary["status"]
+    note = None
+    if status != "completed":
+        summary["measured_until"] = until
+        note = f"{status} at t = {until:.4g} s"
+    summary["expectations"] = evaluate(expect, summary, note)
+    summary["passed"] = note is None and all(e["passed"] for e in summary["expectations"])
+
+
+def _parameters(s: Setup) -> Parameters:
+    """summary.json's ``parameters``: the law's and the run's, as the scenario resolved them."""
+    g, law = s.gains, s.law
+    return {
+        "n": law.n, "mode": "leader-follower" if len(law.leaders) else "leaderless",
+        "leaders": [int(k) for k in law.leaders], "alpha": law.alpha,
+        "alpha_bound": law.alpha_bound,
+        "r_a": g.r_a, "R_a": g.R_a, "mu1": g.mu1, "mu3": g.mu3,
+        "r_m": g.r_m, "R_m": g.R_m, "mu2": g.mu2, "mu4": g.mu4,
+        "eps": g.eps, "delta": g.delta, "avoidance": g.avoidance,
+        "obstacle_avoidance": g.obstacle_avoidance,
+        "maintenance": g.maintenance, "dt": s.dt, "substeps": s.substeps,
+        "duration": s.duration, "clearance_radius": s.clearance_radius,
+        "sensing_edges": len(law.sensing), "maintained_links": len(s.links),
+        "obstacles": len(s.obstacles),
+    }
 
 
 def _prediction(s: Setup, prediction: Prediction, final_p: np.ndarray,
@@ -137,11 +179,29 @@ def _nanmax(x: np.ndarray) -> float | None:
     return float(x.max()) if len(x) else None
 
 
-def evaluate(expect: Any, summary: dict[str, Any]) -> list[dict[str, Any]]:
-    """Check each expectation of the scenario's ``expect:`` block against the summary."""
+def with_certificates(summary: Summary, found: Mapping[str, Any]) -> Summary:
+    """``summary`` with the certificates' negative controls (``rectform run --controls``,
+    :func:`sim.certificates.runs.certify`'s result); a certificate that does not
+    discriminate fails the run."""
+    certs: dict[str, Certificate] = found["certificates"]
+    out = summary.copy()
+    out["controls"] = found["perturbation"]
+    out["certificates"] = certs
+    out["passed"] = summary["passed"] and all(c["discriminates"] for c in certs.values())
+    return out
+
+
+def evaluate(expect: Any, summary: Summary, not_judged: str | None = None
+             ) -> list[Expectation]:
+    """Check each expectation of the scenario's ``expect:`` block against the summary.
+
+    A run that ended early (``not_judged`` says how, e.g. ``"interrupted at t = 2.3 s"``)
+    is not judged: each expectation has ``passed`` None, ``not_judged`` and what was
+    observed up to then.
+    """
     settle = summary["formation"]["settle_time"]
     observed = {
-        "collision_free": summary["collision_free"],
+        "collision_free": summary["contact_count"] == 0,
         "connectivity_maintained": summary["links"]["lost"] == 0,
         "formation_error_below": summary["formation"]["final_error"],
         "settle_time_below": settle,
@@ -158,12 +218,16 @@ def evaluate(expect: Any, summary: dict[str, Any]) -> list[dict[str, Any]]:
         "links_lost_at_least": lambda want, got: got >= want,
         "no_stall": lambda want, got: got == want,
     }
-    out = []
+    out: list[Expectation] = []
     for name, check in checks.items():
         want = getattr(expect, name, None)
         if want is None:
             continue
         got = observed[name]
-        out.append({"name": name, "expected": want, "observed": got,
-                    "passed": bool(check(want, got))})
+        if not_judged is None:
+            out.append({"name": name, "expected": want, "observed": got,
+                        "passed": bool(check(want, got))})
+        else:
+            out.append({"name": name, "expected": want, "observed": got, "passed": None,
+                        "not_judged": not_judged})
     return out
