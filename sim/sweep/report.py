@@ -46,9 +46,11 @@ _FAILING_KEYS = ("index", "seed", "status", "collision_free", "min_clearance", "
                  "mu3_met", "reachable", "stalls")
 
 
-def replay_command(path: str | os.PathLike[str], seed: int) -> str:
-    """The shell command that replays one run of a sweep."""
-    return f"rectform run {shlex.quote(str(path))} --seed {int(seed)}"
+def replay_command(path: str | os.PathLike[str], seed: int | None) -> str:
+    """The shell command that replays one run (a run without a seed is replayed by its file
+    alone)."""
+    cmd = f"rectform run {shlex.quote(str(path))}"
+    return cmd if seed is None else f"{cmd} --seed {int(seed)}"
 
 
 def _severity(row: Mapping[str, Any]) -> tuple[bool, float, int]:
