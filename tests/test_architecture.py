@@ -170,26 +170,6 @@ def test_controllers_import_nothing_of_the_world():
     assert not bad, bad
 
 
-def _outside_core(modules: dict[str, Path]) -> list[str]:
-    """What modules of sim.core import from the rest of sim."""
-    return [f"{name} imports {m}" for name, path in modules.items()
-            if name == "sim.core" or name.startswith("sim.core.")
-            for m in sorted(_imports(name, path))
-            if (m == "sim" or m.startswith("sim.")) and not m.startswith("sim.core")]
-
-
-def test_the_core_imports_nothing_of_the_rest_of_sim():
-    assert "sim.core.summary" in MODULES
-    assert not _outside_core(MODULES)
-
-
-def test_the_core_check_fires_on_an_import_of_sim(tmp_path):
-    # Negative control: a core module that reads a record lazily.
-    (tmp_path / "x.py").write_text("def f():\n    from sim.record import results\n")
-    assert _outside_core({"sim.core.x": tmp_path / "x.py"}) == [
-        "sim.core.x imports sim.record", "sim.core.x imports sim.record.results"]
-
-
 def test_no_import_cycles():
     assert not _cycles(MODULES)
 

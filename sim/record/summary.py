@@ -52,10 +52,8 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
                   disturbances: Mapping[str, Any] | None = None,
                   margins: Margins | None = None,
                   dynamics: Mapping[str, Any] | None = None) -> Summary:
-    """The content of ``summary.json``: parameters, pymunk's verdict, metrics, expectations,
-    what preceded failures (and the disturbances' and the dynamics' blocks and the predicted
-    ``margins`` when given). The one place a summary is made; :func:`with_certificates` adds
-    the verdicts of ``rectform run --controls`` to it."""
+    """``summary.json``, made here only: parameters, pymunk's verdict, metrics, expectations,
+    failures' causes (the disturbances', dynamics' blocks and ``margins`` when given)."""
     g, law = s.gains, s.law
     series = rec.trimmed()
     n_steps = rec.k

@@ -18,6 +18,10 @@ CAUSES: dict[str, tuple[str, str]] = {
     "qp_infeasible": (
         "safety filter had no solution",
         "the CBF filter's constraints could not all hold at once, and it relaxed them."),
+    "velocity_untracked": (
+        "ORCA's velocity out of reach",
+        "the ORCA controller's safe velocity needed more acceleration than one step could "
+        "give, so the agent was still moving toward the other box when they touched."),
     "barrier_cancelled": (
         "avoidance pushes cancelled out",
         "pushes from neighbours on opposite sides summed to almost nothing (or pointed the "
