@@ -10,6 +10,7 @@ import argparse
 import contextlib
 import gc
 import json
+import math
 import sys
 import warnings
 from collections.abc import Iterator, Sequence
@@ -48,7 +49,9 @@ def _warnings_to_stderr(f: Path) -> Iterator[None]:
              file: TextIO | None = None, line: str | None = None) -> None:
         if issubclass(category, ScenarioWarning):
             sys.stdout.flush()  # the lines already printed come first
-            print(f"warning: {f}: {message}", file=sys.stderr, flush=True)
+            text = str(message)  # an Issue's text starts with its file already
+            print(f"warning: {text}" if text.startswith(f"{f}:") else f"warning: {f}: {text}",
+                  file=sys.stderr, flush=True)
         else:
             default(message, category, filename, lineno, file, line)
 
@@ -218,7 +221,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                       f"alpha {law.alpha:.4g} (bound {law.alpha_bound:.4g}), "
                       f"{len(setup.obstacles)} obstacles")
                 pred = predict(setup)
-                print(f"predicted: {f}: {_prediction_line(pred, setup.names)}")
+                print(f"predicted: {f}: "
+                      f"{_prediction_line(pred, setup.names, setup.obstacle_names)}")
+                print(f"formation: {f}: {_formation_line(pred, setup)}")
                 print(f"settling: {f}: {_settling_line(pred, setup)}")
                 warn(pred, setup.names, obstacle_names=setup.obstacle_names)
                 warn_settling(pred, setup.expect.settle_tolerance, setup.duration)
@@ -234,29 +239,46 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _settling_line(pred: Prediction, setup: Setup) -> str:
-    """One line of the predicted settling (docs/paper.md §3)."""
+    """One line of the predicted settling (docs/paper.md §3) and what it covers."""
+    from sim.diagnose.prediction import COVERS_SETTLING
     which = "sigma_3" if pred.leaderless else "sigma_min(L_ff)"
     t = pred.settle_time(setup.expect.settle_tolerance)
     return (f"{which} {pred.sigma_low:.3g}, slowest mode {pred.decay_rate:.3g} /s, error "
             f"{pred.initial_error:.3g} -> {setup.expect.settle_tolerance:g} in at most "
-            f"{t:.3g} s (duration {setup.duration:g} s)")
+            f"{t:.3g} s (duration {setup.duration:g} s); covers {COVERS_SETTLING}")
 
 
-def _prediction_line(pred: Prediction, names: Sequence[str]) -> str:
+def _formation_line(pred: Prediction, setup: Setup) -> str:
+    """Where the predicted final formation stands: centroid, rotation and scale of beta."""
+    from sim.diagnose.prediction import final_formation
+    c, rotation, scale = final_formation(pred, setup.duration)
+    c = complex(round(c.real, 2) + 0.0, round(c.imag, 2) + 0.0)  # + 0.0: no "-0.00"
+    pinned = ("set by the initial state (no leaders: two leaders pin the place, rotation "
+              "and scale)" if pred.leaderless else "pinned by the two leaders' final references")
+    return (f"final formation at t = {setup.duration:g} s: centroid ({c.real:.2f}, "
+            f"{c.imag:.2f}) m, rotation {round(rotation, 2) + 0.0:.2f} rad "
+            f"({round(math.degrees(rotation)) + 0:d} deg), "
+            f"scale {scale:.3g} x beta; {pinned}")
+
+
+def _prediction_line(pred: Prediction, names: Sequence[str],
+                     obstacle_names: Sequence[str]) -> str:
     """One line of the predicted final formation and its grade (docs/paper.md §3)."""
-    from sim.diagnose.prediction import grade, notes
+    from sim.diagnose.prediction import COVERS_FINAL, grade, notes
     scale = (f"|w1| = {abs(pred.w1):.4g} (the boxes need {pred.scale_needed:.4g})"
              if pred.leaderless else "followers' targets from the leaders")
     kind = grade(pred).kind
     verdict = {"reached": "reached as predicted", "cannot_form": "CANNOT FORM"}.get(
         kind, "; ".join(notes(pred, names)))
     links = ("no link held below R_m" if pred.max_link_distance is None
-             else f"longest link {pred.max_link_distance:.4g} m (R_m = {pred.R_m:g})")
-    obstacle = ("" if pred.obstacle_pair is None else
-                f", agent {pred.obstacle_pair[0]} at {pred.obstacle_distance:.4g} m from "
-                f"obstacle {pred.obstacle_pair[1]} at the end")
-    return (f"{scale}, least distance {pred.least_distance:.4g} m (R_a = {pred.R_a:g}), "
-            f"{links}{obstacle}: {verdict}")
+             else f"longest link {pred.max_link_distance:.4g} m (R_m = {pred.R_m:g} m)")
+    obstacle = ""
+    if pred.obstacle_pair is not None:
+        i, k = pred.obstacle_pair
+        obstacle = (f", agent {names[i]} at {pred.obstacle_distance:.4g} m from obstacle "
+                    f"{obstacle_names[k]} at the end")
+    return (f"{scale}, least distance {pred.least_distance:.4g} m (R_a = {pred.R_a:g} m), "
+            f"{links}{obstacle}: {verdict}; covers {COVERS_FINAL}")
 
 
 def _cmd_report(args: argparse.Namespace) -> int:

@@ -45,15 +45,24 @@ from sim.scenario import ScenarioWarning
 if TYPE_CHECKING:  # pragma: no cover
     from sim.scenario import Setup
 
-__all__ = ["CANNOT_FORM_FACTOR", "GRADES", "Grade", "SlowSettlingWarning",
-           "UnreachableFormationWarning", "grade", "messages", "notes", "observed", "predict",
-           "settling", "summary", "warn", "warn_settling"]
+__all__ = ["CANNOT_FORM_FACTOR", "COVERS_FINAL", "COVERS_SETTLING", "GRADES", "Grade",
+           "SlowSettlingWarning", "UnreachableFormationWarning", "final_formation", "grade",
+           "messages", "notes", "observed", "predict", "settling", "summary", "warn",
+           "warn_settling"]
 
 #: The grades of a prediction, from best to worst (``unpredicted``: no claim).
 GRADES = ("reached", "reshaped", "cannot_form", "unpredicted")
 #: The predicted |w1| this many times below the scale the boxes need is ``cannot_form``
 #: (tuned on the tuning seeds of docs/diagnostics.md).
 CANNOT_FORM_FACTOR = 1.72
+
+
+#: What the predicted final formation covers (said wherever it is printed).
+COVERS_FINAL = ("the linear law's final formation (the leaders' final references); the "
+                "obstacles checked there only, avoidance pushes on the way not simulated")
+#: What the predicted settling covers: the slowest linear mode from the initial error.
+COVERS_SETTLING = ("the linear law from the initial state; leaders' motion, avoidance pushes "
+                   "and obstacles not simulated")
 
 
 class SlowSettlingWarning(ScenarioWarning):
@@ -88,6 +97,16 @@ def predict(setup: Setup) -> Prediction:
                          leader_positions=p_l, leader_velocities=v_l,
                          obstacles=setup.obstacles, final_time=setup.duration)
     return replace(pred, leave_law=_leaving(setup))
+
+
+def final_formation(pred: Prediction, duration: float) -> tuple[complex, float, float]:
+    """Where the predicted formation stands at ``duration``: its centroid (m; a leaderless
+    one drifted by ``vbar duration``), rotation ``arg w1`` (rad) and scale ``|w1|`` of beta
+    (``p ~ w1 beta + w2``, docs/paper.md §3)."""
+    centroid = complex(pred.p.mean()) if pred.p.size else 0j
+    if pred.leaderless:
+        centroid += pred.vbar * duration
+    return centroid, float(np.angle(pred.w1)), abs(pred.w1)
 
 
 def _leaving(setup: Setup) -> tuple[int, ...]:
@@ -203,14 +222,22 @@ def _on_obstacle(pred: Prediction, names: Sequence[str],
     i, k = pair
     obstacle = obstacle_names[k] if obstacle_names is not None else f"o{k}"
     depth = f"{_g(-d)} m into it" if d < 0 else f"at signed distance {_g(d)} m from it"
-    where = ("the formation's place after its drift" if pred.leaderless
-             else "the place the leaders' final references give it")
+    arg = float(np.angle(pred.w1))
+    if pred.leaderless:
+        fix = ("Fix: the initial state sets where a leaderless formation ends (its place, "
+               f"its rotation arg w1 = {arg:.2f} rad and its scale |w1| = {_g(abs(pred.w1))}): "
+               "give two leaders, which pin the formation's place, rotation and scale, start "
+               "the agents laid out as the formation should stand, move the obstacle, or end "
+               "the run where the formation is clear of it.")
+    else:
+        fix = ("Fix: the two leaders pin the formation's place, rotation and scale: move "
+               "their final references so the formation stands clear of the obstacle, or "
+               "move the obstacle.")
     return (
         f"predicted formation unreachable: at the end of the run agent {names[i]} ({i}) "
         f"would stand {depth}, obstacle {obstacle} ({k}) lying {_g(pred.R_a - d)} m inside "
-        f"R_a = {_g(pred.R_a)} of it: the agent-obstacle term (eq. 5) holds the box off its "
-        "place and the formation ends deformed round the obstacle. Fix: move the obstacle "
-        f"off {where}, or end the run where the formation is clear of it.")
+        f"R_a = {_g(pred.R_a)} m of it: the agent-obstacle term (eq. 5) holds the box off its "
+        f"place and the formation ends deformed round the obstacle. {fix}")
 
 
 def messages(pred: Prediction, names: Sequence[str] | None = None,
@@ -300,7 +327,8 @@ def warn_settling(pred: Prediction, tolerance: float, duration: float,
             f"slowest mode of the linear loop decays at {_g(pred.decay_rate)} /s ({which} = "
             f"{_g(pred.sigma_low)}, rate ~ sigma^2 / alpha, docs/paper.md §3), from the "
             f"initial formation error {_g(pred.initial_error)} to {_g(tolerance)} "
-            "(expect.settle_tolerance) if the error lies in that mode. Fix: a "
+            f"(expect.settle_tolerance) if the error lies in that mode; covers "
+            f"{COVERS_SETTLING}. Fix: a "
             "better-conditioned sensing graph (fewer hops from the roots, agents that sense "
             "farther agents), a start closer to the formation, or a longer duration."),
             stacklevel=stacklevel + 1)

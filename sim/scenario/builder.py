@@ -106,7 +106,7 @@ def build(scenario: S, seed: int | None = None) -> Setup[S]:
     fixed = _resolve(scenario, np.random.default_rng(ss_agents), ss_weights, at)
     checks.check_expect(scenario.expect, law.link_pairs(fixed.sensing, fixed.comm), at)
     accepted = _draw_until_valid(scenario, fixed, np.random.default_rng(ss_draws), at)
-    checks.warn(accepted.agents, accepted.safety, fixed.obstacles, at)
+    checks.warn(accepted.agents, accepted.safety, fixed.obstacles, at, fixed.obstacle_names)
     setup = _setup(scenario, seed, fixed, accepted)
     checks.controller(setup, at)
     return setup
@@ -165,7 +165,8 @@ def _fixed_checks(sc: ScenarioSpec, r: _Resolved, at: Where) -> FormationLaw | N
         fixed_law = r.law(sc.gains.alpha)
     if not (rz.position or rz.heading or rz.size or "R_m" in rz.gains):
         checks.check_geometry(r.nominal, checks.safety(sc.gains, frozenset(), at),
-                              law.links(fixed_law or r.law(sc.gains.alpha)), r.obstacles, at)
+                              law.links(fixed_law or r.law(sc.gains.alpha)), r.obstacles, at,
+                              r.obstacle_names)
     return fixed_law
 
 
@@ -177,7 +178,7 @@ def _attempt(sc: ScenarioSpec, r: _Resolved, d: Draw, fixed_law: FormationLaw | 
     safety = checks.safety(gains, frozenset(d.gains), at)
     the_law = fixed_law if fixed_law is not None else r.law(gains.alpha)
     links = law.links(the_law)
-    checks.check_geometry(agents, safety, links, r.obstacles, at)
+    checks.check_geometry(agents, safety, links, r.obstacles, at, r.obstacle_names)
     return _Accepted(agents, gains, safety, the_law, links, d)
 
 

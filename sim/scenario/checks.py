@@ -3,7 +3,11 @@
 Errors: unique names, the gains' ordering and barrier ranges (resolved into
 :class:`SafetyGains`), boxes that overlap at t = 0, obstacles on agents, links already at
 R_m. Warnings (:class:`ScenarioWarning`): mu3 below the bound for the initial closing
-speeds, boxes starting inside the avoidance barrier's pole.
+speeds, boxes starting inside the avoidance barrier's pole, headings outside [-2 pi, 2 pi]
+(degrees given for radians), sizes or distances implausible for metres (the hint is also
+added to the errors about boxes). Each message names an agent or obstacle by its name
+when it has one, gives every length in metres and, where it lists only the first few
+cases, says how many more there are.
 """
 
 from __future__ import annotations
@@ -35,13 +39,25 @@ from sim.scenario.errors import (
     dotted,
     fmt,
     g,
+    metres,
+    more,
+    named,
 )
 from sim.scenario.gains import GainsSpec
 from sim.scenario.settings import Expect
 from sim.scenario.setup import Setup
 from sim.scenario.validation import allowed_text
 
-__all__ = ["check_geometry", "check_names", "controller", "drawn_gains", "safety", "warn"]
+__all__ = ["MAX_LISTED", "PLAUSIBLE_SIDE", "PLAUSIBLE_SPREAD", "check_geometry", "check_names",
+           "controller", "drawn_gains", "safety", "unit_hint", "warn"]
+
+#: Cases of one kind a message lists before "... and N more".
+MAX_LISTED = 5
+#: Agent box sides (m) a robot measured in metres has; outside it a message says the unit
+#: (a 1.2 x 0.6 m cart written in centimetres is 120 x 60).
+PLAUSIBLE_SIDE = (0.01, 50.0)
+#: Largest spread of the starting positions (m) that reads as metres (not millimetres).
+PLAUSIBLE_SPREAD = 1e4
 
 #: The two tan barriers' constants: default, range check, default's fraction of the bound.
 _BARRIERS: dict[str, tuple[Callable[[float, float], float],
@@ -147,47 +163,82 @@ def check_expect(expect: Expect, links: NDArray[np.int64], at: Where) -> None:
                        f"{len(links)} maintained links", "expect")
 
 
+def unit_hint(ag: Bodies) -> str:
+    """`` (lengths are in metres: ...)`` when the agents' sizes or the spread of their
+    starts are implausible for metres (:data:`PLAUSIBLE_SIDE`, :data:`PLAUSIBLE_SPREAD`),
+    else empty."""
+    if not ag.p.size:
+        return ""
+    sides = np.concatenate([ag.l, ag.w])
+    lo, hi = float(sides.min()), float(sides.max())
+    spread = float(max(np.ptp(ag.p.real), np.ptp(ag.p.imag)))
+    if lo < PLAUSIBLE_SIDE[0] or hi > PLAUSIBLE_SIDE[1]:
+        what = f"the boxes' sides run from {metres(lo)} to {metres(hi)}"
+    elif spread > PLAUSIBLE_SPREAD:
+        what = f"the agents start {metres(spread)} apart"
+    else:
+        return ""
+    return (f" (lengths are in metres: {what}; a 1.2 x 0.6 m cart is size: [1.2, 0.6])")
+
+
 def check_geometry(ag: Bodies, gains: SafetyGains, links: NDArray[np.int64],
-                   obstacles: Rectangles, at: Where) -> None:
+                   obstacles: Rectangles, at: Where, obstacle_names: tuple[str, ...]) -> None:
     """No two boxes overlap at t = 0, no obstacle sits on an agent, and every maintained
     link starts shorter than R_m."""
     def where(i: int) -> FieldPath:
         return ("agents", i) if ag.explicit else ("agents",)
 
+    def agent(i: int) -> str:
+        return named("agents", i, ag.names)
+
+    hint = unit_hint(ag)
     issues: list[Issue] = []
     r = bounding_radius(ag.l, ag.w)
     i, j = candidate_pairs(ag.p, r, 0.0)
     if i.size:
         sd = _pair_distances(ag, i, j)
         hit = np.flatnonzero(sd <= 0)
-        for k in hit[:5]:
+        for k in hit[:MAX_LISTED]:
             a_, b_, s_ = int(i[k]), int(j[k]), float(sd[k])
-            issues.append(at.issue(where(a_), f"agents[{a_}] and agents[{b_}] overlap at t=0 "
-                                   f"(signed distance {g(s_)}); allowed: disjoint boxes "
-                                   "(signed distance > 0)", "overlap"))
-        if hit.size > 5:
-            issues.append(at.issue(("agents",), f"... and {hit.size - 5} more overlapping "
-                                   "pairs", "overlap"))
+            issues.append(at.issue(where(a_), f"{agent(a_)} and {agent(b_)} overlap at t=0 "
+                                   f"(signed distance {metres(s_)}){hint}; allowed: disjoint "
+                                   "boxes (signed distance > 0 m)", "overlap"))
+        if hit.size > MAX_LISTED:
+            issues.append(more(at, ("agents",), issues, hit.size - MAX_LISTED,
+                                "overlapping pairs", "overlap"))
     if len(obstacles):
         ro = bounding_radius(obstacles.l, obstacles.w)
         i, k = candidate_pairs_between(ag.p, r, obstacles.c, ro, 0.0)
+        listed: list[Issue] = []
         if i.size:
             sd, _ = signed_distance(ag.p[i], ag.phi[i], ag.l[i], ag.w[i], obstacles.c[k],
                         obstacles.phi[k], obstacles.l[k], obstacles.w[k])
             sd = np.atleast_1d(sd)
-            for m in np.flatnonzero(sd <= 0)[:5]:
-                issues.append(at.issue(
-                    ("obstacles", int(k[m])), f"obstacles[{int(k[m])}] overlaps "
-                    f"agents[{int(i[m])}] at t=0 (signed distance {g(float(sd[m]))}); "
-                    "allowed: disjoint (signed distance > 0)", "obstacle"))
+            hit = np.flatnonzero(sd <= 0)
+            for m in hit[:MAX_LISTED]:
+                listed.append(at.issue(
+                    ("obstacles", int(k[m])), f"{named('obstacles', int(k[m]), obstacle_names)}"
+                    f" overlaps {agent(int(i[m]))} at t=0 (signed distance "
+                    f"{metres(float(sd[m]))}){hint}; allowed: disjoint (signed distance > 0 m)",
+                    "obstacle"))
+            if hit.size > MAX_LISTED:
+                listed.append(more(at, ("obstacles",), listed, hit.size - MAX_LISTED,
+                                    "obstacles on agents", "obstacle"))
+        issues += listed
     if links.size:
         sd = _pair_distances(ag, links[:, 0], links[:, 1])
-        for m in np.flatnonzero(sd >= gains.R_m)[:5]:
+        far = np.flatnonzero(sd >= gains.R_m)
+        listed = []
+        for m in far[:MAX_LISTED]:
             p, q = int(links[m, 0]), int(links[m, 1])
-            issues.append(at.issue(
-                where(p), f"maintained link agents[{p}]-agents[{q}] is at distance "
-                f"{g(float(sd[m]))} at t=0; allowed: distance < R_m = {fmt(gains.R_m)} on "
-                "every sensing or communication link", "link"))
+            listed.append(at.issue(
+                where(p), f"maintained link {agent(p)}-{agent(q)} is at distance "
+                f"{metres(float(sd[m]))} at t=0{hint}; allowed: distance < R_m = "
+                f"{fmt(gains.R_m)} m on every sensing or communication link", "link"))
+        if far.size > MAX_LISTED:
+            listed.append(more(at, ("agents",), listed, far.size - MAX_LISTED,
+                                "links at or beyond R_m", "link"))
+        issues += listed
     if issues:
         raise ScenarioError(issues)
 
@@ -244,25 +295,48 @@ def _warn_caller(warning: ScenarioWarning) -> None:
     warnings.warn(warning, stacklevel=level)
 
 
-def warn(ag: Bodies, gains: SafetyGains, obstacles: Rectangles, at: Where) -> None:
-    """Warn when mu3 is below v_n^2 / (4 (R_a - r_a)) for the initial closing speeds, or
-    two boxes start within r_a (only with avoidance on)."""
+def _warn_units(ag: Bodies, at: Where) -> None:
+    """Headings outside [-2 pi, 2 pi] (degrees where radians are meant), and sizes or
+    distances implausible for metres."""
+    wild = np.flatnonzero(np.abs(ag.phi) > 2 * math.pi)
+    if wild.size:
+        shown = ", ".join(f"{named('agents', int(i), ag.names)} {g(float(ag.phi[i]))} rad"
+                          for i in wild[:MAX_LISTED])
+        more = f" ... and {wild.size - MAX_LISTED} more" if wild.size > MAX_LISTED else ""
+        path: FieldPath = ("agents", int(wild[0]), "pose") if ag.explicit else ("agents",)
+        _warn_caller(ScenarioWarning(str(at.issue(
+            path, f"headings outside [-2 pi, 2 pi]: {shown}{more}; headings are in radians "
+            f"(180 degrees is {g(math.pi)})", "heading"))))
+    hint = unit_hint(ag)
+    if hint:
+        _warn_caller(ScenarioWarning(str(at.issue(
+            ("agents",), f"sizes or distances implausible for metres{hint}", "units"))))
+
+
+def warn(ag: Bodies, gains: SafetyGains, obstacles: Rectangles, at: Where,
+         obstacle_names: tuple[str, ...]) -> None:
+    """Warn about headings and lengths in the wrong unit, and (avoidance on) when mu3 is
+    below v_n^2 / (4 (R_a - r_a)) for the initial closing speeds or two boxes start within
+    r_a."""
+    _warn_units(ag, at)
     if not gains.avoidance:
         return
     n = ag.p.size
     vn, i, j = _max_closing_speed(ag.p, ag.v, ag.p, ag.v, same=True)
     vo, io, ko = _max_closing_speed(ag.p, ag.v, obstacles.c,
                                     np.zeros(len(obstacles), complex), same=False)
-    for speed, what in ((vn, f"agents[{i}] and agents[{j}]"),
-                        (vo, f"agents[{io}] and obstacles[{ko}]")):
+    for speed, what in ((vn, f"{named('agents', i, ag.names)} and "
+                             f"{named('agents', j, ag.names)}"),
+                        (vo, f"{named('agents', io, ag.names)} and "
+                             f"{named('obstacles', ko, obstacle_names)}")):
         if speed > 0 and n:
             bound = float(mu3_bound(speed, gains.r_a, gains.R_a))
             if gains.mu3 < bound:
                 _warn_caller(ScenarioWarning(str(at.issue(
                     ("gains", "mu3"), f"got {fmt(gains.mu3)}; below the safety bound "
                     f"v_n^2 / (4 (R_a - r_a)) = {g(bound)} for the initial closing speed "
-                    f"v_n = {g(speed)} of {what} (docs/paper.md §4): collision-free is not "
-                    "guaranteed", "mu3"))))
+                    f"v_n = {g(speed)} m/s of {what} (docs/paper.md §4): collision-free is "
+                    "not guaranteed", "mu3"))))
     r = bounding_radius(ag.l, ag.w)
     a_, b_ = candidate_pairs(ag.p, r, gains.r_a)
     if a_.size:
@@ -270,10 +344,12 @@ def warn(ag: Bodies, gains: SafetyGains, obstacles: Rectangles, at: Where) -> No
         close = np.flatnonzero(sd <= gains.r_a)
         if close.size:
             m = int(close[np.argmin(sd[close])])
+            more = (f" (and {close.size - 1} more pairs)" if close.size > 1 else "")
             _warn_caller(ScenarioWarning(str(at.issue(
-                ("agents",), f"agents[{int(a_[m])}] and agents[{int(b_[m])}] start at "
-                f"distance {g(float(sd[m]))} <= r_a = {fmt(gains.r_a)}, inside the "
-                "avoidance barrier's pole (docs/paper.md §4)", "barrier"))))
+                ("agents",), f"{named('agents', int(a_[m]), ag.names)} and "
+                f"{named('agents', int(b_[m]), ag.names)} start at distance "
+                f"{metres(float(sd[m]))} <= r_a = {fmt(gains.r_a)} m, inside the "
+                f"avoidance barrier's pole (docs/paper.md §4){more}", "barrier"))))
 
 
 def controller(setup: Setup[Any], at: Where) -> None:

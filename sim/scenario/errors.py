@@ -7,8 +7,9 @@ nearest enclosing block), and :func:`fmt` shows values the way YAML would.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -16,7 +17,7 @@ from pydantic import BaseModel
 from pydantic_core import PydanticCustomError
 
 __all__ = ["FieldPath", "Issue", "ScenarioError", "ScenarioWarning", "Where", "dotted", "fail",
-           "fmt", "g"]
+           "fmt", "g", "metres", "more", "named", "ordered"]
 
 #: A field path: keys and list indices (``("agents", 3, "pose")``).
 FieldPath = tuple[str | int, ...]
@@ -63,7 +64,7 @@ class ScenarioError(ValueError):
     def __init__(self, issues: Issue | str | Sequence[Issue | str]) -> None:
         if isinstance(issues, Issue | str):
             issues = [issues]
-        self.issues: tuple[Issue, ...] = tuple(
+        self.issues: tuple[Issue, ...] = ordered(
             i if isinstance(i, Issue) else Issue("<scenario>", None, "", str(i), "other")
             for i in issues
         )
@@ -71,6 +72,12 @@ class ScenarioError(ValueError):
 
     def __reduce__(self) -> tuple[type[ScenarioError], tuple[tuple[Issue, ...]]]:
         return type(self), (self.issues,)
+
+
+def ordered(issues: Iterable[Issue]) -> tuple[Issue, ...]:
+    """The issues in line order (stable: those of one line keep their order; those without
+    a line come last), so a file's problems read top to bottom."""
+    return tuple(sorted(issues, key=lambda i: math.inf if i.line is None else i.line))
 
 
 class ScenarioWarning(UserWarning):
@@ -111,6 +118,19 @@ def g(x: float) -> str:
     return f"{x:.6g}"
 
 
+def metres(x: float) -> str:
+    """A length or distance with its unit (:func:`g` digits): ``-0.6 m``."""
+    return f"{g(x)} m"
+
+
+def named(kind: str, index: int, names: Sequence[str]) -> str:
+    """An agent or obstacle as a message names it: ``agents[2] (cart3)`` when it has a name
+    of its own, ``agents[2]`` when its name is the default (``a2``, ``o2``)."""
+    default = f"{kind[0]}{index}"
+    name = names[index] if 0 <= index < len(names) else default
+    return f"{kind}[{index}]" if name == default else f"{kind}[{index}] ({name})"
+
+
 def dotted(path: Sequence[str | int]) -> str:
     """``("agents", 3, "pose")`` -> ``"agents[3].pose"``."""
     out = ""
@@ -149,3 +169,12 @@ def fail(at: FieldPath, got: Any, allowed: str) -> PydanticCustomError:
     """The error a model validator raises about its sub-field ``at``: the one template that
     :mod:`sim.scenario.validation` turns into ``got VALUE; allowed: WHAT``."""
     return PydanticCustomError("rectform", "{allowed}", {"at": at, "got": got, "allowed": allowed})
+
+
+def more(at: Where, path: Sequence[str | int], listed: Sequence[Issue], extra: int, what: str,
+         code: str) -> Issue:
+    """``... and N more WHAT`` after the ``listed`` cases of a cut list, on their last line
+    (in line order it follows them)."""
+    lines = [i.line for i in listed if i.line is not None]
+    return replace(at.issue(path, f"... and {extra} more {what}", code),
+                   line=max(lines) if lines else None)

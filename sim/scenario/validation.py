@@ -7,6 +7,7 @@ items kept as indices) to the field path of the YAML, and its message rewritten 
 
 from __future__ import annotations
 
+import difflib
 import types
 from collections.abc import Sequence
 from typing import Annotated, Any, Literal, Union, get_args, get_origin
@@ -14,10 +15,10 @@ from typing import Annotated, Any, Literal, Union, get_args, get_origin
 from pydantic import BaseModel, Tag, ValidationError
 from pydantic_core import ErrorDetails
 
-from sim.scenario.errors import FieldPath, Issue, Where, fmt
+from sim.scenario.errors import FieldPath, Issue, Where, fmt, more, ordered
 from sim.scenario.fields import HEX_PATTERN
 
-__all__ = ["MAX_ISSUES", "allowed_text", "issues"]
+__all__ = ["MAX_ISSUES", "allowed_text", "issues", "nearest_key"]
 
 #: Most schema errors reported one by one; the rest are counted (a large bad document can
 #: hold a hundred thousand, all alike).
@@ -119,6 +120,29 @@ def allowed_text(msg: str) -> str:
     return msg
 
 
+def nearest_key(key: str | int, model: Any) -> str | None:
+    """The field of ``model`` an unknown ``key`` most likely misspells (difflib's closest
+    match above its 0.6 similarity cut-off), or None."""
+    if not isinstance(key, str) or not _is_model(model):
+        return None
+    near = difflib.get_close_matches(key, list(model.model_fields), n=1)
+    return near[0] if near else None
+
+
+def _replaced(root: type[BaseModel], errors: Sequence[ErrorDetails],
+              prefix: tuple[str, ...]) -> set[FieldPath]:
+    """The field paths of the required keys an unknown key misspells: their "missing"
+    error repeats the unknown key's (which names the key meant)."""
+    out: set[FieldPath] = set()
+    for e in errors:
+        if e["type"] == "extra_forbidden":
+            path, parent, _ = _walk(root, prefix + tuple(e["loc"]))
+            near = nearest_key(path[-1], parent)
+            if near is not None:
+                out.add((*path[:-1], near))
+    return out
+
+
 def _message(root: type[BaseModel], e: ErrorDetails, data: Any,
              prefix: tuple[str, ...]) -> tuple[FieldPath, str]:
     """The field path and the ``got ...; allowed: ...`` message of one pydantic error."""
@@ -130,7 +154,9 @@ def _message(root: type[BaseModel], e: ErrorDetails, data: Any,
             f"got {fmt(ctx.get('got'))}; allowed: {ctx.get('allowed')}"
     if kind == "extra_forbidden":
         keys = ", ".join(parent.model_fields) if parent is not None else "?"
-        return path, f"unknown key {path[-1]!r}; allowed keys: {keys}"
+        near = nearest_key(path[-1], parent)
+        hint = f" (did you mean {near!r}?)" if near is not None else ""
+        return path, f"unknown key {path[-1]!r}{hint}; allowed keys: {keys}"
     if kind == "invalid_key":
         return path, f"got key {fmt(value)}; allowed: string keys"
     if kind == "missing" and path and isinstance(path[-1], int):
@@ -162,7 +188,8 @@ def _message(root: type[BaseModel], e: ErrorDetails, data: Any,
 
 def issues(err: ValidationError, data: Any, at: Where, root: type[BaseModel],
            prefix: tuple[str, ...] = ()) -> list[Issue]:
-    """One Issue per pydantic error (the first :data:`MAX_ISSUES`, then their count).
+    """One Issue per pydantic error, in line order (the first :data:`MAX_ISSUES`, then how
+    many more); no "missing" error for a required key that an unknown key misspells.
 
     Parameters
     ----------
@@ -178,8 +205,11 @@ def issues(err: ValidationError, data: Any, at: Where, root: type[BaseModel],
         Path of the validated model under ``root`` (``("video",)`` for a ``Video``).
     """
     errors = err.errors(include_url=False)
-    out = [at.issue(*_message(root, e, data, prefix), "schema") for e in errors[:MAX_ISSUES]]
-    if len(errors) > MAX_ISSUES:
-        out.append(at.issue(prefix, f"... and {len(errors) - MAX_ISSUES} more schema errors",
-                            "schema"))
+    replaced = _replaced(root, errors, prefix)
+    found = [at.issue(*_message(root, e, data, prefix), "schema") for e in errors
+             if not (e["type"] == "missing"
+                     and _walk(root, prefix + tuple(e["loc"]))[0] in replaced)]
+    out = list(ordered(found)[:MAX_ISSUES])
+    if len(found) > MAX_ISSUES:
+        out.append(more(at, prefix, out, len(found) - MAX_ISSUES, "schema errors", "schema"))
     return out

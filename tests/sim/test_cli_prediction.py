@@ -55,12 +55,35 @@ def test_validate_names_an_obstacle_on_the_predicted_formation(data_dir, tmp_pat
     f.write_text(text)
     assert main(["validate", str(f)]) == 0
     out, err = capsys.readouterr()
-    assert "from obstacle 0 at the end: CANNOT FORM" in out
+    assert "from obstacle post at the end: CANNOT FORM" in out
     assert "obstacle post (0)" in err and "agent-obstacle term" in err
+    assert "two leaders, which pin the formation's place, rotation and scale" in err
     # negative control: the file's own wall, clear of where it ends
     assert main(["validate", str(data_dir / "hexagon.yaml")]) == 0
     out, err = capsys.readouterr()
-    assert "(R_m = 6): reached as predicted" in out and "warning" not in err
+    assert "(R_m = 6 m): reached as predicted" in out and "warning" not in err
+
+
+def test_validate_prints_where_the_final_formation_stands(root, capsys):
+    # leader_follower: the leaders' last waypoints (16.5, 3) and (15.75, 4.299) with beta a
+    # unit hexagon: scale 1.5, rotation 0, centroid 1.5 to the left of leader 0's end
+    assert main(["validate", str(root / "scenarios" / "leader_follower.yaml")]) == 0
+    out, _ = capsys.readouterr()
+    line = next(x for x in out.splitlines() if x.startswith("formation: "))
+    assert "final formation at t = 60 s: centroid (15.00, 3.00) m, rotation 0.00 rad (0 deg), " \
+        "scale 1.5 x beta; pinned by the two leaders' final references" in line
+    # leaderless: the initial state sets it, and the line says so
+    assert main(["validate", str(root / "scenarios" / "theorem1_swap.yaml")]) == 0
+    out, _ = capsys.readouterr()
+    assert "set by the initial state (no leaders: two leaders pin the place" in out
+
+
+def test_every_printed_prediction_says_what_it_covers(root, capsys):
+    assert main(["validate", str(root / "scenarios" / "leader_follower.yaml")]) == 0
+    out, _ = capsys.readouterr()
+    for kind in ("predicted: ", "settling: "):
+        line = next(x for x in out.splitlines() if x.startswith(kind))
+        assert "; covers the linear law" in line and "not simulated" in line
 
 
 def test_a_simulation_of_an_unreachable_formation_warns_and_records_it(root):

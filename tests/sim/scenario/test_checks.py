@@ -7,7 +7,7 @@ import warnings
 
 import pytest
 
-from sim.scenario import ScenarioWarning, build, loads
+from sim.scenario import ScenarioError, ScenarioWarning, build, loads
 
 HEAD_ON = """
 agents:
@@ -93,3 +93,67 @@ def test_closing_speed_search_is_the_all_pairs_maximum():
     # all diverging: no pair closes in
     p = np.arange(5.0) + 0j
     assert _max_closing_speed(p, p * 0.1, p, p * 0.1, True) == (0.0, -1, -1)
+
+
+CARTS = """
+agents:
+  - {pose: [0, 0, PHI], size: SIZE, name: cart_a}
+  - {pose: [3, 0, 0], size: SIZE}
+  - {pose: [0, 3, 0], size: SIZE}
+formation: {points: [[0, 0], [1, 0], [0, 1]]}
+sensing: {in_neighbours: [[], [], [0, 1]]}
+gains: {mu3: 5, mu4: 1, r_a: 0.1, R_a: 0.6, r_m: 4.5, R_m: 6}
+timing: {duration: 5}
+"""
+
+
+def _cart_warnings(phi: str, size: str) -> list[str]:
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always", ScenarioWarning)
+        loads(CARTS.replace("PHI", phi).replace("SIZE", size), source="c.yaml").build()
+    return [str(w.message) for w in record if issubclass(w.category, ScenarioWarning)]
+
+
+def test_a_heading_in_degrees_warns_that_headings_are_radians():
+    (msg,) = [m for m in _cart_warnings("180", "[1.2, 0.6]") if "heading" in m]
+    assert msg.startswith("c.yaml:3: agents[0].pose: headings outside [-2 pi, 2 pi]: "
+                          "agents[0] (cart_a) 180 rad; headings are in radians")
+    # negative control: the same heading in radians
+    assert not [m for m in _cart_warnings("3.14159", "[1.2, 0.6]") if "heading" in m]
+
+
+def test_sizes_implausible_for_metres_get_the_unit_hint():
+    # a 1.2 x 0.6 m cart given as 0.012 x 0.006 (written in hundreds of metres): tiny boxes
+    (msg,) = [m for m in _cart_warnings("0", "[0.012, 0.006]") if "metres" in m]
+    assert "sizes or distances implausible for metres (lengths are in metres: the boxes' " \
+        "sides run from 0.006 m to 0.012 m" in msg
+    # in centimetres the boxes overlap, and the error carries the hint and the unit
+    with pytest.raises(ScenarioError) as info:
+        loads(CARTS.replace("PHI", "0").replace("SIZE", "[120, 60]"), source="c.yaml").build()
+    assert "(signed distance -60 m) (lengths are in metres: the boxes' sides run from 60 m " \
+        "to 120 m" in str(info.value)
+    assert "agents[0] (cart_a) and agents[1] overlap" in str(info.value)
+    # negative control: metres
+    assert not [m for m in _cart_warnings("0", "[1.2, 0.6]") if "metres" in m]
+
+
+def test_cut_lists_say_how_many_more_in_line_order():
+    # seven agents in a row 2 m apart, each on its own line, all linked to agent 0 beyond R_m
+    rows = "\n".join(f"  - {{pose: [{4 + 4 * k}, 0, 0], size: [1, 0.5]}}" for k in range(7))
+    text = ("agents:\n  - {pose: [0, 0, 0], size: [1, 0.5]}\n" + rows + "\n"
+            "formation: {polygon: {radius: 1}}\n"
+            "sensing: {in_neighbours: [[], [], " + ", ".join(["[0, 1]"] * 6) + "]}\n"
+            "gains: {mu3: 5, mu4: 1, r_a: 0.1, R_a: 0.6, r_m: 4.5, R_m: 6}\n"
+            "obstacles:\n" + "".join(f"  - {{centre: [{4 + 4 * k}, 0], size: [0.2, 0.2], "
+                                     f"name: post{k}}}\n" for k in range(7)) +
+            "timing: {duration: 5}\n")
+    with pytest.raises(ScenarioError) as info:
+        loads(text, source="r.yaml").build()
+    lines = str(info.value).splitlines()
+    numbers = [int(x.split(":")[1]) for x in lines]
+    assert numbers == sorted(numbers)
+    assert sum("overlaps" in x for x in lines) == 5
+    assert any(x.endswith("obstacles: ... and 2 more obstacles on agents") for x in lines)
+    assert any("... and " in x and "more links at or beyond R_m" in x for x in lines)
+    assert "obstacles[0] (post0) overlaps agents[1] at t=0" in str(info.value)
+    assert "is at distance 5 m at t=0" not in str(info.value)  # the first is 2.5 m beyond

@@ -50,8 +50,9 @@ BAD = [
      ["gains.alpha", "got 'fast'", "a number > 0 or 'auto'"], "alpha:"),
     ("alpha below the bound", lambda k: k.edit(k.HEX, "  alpha: auto", "  alpha: 0.5"),
      ["gains.alpha", "got 0.5", "alpha > 0.862973", "stability bound"], "alpha:"),
+    # in line order: mu1 (line above R_a, out of range for R_a = 5) comes first
     ("R_a >= r_m", lambda k: k.edit(k.HEX, "  R_a: 0.6", "  R_a: 5.0"),
-     ["gains.R_a", "got 5.0", "R_a < r_m (r_m = 4.5)"], "R_a:"),
+     ["gains.R_a", "got 5.0", "R_a < r_m (r_m = 4.5)"], "mu1:"),
     ("r_a >= R_a", lambda k: k.edit(k.HEX, "  r_a: 0.1", "  r_a: 0.7"),
      ["gains.r_a", "got 0.7", "r_a < R_a (R_a = 0.6)"], "r_a:"),
     ("r_m >= R_m", lambda k: k.edit(k.HEX, "  R_m: 6.0", "  R_m: 4.0"),
@@ -98,7 +99,8 @@ BAD = [
      ["agents", "maintained link agents[0]-agents[1] is at distance 9.452", "R_m = 6.0"],
      "agents:"),
     ("obstacle on an agent", lambda k: k.edit(k.HEX, "centre: [20.0, 0.0]", "centre: [1.55, 0.44]"),
-     ["obstacles[0]", "obstacles[0] overlaps agents[0] at t=0 (signed distance -", "> 0"],
+     ["obstacles[0]", "obstacles[0] (wall) overlaps agents[0] at t=0 (signed distance -",
+      " m);", "> 0 m"],
      "centre: [1.55"),
     ("one leader", lambda k: k.HEX + LEADER_1,
      ["leaders", "got a list of 1", "exactly 2 leaders"], "leaders:"),
@@ -185,7 +187,9 @@ def test_a_flood_of_schema_errors_is_cut_to_the_first_fifty(kit):
     assert len(lines) == 51
     assert lines[0].endswith("sensing.in_neighbours[0][0]: got 'x'; allowed: a valid integer")
     assert lines[49].endswith("sensing.in_neighbours[0][49]: got 'x'; allowed: a valid integer")
-    assert lines[50] == f"bad.yaml:{kit.line_of(text, 'name:')}: ... and 70 more schema errors"
+    # the count follows the listed errors, on their line
+    assert lines[50] == (f"bad.yaml:{kit.line_of(text, 'in_neighbours:')}: ... and 70 more "
+                         "schema errors")
     # negative control: fifty errors are all listed
     text = kit.edit(kit.HEX, "  circulant: [1, 2]",
                     "  in_neighbours: [[" + ", ".join(["x"] * 50) + "]]")
@@ -249,3 +253,16 @@ def test_errors_scenarios_and_setups_pickle(kit):
         loads(kit.edit(kit.HEX, "  mu1: 4.0392", "  mu1: 5.2"), source="bad.yaml").build()
     e2 = pickle.loads(pickle.dumps(info.value))
     assert str(e2) == str(info.value) and e2.issues == info.value.issues
+
+
+def test_an_unknown_key_names_the_nearest_known_one_and_no_missing_key_for_it(kit):
+    text = kit.edit(kit.HEX, "timing:", "timming:")
+    msg = kit.error_of(text)
+    assert msg == (f"bad.yaml:{kit.line_of(text, 'timming:')}: timming: unknown key 'timming' "
+                   "(did you mean 'timing'?); allowed keys: " + ", ".join(Scenario.model_fields))
+    assert "missing required key" not in msg
+    # negative control: a key like none of the known ones gets no guess, and the required
+    # key it does not replace is still missing
+    msg = kit.error_of(kit.edit(kit.HEX, "timing:", "zzz:"))
+    assert "unknown key 'zzz'; allowed keys:" in msg and "did you mean" not in msg
+    assert "missing required key 'timing'" in msg
