@@ -207,6 +207,7 @@ def _certificate_lines(name: str, summary: dict[str, Any]) -> list[str]:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    from sim.diagnose import speed
     from sim.diagnose.margins import comms_latency, margins, warn_setup
     from sim.diagnose.margins import lines as margin_lines
     from sim.diagnose.prediction import predict, warn, warn_settling
@@ -225,8 +226,11 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                       f"{_prediction_line(pred, setup.names, setup.obstacle_names)}")
                 print(f"formation: {f}: {_formation_line(pred, setup)}")
                 print(f"settling: {f}: {_settling_line(pred, setup)}")
+                flight = speed.fly(setup)
+                print(f"speed: {f}: {speed.line(flight, setup)}")
                 warn(pred, setup.names, obstacle_names=setup.obstacle_names)
                 warn_settling(pred, setup.expect.settle_tolerance, setup.duration)
+                speed.warn(flight, setup)
                 if args.margins or comms_latency(setup) is not None:
                     m = margins(setup)
                     for line in margin_lines(m):
