@@ -7,7 +7,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 UV     := uv==0.13.15
-EXTRAS := test,progress,cluster,qp
+EXTRAS := test,progress,cluster,qp,ci
 
 .PHONY: videos test lint bench clean lock test-latest figures comparison
 
@@ -59,11 +59,11 @@ lock:
 	$(PYTHON) -m venv .venv-lock
 	.venv-lock/bin/python -m pip install --quiet $(UV)
 	printf 'setuptools>=77\n' | .venv-lock/bin/uv pip compile pyproject.toml - \
-	  --extra test --extra progress --extra cluster --extra qp --python-version 3.11 \
-	  --python-platform x86_64-manylinux_2_28 --no-header --no-annotate -q -o .venv-lock/pins.txt
+	  --extra test --extra progress --extra cluster --extra qp --extra ci \
+	  --python-version 3.11 --python-platform x86_64-manylinux_2_28 --no-header --no-annotate -q -o .venv-lock/pins.txt
 	printf 'setuptools>=77\n' | .venv-lock/bin/uv pip compile pyproject.toml - \
-	  --extra test --extra progress --extra cluster --extra qp --python-version 3.11 \
-	  --universal -c .venv-lock/pins.txt --generate-hashes -q \
+	  --extra test --extra progress --extra cluster --extra qp --extra ci \
+	  --python-version 3.11 --universal -c .venv-lock/pins.txt --generate-hashes -q \
 	  --custom-compile-command 'make lock' -o requirements.lock
 	rm -rf .venv-lock
 
