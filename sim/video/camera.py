@@ -8,12 +8,9 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["MARGIN", "Camera", "grid_step", "nice_step"]
+__all__ = ["Camera", "grid_step", "nice_step"]
 
 FAR = 30000.0  # pixels: drawing coordinates are clipped to [-FAR, FAR]
-#: Least margin between any agent's box and the frame's edge, as a fraction of the shorter
-#: side: both modes move or zoom out to keep every agent this far inside.
-MARGIN = 0.06
 
 
 def nice_step(raw: float) -> float:
@@ -38,10 +35,7 @@ class Camera:
     smoothed, with the formation's bounding disc at ~60 % of the shorter side; "auto"
     (``mode`` None until then) picks one of the two on the first frame: see
     :class:`sim.video.scene.Scene`. ``lengths``, ``widths`` are the agents' sizes (the
-    formation's extent includes their boxes). In both modes the view then moves, and zooms
-    out if it must, so that every agent's box is at least :data:`MARGIN` of the shorter side
-    inside the frame (the bounds are where the run is expected to go; the agents can be
-    pushed beyond them, and the smoothed follow lags a fast formation).
+    formation's extent includes their boxes).
     """
 
     def __init__(self, bounds: tuple[float, float, float, float], size: tuple[int, int],
@@ -89,7 +83,6 @@ class Camera:
             self.mode = "follow" if frac < 0.25 else "fit"
         if self.mode == "fit":
             self.centre, self.scale = self._fit_c, self._fit_s
-            self._keep_in_view(p)
             return
         c, r = self._formation_radius(p)
         # the formation's bounding disc fills ~60 % of the shorter side (rotation-invariant)
@@ -102,28 +95,6 @@ class Camera:
         # (panning in whole pixels was tried: the agents then jitter against the smooth
         # pan and the H.264 stream grew by 20 %)
         self.centre = self._smooth
-        self._keep_in_view(p)
-
-    def _keep_in_view(self, p: np.ndarray) -> None:
-        """Shift (and, if they do not fit, zoom out) so that every finite agent's bounding
-        disc is :data:`MARGIN` of the shorter side inside the frame."""
-        ok = np.isfinite(p)
-        if not ok.any():
-            return
-        q, rb = p[ok], self._rb[ok]
-        lo = complex(float((q.real - rb).min()), float((q.imag - rb).min()))
-        hi = complex(float((q.real + rb).max()), float((q.imag + rb).max()))
-        W, H = self.size
-        m = MARGIN * min(W, H)
-        span = hi - lo
-        self.scale = min(self.scale, (W - 2 * m) / max(span.real, 1e-9),
-                         (H - 2 * m) / max(span.imag, 1e-9))
-        hw, hh = (0.5 * W - m) / self.scale, (0.5 * H - m) / self.scale
-        c = self.centre
-        # the centre range that keeps [lo, hi] inside; it is not empty after the zoom
-        x = min(max(c.real, hi.real - hw), lo.real + hw)
-        y = min(max(c.imag, hi.imag - hh), lo.imag + hh)
-        self.centre = complex(x, y)
 
     def _follow_step(self, c: complex, s: float, dt: float) -> None:
         k = 1.0 - math.exp(-max(dt, 0.0) / 0.6)

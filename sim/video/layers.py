@@ -1,7 +1,6 @@
 """The drawing layers of a frame, back to front, each a callable taking the frame's :class:`View`.
 
-Background, metre grid, faint avoidance regions, fading trails, the predicted final
-formation (faint outlines over the first :data:`TARGET_S` seconds), communication links
+Background, metre grid, faint avoidance regions, fading trails, communication links
 (coloured by distance against ``R_m``), obstacles, avoidance-region outlines, sensing arrows
 (drawn ``j -> i`` for "i senses j": the direction information flows), agents (rotated boxes
 with a heading mark) and contact flashes. Layers that remember earlier frames (trails,
@@ -45,9 +44,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CONTACT_FLASH_S",
-    "CONTACT_MIN_PX",
     "DETAIL_PX",
-    "TARGET_S",
     "Agents",
     "ContactFlashes",
     "Layer",
@@ -57,18 +54,12 @@ __all__ = [
     "avoidance_fill",
     "avoidance_outline",
     "background",
-    "drawn_boxes",
     "grid",
     "links",
     "obstacles",
-    "target",
 ]
 
 CONTACT_FLASH_S = 0.5  # seconds a contact stays marked
-#: Least radius (pixels at 720p) of a contact's ring, however far the camera is zoomed out.
-CONTACT_MIN_PX = 10.0
-#: Seconds over which the predicted final formation fades out.
-TARGET_S = 4.0
 #: Boxes narrower than this on screen (pixels) are drawn filled, without the details.
 DETAIL_PX = 3.0
 
@@ -117,27 +108,6 @@ class View:
 
 
 Layer = Callable[[View], None]
-
-
-def drawn_boxes(v: View) -> np.ndarray:
-    """(k, 4) pixel rectangles ``x0, y0, x1, y1`` around every agent's drawn box (those
-    drawn) and every obstacle: what an overlay must not cover."""
-    boxes = v.cam.px(v.frame.p[v.ok, None] + v.rot[v.ok, None] * v.shapes.box[v.ok])
-    both = np.concatenate([boxes.reshape(-1, 4, 2), v.cam.px(v.shapes.obstacles)
-                           .reshape(-1, 4, 2)])
-    return np.concatenate([both.min(axis=1), both.max(axis=1)], axis=1)
-
-
-def target(v: View) -> None:
-    """The predicted final formation (``Scene.target``): each box's outline where the
-    prediction puts it, at its current heading, fading out over :data:`TARGET_S` s."""
-    sc = v.scene
-    age = float(v.frame.t) / TARGET_S
-    if not sc.target.size or age >= 1.0 or not v.detailed:
-        return
-    outlines = v.cam.px(sc.target[:, None] + v.rot[:, None] * v.shapes.box).tolist()
-    for pts, c in zip(outlines, v.palette.fill, strict=True):
-        v.pg.draw.aalines(v.surf, mix(c, BACKGROUND, 0.55 + 0.45 * age), True, pts)
 
 
 def background(v: View) -> None:
@@ -407,10 +377,10 @@ class ContactFlashes:
         for t0, pts in self._flashes:
             age = (t - t0) / CONTACT_FLASH_S
             col = mix(CONTACT, BACKGROUND, 0.75 * age)
-            r = (CONTACT_MIN_PX + 9 * age) * u
+            r = (5 + 9 * age) * u
             xy = np.unique(np.round(v.cam.px(pts) / 3.0), axis=0) * 3.0
             for x, y in xy[: max(0, 300 - drawn)].tolist():
                 v.pg.draw.circle(v.surf, col, (x, y), r, max(1, round(2 * u)))
                 if age < 0.3:
-                    v.pg.draw.circle(v.surf, CONTACT, (x, y), max(3.0, 4.0 * u))
+                    v.pg.draw.circle(v.surf, CONTACT, (x, y), max(2.0, 2.5 * u))
             drawn += len(xy)

@@ -3,10 +3,6 @@ left), the scale bar (bottom right) and, when the camera follows, a minimap (top
 
 Each is a layer like those of :mod:`sim.video.layers` (a callable taking the frame's
 :class:`~sim.video.layers.View`). Text is composed on opaque panels, each blitted once.
-A :class:`Layout`, run before them, places each panel in a corner of the frame where it
-covers no agent's or obstacle's drawn box and no other panel: its own corner while that is
-free, else the first free one in its order; a panel with no free corner is not drawn in
-that frame (an overlay never hides the action).
 """
 
 from __future__ import annotations
@@ -39,7 +35,7 @@ from sim.video.colours import (
     mix,
     trail_colour,
 )
-from sim.video.layers import View, drawn_boxes
+from sim.video.layers import View
 from sim.video.scene import Scene
 from sim.video.shapes import Shapes
 from sim.video.text import Text
@@ -47,7 +43,7 @@ from sim.video.text import Text
 if TYPE_CHECKING:
     from pygame import Surface
 
-__all__ = ["Hud", "Layout", "Legend", "Minimap", "ScaleBar"]
+__all__ = ["Hud", "Legend", "Minimap", "ScaleBar"]
 
 
 def _fmt_len(x: float) -> str:
@@ -59,60 +55,6 @@ def _fmt_len(x: float) -> str:
 def _pad(u: float) -> int:
     """Margin of every panel, and between the panels and the frame's edge."""
     return round(8 * u)
-
-
-#: Corners of the frame: top left, top right, bottom left, bottom right.
-TOP_LEFT, TOP_RIGHT, BOTTOM_LEFT, BOTTOM_RIGHT = range(4)
-
-
-class Layout:
-    """Where this frame's panels go (see the module docstring); the layer before them.
-
-    ``placed`` maps each panel drawn in the frame to its pixel rectangle
-    ``(x0, y0, x1, y1)``.
-    """
-
-    def __init__(self) -> None:
-        self._boxes = np.zeros((0, 4))
-        self._size = (0, 0)
-        self._pad = 0
-        self._corner: dict[str, int] = {}
-        self.placed: dict[str, tuple[int, int, int, int]] = {}
-
-    def reset(self) -> None:
-        """A new run: every panel goes back to its own corner."""
-        self._corner.clear()
-
-    def __call__(self, v: View) -> None:
-        self._boxes = drawn_boxes(v)
-        self._size, self._pad = v.cam.size, _pad(v.u)
-        self.placed = {}
-
-    def _free(self, r: tuple[int, int, int, int]) -> bool:
-        x0, y0, x1, y1 = r
-        b = self._boxes
-        if np.any((b[:, 0] < x1) & (b[:, 2] > x0) & (b[:, 1] < y1) & (b[:, 3] > y0)):
-            return False
-        return not any(x0 < q[2] and x1 > q[0] and y0 < q[3] and y1 > q[1]
-                       for q in self.placed.values())
-
-    def place(self, key: str, size: tuple[int, int], order: tuple[int, ...]
-              ) -> tuple[int, int] | None:
-        """The top-left pixel of panel ``key`` of ``size`` in the first free corner (its
-        corner of the last frame first, then ``order``), or None: no corner is free."""
-        W, H = self._size
-        w, h = size
-        pad = self._pad
-        last = self._corner.get(key)
-        for c in ((last,) if last is not None else ()) + order:
-            x = pad if c in (TOP_LEFT, BOTTOM_LEFT) else W - pad - w
-            y = pad if c in (TOP_LEFT, TOP_RIGHT) else H - pad - h
-            r = (x, y, x + w, y + h)
-            if self._free(r):
-                self._corner[key] = c
-                self.placed[key] = r
-                return x, y
-        return None
 
 
 def _panel(pg: Any, size: tuple[int, int], edge: bool = True) -> Surface:
@@ -129,9 +71,8 @@ class Hud:
     The panel only grows (no jitter as the numbers change width); :meth:`reset` shrinks it.
     """
 
-    def __init__(self, text: Text, layout: Layout) -> None:
+    def __init__(self, text: Text) -> None:
         self._text = text
-        self._layout = layout
         self._w = 0
 
     def reset(self) -> None:
@@ -148,16 +89,12 @@ class Hud:
             lines.append(txt.line(v.frame.alert, ALERT))
         hw = self._w = max(self._w, max(s.get_width() for s in lines) + 2 * pad)
         hh = sum(s.get_height() for s in lines) + 2 * pad
-        at = self._layout.place("hud", (hw, hh), (TOP_LEFT, TOP_RIGHT, BOTTOM_LEFT,
-                                                 BOTTOM_RIGHT))
-        if at is None:
-            return
         panel = _panel(v.pg, (hw, hh))
         y = pad
         for s in lines:
             panel.blit(s, (pad, y))
             y += s.get_height()
-        v.surf.blit(panel, at)
+        v.surf.blit(panel, (pad, pad))
 
 
 def _legend_items(sc: Scene, detailed: bool = True) -> list[tuple[str, str]]:
@@ -217,8 +154,7 @@ class Legend:
     """
 
     def __init__(self, pg: Any, scene: Scene, colour: RGB, text: Text, u: float,
-                 size: tuple[int, int], layout: Layout, show: bool = True) -> None:
-        self._layout = layout
+                 size: tuple[int, int], show: bool = True) -> None:
         self.surfaces = {detailed: self._make(pg, scene, colour, text, u, detailed)
                          for detailed in (True, False)}
         W, H = size
@@ -243,10 +179,8 @@ class Legend:
     def __call__(self, v: View) -> None:
         if self.show[v.detailed]:
             surface = self.surfaces[v.detailed]
-            at = self._layout.place("legend", surface.get_size(),
-                                    (BOTTOM_LEFT, TOP_LEFT, BOTTOM_RIGHT, TOP_RIGHT))
-            if at is not None:
-                v.surf.blit(surface, at)
+            pad = _pad(v.u)
+            v.surf.blit(surface, (pad, v.cam.size[1] - pad - surface.get_height()))
 
 
 def _swatch(pg: Any, leg: Surface, kind: str, xs: tuple[int, int], cy: int, c0: RGB,
@@ -298,26 +232,22 @@ def _swatch(pg: Any, leg: Surface, kind: str, xs: tuple[int, int], cy: int, c0: 
 class ScaleBar:
     """A bar one grid step long, labelled, bottom right."""
 
-    def __init__(self, text: Text, layout: Layout) -> None:
+    def __init__(self, text: Text) -> None:
         self._text = text
-        self._layout = layout
 
     def __call__(self, v: View) -> None:
         pg, u = v.pg, v.u
+        W, H = v.cam.size
         pad = _pad(u)
         step = grid_step(v.cam.scale, u)
         px = step * v.cam.scale
-        lbl = self._text.line(f"{_fmt_len(step)}  (grid)", TEXT, self._text.small)
-        bw = round(max(px, lbl.get_width()) + 2 * pad)
-        bh = round(lbl.get_height() + round(14 * u) + pad)
-        at = self._layout.place("scale", (bw, bh),
-                                (BOTTOM_RIGHT, BOTTOM_LEFT, TOP_RIGHT, TOP_LEFT))
-        if at is None:
-            return
-        px0, py0 = at
-        x1, y1 = px0 + bw - pad, py0 + bh - pad  # the bar's right end, in the panel
+        x1, y1 = W - 2 * pad, H - 2 * pad
         x0 = x1 - px
-        panel = _panel(pg, (bw, bh), edge=False)
+        lbl = self._text.line(f"{_fmt_len(step)}  (grid)", TEXT, self._text.small)
+        bw = max(px, lbl.get_width()) + 2 * pad
+        bh = lbl.get_height() + round(14 * u) + pad
+        panel = _panel(pg, (round(bw), round(bh)), edge=False)
+        px0, py0 = x1 + pad - bw, y1 + pad - bh
         panel.blit(lbl, (round(x1 - lbl.get_width() - px0),
                          round(y1 - round(7 * u) - lbl.get_height() - py0)))
         v.surf.blit(panel, (px0, py0))
@@ -332,8 +262,7 @@ class Minimap:
     """The whole bounds box with the obstacles, the view's outline and a dot per agent, top
     right; only while the camera follows the formation (made on first use)."""
 
-    def __init__(self, scene: Scene, shapes: Shapes, layout: Layout) -> None:
-        self._layout = layout
+    def __init__(self, scene: Scene, shapes: Shapes) -> None:
         self._bounds = scene.bounds
         self._obstacles = shapes.obstacles
         self._made: tuple[Surface, Callable[[np.ndarray], np.ndarray]] | None = None
@@ -369,11 +298,8 @@ class Minimap:
         if self._made is None:
             self._made = self._make(pg, (W, H))
         mini, to_mini = self._made
-        at = self._layout.place("minimap", mini.get_size(),
-                                (TOP_RIGHT, BOTTOM_RIGHT, TOP_LEFT, BOTTOM_LEFT))
-        if at is None:
-            return
-        ox, oy = at
+        pad = _pad(v.u)
+        ox, oy = W - pad - mini.get_width(), pad
         surf.blit(mini, (ox, oy))
         corners = v.cam.screen_to_world(np.array([[0, 0], [W, 0], [W, H], [0, H]], float))
         o = np.array([ox, oy], float)

@@ -37,9 +37,8 @@ from sim.video.layers import (
     grid,
     links,
     obstacles,
-    target,
 )
-from sim.video.overlays import Hud, Layout, Legend, Minimap, ScaleBar
+from sim.video.overlays import Hud, Legend, Minimap, ScaleBar
 from sim.video.scene import Frame, Scene
 from sim.video.shapes import Shapes
 from sim.video.text import Text
@@ -112,15 +111,14 @@ class Renderer:
                              scene.widths)
         self.trails = Trails(scene)
         self.contacts = ContactFlashes()
-        self.layout = Layout()
-        self.hud = Hud(self.text, self.layout)
+        self.hud = Hud(self.text)
         self.legend = Legend(pg, scene, self.palette.fill[0] if scene.n else _NO_AGENT,
-                             self.text, self.u, self.size, self.layout, legend)
+                             self.text, self.u, self.size, legend)
         self.layers: list[Layer] = [
-            background, grid, target, avoidance_fill, self.trails, links, obstacles,
+            background, grid, avoidance_fill, self.trails, links, obstacles,
             avoidance_outline, Sensing(scene), Agents(scene, self.palette, self.text.small),
-            self.contacts, self.layout, self.hud, self.legend, ScaleBar(self.text, self.layout),
-            Minimap(scene, self.shapes, self.layout),
+            self.contacts, self.hud, self.legend, ScaleBar(self.text),
+            Minimap(scene, self.shapes),
         ]
         self._surfaces: dict[str, Surface] = {}  # per channel order, made when first asked
         self._last_t: float | None = None
@@ -179,7 +177,6 @@ class Renderer:
         self.contacts.reset()
         self._last_t = None
         self.hud.reset()
-        self.layout.reset()
         self.camera.reset()
 
     def close(self) -> None:

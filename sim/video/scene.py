@@ -52,9 +52,7 @@ class Scene:
     otherwise (a fixed view is also cheaper to encode). ``leaders`` (optional) get a dark
     outline. ``deviation_scale`` (m, optional): where a swarm is drawn without details
     (:attr:`sim.video.layers.View.detailed`), each box is coloured by its frame's
-    ``deviation`` on a log scale up to it; 0 keeps the agents' own colours. ``target``
-    (optional, (n,) complex): where the prediction puts each box at the end of the run
-    (docs/paper.md §3), drawn faintly over the first seconds; empty: not drawn.
+    ``deviation`` on a log scale up to it; 0 keeps the agents' own colours.
     """
 
     name: str
@@ -76,7 +74,6 @@ class Scene:
     trail_seconds: float = 3.0
     leaders: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     deviation_scale: float = 0.0
-    target: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -100,10 +97,6 @@ class Scene:
         s(self, "leaders", np.asarray(self.leaders, np.int64).reshape(-1))
         if self.leaders.size and (self.leaders.min() < 0 or self.leaders.max() >= n):
             raise ValueError(f"Scene.leaders: agent index out of range 0..{n - 1}")
-        s(self, "target", np.asarray(self.target, complex).reshape(-1))
-        if self.target.size not in (0, n) or not np.isfinite(self.target).all():
-            raise ValueError(f"Scene.target: expected {n} finite positions or none, got "
-                             f"{self.target.size}")
         b = tuple(float(v) for v in self.bounds)
         if len(b) != 4 or not (b[2] > b[0] and b[3] > b[1]) or not all(map(math.isfinite, b)):
             raise ValueError(f"Scene.bounds must be (xmin, ymin, xmax, ymax), got {self.bounds}")
