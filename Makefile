@@ -42,6 +42,7 @@ robustness-doc: $(STAMP)
 
 diagnostics: $(STAMP)
 	$(BIN)/python -m tools.diagnostics --write --rows docs/records/diagnostics.json
+	$(BIN)/python -m tools.speed_measure --write --rows docs/records/speed.json
 
 certificates: $(STAMP)
 	$(BIN)/python -m tools.certificate_record

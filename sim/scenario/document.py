@@ -66,7 +66,7 @@ class ScenarioSpec(Model):
         "target, options} (default: the paper's law)."
     )
     # An absent block is left out of the dump, so the content digest of a scenario that
-    # names no model (sim.sweep.rows.digest) is the one it has without the block.
+    # names no model (sim.batch.rows.digest) is the one it has without the block.
     dynamics: DynamicsBlock | None = Field(
         None, exclude_if=lambda d: d is None,
         description="How the boxes move under the command: {model, preset, max_speed, ...} "

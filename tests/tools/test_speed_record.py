@@ -1,5 +1,5 @@
 """docs/diagnostics.md's speed-check table comes from the committed per-run rows of
-``python -m sim.diagnose.speed_measure --write --rows docs/records/speed.json``; a seeded
+``python -m tools.speed_measure --write --rows docs/records/speed.json``; a seeded
 sample of those rows runs again to the same rows."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ import random
 import pytest
 
 from controllers.determinism import state
-from sim.diagnose.speed_measure import BEGIN, DOC, END, family, table, work
-from sim.record.io import generated_block
-from sim.sweep.task import Task
+from sim.batch.task import Task
+from tools.doc_block import generated_block
+from tools.speed_measure import BEGIN, DOC, END, family, table, work
 
 SAMPLE, SEED = 3, 0
 

@@ -1,4 +1,4 @@
-"""How often the pre-run speed warning is right: ``python -m sim.diagnose.speed_measure``.
+"""How often the pre-run speed warning is right: ``python -m tools.speed_measure``.
 
 Draws :data:`RUNS` scenarios of crossing agents from a seed (4 to 6 boxes on a polygon,
 some pairs started at each other's places so their paths cross, the formation's radius,
@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import warnings
 from collections.abc import Mapping, Sequence
@@ -21,21 +20,22 @@ from typing import Any
 
 import numpy as np
 
+from sim.batch.backends import make_backend
+from sim.batch.execute import run_rows
+from sim.batch.task import Task, guarded_row
+from sim.core.io import atomic_path
 from sim.diagnose import speed
-from sim.diagnose.measure import confusion
 from sim.pipeline.simulation import Simulation
-from sim.record.io import atomic_path, replace_generated
 from sim.scenario import ScenarioError, ScenarioWarning, loads
-from sim.sweep.backends import PoolBackend
-from sim.sweep.execute import run_rows
-from sim.sweep.task import Task, guarded_row
+from tools.diagnostics import confusion
+from tools.doc_block import replace_generated
 
 __all__ = ["BEGIN", "DOC", "DURATION", "END", "RUNS", "family", "main", "table", "work"]
 
 RUNS = 120
 DURATION = 10.0
 BASE_SEED = 35
-DOC = Path(__file__).resolve().parents[2] / "docs" / "diagnostics.md"
+DOC = Path(__file__).resolve().parents[1] / "docs" / "diagnostics.md"
 BEGIN, END = "<!-- speed:begin -->", "<!-- speed:end -->"
 
 
@@ -130,7 +130,7 @@ def table(rows: Sequence[Mapping[str, Any]]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sim.diagnose.speed_measure",
+    ap = argparse.ArgumentParser(prog="python -m tools.speed_measure",
                                  description=__doc__)
     ap.add_argument("--runs", type=int, default=RUNS)
     ap.add_argument("--workers", type=int)
@@ -142,8 +142,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         rows = json.loads(args.from_rows.read_text())
     else:
         tasks = [Task(family(k), f"speed[{k}]", k, k) for k in range(args.runs)]
-        workers = min(args.workers or os.cpu_count() or 1, args.runs)
-        done = run_rows(PoolBackend(workers, job=work), tasks)
+        done = run_rows(make_backend(None, args.workers, args.runs, job=work), tasks)
         rows = [done[k] for k in range(args.runs)]
     if args.rows:
         with atomic_path(args.rows) as tmp:
