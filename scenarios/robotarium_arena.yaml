@@ -41,5 +41,5 @@ expect:
   formation_error_below: 0.1
 video:
   fps: 20
-  size: [960, 544]
+  size: [1280, 544]
   quality: 4
