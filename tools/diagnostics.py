@@ -52,17 +52,24 @@ BEGIN, END = "<!-- measure:begin -->", "<!-- measure:end -->"
 
 def family(k: int, base: int = BASE_SEED) -> str:
     """The text of scenario ``k`` of the family (JSON, which the YAML loader reads)."""
+    return valid_draw(_draw, k, base, "family")
+
+
+def valid_draw(draw: Callable[[np.random.Generator, int], dict[str, Any]], k: int, base: int,
+               label: str) -> str:
+    """The first of 50 seeded draws of scenario ``k`` that builds (boxes that overlap at the
+    start, a link beyond R_m, an obstacle on a box: drawn again), as JSON text."""
     for attempt in range(50):
         rng = np.random.default_rng(np.random.SeedSequence([base, k, attempt]))
-        text = json.dumps(_draw(rng, k))
+        text = json.dumps(draw(rng, k))
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ScenarioWarning)
-                loads(text, f"family[{k}]").build()
+                loads(text, f"{label}[{k}]").build()
         except ScenarioError:
-            continue  # boxes that overlap at the start, a link beyond R_m: draw again
+            continue
         return text
-    raise RuntimeError(f"family[{k}]: no valid draw in 50 attempts")
+    raise RuntimeError(f"{label}[{k}]: no valid draw in 50 attempts")
 
 
 def _draw(rng: np.random.Generator, k: int) -> dict[str, Any]:

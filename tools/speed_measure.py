@@ -26,8 +26,8 @@ from sim.batch.task import Task, guarded_row
 from sim.core.io import atomic_path
 from sim.diagnose import speed
 from sim.pipeline.simulation import Simulation
-from sim.scenario import ScenarioError, ScenarioWarning, loads
-from tools.diagnostics import confusion
+from sim.scenario import ScenarioWarning, loads
+from tools.diagnostics import confusion, valid_draw
 from tools.doc_block import replace_generated
 
 __all__ = ["BEGIN", "DOC", "DURATION", "END", "RUNS", "family", "main", "table", "work"]
@@ -71,17 +71,7 @@ def _draw(rng: np.random.Generator, k: int) -> dict[str, Any]:
 
 def family(k: int, base: int = BASE_SEED) -> str:
     """The text of scenario ``k`` of the family (JSON, which the YAML loader reads)."""
-    for attempt in range(50):
-        rng = np.random.default_rng(np.random.SeedSequence([base, k, attempt]))
-        text = json.dumps(_draw(rng, k))
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", ScenarioWarning)
-                loads(text, f"speed[{k}]").build()
-        except ScenarioError:
-            continue  # boxes that overlap at the start, an obstacle on one: draw again
-        return text
-    raise RuntimeError(f"speed[{k}]: no valid draw in 50 attempts")
+    return valid_draw(_draw, k, base, "speed")
 
 
 def work(task: Task) -> dict[str, Any]:
