@@ -42,6 +42,7 @@ from controllers.protocol import (
     Observation,
     Report,
     Task,
+    parse_options,
     safety_counts,
 )
 from controllers.qp import satisfied, solve_dense, solve_planar
@@ -393,12 +394,7 @@ class CbfController(Controller):
 
     def __init__(self, *, engine: type[CompositeController] = CompositeController,
                  **options: Any) -> None:
-        try:
-            self.options = CbfOptions(**options)
-        except TypeError as exc:
-            known = ", ".join(CbfOptions.__dataclass_fields__)
-            raise ValueError(f"cbf options {sorted(options)}: unknown option "
-                             f"(known: {known})") from exc
+        self.options = parse_options(CbfOptions, "cbf", options)
         if self.options.mode == "centralized" and find_spec("daqp") is None:
             raise ValueError("cbf option mode = 'centralized' needs the daqp package: "
                              "pip install 'rectform[qp]'")

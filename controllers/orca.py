@@ -25,7 +25,14 @@ from numpy.typing import NDArray
 
 from controllers.composite import CompositeController
 from controllers.paper import NominalController
-from controllers.protocol import Controller, Observation, Report, Task, safety_counts
+from controllers.protocol import (
+    Controller,
+    Observation,
+    Report,
+    Task,
+    parse_options,
+    safety_counts,
+)
 
 __all__ = ["OrcaController", "OrcaDetail", "OrcaInapplicable", "OrcaOptions", "disc_radii"]
 
@@ -103,12 +110,7 @@ class OrcaController(Controller):
 
     def __init__(self, *, engine: type[CompositeController] = CompositeController,
                  **options: Any) -> None:
-        try:
-            self.options = OrcaOptions(**options)
-        except TypeError as exc:
-            known = ", ".join(OrcaOptions.__dataclass_fields__)
-            raise ValueError(f"orca options {sorted(options)}: unknown option "
-                             f"(known: {known})") from exc
+        self.options = parse_options(OrcaOptions, "orca", options)
         self.nominal = NominalController(engine=engine)
         self.task: Task | None = None
         self.sim: Any = None

@@ -21,7 +21,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,10 +31,34 @@ from controllers.formation import FormationLaw
 from controllers.graph import unique_edges
 from controllers.sensing import Near, Proximity, Rectangles
 
-__all__ = ["Controller", "EntryRule", "Measurement", "Observation", "Report", "Sensor", "Task",
-           "observed", "safety_counts"]
+__all__ = [
+    "Controller",
+    "EntryRule",
+    "Measurement",
+    "Observation",
+    "Report",
+    "Sensor",
+    "Task",
+    "observed",
+    "parse_options",
+    "safety_counts",
+]
 
 LeaderRef = tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]
+
+
+_O = TypeVar("_O")
+
+
+def parse_options(cls: type[_O], kind: str, options: Mapping[str, Any]) -> _O:
+    """``cls(**options)``, a controller's options dataclass; an unknown option is a
+    ValueError naming the options given and the known ones."""
+    try:
+        return cls(**options)
+    except TypeError as exc:
+        known = ", ".join(getattr(cls, "__dataclass_fields__", {}))
+        raise ValueError(f"{kind} options {sorted(options)}: unknown option "
+                         f"(known: {known})") from exc
 
 
 @dataclass(frozen=True, eq=False)

@@ -255,9 +255,15 @@ def tables(rows: Sequence[Mapping[str, Any]], tuned: float, tuned_horizon: float
     return "\n".join(lines)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m tools.diagnostics", description=__doc__)
-    ap.add_argument("--runs", type=int, default=RUNS)
+def measurement_cli(prog: str, description: str | None, runs: int,
+                    run: Callable[[int, int | None], list[dict[str, Any]]],
+                    table: Callable[[list[dict[str, Any]]], str], block: tuple[str, str],
+                    argv: Sequence[str] | None = None) -> int:
+    """A measurement's command line: ``--runs`` drawn runs on ``--workers`` (or the rows of
+    ``--from-rows``), the rows written to ``--rows``, the ``table`` printed and, with
+    ``--write``, put between ``block``'s markers in docs/diagnostics.md."""
+    ap = argparse.ArgumentParser(prog=prog, description=description)
+    ap.add_argument("--runs", type=int, default=runs)
     ap.add_argument("--workers", type=int)
     ap.add_argument("--rows", type=Path, help="also write the rows (JSON) here")
     ap.add_argument("--from-rows", type=Path, help="tabulate these rows instead of running")
@@ -266,17 +272,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.from_rows:
         rows = json.loads(args.from_rows.read_text())
     else:
-        rows = _run_all(args.runs, args.workers)
+        rows = run(args.runs, args.workers)
     if args.rows:
         with atomic_path(args.rows) as tmp:
             tmp.write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
-    ran = [r for r in rows if r.get("reached") is not None]
-    tuning = [r for r in ran if r["index"] < TUNE]
-    text = tables(rows, tune(tuning), tune_horizon(tuning))
+    text = table(rows)
     print(text)
     if args.write:
-        replace_generated(DOC, BEGIN, END, text + "\n")
+        replace_generated(DOC, *block, text + "\n")
     return 0
+
+
+def _tables(rows: list[dict[str, Any]]) -> str:
+    ran = [r for r in rows if r.get("reached") is not None]
+    tuning = [r for r in ran if r["index"] < TUNE]
+    return tables(rows, tune(tuning), tune_horizon(tuning))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return measurement_cli("python -m tools.diagnostics", __doc__, RUNS, _run_all, _tables,
+                           (BEGIN, END), argv)
 
 
 if __name__ == "__main__":

@@ -10,8 +10,6 @@ them), runs each for :data:`DURATION` s on the sweep's process pool, and sets th
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import warnings
 from collections.abc import Mapping, Sequence
@@ -23,12 +21,10 @@ import numpy as np
 from sim.batch.backends import make_backend
 from sim.batch.execute import run_rows
 from sim.batch.task import Task, guarded_row
-from sim.core.io import atomic_path
 from sim.diagnose import speed
 from sim.pipeline.simulation import Simulation
 from sim.scenario import ScenarioWarning, loads
-from tools.diagnostics import confusion, valid_draw
-from tools.doc_block import replace_generated
+from tools.diagnostics import confusion, measurement_cli, valid_draw
 
 __all__ = ["BEGIN", "DOC", "DURATION", "END", "RUNS", "family", "main", "table", "work"]
 
@@ -119,29 +115,15 @@ def table(rows: Sequence[Mapping[str, Any]]) -> str:
         f"{cell(c['false_alarm_rate'])} |"])
 
 
+def _run_all(runs: int, workers: int | None) -> list[dict[str, Any]]:
+    tasks = [Task(family(k), f"speed[{k}]", k, k) for k in range(runs)]
+    done = run_rows(make_backend(None, workers, runs, job=work), tasks)
+    return [done[k] for k in range(runs)]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m tools.speed_measure",
-                                 description=__doc__)
-    ap.add_argument("--runs", type=int, default=RUNS)
-    ap.add_argument("--workers", type=int)
-    ap.add_argument("--rows", type=Path, help="also write the rows (JSON) here")
-    ap.add_argument("--from-rows", type=Path, help="tabulate these rows instead of running")
-    ap.add_argument("--write", action="store_true", help=f"update {DOC}")
-    args = ap.parse_args(argv)
-    if args.from_rows:
-        rows = json.loads(args.from_rows.read_text())
-    else:
-        tasks = [Task(family(k), f"speed[{k}]", k, k) for k in range(args.runs)]
-        done = run_rows(make_backend(None, args.workers, args.runs, job=work), tasks)
-        rows = [done[k] for k in range(args.runs)]
-    if args.rows:
-        with atomic_path(args.rows) as tmp:
-            tmp.write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
-    text = table(rows)
-    print(text)
-    if args.write:
-        replace_generated(DOC, BEGIN, END, text + "\n")
-    return 0
+    return measurement_cli("python -m tools.speed_measure", __doc__, RUNS, _run_all, table,
+                           (BEGIN, END), argv)
 
 
 if __name__ == "__main__":
