@@ -81,10 +81,13 @@ check-media: $(STAMP)
 	$(BIN)/python -m pytest -q scenarios --rectform-records videos
 
 # The lock: one version of every package for every Python the workflow tests (3.11 and
-# 3.12), resolved for the oldest and then held across the others, with hashes.
+# 3.12), resolved for the oldest and then held across the others, with hashes. uv prefers
+# the versions already in its output file, so seeding it with the current lock keeps every
+# pin that still satisfies pyproject.toml (a new dependency does not bump the others).
 lock:
 	$(PYTHON) -m venv .venv-lock
 	.venv-lock/bin/python -m pip install --quiet $(UV)
+	cp requirements.lock .venv-lock/pins.txt
 	printf 'setuptools>=77\n' | .venv-lock/bin/uv pip compile pyproject.toml - \
 	  --extra test --extra progress --extra cluster --extra qp --extra env --extra orca --extra ci \
 	  --python-version 3.11 --python-platform x86_64-manylinux_2_28 --no-header --no-annotate -q -o .venv-lock/pins.txt
