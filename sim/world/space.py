@@ -37,8 +37,8 @@ _OMEGA = _STATE_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]
 # What a model writes: forces, and torques for a model that applies them.
 _FORCE = batch.BodyFields.FORCE
 _WRENCH = batch.BodyFields.FORCE | batch.BodyFields.TORQUE
-_MOTION = batch.BodyFields.VELOCITY | batch.BodyFields.ANGULAR_VELOCITY  # a hook's write
-_MOTION_LAYOUT = batch.get_body_layout(_MOTION)
+# What a hook that rewrites the velocities writes beside the wrench, in the same transfer.
+_MOTION = batch.BodyFields.VELOCITY | batch.BodyFields.ANGULAR_VELOCITY
 _NEAR = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
          | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.DISTANCE_1
          | batch.ArbiterFields.DISTANCE_2)
@@ -191,15 +191,19 @@ class World:
         self._state = _Transfer(self.space, _STATE)
         self.dynamics = dynamics(Fleet(self.masses, np.array([b.moment for b in self.bodies]),
                                        self.lengths, self.widths))
-        wrench = _WRENCH if self.dynamics.torques else _FORCE
+        dyn = self.dynamics
+        wrench = _WRENCH if dyn.torques else _FORCE
+        if dyn.velocities:
+            wrench |= _MOTION
         layout = batch.get_body_layout(wrench)
         # Static rows stay 0; the agents' rows are written before each substep.
         force_rec = np.zeros((self._records, layout.float_stride))
         self._actuation = Actuation(
             force_rec, self._rows, layout[_FORCE][0],
-            layout[batch.BodyFields.TORQUE][0] if self.dynamics.torques else None)
+            layout[batch.BodyFields.TORQUE][0] if dyn.torques else None,
+            layout[batch.BodyFields.VELOCITY][0] if dyn.velocities else None)
         self._force = _Transfer(self.space, wrench, force_rec.ravel())
-        self._hook = self.dynamics.substep
+        self._hook = dyn.substep
         self._bodies = _Bodies(self) if self._hook is not None else None
         self._stepped = False
         self._probe = _ClearanceProbe(p0, phi0, self.lengths, self.widths, obstacles,
@@ -286,22 +290,14 @@ class World:
 
 class _Bodies:
     """A world's agents as a substep hook reaches them (:class:`~sim.world.dynamics.Bodies`):
-    one batched read of the state, one batched write of the velocities."""
+    one batched read of the state, as arrays or as the records themselves."""
+
+    layout = np.array([_STATE_LAYOUT.float_stride, _POS, _ANG, _VEL, _OMEGA], np.int64)
 
     def __init__(self, world: World) -> None:
         self.read = world.state
-        self._rows = world._rows
-        self._rec = np.zeros((world._records, _MOTION_LAYOUT.float_stride))  # static: 0
-        self._v = _MOTION_LAYOUT[batch.BodyFields.VELOCITY][0]
-        self._w = _MOTION_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]
-        self._write = _Transfer(world.space, _MOTION, self._rec.ravel())
-
-    def set_velocities(self, v: np.ndarray, omega: np.ndarray) -> None:
-        rec, rows = self._rec, self._rows
-        rec[rows, self._v] = v.real
-        rec[rows, self._v + 1] = v.imag
-        rec[rows, self._w] = omega
-        self._write.set_bodies()
+        self.rows = world._rows
+        self.records = world._state.get_bodies
 
 
 def _add_boxes(space: pymunk.Space, p0: np.ndarray, phi0: np.ndarray, v0: np.ndarray,

@@ -45,12 +45,18 @@ class Actuation:
     pymunk in one batched call before every substep (pymunk clears forces after each).
 
     Rows of other bodies stay 0. ``torque`` is the column of the torque, or None when the
-    model applies none (the records then carry forces only).
+    model applies none (the records then carry forces only); ``velocity`` the column of the
+    velocity (the angular velocity follows it) of a model whose hook rewrites the velocities
+    (:attr:`Dynamics.velocities`), else None. :attr:`columns` holds the three, -1 for none,
+    for compiled writers.
     """
 
     def __init__(self, records: _F, rows: NDArray[np.int64], force: int,
-                 torque: int | None) -> None:
+                 torque: int | None, velocity: int | None = None) -> None:
         self.records, self.rows, self._fx, self._tau = records, rows, force, torque
+        self._vel = velocity
+        self.columns = np.array([force, -1 if torque is None else torque,
+                                 -1 if velocity is None else velocity], np.int64)
 
     def set(self, force: _C, torque: _F | None = None) -> None:
         """The world-frame forces (complex, N) and, for a model with torques, the torques
@@ -62,16 +68,31 @@ class Actuation:
             assert self._tau is not None, "a model without torques wrote one"
             rec[rows, self._tau] = torque
 
+    def set_velocities(self, v: _C, omega: _F) -> None:
+        """The velocities (complex, m/s) and angular velocities (rad/s) every agent's body
+        takes before the next substep (a model with :attr:`Dynamics.velocities` only)."""
+        assert self._vel is not None, "a model without velocities wrote one"
+        rec, rows = self.records, self.rows
+        rec[rows, self._vel] = v.real
+        rec[rows, self._vel + 1] = v.imag
+        rec[rows, self._vel + 2] = omega
+
 
 class Bodies(Protocol):
     """The agents' bodies as a substep hook reaches them: each call is one batched transfer
     of every body."""
 
+    #: Each agent's row in :meth:`records`.
+    rows: NDArray[np.int64]
+    #: The records' stride and the columns of position, angle, velocity and angular
+    #: velocity, for compiled readers.
+    layout: NDArray[np.int64]
+
     def read(self) -> State:
         """The state now."""
 
-    def set_velocities(self, v: _C, omega: _F) -> None:
-        """Replace the velocities (complex, m/s) and angular velocities (rad/s)."""
+    def records(self) -> _F:
+        """The state now as the flat batch records (a view valid until the next call)."""
 
 
 #: A per-substep hook: ``hook(h, bodies, out)`` with the substep ``h`` (s), the
@@ -93,6 +114,10 @@ class Dynamics(ABC):
     model: ClassVar[Model]
     #: Whether the model applies torques (the world then transfers them).
     torques: ClassVar[bool] = False
+    #: Whether the substep hook rewrites every velocity before each substep
+    #: (:meth:`Actuation.set_velocities`; the world writes them with the wrench, in one
+    #: transfer).
+    velocities: ClassVar[bool] = False
 
     def __init__(self, fleet: Fleet, limits: Mapping[str, _F] | None = None) -> None:
         self.fleet = fleet

@@ -1,7 +1,8 @@
 """The differential-drive box (:data:`controllers.dynamics.UNICYCLE`): it moves only along
 its heading, its wheels saturate, and the controller drives its projected point.
 
-Before every substep the hook reads the bodies once, then writes them once:
+Before every substep the hook reads the bodies once, then one compiled pass (:func:`drive`)
+writes into the actuation records what the world then hands pymunk in one transfer:
 
 1. **No lateral slip.** The velocity is split along the heading the bodies last moved with
    (``e_prev``): without a contact it lies along it to rounding, since the force acted along
@@ -34,6 +35,7 @@ from numpy.typing import NDArray
 from controllers.dynamics import UNICYCLE, projected_point, projected_wrench
 from controllers.kernels.cache import cached_njit
 from sim.world.dynamics.base import Actuation, Bodies, Dynamics, Fleet, State, SubstepHook
+from sim.world.records import read_state
 
 __all__ = ["Unicycle"]
 
@@ -47,22 +49,27 @@ class Unicycle(Dynamics):
 
     model = UNICYCLE
     torques = True
+    velocities = True
 
     def __init__(self, fleet: Fleet, limits: Mapping[str, _F] | None = None) -> None:
         super().__init__(fleet, limits)
         lim = self.limits
         self.d = lim["projection"]
-        self.r, self.base = lim["wheel_radius"], lim["wheel_base"]
-        self.max_wheel, self.max_speed = lim["max_wheel_speed"], lim["max_speed"]
-        self.max_omega = lim["max_angular_speed"]
-        self.max_force, self.max_torque = lim["max_force"], lim["max_torque"]
-        self.u: _C = np.zeros(len(self.d), complex)
-        self.moving: _C | None = None  # e^{i theta} the bodies last moved along
-        self.substeps = self.saturated_substeps = self.saturated_agent_substeps = 0
-        self.max_slip = self.max_wheel_seen = 0.0
+        # One row per figure, in drive()'s order: one argument for all of them.
+        self._figures = np.array([fleet.masses, fleet.moments, self.d, lim["wheel_radius"],
+                                  lim["wheel_base"], lim["max_wheel_speed"], lim["max_speed"],
+                                  lim["max_angular_speed"], lim["max_force"],
+                                  lim["max_torque"]], float)
+        n = len(self.d)
+        self.u: _C = np.zeros(n, complex)
+        self._moving: _C = np.zeros(n, complex)  # e^{i theta} the bodies last moved along
+        # substeps, substeps with a wheel scaled, agent-substeps so, largest slip, fastest
+        # wheel: drive() adds to them in place.
+        self._tally = np.zeros(5)
 
     def command(self, u: _C, out: Actuation) -> None:
-        self.u = u  # held; the wrench is recomputed before every substep
+        # Held: the wrench is recomputed before every substep.
+        self.u = np.ascontiguousarray(u, np.complex128)
 
     @property
     def substep(self) -> SubstepHook:
@@ -72,52 +79,49 @@ class Unicycle(Dynamics):
         return projected_point(state.p, np.exp(1j * state.phi), state.v, state.omega, self.d)
 
     def _drive(self, h: float, bodies: Bodies, out: Actuation) -> None:
-        s = bodies.read()
-        first = self.moving is None
-        moving = self.u if self.moving is None else self.moving  # unread when first
-        f = self.fleet
-        heading, v, omega, force, torque, slip, over, wheel = _drive(
-            s.phi, s.v, s.omega, moving, first, self.u, f.masses, f.moments, self.d, self.r,
-            self.base, self.max_wheel, self.max_speed, self.max_omega, self.max_force,
-            self.max_torque)
-        bodies.set_velocities(v, omega)
-        out.set(force, torque)
-        self.moving = heading
-        self.substeps += 1
-        self.max_slip = max(self.max_slip, slip)
-        self.max_wheel_seen = max(self.max_wheel_seen, wheel)
-        if over:
-            self.saturated_substeps += 1
-            self.saturated_agent_substeps += over
+        drive(bodies.records(), bodies.rows, bodies.layout, out.records, out.columns,
+              self._figures, self.u, self._moving, self._tally)
 
     def summary(self) -> dict[str, Any]:
-        return {"wheel_saturated": {"substeps": self.saturated_substeps,
-                                    "agent_substeps": self.saturated_agent_substeps,
-                                    "fraction": self.saturated_substeps / max(self.substeps, 1)},
-                "max_wheel_speed_reached": self.max_wheel_seen,
-                "max_lateral_slip": self.max_slip}
+        substeps, saturated, agent_substeps, slip, wheel = self._tally
+        return {"wheel_saturated": {"substeps": int(saturated),
+                                    "agent_substeps": int(agent_substeps),
+                                    "fraction": saturated / max(substeps, 1.0)},
+                "max_wheel_speed_reached": float(wheel),
+                "max_lateral_slip": float(slip)}
 
 
 _wrench = register_jitable(projected_wrench)
 
 
 @cached_njit
-def _drive(phi: _F, v: _C, omega: _F, moving: _C, first: bool, u: _C, m: _F, inertia: _F,
-           d: _F, r: _F, base: _F, max_wheel: _F, max_speed: _F, max_omega: _F,
-           max_force: _F, max_torque: _F) -> tuple[_C, _C, _F, _C, _F, float, int, float]:
-    """One substep's pass over every agent (module docstring, steps 1-3): the headings,
-    the velocities and angular velocities to write, the world-frame forces and torques,
-    and the largest lateral slip (m/s), the count of agents whose wheels were scaled and
-    the fastest wheel (rad/s). ``moving`` is the headings of the last pass (unread when
-    ``first``: the bodies have not moved under the model yet)."""
+def drive(records: _F, rows: NDArray[np.int64], layout: NDArray[np.int64], out: _F,
+          columns: NDArray[np.int64], figures: _F, u: _C, moving: _C, tally: _F) -> None:
+    """One substep's pass over every agent (module docstring, steps 1-3).
+
+    Reads the state from the flat batch ``records`` (``layout``: stride, then the columns
+    of position, angle, velocity, angular velocity) and writes the velocities, angular
+    velocities, world-frame forces and torques into the rows ``rows`` of ``out``
+    (``columns``: force, torque, velocity; the angular velocity follows the velocity).
+    ``figures`` holds, one row each, the masses, moments, projections, wheel radii, wheel
+    bases and the limits on wheel speed, speed, angular speed, force and torque. ``moving``
+    is rewritten with the headings (unread on the first pass, before the bodies moved under
+    the model); ``tally`` gains one substep, the substep if a wheel was scaled, the count of
+    agents whose wheels were, and keeps the largest lateral slip (m/s) and the fastest
+    wheel (rad/s).
+    """
+    _, phi, v, omega = read_state(records, layout[0], rows, layout[1], layout[2], layout[3],
+                                  layout[4])
+    m, inertia, d, r, base = figures[0], figures[1], figures[2], figures[3], figures[4]
+    max_wheel, max_speed, max_omega = figures[5], figures[6], figures[7]
+    max_force, max_torque = figures[8], figures[9]
     n = len(phi)
     heading = np.exp(1j * phi)
-    if first:
-        moving = heading
+    first = tally[0] == 0.0
     forward, w = np.empty(n), np.empty(n)
-    slip, over, fastest = 0.0, 0, 0.0
+    slip, over, fastest = tally[3], 0, tally[4]
     for k in range(n):
-        along = moving[k].conjugate() * v[k]
+        along = (heading[k] if first else moving[k]).conjugate() * v[k]
         slip = max(slip, abs(along.imag))
         fk, wk = along.real, omega[k]
         half = 0.5 * base[k] * wk
@@ -133,4 +137,16 @@ def _drive(phi: _F, v: _C, omega: _F, moving: _C, first: bool, u: _C, m: _F, ine
     force, torque = _wrench(u, heading, forward, w, m, inertia, d)
     force = np.minimum(np.maximum(force, -max_force), max_force)
     torque = np.minimum(np.maximum(torque, -max_torque), max_torque)
-    return heading, heading * forward, w, heading * force, torque, slip, over, fastest
+    velocity, force = heading * forward, heading * force
+    fx, tau, vel = columns[0], columns[1], columns[2]
+    for k in range(n):
+        row = rows[k]
+        out[row, vel], out[row, vel + 1], out[row, vel + 2] = (velocity[k].real,
+                                                               velocity[k].imag, w[k])
+        out[row, fx], out[row, fx + 1], out[row, tau] = force[k].real, force[k].imag, torque[k]
+        moving[k] = heading[k]
+    tally[0] += 1.0
+    if over:
+        tally[1] += 1.0
+        tally[2] += over
+    tally[3], tally[4] = slip, fastest
