@@ -4,15 +4,18 @@ double integrator (one force write per control step).
 
     python benchmarks/bench_dynamics.py [--sizes 10 100 1000] [--rounds 7]
 
-Per size, both worlds in the same process, rounds interleaved: boxes 0.6 x 0.3 on a grid
-3 m apart (no contact), ``state()`` then one control step of ``SUBSTEPS`` substeps under a
-small random command. Figures: the fastest round's microseconds per control step of each
-model and their ratio.
+Per size, both worlds in the same process, rounds alternated (each round times both, in
+turn first): boxes 0.6 x 0.3 on a grid 3 m apart (no contact), ``state()`` then one control
+step of ``SUBSTEPS`` substeps under a small random command. Figures: the median over the
+rounds of each model's microseconds per control step, and the median of the rounds' ratios
+(the two a moment apart, under the same load of a shared machine), of wall time and of this
+thread's CPU time (which leaves out the time other processes had the core).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from functools import partial
 
@@ -41,34 +44,39 @@ def world(n: int, model: type[Dynamics]) -> World:
                  dynamics=partial(model, limits=limits))
 
 
-def measure(n: int, rounds: int) -> dict[str, float]:
-    """Fastest round's seconds per control step of each model."""
+def measure(n: int, rounds: int) -> dict[str, list[tuple[float, float]]]:
+    """Each round's wall and CPU seconds per control step of each model."""
     rng = np.random.default_rng(0)
     u = 0.01 * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
     worlds = {"double_integrator": world(n, DoubleIntegrator), "unicycle": world(n, Unicycle)}
     steps = max(20, 2000 // n)
-    best = dict.fromkeys(worlds, np.inf)
-    for _ in range(rounds):
-        for name, w in worlds.items():
-            t0 = time.perf_counter()
+    times: dict[str, list[tuple[float, float]]] = {name: [] for name in worlds}
+    for r in range(rounds):
+        for name in sorted(worlds, reverse=r % 2 == 1):
+            w = worlds[name]
+            t0, c0 = time.perf_counter(), time.thread_time()
             for _ in range(steps):
                 w.state()
                 w.step(u, DT, SUBSTEPS)
-            best[name] = min(best[name], (time.perf_counter() - t0) / steps)
-    return best
+            times[name].append(((time.perf_counter() - t0) / steps,
+                                (time.thread_time() - c0) / steps))
+    return times
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[10, 100, 1000])
-    ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--rounds", type=int, default=15)
     args = ap.parse_args()
-    print(f"us per control step ({SUBSTEPS} substeps), fastest of {args.rounds} rounds")
-    print(f"{'N':>6} {'double_int':>11} {'unicycle':>10} {'ratio':>7}")
+    print(f"us per control step ({SUBSTEPS} substeps), median of {args.rounds} alternated "
+          f"rounds; load average {os.getloadavg()[0]:.1f}")
+    print(f"{'N':>6} {'double_int':>11} {'unicycle':>10} {'ratio':>7} {'CPU ratio':>10}")
     for n in args.sizes:
-        b = measure(n, args.rounds)
-        di, uni = b["double_integrator"], b["unicycle"]
-        print(f"{n:>6} {1e6 * di:>11.1f} {1e6 * uni:>10.1f} {uni / di:>7.2f}")
+        t = measure(n, args.rounds)
+        di, uni = np.array(t["double_integrator"]), np.array(t["unicycle"])
+        wall, cpu = np.median(uni / di, axis=0)
+        print(f"{n:>6} {1e6 * np.median(di[:, 0]):>11.1f} {1e6 * np.median(uni[:, 0]):>10.1f} "
+              f"{wall:>7.2f} {cpu:>10.2f}")
 
 
 if __name__ == "__main__":

@@ -124,6 +124,6 @@ def projected_wrench(a: _C, heading: _C, forward: _F, omega: _F, m: _F, inertia:
     """Force along the heading and torque that make the projected point's acceleration
     ``a``: ``F = m (Re(e^{-i theta} a) + d omega^2)``, ``tau = (I / d)(Im(e^{-i theta} a) -
     v omega)`` (module docstring)."""
-    local = heading.conj() * a
+    local = np.conj(heading) * a
     return (m * (local.real + d * omega * omega),
             (inertia / d) * (local.imag - forward * omega))

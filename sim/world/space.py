@@ -37,8 +37,11 @@ _OMEGA = _STATE_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]
 # What a model writes: forces, and torques for a model that applies them.
 _FORCE = batch.BodyFields.FORCE
 _WRENCH = batch.BodyFields.FORCE | batch.BodyFields.TORQUE
-# What a hook that rewrites the velocities writes beside the wrench, in the same transfer.
+# What a hook that rewrites the velocities writes beside the wrench, in the same transfer,
+# and what it reads (the headings and velocities: a third fewer floats than the state).
 _MOTION = batch.BodyFields.VELOCITY | batch.BodyFields.ANGULAR_VELOCITY
+_TURN = batch.BodyFields.ANGLE | _MOTION
+_TURN_LAYOUT = batch.get_body_layout(_TURN)
 _NEAR = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
          | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.DISTANCE_1
          | batch.ArbiterFields.DISTANCE_2)
@@ -290,14 +293,16 @@ class World:
 
 class _Bodies:
     """A world's agents as a substep hook reaches them (:class:`~sim.world.dynamics.Bodies`):
-    one batched read of the state, as arrays or as the records themselves."""
+    one batched read of the state, or of the headings and velocities alone as records."""
 
-    layout = np.array([_STATE_LAYOUT.float_stride, _POS, _ANG, _VEL, _OMEGA], np.int64)
+    layout = np.array([_TURN_LAYOUT.float_stride, _TURN_LAYOUT[batch.BodyFields.ANGLE][0],
+                       _TURN_LAYOUT[batch.BodyFields.VELOCITY][0],
+                       _TURN_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]], np.int64)
 
     def __init__(self, world: World) -> None:
         self.read = world.state
         self.rows = world._rows
-        self.records = world._state.get_bodies
+        self.records = _Transfer(world.space, _TURN).get_bodies
 
 
 def _add_boxes(space: pymunk.Space, p0: np.ndarray, phi0: np.ndarray, v0: np.ndarray,

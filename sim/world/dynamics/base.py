@@ -84,15 +84,16 @@ class Bodies(Protocol):
 
     #: Each agent's row in :meth:`records`.
     rows: NDArray[np.int64]
-    #: The records' stride and the columns of position, angle, velocity and angular
-    #: velocity, for compiled readers.
+    #: The records' stride and the columns of angle, velocity and angular velocity, for
+    #: compiled readers.
     layout: NDArray[np.int64]
 
     def read(self) -> State:
         """The state now."""
 
     def records(self) -> _F:
-        """The state now as the flat batch records (a view valid until the next call)."""
+        """The headings, velocities and angular velocities now as the flat batch records
+        (a view valid until the next call)."""
 
 
 #: A per-substep hook: ``hook(h, bodies, out)`` with the substep ``h`` (s), the

@@ -35,7 +35,6 @@ from numpy.typing import NDArray
 from controllers.dynamics import UNICYCLE, projected_point, projected_wrench
 from controllers.kernels.cache import cached_njit
 from sim.world.dynamics.base import Actuation, Bodies, Dynamics, Fleet, State, SubstepHook
-from sim.world.records import read_state
 
 __all__ = ["Unicycle"]
 
@@ -97,11 +96,12 @@ _wrench = register_jitable(projected_wrench)
 @cached_njit
 def drive(records: _F, rows: NDArray[np.int64], layout: NDArray[np.int64], out: _F,
           columns: NDArray[np.int64], figures: _F, u: _C, moving: _C, tally: _F) -> None:
-    """One substep's pass over every agent (module docstring, steps 1-3).
+    """One substep's pass over every agent (module docstring, steps 1-3), one agent at a
+    time.
 
-    Reads the state from the flat batch ``records`` (``layout``: stride, then the columns
-    of position, angle, velocity, angular velocity) and writes the velocities, angular
-    velocities, world-frame forces and torques into the rows ``rows`` of ``out``
+    Reads the headings and velocities from the flat batch ``records`` (``layout``: stride,
+    then the columns of angle, velocity, angular velocity) and writes the velocities,
+    angular velocities, world-frame forces and torques into the rows ``rows`` of ``out``
     (``columns``: force, torque, velocity; the angular velocity follows the velocity).
     ``figures`` holds, one row each, the masses, moments, projections, wheel radii, wheel
     bases and the limits on wheel speed, speed, angular speed, force and torque. ``moving``
@@ -110,41 +110,41 @@ def drive(records: _F, rows: NDArray[np.int64], layout: NDArray[np.int64], out: 
     agents whose wheels were, and keeps the largest lateral slip (m/s) and the fastest
     wheel (rad/s).
     """
-    _, phi, v, omega = read_state(records, layout[0], rows, layout[1], layout[2], layout[3],
-                                  layout[4])
-    m, inertia, d, r, base = figures[0], figures[1], figures[2], figures[3], figures[4]
-    max_wheel, max_speed, max_omega = figures[5], figures[6], figures[7]
-    max_force, max_torque = figures[8], figures[9]
-    n = len(phi)
-    heading = np.exp(1j * phi)
+    stride, ang, vel, spin = layout[0], layout[1], layout[2], layout[3]
+    fx, tau, out_vel = columns[0], columns[1], columns[2]
     first = tally[0] == 0.0
-    forward, w = np.empty(n), np.empty(n)
     slip, over, fastest = tally[3], 0, tally[4]
-    for k in range(n):
-        along = (heading[k] if first else moving[k]).conjugate() * v[k]
+    for k in range(len(rows)):
+        r = rows[k] * stride
+        x, y = records[r + vel], records[r + vel + 1]
+        v = complex(x + (0.0 * y - 0.0), 0.0 + y)  # as numpy forms x + 1j * y
+        heading = np.exp(1j * records[r + ang])
+        # 1. The slip: the velocity along and across the heading it last moved with.
+        along = (heading if first else moving[k]).conjugate() * v
         slip = max(slip, abs(along.imag))
-        fk, wk = along.real, omega[k]
-        half = 0.5 * base[k] * wk
-        wheel = max(abs(fk + half), abs(fk - half)) / r[k]
-        if wheel > max_wheel[k]:
-            fk, wk = fk * (max_wheel[k] / wheel), wk * (max_wheel[k] / wheel)
+        forward, omega = along.real, records[r + spin]
+        # 2. The wheels' limits.
+        radius, base, max_wheel = figures[3, k], figures[4, k], figures[5, k]
+        half = 0.5 * base * omega
+        wheel = max(abs(forward + half), abs(forward - half)) / radius
+        if wheel > max_wheel:
+            forward, omega = forward * (max_wheel / wheel), omega * (max_wheel / wheel)
             over += 1
-        fk = min(max(fk, -max_speed[k]), max_speed[k])
-        wk = min(max(wk, -max_omega[k]), max_omega[k])
-        half = 0.5 * base[k] * wk
-        fastest = max(fastest, max(abs(fk + half), abs(fk - half)) / r[k])
-        forward[k], w[k] = fk, wk
-    force, torque = _wrench(u, heading, forward, w, m, inertia, d)
-    force = np.minimum(np.maximum(force, -max_force), max_force)
-    torque = np.minimum(np.maximum(torque, -max_torque), max_torque)
-    velocity, force = heading * forward, heading * force
-    fx, tau, vel = columns[0], columns[1], columns[2]
-    for k in range(n):
+        forward = min(max(forward, -figures[6, k]), figures[6, k])
+        omega = min(max(omega, -figures[7, k]), figures[7, k])
+        half = 0.5 * base * omega
+        fastest = max(fastest, max(abs(forward + half), abs(forward - half)) / radius)
+        # 3. The wrench of the projected point's acceleration, within its bounds.
+        force, torque = _wrench(u[k], heading, forward, omega, figures[0, k], figures[1, k],
+                                figures[2, k])
+        force = min(max(force, -figures[8, k]), figures[8, k])
+        torque = min(max(torque, -figures[9, k]), figures[9, k])
+        velocity, push = heading * forward, heading * force
         row = rows[k]
-        out[row, vel], out[row, vel + 1], out[row, vel + 2] = (velocity[k].real,
-                                                               velocity[k].imag, w[k])
-        out[row, fx], out[row, fx + 1], out[row, tau] = force[k].real, force[k].imag, torque[k]
-        moving[k] = heading[k]
+        out[row, out_vel], out[row, out_vel + 1] = velocity.real, velocity.imag
+        out[row, out_vel + 2] = omega
+        out[row, fx], out[row, fx + 1], out[row, tau] = push.real, push.imag, torque
+        moving[k] = heading
     tally[0] += 1.0
     if over:
         tally[1] += 1.0
