@@ -64,8 +64,9 @@ class StepRecorder:
         self.lost = np.zeros(len(links), bool)
         self.tv = np.zeros(n)
         self.prev_a: np.ndarray | None = None
-        # audited pairs, worst entry speed (agents, obstacles), effort, peak |u|
-        self._acc = np.zeros(5)
+        # audited pairs, worst entry speed (agents, obstacles), effort, peak |u|, the
+        # largest |v| (value, agent, t)
+        self._acc = np.zeros(8)
         self.counts: dict[str, int] = {}  # the controller's event counts, summed
         self.maxima: dict[str, float] = {}  # the controller's magnitudes, largest
         self._inside = np.zeros(0, np.int64)
@@ -76,7 +77,6 @@ class StepRecorder:
         self.entered: tuple[np.ndarray, ...] = (none, np.zeros(0), none, np.zeros(0))
         self._steps = steps
         self.events: dict[str, np.ndarray] = {}  # per disturbance event, its value per step
-        self._peak = (0.0, 0, 0.0)  # the largest |v|: value, agent, t
 
     @property
     def audit_pairs(self) -> int:
@@ -111,8 +111,8 @@ class StepRecorder:
     @property
     def peak_speed(self) -> PeakSpeed:
         """The largest ``|v|`` of any agent at any step (m/s), the agent and the time."""
-        value, agent, t = self._peak
-        return {"value": value, "agent": agent, "t": t}
+        value, agent, t = self._acc[5:]
+        return {"value": float(value), "agent": int(agent), "t": float(t)}
 
     @property
     def avoid_violations(self) -> int:
@@ -134,11 +134,6 @@ class StepRecorder:
             self.R_a, self.R_m, self._inside, self._inside_obs)
         self.entered = (entered[0], entered[1], entered[2], entered[3])
         self.prev_a = a
-        if len(v):
-            speed = np.abs(v)
-            i = int(np.argmax(speed))
-            if speed[i] > self._peak[0]:
-                self._peak = (float(speed[i]), i, float(info.t))
         for key, c in info.report.counts.items():
             self.counts[key] = self.counts.get(key, 0) + int(c)
         for key, x in info.report.maxima.items():

@@ -3,8 +3,8 @@
 
 What :meth:`~sim.record.metrics.StepRecorder.record` takes every step: the least clearances
 (controllers' and pymunk's), the largest link distance, the agreement of the two
-measures, lost links, the control's total variation, size and peak, and the closing speed
-of every pair entering the avoidance region. :mod:`sim.record.metrics` keeps the numpy
+measures, lost links, the control's total variation, size and peak, the peak speed, and the
+closing speed of every pair entering the avoidance region. :mod:`sim.record.metrics` keeps the numpy
 definitions (:func:`~sim.record.metrics.agreement`, :func:`~sim.record.metrics.closing_speed`);
 this is their loop form, the same numbers (``tests/sim/record/test_tally.py``).
 """
@@ -155,9 +155,10 @@ def tally(series: np.ndarray, acc: np.ndarray, k: int, t: float, dt: float,
     clearance (controllers' agents, obstacles; pymunk's agents, obstacles), the largest link
     distance and the audit gap. The running totals ``acc`` get the pairs the gap compared
     (added), the worst entry speeds of agents and of obstacles (largest), the effort
-    ``dt * sum |a|^2 / n`` (added; the sum as ``np.sum`` adds it) and ``max |a|``
-    (largest). ``tv`` and ``lost`` are updated too (``tv`` only when ``prev_a`` has one
-    entry per agent).
+    ``dt * sum |a|^2 / n`` (added; the sum as ``np.sum`` adds it), ``max |a|``
+    (largest) and the largest ``|v|`` with its agent and time (replaced where this step's
+    exceeds it; the agent as ``np.argmax`` picks it). ``tv`` and ``lost`` are updated too
+    (``tv`` only when ``prev_a`` has one entry per agent).
 
     Returns the pairs inside ``R_a`` now (agents, obstacles) for the next step, and the
     keys and closing speeds of the pairs that entered ``R_a`` (agents, obstacles). The rest
@@ -181,6 +182,16 @@ def tally(series: np.ndarray, acc: np.ndarray, k: int, t: float, dt: float,
     for q in range(n):
         peak = max(peak, size[q])
     size *= size
+    fastest, agent = -np.inf, 0
+    for q in range(n):  # np.argmax(|v|): the first of the largest, or the first NaN
+        speed = cabs(v[q].real, v[q].imag)
+        if speed != speed:
+            fastest, agent = speed, q
+            break
+        if speed > fastest:
+            fastest, agent = speed, q
+    if fastest > acc[5]:
+        acc[5], acc[6], acc[7] = fastest, agent, t
     worst, now, fresh, speeds = _entries(pair_i, pair_j, pair_d, pair_n, v, False, n, R_a,
                                          inside)
     worst_obs, now_obs, fresh_obs, speeds_obs = _entries(obs_i, obs_k, obs_d, obs_n, v, True,

@@ -24,11 +24,12 @@ def _pairs(rng: np.random.Generator, n: int, m: int, second: int
 def _step(*args: object) -> tuple:
     """One step of the in-place tally into fresh storage (dt = 1), as a tuple: the six values
     of its series column, the compared pairs, the worst entry speeds, the pairs inside now,
-    sum |a|^2 / n and max |a|."""
-    series, acc = np.full((7, 1), np.nan), np.zeros(5)
+    sum |a|^2 / n, max |a|, and the largest |v| and its agent."""
+    series, acc = np.full((7, 1), np.nan), np.zeros(8)
     now, now_obs, *_ = tally(series, acc, 0, 0.0, 1.0, *args)
     assert series[0, 0] == 0.0
-    return (*series[1:, 0], int(acc[0]), acc[1], acc[2], now, now_obs, acc[3], acc[4])
+    return (*series[1:, 0], int(acc[0]), acc[1], acc[2], now, now_obs, acc[3], acc[4],
+            acc[5], int(acc[6]))
 
 
 def _reference(pi, pj, pd, pn, oi, ok, od, on, ld, ci, cj, cd, coi, cok, cod, v, a, prev,
@@ -49,7 +50,8 @@ def _reference(pi, pj, pd, pn, oi, ok, od, on, ld, ci, cj, cd, coi, cok, cod, v,
     return (pd.min(initial=np.inf), od.min(initial=np.inf), cd.min(initial=np.inf),
             cod.min(initial=np.inf), ld.max(initial=-np.inf), max(gap, ogap), cnt + ocnt,
             worst, worst_o, keys, okeys, np.abs(a - prev), ld >= R_m,
-            float(np.sum(np.abs(a) ** 2)), float(np.abs(a).max(initial=0.0)))
+            float(np.sum(np.abs(a) ** 2)), float(np.abs(a).max(initial=0.0)),
+            float(np.abs(v).max()), int(np.argmax(np.abs(v))))
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -88,7 +90,7 @@ def test_tally_matches_the_numpy_definitions(seed: int) -> None:
     np.testing.assert_array_equal(got[10], np.sort(want[10]))
     np.testing.assert_array_equal(tv, want[11])
     np.testing.assert_array_equal(lost, want[12])
-    assert got[11:] == (want[13] * 1.0 / n, want[14])
+    assert got[11:] == (want[13] * 1.0 / n, *want[14:])
 
 
 @pytest.mark.parametrize("n", [1, 7, 8, 9, 130, 300, 1001])
@@ -114,7 +116,8 @@ def test_first_step_has_no_total_variation_and_empty_sets_give_the_initials() ->
                 np.ones(2, complex), np.ones(2, complex), empty_c, tv, np.zeros(0, bool),
                 0.6, 6.0, empty_i, empty_i)
     assert got[:9] == (np.inf, np.inf, np.inf, np.inf, -np.inf, 0.0, 0, 0.0, 0.0)
-    assert got[11:] == (2.0 / 2, 1.0)
+    assert got[11:13] == (2.0 / 2, 1.0)
+    assert got[13:] == (1.0, 0)  # two agents as fast: the first, as np.argmax picks
     assert not tv.any()
 
 
@@ -126,9 +129,10 @@ def test_steps_fill_their_columns_and_keep_the_running_totals() -> None:
     n = 5
     pi, pj = _pairs(rng, n, 6, n)
     empty_i, empty_f, empty_c = np.zeros(0, np.int64), np.zeros(0), np.zeros(0, complex)
-    series, acc = np.full((7, 4), np.nan), np.zeros(5)
+    series, acc = np.full((7, 4), np.nan), np.zeros(8)
     prev, inside = empty_c, empty_i
     totals = [0.0] * 5
+    peak = (0.0, 0, 0.0)  # the largest |v|, its agent and time, as StepRecorder kept them
     for k in range(3):
         pd, unit = rng.uniform(-0.1, 1.0, len(pi)), np.exp(1j * rng.uniform(0, 6.3, len(pi)))
         args = (pi, pj, pd, unit, empty_i, empty_i, empty_f, empty_c, rng.uniform(3, 6.5, 4),
@@ -144,7 +148,10 @@ def test_steps_fill_their_columns_and_keep_the_running_totals() -> None:
         totals[1], totals[2] = max(totals[1], want[7]), max(totals[2], want[8])
         totals[3] += want[11] * n * 0.01 / n  # want[11] is sum |a|^2 / n at dt = 1
         totals[4] = max(totals[4], want[12])
+        if want[13] > peak[0]:
+            peak = (want[13], want[14], 0.1 * k)
         assert acc[[0, 1, 2, 4]].tolist() == [totals[q] for q in (0, 1, 2, 4)]
+        assert tuple(acc[5:]) == peak
         assert acc[3] == pytest.approx(totals[3], rel=1e-15)
         prev, inside = args[16], now
     assert totals[0] > 0 and totals[1] > 0  # compared pairs and an entry were seen
