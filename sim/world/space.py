@@ -71,7 +71,7 @@ class _Transfer:
 
     def __init__(self, space: pymunk.Space, fields: batch.BodyFields | batch.ArbiterFields,
                  values: np.ndarray | None = None) -> None:
-        self.space = space
+        self._space = space._space  # chipmunk's cpSpace, looked up once
         self.buffer = batch.Buffer()
         if values is not None:  # set(): C reads ``values`` in place
             self.buffer.set_float_buf(values)
@@ -84,20 +84,20 @@ class _Transfer:
         """The float records of every body (a view into the buffer, valid until the next
         call)."""
         self.buffer.clear()
-        lib.cpSpaceEachBody(self.space._space, _GET_BODIES, self._data)
+        lib.cpSpaceEachBody(self._space, _GET_BODIES, self._data)
         return np.frombuffer(self.buffer.float_buf(), float)
 
     def set_bodies(self) -> None:
         """Write the records given at construction into every body."""
         arr = self.buffer._float_arr
         num, arr.num = arr.num, 0
-        lib.cpSpaceEachBody(self.space._space, _SET_BODIES, self._data)
+        lib.cpSpaceEachBody(self._space, _SET_BODIES, self._data)
         arr.num = num
 
     def get_arbiters(self) -> tuple[np.ndarray, np.ndarray]:
         """The int and float records of every cached arbiter."""
         self.buffer.clear()
-        lib.cpSpaceEachCachedArbiter(self.space._space, _GET_ARBITERS, self._data)
+        lib.cpSpaceEachCachedArbiter(self._space, _GET_ARBITERS, self._data)
         ints, floats = self.buffer.int_buf(), self.buffer.float_buf()
         # Writable arrays either way: one compiled specialization of the decode.
         return (np.frombuffer(ints, np.uintp) if len(ints) else np.zeros(0, np.uintp),
@@ -257,13 +257,17 @@ class World:
         self.dynamics.command(command, out)
         hook, bodies = self._hook, self._bodies
         h = dt / substeps
+        write, space, cp_step = self._force.set_bodies, self.space._space, lib.cpSpaceStep
         for _ in range(substeps):
             if hook is not None:
                 assert bodies is not None
                 hook(h, bodies, out)
-            self._force.set_bodies()
-            _step(self.space, h, not self._stepped)
-            self._stepped = True
+            write()
+            if self._stepped:  # as _step: straight into chipmunk after the first
+                cp_step(space, h)
+            else:
+                _step(self.space, h, True)
+                self._stepped = True
             self.time += h
 
     def take_motion(self, other: World) -> None:
