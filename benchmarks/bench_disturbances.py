@@ -76,7 +76,7 @@ def _monolithic(sim: Simulation) -> Callable[[], None]:
         if state["u"] is not None:
             world.step(state["u"], s.dt, s.substeps)
         t = k * s.dt
-        p, phi, v, _ = world.state()
+        p, phi, v, omega = world.state()
         check_finite(t, "state", p, phi, v)
         messages = ctrl.broadcast()
         obs = sensor.observe(t, p, phi, v, messages, leader_ref(t))
@@ -86,9 +86,11 @@ def _monolithic(sim: Simulation) -> Callable[[], None]:
         pt = messages.get("p_tilde", sim._no_state)
         vt = messages.get("v_tilde", sim._no_state)
         if k % sim._samples.stride == 0 or k == sim.steps:
-            sim._samples.add(t, p, phi, v, pt, vt, a)
+            sim._samples.add(t, p, phi, v, pt, vt, a, omega)
+            ref = obs.leader_ref
+            driven = ref is not None and bool(np.any(ref[1] != 0) or np.any(ref[2] != 0))
             sim.stalls.update(t, float(sim._fit(p)[2]), np.abs(v),
-                              held_pairs(obs.near, s.links, *sim._barriers))
+                              held_pairs(obs.near, s.links, *sim._barriers), driven=driven)
         info = StepInfo(t, p, phi, v, a, a, pt, vt, obs, report, obs.near, clearance, (),
                         sim.stalls.since, {}, np.zeros(0, bool))
         rec.record(info, s.dt)

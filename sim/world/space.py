@@ -30,6 +30,8 @@ OBSTACLE = 2
 _STATE = (batch.BodyFields.POSITION | batch.BodyFields.ANGLE | batch.BodyFields.VELOCITY
           | batch.BodyFields.ANGULAR_VELOCITY)
 _STATE_LAYOUT = batch.get_body_layout(_STATE)
+# Layout strides are pymunk properties that sum over the fields on every read: read once.
+_STATE_STRIDE = _STATE_LAYOUT.float_stride
 _POS = _STATE_LAYOUT[batch.BodyFields.POSITION][0]  # column of x (y follows)
 _ANG = _STATE_LAYOUT[batch.BodyFields.ANGLE][0]
 _VEL = _STATE_LAYOUT[batch.BodyFields.VELOCITY][0]
@@ -46,6 +48,7 @@ _NEAR = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
          | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.DISTANCE_1
          | batch.ArbiterFields.DISTANCE_2)
 _NEAR_LAYOUT = batch.get_arbiter_layout(_NEAR)
+_NEAR_INT_STRIDE, _NEAR_FLOAT_STRIDE = _NEAR_LAYOUT.int_stride, _NEAR_LAYOUT.float_stride
 _BODY_A = _NEAR_LAYOUT[batch.ArbiterFields.BODY_A_ID][0]
 _BODY_B = _NEAR_LAYOUT[batch.ArbiterFields.BODY_B_ID][0]
 assert _BODY_B == _BODY_A + 1  # audit_pairs reads both ids from _BODY_A on
@@ -241,7 +244,7 @@ class World:
     def state(self) -> State:
         """The state read back from the bodies in one batched transfer: centres (complex),
         headings, velocities (complex), angular velocities."""
-        return State(*read_state(self._state.get_bodies(), _STATE_LAYOUT.float_stride,
+        return State(*read_state(self._state.get_bodies(), _STATE_STRIDE,
                                  self._rows, _POS, _ANG, _VEL, _OMEGA))
 
     def step(self, command: np.ndarray, dt: float, substeps: int) -> None:
@@ -279,7 +282,7 @@ class World:
         mine, theirs = batch.Buffer(), batch.Buffer()
         batch.get_space_bodies(self.space, _STATE, mine)
         batch.get_space_bodies(other.space, _STATE, theirs)
-        stride = _STATE_LAYOUT.float_stride
+        stride = _STATE_STRIDE
         rec = np.frombuffer(mine.float_buf(), float).reshape(-1, stride).copy()
         rec[self._rows] = np.frombuffer(theirs.float_buf(), float).reshape(-1, stride)[other._rows]
         buf = batch.Buffer()
@@ -411,6 +414,6 @@ class _ClearanceProbe:
         _step(self.space, 1.0, not self._stepped)  # nothing moves: only collision detection
         self._stepped = True
         ints, flts = self._near.get_arbiters()
-        return Clearance(*audit_pairs(ints, flts, _NEAR_LAYOUT.int_stride,
-                                      _NEAR_LAYOUT.float_stride, _BODY_A, _COUNT, _D1, _D2,
+        return Clearance(*audit_pairs(ints, flts, _NEAR_INT_STRIDE, _NEAR_FLOAT_STRIDE,
+                                      _BODY_A, _COUNT, _D1, _D2,
                                       self._ids, self._code, self._n, self._k, 2.0 * self.h))
