@@ -47,14 +47,13 @@ class Actuation:
     Rows of other bodies stay 0. ``torque`` is the column of the torque, or None when the
     model applies none (the records then carry forces only); ``velocity`` the column of the
     velocity (the angular velocity follows it) of a model whose hook rewrites the velocities
-    (:attr:`Dynamics.velocities`), else None. :attr:`columns` holds the three, -1 for none,
-    for compiled writers.
+    (:attr:`Dynamics.velocities`), else None. :attr:`columns` holds the three, -1 for none:
+    a hook's compiled pass writes the velocities there.
     """
 
     def __init__(self, records: _F, rows: NDArray[np.int64], force: int,
                  torque: int | None, velocity: int | None = None) -> None:
         self.records, self.rows, self._fx, self._tau = records, rows, force, torque
-        self._vel = velocity
         self.columns = np.array([force, -1 if torque is None else torque,
                                  -1 if velocity is None else velocity], np.int64)
 
@@ -67,15 +66,6 @@ class Actuation:
         if torque is not None:
             assert self._tau is not None, "a model without torques wrote one"
             rec[rows, self._tau] = torque
-
-    def set_velocities(self, v: _C, omega: _F) -> None:
-        """The velocities (complex, m/s) and angular velocities (rad/s) every agent's body
-        takes before the next substep (a model with :attr:`Dynamics.velocities` only)."""
-        assert self._vel is not None, "a model without velocities wrote one"
-        rec, rows = self.records, self.rows
-        rec[rows, self._vel] = v.real
-        rec[rows, self._vel + 1] = v.imag
-        rec[rows, self._vel + 2] = omega
 
 
 class Bodies(Protocol):
@@ -115,9 +105,9 @@ class Dynamics(ABC):
     model: ClassVar[Model]
     #: Whether the model applies torques (the world then transfers them).
     torques: ClassVar[bool] = False
-    #: Whether the substep hook rewrites every velocity before each substep
-    #: (:meth:`Actuation.set_velocities`; the world writes them with the wrench, in one
-    #: transfer).
+    #: Whether the substep hook rewrites every velocity before each substep (into the
+    #: actuation records at ``Actuation.columns[2]``; the world writes them with the
+    #: wrench, in one transfer).
     velocities: ClassVar[bool] = False
 
     def __init__(self, fleet: Fleet, limits: Mapping[str, _F] | None = None) -> None:

@@ -85,7 +85,7 @@ class Unicycle(Dynamics):
         substeps, saturated, agent_substeps, slip, wheel = self._tally
         return {"wheel_saturated": {"substeps": int(saturated),
                                     "agent_substeps": int(agent_substeps),
-                                    "fraction": saturated / max(substeps, 1.0)},
+                                    "fraction": float(saturated / max(substeps, 1.0))},
                 "max_wheel_speed_reached": float(wheel),
                 "max_lateral_slip": float(slip)}
 
