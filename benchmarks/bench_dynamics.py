@@ -10,6 +10,12 @@ step of ``SUBSTEPS`` substeps under a small random command. Figures: the median 
 rounds of each model's microseconds per control step, and the median of the rounds' ratios
 (the two a moment apart, under the same load of a shared machine), of wall time and of this
 thread's CPU time (which leaves out the time other processes had the core).
+
+``--parts``: then, per size, the parts of one substep in CPU microseconds (median of the
+rounds, each part timed over a batch of calls, the parts alternated): the unicycle's read
+of headings and velocities, its hook (that read and the compiled pass), its batched write
+(velocities and wrench) against the double integrator's (forces), and chipmunk's step of
+each world's bodies.
 """
 
 from __future__ import annotations
@@ -17,9 +23,11 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections.abc import Callable
 from functools import partial
 
 import numpy as np
+from pymunk._chipmunk import lib
 
 from controllers.composite import Rectangles
 from sim.pipeline.bench import DT, SUBSTEPS
@@ -63,10 +71,42 @@ def measure(n: int, rounds: int) -> dict[str, list[tuple[float, float]]]:
     return times
 
 
+def parts(n: int, rounds: int) -> dict[str, float]:
+    """Median CPU seconds of each part of one substep (``--parts``)."""
+    rng = np.random.default_rng(0)
+    u = 0.01 * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
+    di, uni = world(n, DoubleIntegrator), world(n, Unicycle)
+    for _ in range(20):  # into motion
+        for w in (di, uni):
+            w.state()
+            w.step(u, DT, SUBSTEPS)
+    bodies, out, dyn = uni._bodies, uni._actuation, uni.dynamics
+    assert bodies is not None and isinstance(dyn, Unicycle)
+    h = DT / SUBSTEPS
+    calls: dict[str, Callable[[], object]] = {
+        "read": bodies.records,
+        "hook (read and pass)": lambda: dyn._drive(h, bodies, out),
+        "write (unicycle)": uni._force.set_bodies,
+        "write (double integrator)": di._force.set_bodies,
+        "chipmunk step (unicycle)": lambda: lib.cpSpaceStep(uni.space._space, h),
+        "chipmunk step (double integrator)": lambda: lib.cpSpaceStep(di.space._space, h),
+    }
+    reps = max(10, 20000 // n)
+    times: dict[str, list[float]] = {key: [] for key in calls}
+    for _ in range(rounds):
+        for key, call in calls.items():
+            c0 = time.thread_time()
+            for _ in range(reps):
+                call()
+            times[key].append((time.thread_time() - c0) / reps)
+    return {key: float(np.median(x)) for key, x in times.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[10, 100, 1000])
     ap.add_argument("--rounds", type=int, default=15)
+    ap.add_argument("--parts", action="store_true", help="also time the parts of a substep")
     args = ap.parse_args()
     print(f"us per control step ({SUBSTEPS} substeps), median of {args.rounds} alternated "
           f"rounds; load average {os.getloadavg()[0]:.1f}")
@@ -77,6 +117,12 @@ def main() -> None:
         wall, cpu = np.median(uni / di, axis=0)
         print(f"{n:>6} {1e6 * np.median(di[:, 0]):>11.1f} {1e6 * np.median(uni[:, 0]):>10.1f} "
               f"{wall:>7.2f} {cpu:>10.2f}")
+
+    if args.parts:
+        print("CPU us per substep, median of the rounds")
+        for n in args.sizes:
+            figures = parts(n, args.rounds)
+            print(f"{n:>6} " + ", ".join(f"{k} {1e6 * x:.1f}" for k, x in figures.items()))
 
 
 if __name__ == "__main__":
