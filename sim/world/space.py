@@ -30,6 +30,8 @@ OBSTACLE = 2
 _STATE = (batch.BodyFields.POSITION | batch.BodyFields.ANGLE | batch.BodyFields.VELOCITY
           | batch.BodyFields.ANGULAR_VELOCITY)
 _STATE_LAYOUT = batch.get_body_layout(_STATE)
+# Layout strides are pymunk properties that sum over the fields on every read: read once.
+_STATE_STRIDE = _STATE_LAYOUT.float_stride
 _POS = _STATE_LAYOUT[batch.BodyFields.POSITION][0]  # column of x (y follows)
 _ANG = _STATE_LAYOUT[batch.BodyFields.ANGLE][0]
 _VEL = _STATE_LAYOUT[batch.BodyFields.VELOCITY][0]
@@ -37,12 +39,16 @@ _OMEGA = _STATE_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]
 # What a model writes: forces, and torques for a model that applies them.
 _FORCE = batch.BodyFields.FORCE
 _WRENCH = batch.BodyFields.FORCE | batch.BodyFields.TORQUE
-_MOTION = batch.BodyFields.VELOCITY | batch.BodyFields.ANGULAR_VELOCITY  # a hook's write
-_MOTION_LAYOUT = batch.get_body_layout(_MOTION)
+# What a hook that rewrites the velocities writes beside the wrench, in the same transfer,
+# and what it reads (the headings and velocities: a third fewer floats than the state).
+_MOTION = batch.BodyFields.VELOCITY | batch.BodyFields.ANGULAR_VELOCITY
+_TURN = batch.BodyFields.ANGLE | _MOTION
+_TURN_LAYOUT = batch.get_body_layout(_TURN)
 _NEAR = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
          | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.DISTANCE_1
          | batch.ArbiterFields.DISTANCE_2)
 _NEAR_LAYOUT = batch.get_arbiter_layout(_NEAR)
+_NEAR_INT_STRIDE, _NEAR_FLOAT_STRIDE = _NEAR_LAYOUT.int_stride, _NEAR_LAYOUT.float_stride
 _BODY_A = _NEAR_LAYOUT[batch.ArbiterFields.BODY_A_ID][0]
 _BODY_B = _NEAR_LAYOUT[batch.ArbiterFields.BODY_B_ID][0]
 assert _BODY_B == _BODY_A + 1  # audit_pairs reads both ids from _BODY_A on
@@ -68,7 +74,7 @@ class _Transfer:
 
     def __init__(self, space: pymunk.Space, fields: batch.BodyFields | batch.ArbiterFields,
                  values: np.ndarray | None = None) -> None:
-        self.space = space
+        self._space = space._space  # chipmunk's cpSpace, looked up once
         self.buffer = batch.Buffer()
         if values is not None:  # set(): C reads ``values`` in place
             self.buffer.set_float_buf(values)
@@ -81,20 +87,20 @@ class _Transfer:
         """The float records of every body (a view into the buffer, valid until the next
         call)."""
         self.buffer.clear()
-        lib.cpSpaceEachBody(self.space._space, _GET_BODIES, self._data)
+        lib.cpSpaceEachBody(self._space, _GET_BODIES, self._data)
         return np.frombuffer(self.buffer.float_buf(), float)
 
     def set_bodies(self) -> None:
         """Write the records given at construction into every body."""
         arr = self.buffer._float_arr
         num, arr.num = arr.num, 0
-        lib.cpSpaceEachBody(self.space._space, _SET_BODIES, self._data)
+        lib.cpSpaceEachBody(self._space, _SET_BODIES, self._data)
         arr.num = num
 
     def get_arbiters(self) -> tuple[np.ndarray, np.ndarray]:
         """The int and float records of every cached arbiter."""
         self.buffer.clear()
-        lib.cpSpaceEachCachedArbiter(self.space._space, _GET_ARBITERS, self._data)
+        lib.cpSpaceEachCachedArbiter(self._space, _GET_ARBITERS, self._data)
         ints, floats = self.buffer.int_buf(), self.buffer.float_buf()
         # Writable arrays either way: one compiled specialization of the decode.
         return (np.frombuffer(ints, np.uintp) if len(ints) else np.zeros(0, np.uintp),
@@ -191,15 +197,19 @@ class World:
         self._state = _Transfer(self.space, _STATE)
         self.dynamics = dynamics(Fleet(self.masses, np.array([b.moment for b in self.bodies]),
                                        self.lengths, self.widths))
-        wrench = _WRENCH if self.dynamics.torques else _FORCE
+        dyn = self.dynamics
+        wrench = _WRENCH if dyn.torques else _FORCE
+        if dyn.velocities:
+            wrench |= _MOTION
         layout = batch.get_body_layout(wrench)
         # Static rows stay 0; the agents' rows are written before each substep.
         force_rec = np.zeros((self._records, layout.float_stride))
         self._actuation = Actuation(
             force_rec, self._rows, layout[_FORCE][0],
-            layout[batch.BodyFields.TORQUE][0] if self.dynamics.torques else None)
+            layout[batch.BodyFields.TORQUE][0] if dyn.torques else None,
+            layout[batch.BodyFields.VELOCITY][0] if dyn.velocities else None)
         self._force = _Transfer(self.space, wrench, force_rec.ravel())
-        self._hook = self.dynamics.substep
+        self._hook = dyn.substep
         self._bodies = _Bodies(self) if self._hook is not None else None
         self._stepped = False
         self._probe = _ClearanceProbe(p0, phi0, self.lengths, self.widths, obstacles,
@@ -234,7 +244,7 @@ class World:
     def state(self) -> State:
         """The state read back from the bodies in one batched transfer: centres (complex),
         headings, velocities (complex), angular velocities."""
-        return State(*read_state(self._state.get_bodies(), _STATE_LAYOUT.float_stride,
+        return State(*read_state(self._state.get_bodies(), _STATE_STRIDE,
                                  self._rows, _POS, _ANG, _VEL, _OMEGA))
 
     def step(self, command: np.ndarray, dt: float, substeps: int) -> None:
@@ -250,13 +260,17 @@ class World:
         self.dynamics.command(command, out)
         hook, bodies = self._hook, self._bodies
         h = dt / substeps
+        write, space, cp_step = self._force.set_bodies, self.space._space, lib.cpSpaceStep
         for _ in range(substeps):
             if hook is not None:
                 assert bodies is not None
                 hook(h, bodies, out)
-            self._force.set_bodies()
-            _step(self.space, h, not self._stepped)
-            self._stepped = True
+            write()
+            if self._stepped:  # as _step: straight into chipmunk after the first
+                cp_step(space, h)
+            else:
+                _step(self.space, h, True)
+                self._stepped = True
             self.time += h
 
     def take_motion(self, other: World) -> None:
@@ -268,7 +282,7 @@ class World:
         mine, theirs = batch.Buffer(), batch.Buffer()
         batch.get_space_bodies(self.space, _STATE, mine)
         batch.get_space_bodies(other.space, _STATE, theirs)
-        stride = _STATE_LAYOUT.float_stride
+        stride = _STATE_STRIDE
         rec = np.frombuffer(mine.float_buf(), float).reshape(-1, stride).copy()
         rec[self._rows] = np.frombuffer(theirs.float_buf(), float).reshape(-1, stride)[other._rows]
         buf = batch.Buffer()
@@ -286,22 +300,16 @@ class World:
 
 class _Bodies:
     """A world's agents as a substep hook reaches them (:class:`~sim.world.dynamics.Bodies`):
-    one batched read of the state, one batched write of the velocities."""
+    one batched read of the state, or of the headings and velocities alone as records."""
+
+    layout = np.array([_TURN_LAYOUT.float_stride, _TURN_LAYOUT[batch.BodyFields.ANGLE][0],
+                       _TURN_LAYOUT[batch.BodyFields.VELOCITY][0],
+                       _TURN_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]], np.int64)
 
     def __init__(self, world: World) -> None:
         self.read = world.state
-        self._rows = world._rows
-        self._rec = np.zeros((world._records, _MOTION_LAYOUT.float_stride))  # static: 0
-        self._v = _MOTION_LAYOUT[batch.BodyFields.VELOCITY][0]
-        self._w = _MOTION_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]
-        self._write = _Transfer(world.space, _MOTION, self._rec.ravel())
-
-    def set_velocities(self, v: np.ndarray, omega: np.ndarray) -> None:
-        rec, rows = self._rec, self._rows
-        rec[rows, self._v] = v.real
-        rec[rows, self._v + 1] = v.imag
-        rec[rows, self._w] = omega
-        self._write.set_bodies()
+        self.rows = world._rows
+        self.records = _Transfer(world.space, _TURN).get_bodies
 
 
 def _add_boxes(space: pymunk.Space, p0: np.ndarray, phi0: np.ndarray, v0: np.ndarray,
@@ -406,6 +414,6 @@ class _ClearanceProbe:
         _step(self.space, 1.0, not self._stepped)  # nothing moves: only collision detection
         self._stepped = True
         ints, flts = self._near.get_arbiters()
-        return Clearance(*audit_pairs(ints, flts, _NEAR_LAYOUT.int_stride,
-                                      _NEAR_LAYOUT.float_stride, _BODY_A, _COUNT, _D1, _D2,
+        return Clearance(*audit_pairs(ints, flts, _NEAR_INT_STRIDE, _NEAR_FLOAT_STRIDE,
+                                      _BODY_A, _COUNT, _D1, _D2,
                                       self._ids, self._code, self._n, self._k, 2.0 * self.h))

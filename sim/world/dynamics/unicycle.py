@@ -1,7 +1,8 @@
 """The differential-drive box (:data:`controllers.dynamics.UNICYCLE`): it moves only along
 its heading, its wheels saturate, and the controller drives its projected point.
 
-Before every substep the hook reads the bodies once, then writes them once:
+Before every substep the hook reads the bodies once, then one compiled pass (:func:`drive`)
+writes into the actuation records what the world then hands pymunk in one transfer:
 
 1. **No lateral slip.** The velocity is split along the heading the bodies last moved with
    (``e_prev``): without a contact it lies along it to rounding, since the force acted along
@@ -47,22 +48,27 @@ class Unicycle(Dynamics):
 
     model = UNICYCLE
     torques = True
+    velocities = True
 
     def __init__(self, fleet: Fleet, limits: Mapping[str, _F] | None = None) -> None:
         super().__init__(fleet, limits)
         lim = self.limits
         self.d = lim["projection"]
-        self.r, self.base = lim["wheel_radius"], lim["wheel_base"]
-        self.max_wheel, self.max_speed = lim["max_wheel_speed"], lim["max_speed"]
-        self.max_omega = lim["max_angular_speed"]
-        self.max_force, self.max_torque = lim["max_force"], lim["max_torque"]
-        self.u: _C = np.zeros(len(self.d), complex)
-        self.moving: _C | None = None  # e^{i theta} the bodies last moved along
-        self.substeps = self.saturated_substeps = self.saturated_agent_substeps = 0
-        self.max_slip = self.max_wheel_seen = 0.0
+        # One row per figure, in drive()'s order: one argument for all of them.
+        self._figures = np.array([fleet.masses, fleet.moments, self.d, lim["wheel_radius"],
+                                  lim["wheel_base"], lim["max_wheel_speed"], lim["max_speed"],
+                                  lim["max_angular_speed"], lim["max_force"],
+                                  lim["max_torque"]], float)
+        n = len(self.d)
+        self.u: _C = np.zeros(n, complex)
+        self._moving: _C = np.zeros(n, complex)  # e^{i theta} the bodies last moved along
+        # substeps, substeps with a wheel scaled, agent-substeps so, largest slip, fastest
+        # wheel: drive() adds to them in place.
+        self._tally = np.zeros(5)
 
     def command(self, u: _C, out: Actuation) -> None:
-        self.u = u  # held; the wrench is recomputed before every substep
+        # Held: the wrench is recomputed before every substep.
+        self.u = np.ascontiguousarray(u, np.complex128)
 
     @property
     def substep(self) -> SubstepHook:
@@ -72,65 +78,75 @@ class Unicycle(Dynamics):
         return projected_point(state.p, np.exp(1j * state.phi), state.v, state.omega, self.d)
 
     def _drive(self, h: float, bodies: Bodies, out: Actuation) -> None:
-        s = bodies.read()
-        first = self.moving is None
-        moving = self.u if self.moving is None else self.moving  # unread when first
-        f = self.fleet
-        heading, v, omega, force, torque, slip, over, wheel = _drive(
-            s.phi, s.v, s.omega, moving, first, self.u, f.masses, f.moments, self.d, self.r,
-            self.base, self.max_wheel, self.max_speed, self.max_omega, self.max_force,
-            self.max_torque)
-        bodies.set_velocities(v, omega)
-        out.set(force, torque)
-        self.moving = heading
-        self.substeps += 1
-        self.max_slip = max(self.max_slip, slip)
-        self.max_wheel_seen = max(self.max_wheel_seen, wheel)
-        if over:
-            self.saturated_substeps += 1
-            self.saturated_agent_substeps += over
+        drive(bodies.records(), bodies.rows, bodies.layout, out.records, out.columns,
+              self._figures, self.u, self._moving, self._tally)
 
     def summary(self) -> dict[str, Any]:
-        return {"wheel_saturated": {"substeps": self.saturated_substeps,
-                                    "agent_substeps": self.saturated_agent_substeps,
-                                    "fraction": self.saturated_substeps / max(self.substeps, 1)},
-                "max_wheel_speed_reached": self.max_wheel_seen,
-                "max_lateral_slip": self.max_slip}
+        substeps, saturated, agent_substeps, slip, wheel = self._tally
+        return {"wheel_saturated": {"substeps": int(saturated),
+                                    "agent_substeps": int(agent_substeps),
+                                    "fraction": float(saturated / max(substeps, 1.0))},
+                "max_wheel_speed_reached": float(wheel),
+                "max_lateral_slip": float(slip)}
 
 
 _wrench = register_jitable(projected_wrench)
 
 
 @cached_njit
-def _drive(phi: _F, v: _C, omega: _F, moving: _C, first: bool, u: _C, m: _F, inertia: _F,
-           d: _F, r: _F, base: _F, max_wheel: _F, max_speed: _F, max_omega: _F,
-           max_force: _F, max_torque: _F) -> tuple[_C, _C, _F, _C, _F, float, int, float]:
-    """One substep's pass over every agent (module docstring, steps 1-3): the headings,
-    the velocities and angular velocities to write, the world-frame forces and torques,
-    and the largest lateral slip (m/s), the count of agents whose wheels were scaled and
-    the fastest wheel (rad/s). ``moving`` is the headings of the last pass (unread when
-    ``first``: the bodies have not moved under the model yet)."""
-    n = len(phi)
-    heading = np.exp(1j * phi)
-    if first:
-        moving = heading
-    forward, w = np.empty(n), np.empty(n)
-    slip, over, fastest = 0.0, 0, 0.0
-    for k in range(n):
-        along = moving[k].conjugate() * v[k]
+def drive(records: _F, rows: NDArray[np.int64], layout: NDArray[np.int64], out: _F,
+          columns: NDArray[np.int64], figures: _F, u: _C, moving: _C, tally: _F) -> None:
+    """One substep's pass over every agent (module docstring, steps 1-3), one agent at a
+    time.
+
+    Reads the headings and velocities from the flat batch ``records`` (``layout``: stride,
+    then the columns of angle, velocity, angular velocity) and writes the velocities,
+    angular velocities, world-frame forces and torques into the rows ``rows`` of ``out``
+    (``columns``: force, torque, velocity; the angular velocity follows the velocity).
+    ``figures`` holds, one row each, the masses, moments, projections, wheel radii, wheel
+    bases and the limits on wheel speed, speed, angular speed, force and torque. ``moving``
+    is rewritten with the headings (unread on the first pass, before the bodies moved under
+    the model); ``tally`` gains one substep, the substep if a wheel was scaled, the count of
+    agents whose wheels were, and keeps the largest lateral slip (m/s) and the fastest
+    wheel (rad/s).
+    """
+    stride, ang, vel, spin = layout[0], layout[1], layout[2], layout[3]
+    fx, tau, out_vel = columns[0], columns[1], columns[2]
+    first = tally[0] == 0.0
+    slip, over, fastest = tally[3], 0, tally[4]
+    for k in range(len(rows)):
+        r = rows[k] * stride
+        x, y = records[r + vel], records[r + vel + 1]
+        v = complex(x + (0.0 * y - 0.0), 0.0 + y)  # as numpy forms x + 1j * y
+        heading = np.exp(1j * records[r + ang])
+        # 1. The slip: the velocity along and across the heading it last moved with.
+        along = (heading if first else moving[k]).conjugate() * v
         slip = max(slip, abs(along.imag))
-        fk, wk = along.real, omega[k]
-        half = 0.5 * base[k] * wk
-        wheel = max(abs(fk + half), abs(fk - half)) / r[k]
-        if wheel > max_wheel[k]:
-            fk, wk = fk * (max_wheel[k] / wheel), wk * (max_wheel[k] / wheel)
+        forward, omega = along.real, records[r + spin]
+        # 2. The wheels' limits.
+        radius, base, max_wheel = figures[3, k], figures[4, k], figures[5, k]
+        half = 0.5 * base * omega
+        wheel = max(abs(forward + half), abs(forward - half)) / radius
+        if wheel > max_wheel:
+            forward, omega = forward * (max_wheel / wheel), omega * (max_wheel / wheel)
             over += 1
-        fk = min(max(fk, -max_speed[k]), max_speed[k])
-        wk = min(max(wk, -max_omega[k]), max_omega[k])
-        half = 0.5 * base[k] * wk
-        fastest = max(fastest, max(abs(fk + half), abs(fk - half)) / r[k])
-        forward[k], w[k] = fk, wk
-    force, torque = _wrench(u, heading, forward, w, m, inertia, d)
-    force = np.minimum(np.maximum(force, -max_force), max_force)
-    torque = np.minimum(np.maximum(torque, -max_torque), max_torque)
-    return heading, heading * forward, w, heading * force, torque, slip, over, fastest
+        forward = min(max(forward, -figures[6, k]), figures[6, k])
+        omega = min(max(omega, -figures[7, k]), figures[7, k])
+        half = 0.5 * base * omega
+        fastest = max(fastest, max(abs(forward + half), abs(forward - half)) / radius)
+        # 3. The wrench of the projected point's acceleration, within its bounds.
+        force, torque = _wrench(u[k], heading, forward, omega, figures[0, k], figures[1, k],
+                                figures[2, k])
+        force = min(max(force, -figures[8, k]), figures[8, k])
+        torque = min(max(torque, -figures[9, k]), figures[9, k])
+        velocity, push = heading * forward, heading * force
+        row = rows[k]
+        out[row, out_vel], out[row, out_vel + 1] = velocity.real, velocity.imag
+        out[row, out_vel + 2] = omega
+        out[row, fx], out[row, fx + 1], out[row, tau] = push.real, push.imag, torque
+        moving[k] = heading
+    tally[0] += 1.0
+    if over:
+        tally[1] += 1.0
+        tally[2] += over
+    tally[3], tally[4] = slip, fastest
