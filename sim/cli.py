@@ -25,6 +25,7 @@ if TYPE_CHECKING:
     from sim.ci.session import Session
     from sim.core.summary import Summary as SummaryType
     from sim.diagnose.prediction import Prediction
+    from sim.diagnose.speed import Flight
     from sim.record.results import Result
     from sim.scenario import Scenario, Setup
 
@@ -234,7 +235,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     from sim.diagnose import speed
     from sim.diagnose.margins import comms_latency, margins, warn_setup
     from sim.diagnose.margins import lines as margin_lines
-    from sim.diagnose.prediction import predict, warn, warn_settling
+    from sim.diagnose.prediction import predict, warn
     from sim.scenario import ScenarioError, load
     code = ExitCode.OK
     for f in _scenario_files(args.files):
@@ -249,11 +250,11 @@ def _cmd_validate(args: argparse.Namespace) -> int:
                 print(f"predicted: {f}: "
                       f"{_prediction_line(pred, setup.names, setup.obstacle_names)}")
                 print(f"formation: {f}: {_formation_line(pred, setup)}")
-                print(f"settling: {f}: {_settling_line(pred, setup)}")
                 flight = speed.fly(setup)
+                print(f"settling: {f}: {_settling_line(pred, flight, setup)}")
                 print(f"speed: {f}: {speed.line(flight, setup)}")
                 warn(pred, setup.names, obstacle_names=setup.obstacle_names)
-                warn_settling(pred, setup.expect.settle_tolerance, setup.duration)
+                speed.warn_settling(flight, setup)
                 speed.warn(flight, setup)
                 if args.margins or comms_latency(setup) is not None:
                     m = margins(setup)
@@ -266,14 +267,15 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return code
 
 
-def _settling_line(pred: Prediction, setup: Setup) -> str:
-    """One line of the predicted settling (docs/paper.md §3) and what it covers."""
-    from sim.diagnose.prediction import COVERS_SETTLING
+def _settling_line(pred: Prediction, flight: Flight, setup: Setup) -> str:
+    """The slowest linear mode (docs/paper.md §3) and how the formation error goes on the
+    formation law's own paths with the leaders moving (:func:`sim.diagnose.speed.fly`)."""
+    from sim.diagnose.speed import settling_line
     which = "sigma_3" if pred.leaderless else "sigma_min(L_ff)"
-    t = pred.settle_time(setup.expect.settle_tolerance)
-    return (f"{which} {pred.sigma_low:.3g}, slowest mode {pred.decay_rate:.3g} /s, error "
-            f"{pred.initial_error:.3g} -> {setup.expect.settle_tolerance:g} in at most "
-            f"{t:.3g} s (duration {setup.duration:g} s); covers {COVERS_SETTLING}")
+    mode = (f"time constant {1.0 / pred.decay_rate:.3g} s" if pred.decay_rate > 0
+            else "it does not decay")
+    return (f"{which} {pred.sigma_low:.3g}, slowest mode {pred.decay_rate:.3g} /s ({mode}); "
+            f"{settling_line(flight, setup)}")
 
 
 def _formation_line(pred: Prediction, setup: Setup) -> str:

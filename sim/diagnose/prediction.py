@@ -318,15 +318,18 @@ def settling(pred: Prediction, tolerance: float, duration: float) -> dict[str, A
 
 def warn_settling(pred: Prediction, tolerance: float, duration: float,
                   stacklevel: int = 2) -> None:
-    """A :class:`SlowSettlingWarning` when :func:`settling` exceeds ``duration``."""
+    """A :class:`SlowSettlingWarning` when :func:`settling` exceeds ``duration``; none when
+    the start fits the formation only at scale 0 (an infinite initial error: the linear
+    estimate says nothing then)."""
     t = pred.settle_time(tolerance)
-    if t > duration:
+    if t > duration and np.isfinite(pred.initial_error):
         which = "sigma_3(L_s)" if pred.leaderless else "sigma_min(L_ff)"
+        when = (f"predicted settling time {_g(t)} s exceeds the duration {_g(duration)} s"
+                if pred.decay_rate > 0 else "predicted not to settle")
         warnings.warn(SlowSettlingWarning(
-            f"predicted settling time {_g(t)} s exceeds the duration {_g(duration)} s: the "
-            f"slowest mode of the linear loop decays at {_g(pred.decay_rate)} /s ({which} = "
-            f"{_g(pred.sigma_low)}, rate ~ sigma^2 / alpha, docs/paper.md §3), from the "
-            f"initial formation error {_g(pred.initial_error)} to {_g(tolerance)} "
+            f"{when}: the slowest mode of the linear loop decays at {_g(pred.decay_rate)} /s "
+            f"({which} = {_g(pred.sigma_low)}, rate ~ sigma^2 / alpha, docs/paper.md §3), "
+            f"from the initial formation error {_g(pred.initial_error)} to {_g(tolerance)} "
             f"(expect.settle_tolerance) if the error lies in that mode; covers "
             f"{COVERS_SETTLING}. Fix: a "
             "better-conditioned sensing graph (fewer hops from the roots, agents that sense "

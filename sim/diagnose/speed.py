@@ -4,7 +4,9 @@
 contacts, the leaders tracking their references) from the scenario's initial state, with
 the headings held (the law does not steer them), and records the peak speed and the
 fastest entry of every agent pair and agent-obstacle pair into the avoidance region
-(signed distance crossing R_a), with the pair and the time. The safety bound of
+(signed distance crossing R_a), with the pair and the time, and the formation error
+(docs/paper.md §5) along the way: when it settles below ``expect.settle_tolerance`` with
+the leaders moving, which the linear estimate from the initial state cannot say. The safety bound of
 docs/paper.md §4, ``mu3 > v_n^2 / (4 (R_a - r_a))``, is then evaluated at that closing
 speed: :func:`warn` issues a :class:`FastEntryWarning` when the scenario's mu3 is below it.
 The safety terms slow the agents down in the run, so the closing speeds there are lower or
@@ -24,13 +26,15 @@ from numpy.typing import NDArray
 from controllers.avoidance import mu3_bound
 from controllers.formation import formation_rates, leader_tracking
 from controllers.geometry import bounding_radius, signed_distance
+from controllers.laplacian import FormationFit
+from sim.diagnose.prediction import SlowSettlingWarning
 from sim.scenario import ScenarioWarning
 
 if TYPE_CHECKING:  # pragma: no cover
     from sim.scenario import Setup
 
 __all__ = ["COVERS", "MAX_PAIR_AGENTS", "MAX_STEPS", "Entry", "FastEntryWarning", "Flight",
-           "fly", "line", "messages", "warn"]
+           "fly", "line", "messages", "settling_line", "warn", "warn_settling"]
 
 #: Most integration steps of the check (the run's dt, coarsened to stay below this).
 MAX_STEPS = 3000
@@ -84,6 +88,15 @@ class Flight:
         none enters, or when pairs are not checked).
     pairs_checked : bool
         False above :data:`MAX_PAIR_AGENTS` agents.
+    initial_error, final_error : float
+        Formation error (docs/paper.md §5) at the start and at the end; ``inf`` when the
+        positions fit the formation only at scale 0 (a mirror-image start).
+    peak_error, peak_error_time : float
+        The largest finite error after the start and its time (s), 0 when there is none
+        (a start near scale 0 makes it large: the error is relative to the fitted scale).
+    settle_time : float or None
+        Time (s) from which the error stays below ``expect.settle_tolerance`` to the end
+        (None when it is above it at the end).
     """
 
     peak_speed: float
@@ -92,6 +105,11 @@ class Flight:
     agents: Entry | None
     obstacles: Entry | None
     pairs_checked: bool
+    initial_error: float
+    final_error: float
+    peak_error: float
+    peak_error_time: float
+    settle_time: float | None
 
 
 #: Entries of one signed-distance batch (bounds the memory of the check).
@@ -169,6 +187,9 @@ def fly(setup: Setup) -> Flight:
     speed0 = np.abs(v)
     k0 = int(np.argmax(speed0)) if n else 0
     peak = (float(speed0[k0]) if n else 0.0, k0, 0.0)
+    fit = FormationFit(law.beta)
+    error = np.empty(steps + 1)
+    error[0] = fit(p)[2]
     for step in range(steps):
         if lead.size:
             vt[lead] = ref[1][:, step]  # leaders broadcast their reference velocity
@@ -181,6 +202,7 @@ def fly(setup: Setup) -> Flight:
         p = p + h * v
         if pairs:
             P[step + 1] = p
+        error[step + 1] = fit(p)[2]
         speed = np.abs(v)
         k = int(np.argmax(speed)) if n else 0
         if n and speed[k] > peak[0]:
@@ -200,7 +222,20 @@ def fly(setup: Setup) -> Flight:
     if pairs and len(obs):
         obstacles = entry(_fastest_entry(P, phi, l, w, obs.c, obs.phi, obs.l, obs.w,
                                          g.R_a, h))
-    return Flight(peak[0], peak[1], peak[2], agents, obstacles, pairs)
+    return Flight(peak[0], peak[1], peak[2], agents, obstacles, pairs,
+                  *_error_course(error, h, setup.expect.settle_tolerance))
+
+
+def _error_course(error: NDArray[np.float64], h: float, tolerance: float
+                  ) -> tuple[float, float, float, float, float | None]:
+    """``(initial, final, peak, peak time, settle time)`` of the error at steps of ``h``."""
+    later = np.where(np.isfinite(error[1:]), error[1:], -np.inf)
+    k = int(np.argmax(later)) if later.size else 0
+    peak = (float(later[k]), (k + 1) * h) if later.size and later[k] > 0 else (0.0, 0.0)
+    above = np.flatnonzero(~(error < tolerance))
+    settle = (0.0 if above.size == 0 else None if above[-1] == error.size - 1
+              else float((above[-1] + 1) * h))
+    return float(error[0]), float(error[-1]), peak[0], peak[1], settle
 
 
 def _g(x: float) -> str:
@@ -221,6 +256,27 @@ def line(flight: Flight, setup: Setup) -> str:
                          f"{names[e.i]} and {other[e.j]} at {_g(e.speed)} m/s, t = {_g(e.t)} s "
                          f"(needs mu3 >= {_g(e.mu3_needed)}, set {setup.gains.mu3:g})")
     return "; ".join(parts) + f"; covers {COVERS}"
+
+
+def settling_line(flight: Flight, setup: Setup) -> str:
+    """How the formation error goes on the formation law's own paths, for
+    ``rectform validate``: from the start, its peak, and when it settles below the
+    tolerance (or what it is at the end), never an estimate of 0 or infinite seconds."""
+    tol, end = setup.expect.settle_tolerance, setup.duration
+    start = (f"{_g(flight.initial_error)} at t = 0 s" if math.isfinite(flight.initial_error)
+             else "undefined at t = 0 s (the start fits the formation only at scale 0)")
+    rises = math.isfinite(flight.initial_error) and (
+        flight.peak_error > 1.1 * max(flight.initial_error, tol))
+    peak = (f", rising to {_g(flight.peak_error)} at t = {_g(flight.peak_error_time)} s"
+            if rises else "")
+    if flight.settle_time is None:
+        verdict = f"still {_g(flight.final_error)} at the end (t = {end:g} s), above {tol:g}"
+    elif flight.settle_time == 0.0:
+        verdict = f"below {tol:g} throughout the run ({end:g} s)"
+    else:
+        verdict = (f"below {tol:g} from t = {_g(flight.settle_time)} s to the end "
+                   f"({end:g} s), {_g(flight.final_error)} there")
+    return f"formation error {start}{peak}; {verdict}; covers {COVERS}"
 
 
 def messages(flight: Flight, setup: Setup) -> list[str]:
@@ -249,3 +305,17 @@ def warn(flight: Flight, setup: Setup, stacklevel: int = 2) -> None:
     """Issue every :func:`messages` entry as a :class:`FastEntryWarning`."""
     for text in messages(flight, setup):
         warnings.warn(FastEntryWarning(text), stacklevel=stacklevel + 1)
+
+
+def warn_settling(flight: Flight, setup: Setup, stacklevel: int = 2) -> None:
+    """A :class:`~sim.diagnose.prediction.SlowSettlingWarning` when the formation error is
+    above ``expect.settle_tolerance`` at the end of the formation law's own paths."""
+    if flight.settle_time is not None:
+        return
+    tol = setup.expect.settle_tolerance
+    warnings.warn(SlowSettlingWarning(
+        f"predicted not to settle: on the formation law's own paths the formation error is "
+        f"still {_g(flight.final_error)} at the end (t = {setup.duration:g} s), above "
+        f"{tol:g} (expect.settle_tolerance); covers {COVERS}. Fix: a longer duration, "
+        "leaders that stop before the end, a better-conditioned sensing graph (fewer hops "
+        "from the roots), or a start closer to the formation."), stacklevel=stacklevel + 1)

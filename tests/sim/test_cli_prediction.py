@@ -81,9 +81,11 @@ def test_validate_prints_where_the_final_formation_stands(root, capsys):
 def test_every_printed_prediction_says_what_it_covers(root, capsys):
     assert main(["validate", str(root / "scenarios" / "leader_follower.yaml")]) == 0
     out, _ = capsys.readouterr()
-    for kind in ("predicted: ", "settling: "):
+    for kind, covers in (("predicted: ", "the linear law's final formation"),
+                         ("settling: ", "the formation law alone with the leaders moving"),
+                         ("speed: ", "the formation law alone with the leaders moving")):
         line = next(x for x in out.splitlines() if x.startswith(kind))
-        assert "; covers the linear law" in line and "not simulated" in line
+        assert f"; covers {covers}" in line and "not simulated" in line
 
 
 def test_a_simulation_of_an_unreachable_formation_warns_and_records_it(root):

@@ -33,3 +33,15 @@ def test_settle_time_from_the_slowest_mode_and_its_warning():
         warnings.simplefilter("error")
         warn_settling(pred, 0.05, t + 1.0)
     assert pred.settle_time(2 * pred.initial_error) == 0.0  # starts settled
+
+
+def test_no_linear_estimate_from_a_start_at_scale_0(data_dir):
+    # door_swap's followers start at each other's targets: the start fits the formation
+    # only at scale 0, its relative error is infinite, and the linear estimate says nothing
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pred = predict(load(data_dir / "door_swap.yaml").build())
+    assert pred.initial_error == np.inf and pred.settle_time(0.05) == np.inf
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warn_settling(pred, 0.05, 20.0)

@@ -64,3 +64,23 @@ def test_the_flight_is_the_run_of_the_formation_law_alone(data_dir):
     assert sim.result().summary["contact_count"] == 0
     assert flight.peak_speed == pytest.approx(peak, rel=0.02)
 
+
+
+def test_four_carts_through_a_door_warn_for_each_other_and_for_the_jamb(data_dir, capsys):
+    # a new user's door swap: the leaders drive straight across at the door jambs, the
+    # followers cross the other way; both kinds of pair enter R_a faster than mu3 = 5 allows
+    path = data_dir / "door_swap_four.yaml"
+    flight = speed.fly(_quiet_build(path.read_text()))
+    a, o = flight.agents, flight.obstacles
+    assert a is not None and o is not None and 5.0 < min(a.mu3_needed, o.mu3_needed)
+    assert main(["validate", str(path)]) == 0
+    _, err = capsys.readouterr()
+    assert f"west_a meets agent west_b at R_a = 0.6 m at t = {a.t:.3g} s, closing at " \
+        f"{a.speed:.3g} m/s" in err and f"= {a.mu3_needed:.3g} (docs/paper.md §4)" in err
+    assert f"west_a meets obstacle wall_north at R_a = 0.6 m at t = {o.t:.3g} s, closing " \
+        f"at {o.speed:.3g} m/s" in err and f"= {o.mu3_needed:.3g} (docs/paper.md §4)" in err
+    # negative control: a mu3 above what both entries need
+    enough = 1.01 * max(a.mu3_needed, o.mu3_needed)
+    text = path.read_text().replace("mu3: 5.0", f"mu3: {enough:.4g}")
+    setup = _quiet_build(text)
+    assert speed.messages(speed.fly(setup), setup) == []
