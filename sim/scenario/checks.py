@@ -307,7 +307,7 @@ def _warn_units(ag: Bodies, at: Where) -> None:
         path: FieldPath = ("agents", int(wild[0]), "pose") if ag.explicit else ("agents",)
         _warn_caller(ScenarioWarning(str(at.issue(
             path, f"headings outside [-2 pi, 2 pi]: {shown}{more}; headings are in radians "
-            f"(180 degrees is {g(math.pi)})", "heading"))))
+            f"(180 degrees is {g(math.pi)} rad)", "heading"))))
     hint = unit_hint(ag)
     if hint:
         _warn_caller(ScenarioWarning(str(at.issue(
@@ -345,7 +345,8 @@ def warn(ag: Bodies, gains: SafetyGains, obstacles: Rectangles, at: Where,
         close = np.flatnonzero(sd <= gains.r_a)
         if close.size:
             m = int(close[np.argmin(sd[close])])
-            more = (f" (and {close.size - 1} more pairs)" if close.size > 1 else "")
+            extra = close.size - 1
+            more = f" ... and {extra} more pair{'s' * (extra > 1)}" if extra else ""
             _warn_caller(ScenarioWarning(str(at.issue(
                 ("agents",), f"{named('agents', int(a_[m]), ag.names)} and "
                 f"{named('agents', int(b_[m]), ag.names)} start at distance "

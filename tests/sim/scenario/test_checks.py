@@ -117,7 +117,8 @@ def _cart_warnings(phi: str, size: str) -> list[str]:
 def test_a_heading_in_degrees_warns_that_headings_are_radians():
     (msg,) = [m for m in _cart_warnings("180", "[1.2, 0.6]") if "heading" in m]
     assert msg.startswith("c.yaml:3: agents[0].pose: headings outside [-2 pi, 2 pi]: "
-                          "agents[0] (cart_a) 180 rad; headings are in radians")
+                          "agents[0] (cart_a) 180 rad; headings are in radians (180 degrees "
+                          "is 3.14159 rad)")
     # negative control: the same heading in radians
     assert not [m for m in _cart_warnings("3.14159", "[1.2, 0.6]") if "heading" in m]
 
@@ -157,3 +158,16 @@ def test_cut_lists_say_how_many_more_in_line_order():
     assert any("... and " in x and "more links at or beyond R_m" in x for x in lines)
     assert "obstacles[0] (post0) overlaps agents[1] at t=0" in str(info.value)
     assert "is at distance 5 m at t=0" not in str(info.value)  # the first is 2.5 m beyond
+
+
+def test_boxes_starting_inside_r_a_name_the_closest_pair_and_count_the_rest():
+    text = CARTS.replace("PHI", "0").replace("SIZE", "[1.2, 0.6]")
+    close = text.replace("[3, 0, 0]", "[1.25, 0, 0]").replace("[0, 3, 0]", "[2.52, 0, 0]")
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always", ScenarioWarning)
+        loads(close, source="c.yaml").build()
+    (msg,) = [str(w.message) for w in record if "pole" in str(w.message)]
+    assert "agents[0] (cart_a) and agents[1] start at distance 0.05 m <= r_a = 0.1 m" in msg
+    assert msg.endswith("(docs/paper.md §4) ... and 1 more pair")
+    # negative control: the carts spread out
+    assert not [m for m in _cart_warnings("0", "[1.2, 0.6]") if "pole" in m]
