@@ -107,8 +107,10 @@ def test_key_metrics_and_paths(ran):
     suite = next(s for s in root.iter("testsuite") if s.find("testcase").get("name") == "tiny_ok")
     props = {p.get("name"): p.get("value") for p in suite.iter("property")}
     assert {"contacts", "least_clearance", "links_lost", "final_formation_error",
-            "wall_time"} <= set(props)
+            "wall_time", "peak_speed", "mu3_needed", "mu3_set", "stalls"} <= set(props)
     assert props["contacts"] == "0" and props["links_lost"] == "0"
+    assert float(props["peak_speed"]) > 0 and props["stalls"] == "0"
+    assert float(props["mu3_needed"]) < float(props["mu3_set"])
     assert float(props["wall_time"]) > 0
     out = suite.find("testcase").find("system-out").text
     summary = ran["tmp"] / "out" / "tiny_ok" / "summary.json"

@@ -190,3 +190,21 @@ def test_nothing_to_report_is_invalid_input(tmp_path, capsys):
 def test_run_report_needs_out(data_dir, capsys):
     assert main(["run", str(data_dir / "tiny.yaml"), "--report"]) == 2
     assert "--report" in capsys.readouterr().err
+
+
+def test_peak_speed_mu3_and_stalls_are_shown(site, tmp_path):
+    # the passing run has no stall: the page says so, beside its peak speed and mu3 margin
+    plain = _parse(site["page"]).text
+    assert "No stall." in plain and "Peak speed " in plain and "it needed mu3" in plain
+    # the same summary with a stall written in lists it, from when and to when
+    folder = tmp_path / "out" / "held"
+    shutil.copytree(site["out"] / "tiny_ok", folder)
+    s = json.loads((folder / "summary.json").read_text())
+    s["stalls"] = [{"start": 2.1, "end": 9.0, "ongoing": True, "kind": "agent-agent",
+                    "pairs": {"agent-agent": [[0, 2]]}, "pair_counts": {"agent-agent": 1},
+                    "error": 1.58, "speed": {"mean": 0.1, "max": 0.2}}]
+    (folder / "summary.json").write_text(json.dumps(s))
+    page = _parse(write_report(tmp_path / "out")).text
+    assert "1 stall(s): agents held at a barrier while the formation error fell slower " \
+        "than the linear law predicts" in page
+    assert "9 (open at the end)" in page and "No stall." not in page
