@@ -221,7 +221,8 @@ def _on_obstacle(pred: Prediction, names: Sequence[str],
     assert pair is not None
     i, k = pair
     obstacle = obstacle_names[k] if obstacle_names is not None else f"o{k}"
-    depth = f"{_g(-d)} m into it" if d < 0 else f"at signed distance {_g(d)} m from it"
+    depth = (f"{_g(-d)} m into obstacle {obstacle} ({k})" if d < 0 else
+             f"at signed distance {_g(d)} m from obstacle {obstacle} ({k})")
     arg = float(np.angle(pred.w1))
     if pred.leaderless:
         fix = ("Fix: the initial state sets where a leaderless formation ends (its place, "
@@ -235,8 +236,8 @@ def _on_obstacle(pred: Prediction, names: Sequence[str],
                "move the obstacle.")
     return (
         f"predicted formation unreachable: at the end of the run agent {names[i]} ({i}) "
-        f"would stand {depth}, obstacle {obstacle} ({k}) lying {_g(pred.R_a - d)} m inside "
-        f"R_a = {_g(pred.R_a)} m of it: the agent-obstacle term (eq. 5) holds the box off its "
+        f"would stand {depth}, {_g(pred.R_a - d)} m inside R_a = {_g(pred.R_a)} m of it: "
+        "the agent-obstacle term (eq. 5) holds the box off its "
         f"place and the formation ends deformed round the obstacle. {fix}")
 
 

@@ -97,3 +97,23 @@ def test_a_simulation_of_an_unreachable_formation_warns_and_records_it(root):
     block = sim.result().summary["prediction"]
     assert block["reachable"] is False and block["least_pair"] == [5, 7]
     assert block["observed"]["final_error"] > 1
+
+
+def test_a_grid_rotated_into_a_rack_names_the_rack_not_the_pillar_behind(data_dir, tmp_path,
+                                                                          capsys):
+    assert main(["validate", str(data_dir / "aisle_grid.yaml")]) == 0
+    out, err = capsys.readouterr()
+    assert "formation: " + str(data_dir / "aisle_grid.yaml") + ": final formation at t = " \
+        "20 s: centroid (1.10, 0.00) m, rotation -0.96 rad (-55 deg), scale 1.09 x beta" in out
+    assert "agent c4 (3) would stand at signed distance 0.0311 m from obstacle rack_south " \
+        "(1), 0.569 m inside R_a = 0.6 m of it" in err
+    assert "pillar" not in err
+    assert "two leaders, which pin the formation's place, rotation and scale" in err
+    # negative control: racks far enough apart for the rotated grid
+    wide = tmp_path / "wide.yaml"
+    wide.write_text((data_dir / "aisle_grid.yaml").read_text()
+                    .replace("[0.0, 4.0]", "[0.0, 9.0]").replace("[0.0, -4.0]", "[0.0, -9.0]")
+                    .replace("[-1.5, -5.0]", "[-1.5, -10.0]"))
+    assert main(["validate", str(wide)]) == 0
+    out, err = capsys.readouterr()
+    assert "unreachable" not in err and "rack_south" not in err
