@@ -12,7 +12,8 @@ velocities it starts from, then the velocities (chipmunk's order: ``p += v h; v 
 
     p+ = p + dt v + c dt^2 u,   v+ = v + dt u,   c = (m - 1) / (2 m)
 
-(:class:`HoldMap`), which ``tests/sim/test_hold_model.py`` checks against pymunk to 1e-12.
+(:class:`HoldMap`), which ``tests/sim/world/test_space_hold_model.py`` checks against pymunk
+to 1e-12.
 
 The unicycle (a differential-drive box, axle at its centre ``x``, heading ``theta``,
 forward speed ``v``, angular rate ``omega``, moment ``I``) moves only along its heading; the

@@ -1,7 +1,7 @@
 """The layout a newcomer relies on: controllers/ is pure numpy, sim/ imports controllers and
 never the reverse, the packages of sim/ form the layers docs/design.md states and import
-only layers below their own, no import cycles, and modules and functions small enough to
-read."""
+only layers below their own, no import cycles, modules and functions small enough to
+read, and tests/ laid out as the packages are."""
 
 from __future__ import annotations
 
@@ -195,3 +195,60 @@ def test_modules_and_functions_stay_readable(name):
             if size > MAX_FUNCTION_LINES:
                 long.append(f"{node.name} ({size} lines)")
     assert not long, f"{path.relative_to(ROOT)}: {long}"
+
+
+#: What tests/ holds beside the mirrors of the packages: the inputs of the tests.
+TEST_DATA = ("data",)
+
+
+def _unmirrored(tests: Path, root: Path) -> list[str]:
+    """Where ``tests`` does not mirror the packages under ``root``: a folder with no package
+    (or folder) of that path, or, in the folder of a package with sub-packages, a test
+    module not named for one of its modules or sub-packages (``tests/sim/test_cli_x.py``
+    for ``sim/cli.py``; a test of ``sim/world/`` goes in ``tests/sim/world/``).
+    The test modules at the top of ``tests`` are the repository's own (layout, install,
+    README)."""
+    bad = []
+    for folder in sorted(p for p in tests.rglob("*") if p.is_dir()):
+        rel = folder.relative_to(tests)
+        if rel.parts[0] in TEST_DATA or "__pycache__" in rel.parts:
+            continue
+        if not (root / rel).is_dir():
+            bad.append(f"tests/{rel.as_posix()}/: no folder {rel.as_posix()}/")
+            continue
+        subs = {d.name for d in (root / rel).iterdir()
+                if d.is_dir() and d.name != "__pycache__"}
+        if not subs:
+            continue  # a package of modules only: its tests are named by behaviour
+        names = subs | {m.stem for m in (root / rel).glob("*.py") if m.stem != "__init__"}
+        for test in sorted(folder.glob("test_*.py")):
+            name = test.stem.removeprefix("test_")
+            if not any(name == m or name.startswith(m + "_") for m in names):
+                bad.append(f"tests/{rel.as_posix()}/{test.name}: names no module or "
+                           f"sub-package of {rel.as_posix()}/")
+    return bad
+
+
+def test_tests_mirror_the_packages():
+    assert _unmirrored(ROOT / "tests", ROOT) == []
+
+
+def test_the_mirror_check_fires_on_a_misplaced_test(tmp_path):
+    # Negative control: a folder for no package, and a test of a sub-package left beside it.
+    for d in ("sim/world", "sim/video", "tests/sim/world", "tests/sim/ghost", "tests/data"):
+        (tmp_path / d).mkdir(parents=True)
+    for f in ("sim/cli.py", "sim/world/space.py", "tests/sim/test_cli_main.py",
+              "tests/sim/test_unicycle.py", "tests/sim/world/test_anything.py"):
+        (tmp_path / f).write_text("")
+    assert _unmirrored(tmp_path / "tests", tmp_path) == [
+        "tests/sim/test_unicycle.py: names no module or sub-package of sim/",
+        "tests/sim/ghost/: no folder sim/ghost/"]
+
+
+def test_every_test_file_the_docs_name_exists():
+    # the docs and the docstrings point at the test that shows a claim: it must be there
+    texts = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *MODULES.values(),
+             *sorted((ROOT / "tools").rglob("*.py"))]
+    named = {(f.relative_to(ROOT).as_posix(), m) for f in texts
+             for m in re.findall(r"tests/[\w/]+\.py", f.read_text(encoding="utf-8"))}
+    assert sorted((f, m) for f, m in named if not (ROOT / m).is_file()) == []

@@ -20,7 +20,7 @@ import sim.record.tally
 import sim.world.records
 from controllers.kernels.cache import source_modules
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 PROBE = """\
 from numba import njit

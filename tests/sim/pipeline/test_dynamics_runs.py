@@ -15,7 +15,7 @@ from sim.pipeline.runner import run
 from sim.record.results import Result
 from sim.scenario import ScenarioWarning, loads
 
-HEXAGON = Path(__file__).resolve().parents[1] / "data" / "hexagon.yaml"
+HEXAGON = Path(__file__).resolve().parents[2] / "data" / "hexagon.yaml"
 UNICYCLE = {"model": "unicycle", "projection": 0.15, "wheel_radius": 0.05, "wheel_base": 0.3,
             "max_wheel_speed": 12.0}
 
