@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -23,3 +25,39 @@ def root() -> Path:
 def data_dir() -> Path:
     """tests/data: the scenario files and schemas the tests read."""
     return ROOT / "tests" / "data"
+
+
+@pytest.fixture(scope="session")
+def shipped_scenarios() -> Path:
+    """scenarios/: the files whose full runs belong to ``-m slow`` alone."""
+    return ROOT / "scenarios"
+
+
+@functools.cache
+def _file_duration(path: Path) -> float:
+    from sim.scenario import load
+    return load(path).timing.duration
+
+
+@pytest.fixture(autouse=True)
+def _no_full_shipped_run(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch,
+                         shipped_scenarios: Path) -> None:
+    """Outside ``-m slow`` no test simulates a shipped scenario to its end in this process
+    (``pytest -m "not slow"`` stays a unit run of a few minutes): ``Simulation.result`` of
+    such a run fails the test. Runs in worker processes are not seen here."""
+    if request.node.get_closest_marker("slow") is not None:
+        return
+    from sim.pipeline.simulation import Simulation
+    result = Simulation.result
+
+    def guarded(self: Simulation) -> Any:
+        s = self.setup
+        if (self.done and s.source is not None
+                and Path(s.source).resolve().is_relative_to(shipped_scenarios)
+                and s.duration >= _file_duration(Path(s.source).resolve())):
+            pytest.fail(f"{s.source} ran in full ({s.duration:g} s) in a test not marked "
+                        "slow: shorten it (dataclasses.replace(setup, duration=...)) or mark "
+                        "the test @pytest.mark.slow")
+        return result(self)
+
+    monkeypatch.setattr(Simulation, "result", guarded)
