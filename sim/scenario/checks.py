@@ -102,18 +102,18 @@ def safety(gs: GainsSpec, drawn: frozenset[str], at: Where) -> SafetyGains:
     (a gain in ``drawn`` is named as drawn by ``randomize.gains``)."""
     issues: list[Issue] = []
 
-    def bad(name: str, message: str) -> None:
+    def bad(name: str, message: str, unit: str = " m") -> None:
         note = " (drawn by randomize.gains)" if name in drawn else ""
         path = ("randomize", "gains", name) if name in drawn else ("gains", name)
-        issues.append(at.issue(path, f"got {fmt(getattr(gs, name))}{note}; allowed: "
+        issues.append(at.issue(path, f"got {fmt(getattr(gs, name))}{unit}{note}; allowed: "
                                f"{message}", "gains"))
 
     if not gs.r_a < gs.R_a:
-        bad("r_a", f"r_a < R_a (R_a = {fmt(gs.R_a)})")
+        bad("r_a", f"r_a < R_a (R_a = {fmt(gs.R_a)} m)")
     if not gs.r_m < gs.R_m:
-        bad("r_m", f"r_m < R_m (R_m = {fmt(gs.R_m)})")
+        bad("r_m", f"r_m < R_m (R_m = {fmt(gs.R_m)} m)")
     if not gs.R_a < gs.r_m:
-        bad("R_a", f"R_a < r_m (r_m = {fmt(gs.r_m)}): avoidance must switch off before "
+        bad("R_a", f"R_a < r_m (r_m = {fmt(gs.r_m)} m): avoidance must switch off before "
             "maintenance switches on (docs/paper.md §4)")
 
     def barrier_mu(mu: str, inner: str, outer: str) -> float:
@@ -128,9 +128,9 @@ def safety(gs: GainsSpec, drawn: frozenset[str], at: Where) -> SafetyGains:
             check(lo, hi, value)
             return float(value)
         except ValueError:
-            bad(mu, f"0 < {mu} < {g(auto(lo, hi) / fraction)} (pi / (2 ({outer}^2 - "
-                f"{inner}^2)) with {inner} = {fmt(lo)}, {outer} = {fmt(hi)}; 'auto' "
-                f"gives {g(auto(lo, hi))})")
+            bad(mu, f"0 < {mu} < {g(auto(lo, hi) / fraction)} /m^2 (pi / (2 ({outer}^2 - "
+                f"{inner}^2)) with {inner} = {fmt(lo)} m, {outer} = {fmt(hi)} m; 'auto' "
+                f"gives {g(auto(lo, hi))} /m^2)", " /m^2")
             return math.nan
 
     mu1 = barrier_mu("mu1", "r_a", "R_a")
@@ -138,7 +138,7 @@ def safety(gs: GainsSpec, drawn: frozenset[str], at: Where) -> SafetyGains:
     if gs.r_a < gs.R_a and gs.r_m < gs.R_m:
         room = min(gs.R_a - gs.r_a, gs.R_m - gs.r_m)
         if not gs.delta < room:
-            bad("delta", f"0 < delta < min(R_a - r_a, R_m - r_m) = {g(room)}")
+            bad("delta", f"0 < delta < min(R_a - r_a, R_m - r_m) = {g(room)} m")
     if issues:
         raise ScenarioError(issues)
     return SafetyGains(

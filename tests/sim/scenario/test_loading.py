@@ -20,7 +20,8 @@ LEADERS_BAD_AGENT = LEADER_1 + "  - {agent: 9, trajectory: {kind: linear, veloci
 # (id, the text made from the kit, substrings, (needle for the expected line, or None))
 BAD = [
     ("mu1 out of range", lambda k: k.edit(k.HEX, "  mu1: 4.0392", "  mu1: 5.2"),
-     ["gains.mu1", "got 5.2", "0 < mu1 < 4.48799", "pi / (2 (R_a^2 - r_a^2))"], "mu1:"),
+     ["gains.mu1", "got 5.2 /m^2;", "0 < mu1 < 4.48799 /m^2", "pi / (2 (R_a^2 - r_a^2))",
+      "with r_a = 0.1 m, R_a = 0.6 m"], "mu1:"),
     ("mu2 out of range", lambda k: k.edit(k.HEX, "  mu2: 0.099633", "  mu2: 0.5"),
      ["gains.mu2", "got 0.5", "0 < mu2 < 0.0997331"], "mu2:"),
     ("unknown key in gains", lambda k: k.edit(k.HEX, "  eps: 0.2", "  eps: 0.2\n  foo: 1"),
@@ -52,13 +53,13 @@ BAD = [
      ["gains.alpha", "got 0.5", "alpha > 0.862973", "stability bound"], "alpha:"),
     # in line order: mu1 (line above R_a, out of range for R_a = 5) comes first
     ("R_a >= r_m", lambda k: k.edit(k.HEX, "  R_a: 0.6", "  R_a: 5.0"),
-     ["gains.R_a", "got 5.0", "R_a < r_m (r_m = 4.5)"], "mu1:"),
+     ["gains.R_a", "got 5.0", "got 5.0 m;", "R_a < r_m (r_m = 4.5 m)"], "mu1:"),
     ("r_a >= R_a", lambda k: k.edit(k.HEX, "  r_a: 0.1", "  r_a: 0.7"),
-     ["gains.r_a", "got 0.7", "r_a < R_a (R_a = 0.6)"], "r_a:"),
+     ["gains.r_a", "got 0.7", "got 0.7 m;", "r_a < R_a (R_a = 0.6 m)"], "r_a:"),
     ("r_m >= R_m", lambda k: k.edit(k.HEX, "  R_m: 6.0", "  R_m: 4.0"),
-     ["gains.r_m", "got 4.5", "r_m < R_m (R_m = 4.0)"], "r_m:"),
+     ["gains.r_m", "got 4.5", "got 4.5 m;", "r_m < R_m (R_m = 4.0 m)"], "r_m:"),
     ("delta too large", lambda k: k.edit(k.HEX, "  eps: 0.2", "  eps: 0.2\n  delta: 0.6"),
-     ["gains.delta", "got 0.6", "0 < delta < min(R_a - r_a, R_m - r_m) = 0.5"], "delta:"),
+     ["gains.delta", "got 0.6", "0 < delta < min(R_a - r_a, R_m - r_m) = 0.5 m"], "delta:"),
     ("formation count mismatch",
      lambda k: k.edit(k.HEX, "  polygon: {radius: 1.0}", "  points: [[0, 0], [1, 0]]"),
      ["formation.points", "got 2 points", "one point per agent (6"], "points:"),
