@@ -39,6 +39,7 @@ def test_a_seeded_sample_of_rows_runs_again_to_the_same_trajectories(root, recor
         assert comparison.rerun_row(root, records.compared[name], label, row) == []
 
 
+@pytest.mark.slow  # it re-runs a shipped scenario in full, as the check above does
 def test_a_row_whose_trajectory_moved_is_named(root, records):
     name = next(n for n, r in records.by_name.items() if r["summary"]["parameters"]["n"] <= 6)
     data = copy.deepcopy(records.compared[name])
