@@ -145,7 +145,7 @@ def _resolve(sc: ScenarioSpec, rng: np.random.Generator, weights_seed: np.random
     checks.check_names(nominal, obstacle_names, at)
     sensing = law.sensing(sc.sensing, n, at)
     comm, a = law.communication(sc.communication, n, sensing, at)
-    leaders = law.leader_indices(sc.leaders, n, at)
+    leaders = law.leader_indices(sc.leaders, nominal.names, at)
     return _Resolved(
         beta=beta, nominal=nominal, obstacles=obstacles, obstacle_names=obstacle_names,
         sensing=sensing, comm=comm, a=a, leaders=leaders,

@@ -15,8 +15,8 @@ from typing import Annotated, Literal, Union
 from annotated_types import Ge, Le, Lt
 from pydantic import Discriminator, Field, Strict, Tag, model_validator
 
-from sim.scenario.errors import Where, fail
-from sim.scenario.fields import Index, Model, Name, NonNeg, Num, Pos, Vec2, is_list, tagger
+from sim.scenario.errors import Where, agent_index, fail
+from sim.scenario.fields import AgentRef, Model, NonNeg, Num, Pos, Vec2, is_list, tagger
 
 __all__ = ["EFFECTS", "SLOTS", "STAGES", "Actuation", "Comms", "Disturbances", "Environment",
            "Fault", "Gust", "Sensing", "Stage", "check", "effects", "latency_steps", "stages"]
@@ -95,13 +95,7 @@ class Comms(Model):
 class Fault(Model):
     """One agent failing at a time."""
 
-    agent: Annotated[Union[Annotated[Index, Tag("index")],  # noqa: UP007
-                           Annotated[Name, Tag("name")]],
-                     Discriminator(tagger(index=lambda v: isinstance(v, int)
-                                          and not isinstance(v, bool),
-                                          name=lambda v: isinstance(v, str)),
-                                   custom_error_type="agent",
-                                   custom_error_message="an agent index or name")] = Field(
+    agent: AgentRef = Field(
         description="The failing agent (index or name).")
     at: Seconds = Field(description="When it fails (s), within the run.")
     kind: Literal["halt", "coast", "freeze", "silent"] = Field(
@@ -166,16 +160,7 @@ def check(d: Disturbances, names: tuple[str, ...], duration: float,
     agents: list[int] = []
     for k, f in enumerate(d.faults):
         where = ("disturbances", "faults", k)
-        if isinstance(f.agent, str):
-            if f.agent not in names:
-                raise at.error((*where, "agent"), f"got {f.agent!r}; allowed: an agent name "
-                               "of this scenario", "disturbances")
-            i = names.index(f.agent)
-        elif f.agent >= n:
-            raise at.error((*where, "agent"), f"got {f.agent}; allowed: an agent index "
-                           f"0..{n - 1}", "disturbances")
-        else:
-            i = f.agent
+        i = agent_index(f.agent, names, at, (*where, "agent"), "disturbances")
         if i in agents:
             raise at.error((*where, "agent"), f"got {f.agent!r}, which already has a fault; "
                            "allowed: one fault per agent", "disturbances")

@@ -7,6 +7,7 @@ nearest enclosing block), and :func:`fmt` shows values the way YAML would.
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
@@ -16,8 +17,8 @@ import numpy as np
 from pydantic import BaseModel
 from pydantic_core import PydanticCustomError
 
-__all__ = ["FieldPath", "Issue", "ScenarioError", "ScenarioWarning", "Where", "dotted", "fail",
-           "fmt", "g", "metres", "more", "named", "ordered"]
+__all__ = ["FieldPath", "Issue", "ScenarioError", "ScenarioWarning", "Where", "agent_index",
+           "dotted", "fail", "fmt", "g", "metres", "more", "named", "ordered"]
 
 #: A field path: keys and list indices (``("agents", 3, "pose")``).
 FieldPath = tuple[str | int, ...]
@@ -163,6 +164,23 @@ class Where:
     def error(self, path: Sequence[str | int], message: str, code: str = "check") -> ScenarioError:
         """The ScenarioError of one Issue (see :meth:`issue`)."""
         return ScenarioError(self.issue(path, message, code))
+
+
+def agent_index(ref: int | str, names: Sequence[str], at: Where, path: Sequence[str | int],
+                code: str) -> int:
+    """The index of the agent ``ref`` names (an index, or a name: its ``name:``, or ``aK``
+    for an agent without one), or the error naming the field ``path``."""
+    if isinstance(ref, str):
+        if ref not in names:
+            near = difflib.get_close_matches(ref, list(names), n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise at.error(path, f"got {ref!r}{hint}; allowed: an agent name of this "
+                           "scenario", code)
+        return list(names).index(ref)
+    if ref >= len(names):
+        raise at.error(path, f"got {ref}; allowed: an agent index 0..{len(names) - 1} or "
+                       "an agent's name", code)
+    return ref
 
 
 def fail(at: FieldPath, got: Any, allowed: str) -> PydanticCustomError:

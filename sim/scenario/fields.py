@@ -14,7 +14,8 @@ from annotated_types import Ge, Gt, Le, Lt
 from pydantic import BaseModel, ConfigDict, Discriminator, Strict, StringConstraints, Tag
 
 __all__ = [
-    "HEX_PATTERN", "LIMIT", "MAX_AGENTS", "Bool", "Byte", "Colour", "Count", "Heading", "Hex",
+    "HEX_PATTERN", "LIMIT", "MAX_AGENTS", "AgentRef", "Bool", "Byte", "Colour", "Count",
+    "Heading", "Hex",
     "Index", "Int", "Model", "Name", "NonNeg", "Num", "PerAgentVec", "Pos", "Size", "Text",
     "Vec2", "Weights", "auto", "is_list", "tagger",
 ]
@@ -58,6 +59,19 @@ def tagger(**tests: Callable[[Any], bool]) -> Callable[[Any], str | None]:
         return None
 
     return tag
+
+
+def _is_index(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+#: An agent named by its index or by its ``name:`` (``sim.scenario.errors.agent_index``
+#: resolves it against the scenario's agents).
+AgentRef = Annotated[Union[Annotated[Index, Tag("index")],  # noqa: UP007
+                           Annotated[Name, Tag("name")]],
+                     Discriminator(tagger(index=_is_index, name=lambda x: isinstance(x, str)),
+                                   custom_error_type="agent",
+                                   custom_error_message="an agent index or name")]
 
 
 def is_list(v: Any) -> bool:

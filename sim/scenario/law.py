@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from controllers.bisection import bisection_rows
 from controllers.formation import AUTO_ALPHA_FACTOR, FormationLaw
 from controllers.graph import GraphError
-from sim.scenario.errors import FieldPath, ScenarioError, Where, dotted, fmt, g
+from sim.scenario.errors import FieldPath, ScenarioError, Where, agent_index, dotted, fmt, g
 from sim.scenario.graphs import CommunicationSpec, FormationSpec, SensingSpec
 from sim.scenario.leaders import LeaderSpec
 
@@ -136,21 +136,20 @@ def communication(c: CommunicationSpec | None, n: int, sens: NDArray[np.int64], 
     return np.array(rows, np.int64).reshape(-1, 2)[order], a[order]
 
 
-def leader_indices(leaders: list[LeaderSpec] | None, n: int, at: Where) -> tuple[int, ...]:
-    """The two leaders' agent indices (none without ``leaders:``)."""
+def leader_indices(leaders: list[LeaderSpec] | None, names: Sequence[str],
+                   at: Where) -> tuple[int, ...]:
+    """The two leaders' agent indices (none without ``leaders:``), each given by its index
+    or its name."""
     if leaders is None:
         return ()
     if len(leaders) != 2:
         raise at.error(("leaders",), f"got a list of {len(leaders)}; allowed: exactly "
                        "2 leaders (leader-follower mode) or none", "leaders")
-    idx = tuple(ld.agent for ld in leaders)
-    for k, i in enumerate(idx):
-        if i >= n:
-            raise at.error(("leaders", k, "agent"), f"got {i}; allowed: an agent index "
-                           f"0..{n - 1}", "leaders")
+    idx = tuple(agent_index(ld.agent, names, at, ("leaders", k, "agent"), "leaders")
+                for k, ld in enumerate(leaders))
     if idx[0] == idx[1]:
-        raise at.error(("leaders", 1, "agent"), f"got {idx[1]}, the same agent as "
-                       "leaders[0]; allowed: two different agents", "leaders")
+        raise at.error(("leaders", 1, "agent"), f"got {leaders[1].agent!r}, the same agent "
+                       "as leaders[0]; allowed: two different agents", "leaders")
     return idx
 
 

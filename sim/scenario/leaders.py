@@ -8,7 +8,7 @@ from annotated_types import MinLen
 from pydantic import Field, model_validator
 
 from sim.scenario.errors import fail
-from sim.scenario.fields import Index, Model, Num, Vec2
+from sim.scenario.fields import AgentRef, Model, Num, Vec2
 
 __all__ = ["LeaderSpec", "LinearSpec", "TrajectorySpec", "WaypointsSpec"]
 
@@ -44,5 +44,5 @@ TrajectorySpec = Annotated[LinearSpec | WaypointsSpec, Field(discriminator="kind
 class LeaderSpec(Model):
     """A leader of leader-follower mode: which agent, and its reference trajectory."""
 
-    agent: Index = Field(description="Index of the leading agent.")
+    agent: AgentRef = Field(description="The leading agent (index or name).")
     trajectory: TrajectorySpec = Field(description="Reference: {kind: linear | waypoints, ...}.")

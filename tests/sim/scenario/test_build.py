@@ -12,7 +12,7 @@ import pytest
 from controllers.composite import SafetyGains
 from controllers.formation import FormationLaw
 from controllers.geometry import signed_distance
-from sim.scenario import Expect, Scenario, ScenarioWarning, Video, load
+from sim.scenario import Expect, Scenario, ScenarioError, ScenarioWarning, Video, load, loads
 from sim.scenario.trajectory import Linear, Waypoints
 
 
@@ -167,3 +167,19 @@ def test_waypoints_smoothstep_hold_and_continuity():
         Waypoints([[0, 0, 0], [0, 1, 1]])
     single = Waypoints([[0, 3, 4]])
     assert single.reference(5.0) == (3 + 4j, 0j, 0j)
+
+
+def test_leaders_and_faults_name_their_agent_by_index_or_name(data_dir):
+    # door_swap_four's leaders are agents 0 and 3; by their names the build is the same
+    text = (data_dir / "door_swap_four.yaml").read_text()
+    named = text.replace("agent: 0", "agent: west_a").replace("agent: 3", "agent: east_b")
+    assert named != text
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ScenarioWarning)
+        a, b = loads(text, "i.yaml").build(), loads(named, "n.yaml").build()
+    assert [i for i, _ in a.leaders] == [i for i, _ in b.leaders] == [0, 3]
+    # negative control: the same agent twice, once by each
+    twice = text.replace("agent: 3", "agent: west_a")
+    with pytest.raises(ScenarioError, match=r"leaders\[1\]\.agent: got 'west_a', the same "
+                       "agent as leaders\\[0\\]"):
+        loads(twice, "t.yaml").build()
