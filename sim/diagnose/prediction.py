@@ -221,7 +221,8 @@ def _on_obstacle(pred: Prediction, names: Sequence[str],
     assert pair is not None
     i, k = pair
     obstacle = obstacle_names[k] if obstacle_names is not None else f"o{k}"
-    depth = f"{_g(-d)} m into it" if d < 0 else f"at signed distance {_g(d)} m from it"
+    depth = (f"{_g(-d)} m into obstacle {obstacle} ({k})" if d < 0 else
+             f"at signed distance {_g(d)} m from obstacle {obstacle} ({k})")
     arg = float(np.angle(pred.w1))
     if pred.leaderless:
         fix = ("Fix: the initial state sets where a leaderless formation ends (its place, "
@@ -235,8 +236,8 @@ def _on_obstacle(pred: Prediction, names: Sequence[str],
                "move the obstacle.")
     return (
         f"predicted formation unreachable: at the end of the run agent {names[i]} ({i}) "
-        f"would stand {depth}, obstacle {obstacle} ({k}) lying {_g(pred.R_a - d)} m inside "
-        f"R_a = {_g(pred.R_a)} m of it: the agent-obstacle term (eq. 5) holds the box off its "
+        f"would stand {depth}, {_g(pred.R_a - d)} m inside R_a = {_g(pred.R_a)} m of it: "
+        "the agent-obstacle term (eq. 5) holds the box off its "
         f"place and the formation ends deformed round the obstacle. {fix}")
 
 
@@ -318,15 +319,18 @@ def settling(pred: Prediction, tolerance: float, duration: float) -> dict[str, A
 
 def warn_settling(pred: Prediction, tolerance: float, duration: float,
                   stacklevel: int = 2) -> None:
-    """A :class:`SlowSettlingWarning` when :func:`settling` exceeds ``duration``."""
+    """A :class:`SlowSettlingWarning` when :func:`settling` exceeds ``duration``; none when
+    the start fits the formation only at scale 0 (an infinite initial error: the linear
+    estimate says nothing then)."""
     t = pred.settle_time(tolerance)
-    if t > duration:
+    if t > duration and np.isfinite(pred.initial_error):
         which = "sigma_3(L_s)" if pred.leaderless else "sigma_min(L_ff)"
+        when = (f"predicted settling time {_g(t)} s exceeds the duration {_g(duration)} s"
+                if pred.decay_rate > 0 else "predicted not to settle")
         warnings.warn(SlowSettlingWarning(
-            f"predicted settling time {_g(t)} s exceeds the duration {_g(duration)} s: the "
-            f"slowest mode of the linear loop decays at {_g(pred.decay_rate)} /s ({which} = "
-            f"{_g(pred.sigma_low)}, rate ~ sigma^2 / alpha, docs/paper.md §3), from the "
-            f"initial formation error {_g(pred.initial_error)} to {_g(tolerance)} "
+            f"{when}: the slowest mode of the linear loop decays at {_g(pred.decay_rate)} /s "
+            f"({which} = {_g(pred.sigma_low)}, rate ~ sigma^2 / alpha, docs/paper.md §3), "
+            f"from the initial formation error {_g(pred.initial_error)} to {_g(tolerance)} "
             f"(expect.settle_tolerance) if the error lies in that mode; covers "
             f"{COVERS_SETTLING}. Fix: a "
             "better-conditioned sensing graph (fewer hops from the roots, agents that sense "
