@@ -8,9 +8,12 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["Camera", "grid_step", "nice_step"]
+__all__ = ["MARGIN", "Camera", "grid_step", "nice_step"]
 
 FAR = 30000.0  # pixels: drawing coordinates are clipped to [-FAR, FAR]
+#: Least margin between any agent's box and the edge of the view, as a fraction of the
+#: view's shorter side: both modes move, and zoom out if they must, to keep it.
+MARGIN = 0.06
 
 
 def nice_step(raw: float) -> float:
@@ -35,7 +38,13 @@ class Camera:
     smoothed, with the formation's bounding disc at ~60 % of the shorter side; "auto"
     (``mode`` None until then) picks one of the two on the first frame: see
     :class:`sim.video.scene.Scene`. ``lengths``, ``widths`` are the agents' sizes (the
-    formation's extent includes their boxes).
+    formation's extent includes their boxes). In both modes the view then moves, and zooms
+    out if it must, so that every agent's box is at least :data:`MARGIN` of the view's
+    shorter side inside it (the bounds are where the run is expected to go, and the smoothed
+    follow lags a fast formation: neither may leave an agent at or past the edge).
+
+    The world is shown in :attr:`view`, a rectangle ``(x, y, w, h)`` of the frame (default
+    the whole frame; :meth:`set_view` narrows it, e.g. beside a panel column).
     """
 
     def __init__(self, bounds: tuple[float, float, float, float], size: tuple[int, int],
@@ -44,15 +53,21 @@ class Camera:
         self.bounds = bounds
         self._auto = camera == "auto"
         self._rb = 0.5 * np.hypot(lengths, widths)  # each agent's bounding radius
-        W, H = size
-        margin = 0.05
-        b = bounds
-        self._fit_c = complex(0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3]))
-        self._fit_s = min(W * (1 - 2 * margin) / (b[2] - b[0]),
-                          H * (1 - 2 * margin) / (b[3] - b[1]))
-        self.centre, self.scale = self._fit_c, self._fit_s
         self.mode: str | None = None if self._auto else camera
         self._zooming = False
+        self.set_view((0, 0, *size))
+
+    def set_view(self, view: tuple[int, int, int, int]) -> None:
+        """Show the world in the rectangle ``view`` = (x, y, w, h) pixels of the frame
+        (refits the "fit" scale to it)."""
+        self.view = view
+        w, h = view[2], view[3]
+        margin = 0.05
+        b = self.bounds
+        self._fit_c = complex(0.5 * (b[0] + b[2]), 0.5 * (b[1] + b[3]))
+        self._fit_s = min(w * (1 - 2 * margin) / (b[2] - b[0]),
+                          h * (1 - 2 * margin) / (b[3] - b[1]))
+        self.centre, self.scale = self._fit_c, self._fit_s
         self._smooth = self.centre
 
     def reset(self) -> None:
@@ -66,7 +81,7 @@ class Camera:
         ok = np.isfinite(p)
         p, rb = p[ok], self._rb[ok]
         if not p.size:  # nothing to follow: keep the camera where it is
-            return self._smooth, 0.3 * min(self.size) / self.scale
+            return self._smooth, 0.3 * min(self.view[2:]) / self.scale
         c = complex(p.mean())
         r = float(np.max(np.abs(p - c) + rb))
         r = max(r, 3.0 * float(self._rb.max()), 1e-6)
@@ -83,10 +98,11 @@ class Camera:
             self.mode = "follow" if frac < 0.25 else "fit"
         if self.mode == "fit":
             self.centre, self.scale = self._fit_c, self._fit_s
+            self._keep_in_view(p)
             return
         c, r = self._formation_radius(p)
         # the formation's bounding disc fills ~60 % of the shorter side (rotation-invariant)
-        s = 0.6 * min(self.size) / (2 * r)
+        s = 0.6 * min(self.view[2:]) / (2 * r)
         if dt is None:
             self._smooth, self.scale = c, s
             self._zooming = False
@@ -95,6 +111,28 @@ class Camera:
         # (panning in whole pixels was tried: the agents then jitter against the smooth
         # pan and the H.264 stream grew by 20 %)
         self.centre = self._smooth
+        self._keep_in_view(p)
+
+    def _keep_in_view(self, p: np.ndarray) -> None:
+        """Shift (and, if they do not fit, zoom out) so that every finite agent's bounding
+        disc is :data:`MARGIN` of the view's shorter side inside the view."""
+        ok = np.isfinite(p)
+        if not ok.any():
+            return
+        q, rb = p[ok], self._rb[ok]
+        lo = complex(float((q.real - rb).min()), float((q.imag - rb).min()))
+        hi = complex(float((q.real + rb).max()), float((q.imag + rb).max()))
+        w, h = self.view[2], self.view[3]
+        m = MARGIN * min(w, h)
+        span = hi - lo
+        self.scale = min(self.scale, (w - 2 * m) / max(span.real, 1e-9),
+                         (h - 2 * m) / max(span.imag, 1e-9))
+        hw, hh = (0.5 * w - m) / self.scale, (0.5 * h - m) / self.scale
+        c = self.centre
+        # the centres that keep [lo, hi] inside; the range is not empty after the zoom
+        x = min(max(c.real, hi.real - hw), lo.real + hw)
+        y = min(max(c.imag, hi.imag - hh), lo.imag + hh)
+        self.centre = complex(x, y)
 
     def _follow_step(self, c: complex, s: float, dt: float) -> None:
         k = 1.0 - math.exp(-max(dt, 0.0) / 0.6)
@@ -112,18 +150,18 @@ class Camera:
     def world_to_screen(self, z: ArrayLike) -> np.ndarray:
         """Complex world point(s) -> (..., 2) float pixel coordinates (x right, y down)."""
         z = np.asarray(z, complex)
-        W, H = self.size
+        x0, y0, w, h = self.view
         out = np.empty((*z.shape, 2))
-        out[..., 0] = 0.5 * W + self.scale * (z.real - self.centre.real)
-        out[..., 1] = 0.5 * H - self.scale * (z.imag - self.centre.imag)
+        out[..., 0] = x0 + 0.5 * w + self.scale * (z.real - self.centre.real)
+        out[..., 1] = y0 + 0.5 * h - self.scale * (z.imag - self.centre.imag)
         return out
 
     def screen_to_world(self, xy: ArrayLike) -> np.ndarray:
         """(..., 2) pixel coordinates -> complex world points (inverse of world_to_screen)."""
         xy = np.asarray(xy, float)
-        W, H = self.size
-        return (self.centre.real + (xy[..., 0] - 0.5 * W) / self.scale
-                + 1j * (self.centre.imag - (xy[..., 1] - 0.5 * H) / self.scale))
+        x0, y0, w, h = self.view
+        return (self.centre.real + (xy[..., 0] - x0 - 0.5 * w) / self.scale
+                + 1j * (self.centre.imag - (xy[..., 1] - y0 - 0.5 * h) / self.scale))
 
     def px(self, z: ArrayLike) -> np.ndarray:
         """world_to_screen for drawing: clipped to +-30000 px, non-finite -> far off-screen

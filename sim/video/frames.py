@@ -15,6 +15,7 @@ from controllers.avoidance import mu3_bound
 from controllers.laplacian import FormationFit
 from sim.core.info import StepInfo
 from sim.core.io import atomic_path
+from sim.diagnose.prediction import final_formation, predict
 from sim.scenario import Setup
 from sim.scenario.dynamics import limits
 from sim.video.renderer import Renderer
@@ -39,7 +40,18 @@ def scene(setup: Setup) -> Scene:
                  sensing=s.law.sensing, links=s.links, r_a=g.r_a, R_a=g.R_a, r_m=g.r_m,
                  R_m=g.R_m, bounds=_bounds(s), camera=s.video.camera,
                  trail_seconds=s.video.trail, deviation_scale=_deviation_scale(s),
-                 projection=limits(s.dynamics).get("projection", np.zeros(0)))
+                 projection=limits(s.dynamics).get("projection", np.zeros(0)),
+                 target=_target(s))
+
+
+def _target(s: Setup) -> np.ndarray:
+    """Where the prediction puts each agent at the end of the run (a leaderless formation
+    after its drift); none where it predicts nothing (an agent leaves the law)."""
+    pred = predict(s)
+    if pred.leave_law or not pred.p.size or not np.isfinite(pred.p).all():
+        return np.zeros(0, complex)
+    centroid, _, _ = final_formation(pred, s.duration)
+    return pred.p - pred.p.mean() + centroid
 
 
 def _deviation_scale(s: Setup) -> float:
@@ -51,8 +63,13 @@ def _deviation_scale(s: Setup) -> float:
 
 
 def _bounds(s: Setup) -> tuple[float, float, float, float]:
-    """World box the run is expected to cover: starts, obstacles, leader paths, drift."""
-    pts = [s.p0, s.obstacles.c]
+    """World box the run is expected to cover: starts, obstacles (their corners: a disc of a
+    long rack's diagonal would pad every side by its length), leader paths, drift."""
+    o = s.obstacles
+    corners = (o.c[:, None] + np.exp(1j * o.phi)[:, None]
+               * (np.array([0.5, -0.5, -0.5, 0.5]) * o.l[:, None]
+                  + 1j * np.array([0.5, 0.5, -0.5, -0.5]) * o.w[:, None]))
+    pts = [s.p0, corners]
     ts = np.linspace(0.0, s.duration, 50)
     for _, traj in s.leaders:
         pts.append(np.array([traj.reference(t)[0] for t in ts], complex))
@@ -63,8 +80,6 @@ def _bounds(s: Setup) -> tuple[float, float, float, float]:
             pts.append(s.p0 + vbar * s.duration)
     z = np.concatenate([np.ravel(x) for x in pts])
     r = float(np.max(np.hypot(s.lengths, s.widths), initial=0.0))
-    if len(s.obstacles):
-        r = max(r, float(np.max(np.hypot(s.obstacles.l, s.obstacles.w))))
     return (float(z.real.min() - r), float(z.imag.min() - r),
             float(z.real.max() + r), float(z.imag.max() + r))
 

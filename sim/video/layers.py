@@ -1,6 +1,7 @@
 """The drawing layers of a frame, back to front, each a callable taking the frame's :class:`View`.
 
-Background, metre grid, faint avoidance regions, fading trails, communication links
+Background, metre grid, the predicted final formation (faint outlines over the first
+``Scene.target_seconds``), faint avoidance regions, fading trails, communication links
 (coloured by distance against ``R_m``), obstacles, avoidance-region outlines, sensing arrows
 (drawn ``j -> i`` for "i senses j": the direction information flows), agents (rotated boxes
 with a heading mark) and contact flashes. Layers that remember earlier frames (trails,
@@ -44,6 +45,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CONTACT_FLASH_S",
+    "CONTACT_MIN_PX",
     "DETAIL_PX",
     "Agents",
     "ContactFlashes",
@@ -54,12 +56,17 @@ __all__ = [
     "avoidance_fill",
     "avoidance_outline",
     "background",
+    "drawn_boxes",
     "grid",
     "links",
     "obstacles",
+    "target",
 ]
 
 CONTACT_FLASH_S = 0.5  # seconds a contact stays marked
+#: Least radius (px at 720p) of a contact's ring, however far the camera is zoomed out (a
+#: 20 m wall in view leaves a cart a few pixels wide; its contact must still be seen).
+CONTACT_MIN_PX = 10.0
 #: Boxes narrower than this on screen (pixels) are drawn filled, without the details.
 DETAIL_PX = 3.0
 
@@ -110,6 +117,34 @@ class View:
 Layer = Callable[[View], None]
 
 
+def drawn_boxes(v: View) -> np.ndarray:
+    """(k, 4) pixel rectangles ``x0, y0, x1, y1`` around the part, inside the camera's view,
+    of every agent's drawn box (those drawn) and every obstacle: what no panel may cover."""
+    boxes = v.cam.world_to_screen(v.frame.p[v.ok, None]
+                                  + v.rot[v.ok, None] * v.shapes.box[v.ok])
+    both = np.concatenate([boxes.reshape(-1, 4, 2),
+                           v.cam.world_to_screen(v.shapes.obstacles).reshape(-1, 4, 2)])
+    x, y, w, h = v.cam.view
+    lo = np.maximum(both.min(axis=1), [x, y])
+    hi = np.minimum(both.max(axis=1), [x + w, y + h])
+    keep = np.all(hi > lo, axis=1)  # wholly outside the view: not drawn
+    return np.concatenate([lo[keep], hi[keep]], axis=1)
+
+
+def target(v: View) -> None:
+    """The predicted final formation (``Scene.target``): each box's outline where the
+    prediction puts it, at the box's current heading, fading out over
+    ``Scene.target_seconds``."""
+    sc = v.scene
+    age = float(v.frame.t) / sc.target_seconds if sc.target_seconds > 0 else 1.0
+    if not sc.target.size or age >= 1.0 or not v.detailed:
+        return
+    outlines = v.cam.px(sc.target[:, None] + v.rot[:, None] * v.shapes.box).tolist()
+    fade = 0.55 + 0.45 * age
+    for pts, c in zip(outlines, v.palette.fill, strict=True):
+        v.pg.draw.aalines(v.surf, mix(c, BACKGROUND, fade), True, pts)
+
+
 def background(v: View) -> None:
     """The ground colour over the whole frame."""
     v.surf.fill(BACKGROUND)
@@ -118,17 +153,16 @@ def background(v: View) -> None:
 def grid(v: View) -> None:
     """Grid lines every :func:`sim.video.camera.grid_step` metres, the axes darker."""
     line = v.pg.draw.line
-    W, H = v.cam.size
+    x0, y0, w, h = v.cam.view
     step = grid_step(v.cam.scale, v.u)
-    z0 = v.cam.screen_to_world(np.array([0.0, H]))
-    z1 = v.cam.screen_to_world(np.array([W, 0.0]))
-    s, c = v.cam.scale, v.cam.centre
+    z0 = v.cam.screen_to_world(np.array([x0, y0 + h], float))
+    z1 = v.cam.screen_to_world(np.array([x0 + w, y0], float))
     for k in range(math.ceil(z0.real / step), math.floor(z1.real / step) + 1):
-        x = round(0.5 * W + s * (k * step - c.real))
-        line(v.surf, GRID_AXIS if k == 0 else GRID, (x, 0), (x, H))
+        x = round(float(v.cam.world_to_screen(k * step)[0]))
+        line(v.surf, GRID_AXIS if k == 0 else GRID, (x, y0), (x, y0 + h))
     for k in range(math.ceil(z0.imag / step), math.floor(z1.imag / step) + 1):
-        y = round(0.5 * H - s * (k * step - c.imag))
-        line(v.surf, GRID_AXIS if k == 0 else GRID, (0, y), (W, y))
+        y = round(float(v.cam.world_to_screen(1j * k * step)[1]))
+        line(v.surf, GRID_AXIS if k == 0 else GRID, (x0, y), (x0 + w, y))
 
 
 def avoidance_fill(v: View) -> None:
@@ -381,10 +415,10 @@ class ContactFlashes:
         for t0, pts in self._flashes:
             age = (t - t0) / CONTACT_FLASH_S
             col = mix(CONTACT, BACKGROUND, 0.75 * age)
-            r = (5 + 9 * age) * u
+            r = (CONTACT_MIN_PX + 9 * age) * u
             xy = np.unique(np.round(v.cam.px(pts) / 3.0), axis=0) * 3.0
             for x, y in xy[: max(0, 300 - drawn)].tolist():
                 v.pg.draw.circle(v.surf, col, (x, y), r, max(1, round(2 * u)))
                 if age < 0.3:
-                    v.pg.draw.circle(v.surf, CONTACT, (x, y), max(2.0, 2.5 * u))
+                    v.pg.draw.circle(v.surf, CONTACT, (x, y), max(3.0, 4.0 * u))
             drawn += len(xy)

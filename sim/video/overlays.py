@@ -1,13 +1,19 @@
-"""What is drawn over the world, in screen space: the HUD (top left), the legend (bottom
-left), the scale bar (bottom right) and, when the camera follows, a minimap (top right).
+"""What is drawn beside the world, in screen space: a column at the left of the frame (the
+:class:`Layout`) holds the HUD (top), the minimap when the camera follows (under it), the
+legend and the scale bar (bottom). The world is drawn only right of the column
+(:attr:`sim.video.camera.Camera.view`), so no panel ever covers an agent or an obstacle,
+however the fleet moves: the column is outside the world, not over a part of it that happens
+to be empty.
 
-Each is a layer like those of :mod:`sim.video.layers` (a callable taking the frame's
-:class:`~sim.video.layers.View`). Text is composed on opaque panels, each blitted once.
+Each panel is a layer like those of :mod:`sim.video.layers` (a callable taking the frame's
+:class:`~sim.video.layers.View`) that asks the layout for its place. Text is composed on
+opaque panels, each blitted once.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -38,12 +44,16 @@ from sim.video.colours import (
 from sim.video.layers import View
 from sim.video.scene import Scene
 from sim.video.shapes import Shapes
-from sim.video.text import Text
+from sim.video.text import Font, Text
 
 if TYPE_CHECKING:
     from pygame import Surface
 
-__all__ = ["Hud", "Legend", "Minimap", "ScaleBar"]
+__all__ = ["HUD_SAMPLE", "Hud", "Layout", "Legend", "Minimap", "ScaleBar", "column_width"]
+
+#: A typical HUD line: the column is at least this wide in the regular font (longer lines
+#: wrap onto the next).
+HUD_SAMPLE = "min clearance: 0.000 m"
 
 
 def _fmt_len(x: float) -> str:
@@ -57,6 +67,87 @@ def _pad(u: float) -> int:
     return round(8 * u)
 
 
+def column_width(text: Text, u: float, width: int, legend: int = 0) -> int:
+    """Width (px) of the panel column of a frame ``width`` px wide whose legend (0: none)
+    is ``legend`` px wide: room for the legend or :data:`HUD_SAMPLE`, at most 40 % of the
+    frame."""
+    inner = max(legend, text.regular.size(HUD_SAMPLE)[0] + 2 * _pad(u))
+    return min(inner + 2 * _pad(u), round(0.4 * width))
+
+
+class Layout:
+    """The panel column ``(0, 0, width, H)`` at the left of a frame of ``size``; the world is
+    drawn in the rest, :attr:`world`. As a layer it paints the column; the panels after it
+    then ask for their place, stacked from the top (:meth:`top`) or from the bottom
+    (:meth:`bottom`): a panel that would overlap one already placed is left out of that frame
+    (the HUD is placed first and always drawn). ``placed`` maps each panel drawn in the frame
+    to its rectangle ``(x0, y0, x1, y1)``.
+    """
+
+    def __init__(self, size: tuple[int, int], width: int, u: float) -> None:
+        W, H = size
+        self.width = width
+        self.world = (width, 0, W - width, H)
+        self._h = H
+        self._pad = _pad(u)
+        self._top = self._bottom = 0
+        self.placed: dict[str, tuple[int, int, int, int]] = {}
+
+    def __call__(self, v: View) -> None:
+        self.placed = {}
+        self._top, self._bottom = self._pad, self._h - self._pad
+        r = v.pg.Rect(0, 0, self.width, self._h)
+        v.surf.fill(PANEL, r)
+        v.pg.draw.line(v.surf, PANEL_EDGE, (self.width - 1, 0), (self.width - 1, self._h - 1))
+
+    @property
+    def inner(self) -> int:
+        """Width of a panel in the column."""
+        return self.width - 2 * self._pad
+
+    def _take(self, key: str, y: int, size: tuple[int, int]) -> tuple[int, int] | None:
+        r = (self._pad, y, self._pad + size[0], y + size[1])
+        if r[1] < self._top or r[3] > self._bottom:
+            return None
+        self.placed[key] = r
+        return r[0], r[1]
+
+    def top(self, key: str, size: tuple[int, int], force: bool = False) -> tuple[int, int] | None:
+        """Place panel ``key`` under the panels at the top; None when it does not fit above
+        the bottom ones (``force``: placed anyway, cut at the frame's edge)."""
+        at = self._take(key, self._top, size)
+        if at is None and force:
+            self.placed[key] = (self._pad, self._top, self._pad + size[0], self._top + size[1])
+            at = (self._pad, self._top)
+        if at is not None:
+            self._top += size[1] + self._pad
+        return at
+
+    def bottom(self, key: str, size: tuple[int, int]) -> tuple[int, int] | None:
+        """Place panel ``key`` over the panels at the bottom; None when it does not fit under
+        the top ones."""
+        at = self._take(key, self._bottom - size[1], size)
+        if at is not None:
+            self._bottom -= size[1] + self._pad
+        return at
+
+
+def _wrap(font: Font, line: str, width: int) -> list[str]:
+    """``line`` broken after spaces and underscores into pieces at most ``width`` px wide
+    where it can be (a word wider than that stays whole); continued pieces indented."""
+    words = re.findall(r"[^ _]*[ _]*", line)
+    out: list[str] = []
+    cur = ""
+    for w in (w for w in words if w):
+        if cur and font.size((cur + w).rstrip())[0] > width:
+            out.append(cur.rstrip())
+            cur = "  " + w
+        else:
+            cur += w
+    out.append(cur.rstrip())
+    return out
+
+
 def _panel(pg: Any, size: tuple[int, int], edge: bool = True) -> Surface:
     surf = pg.Surface(size)
     surf.fill(PANEL)
@@ -66,35 +157,32 @@ def _panel(pg: Any, size: tuple[int, int], edge: bool = True) -> Surface:
 
 
 class Hud:
-    """The scene's name, the time and the frame's ``hud`` lines, top left.
+    """The scene's name, the time and the frame's ``hud`` lines, at the top of the column,
+    as wide as it (no jitter as the numbers change width); a line too long for it wraps."""
 
-    The panel only grows (no jitter as the numbers change width); :meth:`reset` shrinks it.
-    """
-
-    def __init__(self, text: Text) -> None:
+    def __init__(self, text: Text, layout: Layout) -> None:
         self._text = text
-        self._w = 0
-
-    def reset(self) -> None:
-        """Let the panel shrink again (a new run)."""
-        self._w = 0
+        self._layout = layout
 
     def __call__(self, v: View) -> None:
         txt, pad = self._text, _pad(v.u)
-        lines = [txt.line(v.scene.name, TEXT, txt.title),
-                 txt.line(f"t = {v.frame.t:.2f} s", TEXT)]
-        for k, val in v.frame.hud.items():
-            lines.append(txt.line(f"{k}: {val}", TEXT))
+        hw = self._layout.inner
+        room = hw - 2 * pad
+        lines = [txt.line(s, TEXT, txt.title) for s in _wrap(txt.title, v.scene.name, room)]
+        rows = [f"t = {v.frame.t:.2f} s", *(f"{k}: {val}" for k, val in v.frame.hud.items())]
+        for row in rows:
+            lines += [txt.line(s, TEXT) for s in _wrap(txt.regular, row, room)]
         if v.frame.alert is not None:
-            lines.append(txt.line(v.frame.alert, ALERT))
-        hw = self._w = max(self._w, max(s.get_width() for s in lines) + 2 * pad)
+            lines += [txt.line(s, ALERT) for s in _wrap(txt.regular, v.frame.alert, room)]
         hh = sum(s.get_height() for s in lines) + 2 * pad
+        at = self._layout.top("hud", (hw, hh), force=True)
+        assert at is not None  # forced: the HUD is always drawn
         panel = _panel(v.pg, (hw, hh))
         y = pad
         for s in lines:
             panel.blit(s, (pad, y))
             y += s.get_height()
-        v.surf.blit(panel, (pad, pad))
+        v.surf.blit(panel, at)
 
 
 def _legend_items(sc: Scene, detailed: bool = True) -> list[tuple[str, str]]:
@@ -147,40 +235,54 @@ def _arrow(pg: Any, surf: Surface, a: tuple[float, float], b: tuple[float, float
 
 
 class Legend:
-    """What each mark means, bottom left, drawn once per scene and level of detail.
+    """What each mark means, at the bottom of the column over the scale bar, drawn once per
+    scene and level of detail.
 
-    ``show[detailed]`` is False when that level of detail's legend would cover much of a
-    small frame (thumbnails) or when it was not asked for.
+    ``show[detailed]`` is False when that level of detail's legend would take much of a
+    small frame (thumbnails) or when it was not asked for; :attr:`width` is the widest
+    legend shown (0: none), for :func:`column_width`. It is left out of a frame whose HUD
+    and minimap leave it no room.
     """
+
+    layout: Layout | None = None  # set by the renderer once the column is sized
 
     def __init__(self, pg: Any, scene: Scene, colour: RGB, text: Text, u: float,
                  size: tuple[int, int], show: bool = True) -> None:
-        self.surfaces = {detailed: self._make(pg, scene, colour, text, u, detailed)
+        # every level's labels wrap to the detailed legend's widest (one column width)
+        room = max(text.small.size(s)[0] for _, s in _legend_items(scene, True))
+        self.surfaces = {detailed: self._make(pg, scene, colour, text, u, detailed, room)
                          for detailed in (True, False)}
         W, H = size
-        self.show = {k: show and s.get_height() <= 0.45 * H and s.get_width() <= 0.4 * W
+        self.show = {k: show and s.get_height() <= 0.45 * H and s.get_width() <= 0.36 * W
                      for k, s in self.surfaces.items()}
+        self.width = max((s.get_width() for k, s in self.surfaces.items() if self.show[k]),
+                         default=0)
 
     @staticmethod
-    def _make(pg: Any, sc: Scene, c0: RGB, text: Text, u: float, detailed: bool) -> Surface:
+    def _make(pg: Any, sc: Scene, c0: RGB, text: Text, u: float, detailed: bool,
+              room: int) -> Surface:
         f = text.small
         lh = f.get_linesize() + round(3 * u)
         sw = round(30 * u)  # swatch width
-        items = _legend_items(sc, detailed)
+        items = [(kind, _wrap(f, label, room)) for kind, label in _legend_items(sc, detailed)]
         pad = _pad(u)
-        tw = max(f.size(s)[0] for _, s in items)
-        leg = _panel(pg, (pad * 3 + sw + tw, pad * 2 + lh * len(items) - round(3 * u)))
-        for k, (kind, label) in enumerate(items):
-            y = pad + k * lh
+        tw = max(f.size(s)[0] for _, lines in items for s in lines)
+        rows = sum(len(lines) for _, lines in items)
+        leg = _panel(pg, (pad * 3 + sw + tw, pad * 2 + lh * rows - round(3 * u)))
+        y = pad
+        for kind, lines in items:
             _swatch(pg, leg, kind, (pad, pad + sw), y + lh // 2 - round(2 * u), c0, u)
-            leg.blit(f.render(label, TEXT), (pad + sw + pad, y))
+            for line in lines:
+                leg.blit(f.render(line, TEXT), (pad + sw + pad, y))
+                y += lh
         return leg
 
     def __call__(self, v: View) -> None:
-        if self.show[v.detailed]:
+        if self.show[v.detailed] and self.layout is not None:
             surface = self.surfaces[v.detailed]
-            pad = _pad(v.u)
-            v.surf.blit(surface, (pad, v.cam.size[1] - pad - surface.get_height()))
+            at = self.layout.bottom("legend", surface.get_size())
+            if at is not None:
+                v.surf.blit(surface, at)
 
 
 def _swatch(pg: Any, leg: Surface, kind: str, xs: tuple[int, int], cy: int, c0: RGB,
@@ -230,24 +332,27 @@ def _swatch(pg: Any, leg: Surface, kind: str, xs: tuple[int, int], cy: int, c0: 
 
 
 class ScaleBar:
-    """A bar one grid step long, labelled, bottom right."""
+    """A bar one grid step long, labelled, at the bottom of the column."""
 
-    def __init__(self, text: Text) -> None:
+    def __init__(self, text: Text, layout: Layout) -> None:
         self._text = text
+        self._layout = layout
 
     def __call__(self, v: View) -> None:
         pg, u = v.pg, v.u
-        W, H = v.cam.size
         pad = _pad(u)
         step = grid_step(v.cam.scale, u)
         px = step * v.cam.scale
-        x1, y1 = W - 2 * pad, H - 2 * pad
-        x0 = x1 - px
         lbl = self._text.line(f"{_fmt_len(step)}  (grid)", TEXT, self._text.small)
-        bw = max(px, lbl.get_width()) + 2 * pad
+        bw = self._layout.inner
         bh = lbl.get_height() + round(14 * u) + pad
-        panel = _panel(pg, (round(bw), round(bh)), edge=False)
-        px0, py0 = x1 + pad - bw, y1 + pad - bh
+        at = self._layout.bottom("scale", (bw, bh))
+        if at is None:
+            return
+        px0, py0 = at
+        x1, y1 = px0 + bw - pad, py0 + bh - pad  # the bar's right end
+        x0 = x1 - px
+        panel = _panel(pg, (bw, bh), edge=False)
         panel.blit(lbl, (round(x1 - lbl.get_width() - px0),
                          round(y1 - round(7 * u) - lbl.get_height() - py0)))
         v.surf.blit(panel, (px0, py0))
@@ -259,23 +364,22 @@ class ScaleBar:
 
 
 class Minimap:
-    """The whole bounds box with the obstacles, the view's outline and a dot per agent, top
-    right; only while the camera follows the formation (made on first use)."""
+    """The whole bounds box with the obstacles, the view's outline and a dot per agent, in
+    the column under the HUD; only while the camera follows the formation (made on first
+    use, as wide as the column and at most 30 % of the frame's height)."""
 
-    def __init__(self, scene: Scene, shapes: Shapes) -> None:
+    def __init__(self, scene: Scene, shapes: Shapes, layout: Layout) -> None:
         self._bounds = scene.bounds
         self._obstacles = shapes.obstacles
+        self._layout = layout
         self._made: tuple[Surface, Callable[[np.ndarray], np.ndarray]] | None = None
 
-    def _make(self, pg: Any, size: tuple[int, int]) -> tuple[
-            Surface, Callable[[np.ndarray], np.ndarray]]:
-        W, H = size
+    def _make(self, pg: Any, H: int) -> tuple[Surface, Callable[[np.ndarray], np.ndarray]]:
         b = self._bounds
-        mw = round(0.2 * W)
+        mw = self._layout.inner
         mh = max(20, round(mw * (b[3] - b[1]) / (b[2] - b[0])))
         if mh > 0.3 * H:
             mh = round(0.3 * H)
-            mw = max(20, round(mh * (b[2] - b[0]) / (b[3] - b[1])))
         s = min((mw - 8) / (b[2] - b[0]), (mh - 8) / (b[3] - b[1]))
         off = complex(mw / 2, mh / 2)
         mid = complex((b[0] + b[2]) / 2, (b[1] + b[3]) / 2)
@@ -294,14 +398,17 @@ class Minimap:
         if v.cam.mode != "follow":
             return
         pg, surf = v.pg, v.surf
-        W, H = v.cam.size
         if self._made is None:
-            self._made = self._make(pg, (W, H))
+            self._made = self._make(pg, v.cam.size[1])
         mini, to_mini = self._made
-        pad = _pad(v.u)
-        ox, oy = W - pad - mini.get_width(), pad
+        at = self._layout.top("minimap", mini.get_size())
+        if at is None:
+            return
+        ox, oy = at
         surf.blit(mini, (ox, oy))
-        corners = v.cam.screen_to_world(np.array([[0, 0], [W, 0], [W, H], [0, H]], float))
+        x, y, w, h = v.cam.view
+        corners = v.cam.screen_to_world(np.array([[x, y], [x + w, y], [x + w, y + h],
+                                                  [x, y + h]], float))
         o = np.array([ox, oy], float)
         view = to_mini(corners) + o
         clip = surf.get_clip()

@@ -5,8 +5,9 @@
 drivers) only when a :class:`Renderer` is constructed.
 
 A frame is its layers run in order (:attr:`Renderer.layers`: the world layers of
-:mod:`sim.video.layers`, then the overlays of :mod:`sim.video.overlays`), each a callable
-given the frame's :class:`~sim.video.layers.View`. A new mark is one more layer; text a run
+:mod:`sim.video.layers`, drawn only in the camera's view right of the panel column, then
+the column and its panels of :mod:`sim.video.overlays`), each a callable given the frame's
+:class:`~sim.video.layers.View`. A new mark is one more layer; text a run
 wants on screen goes in ``Frame.hud``. :meth:`Renderer.draw_on` draws on any surface of the
 renderer's size, e.g. a subsurface of a wider picture shared with another renderer.
 """
@@ -37,8 +38,9 @@ from sim.video.layers import (
     grid,
     links,
     obstacles,
+    target,
 )
-from sim.video.overlays import Hud, Legend, Minimap, ScaleBar
+from sim.video.overlays import Hud, Layout, Legend, Minimap, ScaleBar, column_width
 from sim.video.scene import Frame, Scene
 from sim.video.shapes import Shapes
 from sim.video.text import Text
@@ -107,22 +109,47 @@ class Renderer:
         self.text = Text(pg, self.u)
         self.palette = AgentPalette.of(scene.colours)
         self.shapes = Shapes.of(scene)
-        self.camera = Camera(scene.bounds, self.size, scene.camera, scene.lengths,
-                             scene.widths)
-        self.trails = Trails(scene)
-        self.contacts = ContactFlashes()
-        self.hud = Hud(self.text)
         self.legend = Legend(pg, scene, self.palette.fill[0] if scene.n else _NO_AGENT,
                              self.text, self.u, self.size, legend)
-        self.layers: list[Layer] = [
-            background, grid, avoidance_fill, self.trails, links, obstacles,
+        self.layout = Layout(self.size, column_width(self.text, self.u, W, self.legend.width),
+                             self.u)
+        self.legend.layout = self.layout
+        self._camera = Camera(scene.bounds, self.size, scene.camera, scene.lengths,
+                              scene.widths)
+        self._camera.set_view(self.layout.world)
+        self.trails = Trails(scene)
+        self.contacts = ContactFlashes()
+        self.hud = Hud(self.text, self.layout)
+        #: drawn in the camera's view
+        self.world: list[Layer] = [
+            background, grid, target, avoidance_fill, self.trails, links, obstacles,
             avoidance_outline, Sensing(scene), Agents(scene, self.palette, self.text.small),
-            self.contacts, self.hud, self.legend, ScaleBar(self.text),
-            Minimap(scene, self.shapes),
+            self.contacts,
+        ]
+        #: the column and its panels, stacked top (HUD, minimap) and bottom (scale, legend)
+        self.overlays: list[Layer] = [
+            self.layout, self.hud, Minimap(scene, self.shapes, self.layout),
+            ScaleBar(self.text, self.layout), self.legend,
         ]
         self._surfaces: dict[str, Surface] = {}  # per channel order, made when first asked
         self._last_t: float | None = None
         self._closed = False
+
+    @property
+    def layers(self) -> list[Layer]:
+        """Every layer of a frame, back to front: :attr:`world`, then :attr:`overlays`."""
+        return self.world + self.overlays
+
+    @property
+    def camera(self) -> Camera:
+        """The camera; a camera set here (one shared by several renderers) is given this
+        renderer's view, right of the panel column."""
+        return self._camera
+
+    @camera.setter
+    def camera(self, camera: Camera) -> None:
+        camera.set_view(self.layout.world)
+        self._camera = camera
 
     # --- the frame --------------------------------------------------------------------------
 
@@ -147,8 +174,13 @@ class Renderer:
         if self._closed:
             raise RuntimeError("Renderer.draw_on after close()")
         view = self._advance(surf, frame)
+        clip = surf.get_clip()
         with _cyclic_gc_paused():
-            for layer in self.layers:
+            surf.set_clip(self._pg.Rect(*self.camera.view))
+            for layer in self.world:
+                layer(view)
+            surf.set_clip(clip)
+            for layer in self.overlays:
                 layer(view)
 
     def _advance(self, surf: Surface, frame: Frame) -> View:
@@ -172,11 +204,10 @@ class Renderer:
                        frame, ok)
 
     def reset(self) -> None:
-        """Forget trails, contact flashes, the camera state and the HUD width (a new run)."""
+        """Forget trails, contact flashes and the camera state (a new run)."""
         self.trails.reset()
         self.contacts.reset()
         self._last_t = None
-        self.hud.reset()
         self.camera.reset()
 
     def close(self) -> None:

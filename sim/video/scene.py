@@ -55,6 +55,9 @@ class Scene:
     ``deviation`` on a log scale up to it; 0 keeps the agents' own colours.
     ``projection`` (m per agent, optional): for robots driven through a point ahead of their
     centre (docs/robots.md), that point is marked with a dot; empty draws none.
+    ``target`` (optional, (n,) complex): where the prediction puts each agent at the end of the run
+    (:func:`sim.diagnose.prediction.final_formation`), drawn as faint
+    outlines fading out over the first ``target_seconds`` (0: not drawn); empty: none.
     """
 
     name: str
@@ -77,6 +80,8 @@ class Scene:
     leaders: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     deviation_scale: float = 0.0
     projection: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    target: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
+    target_seconds: float = 4.0
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -100,6 +105,13 @@ class Scene:
         s(self, "leaders", np.asarray(self.leaders, np.int64).reshape(-1))
         if self.leaders.size and (self.leaders.min() < 0 or self.leaders.max() >= n):
             raise ValueError(f"Scene.leaders: agent index out of range 0..{n - 1}")
+        s(self, "target", np.asarray(self.target, complex).reshape(-1))
+        if self.target.size not in (0, n) or not np.isfinite(self.target).all():
+            raise ValueError(f"Scene.target: expected {n} finite positions or none, got "
+                             f"{self.target.size} values")
+        if not (math.isfinite(self.target_seconds) and self.target_seconds >= 0):
+            raise ValueError(f"Scene.target_seconds must be finite and >= 0, "
+                             f"got {self.target_seconds}")
         b = tuple(float(v) for v in self.bounds)
         if len(b) != 4 or not (b[2] > b[0] and b[3] > b[1]) or not all(map(math.isfinite, b)):
             raise ValueError(f"Scene.bounds must be (xmin, ymin, xmax, ymax), got {self.bounds}")

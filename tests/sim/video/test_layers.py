@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,8 @@ from sim.video.scene import Frame, Scene
 def test_agent_colour_at_centre_and_background_far_away(size, camera, make_scene, frames):
     scene, beta = make_scene(camera=camera)
     r = Renderer(scene, size)
-    fs = frames(scene, beta, 20)
+    # without the contact: its ring (at least CONTACT_MIN_PX) covers agent 0's centre at 640 px
+    fs = [replace(f, contacts=None) for f in frames(scene, beta, 20)]
     for f in fs:
         img = r.draw(f)
     last = fs[-1]
@@ -175,10 +177,12 @@ def test_renderer_sets_dummy_drivers_itself(root):
                "          obstacles_c=[], obstacles_phi=[], obstacles_l=[], obstacles_w=[],\n"
                "          sensing=None, links=None, r_a=0.1, R_a=0.6, r_m=3, R_m=4,\n"
                "          bounds=(-2, -2, 2, 2))\n"
-               "img = Renderer(s, (160, 128)).draw(Frame(t=0, p=[0j], phi=[0.0]))\n"
+               "r = Renderer(s, (160, 128))\n"
+               "img = r.draw(Frame(t=0, p=[0j], phi=[0.0]))\n"
                "assert os.environ['SDL_VIDEODRIVER'] == 'dummy'\n"
                "assert os.environ['SDL_AUDIODRIVER'] == 'dummy'\n"
-               "assert tuple(img[64, 80]) == (200, 10, 10)\n", root)
+               "x, y = np.rint(r.camera.world_to_screen(0j)).astype(int)\n"
+               "assert tuple(img[y, x]) == (200, 10, 10)\n", root)
     assert res.returncode == 0, res.stderr
 
 
@@ -259,8 +263,6 @@ def test_the_frame_shows_the_legend_of_its_level_of_detail(make_scene):
     """Near, the detailed panel is blitted; far (boxes under DETAIL_PX), the other one."""
     import pygame
 
-    from sim.video.overlays import _pad
-
     scene, beta = make_scene(n=5)
     frame = Frame(t=0.0, p=beta, phi=np.zeros(5))
     for bounds, shown in ((None, (250, 0, 0)), ((-3000.0, -3000.0, 3000.0, 3000.0), (0, 0, 250))):
@@ -272,8 +274,8 @@ def test_the_frame_shows_the_legend_of_its_level_of_detail(make_scene):
             mark.fill(colour)
             r.legend.surfaces[detailed] = mark
         img = r.draw(frame)
-        pad = _pad(r.u)
-        assert tuple(img[480 - pad - 6, pad + 6]) == shown
+        x0, y0, _, _ = r.layout.placed["legend"]
+        assert tuple(img[y0 + 6, x0 + 6]) == shown
 
 
 def test_layers_run_with_the_cyclic_gc_paused(make_scene):
@@ -284,7 +286,7 @@ def test_layers_run_with_the_cyclic_gc_paused(make_scene):
     scene, beta = make_scene()
     r = Renderer(scene, (320, 240))
     seen: list[bool] = []
-    r.layers.append(lambda v: seen.append(gc.isenabled()))
+    r.overlays.append(lambda v: seen.append(gc.isenabled()))
     frame = Frame(t=0.0, p=beta, phi=np.zeros(beta.size))
     assert gc.isenabled()
     r.draw(frame)
@@ -299,7 +301,7 @@ def test_layers_run_with_the_cyclic_gc_paused(make_scene):
     def fail(v):
         raise RuntimeError("layer")
 
-    r.layers.append(fail)
+    r.overlays.append(fail)
     with pytest.raises(RuntimeError, match="layer"):
         r.draw(frame)
     assert gc.isenabled()

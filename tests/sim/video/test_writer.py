@@ -4,6 +4,7 @@ errors surfaced, and the decoded video showing what was drawn."""
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -99,13 +100,14 @@ def test_decoded_video_has_the_drawn_colours(tmp_path, channels, make_scene, fra
     import imageio.v2 as imageio
 
     scene, beta = make_scene()
-    r = Renderer(scene, (320, 240))
+    r = Renderer(scene, (480, 352))
     out = tmp_path / "c.mp4"
-    fr = frames(scene, beta, 8)
-    with VideoWriter(out, fps=30, size=(320, 240), channels=channels) as vw:
+    # no contact: at 320 px its ring covers much of a box
+    fr = [replace(f, contacts=None) for f in frames(scene, beta, 8)]
+    with VideoWriter(out, fps=30, size=(480, 352), channels=channels) as vw:
         for f in fr:
             vw.append(r.draw(f, order=channels))
-    ref = Renderer(scene, (320, 240))
+    ref = Renderer(scene, (480, 352))
     for f in fr:
         want = ref.draw(f)
     got = imageio.get_reader(out).get_data(7)
