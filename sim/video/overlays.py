@@ -53,7 +53,7 @@ __all__ = ["HUD_SAMPLE", "Hud", "Layout", "Legend", "Minimap", "ScaleBar", "colu
 
 #: A typical HUD line: the column is at least this wide in the regular font (longer lines
 #: wrap onto the next).
-HUD_SAMPLE = "min clearance: 0.000 m"
+HUD_SAMPLE = "formation error: 1.23e-45"
 
 
 def _fmt_len(x: float) -> str:
@@ -133,13 +133,18 @@ class Layout:
 
 
 def _wrap(font: Font, line: str, width: int) -> list[str]:
-    """``line`` broken after spaces and underscores into pieces at most ``width`` px wide
-    where it can be (a word wider than that stays whole); continued pieces indented."""
-    words = re.findall(r"[^ _]*[ _]*", line)
+    """``line`` in pieces at most ``width`` px wide where it can be (a word wider than that
+    stays whole): a "key: value" line breaks after its key first, the rest after spaces and
+    underscores; continued pieces are indented."""
+    if font.size(line)[0] <= width:
+        return [line]
+    key, sep, value = line.partition(": ")
+    if sep and font.size(key + ":")[0] <= width:
+        return [key + ":", *_wrap(font, "  " + value, width)]
     out: list[str] = []
-    cur = ""
-    for w in (w for w in words if w):
-        if cur and font.size((cur + w).rstrip())[0] > width:
+    cur = line[: len(line) - len(line.lstrip())]  # a continued piece keeps its indent
+    for w in re.findall(r"[^ _]+[ _]*", line):
+        if cur.strip() and font.size((cur + w).rstrip())[0] > width:
             out.append(cur.rstrip())
             cur = "  " + w
         else:

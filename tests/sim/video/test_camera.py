@@ -42,3 +42,38 @@ def test_auto_camera_follows_when_bounds_dwarf_the_formation(make_scene, make_fr
     r2 = Renderer(big, (640, 480))
     r2.draw(make_frame(big, beta, 0.0))
     assert r2.camera.mode == "follow"
+
+
+def _inside(cam, p, rb) -> bool:
+    """Every agent's bounding disc MARGIN of the view's shorter side inside the view."""
+    from sim.video.camera import MARGIN
+
+    x, y, w, h = cam.view
+    m = MARGIN * min(w, h) * 0.99
+    lo = cam.world_to_screen(p - rb + 1j * rb)
+    hi = cam.world_to_screen(p + rb - 1j * rb)
+    return bool(np.all((lo[:, 0] >= x + m) & (hi[:, 0] <= x + w - m) & (lo[:, 1] >= y + m)
+                       & (hi[:, 1] <= y + h - m)))
+
+
+@pytest.mark.parametrize("camera", ["fit", "follow"])
+def test_every_agent_stays_in_view_with_the_margin(camera, make_scene, make_frame, monkeypatch):
+    """Agents pushed out of the bounds (fit) or racing ahead of the smoothed follow stay
+    MARGIN inside the view; the same frames without the correction leave one outside."""
+    from sim.video.camera import Camera
+
+    scene, beta = make_scene(camera=camera)
+    rb = 0.5 * np.hypot(scene.lengths, scene.widths)
+    fs = [make_frame(scene, beta, 0.1 * k, speed=6.0 + 1.0j) for k in range(40)]
+
+    def run() -> list[bool]:
+        r = Renderer(scene, (640, 480))
+        out = []
+        for f in fs:
+            r.draw(f)
+            out.append(_inside(r.camera, f.p, rb))
+        return out
+
+    assert all(run())
+    monkeypatch.setattr(Camera, "_keep_in_view", lambda self, p: None)
+    assert not all(run())  # negative control
