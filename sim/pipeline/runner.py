@@ -12,6 +12,7 @@ from typing import Any
 from sim.pipeline.simulation import Simulation, SimulationError, resolve
 from sim.record.results import Result
 from sim.scenario import Scenario, Setup
+from sim.scenario.dynamics import limits
 from sim.video.frames import Frames, open_video, scene, write_png
 
 #: Seconds the first step of a run with progress may take before the run says why.
@@ -66,7 +67,9 @@ def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
         result.write(out)
     if plot is not None and sim.recorder.k > 1:
         from sim.video.plots import plot_run
-        plot_run(plot, scene(setup), result.trajectory, stalls=result.summary["stalls"])
+        lim = limits(setup.dynamics)
+        plot_run(plot, scene(setup), result.trajectory, stalls=result.summary["stalls"],
+                 wheels=lim if "wheel_radius" in lim else None)
     if result.status == "interrupted":
         raise KeyboardInterrupt(result)
     return result
@@ -83,7 +86,9 @@ def _loop(sim: Simulation, frames: Frames | None, progress: bool) -> None:
                 notice = None
             if frames is not None:
                 rec = sim.recorder
-                frames.advance(info, max(rec.worst_entry, rec.worst_entry_obstacle))
+                wheels = sim.world.dynamics.summary().get("wheel_saturated")
+                frames.advance(info, max(rec.worst_entry, rec.worst_entry_obstacle),
+                               None if wheels is None else wheels["agent_substeps"])
             if bar is not None:
                 bar.update(1)
     finally:

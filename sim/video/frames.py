@@ -110,10 +110,16 @@ class Frames:
         self.poster: np.ndarray | None = None
         self._fit = FormationFit(setup.law.beta)
 
-    def advance(self, info: StepInfo, worst_entry: float = 0.0) -> None:
+    def advance(self, info: StepInfo, worst_entry: float = 0.0,
+                wheel_saturated: int | None = None) -> None:
         """The control step ``info``: draw and write every frame due by its time,
         interpolating from the previous step. ``worst_entry`` is the largest closing speed
-        into R_a so far (m/s, the step recorder's), for the HUD's mu3 needed."""
+        into R_a so far (m/s, the step recorder's), for the HUD's mu3 needed;
+        ``wheel_saturated`` the agent-substeps so far in which differential-drive wheels
+        were scaled to their limit (summary.json's ``dynamics.wheel_saturated``; None: not
+        a differential-drive run)."""
+        if wheel_saturated is not None:
+            self.events["wheel_saturated"] = float(wheel_saturated)
         t, p, phi = info.t, info.p, info.phi
         self.peak_speed = max(self.peak_speed, float(np.max(np.abs(info.v), initial=0.0)))
         self.worst_entry = max(self.worst_entry, worst_entry)
@@ -164,13 +170,15 @@ class Frames:
         }
 
     def _disturbed(self) -> dict[str, str]:
-        """HUD lines of the disturbances that act: saturated agent-steps and messages lost
-        so far, the failed agents."""
+        """HUD lines of the disturbances and limits that act: saturated agent-steps, wheels
+        saturated (agent-substeps) and messages lost so far, the failed agents."""
         out = {}
         if "saturated" in self.events:
             out["saturated"] = f"{int(self.events['saturated'])} agent-steps"
         if "messages_lost" in self.events:
             out["messages lost"] = str(int(self.events["messages_lost"]))
+        if "wheel_saturated" in self.events:
+            out["wheels saturated"] = f"{int(self.events['wheel_saturated'])} agent-substeps"
         if self.failed.any():
             names = [self.setup.names[i] for i in np.flatnonzero(self.failed)]
             out["failed"] = ", ".join(names[:4]) + (" ..." if len(names) > 4 else "")

@@ -204,6 +204,8 @@ def _legend_items(sc: Scene, detailed: bool = True) -> list[tuple[str, str]]:
         items = [("box", "agent (box)")]
     if sc.leaders.size:
         items.append(("leader", "leader"))
+    if detailed and len(sc.projection):
+        items.append(("point", "driven point (ahead of the centre)"))
     if detailed:
         items.append(("trail", f"trail (last {sc.trail_seconds:g} s)"))
     if detailed and sc.sensing.size:
@@ -308,6 +310,10 @@ def _swatch(pg: Any, leg: Surface, kind: str, xs: tuple[int, int], cy: int, c0: 
             pg.draw.polygon(leg, mix(c0, (255, 255, 255), 0.8),
                             [tip, (tip[0] - r.height * 0.7, cy - r.height * 0.35),
                              (tip[0] - r.height * 0.7, cy + r.height * 0.35)])
+    elif kind == "point":  # as Agents draws it: a dark dot on the box
+        r = pg.Rect(x0 + round(4 * u), cy - round(5 * u), sw - round(8 * u), round(11 * u))
+        pg.draw.rect(leg, c0, r)
+        pg.draw.circle(leg, (20, 20, 24), (r.centerx + round(4 * u), cy), max(2, round(2 * u)))
     elif kind == "deviation":  # the colour scale, light (near) to dark (far)
         steps = np.logspace(-DEVIATION_DECADES, 0.0, sw)
         for x, c in enumerate(deviation_colours(steps, 1.0)):

@@ -20,7 +20,7 @@ from sim.video.shapes import box_body
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["plot_run"]
+__all__ = ["plot_run", "wheel_speeds"]
 
 _KIND = {0: ("agent-agent contact", "#d62728"), 1: ("agent-obstacle contact", "#9467bd")}
 
@@ -39,13 +39,29 @@ def _series(traj: Mapping[str, np.ndarray], key: str, size: int) -> np.ndarray:
     return v if v.size == size else np.full(size, np.nan)
 
 
+def wheel_speeds(traj: Mapping[str, np.ndarray], wheels: Mapping[str, np.ndarray]
+                 ) -> np.ndarray:
+    """(T, n) each agent's faster wheel, ``max |v +- omega b / 2| / r`` (rad/s), at the
+    samples of ``traj`` ("v" complex, "phi", "omega"), with ``wheels`` the per-agent
+    ``wheel_radius`` and ``wheel_base`` (:func:`sim.scenario.dynamics.limits`); ``v`` is
+    the forward speed, the velocity along the heading."""
+    v = np.asarray(traj["v"], complex)
+    fwd = (np.exp(-1j * np.asarray(traj["phi"], float)) * v).real
+    half = 0.5 * np.asarray(traj["omega"], float) * wheels["wheel_base"]
+    return np.maximum(np.abs(fwd + half), np.abs(fwd - half)) / wheels["wheel_radius"]
+
+
 def plot_run(path: str | os.PathLike[str], scene: Scene, traj: Mapping[str, np.ndarray],
-             *, stalls: Sequence[Mapping[str, Any]] = (), dpi: int = 110) -> None:
+             *, stalls: Sequence[Mapping[str, Any]] = (),
+             wheels: Mapping[str, np.ndarray] | None = None, dpi: int = 110) -> None:
     """Write one PNG: trajectories with start/end poses, clearance, link distance and
     formation error vs t, with contacts marked on the time axes, ``stalls`` (each with
     ``start`` and ``end``, as in summary.json) shaded on the formation error, and the steps
     with a saturated actuator or a lost message (``event_saturated``,
-    ``event_messages_lost``) marked along its top.
+    ``event_messages_lost``) marked along its top. For differential-drive robots
+    (``wheels``: the per-agent ``wheel_radius``, ``wheel_base`` and ``max_wheel_speed`` of
+    :func:`sim.scenario.dynamics.limits`, and "v", "omega" in ``traj``) two more time axes:
+    each agent's faster wheel against its limit, and the headings.
 
     ``traj`` keys: "t" (T,), "p" (T, n) complex, "phi" (T, n); "tc" (S,),
     "min_clear_agents", "min_clear_obstacles", "max_link_d" (S,); "formation_error" (T,),
@@ -66,13 +82,24 @@ def plot_run(path: str | os.PathLike[str], scene: Scene, traj: Mapping[str, np.n
     if ck.size != ct.size:
         ck = np.zeros(ct.size, int)
 
-    fig = Figure(figsize=(14.0, 7.6), dpi=dpi, layout="constrained")
+    drive = wheels is not None and "omega" in traj and "v" in traj
+    rows = 5 if drive else 3
+    fig = Figure(figsize=(14.0, 7.6 + 2.4 * (rows - 3)), dpi=dpi, layout="constrained")
     FigureCanvasAgg(fig)
-    gs = fig.add_gridspec(3, 2, width_ratios=[1.25, 1.0])
+    gs = fig.add_gridspec(rows, 2, width_ratios=[1.25, 1.0])
     ax_xy = fig.add_subplot(gs[:, 0])
     ax_c = fig.add_subplot(gs[0, 1])
     ax_l = fig.add_subplot(gs[1, 1], sharex=ax_c)
     ax_f = fig.add_subplot(gs[2, 1], sharex=ax_c)
+    time_axes = [ax_c, ax_l, ax_f]
+    if drive:
+        assert wheels is not None
+        ax_w = fig.add_subplot(gs[3, 1], sharex=ax_c)
+        ax_h = fig.add_subplot(gs[4, 1], sharex=ax_c)
+        _wheels(ax_w, scene, t, wheel_speeds({**traj, "phi": phi}, wheels),
+                np.asarray(wheels["max_wheel_speed"], float))
+        _headings(ax_h, scene, t, phi)
+        time_axes += [ax_w, ax_h]
     n_contacts = ", ".join(f"{(ck == k).sum()} {_KIND[k][0].split()[0]}" for k in (0, 1)
                            if (ck == k).any()) or "none"
     fig.suptitle(f"{scene.name}: t = 0 .. {t[-1] if t.size else 0:g} s, {p.shape[1]} agents, "
@@ -87,13 +114,14 @@ def plot_run(path: str | os.PathLike[str], scene: Scene, traj: Mapping[str, np.n
         ax_f.axvspan(float(stall["start"]), float(stall["end"]), color="C3", alpha=0.15,
                      lw=0, label="stall" if k == 0 else None)
     _event_rugs(ax_f, tc, traj)
-    _contact_rugs((ax_c, ax_l, ax_f), ct, ck)
+    _contact_rugs(tuple(time_axes), ct, ck)
     if tc.size:
         ax_c.set_xlim(float(tc.min()), float(max(tc.max(), tc.min() + 1e-9)))
     elif t.size:
         ax_c.set_xlim(float(t.min()), float(max(t.max(), t.min() + 1e-9)))
-    for ax in (ax_c, ax_l):
+    for ax in time_axes[:-1]:
         ax.tick_params(labelbottom=False)
+        ax.set_xlabel("")
 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi)
@@ -226,6 +254,38 @@ def _formation_error(ax: Axes, t: np.ndarray, ferr: np.ndarray) -> None:
     ax.set_ylabel("formation error")
     ax.set_xlabel("t [s]")
     ax.set_title("formation error |p - Pi p| / |Pi p - mean(p) 1| (log)")
+
+
+def _agent_colours(scene: Scene, n: int) -> np.ndarray:
+    cols = np.asarray(scene.colours, float).reshape(-1, 3) / 255.0
+    return np.array([cols[i] if i < len(cols) else (0.2, 0.2, 0.2) for i in range(n)])
+
+
+def _wheels(ax: Axes, scene: Scene, t: np.ndarray, speed: np.ndarray,
+            limit: np.ndarray) -> None:
+    """Each agent's faster wheel (rad/s) and the wheels' limit (one dashed line per
+    distinct limit)."""
+    cols = _agent_colours(scene, speed.shape[1])
+    for i in range(speed.shape[1]):
+        ax.plot(t, speed[:, i], lw=0.9, color=cols[i])
+    for k, lim in enumerate(np.unique(limit[np.isfinite(limit)])):
+        ax.axhline(lim, color="#d62728", ls="--", lw=1,
+                   label=f"max_wheel_speed = {lim:g} rad/s" if k < 3 else None)
+    top = max(float(np.nanmax(speed, initial=0.0)), float(np.max(limit, initial=0.0)))
+    ax.set_ylim(0.0, 1.08 * top if top > 0 else 1.0)
+    ax.set_ylabel("wheel speed [rad/s]")
+    ax.set_title("faster wheel of each robot |v +- omega b / 2| / r")
+
+
+def _headings(ax: Axes, scene: Scene, t: np.ndarray, phi: np.ndarray) -> None:
+    """Each agent's heading, unwrapped (rad)."""
+    cols = _agent_colours(scene, phi.shape[1])
+    un = np.unwrap(phi, axis=0) if phi.size else phi
+    for i in range(phi.shape[1]):
+        ax.plot(t, un[:, i], lw=0.9, color=cols[i])
+    ax.set_ylabel("heading [rad]")
+    ax.set_xlabel("t [s]")
+    ax.set_title("heading of each robot (unwrapped)")
 
 
 #: Disturbance events marked along the top of the formation error axis, when recorded.

@@ -80,3 +80,30 @@ def test_frames_at_exact_times_interpolated_between_steps(data_dir, monkeypatch)
     assert frames.poster is not None
     assert np.array_equal(frames.poster, writer.images[2 * count // 3][:, :, ::-1])
     assert not np.array_equal(frames.poster, writer.images[2 * count // 3])
+
+
+def test_a_differential_drive_run_counts_wheel_saturation_in_the_hud(root, tmp_path,
+                                                                     monkeypatch):
+    # theorem1_swap_unicycle with wheels a third as fast: they saturate from the start
+    from sim.pipeline.runner import run
+
+    text = (root / "scenarios" / "theorem1_swap_unicycle.yaml").read_text()
+    path = tmp_path / "slow_wheels.yaml"
+    path.write_text(text.replace("max_wheel_speed: 12.0", "max_wheel_speed: 4.0"))
+    setup = load(path).build()
+    setup = dataclasses.replace(setup, duration=0.5,
+                                video=setup.video.model_copy(update={"size": (320, 192)}))
+    huds: list[dict[str, str]] = []
+    draw = Renderer.draw
+
+    def spy(self, frame, order="rgb"):
+        huds.append(dict(frame.hud))
+        return draw(self, frame, order)
+
+    monkeypatch.setattr(Renderer, "draw", spy)
+    result = run(setup, video=tmp_path / "v.mp4")
+    count = result.summary["dynamics"]["wheel_saturated"]["agent_substeps"]
+    assert count > 0
+    shown = [int(h["wheels saturated"].split()[0]) for h in huds]
+    assert shown == sorted(shown) and 0 < shown[-1] <= count  # so far, up to the last frame
+    # (a double-integrator run has no such line: the HUD keys of the test above)
