@@ -87,15 +87,27 @@ class Camera:
         r = max(r, 3.0 * float(self._rb.max()), 1e-6)
         return c, r
 
+    def _extent(self, p: np.ndarray) -> float:
+        """Area (m^2) of the bounding box of the agents' bounding discs (inf: none)."""
+        ok = np.isfinite(p)
+        if not ok.any():
+            return math.inf
+        q, rb = p[ok], self._rb[ok]
+        return float(((q.real + rb).max() - (q.real - rb).min())
+                     * ((q.imag + rb).max() - (q.imag - rb).min()))
+
     def update(self, p: np.ndarray, dt: float | None) -> None:
         """Move to the frame with agent positions ``p`` (non-finite ones are ignored), ``dt``
         seconds after the previous one (None: the first frame, no smoothing)."""
         if self.mode is None:  # "auto": decided once, on the first frame
             _, r = self._formation_radius(p)
             b = self.bounds
-            # size-independent: formation diameter against the bounds' geometric-mean side
-            frac = 2 * r / math.sqrt((b[2] - b[0]) * (b[3] - b[1]))
-            self.mode = "follow" if frac < 0.25 else "fit"
+            area = (b[2] - b[0]) * (b[3] - b[1])
+            # size-independent: formation diameter against the bounds' geometric-mean side,
+            # or (a fleet that travels, whose bounds are mostly its path) the boxes'
+            # bounding box against the bounds' area
+            frac = 2 * r / math.sqrt(area)
+            self.mode = "follow" if frac < 0.25 or self._extent(p) < area / 16 else "fit"
         if self.mode == "fit":
             self.centre, self.scale = self._fit_c, self._fit_s
             self._keep_in_view(p)

@@ -46,13 +46,16 @@ class Scene:
     the maintained (communication) pairs, coloured by their distance against r_m, R_m.
     ``bounds`` (xmin, ymin, xmax, ymax) is the world box the run is expected to cover.
     ``camera``: "fit" shows ``bounds``; "follow" centres on the agents' centroid with the
-    formation's bounding disc at ~60 % of the frame's shorter side (zoom held while it is
-    within 48-75 %); "auto" follows when the formation's diameter on the first frame is
-    under 25 % of the bounds' geometric-mean side (bounds >= 4x the formation), and fits
-    otherwise (a fixed view is also cheaper to encode). ``leaders`` (optional) get a dark
-    outline. ``deviation_scale`` (m, optional): where a swarm is drawn without details
-    (:attr:`sim.video.layers.View.detailed`), each box is coloured by its frame's
-    ``deviation`` on a log scale up to it; 0 keeps the agents' own colours.
+    formation's bounding disc at ~60 % of the view's shorter side (zoom held while it is
+    within 48-75 %); "auto" follows when, on the first frame, the formation's diameter is
+    under 25 % of the bounds' geometric-mean side (bounds >= 4x the formation) or its boxes'
+    bounding box covers under 1/16 of the bounds (a fleet that travels: its bounds are
+    mostly its path), and fits otherwise (a fixed view is also cheaper to encode). Both
+    keep every agent inside the view with a margin (:data:`sim.video.camera.MARGIN`).
+    ``leaders`` (optional) get a dark outline. ``deviation_scale`` (m, optional): where a
+    swarm is drawn without details (:attr:`sim.video.layers.View.detailed`), each box is
+    coloured by its frame's ``deviation`` on a log scale up to it; 0 keeps the agents' own
+    colours.
     ``projection`` (m per agent, optional): for robots driven through a point ahead of their
     centre (docs/robots.md), that point is marked with a dot; empty draws none.
     ``target`` (optional, (n,) complex): where the prediction puts each agent at the end of the run

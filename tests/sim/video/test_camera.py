@@ -77,3 +77,19 @@ def test_every_agent_stays_in_view_with_the_margin(camera, make_scene, make_fram
     assert all(run())
     monkeypatch.setattr(Camera, "_keep_in_view", lambda self, p: None)
     assert not all(run())  # negative control
+
+
+def test_auto_camera_follows_a_fleet_that_travels(make_scene, make_frame):
+    """A compact fleet whose bounds are mostly its path (a convoy down a 30 m aisle: its
+    diameter 40 % of the bounds' geometric-mean side, which alone would fit, its boxes'
+    bounding box 5 % of their area) is followed; the same fleet in bounds it fills is
+    fitted."""
+    scene, beta = make_scene(camera="auto", n=2)  # two boxes 3 m apart along x
+    long = Scene(**{**scene.__dict__, "bounds": (-2.0, -2.0, 28.0, 2.0)})
+    r = Renderer(long, (640, 480))
+    r.draw(make_frame(long, beta, 0.0))
+    assert r.camera.mode == "follow"
+    tight = Scene(**{**scene.__dict__, "bounds": (-2.0, -2.0, 6.0, 2.0)})
+    r2 = Renderer(tight, (640, 480))
+    r2.draw(make_frame(tight, beta, 0.0))
+    assert r2.camera.mode == "fit"
