@@ -305,3 +305,31 @@ def test_layers_run_with_the_cyclic_gc_paused(make_scene):
     with pytest.raises(RuntimeError, match="layer"):
         r.draw(frame)
     assert gc.isenabled()
+
+
+def test_the_predicted_formation_is_drawn_faintly_in_the_first_seconds(make_scene):
+    """Scene.target's outlines show at t = 0, fainter later, gone after target_seconds;
+    a scene without a target draws nothing there."""
+    scene, beta = make_scene(obstacles=False, links=False)
+    target = beta + 4.0 + 2.0j  # clear of the boxes
+    with_target = Scene(**{**scene.__dict__, "target": target, "camera": "fit"})
+    r = Renderer(with_target, (640, 480))
+    plain = Renderer(scene, (640, 480))
+
+    def ink(renderer: Renderer, t: float) -> int:
+        img = renderer.draw(Frame(t=t, p=beta, phi=np.zeros(beta.size))).astype(int)
+        # the box around the targets' boxes (world y up: its top is the larger y)
+        lo = complex(target.real.min() - 1, target.imag.min() - 1)
+        hi = complex(target.real.max() + 1, target.imag.max() + 1)
+        x0, y1 = np.clip(renderer.camera.world_to_screen(lo).astype(int), 0, None)
+        x1, y0 = np.clip(renderer.camera.world_to_screen(hi).astype(int), 0, None)
+        patch = img[y0:y1, x0:x1]
+        return int(np.abs(patch - np.array(BACKGROUND)).sum(axis=2).clip(0, 60).sum())
+
+    grid_only = ink(plain, 0.0)
+    early, late = ink(r, 0.0), ink(r, 3.0)
+    assert early > late > grid_only
+    r.reset()
+    assert ink(r, with_target.target_seconds + 0.1) == grid_only
+    with pytest.raises(ValueError, match=r"Scene\.target"):
+        Scene(**{**scene.__dict__, "target": target[:2]})
