@@ -32,8 +32,10 @@ def stall_alert(since: float) -> str:
     return f"STALL since {since:.1f} s: held at a barrier, error falls slower than predicted"
 
 
-def scene(setup: Setup) -> Scene:
-    """The static picture of a scenario, for the renderer and the plots."""
+def scene(setup: Setup, target: bool = False) -> Scene:
+    """The static picture of a scenario, for the renderer and the plots; ``target``: with
+    the predicted final formation (the run's video draws it; it costs a prediction, 2 s
+    at 10,000 agents)."""
     s, g, o = setup, setup.gains, setup.obstacles
     return Scene(name=s.name, lengths=s.lengths, widths=s.widths, colours=s.colours,
                  obstacles_c=o.c, obstacles_phi=o.phi, obstacles_l=o.l, obstacles_w=o.w,
@@ -41,7 +43,7 @@ def scene(setup: Setup) -> Scene:
                  R_m=g.R_m, bounds=_bounds(s), camera=s.video.camera,
                  trail_seconds=s.video.trail, deviation_scale=_deviation_scale(s),
                  projection=limits(s.dynamics).get("projection", np.zeros(0)),
-                 target=_target(s))
+                 target=_target(s) if target else np.zeros(0, complex))
 
 
 def _target(s: Setup) -> np.ndarray:
@@ -205,7 +207,7 @@ def open_video(stack: contextlib.ExitStack[bool | None], setup: Setup,
     are closed by ``stack`` (the MP4 appears when it closes without an exception)."""
     w, h = setup.video.size
     size = (int(w), int(h))
-    renderer = Renderer(scene(setup), size=size)
+    renderer = Renderer(scene(setup, target=True), size=size)
     stack.callback(renderer.close)
     writer = stack.enter_context(VideoWriter(path, fps=setup.video.fps, size=size,
                                              quality=setup.video.quality, channels="bgr"))

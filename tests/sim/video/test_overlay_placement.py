@@ -54,7 +54,7 @@ def _replay(path: Path, seconds: float) -> tuple[list, list, Renderer, int]:
     over a box, the times an agent was within the margin of the view's edge, the renderer,
     and the number of frames the predicted formation was drawn in."""
     setup = load(path).build()
-    renderer = Renderer(scene(setup), tuple(int(v) for v in setup.video.size))
+    renderer = Renderer(scene(setup, target=True), tuple(int(v) for v in setup.video.size))
     covered: list[tuple[float, str]] = []
     outside: list[float] = []
     target = [0]
