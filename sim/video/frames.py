@@ -15,6 +15,7 @@ from controllers.avoidance import mu3_bound
 from controllers.laplacian import FormationFit
 from sim.core.info import StepInfo
 from sim.core.io import atomic_path
+from sim.diagnose.prediction import final_formation, predict
 from sim.scenario import Setup
 from sim.scenario.dynamics import limits
 from sim.video.renderer import Renderer
@@ -31,15 +32,28 @@ def stall_alert(since: float) -> str:
     return f"STALL since {since:.1f} s: held at a barrier, error falls slower than predicted"
 
 
-def scene(setup: Setup) -> Scene:
-    """The static picture of a scenario, for the renderer and the plots."""
+def scene(setup: Setup, target: bool = False) -> Scene:
+    """The static picture of a scenario, for the renderer and the plots; ``target``: with
+    the predicted final formation (the run's video draws it; it costs a prediction, 2 s
+    at 10,000 agents)."""
     s, g, o = setup, setup.gains, setup.obstacles
     return Scene(name=s.name, lengths=s.lengths, widths=s.widths, colours=s.colours,
                  obstacles_c=o.c, obstacles_phi=o.phi, obstacles_l=o.l, obstacles_w=o.w,
                  sensing=s.law.sensing, links=s.links, r_a=g.r_a, R_a=g.R_a, r_m=g.r_m,
                  R_m=g.R_m, bounds=_bounds(s), camera=s.video.camera,
                  trail_seconds=s.video.trail, deviation_scale=_deviation_scale(s),
-                 projection=limits(s.dynamics).get("projection", np.zeros(0)))
+                 projection=limits(s.dynamics).get("projection", np.zeros(0)),
+                 target=_target(s) if target else np.zeros(0, complex))
+
+
+def _target(s: Setup) -> np.ndarray:
+    """Where the prediction puts each agent at the end of the run (a leaderless formation
+    after its drift); none where it predicts nothing (an agent leaves the law)."""
+    pred = predict(s)
+    if pred.leave_law or not pred.p.size or not np.isfinite(pred.p).all():
+        return np.zeros(0, complex)
+    centroid, _, _ = final_formation(pred, s.duration)
+    return pred.p - pred.p.mean() + centroid
 
 
 def _deviation_scale(s: Setup) -> float:
@@ -51,8 +65,13 @@ def _deviation_scale(s: Setup) -> float:
 
 
 def _bounds(s: Setup) -> tuple[float, float, float, float]:
-    """World box the run is expected to cover: starts, obstacles, leader paths, drift."""
-    pts = [s.p0, s.obstacles.c]
+    """World box the run is expected to cover: starts, obstacles (their corners: a disc of a
+    long rack's diagonal would pad every side by its length), leader paths, drift."""
+    o = s.obstacles
+    corners = (o.c[:, None] + np.exp(1j * o.phi)[:, None]
+               * (np.array([0.5, -0.5, -0.5, 0.5]) * o.l[:, None]
+                  + 1j * np.array([0.5, 0.5, -0.5, -0.5]) * o.w[:, None]))
+    pts = [s.p0, corners]
     ts = np.linspace(0.0, s.duration, 50)
     for _, traj in s.leaders:
         pts.append(np.array([traj.reference(t)[0] for t in ts], complex))
@@ -63,8 +82,6 @@ def _bounds(s: Setup) -> tuple[float, float, float, float]:
             pts.append(s.p0 + vbar * s.duration)
     z = np.concatenate([np.ravel(x) for x in pts])
     r = float(np.max(np.hypot(s.lengths, s.widths), initial=0.0))
-    if len(s.obstacles):
-        r = max(r, float(np.max(np.hypot(s.obstacles.l, s.obstacles.w))))
     return (float(z.real.min() - r), float(z.imag.min() - r),
             float(z.real.max() + r), float(z.imag.max() + r))
 
@@ -95,10 +112,16 @@ class Frames:
         self.poster: np.ndarray | None = None
         self._fit = FormationFit(setup.law.beta)
 
-    def advance(self, info: StepInfo, worst_entry: float = 0.0) -> None:
+    def advance(self, info: StepInfo, worst_entry: float = 0.0,
+                wheel_saturated: int | None = None) -> None:
         """The control step ``info``: draw and write every frame due by its time,
         interpolating from the previous step. ``worst_entry`` is the largest closing speed
-        into R_a so far (m/s, the step recorder's), for the HUD's mu3 needed."""
+        into R_a so far (m/s, the step recorder's), for the HUD's mu3 needed;
+        ``wheel_saturated`` the agent-substeps so far in which differential-drive wheels
+        were scaled to their limit (summary.json's ``dynamics.wheel_saturated``; None: not
+        a differential-drive run)."""
+        if wheel_saturated is not None:
+            self.events["wheel_saturated"] = float(wheel_saturated)
         t, p, phi = info.t, info.p, info.phi
         self.peak_speed = max(self.peak_speed, float(np.max(np.abs(info.v), initial=0.0)))
         self.worst_entry = max(self.worst_entry, worst_entry)
@@ -149,13 +172,15 @@ class Frames:
         }
 
     def _disturbed(self) -> dict[str, str]:
-        """HUD lines of the disturbances that act: saturated agent-steps and messages lost
-        so far, the failed agents."""
+        """HUD lines of the disturbances and limits that act: saturated agent-steps, wheels
+        saturated (agent-substeps) and messages lost so far, the failed agents."""
         out = {}
         if "saturated" in self.events:
             out["saturated"] = f"{int(self.events['saturated'])} agent-steps"
         if "messages_lost" in self.events:
             out["messages lost"] = str(int(self.events["messages_lost"]))
+        if "wheel_saturated" in self.events:
+            out["wheels saturated"] = f"{int(self.events['wheel_saturated'])} agent-substeps"
         if self.failed.any():
             names = [self.setup.names[i] for i in np.flatnonzero(self.failed)]
             out["failed"] = ", ".join(names[:4]) + (" ..." if len(names) > 4 else "")
@@ -182,7 +207,7 @@ def open_video(stack: contextlib.ExitStack[bool | None], setup: Setup,
     are closed by ``stack`` (the MP4 appears when it closes without an exception)."""
     w, h = setup.video.size
     size = (int(w), int(h))
-    renderer = Renderer(scene(setup), size=size)
+    renderer = Renderer(scene(setup, target=True), size=size)
     stack.callback(renderer.close)
     writer = stack.enter_context(VideoWriter(path, fps=setup.video.fps, size=size,
                                              quality=setup.video.quality, channels="bgr"))
