@@ -25,6 +25,7 @@ from sim.core.errors import ExitCode
 from sim.core.provenance import provenance
 from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads, read_text
 from sim.sweep.report import DEFAULT_FORMATION_TOLERANCE, write_report
+from sim.video.movie import size_problem
 from sim.video.scene import CAMERAS
 
 __all__ = ["REPORT_FILE", "CompareReport", "compare"]
@@ -70,10 +71,9 @@ def _check(runs: Any, workers: Any, pane: tuple[int, int], camera: str | None) -
         if value is not None and (isinstance(value, bool) or not isinstance(value, int)
                                   or value < 1):
             raise CompareError(f"{name}: got {value!r}; allowed: an integer >= 1")
-    w, h = pane
-    if w % 16 or h % 16 or w < 64 or h < 48:
-        raise CompareError(f"--size: got {w}x{h}; allowed: a pane size whose sides are "
-                           "multiples of 16 (H.264), at least 64x48, e.g. 640x368")
+    problem = size_problem(pane, "a pane size", "640x368")
+    if problem is not None:
+        raise CompareError(f"--size: {problem}")
 
 
 def _load(path: str | os.PathLike[str]) -> tuple[str, Scenario]:

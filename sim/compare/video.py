@@ -5,16 +5,16 @@ Drawn after the runs, from each controller's run 0 trajectory (sampled at the sc
 poses interpolated linearly between the samples around it. Every pane is a
 :class:`~sim.video.renderer.Renderer` of the same :class:`~sim.video.scene.Scene` (its
 title the controller), on bounds covering every run, and every renderer looks through one
-:class:`SharedCamera`, moved once per frame on all the runs' agents together (fit or
-follow as the scenario's ``video.camera`` says): the same world window in every pane at
-every instant. Each renderer draws on its own part of one wide surface
-(:meth:`Renderer.draw_on`), keeping its own trails and contact flashes.
+:class:`~sim.video.movie.SharedCamera`, moved once per frame on all the runs' agents
+together (fit or follow as the scenario's ``video.camera`` says): the same world window in
+every pane at every instant. :func:`sim.video.movie.write_mp4` draws them, as it draws a
+single run's video, each renderer on its own part of one wide frame, keeping its own trails
+and contact flashes.
 """
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -24,15 +24,12 @@ import numpy as np
 from controllers.laplacian import fit_formation
 from controllers.sensing import Proximity
 from sim.scenario import Setup
-from sim.video.camera import Camera
-from sim.video.canvas import frame_surface, pixels, pygame
-from sim.video.colours import PANEL_EDGE
-from sim.video.frames import scene, write_png
+from sim.video.frames import scene
+from sim.video.movie import SharedCamera, poster_path, write_mp4
 from sim.video.renderer import Renderer
 from sim.video.scene import Frame, Scene
-from sim.video.writer import VideoWriter
 
-__all__ = ["PANE", "Pane", "SharedCamera", "describe", "write_video"]
+__all__ = ["PANE", "Pane", "describe", "write_video"]
 
 #: Default pane size (w, h) in pixels: 16:9 rounded to H.264's multiples of 16.
 PANE = (640, 368)
@@ -50,19 +47,6 @@ def _bounds(base: Scene, trajectories: Sequence[Mapping[str, np.ndarray]]
             x0, y0 = min(x0, p.real.min() - r), min(y0, p.imag.min() - r)
             x1, y1 = max(x1, p.real.max() + r), max(y1, p.imag.max() + r)
     return float(x0), float(y0), float(x1), float(y1)
-
-
-class SharedCamera(Camera):
-    """The one camera of every pane: :meth:`advance` moves it, once per frame, on the agents
-    of every run at once (so a follow camera keeps them all in view); the renderers' own
-    :meth:`update` calls leave it where it is."""
-
-    def update(self, p: np.ndarray, dt: float | None) -> None:
-        """Nothing: the panes share the camera that :meth:`advance` moves."""
-
-    def advance(self, p: np.ndarray, dt: float | None) -> None:
-        """Move to the frame whose agents (every run's, concatenated) are at ``p``."""
-        super().update(p, dt)
 
 
 @dataclass
@@ -158,37 +142,21 @@ def write_video(path: str | Path, setup: Setup, titles: Sequence[str],
     pathlib.Path
         The poster's path.
     """
-    w, h = pane
-    k = len(titles)
     fps = setup.video.fps
     count = int(np.floor(setup.duration * fps + 1e-9))
-    poster_at, poster = (2 * count) // 3, None
-    canvas = frame_surface((k * w, h), "bgr")
-    pg = pygame()
-    subs = [canvas.subsurface(pg.Rect(i * w, 0, w, h)) for i in range(k)]
-    shared, panes = _panes(setup, titles, trajectories, (w, h), camera)
-    with contextlib.ExitStack() as stack:
-        for p in panes:
-            stack.callback(p.renderer.close)
-        writer = stack.enter_context(VideoWriter(path, fps=fps, size=(k * w, h),
-                                                 quality=setup.video.quality,
-                                                 channels="bgr"))
+    shared, panes = _panes(setup, titles, trajectories, pane, camera)
+
+    def frames() -> Iterator[list[Frame]]:
         for m in range(count):
-            tf = m / fps
-            frames = [p.frame(tf, setup.duration) for p in panes]
-            shared.advance(np.concatenate([f.p for f in frames]), None if m == 0 else 1 / fps)
-            for sub, p, f in zip(subs, panes, frames, strict=True):
-                p.renderer.draw_on(sub, f)
-            for i in range(1, k):  # a rule between the panes
-                pg.draw.line(canvas, PANEL_EDGE, (i * w, 0), (i * w, h - 1), 2)
-            image = pixels(canvas)
-            writer.append(image)
-            if m == poster_at:
-                poster = np.ascontiguousarray(image[:, :, ::-1])
-    out = Path(path).with_suffix(".poster.png")
-    if poster is not None:
-        write_png(out, poster)
-    return out
+            yield [p.frame(m / fps, setup.duration) for p in panes]
+
+    try:
+        write_mp4(path, [p.renderer for p in panes], frames(), fps=fps,
+                  quality=setup.video.quality, poster_index=(2 * count) // 3, camera=shared)
+    finally:
+        for p in panes:
+            p.renderer.close()
+    return poster_path(path)
 
 
 def describe(titles: Sequence[str], pane: tuple[int, int]) -> dict[str, Any]:

@@ -1,9 +1,13 @@
-"""``sim.run``: one scenario from start to end, with its files (summary, trajectory, video,
-plot), built on :class:`sim.pipeline.simulation.Simulation`."""
+"""``sim.run``: one scenario from start to end, with its files (summary, trajectory, frame
+record, video, plot), built on :class:`sim.pipeline.simulation.Simulation`.
+
+The video is drawn after the run from its frame record (:mod:`sim.video.record`), the one
+path ``rectform render`` takes too: a run that is only recorded can be drawn later, and
+drawing it again never simulates.
+"""
 
 from __future__ import annotations
 
-import contextlib
 import sys
 import threading
 from pathlib import Path
@@ -12,7 +16,9 @@ from typing import Any
 from sim.pipeline.simulation import Simulation, SimulationError, resolve
 from sim.record.results import Result
 from sim.scenario import Scenario, Setup
-from sim.video.frames import Frames, open_video, scene, write_png
+from sim.video.frames import Frames, scene
+from sim.video.record import FILE as FRAMES_FILE
+from sim.video.record import FrameRecord
 
 #: Seconds the first step of a run with progress may take before the run says why.
 SLOW_FIRST_STEP = 3.0
@@ -30,9 +36,10 @@ def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
     seed : int, optional
         Overrides the scenario's seed (reproduces one run of a sweep).
     out : path, optional
-        Folder for ``summary.json`` and ``trajectory.npz`` (written atomically).
+        Folder for ``summary.json``, ``trajectory.npz`` and the frame record
+        ``frames.npz`` (written atomically).
     video : path, optional
-        MP4 to write (streamed, atomically; none is left behind if the run fails).
+        MP4 to write, with its poster (atomically; none when the run fails).
     plot : path, optional
         PNG of trajectories and metrics.
     progress : bool
@@ -49,27 +56,59 @@ def run(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
         (``"interrupted"``, raised as ``KeyboardInterrupt(result)`` after the files are
         written); what was recorded until then is kept and written.
     """
+    result, frames = simulate(scenario, seed=seed, out=out, progress=progress,
+                              margins=margins, frames=video is not None)
+    draw(result, frames, video, plot)
+    return result
+
+
+def simulate(scenario: str | Path | Scenario | Setup, *, seed: int | None = None,
+             out: str | Path | None = None, progress: bool = False, margins: bool = False,
+             frames: bool = False) -> tuple[Result, FrameRecord | None]:
+    """:func:`run` without its media: the result and the run's frame record, made when
+    ``frames`` or ``out`` is given (and written there), for :func:`draw` to draw."""
     sim = Simulation(resolve(scenario, seed), margins=margins)
-    setup = sim.setup
+    made = Frames(sim.setup) if frames or out is not None else None
     try:
-        with contextlib.ExitStack() as stack:
-            frames = open_video(stack, setup, video) if video is not None else None
-            _loop(sim, frames, progress)
-        if frames is not None and frames.poster is not None and video is not None:
-            write_png(Path(video).with_suffix(".poster.png"), frames.poster)
+        _loop(sim, made, progress)
     except SimulationError:
         pass  # the Simulation reports it as status "diverged"
     except KeyboardInterrupt:
         sim.interrupt()
     result = sim.result()
+    record = made.record() if made is not None else None
     if out is not None:
-        result.write(out)
-    if plot is not None and sim.recorder.k > 1:
-        from sim.video.plots import plot_run
-        plot_run(plot, scene(setup), result.trajectory, stalls=result.summary["stalls"])
+        write(out, result, record)
     if result.status == "interrupted":
         raise KeyboardInterrupt(result)
-    return result
+    return result, record
+
+
+def write(out: str | Path, result: Result, frames: FrameRecord | None) -> None:
+    """A run's files in ``out``: ``summary.json``, ``trajectory.npz`` and, where the run
+    made one, its frame record ``frames.npz``."""
+    result.write(out)
+    if frames is not None:
+        frames.write(Path(out) / FRAMES_FILE)
+
+
+def draw(result: Result, frames: FrameRecord | None, video: str | Path | None,
+         plot: str | Path | None) -> None:
+    """The media of a finished run: the MP4 ``video`` and its poster, drawn from its frame
+    record ``frames`` (none for a run that diverged), and the PNG ``plot``. Ctrl-C raises
+    ``KeyboardInterrupt(result)`` (no partial video is left)."""
+    if video is not None and frames is None:
+        raise ValueError("draw: a video needs the run's frame record (simulate(frames=True))")
+    try:
+        if video is not None and frames is not None and result.status != "diverged":
+            from sim.video.movie import draw_record
+            draw_record(frames, video)
+        if plot is not None and result.summary["steps"] > 1:
+            from sim.video.plots import plot_run
+            plot_run(plot, scene(result.setup), result.trajectory,
+                     stalls=result.summary["stalls"])
+    except KeyboardInterrupt:
+        raise KeyboardInterrupt(result) from None
 
 
 def _loop(sim: Simulation, frames: Frames | None, progress: bool) -> None:
@@ -82,8 +121,7 @@ def _loop(sim: Simulation, frames: Frames | None, progress: bool) -> None:
                 notice.cancel()
                 notice = None
             if frames is not None:
-                rec = sim.recorder
-                frames.advance(info, max(rec.worst_entry, rec.worst_entry_obstacle))
+                frames.advance(info, sim.recorder)
             if bar is not None:
                 bar.update(1)
     finally:
@@ -123,4 +161,4 @@ def _progress(total: int, name: str) -> Any:
     return tqdm(total=total + 1, desc=name, unit="step", leave=False)
 
 
-__all__ = ["Result", "SimulationError", "resolve", "run"]
+__all__ = ["Result", "SimulationError", "draw", "resolve", "run", "simulate", "write"]

@@ -1,27 +1,29 @@
 """Video frames of a run: exact times m / fps, interpolated between control steps.
 
-:func:`open_video` makes the renderer and the MP4 writer of a run; the run loop hands every
-control step to :meth:`Frames.advance`, which draws and writes the frames that fall due.
+The run loop hands every control step to :meth:`Frames.advance`, which makes the
+:class:`~sim.video.scene.Frame` s that fall due; :meth:`Frames.record` is the run's
+:class:`~sim.video.record.FrameRecord`, which :func:`sim.video.movie.draw_record` draws.
 """
 
 from __future__ import annotations
 
 import contextlib
-from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from controllers.avoidance import mu3_bound
 from controllers.laplacian import FormationFit
 from sim.core.info import StepInfo
-from sim.core.io import atomic_path
 from sim.scenario import Setup
 from sim.scenario.dynamics import limits
-from sim.video.renderer import Renderer
+from sim.video.record import FrameRecord
 from sim.video.scene import Frame, Scene
-from sim.video.writer import VideoWriter
 
-__all__ = ["Frames", "open_video", "scene", "stall_alert", "write_png"]
+if TYPE_CHECKING:
+    from sim.record.metrics import StepRecorder
+
+__all__ = ["Frames", "scene", "stall_alert"]
 
 
 def stall_alert(since: float) -> str:
@@ -72,48 +74,34 @@ def _bounds(s: Setup) -> tuple[float, float, float, float]:
 class Frames:
     """Video frames at exact times m / fps, interpolated between control steps.
 
-    ``poster`` is the RGB frame two thirds into the run (the README's picture), once drawn.
+    The HUD's figures so far (clearance, links lost, peak speed, worst entry, disturbance
+    events) are the step recorder's (:class:`~sim.record.metrics.StepRecorder`), read at
+    the frames' times; ``frames`` are those made so far.
     """
 
-    def __init__(self, setup: Setup, renderer: Renderer, writer: VideoWriter) -> None:
+    def __init__(self, setup: Setup) -> None:
         self.setup = setup
-        self.renderer = renderer
-        self.writer = writer
+        self.scene = scene(setup)
         self.fps = setup.video.fps
         self.count = int(np.floor(setup.duration * self.fps + 1e-9))
-        self.m = 0
+        self.frames: list[Frame] = []
         self.prev: tuple[float, np.ndarray, np.ndarray] | None = None
         self.contacts = 0  # pymunk's, so far
         self.min_clear = np.inf  # pymunk's, agents and obstacles, so far
-        self.lost = np.zeros(len(setup.links), bool)  # links that reached R_m, so far
         self._pending: list[complex] = []  # contact points not yet shown
-        self.events: dict[str, float] = {}  # saturated agent-steps, messages lost, so far
-        self.failed = np.zeros(0, bool)
-        self.peak_speed = 0.0  # the largest |v| of any agent, so far
-        self.worst_entry = 0.0  # the largest closing speed into R_a, so far
-        self.poster_index = (2 * self.count) // 3  # README picture: well into the run
-        self.poster: np.ndarray | None = None
         self._fit = FormationFit(setup.law.beta)
 
-    def advance(self, info: StepInfo, worst_entry: float = 0.0) -> None:
-        """The control step ``info``: draw and write every frame due by its time,
-        interpolating from the previous step. ``worst_entry`` is the largest closing speed
-        into R_a so far (m/s, the step recorder's), for the HUD's mu3 needed."""
+    def advance(self, info: StepInfo, recorder: StepRecorder) -> None:
+        """The control step ``info``, once ``recorder`` has recorded it: make every frame
+        due by its time, interpolating from the previous step."""
         t, p, phi = info.t, info.p, info.phi
-        self.peak_speed = max(self.peak_speed, float(np.max(np.abs(info.v), initial=0.0)))
-        self.worst_entry = max(self.worst_entry, worst_entry)
-        clr = info.clearance
-        self.min_clear = min(self.min_clear, np.min(clr.d, initial=np.inf),
-                             np.min(clr.od, initial=np.inf))
+        k = recorder.k - 1  # this step's column of the recorder's series
+        self.min_clear = min(self.min_clear, recorder.data["pm_clear_agents"][k],
+                             recorder.data["pm_clear_obstacles"][k])
         self.contacts += len(info.contacts)
-        self.lost |= info.near.link_d >= self.setup.gains.R_m
-        for key in ("saturated", "messages_lost"):
-            if key in info.events:
-                self.events[key] = self.events.get(key, 0.0) + info.events[key]
-        self.failed = info.failed
         self._pending.extend(c.point for c in info.contacts)
-        while self.m < self.count and self.m / self.fps <= t + 1e-9:
-            tf = self.m / self.fps
+        while len(self.frames) < self.count and len(self.frames) / self.fps <= t + 1e-9:
+            tf = len(self.frames) / self.fps
             if self.prev is None or t == self.prev[0]:
                 pf, phif = p, phi
             else:
@@ -121,69 +109,51 @@ class Frames:
                 w = (tf - t0) / (t - t0)
                 pf, phif = p0 + w * (p - p0), phi0 + w * (phi - phi0)
             w1, w2, err = self._fit(pf)
-            frame = Frame(t=tf, p=pf, phi=phif, link_d=info.observation.near.link_d,
-                          avoid_active=info.report.active,
-                          contacts=np.array(self._pending, complex), hud=self._hud(err),
-                          alert=None if info.stalled_since is None
-                          else stall_alert(info.stalled_since),
-                          failed=info.failed,
-                          deviation=np.abs(pf - (w1 * self.setup.law.beta + w2)))
+            self.frames.append(Frame(
+                t=tf, p=pf, phi=phif, link_d=info.observation.near.link_d,
+                avoid_active=info.report.active, contacts=np.array(self._pending, complex),
+                hud=self._hud(err, recorder, info.failed),
+                alert=None if info.stalled_since is None else stall_alert(info.stalled_since),
+                failed=info.failed, deviation=np.abs(pf - (w1 * self.setup.law.beta + w2))))
             self._pending = []  # a contact flashes once, in the first frame after it
-            self._write(self.renderer.draw(frame, order=self.writer.channels))
         self.prev = (t, p, phi)
 
-    def _hud(self, error: np.ndarray) -> dict[str, str]:
+    def record(self) -> FrameRecord:
+        """The frames made so far with the scene and the scenario's video settings."""
+        v = self.setup.video
+        w, h = v.size
+        return FrameRecord(scene=self.scene, frames=self.frames, fps=self.fps,
+                           size=(int(w), int(h)), quality=v.quality, count=self.count)
+
+    def _hud(self, error: np.ndarray, recorder: StepRecorder,
+             failed: np.ndarray) -> dict[str, str]:
         """The HUD lines of a frame with formation error ``error``: the figures of the run's
         table so far (peak speed; the mu3 the worst entry into R_a needed, v^2 / (4 (R_a -
         r_a)), beside the one set)."""
         g = self.setup.gains
+        entry = max(recorder.worst_entry, recorder.worst_entry_obstacle)
         return {
             "formation error": f"{float(error):.3g}",
             "min clearance": (f"{self.min_clear:.3f} m" if np.isfinite(self.min_clear)
                               else f"> {self.setup.clearance_radius:g} m"),
             "contacts": str(self.contacts),
-            "links lost": str(int(self.lost.sum())),
-            "peak speed": f"{self.peak_speed:.2f} m/s",
-            "mu3 needed / set": f"{mu3_bound(self.worst_entry, g.r_a, g.R_a):.3g} / {g.mu3:g}",
-            **self._disturbed(),
+            "links lost": str(int(recorder.lost.sum())),
+            "peak speed": f"{recorder.peak_speed['value']:.2f} m/s",
+            "mu3 needed / set": f"{mu3_bound(entry, g.r_a, g.R_a):.3g} / {g.mu3:g}",
+            **self._disturbed(recorder, failed),
         }
 
-    def _disturbed(self) -> dict[str, str]:
+    def _disturbed(self, recorder: StepRecorder, failed: np.ndarray) -> dict[str, str]:
         """HUD lines of the disturbances that act: saturated agent-steps and messages lost
-        so far, the failed agents."""
+        so far (the recorder's per-step series, summed), the failed agents."""
         out = {}
-        if "saturated" in self.events:
-            out["saturated"] = f"{int(self.events['saturated'])} agent-steps"
-        if "messages_lost" in self.events:
-            out["messages lost"] = str(int(self.events["messages_lost"]))
-        if self.failed.any():
-            names = [self.setup.names[i] for i in np.flatnonzero(self.failed)]
+        events = {key: int(series[: recorder.k].sum())
+                  for key, series in recorder.events.items()}
+        if "saturated" in events:
+            out["saturated"] = f"{events['saturated']} agent-steps"
+        if "messages_lost" in events:
+            out["messages lost"] = str(events["messages_lost"])
+        if failed.any():
+            names = [self.setup.names[i] for i in np.flatnonzero(failed)]
             out["failed"] = ", ".join(names[:4]) + (" ..." if len(names) > 4 else "")
         return out
-
-    def _write(self, image: np.ndarray) -> None:
-        self.writer.append(image)
-        if self.m == self.poster_index:
-            self.poster = (image if self.writer.channels == "rgb"
-                           else np.ascontiguousarray(image[:, :, ::-1]))
-        self.m += 1
-
-
-def write_png(path: str | Path, image: np.ndarray) -> None:
-    """Write an (h, w, 3) uint8 RGB image as a PNG, atomically."""
-    import imageio.v3 as iio
-    with atomic_path(path) as tmp:
-        iio.imwrite(tmp, image, extension=".png")
-
-
-def open_video(stack: contextlib.ExitStack[bool | None], setup: Setup,
-               path: str | Path) -> Frames:
-    """The frames of ``setup``'s video into the MP4 ``path``; the renderer and the writer
-    are closed by ``stack`` (the MP4 appears when it closes without an exception)."""
-    w, h = setup.video.size
-    size = (int(w), int(h))
-    renderer = Renderer(scene(setup), size=size)
-    stack.callback(renderer.close)
-    writer = stack.enter_context(VideoWriter(path, fps=setup.video.fps, size=size,
-                                             quality=setup.video.quality, channels="bgr"))
-    return Frames(setup, renderer, writer)

@@ -31,6 +31,7 @@ def test_unwritable_says_why_and_creates_nothing(tmp_path: Path) -> None:
     (["run", "{scenario}", "--video", "{bad}/x.mp4"], "--video"),
     (["sweep", "{scenario}", "--runs", "2", "--out", "{bad}"], "--out"),
     (["compare", "{scenario}", "--out", "{bad}"], "--out"),
+    (["render", "{scenario}", "--video", "{bad}/x.mp4"], "--video"),
 ])
 def test_unwritable_outputs_exit_2_before_any_run(tmp_path, data_dir, capsys, monkeypatch,
                                                   command, option):

@@ -117,6 +117,40 @@ def test_only_changed_draws_a_video_again_only_when_its_record_moved(data_dir, t
     assert read_record(rec)["summary"]["trajectory_sha256"] != "0" * 64
 
 
+def test_only_changed_simulates_each_scenario_once(data_dir, tmp_path, capsys, monkeypatch):
+    import sim.pipeline.runner
+    from sim.pipeline.simulation import Simulation
+
+    made: list[str] = []
+
+    class Counted(Simulation):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append(self.setup.name)
+
+    monkeypatch.setattr(sim.pipeline.runner, "Simulation", Counted)
+    scen, vids = tmp_path / "s", tmp_path / "v"
+    scen.mkdir()
+    text = (data_dir / "tiny.yaml").read_text()
+    (scen / "tiny.yaml").write_text(text)
+    (scen / "other.yaml").write_text(text.replace("name: tiny", "name: other"))
+    args = ["run", str(scen), "--video-dir", str(vids), "--no-progress", "--only-changed",
+            "--size", "160x128"]
+    assert main(args) == 0
+    assert sorted(made) == ["other", "tiny"]  # both drawn, each simulated once
+    stamps = {n: (vids / f"{n}.mp4").stat().st_mtime_ns for n in ("tiny", "other")}
+    (scen / "other.yaml").write_text(text.replace("name: tiny", "name: other")
+                                     .replace("radius: 2.0", "radius: 2.2"))
+    made.clear()
+    capsys.readouterr()
+    assert main(args) == 0
+    assert sorted(made) == ["other", "tiny"]  # the edited one too: once, then drawn
+    out = capsys.readouterr().out
+    assert "tiny: media unchanged" in out and "other: media unchanged" not in out
+    assert (vids / "tiny.mp4").stat().st_mtime_ns == stamps["tiny"]
+    assert (vids / "other.mp4").stat().st_mtime_ns != stamps["other"]
+
+
 def test_media_are_not_current_without_their_files(tiny, tmp_path):
     setup, summary = tiny
     video = tmp_path / "tiny.mp4"

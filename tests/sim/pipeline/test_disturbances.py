@@ -263,34 +263,18 @@ def test_wind_pushes_by_heading_and_size() -> None:
     assert len(set(np.round(np.abs(push), 9))) > 1  # headings differ: forces differ
 
 
-
-class _Images:
-    """Takes the frames a VideoWriter would encode."""
-
-    channels = "rgb"
-
-    def __init__(self) -> None:
-        self.images: list[np.ndarray] = []
-
-    def append(self, image: np.ndarray) -> None:
-        self.images.append(image)
-
-
-def test_the_hud_and_the_video_mark_saturation_lost_messages_and_failures(
-        monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_hud_and_the_video_mark_saturation_lost_messages_and_failures() -> None:
     from sim.video.frames import Frames, scene
     from sim.video.renderer import Renderer
 
     s = sim("actuation: {max_accel: 0.3}\ncomms: {loss: 0.3}\n"
             "faults: [{agent: 1, at: 0.5, kind: halt}]", seconds=1.0, base=SWAP)
-    renderer = Renderer(scene(s.setup), (320, 240))
-    drawn = []
-    draw = renderer.draw
-    monkeypatch.setattr(renderer, "draw", lambda f, order="rgb": drawn.append(f) or draw(f, order))
-    frames = Frames(s.setup, renderer, _Images())
-    infos = run(s)
-    for info in infos:
-        frames.advance(info)
+    frames = Frames(s.setup)
+    infos = []
+    while not s.done:
+        infos.append(s.step())
+        frames.advance(infos[-1], s.recorder)
+    drawn = frames.frames
     last = drawn[-1]
     assert last.hud["failed"] == "a1" and last.failed.tolist() == [False, True] + [False] * 4
     assert not drawn[0].failed.any() and "failed" not in drawn[0].hud

@@ -1,5 +1,5 @@
-"""A run's video frames: exact times m / fps, poses interpolated between control steps, the
-HUD, and the poster two thirds in."""
+"""A run's video frames: exact times m / fps, poses interpolated between control steps, and
+the HUD's figures so far, the step recorder's."""
 
 from __future__ import annotations
 
@@ -9,46 +9,26 @@ import numpy as np
 
 from sim.pipeline.simulation import Simulation
 from sim.scenario import load
-from sim.video.frames import Frames, scene
-from sim.video.renderer import Renderer
+from sim.video.frames import Frames
 
 
-class _Images:
-    """Takes the frames a VideoWriter would encode (BGR, as the run's writer)."""
-
-    channels = "bgr"
-
-    def __init__(self) -> None:
-        self.images: list[np.ndarray] = []
-
-    def append(self, image: np.ndarray) -> None:
-        self.images.append(image)
-
-
-def test_frames_at_exact_times_interpolated_between_steps(data_dir, monkeypatch):
-    # 1 s at dt = 0.01, video at 30 frames/s; the swapped agents move from the start
-    sim = Simulation(dataclasses.replace(load(data_dir / "hexagon.yaml").build(), duration=1.0))
+def test_frames_at_exact_times_interpolated_between_steps(data_dir):
+    # 4 s at dt = 0.01, video at 30 frames/s; the swapped agents move from the start and
+    # come within the audit radius
+    sim = Simulation(dataclasses.replace(load(data_dir / "hexagon.yaml").build(), duration=4.0))
     setup = sim.setup
-    renderer = Renderer(scene(setup), (160, 128))
-    drawn = []
-    draw = renderer.draw
-
-    def spy(frame, order="rgb"):
-        drawn.append(frame)
-        return draw(frame, order)
-
-    monkeypatch.setattr(renderer, "draw", spy)
-    writer = _Images()
-    frames = Frames(setup, renderer, writer)
-    steps = []
+    frames = Frames(setup)
+    steps, infos = [], []
     while not sim.done:
         info = sim.step()
         steps.append((info.t, info.p, info.phi))
-        frames.advance(info, max(sim.recorder.worst_entry, sim.recorder.worst_entry_obstacle))
+        infos.append(info)
+        frames.advance(info, sim.recorder)
+    drawn = frames.frames
 
     fps = setup.video.fps
     count = int(np.floor(setup.duration * fps + 1e-9))
-    assert count == 30
+    assert count == 120
     assert [f.t for f in drawn] == [m / fps for m in range(count)]
     ts = np.array([s[0] for s in steps])
     between = moving = 0  # frames strictly between two control steps; with agents moving
@@ -67,16 +47,22 @@ def test_frames_at_exact_times_interpolated_between_steps(data_dir, monkeypatch)
             assert np.allclose(f.phi, phi0 + w * (phi1 - phi0), rtol=0, atol=1e-12)
         assert list(f.hud) == ["formation error", "min clearance", "contacts", "links lost",
                                "peak speed", "mu3 needed / set"]
+        # the figures so far, counted here from the steps up to the frame's
+        upto = infos[: k + 1]
+        least = min(min(np.min(i.clearance.d, initial=np.inf),
+                        np.min(i.clearance.od, initial=np.inf)) for i in upto)
+        assert f.hud["min clearance"] == (f"{least:.3f} m" if np.isfinite(least)
+                                          else f"> {setup.clearance_radius:g} m")
+        peak = max(float(np.max(np.abs(i.v))) for i in upto)
+        assert f.hud["peak speed"] == f"{peak:.2f} m/s"
+        assert f.hud["contacts"] == str(sum(len(i.contacts) for i in upto))
+        lost = np.any([i.near.link_d >= setup.gains.R_m for i in upto], axis=0)
+        assert f.hud["links lost"] == str(int(lost.sum()))
     assert between >= count // 2 and moving >= count // 2
-    # the HUD's speed figures, so far, end as the run's summary's
+    assert len({f.hud["peak speed"] for f in drawn}) > 1  # figures that move
+    assert len({f.hud["min clearance"] for f in drawn}) > 1
     summary = sim.result().summary
-    entry = summary["entry_speed"]
-    assert frames.peak_speed == summary["peak_speed"]["value"] > 0
-    assert frames.worst_entry == max(entry["worst_agents"], entry["worst_obstacles"])
-    assert drawn[-1].hud["mu3 needed / set"].endswith(f" / {entry['mu3']:g}")
-    assert len(writer.images) == count
-    assert all(im.shape == (128, 160, 3) for im in writer.images)
-    # the poster is frame 2 count // 3, in RGB
-    assert frames.poster is not None
-    assert np.array_equal(frames.poster, writer.images[2 * count // 3][:, :, ::-1])
-    assert not np.array_equal(frames.poster, writer.images[2 * count // 3])
+    assert drawn[-1].hud["mu3 needed / set"].endswith(f" / {summary['entry_speed']['mu3']:g}")
+    record = frames.record()
+    assert record.frames == drawn and record.count == count == len(drawn)
+    assert record.poster_index == 2 * count // 3 and record.fps == fps
