@@ -150,6 +150,9 @@ def test_every_subcommand_runs_from_the_installed_wheel(tmp_path):
     assert (work / "videos" / "tiny.mp4").stat().st_size > 0
     assert (work / "out" / "tiny" / "summary.json").is_file()
     rectform("report", "out", "--video-dir", "videos")
+    rectform("render", "out/tiny", "--video", "videos/again.mp4")
+    assert ((work / "videos" / "again.mp4").read_bytes()
+            == (work / "videos" / "tiny.mp4").read_bytes())
     rectform("sweep", "tiny.yaml", "--runs", "2", "--workers", "1", "--out", "sweep",
              "--no-progress")
     rectform("compare", "tiny.yaml", "--controllers", "paper,nominal", "--out", "compare",

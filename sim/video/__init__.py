@@ -12,7 +12,10 @@ Modules, from the data in to the files out:
   front (grid ... contacts; HUD, legend, scale bar, minimap).
 - :mod:`~sim.video.renderer`: the :class:`Renderer` that composes them.
 - :mod:`~sim.video.writer`: the streamed, atomic MP4 :class:`VideoWriter`.
-- :mod:`~sim.video.frames`: a run's frames at exact video times, and its poster.
+- :mod:`~sim.video.frames`: a run's frames at exact video times.
+- :mod:`~sim.video.record`: those frames with the scene as a file, ``frames.npz``.
+- :mod:`~sim.video.movie`: the one driver from frames to the MP4 and its poster (a run's
+  video, ``rectform render``, the side-by-side panes of ``rectform compare``).
 - :mod:`~sim.video.plots`: the PNG of trajectories and metrics beside the MP4 (matplotlib).
 
 Nothing here imports pygame, imageio or matplotlib until it is used.

@@ -141,7 +141,11 @@ def _encode(prefix: str, items: Sequence[Any], cls: type, out: dict[str, np.ndar
             kinds[f.name], out[key] = "number", np.asarray(values)
         else:
             kinds[f.name] = "json"
-            out[key] = np.array([json.dumps(v) for v in values], dtype=str)
+            try:
+                out[key] = np.array([json.dumps(v) for v in values], dtype=str)
+            except TypeError as exc:
+                raise TypeError(f"{cls.__name__}.{f.name} cannot be recorded ({exc}): a "
+                                "field is an array, a number or what JSON holds") from None
     return kinds
 
 

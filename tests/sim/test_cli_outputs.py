@@ -40,7 +40,7 @@ def test_unwritable_outputs_exit_2_before_any_run(tmp_path, data_dir, capsys, mo
     def never(*args, **kwargs):  # a run would be a failure of the check
         raise AssertionError("a run started")
 
-    monkeypatch.setattr(sim.pipeline.runner, "run", never)
+    monkeypatch.setattr(sim.pipeline.runner, "simulate", never)
     blocker = tmp_path / "file.txt"
     blocker.write_text("x")
     bad = blocker / "out"

@@ -174,16 +174,16 @@ def test_unwritable_junit_file_is_reported_not_a_traceback(tmp_path, data_dir, c
 
 def test_ctrl_c_keeps_what_ran_in_the_junit_file(tmp_path, data_dir, schema, monkeypatch):
     import sim.pipeline.runner
-    real = sim.pipeline.runner.run
+    real = sim.pipeline.runner.simulate
 
     def interrupted(*args, **kwargs):
         # What the runner raises on Ctrl-C: the partial result as the exception's argument.
-        res = real(*args, **kwargs)
+        res, _ = real(*args, **kwargs)
         res.summary.update(status="interrupted", reason="interrupted by the user (Ctrl-C)",
                            passed=False)
         raise KeyboardInterrupt(res)
 
-    monkeypatch.setattr(sim.pipeline.runner, "run", interrupted)
+    monkeypatch.setattr(sim.pipeline.runner, "simulate", interrupted)
     _scenarios(tmp_path / "gates", (data_dir / "tiny.yaml").read_text())
     junit = tmp_path / "junit.xml"
     assert main(["run", str(tmp_path / "gates"), "--no-video", "--junit", str(junit)]) == 130
@@ -203,7 +203,7 @@ def test_a_crashed_run_still_writes_the_junit_file(tmp_path, data_dir, monkeypat
     def boom(*args, **kwargs):
         raise RuntimeError("injected crash")
 
-    monkeypatch.setattr(sim.pipeline.runner, "run", boom)
+    monkeypatch.setattr(sim.pipeline.runner, "simulate", boom)
     junit = tmp_path / "junit.xml"
     with pytest.raises(RuntimeError, match="injected crash"):
         main(["run", str(files["broken"]), str(files["ok"]), "--no-video", "--no-progress",

@@ -139,6 +139,20 @@ def test_a_field_of_any_kind_is_stored_with_no_code_of_its_own():
         assert list(b.lines) == ["b", "a"]  # the HUD's order is kept
 
 
+@dataclass(frozen=True)
+class _Odd:
+    t: float
+    tags: set[str]
+
+
+def test_a_field_the_record_cannot_hold_is_named():
+    with pytest.raises(TypeError, match=r"_Odd.tags cannot be recorded"):
+        _encode("x", [_Odd(0.0, {"a"})], _Odd, {})
+    with pytest.raises(ValueError, match=r"_Shown.marks: arrays of shapes that differ"):
+        _encode("x", [_Shown(0.0, np.zeros(1), np.zeros((1, 2)), None, {}, 0),
+                      _Shown(0.1, np.zeros(1), np.zeros((1, 3)), None, {}, 0)], _Shown, {})
+
+
 def _rewrite(path: Path, change: Any) -> None:
     """Write the record at ``path`` again with its arrays passed through ``change``."""
     with np.load(path) as z:
