@@ -404,7 +404,8 @@ def _run_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     """``rectform run``'s arguments."""
     r = sub.add_parser("run", help="run scenarios, write results and videos")
     r.add_argument("files", nargs="+", help="scenario YAML files or folders of them")
-    r.add_argument("--out", help="folder for <scenario>/summary.json and trajectory.npz")
+    r.add_argument("--out", help="folder for <scenario>/summary.json, trajectory.npz and "
+                   "frames.npz (what rectform render draws)")
     r.add_argument("--seed", type=int, help="override the scenario seed (replays a sweep run)")
     r.add_argument("--video", help="MP4 path (one scenario only)")
     r.add_argument("--video-dir", default="videos", help="folder for <scenario>.mp4")
@@ -523,7 +524,6 @@ def parser() -> argparse.ArgumentParser:
                    help="the video's one camera for every pane (default the scenario's)")
     c.add_argument("--no-progress", action="store_true")
     c.set_defaults(func=_cmd_compare)
-
     return ap
 
 
