@@ -20,15 +20,6 @@ from sim.video.scene import Frame
 from sim.video.shapes import box_body
 
 
-class _Images:
-    """A writer that keeps nothing (the check runs on every drawn frame)."""
-
-    channels = "rgb"
-
-    def append(self, image: np.ndarray) -> None:
-        pass
-
-
 def _covered(renderer: Renderer, frame: Frame) -> list[str]:
     """The panels of the frame just drawn whose rectangle overlaps the part of an agent's or
     obstacle's box inside the view, the boxes worked out from the frame's own poses."""
@@ -76,11 +67,12 @@ def _replay(path: Path, seconds: float) -> tuple[list, list, Renderer, int]:
             target[0] += 1
         return image
 
-    renderer.draw = check  # type: ignore[method-assign]
     sim = Simulation(setup)
-    frames = Frames(setup, renderer, _Images())
+    frames = Frames(setup)
     while not sim.done and sim.t < seconds:
-        frames.advance(sim.step())
+        frames.advance(sim.step(), sim.recorder)
+    for frame in frames.frames:
+        check(frame)
     return covered, outside, renderer, target[0]
 
 
