@@ -21,7 +21,8 @@ acceleration under a force ``F`` along the heading and a torque ``tau`` is::
 
     p'' = e^{i theta} (F/m - d omega^2 + i (v omega + d tau / I))
 
-so :func:`projected_wrench` gives ``p'' = a`` exactly, in continuous time.
+so :func:`projected_wrench` gives ``p'' = a`` exactly, in continuous time. A unicycle also
+takes :data:`VELOCITY` targets ``(v*, omega*)``, tracked by :func:`tracking_wrench`.
 Pure numpy.
 """
 
@@ -32,11 +33,20 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ACCELERATION", "DOUBLE_INTEGRATOR", "STATE", "UNICYCLE", "HoldMap", "Model",
-           "hold_coefficient", "projected_point", "projected_wrench"]
+__all__ = ["ACCELERATION", "DOUBLE_INTEGRATOR", "SPEED_GAIN", "STATE", "TURN_GAIN", "UNICYCLE",
+           "VELOCITY", "HoldMap", "Model", "hold_coefficient", "projected_point",
+           "projected_wrench", "tracking_wrench", "velocity_command"]
 
 #: The command of eq. (2): one world-frame acceleration per agent, complex ``(n,)`` (m/s^2).
 ACCELERATION = "acceleration"
+#: A differential-drive robot's targets: forward speed ``v*`` (m/s) and angular rate
+#: ``omega*`` (rad/s) per agent, carried as the complex ``v* + i omega*``
+#: (:func:`velocity_command`), the same ``(n,)`` array an acceleration is.
+VELOCITY = "velocity"
+#: The tracking gains of :data:`VELOCITY` targets (1/s): ``F = m k_v (v* - v)``,
+#: ``tau = I k_omega (omega* - omega)``, a first-order lag of time constant 0.1 s (recomputed
+#: every substep, so stable for substeps shorter than 2 / k = 0.2 s).
+SPEED_GAIN = TURN_GAIN = 10.0
 #: Every field the world reads back from the bodies each control step: centres (complex),
 #: headings, velocities (complex), angular velocities (rad/s).
 STATE = ("p", "phi", "v", "omega")
@@ -106,9 +116,9 @@ class Model:
 #: unless a contact turns it.
 DOUBLE_INTEGRATOR = Model("double_integrator", (ACCELERATION,), True)
 #: A differential-drive box driven through its projected point: the controller's
-#: acceleration is that point's; the sampled map is not :class:`HoldMap` (the wrench follows
-#: the heading within the step).
-UNICYCLE = Model("unicycle", (ACCELERATION,), False)
+#: acceleration is that point's, or it gives velocity targets; the sampled map is not
+#: :class:`HoldMap` (the wrench follows the heading within the step).
+UNICYCLE = Model("unicycle", (ACCELERATION, VELOCITY), False)
 
 _F = NDArray[np.float64]
 
@@ -127,3 +137,17 @@ def projected_wrench(a: _C, heading: _C, forward: _F, omega: _F, m: _F, inertia:
     local = heading.conj() * a
     return (m * (local.real + d * omega * omega),
             (inertia / d) * (local.imag - forward * omega))
+
+
+def velocity_command(v: _F, omega: _F) -> _C:
+    """The :data:`VELOCITY` command of forward speeds ``v`` (m/s) and angular rates
+    ``omega`` (rad/s): ``v + i omega``."""
+    return np.asarray(v, float) + 1j * np.asarray(omega, float)
+
+
+def tracking_wrench(target: _C, forward: _F, omega: _F, m: _F, inertia: _F
+                    ) -> tuple[_F, _F]:
+    """Force along the heading and torque that track the :data:`VELOCITY` command
+    ``target``: ``F = m k_v (v* - v)``, ``tau = I k_omega (omega* - omega)``."""
+    return (m * SPEED_GAIN * (target.real - forward),
+            inertia * TURN_GAIN * (target.imag - omega))

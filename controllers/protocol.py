@@ -11,6 +11,15 @@ A controller computes one acceleration per agent per control step (docs/controll
   within the sensing radius and of their maintained links; the messages they hear. It
   returns the accelerations and a :class:`Report`.
 
+What a controller returns is its :attr:`Controller.command`, one of the commands the
+scenario's dynamics model accepts (``controllers.dynamics``): the double integrator takes
+:data:`~controllers.dynamics.ACCELERATION` (the box's, world frame); the unicycle takes
+:data:`~controllers.dynamics.ACCELERATION` (its projected point's) or
+:data:`~controllers.dynamics.VELOCITY` targets ``v* + i omega*`` (forward speed, angular
+rate), which it tracks with ``F = m k_v (v* - v)``, ``tau = I k_omega (omega* - omega)``
+under its ``max_force`` and ``max_torque``. A model that does not take a controller's
+command refuses the run before it starts.
+
 Arrays hold all agents at once (one row per agent, one row per sensed pair), so that a
 controller can be vectorized; an agent's own view is its rows. :class:`Sensor` builds the
 observation from the world's state. Pure numpy + scipy: no simulator imports.
@@ -21,12 +30,13 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 from controllers.composite import SafetyGains
+from controllers.dynamics import ACCELERATION
 from controllers.formation import FormationLaw
 from controllers.graph import unique_edges
 from controllers.sensing import Near, Proximity, Rectangles
@@ -151,6 +161,8 @@ class Observation:
         Each agent's own position and velocity (world frame, complex ``x + 1j*y``).
     phi : ndarray of float, (n,)
         Each agent's own heading.
+    omega : ndarray of float, (n,)
+        Each agent's own angular rate (rad/s).
     lengths, widths : ndarray of float, (n,)
         Box sizes (each agent knows its own, and those of the agents it senses).
     sensing : ndarray of int64, (E, 2)
@@ -181,6 +193,7 @@ class Observation:
     p: NDArray[np.complex128]
     v: NDArray[np.complex128]
     phi: NDArray[np.float64]
+    omega: NDArray[np.float64]
     lengths: NDArray[np.float64]
     widths: NDArray[np.float64]
     sensing: NDArray[np.int64]
@@ -236,6 +249,10 @@ class Controller(ABC):
     ``controller.options``); a bad option raises ``ValueError`` naming it.
     """
 
+    #: What :meth:`step` returns (module docstring): :data:`~controllers.dynamics.ACCELERATION`
+    #: or, for a unicycle fleet, :data:`~controllers.dynamics.VELOCITY`.
+    command: ClassVar[str] = ACCELERATION
+
     @abstractmethod
     def reset(self, task: Task) -> None:
         """Start a run: everything fixed for its duration."""
@@ -260,7 +277,8 @@ class Controller(ABC):
 
     @abstractmethod
     def step(self, obs: Observation) -> tuple[NDArray[np.complex128], Report]:
-        """Accelerations ``(n,)`` complex (world frame, m/s^2) held over ``[t, t + dt)``."""
+        """The :attr:`command` ``(n,)`` complex held over ``[t, t + dt)``: accelerations
+        (world frame, m/s^2), or velocity targets ``v* + i omega*`` (m/s, rad/s)."""
 
 
 def observed(task: Task, controller: Controller) -> Task:
@@ -316,13 +334,15 @@ class Sensor:
     def observe(self, t: float, p: NDArray[np.complex128], phi: NDArray[np.float64],
                 v: NDArray[np.complex128],
                 messages: Mapping[str, NDArray[np.complex128]] | None = None,
-                leader_ref: LeaderRef | None = None) -> Observation:
-        """The observation at time ``t`` of poses ``(p, phi)`` and velocities ``v``.
+                leader_ref: LeaderRef | None = None, *,
+                omega: NDArray[np.float64] | None = None) -> Observation:
+        """The observation at time ``t`` of poses ``(p, phi)``, velocities ``v`` and
+        angular rates ``omega`` (None: headings that do not turn, 0).
 
         ``messages`` is what :meth:`Controller.broadcast` returned for this step.
         """
         return self.observation(t, p, phi, v, self.measure(p, phi, v),
-                                self.deliver(messages or {}), leader_ref)
+                                self.deliver(messages or {}), leader_ref, omega=omega)
 
     def measure(self, p: NDArray[np.complex128], phi: NDArray[np.float64],
                 v: NDArray[np.complex128]) -> Measurement:
@@ -350,12 +370,15 @@ class Sensor:
     def observation(self, t: float, p: NDArray[np.complex128], phi: NDArray[np.float64],
                     v: NDArray[np.complex128], measured: Measurement,
                     inbox: dict[str, NDArray[np.complex128]],
-                    leader_ref: LeaderRef | None = None) -> Observation:
-        """The observation of agents at own poses ``(p, phi)`` and velocities ``v`` that
-        measured ``measured`` and heard ``inbox``."""
+                    leader_ref: LeaderRef | None = None, *,
+                    omega: NDArray[np.float64] | None = None) -> Observation:
+        """The observation of agents at own poses ``(p, phi)``, velocities ``v`` and
+        angular rates ``omega`` (None: 0) that measured ``measured`` and heard ``inbox``."""
         task = self.task
+        rates = np.zeros(task.n) if omega is None else np.asarray(omega, float)
         return Observation(
-            t=t, dt=task.dt, p=p, v=v, phi=phi, lengths=self._lengths, widths=self._widths,
+            t=t, dt=task.dt, p=p, v=v, phi=phi, omega=rates, lengths=self._lengths,
+            widths=self._widths,
             sensing=task.law.sensing, sensed=measured.sensed, near=measured.near,
             near_dv=measured.near_dv, channels=self.channels, inbox=inbox,
             leader_ref=leader_ref, radius=task.radius)

@@ -32,7 +32,8 @@ __all__ = ["META_FILE", "ROWS_FILE", "ROW_KEYS", "RowWriter", "commit_out", "dig
 #: predicted reachability of the formation and the stalls seen), then the CPU target of the
 #: process that ran it (``determinism``, :func:`controllers.determinism.state`).
 ROW_KEYS = ("index", "seed", "passed", "collision_free", "contacts", "min_clearance",
-            "links_lost", "settle_time", "final_error", "wall_time", "status", "reason",
+            "links_lost", "settle_time", "final_error", "wheel_saturation", "wall_time",
+            "status", "reason",
             "drawn", "mu3", "mu3_needed", "mu3_met", "reachable", "stalls", "determinism")
 #: The keys of :data:`ROW_KEYS` a run without a summary leaves None (``drawn`` aside).
 _MARGIN_KEYS = ("mu3", "mu3_needed", "mu3_met", "reachable", "stalls")
@@ -84,6 +85,12 @@ def _reason(summary: Summary) -> str | None:
         reason = "; ".join(f"expectation {e['name']} failed: expected {e['expected']}, "
                            f"observed {e['observed']}" for e in failed) or None
     return reason
+
+
+def _wheel_saturation(summary: Summary) -> float | None:
+    """The fraction of substeps with a robot's wheels at their limit, None without wheels."""
+    wheels = (summary.get("dynamics") or {}).get("wheel_saturated")
+    return None if wheels is None else _finite(wheels["fraction"])
 
 
 def drawn_values(drawn: Mapping[str, Any] | None) -> dict[str, float | None]:
@@ -143,6 +150,7 @@ def row_from_summary(index: int, seed: int, summary: Summary) -> dict[str, Any]:
         "links_lost": int(summary["links"]["lost"]),
         "settle_time": _finite(summary["formation"]["settle_time"]),
         "final_error": _finite(summary["formation"]["final_error"]),
+        "wheel_saturation": _wheel_saturation(summary),
         "wall_time": float(summary["wall_time"]),
         "status": str(summary["status"]),
         "reason": _reason(summary),
@@ -181,8 +189,9 @@ def failed_row(index: int, seed: int, status: str, reason: str, wall_time: float
     """
     return {"index": int(index), "seed": int(seed), "passed": False, "collision_free": False,
             "contacts": None, "min_clearance": None, "links_lost": None, "settle_time": None,
-            "final_error": None, "wall_time": float(wall_time), "status": status,
-            "reason": reason, "drawn": drawn_values(drawn), **dict.fromkeys(_MARGIN_KEYS),
+            "final_error": None, "wheel_saturation": None, "wall_time": float(wall_time),
+            "status": status, "reason": reason, "drawn": drawn_values(drawn),
+            **dict.fromkeys(_MARGIN_KEYS),
             "determinism": None if determinism is None else dict(determinism)}
 
 

@@ -2,10 +2,11 @@
 
 This module is the one place the environment learns what a robot can be told: the scenario's
 dynamics model declares the commands it accepts (``controllers.dynamics.Model.commands``),
-and :data:`COMMANDS` gives each a Gymnasium space. Both built-in models take a world-frame
-acceleration (m/s^2: the box's for the double integrator, its projected point's for the
-unicycle), a ``Box`` of shape ``(2,)``; a model with another command (wheel speeds, a force
-and a torque) adds its row here and nothing else changes.
+and :data:`COMMANDS` gives each a Gymnasium space, a ``Box`` of shape ``(2,)``. Both built-in
+models take a world-frame acceleration (m/s^2: the box's for the double integrator, its
+projected point's for the unicycle); the unicycle also takes velocity targets ``(v, omega)``
+(forward speed m/s, angular rate rad/s), which its wheels then limit. A model with another
+command (wheel speeds, a force and a torque) adds its row here and nothing else changes.
 """
 
 from __future__ import annotations
@@ -18,9 +19,9 @@ import numpy as np
 from gymnasium.spaces import Box
 from numpy.typing import NDArray
 
-from controllers.dynamics import ACCELERATION, Model
+from controllers.dynamics import ACCELERATION, VELOCITY, Model
 
-__all__ = ["COMMANDS", "Command", "acceleration", "command_for"]
+__all__ = ["COMMANDS", "Command", "acceleration", "command_for", "velocity"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,11 +35,17 @@ class Command:
     limit : float or None
         ``|command|`` the actuators deliver at most (the scenario's
         ``disturbances.actuation.max_accel``), None: unbounded.
+    kind : str
+        The command (:data:`controllers.dynamics.ACCELERATION`, ...).
+    units : str
+        What the two components are, for error messages.
     """
 
     low: NDArray[np.float64]
     high: NDArray[np.float64]
     limit: float | None
+    kind: str = ACCELERATION
+    units: str = "(ax, ay) in m/s^2"
 
     def space(self) -> Box:
         """A new action space (float64); the environment keeps one per agent, so that
@@ -47,7 +54,8 @@ class Command:
 
     def commands(self, actions: Mapping[str, object], names: Sequence[str],
                  live: NDArray[np.bool_]) -> NDArray[np.complex128]:
-        """The world-frame accelerations ``(n,)`` complex of ``actions``, keyed by agent name.
+        """The commands ``(n,)`` complex of ``actions``, keyed by agent name: ``x + i y`` of
+        each action ``(x, y)`` (a world-frame acceleration, or ``v + i omega``).
 
         Agents not ``live`` get 0 here (the environment brakes them); a live agent without
         an action, or an action of the wrong shape or not finite, is a ValueError naming it.
@@ -74,7 +82,7 @@ class Command:
 
     def _refuse(self, name: str, x: NDArray[np.float64]) -> None:
         raise ValueError(f"step(actions): the action of {name!r} is {x!r}; allowed: "
-                         f"{self.low.size} finite floats (ax, ay) in m/s^2")
+                         f"{self.low.size} finite floats {self.units}")
 
 
 def acceleration(limit: float | None) -> Command:
@@ -89,18 +97,37 @@ def acceleration(limit: float | None) -> Command:
     return Command(-high, high, limit)
 
 
+def velocity(limit: float | None) -> Command:
+    """The unicycle's velocity targets: ``(v, omega)``, forward speed (m/s) and angular rate
+    (rad/s), unbounded (the wheel, speed and turn limits of the ``dynamics:`` block clip
+    them). An acceleration limit does not apply: ``limit`` must be None."""
+    if limit is not None:
+        raise ValueError(f"u_max = {limit!r} with velocity commands; allowed: None (an "
+                         "acceleration limit bounds accelerations, not velocity targets)")
+    high = np.full(2, np.inf)
+    return Command(-high, high, None, VELOCITY, "(v, omega) in m/s and rad/s")
+
+
 #: Each command a dynamics model may accept -> its action space, given the actuators' bound.
-COMMANDS: dict[str, Callable[[float | None], Command]] = {ACCELERATION: acceleration}
+COMMANDS: dict[str, Callable[[float | None], Command]] = {ACCELERATION: acceleration,
+                                                          VELOCITY: velocity}
 
 
-def command_for(model: Model, limit: float | None) -> Command:
-    """The action of an agent under ``model``: the first of its commands with a space here.
+def command_for(model: Model, limit: float | None, kind: str | None = None) -> Command:
+    """The action of an agent under ``model``: the command ``kind``, or (None) the first of
+    its commands with a space here.
 
     Raises
     ------
     ValueError
-        The model accepts no command this module knows (naming the model and both lists).
+        The model does not take ``kind``, or takes no command this module knows (naming
+        the model and both lists).
     """
+    if kind is not None:
+        if kind not in model.commands or kind not in COMMANDS:
+            raise ValueError(f"command = {kind!r}; allowed for dynamics model {model.name}: "
+                             + ", ".join(c for c in model.commands if c in COMMANDS))
+        return COMMANDS[kind](limit)
     for name in model.commands:
         if name in COMMANDS:
             return COMMANDS[name](limit)

@@ -1,7 +1,7 @@
 """Each agent's observation: its own rows of the controller's :class:`Observation`.
 
 An agent sees what the paper's agents may know (docs/controllers.md), nothing of the
-others' rows: its own velocity and heading, the relative positions of the agents it
+others' rows: its own velocity, heading and angular rate, the relative positions of the agents it
 senses, the K nearest agent pairs and obstacles within the sensing radius (signed
 distance, the gradient with respect to its own position, and for agents the relative
 velocity), its maintained links, and what it heard on its channels. Every array has a fixed
@@ -86,7 +86,7 @@ class Layout:
         """One agent's observation space (a new object; the environment caches one per
         agent)."""
         m = self.sizes
-        free = {"velocity": (2,), "heading": (2,),
+        free = {"velocity": (2,), "heading": (2,), "angular_rate": (1,),
                 **{key: (m[key], self._cols(key)) for key in _PADDED}}
         spaces: dict[str, Space[Any]] = {k: Box(-np.inf, np.inf, shape, np.float64)
                                   for k, shape in free.items()}
@@ -108,8 +108,9 @@ class Layout:
         n, near, links = self.task.n, obs.near, self.task.links
         inbox = (np.concatenate([_xy(obs.inbox[name]) for name in self.messages], axis=1)
                  if self.messages else np.zeros((len(obs.channels), 0)))
-        fleet = {"velocity": _xy(obs.v), "heading": np.column_stack([np.cos(obs.phi),
-                                                                     np.sin(obs.phi)])}
+        fleet = {"velocity": _xy(obs.v),
+                 "heading": np.column_stack([np.cos(obs.phi), np.sin(obs.phi)]),
+                 "angular_rate": np.asarray(obs.omega, np.float64)[:, None]}
         idx, mask = self._tables["links"]
         sign = np.where(links[idx, 0] == np.arange(n)[:, None], 1.0, -1.0) if len(links) \
             else np.ones(idx.shape)

@@ -20,6 +20,7 @@ from gymnasium.spaces import Box, Dict
 from numpy.typing import NDArray
 from pettingzoo import ParallelEnv
 
+from controllers.dynamics import VELOCITY
 from controllers.laplacian import FormationFit
 from controllers.protocol import Observation, Task
 from sim.env.actions import Command, acceleration, command_for
@@ -42,7 +43,8 @@ def parallel_env(scenario: str | Path | Scenario | Setup, seed: int | None = Non
                  terminate_on: Literal["any_contact", "own_contact", "never"] = "any_contact",
                  max_neighbors: int = 8, u_max: float | None = None,
                  duration: float | None = None,
-                 render_mode: Literal["rgb_array"] | None = None) -> RectformEnv:
+                 render_mode: Literal["rgb_array"] | None = None,
+                 command: str | None = None) -> RectformEnv:
     """A PettingZoo ``ParallelEnv`` over a scenario file, ``Scenario`` or ``Setup``.
 
     Parameters
@@ -67,10 +69,15 @@ def parallel_env(scenario: str | Path | Scenario | Setup, seed: int | None = Non
         Truncate the episode at this time (s) instead of the scenario's ``timing.duration``.
     render_mode : "rgb_array" or None
         ``render()`` returns an RGB frame of the run's renderer.
+    command : str, optional
+        What an action is, one of the commands the scenario's dynamics model takes
+        (:mod:`sim.env.actions`): ``"acceleration"``, or ``"velocity"`` targets
+        ``(v, omega)`` for a unicycle fleet. Default: what the scenario's controller
+        commands.
     """
     return RectformEnv(scenario, seed=seed, reward=reward, terminate_on=terminate_on,
                        max_neighbors=max_neighbors, u_max=u_max, duration=duration,
-                       render_mode=render_mode)
+                       render_mode=render_mode, command=command)
 
 
 class RectformEnv(ParallelEnv[str, dict[str, NDArray[np.float64]], NDArray[np.float64]]):
@@ -97,7 +104,7 @@ class RectformEnv(ParallelEnv[str, dict[str, NDArray[np.float64]], NDArray[np.fl
     def __init__(self, scenario: str | Path | Scenario | Setup, *, seed: int | None,
                  reward: Reward | None, terminate_on: str, max_neighbors: int,
                  u_max: float | None, duration: float | None,
-                 render_mode: str | None) -> None:
+                 render_mode: str | None, command: str | None = None) -> None:
         if terminate_on not in TERMINATE_ON:
             raise ValueError(f"terminate_on = {terminate_on!r}; allowed: "
                              + ", ".join(TERMINATE_ON))
@@ -108,7 +115,7 @@ class RectformEnv(ParallelEnv[str, dict[str, NDArray[np.float64]], NDArray[np.fl
         self._source, self._seed = scenario, seed
         self._reward: Reward = reward if reward is not None else Progress()
         self.terminate_on, self.render_mode = terminate_on, render_mode
-        self._u_max, self._duration = u_max, duration
+        self._u_max, self._duration, self._command = u_max, duration, command
         self._renderer: Any = None
         self._start(seed)
         s = self.setup
@@ -151,8 +158,11 @@ class RectformEnv(ParallelEnv[str, dict[str, NDArray[np.float64]], NDArray[np.fl
             self.close()  # another seed may draw other sizes: a renderer of its own
         self.simulation = Simulation(setup)
         self.setup, self.task = setup, self.simulation.sensor.task
-        self.command: Command = command_for(self.simulation.world.dynamics.model,
-                                            _limit(setup))
+        dynamics = self.simulation.world.dynamics
+        self.command: Command = command_for(
+            dynamics.model, _limit(setup), dynamics.kind if self._command is None
+            else self._command)
+        dynamics.accept(self.command.kind)  # the actions replace the controller's command
         self._fit = FormationFit(setup.law.beta)
         self._live = np.ones(setup.n, bool)
         self._frozen = np.zeros(setup.n, bool)
@@ -177,7 +187,9 @@ class RectformEnv(ParallelEnv[str, dict[str, NDArray[np.float64]], NDArray[np.fl
             raise RuntimeError("the episode is over; call reset() to start another")
         s, sim, st = self.setup, self.simulation, self._st
         a = self.command.commands(actions, s.names, self._live)
-        a[self._frozen] = -st.v[self._frozen] / s.dt  # at rest within one step
+        # at rest within one step: the braking acceleration, or zero velocity targets
+        a[self._frozen] = (0.0 if self.command.kind == VELOCITY
+                           else -st.v[self._frozen] / s.dt)
         st.a = a
         info = sim.step()
         st = self._st = sim.observe()

@@ -88,6 +88,7 @@ class Simulation:
         spec = s.controller
         self.controller: Controller = make_controller(spec.kind, spec.target, spec.options,
                                                       engine=self.engine.law)
+        self.world.dynamics.accept(self.controller.command)
         # observed: what the audit compares and what the controller senses
         task = observed(s.task(), self.controller)
         self.controller.reset(task)

@@ -113,7 +113,8 @@ class Control:
         assert s.measured is not None
         p, v = self.point(State(s.p, s.phi, s.v, s.omega))
         obs = s.observation = self.sensor.observation(s.t, p, s.phi, v, s.measured,
-                                                      s.inbox, self.leader_ref(s.t))
+                                                      s.inbox, self.leader_ref(s.t),
+                                                      omega=s.omega)
         t0 = time.perf_counter()
         a, s.report = self.controller.step(obs)
         if s.k:

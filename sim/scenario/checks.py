@@ -26,11 +26,13 @@ from pydantic import ValidationError
 from controllers.avoidance import MU1_FRACTION, check_mu1, mu1_auto, mu3_bound
 from controllers.composite import Rectangles, SafetyGains
 from controllers.connectivity import MU2_FRACTION, check_mu2, mu2_auto
+from controllers.dynamics import VELOCITY
 from controllers.geometry import bounding_radius, signed_distance
 from controllers.neighbours import candidate_pairs, candidate_pairs_between
 from controllers.protocol import observed
 from controllers.registry import make_controller, row
 from sim.scenario.bodies import Bodies
+from sim.scenario.dynamics import model_of
 from sim.scenario.errors import (
     FieldPath,
     Issue,
@@ -48,6 +50,7 @@ from sim.scenario.gains import GainsSpec
 from sim.scenario.settings import Expect
 from sim.scenario.setup import Setup
 from sim.scenario.validation import allowed_text
+from sim.world.dynamics import load as load_dynamics
 
 __all__ = ["MAX_LISTED", "PLAUSIBLE_SIDE", "PLAUSIBLE_SPREAD", "check_geometry", "check_names",
            "controller", "drawn_gains", "safety", "unit_hint", "warn"]
@@ -355,7 +358,9 @@ def warn(ag: Bodies, gains: SafetyGains, obstacles: Rectangles, at: Where,
 
 def controller(setup: Setup[Any], at: Where) -> None:
     """The ``controller:`` block names a class that accepts its options and the run's task
-    (an import error, an unknown option or a bad value, named at ``controller``)."""
+    (an import error, an unknown option or a bad value, named at ``controller``) and returns
+    a command the dynamics model takes; velocity targets are not accelerations, so the
+    acceleration limits of ``disturbances.actuation`` do not apply to them."""
     spec = setup.controller
     try:
         ctrl = make_controller(spec.kind, spec.target, spec.options)
@@ -364,4 +369,16 @@ def controller(setup: Setup[Any], at: Where) -> None:
         field = "target" if row(spec.kind) is None and "target" in str(e) else "options"
         raise at.error(("controller", field), f"{e}; allowed: see docs/controllers.md",
                        "controller") from None
+    model = load_dynamics(model_of(setup.dynamics)).model
+    if ctrl.command not in model.commands:
+        raise at.error(("controller",), f"{type(ctrl).__name__} commands {ctrl.command!r}; "
+                       f"allowed for dynamics model {model.name}: "
+                       f"{', '.join(model.commands)}", "controller")
+    act = setup.disturbances.actuation if setup.disturbances is not None else None
+    for name in ("max_accel", "rate_limit"):
+        if ctrl.command == VELOCITY and act is not None and getattr(act, name):
+            raise at.error(("disturbances", "actuation", name), f"got {getattr(act, name)!r} "
+                           f"with {type(ctrl).__name__}, which commands velocity targets; "
+                           "allowed: an acceleration limit only for a controller commanding "
+                           "accelerations (the wheels limit the velocities)", "controller")
 

@@ -11,7 +11,7 @@ from typing import Any, ClassVar, NamedTuple, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from controllers.dynamics import Model
+from controllers.dynamics import ACCELERATION, Model
 
 __all__ = ["Actuation", "Bodies", "Dynamics", "Fleet", "State", "SubstepHook"]
 
@@ -97,6 +97,21 @@ class Dynamics(ABC):
     def __init__(self, fleet: Fleet, limits: Mapping[str, _F] | None = None) -> None:
         self.fleet = fleet
         self.limits = dict(limits or {})
+        #: The command :meth:`command` is given (one of ``model.commands``; :meth:`accept`).
+        self.kind = ACCELERATION
+
+    def accept(self, kind: str) -> None:
+        """Take commands of ``kind`` from now on (a controller's ``command``).
+
+        Raises
+        ------
+        ValueError
+            The model does not take that command (naming the model and the ones it takes).
+        """
+        if kind not in self.model.commands:
+            raise ValueError(f"a controller commanding {kind!r}; the dynamics model "
+                             f"{self.model.name} takes {', '.join(self.model.commands)}")
+        self.kind = kind
 
     def controlled(self, state: State) -> tuple[_C, _C]:
         """The position and velocity of the point each agent's command drives (the centre
@@ -109,7 +124,8 @@ class Dynamics(ABC):
 
     @abstractmethod
     def command(self, u: _C, out: Actuation) -> None:
-        """Write the forces (and torques) of the command ``u`` held over the control step."""
+        """Write the forces (and torques) of the command ``u`` (of :attr:`kind`) held over
+        the control step."""
 
     @property
     def substep(self) -> SubstepHook | None:

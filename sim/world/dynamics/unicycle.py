@@ -13,8 +13,10 @@ Before every substep the hook reads the bodies once, then writes them once:
    ``omega`` to ``max_angular_speed``; each substep in which an agent's wheels were scaled
    is counted.
 3. **The law on the projected point.** ``F`` along the heading and ``tau`` from
-   :func:`controllers.dynamics.projected_wrench` for the held acceleration, clipped to
-   ``max_force`` and ``max_torque``.
+   :func:`controllers.dynamics.projected_wrench` for the held acceleration (or, for
+   :data:`~controllers.dynamics.VELOCITY` targets, from
+   :func:`controllers.dynamics.tracking_wrench`), clipped to ``max_force`` and
+   ``max_torque``.
 
 chipmunk's step then moves the positions with these velocities (so a substep without a
 contact moves each box along its heading), applies the wrench, and solves the contacts: a
@@ -31,7 +33,13 @@ import numpy as np
 from numba.extending import register_jitable
 from numpy.typing import NDArray
 
-from controllers.dynamics import UNICYCLE, projected_point, projected_wrench
+from controllers.dynamics import (
+    UNICYCLE,
+    VELOCITY,
+    projected_point,
+    projected_wrench,
+    tracking_wrench,
+)
 from controllers.kernels.cache import cached_njit
 from sim.world.dynamics.base import Actuation, Bodies, Dynamics, Fleet, State, SubstepHook
 
@@ -77,9 +85,9 @@ class Unicycle(Dynamics):
         moving = self.u if self.moving is None else self.moving  # unread when first
         f = self.fleet
         heading, v, omega, force, torque, slip, over, wheel = _drive(
-            s.phi, s.v, s.omega, moving, first, self.u, f.masses, f.moments, self.d, self.r,
-            self.base, self.max_wheel, self.max_speed, self.max_omega, self.max_force,
-            self.max_torque)
+            s.phi, s.v, s.omega, moving, first, self.u, self.kind == VELOCITY, f.masses,
+            f.moments, self.d, self.r, self.base, self.max_wheel, self.max_speed,
+            self.max_omega, self.max_force, self.max_torque)
         bodies.set_velocities(v, omega)
         out.set(force, torque)
         self.moving = heading
@@ -99,17 +107,20 @@ class Unicycle(Dynamics):
 
 
 _wrench = register_jitable(projected_wrench)
+_track = register_jitable(tracking_wrench)
 
 
 @cached_njit
-def _drive(phi: _F, v: _C, omega: _F, moving: _C, first: bool, u: _C, m: _F, inertia: _F,
+def _drive(phi: _F, v: _C, omega: _F, moving: _C, first: bool, u: _C, track: bool, m: _F,
+           inertia: _F,
            d: _F, r: _F, base: _F, max_wheel: _F, max_speed: _F, max_omega: _F,
            max_force: _F, max_torque: _F) -> tuple[_C, _C, _F, _C, _F, float, int, float]:
     """One substep's pass over every agent (module docstring, steps 1-3): the headings,
     the velocities and angular velocities to write, the world-frame forces and torques,
     and the largest lateral slip (m/s), the count of agents whose wheels were scaled and
     the fastest wheel (rad/s). ``moving`` is the headings of the last pass (unread when
-    ``first``: the bodies have not moved under the model yet)."""
+    ``first``: the bodies have not moved under the model yet); ``track``: ``u`` holds
+    velocity targets, not the projected point's acceleration."""
     n = len(phi)
     heading = np.exp(1j * phi)
     if first:
@@ -130,7 +141,10 @@ def _drive(phi: _F, v: _C, omega: _F, moving: _C, first: bool, u: _C, m: _F, ine
         half = 0.5 * base[k] * wk
         fastest = max(fastest, max(abs(fk + half), abs(fk - half)) / r[k])
         forward[k], w[k] = fk, wk
-    force, torque = _wrench(u, heading, forward, w, m, inertia, d)
+    if track:
+        force, torque = _track(u, forward, w, m, inertia)
+    else:
+        force, torque = _wrench(u, heading, forward, w, m, inertia, d)
     force = np.minimum(np.maximum(force, -max_force), max_force)
     torque = np.minimum(np.maximum(torque, -max_torque), max_torque)
     return heading, heading * forward, w, heading * force, torque, slip, over, fastest

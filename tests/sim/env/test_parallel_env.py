@@ -256,3 +256,25 @@ def test_the_action_is_the_command_the_dynamics_model_accepts(monkeypatch):
     # negative control: a model whose command has no space here is refused naming both
     with pytest.raises(ValueError, match=r"takes wheel_speeds.*one of acceleration"):
         actions.command_for(Model("tank", ("wheel_speeds",), False), None)
+
+
+def test_a_unicycle_fleet_takes_velocity_targets_and_observes_its_angular_rates():
+    env = parallel_env(_unicycle_swap(), duration=1.0, command="velocity")
+    observations, _ = env.reset(seed=0)
+    agent = env.possible_agents[0]
+    assert env.action_space(agent).shape == (2,) and env.command.kind == "velocity"
+    assert observations[agent]["angular_rate"].shape == (1,)
+    while env.agents:  # straight ahead at 0.3 m/s, turning at 0.5 rad/s
+        observations, *_ = env.step({a: np.array([0.3, 0.5]) for a in env.agents})
+    state = env.state()  # rows (x, y, phi, vx, vy) at the end: ten time constants of the lag
+    forward = ((state[:, 3] + 1j * state[:, 4]) * np.exp(-1j * state[:, 2])).real
+    np.testing.assert_allclose(forward, 0.3, rtol=1e-3)
+    for o in observations.values():
+        assert abs(o["angular_rate"][0] - 0.5) < 1e-3
+    # negative controls: the double integrator takes no velocity targets, and an
+    # acceleration limit does not bound them
+    with pytest.raises(ValueError, match=r"command = 'velocity'; allowed for dynamics model "
+                       r"double_integrator: acceleration"):
+        parallel_env(SWAP, duration=0.2, command="velocity")
+    with pytest.raises(ValueError, match=r"u_max = 1.0 with velocity commands"):
+        parallel_env(_unicycle_swap(), duration=0.2, command="velocity", u_max=1.0)
