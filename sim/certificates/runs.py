@@ -14,10 +14,11 @@ from sim.batch.backends import make_backend
 from sim.batch.execute import run_rows
 from sim.batch.rows import run_seed
 from sim.batch.task import Task, guarded_row
-from sim.certificates.verdict import BREAKS, CERTIFICATES, PERTURBATION, RUNS
+from sim.certificates.verdict import BREAKS, CERTIFICATES, PERTURBATION, RUNS, TURNING_CONTACT
 from sim.core.summary import Summary
 from sim.pipeline.runner import run
 from sim.scenario import Scenario, ScenarioWarning, loads
+from sim.scenario.dynamics import DynamicsSpec, limits
 
 __all__ = ["Control", "certify", "claimed", "controls", "work"]
 
@@ -29,27 +30,45 @@ class Control:
     Attributes
     ----------
     certificate : str
-        ``collision_free`` or ``connectivity_maintained``.
+        ``collision_free``, ``connectivity_maintained`` or ``turning_contact``.
     label : str
         What is switched off, as a scenario reads (``gains.avoidance: false``).
     gains : dict
         Fields of ``gains:`` to replace.
     kind : str or None
         A controller to run instead (the kind a filter filters: ``nominal`` for ``cbf``).
+    dynamics : dict or None
+        A ``dynamics:`` block to run instead (the double integrator, for
+        ``turning_contact``).
     breaks : str
-        ``contact``, ``obstacle_contact`` or ``link_lost``.
+        ``contact``, ``obstacle_contact``, ``link_lost`` or ``no_contact``.
     """
 
     certificate: str
     label: str
     gains: Mapping[str, Any] = field(default_factory=dict)
     kind: str | None = None
+    dynamics: Mapping[str, Any] | None = None
     breaks: str = "contact"
 
 
 def claimed(scenario: Scenario) -> list[str]:
-    """The certificates the scenario's ``expect:`` block claims."""
-    return [name for name in CERTIFICATES if getattr(scenario.expect, name) is True]
+    """The certificates the scenario's ``expect:`` block claims: those of
+    :data:`CERTIFICATES` expected true, and ``turning_contact`` where a fleet of
+    differential-drive boxes expects a contact."""
+    out = [name for name in CERTIFICATES if getattr(scenario.expect, name) is True]
+    spec = scenario.dynamics
+    if (isinstance(spec, DynamicsSpec) and spec.model == "unicycle"
+            and scenario.expect.contacts_at_least is not None):
+        out.append(TURNING_CONTACT)
+    return out
+
+
+def _sliding(spec: DynamicsSpec) -> dict[str, Any]:
+    """The double integrator with the unicycle's speed limit (``max_speed``, or what its
+    wheels allow)."""
+    speed = float(limits((spec.resolved(),))["max_speed"][0])
+    return {"model": "double_integrator", "max_speed": speed}
 
 
 def controls(scenario: Scenario, certificate: str) -> list[Control]:
@@ -57,7 +76,14 @@ def controls(scenario: Scenario, certificate: str) -> list[Control]:
     the safety terms of its controller's row (:data:`controllers.registry.BUILTIN`): a filter
     is replaced by the kind it filters; the paper's terms are switched off one at a time
     (maintenance for connectivity; avoidance, and obstacle avoidance where there are
-    obstacles, for collisions); a user class or a kind without terms has none."""
+    obstacles, for collisions); a user class or a kind without terms has none. The control
+    of ``turning_contact`` is the same fleet as double integrators (:func:`_sliding`),
+    which breaks it by touching nobody."""
+    if certificate == TURNING_CONTACT:
+        assert isinstance(scenario.dynamics, DynamicsSpec)
+        block = _sliding(scenario.dynamics)
+        return [Control(certificate, f"dynamics: {{model: double_integrator, max_speed: "
+                        f"{block['max_speed']:g}}}", dynamics=block, breaks="no_contact")]
     r = row(scenario.controller.kind)
     if r is None:
         return []
@@ -105,6 +131,8 @@ def work(task: Task) -> dict[str, Any]:
                 sc = sc.with_gains(**c.gains)
             if c is not None and c.kind is not None:
                 sc = sc.with_controller(c.kind)
+            if c is not None and c.dynamics is not None:
+                sc = sc.with_dynamics(dict(c.dynamics))
             summary = run(sc.build(seed=task.seed)).summary
         return {"index": task.index, "seed": task.seed, "status": summary["status"],
                 **_outcome(summary)}
@@ -118,6 +146,8 @@ def _broken(row: Mapping[str, Any], how: str) -> bool | None:
         return None
     if how == "link_lost":
         return bool(row["links_lost"] > 0)
+    if how == "no_contact":
+        return bool(row["contacts"] == 0)
     key = "obstacle_contacts" if how == "obstacle_contact" else "contacts"
     return bool(row[key] > 0) or not row["completed"]
 
@@ -174,7 +204,8 @@ def certify(text: str, source: str, scenario: Scenario, *, seed: int | None = No
     out = found["certificates"]
     v = 1
     for name in names:
-        how = "link_lost" if name == "connectivity_maintained" else "contact"
+        how = {"connectivity_maintained": "link_lost",
+               TURNING_CONTACT: "no_contact"}.get(name, "contact")
         held = sum(1 for r in own if _broken(r, how) is False)
         checks: list[dict[str, Any]] = []
         for c in plan[name]:

@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["BREAKS", "CERTIFICATES", "PERTURBATION", "RUNS", "describe", "lines",
-           "problems", "value"]
+__all__ = ["BREAKS", "CERTIFICATES", "PERTURBATION", "RUNS", "TURNING_CONTACT", "describe",
+           "lines", "problems", "value"]
 
 #: Perturbed starts per certificate, and how many of them a control must break.
 RUNS, BREAKS = 5, 4
@@ -18,6 +18,10 @@ PERTURBATION: dict[str, Any] = {
 }
 #: The expectations that are certificates (claimed when true).
 CERTIFICATES = ("collision_free", "connectivity_maintained")
+#: The certificate of a differential-drive scenario that expects a contact
+#: (``contacts_at_least``): the contact is the turning's, so the same boxes as double
+#: integrators (the same speed limit) must not collide.
+TURNING_CONTACT = "turning_contact"
 
 
 def problems(certificates: Mapping[str, Any]) -> list[str]:

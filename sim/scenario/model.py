@@ -9,6 +9,7 @@ from pydantic import ValidationError
 from sim.scenario.builder import build
 from sim.scenario.controller import ControllerSpec
 from sim.scenario.document import ScenarioSpec
+from sim.scenario.dynamics import DynamicsSpec
 from sim.scenario.errors import ScenarioError, Where
 from sim.scenario.gains import GainsSpec
 from sim.scenario.randomize_spec import RandomizeSpec
@@ -81,6 +82,22 @@ class Scenario(ScenarioSpec):
             raise ScenarioError(issues(e, {"gains": data}, Where(source, {}), ScenarioSpec,
                                        prefix=("gains",))) from None
         return self.model_copy(update={"gains": gains})
+
+    def with_dynamics(self, block: dict[str, Any], source: str = "command line") -> Scenario:
+        """This scenario with its ``dynamics:`` block replaced by ``block`` (one block for
+        the fleet: the contrast of ``rectform run --controls``).
+
+        Raises
+        ------
+        ScenarioError
+            A block the model does not allow (named as ``dynamics.<field>``).
+        """
+        try:
+            spec = DynamicsSpec.model_validate(block)
+        except ValidationError as e:
+            raise ScenarioError(issues(e, {"dynamics": block}, Where(source, {}),
+                                       ScenarioSpec, prefix=("dynamics",))) from None
+        return self.model_copy(update={"dynamics": spec})
 
     def with_randomize(self, block: dict[str, Any], source: str = "command line") -> Scenario:
         """This scenario with its ``randomize:`` block replaced by ``block``.
