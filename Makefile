@@ -10,7 +10,7 @@ UV     := uv==0.13.15
 EXTRAS := test,progress,cluster,qp,env,orca,ci
 
 .PHONY: videos test check-media lint bench clean lock test-latest figures comparison docs robustness-doc \
-	diagnostics certificates
+	diagnostics certificates robots-doc
 
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -46,6 +46,16 @@ diagnostics: $(STAMP)
 
 certificates: $(STAMP)
 	$(BIN)/python -m tools.certificate_record
+
+# docs/robots.md's table: the shipped differential-drive scenarios swept over 200 drawn starts
+# as unicycles and as double integrators (rows in docs/records/robots.json; about an hour on
+# one worker).
+robots-doc: $(STAMP)
+	$(BIN)/python -m tools.robots_sweeps files out/robots
+	for f in out/robots/*.yaml; do \
+	  $(BIN)/rectform sweep $$f --runs 200 --workers 1 --no-progress \
+	    --out out/robots/$$(basename $$f .yaml) || [ $$? -eq 1 ] || exit 2; done
+	$(BIN)/python -m tools.robots_sweeps store out/robots
 
 # docs/comparison.md: every shipped scenario under paper, cbf and nominal (records in
 # docs/records/compare/; not those too long for CI's full run), the side-by-side video

@@ -3,7 +3,8 @@
 # 0.25 m apart, and their formation is the same column with the middle box shifted towards
 # the top one, so every box has to move sideways. A double integrator slides sideways without
 # turning; the same file with `dynamics: {model: double_integrator, max_speed: 0.6}` stays
-# collision-free (least clearance 0.19 m, tests/sim/test_unicycle_blinds.py). A unicycle has
+# collision-free (least clearance 0.19 m here, and no contact on the perturbed starts of
+# `rectform run --controls`: the turning_contact certificate, docs/ci.md). A unicycle has
 # to turn first: agents 0 and 1 turn at about 3.4 rad/s in opposite senses, their ends
 # sweep 0.51 m from their centres, and within a second agent 0's end strikes agent 1. The
 # barrier terms push the projected points apart, which asks each box to turn further; none
