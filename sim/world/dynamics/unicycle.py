@@ -14,8 +14,10 @@ writes into the actuation records what the world then hands pymunk in one transf
    ``omega`` to ``max_angular_speed``; each substep in which an agent's wheels were scaled
    is counted.
 3. **The law on the projected point.** ``F`` along the heading and ``tau`` from
-   :func:`controllers.dynamics.projected_wrench` for the held acceleration, clipped to
-   ``max_force`` and ``max_torque``.
+   :func:`controllers.dynamics.projected_wrench` for the held acceleration (or, for
+   :data:`~controllers.dynamics.VELOCITY` targets, from
+   :func:`controllers.dynamics.tracking_wrench`), clipped to ``max_force`` and
+   ``max_torque``.
 
 chipmunk's step then moves the positions with these velocities (so a substep without a
 contact moves each box along its heading), applies the wrench, and solves the contacts: a
@@ -32,7 +34,13 @@ import numpy as np
 from numba.extending import register_jitable
 from numpy.typing import NDArray
 
-from controllers.dynamics import UNICYCLE, projected_point, projected_wrench
+from controllers.dynamics import (
+    UNICYCLE,
+    VELOCITY,
+    projected_point,
+    projected_wrench,
+    tracking_wrench,
+)
 from controllers.kernels.cache import cached_njit
 from sim.world.dynamics.base import Actuation, Bodies, Dynamics, Fleet, State, SubstepHook
 
@@ -79,7 +87,7 @@ class Unicycle(Dynamics):
 
     def _drive(self, h: float, bodies: Bodies, out: Actuation) -> None:
         drive(bodies.records(), bodies.rows, bodies.layout, out.records, out.columns,
-              self._figures, self.u, self._moving, self._tally)
+              self._figures, self.u, self.kind == VELOCITY, self._moving, self._tally)
 
     def summary(self) -> dict[str, Any]:
         substeps, saturated, agent_substeps, slip, wheel = self._tally
@@ -91,11 +99,13 @@ class Unicycle(Dynamics):
 
 
 _wrench = register_jitable(projected_wrench)
+_track = register_jitable(tracking_wrench)
 
 
 @cached_njit
 def drive(records: _F, rows: NDArray[np.int64], layout: NDArray[np.int64], out: _F,
-          columns: NDArray[np.int64], figures: _F, u: _C, moving: _C, tally: _F) -> None:
+          columns: NDArray[np.int64], figures: _F, u: _C, track: bool, moving: _C,
+          tally: _F) -> None:
     """One substep's pass over every agent (module docstring, steps 1-3), one agent at a
     time.
 
@@ -104,7 +114,9 @@ def drive(records: _F, rows: NDArray[np.int64], layout: NDArray[np.int64], out: 
     angular velocities, world-frame forces and torques into the rows ``rows`` of ``out``
     (``columns``: force, torque, velocity; the angular velocity follows the velocity).
     ``figures`` holds, one row each, the masses, moments, projections, wheel radii, wheel
-    bases and the limits on wheel speed, speed, angular speed, force and torque. ``moving``
+    bases and the limits on wheel speed, speed, angular speed, force and torque; ``track``:
+    ``u`` holds :data:`~controllers.dynamics.VELOCITY` targets, not the projected point's
+    acceleration. ``moving``
     is rewritten with the headings (unread on the first pass, before the bodies moved under
     the model); ``tally`` gains one substep, the substep if a wheel was scaled, the count of
     agents whose wheels were, and keeps the largest lateral slip (m/s) and the fastest
@@ -134,9 +146,13 @@ def drive(records: _F, rows: NDArray[np.int64], layout: NDArray[np.int64], out: 
         omega = min(max(omega, -figures[7, k]), figures[7, k])
         half = 0.5 * base * omega
         fastest = max(fastest, max(abs(forward + half), abs(forward - half)) / radius)
-        # 3. The wrench of the projected point's acceleration, within its bounds.
-        force, torque = _wrench(u[k], heading, forward, omega, figures[0, k], figures[1, k],
-                                figures[2, k])
+        # 3. The wrench of the projected point's acceleration (or of the velocity targets),
+        # within its bounds.
+        if track:
+            force, torque = _track(u[k], forward, omega, figures[0, k], figures[1, k])
+        else:
+            force, torque = _wrench(u[k], heading, forward, omega, figures[0, k],
+                                    figures[1, k], figures[2, k])
         force = min(max(force, -figures[8, k]), figures[8, k])
         torque = min(max(torque, -figures[9, k]), figures[9, k])
         velocity, push = heading * forward, heading * force
