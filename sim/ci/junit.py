@@ -39,35 +39,38 @@ from sim.core.summary import Summary
 _ILLEGAL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
 
 
-def _text(s: str) -> str:
+def xml_text(s: str) -> str:
+    """``s`` without the characters XML 1.0 cannot hold (each becomes ``?``)."""
     return _ILLEGAL.sub("?", s)
 
 
-def _time(seconds: float) -> str:
-    return f"{max(seconds, 0.0):.3f}"
+def seconds(t: float) -> str:
+    """A duration as JUnit's ``time`` attribute holds it (s, 3 decimals, never negative)."""
+    return f"{max(t, 0.0):.3f}"
 
 
 def _testcase(case: Case) -> tuple[ET.Element, dict[str, int]]:
     s = case.summary
     counts = {"failures": 0, "errors": 0, "skipped": 0}
-    tc = ET.Element("testcase", classname=_text(case.classname), name=_text(case.name),
-                    time=_time(s["wall_time"] if s is not None else 0.0))
+    tc = ET.Element("testcase", classname=xml_text(case.classname), name=xml_text(case.name),
+                    time=seconds(s["wall_time"] if s is not None else 0.0))
     if case.error is not None:
         first = case.error.splitlines()[0] if case.error else "invalid scenario"
-        ET.SubElement(tc, "error", type="invalid", message=_text(first)).text = _text(case.error)
+        ET.SubElement(tc, "error", type="invalid",
+                      message=xml_text(first)).text = xml_text(case.error)
         counts["errors"] += 1
     elif case.crash is not None:
         last = case.crash.strip().splitlines()[-1] if case.crash.strip() else "crash"
-        ET.SubElement(tc, "error", type="crash", message=_text(f"the run crashed: {last}")
-                      ).text = _text(case.crash)
+        ET.SubElement(tc, "error", type="crash", message=xml_text(f"the run crashed: {last}")
+                      ).text = xml_text(case.crash)
         counts["errors"] += 1
     elif s is None:
-        ET.SubElement(tc, "skipped", message=_text(f"not run: {case.skipped}"))
+        ET.SubElement(tc, "skipped", message=xml_text(f"not run: {case.skipped}"))
         counts["skipped"] += 1
     elif s["status"] != "completed":
         reason = f"run {s['status']}: {s['reason']}"
-        ET.SubElement(tc, "error", type=str(s["status"]), message=_text(reason)).text = (
-            _text("\n".join(case.problems)))
+        ET.SubElement(tc, "error", type=str(s["status"]), message=xml_text(reason)).text = (
+            xml_text("\n".join(case.problems)))
         counts["errors"] += 1
     else:
         failure = _failure(s)
@@ -75,7 +78,7 @@ def _testcase(case: Case) -> tuple[ET.Element, dict[str, int]]:
             tc.append(failure)
             counts["failures"] += 1
     out = [f"scenario: {case.file}"] + [f"{label}: {p}" for label, p in case.files.items()]
-    ET.SubElement(tc, "system-out").text = _text("\n".join(out))
+    ET.SubElement(tc, "system-out").text = xml_text("\n".join(out))
     return tc, counts
 
 
@@ -92,8 +95,8 @@ def _failure(s: Summary) -> ET.Element | None:
         return None
     head = broken[0][0] if len(broken) == 1 else (
         f"{len(broken)} promises broken: " + "; ".join(msg for msg, _ in broken))
-    failure = ET.Element("failure", type=" ".join(kinds), message=_text(head))
-    failure.text = _text("\n\n".join(text for _, text in broken))
+    failure = ET.Element("failure", type=" ".join(kinds), message=xml_text(head))
+    failure.text = xml_text("\n\n".join(text for _, text in broken))
     return failure
 
 
@@ -107,17 +110,17 @@ def document(cases: Sequence[Case], name: str = "rectform") -> ET.Element:
         tc, counts = _testcase(case)
         t = float(tc.get("time", "0"))
         suite = ET.SubElement(
-            root, "testsuite", name=_text(f"{case.classname}.{case.name}"), tests="1",
+            root, "testsuite", name=xml_text(f"{case.classname}.{case.name}"), tests="1",
             failures=str(counts["failures"]), errors=str(counts["errors"]),
-            skipped=str(counts["skipped"]), time=_time(t), timestamp=stamp,
-            file=_text(str(case.file)))
+            skipped=str(counts["skipped"]), time=seconds(t), timestamp=stamp,
+            file=xml_text(str(case.file)))
         if case.summary is not None:
             props = ET.SubElement(suite, "properties")
             for key, value in key_metrics(case.summary).items():
-                ET.SubElement(props, "property", name=key, value=_text(show(value)))
+                ET.SubElement(props, "property", name=key, value=xml_text(show(value)))
             for name, c in (case.summary.get("certificates") or {}).items():
                 ET.SubElement(props, "property", name=f"certificate.{name}",
-                              value=_text(certificate_value(c)))
+                              value=xml_text(certificate_value(c)))
         suite.append(tc)
         totals["tests"] += 1
         totals["failures"] += counts["failures"]
@@ -126,7 +129,7 @@ def document(cases: Sequence[Case], name: str = "rectform") -> ET.Element:
     root.set("tests", str(totals["tests"]))
     root.set("failures", str(totals["failures"]))
     root.set("errors", str(totals["errors"]))
-    root.set("time", _time(wall))
+    root.set("time", seconds(wall))
     return root
 
 
