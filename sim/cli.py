@@ -409,6 +409,42 @@ def _run_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     r.set_defaults(func=_cmd_run)
 
 
+def _names(text: str) -> list[str]:
+    return [x.strip() for x in text.split(",") if x.strip()]
+
+
+def _cmd_benchmark(args: argparse.Namespace) -> int:
+    from sim.benchmark.cli import main as benchmark
+    return benchmark(args)
+
+
+def _benchmark_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """``rectform benchmark``'s arguments (:mod:`sim.benchmark.cli`, docs/benchmark.md)."""
+    b = sub.add_parser("benchmark", help="score controllers on a versioned suite")
+    b.add_argument("--suite", default="formation-v1")
+    b.add_argument("--controllers", default="paper,cbf,orca,nominal", help="comma-separated: "
+                   "paper, cbf, orca, nominal, package.module:Class, policy:package.module:fn")
+    for name in ("families", "tiers", "robots"):
+        b.add_argument(f"--{name}", type=_names, help="comma-separated (default: all)")
+    b.add_argument("--seeds", default="dev", help="dev, test or N[,N...] (default dev)")
+    b.add_argument("--quick", action="store_true", help="one seed per cell, no 1,000 agents")
+    b.add_argument("--workers", type=int, help="worker processes (default: the CPUs)")
+    b.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786")
+    b.add_argument("--out", help="folder (default benchmarks/<suite>); resumable")
+    b.add_argument("--no-progress", action="store_true")
+    b.add_argument("--gate", action="append", default=[], metavar="KEY>=LEVEL",
+                   help="exit 1 when a controller misses it, e.g. 'collision_free>=0.99'")
+    b.add_argument("--junit", metavar="FILE", help="JUnit XML, one testcase per episode")
+    b.add_argument("--against", metavar="LEADERBOARD", help="a committed leaderboard.json: "
+                   "score new controllers beside its own, which are not run again")
+    b.add_argument("--export", metavar="DIR", help="write each episode under each controller "
+                   "as a scenario file and exit")
+    b.add_argument("--verify", metavar="DIR", help="check DIR's leaderboard and rerun a "
+                   "seeded sample of its episodes")
+    b.add_argument("--sample", type=int, metavar="K", help="episodes --verify reruns")
+    b.set_defaults(func=_cmd_benchmark)
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="rectform", description=(
         "Formation control of rectangular agents (Li, Jia, Hu) in pymunk."))
@@ -421,6 +457,7 @@ def parser() -> argparse.ArgumentParser:
     robustness_parser(sub)
     from sim.batch.worker import add_parser as worker_parser
     worker_parser(sub)
+    _benchmark_parser(sub)
 
     h = sub.add_parser("report", help="write OUT_DIR/index.html over its runs and sweeps")
     h.add_argument("out_dir", metavar="OUT_DIR", help="the --out folder of run or sweep")
@@ -502,6 +539,12 @@ def _output_folders(args: argparse.Namespace) -> list[tuple[str, Path]]:
         return out
     if args.command == "sweep":
         return given("--out", "out") or [("the default --out sweeps/", Path("sweeps"))]
+    if args.command == "benchmark":
+        if args.verify:
+            return []
+        return (given("--out", "out") or [("the default --out benchmarks/",
+                                           Path("benchmarks"))]) + (
+            given("--junit", "junit", parent=True) + given("--export", "export"))
     if args.command == "compare":
         return (given("--out", "out") or [("the default --out comparisons/",
                                            Path("comparisons"))]) + (

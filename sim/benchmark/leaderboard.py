@@ -16,14 +16,15 @@ from typing import Any
 
 from sim.benchmark.contenders import BenchmarkError
 from sim.benchmark.score import BOOTSTRAP, BOOTSTRAP_SEED, summarize
-from sim.ci.junit import seconds, xml_text
 from sim.core.io import atomic_path
 from sim.core.provenance import provenance
 from sim.core.table import markdown
+from sim.core.xmltext import seconds, xml_text
 
-__all__ = ["GATE_KEYS", "LEADERBOARD_FILE", "MARKDOWN_FILE", "SCORE_RULE", "build", "gate",
-           "gate_problems", "group_table", "headline_table", "leaderboard_markdown",
-           "parse_gate", "rows_sha256", "write_json", "write_junit", "write_markdown"]
+__all__ = ["GATE_KEYS", "HEADLINE", "LEADERBOARD_FILE", "MARKDOWN_FILE", "SCORE_RULE",
+           "build", "gate", "gate_problems", "group_table", "headline_rows", "headline_table",
+           "leaderboard_markdown", "parse_gate", "rate_cell", "rows_sha256", "score_cell",
+           "write_json", "write_junit", "write_markdown"]
 
 LEADERBOARD_FILE, MARKDOWN_FILE = "leaderboard.json", "leaderboard.md"
 #: The score as leaderboard.json states it.
@@ -99,7 +100,8 @@ def write_markdown(path: Path, data: Mapping[str, Any]) -> None:
 # --------------------------------------------------------------------------------------
 
 
-def _score(entry: Mapping[str, Any]) -> str:
+def score_cell(entry: Mapping[str, Any]) -> str:
+    """A score with its bootstrap interval, ``0.712 [0.650, 0.770]``."""
     s = entry["score"]
     if s["mean"] is None:
         return "-"
@@ -107,7 +109,8 @@ def _score(entry: Mapping[str, Any]) -> str:
     return f"{s['mean']:.3f} [{lo:.3f}, {hi:.3f}]"
 
 
-def _rate(entry: Mapping[str, Any]) -> str:
+def rate_cell(entry: Mapping[str, Any]) -> str:
+    """A success rate with its Wilson interval and counts."""
     p = entry["success"]
     if p["rate"] is None:
         return "-"
@@ -115,16 +118,24 @@ def _rate(entry: Mapping[str, Any]) -> str:
     return f"{p['rate']:.2f} [{lo:.2f}, {hi:.2f}] ({p['count']}/{p['runs']})"
 
 
-def headline_table(data: Mapping[str, Any]) -> str:
-    """One row per controller: headline score with its bootstrap interval, success with its
-    Wilson interval, episodes and errors (best score first)."""
+#: The headline table's columns.
+HEADLINE = ("controller", "score [95 % CI]", "success [95 % CI]", "episodes", "errors")
+
+
+def headline_rows(data: Mapping[str, Any]) -> list[list[str]]:
+    """One row per controller (:data:`HEADLINE`), best score first."""
     ranked = sorted(data["controllers"].items(),
                     key=lambda kv: -(kv[1]["score"]["mean"] or 0.0))
-    rows = [[f"`{label}`", _score(e), _rate(e), str(e["episodes"]),
+    return [[label, score_cell(e), rate_cell(e), str(e["episodes"]),
              str(e["errors"]) + ("" if e["complete"] else " (incomplete)")]
             for label, e in ranked]
-    return markdown(("controller", "score [95 % CI]", "success [95 % CI]", "episodes",
-                     "errors"), rows)
+
+
+def headline_table(data: Mapping[str, Any]) -> str:
+    """The headline as Markdown: score with its bootstrap interval, success with its Wilson
+    interval, episodes and errors per controller."""
+    rows = [[f"`{r[0]}`", *r[1:]] for r in headline_rows(data)]
+    return markdown(HEADLINE, rows)
 
 
 def group_table(data: Mapping[str, Any], group: str, what: str = "score") -> str:
@@ -132,7 +143,7 @@ def group_table(data: Mapping[str, Any], group: str, what: str = "score") -> str
     cell the group's score (or success rate) with its interval."""
     labels = list(data["controllers"])
     names = sorted({g for e in data["controllers"].values() for g in e[f"by_{group}"]})
-    show = _score if what == "score" else _rate
+    show = score_cell if what == "score" else rate_cell
     rows = [[name] + [show(data["controllers"][c][f"by_{group}"][name])
                       if name in data["controllers"][c][f"by_{group}"] else "-"
                       for c in labels] for name in names]

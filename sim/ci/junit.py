@@ -22,7 +22,6 @@ scenario is its own ``testsuite`` holding the run's key numbers and one ``testca
 
 from __future__ import annotations
 
-import re
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from datetime import UTC, datetime
@@ -34,19 +33,7 @@ from sim.ci.case import Case
 from sim.ci.digest import failed_expectations, key_metrics, show
 from sim.core.io import atomic_path
 from sim.core.summary import Summary
-
-# Characters XML 1.0 cannot hold even escaped (C0 controls other than tab, LF, CR).
-_ILLEGAL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffe\uffff]")
-
-
-def xml_text(s: str) -> str:
-    """``s`` without the characters XML 1.0 cannot hold (each becomes ``?``)."""
-    return _ILLEGAL.sub("?", s)
-
-
-def seconds(t: float) -> str:
-    """A duration as JUnit's ``time`` attribute holds it (s, 3 decimals, never negative)."""
-    return f"{max(t, 0.0):.3f}"
+from sim.core.xmltext import seconds, xml_text
 
 
 def _testcase(case: Case) -> tuple[ET.Element, dict[str, int]]:

@@ -5,8 +5,10 @@ A run is a folder holding ``summary.json`` (``rectform run --out OUT`` writes
 ``--video-dir``) unless given explicitly, with the poster (``.poster.png``) and the plots
 (``.png``) that ``rectform run`` writes beside it. A sweep is a folder holding ``sweep.json``
 (``rectform sweep --out``), with its histogram ``sweep.png``; robustness curves a folder
-holding ``robustness.json`` (``rectform robustness --out``), with ``robustness.png``. Only
-files that exist are listed.
+holding ``robustness.json`` (``rectform robustness --out``), with ``robustness.png``; a
+benchmark a folder holding ``leaderboard.json`` (``rectform benchmark --out``), with
+``benchmark.png``, ``leaderboard.md`` and ``episodes.jsonl``. Only files that exist are
+listed.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from typing import Any
 from sim.core.summary import Summary, SummaryVersionError, check_version
 
 SUMMARY_FILE, TRAJECTORY_FILE, SWEEP_FILE = "summary.json", "trajectory.npz", "sweep.json"
-ROBUSTNESS_FILE = "robustness.json"
+ROBUSTNESS_FILE, LEADERBOARD_FILE = "robustness.json", "leaderboard.json"
 
 
 class ReportError(ValueError):
@@ -128,6 +130,22 @@ def find_robustness(out_dir: Path) -> list[SweepEntry]:
         data = _read_json(path, ("scenario", "runs", "curves"))
         files = {"report": path}
         for label, name in (("plot", "robustness.png"), ("rows", "runs.jsonl")):
+            if (path.parent / name).is_file():
+                files[label] = path.parent / name
+        found.append(SweepEntry(path.parent, data, files))
+    return found
+
+
+def find_benchmarks(out_dir: Path) -> list[SweepEntry]:
+    """Every benchmark under ``out_dir`` (folders with ``leaderboard.json``); ``files``:
+    ``report``, ``plot`` (benchmark.png), ``table`` (leaderboard.md), ``rows``
+    (episodes.jsonl)."""
+    found = []
+    for path in sorted(out_dir.rglob(LEADERBOARD_FILE)):
+        data = _read_json(path, ("suite", "selection", "controllers"))
+        files = {"report": path}
+        for label, name in (("plot", "benchmark.png"), ("table", "leaderboard.md"),
+                            ("rows", "episodes.jsonl")):
             if (path.parent / name).is_file():
                 files[label] = path.parent / name
         found.append(SweepEntry(path.parent, data, files))

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
+from sim.benchmark.leaderboard import HEADLINE, headline_rows
 from sim.certificates.verdict import describe
 from sim.ci.digest import COLUMNS, problems, result_word, show, table_row, verdict
 from sim.core import table
@@ -24,6 +25,7 @@ from sim.report.collect import (
     ReportError,
     RunEntry,
     SweepEntry,
+    find_benchmarks,
     find_robustness,
     find_runs,
     find_sweeps,
@@ -284,8 +286,33 @@ def _robustness_section(entry: SweepEntry, base: Path) -> str:
             f'per point</h2>{plot}{"".join(parts)}<p>files: {files}</p></section>')
 
 
+def _benchmark_section(entry: SweepEntry, base: Path) -> str:
+    """A leaderboard of ``rectform benchmark``: the headline per controller, then the
+    figure (score per family, success per tier, every episode)."""
+    d = entry.data
+    s, sel = d["suite"], d["selection"]
+    rows = [[escape(c) for c in r] for r in headline_rows(d)]
+    incomplete = [label for label, e in d["controllers"].items() if not e["complete"]]
+    plot = ""
+    if "plot" in entry.files:
+        src = _href(entry.files["plot"], base)
+        plot = (f'<div class="media"><a href="{src}"><img src="{src}" alt="benchmark '
+                f'{escape(s["name"])}: score per family, success per tier" '
+                'loading="lazy"></a></div>')
+    files = " · ".join(_link(p, base, p.name) for p in entry.files.values())
+    cls = "fail" if incomplete else "pass"
+    note = (f'<p class="fail">incomplete (episodes ended in error): '
+            f'{escape(", ".join(incomplete))}</p>' if incomplete else "")
+    return (f'<section class="sweep {cls}"><h2>benchmark {escape(s["name"])} v{s["version"]}: '
+            f'{sel.get("episodes", "?")} episodes per controller, {escape(str(sel["seeds"]))} '
+            f'seeds</h2><p>manifest <code>{escape(s["manifest_sha256"][:16])}</code></p>'
+            f'{_table(list(HEADLINE), rows, "rates")}{note}{plot}<p>files: {files}</p>'
+            '</section>')
+
+
 def render(out_dir: Path, runs: Sequence[RunEntry], sweeps: Sequence[SweepEntry],
-           title: str = "rectform report", robustness: Sequence[SweepEntry] = ()) -> str:
+           title: str = "rectform report", robustness: Sequence[SweepEntry] = (),
+           benchmarks: Sequence[SweepEntry] = ()) -> str:
     """The page's HTML; links are relative to ``out_dir`` (where the page is written)."""
     runs = sorted(runs, key=lambda r: (bool(r.summary["passed"]), r.summary["scenario"],
                                        str(r.folder)))
@@ -297,6 +324,7 @@ def render(out_dir: Path, runs: Sequence[RunEntry], sweeps: Sequence[SweepEntry]
         body.extend(_run_section(r, out_dir) for r in runs)
     body.extend(_sweep_section(s, out_dir) for s in sweeps)
     body.extend(_robustness_section(r, out_dir) for r in robustness)
+    body.extend(_benchmark_section(b, out_dir) for b in benchmarks)
     if runs:
         body.append(_glossary())
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
@@ -335,11 +363,12 @@ def write_report(out_dir: str | Path, *, video_dir: str | Path | None = None,
         raise ReportError(f"{out}: not a folder; allowed: the --out folder of rectform run "
                           "or rectform sweep")
     runs = find_runs(out, Path(video_dir) if video_dir is not None else None, videos)
-    sweeps, curves = find_sweeps(out), find_robustness(out)
-    if not runs and not sweeps and not curves:
-        raise ReportError(f"{out}: no summary.json, sweep.json or robustness.json under it; "
-                          "allowed: the --out folder of rectform run, sweep or robustness")
+    sweeps, curves, boards = find_sweeps(out), find_robustness(out), find_benchmarks(out)
+    if not runs and not sweeps and not curves and not boards:
+        raise ReportError(f"{out}: no summary.json, sweep.json, robustness.json or "
+                          "leaderboard.json under it; allowed: the --out folder of rectform "
+                          "run, sweep, robustness or benchmark")
     page = out / INDEX_FILE
     with atomic_path(page) as tmp:
-        tmp.write_text(render(out, runs, sweeps, title, curves), encoding="utf-8")
+        tmp.write_text(render(out, runs, sweeps, title, curves, boards), encoding="utf-8")
     return page

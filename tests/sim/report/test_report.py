@@ -178,7 +178,8 @@ def test_report_subcommand(site, capsys, monkeypatch):
 
 def test_nothing_to_report_is_invalid_input(tmp_path, capsys):
     assert main(["report", str(tmp_path)]) == 2
-    assert "no summary.json, sweep.json or robustness.json" in capsys.readouterr().err
+    assert "no summary.json, sweep.json, robustness.json or leaderboard.json" in (
+        capsys.readouterr().err)
     assert main(["report", str(tmp_path / "missing")]) == 2
     (tmp_path / "run").mkdir()
     (tmp_path / "run" / "summary.json").write_text("{not json")
