@@ -60,6 +60,9 @@ class Simulation:
         for ``summary.json``'s ``prediction``; they are predicted anyway when the scenario
         sets a fixed ``disturbances.comms.latency`` (and a latency beyond half the margin
         is warned about).
+    contacts : bool
+        False lets the boxes pass through each other and the obstacles (no contact can
+        happen or be recorded): the benchmark's reference run (:mod:`sim.benchmark.reference`).
 
     Examples
     --------
@@ -71,10 +74,11 @@ class Simulation:
 
     def __init__(self, scenario: str | Path | Scenario | Setup, *,
                  seed: int | None = None, engine: Engine = COMPILED,
-                 margins: bool = False) -> None:
+                 margins: bool = False, contacts: bool = True) -> None:
         self._source = scenario
         self.engine = engine
         self._margins = margins
+        self._contacts = contacts
         self.reset(seed=seed)
 
     def reset(self, seed: int | None = None) -> None:
@@ -84,7 +88,8 @@ class Simulation:
         dynamics = load_dynamics(model_of(s.dynamics))
         self.world = World(s.p0, s.phi0, s.v0, s.lengths, s.widths, s.masses, s.obstacles,
                            clearance_radius=s.clearance_radius,
-                           dynamics=partial(dynamics, limits=limits(s.dynamics)))
+                           dynamics=partial(dynamics, limits=limits(s.dynamics)),
+                           contacts=self._contacts)
         spec = s.controller
         self.controller: Controller = make_controller(spec.kind, spec.target, spec.options,
                                                       engine=self.engine.law)

@@ -160,12 +160,17 @@ class World:
     dynamics : callable
         Makes the dynamics model from the :class:`~sim.world.dynamics.Fleet` (a
         :class:`~sim.world.dynamics.Dynamics` subclass; default the double integrator).
+    contacts : bool
+        False puts every box in one pymunk group, whose shapes never collide: the boxes
+        pass through each other and the obstacles, and no contact is recorded (the
+        benchmark's reference run, docs/benchmark.md).
     """
 
     def __init__(self, p0: np.ndarray, phi0: np.ndarray, v0: np.ndarray,
                  lengths: np.ndarray, widths: np.ndarray, masses: np.ndarray,
                  obstacles: Rectangles, *, clearance_radius: float,
-                 dynamics: Callable[[Fleet], Dynamics] = DoubleIntegrator) -> None:
+                 dynamics: Callable[[Fleet], Dynamics] = DoubleIntegrator,
+                 contacts: bool = True) -> None:
         self.space = pymunk.Space()
         self.space.gravity = (0.0, 0.0)
         self.space.damping = 1.0
@@ -182,6 +187,8 @@ class World:
             for k, shape in enumerate(shapes):
                 shape.collision_type = kind
                 self._shape_key[shape] = k
+                if not contacts:
+                    shape.filter = pymunk.ShapeFilter(group=1)
         # Exactly one handler per counted category: wildcard handlers would stack and
         # double-count (pymunk 7 behaviour).
         self.space.on_collision(AGENT, AGENT, begin=self._begin, data=AGENT_AGENT)
