@@ -73,6 +73,7 @@ def _against(path: Path, suite: Suite) -> tuple[dict[str, Any], list[dict[str, A
 
 
 def _run(args: argparse.Namespace) -> int:
+    from sim.batch.rows import RowWriter
     from sim.benchmark.contenders import BenchmarkError, Entrant, parse
     from sim.benchmark.leaderboard import (
         LEADERBOARD_FILE,
@@ -86,7 +87,6 @@ def _run(args: argparse.Namespace) -> int:
         write_markdown,
     )
     from sim.benchmark.plot import PLOT_FILE, plot
-    from sim.batch.rows import RowWriter
     from sim.benchmark.runner import ROW_KEYS, ROWS_FILE, read_episode_rows, run_benchmark
     from sim.benchmark.suite import episodes, load_suite
     from sim.core.errors import ExitCode
