@@ -10,7 +10,7 @@ UV     := uv==0.13.15
 EXTRAS := test,progress,cluster,qp,env,orca,ci
 
 .PHONY: videos test check-media lint bench clean lock test-latest figures comparison docs robustness-doc \
-	diagnostics certificates
+	diagnostics certificates benchmark
 
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -66,6 +66,14 @@ comparison: $(STAMP)
 	    || [ $$? -eq 1 ] || exit 2; done
 	$(BIN)/python -m tools.figures --store-comparisons out/compare \
 	  --store-examples out/compare-examples
+
+# docs/benchmark.md's tables and README's headline: formation-v1's dev seeds under the
+# built-in contenders, run afresh into docs/records/benchmark/ (leaderboard.json, its rows,
+# leaderboard.md, benchmark.png), then the tables written from that leaderboard.
+benchmark: $(STAMP)
+	rm -rf docs/records/benchmark
+	$(BIN)/rectform benchmark --seeds dev --no-progress --out docs/records/benchmark
+	$(BIN)/python -m tools.benchmark_doc
 
 # The unit suite (tests/; `pytest -m "not slow"` is its quick part), then the committed
 # media and records against the code.

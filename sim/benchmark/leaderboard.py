@@ -105,6 +105,8 @@ def score_cell(entry: Mapping[str, Any]) -> str:
     s = entry["score"]
     if s["mean"] is None:
         return "-"
+    if s["ci95"] is None:
+        return f"{s['mean']:.3f} (one seed per cell)"
     lo, hi = s["ci95"]
     return f"{s['mean']:.3f} [{lo:.3f}, {hi:.3f}]"
 

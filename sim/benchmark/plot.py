@@ -58,7 +58,8 @@ def plot(path: str | Path, data: Mapping[str, Any],
                 for t in tiers]
         lines.plot(range(len(tiers)), [np.nan if r is None else r for r in rate], "o-",
                    color=colour, label=label)
-        mine = [r for r in rows if r["controller"] == label]
+        mine = sorted((r for r in rows if r["controller"] == label),
+                      key=lambda r: str(r["episode_id"]))  # one order: one picture
         fx = [families.index(r["family"]) for r in mine]
         jitter = (np.arange(len(mine)) % 7 - 3) * width / 8
         strips.scatter(np.array(fx) + (k - (len(labels) - 1) / 2) * width + jitter,

@@ -6,7 +6,8 @@ on the contender), falling to 1/4 for one four times slower or more, 0 for a fai
 headline is the unweighted mean over the cells (family x tier x robot) of the seed means, so
 a family with more seeds or a cell with more robots weighs no more than another. Its 95 %
 interval is a stratified percentile bootstrap (seeds resampled within each cell) from a
-fixed seed, so the same rows give the same interval anywhere; success rates carry Wilson
+fixed seed, so the same rows give the same interval anywhere (none with one seed per cell,
+``--quick``: there is nothing to resample); success rates carry Wilson
 intervals (:func:`sim.batch.stats.proportion`).
 """
 
@@ -69,6 +70,8 @@ def _headline(cells: Mapping[Cell, Sequence[float]]) -> dict[str, Any]:
         return {"mean": None, "ci95": None, "cells": 0}
     arrays = [np.asarray(v, float) for v in cells.values()]
     mean = float(np.mean([a.mean() for a in arrays]))
+    if all(a.size == 1 for a in arrays):  # nothing to resample: no interval (not a point)
+        return {"mean": mean, "ci95": None, "cells": len(arrays)}
     rng = np.random.default_rng(BOOTSTRAP_SEED)
     boot = np.zeros(BOOTSTRAP)
     for a in arrays:  # cells in sorted order: the same draws for the same rows

@@ -141,11 +141,15 @@ def _floats_equal(a: Any, b: Any) -> bool:
 
 
 def _rerun(data: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], sample: int,
-           seed: int, log: Callable[[str], None]) -> tuple[list[str], list[str]]:
-    """Run a seeded sample of the rows again; what differs, and the episodes rerun."""
-    if not rows or sample <= 0:
+           seed: int, max_wall: float | None,
+           log: Callable[[str], None]) -> tuple[list[str], list[str]]:
+    """Run a seeded sample of the rows again (among those that ran within ``max_wall``
+    seconds, when given); what differs, and the episodes rerun."""
+    order = sorted((r for r in rows if max_wall is None
+                    or (r["wall_time"] is not None and r["wall_time"] <= max_wall)),
+                   key=lambda r: (str(r["controller"]), str(r["episode_id"])))
+    if not order or sample <= 0:
         return [], []
-    order = sorted(rows, key=lambda r: (str(r["controller"]), str(r["episode_id"])))
     rng = np.random.default_rng(seed)
     picked = [order[int(k)] for k in sorted(rng.choice(len(order), min(sample, len(order)),
                                                        replace=False))]
@@ -174,8 +178,11 @@ def _rerun(data: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], sample: i
 
 
 def verify(folder: Path, *, sample: int = SAMPLE, seed: int = SAMPLE_SEED,
-           log: Callable[[str], None] = print) -> Verdict:
+           max_wall: float | None = None, log: Callable[[str], None] = print) -> Verdict:
     """Check the benchmark in ``folder`` (``leaderboard.json`` and ``episodes.jsonl``).
+
+    ``sample`` episodes, drawn with ``seed``, are rerun; ``max_wall`` (s) restricts the draw
+    to episodes that ran within it (CI's time budget).
 
     Raises
     ------
@@ -213,6 +220,6 @@ def verify(folder: Path, *, sample: int = SAMPLE, seed: int = SAMPLE_SEED,
     v.problems += _plugins(records)
     v.toolchain = toolchain_differences(data["rectform"])
     if not v.toolchain:
-        problems, v.rerun = _rerun(data, rows, sample, seed, log)
+        problems, v.rerun = _rerun(data, rows, sample, seed, max_wall, log)
         v.problems += problems
     return v

@@ -150,3 +150,13 @@ def test_broken_plug_ins_are_errors_beside_a_policy_that_never_moves(
     assert data["controllers"]["policy:bench_plugins:still"]["complete"] is True
     sha = data["controllers"]["bench_plugins:Raises"]["controller"]["module_sha256"]
     assert len(sha) == 64
+
+
+def test_the_html_report_has_a_section_for_the_leaderboard(board: Path, tmp_path: Path) -> None:
+    import shutil
+    out = tmp_path / "report"
+    shutil.copytree(board, out)
+    assert main(["report", str(out)]) == 0
+    page = (out / "index.html").read_text()
+    assert "<h2>benchmark formation-v1 v1: 1 episodes per controller" in page
+    assert "<td>paper</td>" in page and 'src="benchmark.png"' in page

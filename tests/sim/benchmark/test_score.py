@@ -60,3 +60,8 @@ def test_an_error_episode_marks_the_controller_incomplete() -> None:
     entry = summarize(rows)
     assert entry["errors"] == 1 and entry["complete"] is False
     assert summarize(rows[:1])["complete"] is True
+
+
+def test_one_seed_per_cell_gives_no_interval_rather_than_a_point() -> None:
+    entry = summarize([_row("swap", 0, 0.8), _row("dense", 0, 0.4)])
+    assert entry["score"]["mean"] == pytest.approx(0.6) and entry["score"]["ci95"] is None
