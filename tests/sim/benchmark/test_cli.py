@@ -160,3 +160,30 @@ def test_the_html_report_has_a_section_for_the_leaderboard(board: Path, tmp_path
     page = (out / "index.html").read_text()
     assert "<h2>benchmark formation-v1 v1: 1 episodes per controller" in page
     assert "<td>paper</td>" in page and 'src="benchmark.png"' in page
+
+
+def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_finishes(
+        tmp_path: Path, cell: list[str]) -> None:
+    import signal
+    import time
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "sim.cli", "benchmark", "--controllers", "paper,nominal,cbf",
+            *cell, "--out", str(out)]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(args, cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    rows = out / ROWS_FILE
+    deadline = time.monotonic() + 240
+    while not (rows.exists() and rows.read_text().count("\n") >= 1):
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    kept = rows.read_text().count("\n")
+    assert proc.returncode == 130 and 1 <= kept < 3, err
+    assert "rerun the same command to resume" in err
+    res = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode in (0, 1), res.stderr
+    assert f"{3 - kept} of 3 episodes to run ({kept} done" in res.stdout
+    assert len(_rows(out)) == 3
