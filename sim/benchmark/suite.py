@@ -246,7 +246,9 @@ def _draw(suite: Suite, family: str, robot: str, seed: int) -> _Start:
                            float(m["reference_fraction"]))
         if verdict.reason is None:
             assert verdict.t_ref is not None
-            return _Start(doc, layout.judge_after, layout.protected, redraw, verdict.t_ref,
+            # nothing counts as formed before it is judged (the corridor: past the gap)
+            t_ref = max(verdict.t_ref, layout.judge_after or 0.0)
+            return _Start(doc, layout.judge_after, layout.protected, redraw, t_ref,
                           verdict.initial_error, doc_seed)
     assert verdict is not None
     raise SuiteError(f"{suite.name}: {family}/{robot} seed {seed}: no valid draw in "

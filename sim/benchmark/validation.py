@@ -91,7 +91,9 @@ def _formation(setup: Setup, error: float, tolerance: float) -> str | None:
     if error < ERROR_FACTOR * tolerance:
         return (f"initial formation error {error:.3g}; allowed: at least "
                 f"{ERROR_FACTOR:g} x the tolerance {tolerance:g}")
-    if not predict(setup).reachable:
-        return ("the predicted final formation is not reachable (boxes within R_a or links "
-                "beyond R_m)")
+    pred = predict(setup)
+    if not pred.reachable:
+        return (f"the predicted final formation is not reachable: its closest boxes "
+                f"{pred.least_distance:.3g} m apart (R_a = {pred.R_a:g} m), its longest link "
+                f"{pred.max_link_distance or 0:.3g} m (R_m = {pred.R_m:g} m)")
     return None
