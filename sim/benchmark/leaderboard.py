@@ -176,8 +176,8 @@ _OPS: dict[str, Callable[[float, float], bool]] = {
 #: What ``--gate`` can hold a controller to: a rate over its episodes or its score.
 GATE_KEYS: dict[str, Callable[[Mapping[str, Any]], bool]] = {
     "success": lambda r: r["success"] is True,
-    "collision_free": lambda r: r["status"] != "error" and r["contacts"] == 0,
-    "connectivity_kept": lambda r: r["status"] != "error" and r["links_lost"] == 0,
+    "collision_free": lambda r: r["contacts"] == 0,  # None: the episode gave no result
+    "connectivity_kept": lambda r: r["links_lost"] == 0,
     "formed": lambda r: r["formed"] is True,
 }
 _GATE = re.compile(r"^\s*([a-z_]+)\s*(>=|<=|>|<)\s*([0-9.eE+-]+)\s*$")
@@ -234,7 +234,9 @@ def gate_problems(gates: Sequence[tuple[str, str, float]], data: Mapping[str, An
 
 
 def _why(r: Mapping[str, Any]) -> str:
-    """Why an episode that ran did not succeed."""
+    """Why an episode that gave a result did not succeed."""
+    if r["status"] != "completed":
+        return f"{r['status']}: {r['reason']}"
     parts = []
     if not r["formed"]:
         parts.append(f"formation error {r['final_error']} not below the tolerance by the "

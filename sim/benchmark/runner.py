@@ -33,8 +33,9 @@ from sim.core.io import atomic_path
 from sim.record.results import Result
 from sim.scenario import ScenarioWarning, Setup, loads
 
-__all__ = ["META_FILE", "ROWS_FILE", "ROW_KEYS", "Job", "episode_row", "export_path",
-           "make_jobs", "read_episode_rows", "replay", "run_benchmark", "work"]
+__all__ = ["INAPPLICABLE", "META_FILE", "ROWS_FILE", "ROW_KEYS", "Job", "episode_row",
+           "export_path", "failed", "make_jobs", "read_episode_rows", "replay", "run_benchmark",
+           "work"]
 
 ROWS_FILE, META_FILE = "episodes.jsonl", "suite.json"
 #: The keys of a row of ``episodes.jsonl``, in order: who and what, the score, the metrics
@@ -43,6 +44,12 @@ ROWS_FILE, META_FILE = "episodes.jsonl", "suite.json"
 ROW_KEYS = ("controller", "episode_id", "family", "tier", "robot", "seed", "split", "t_ref",
             "score", *METRIC_KEYS, "trajectory_sha256", "determinism", "module_sha256",
             "command")
+
+
+#: The status of an episode the controller refuses before the first step by a limit it
+#: states (a scenario check of its own, e.g. ORCA's discs overlapping at the start): a
+#: failure of the controller there, scored 0, not an error of the run.
+INAPPLICABLE = "inapplicable"
 
 
 @dataclass(frozen=True)
@@ -148,7 +155,8 @@ def episode_row(job: Job, metrics: Mapping[str, Any], digest: str | None,
 def work(task: Task) -> dict[str, Any]:
     """What a worker does with a :class:`Job`: run it and return its row. Whatever the run
     raises, and a run that stopped early (a controller's NaN or wrongly shaped command),
-    makes an ``error`` row with the reason; only KeyboardInterrupt propagates."""
+    makes an ``error`` row with the reason, a scenario check the controller's block fails an
+    :data:`INAPPLICABLE` one; only KeyboardInterrupt propagates."""
     if not isinstance(task, Job):
         raise TypeError(f"benchmark work needs a Job, got {type(task).__name__}")
 
@@ -165,12 +173,14 @@ def work(task: Task) -> dict[str, Any]:
     got = guarded_row(task.index, task.seed, simulate)
     if "episode_id" in got:
         return got
-    return failed(task, got["reason"], got["wall_time"])
+    status = INAPPLICABLE if got["status"] == "invalid" else "error"
+    return failed(task, got["reason"], got["wall_time"], status)
 
 
-def failed(job: Job, reason: str, wall_time: float = 0.0) -> dict[str, Any]:
-    """The ``error`` row of a job whose run gave no result."""
-    return episode_row(job, error_metrics("error", reason, wall_time), None, state())
+def failed(job: Job, reason: str, wall_time: float = 0.0,
+           status: str = "error") -> dict[str, Any]:
+    """The row of a job whose run gave no result: ``error``, or :data:`INAPPLICABLE`."""
+    return episode_row(job, error_metrics(status, reason, wall_time), None, state())
 
 
 # --------------------------------------------------------------------------------------

@@ -106,7 +106,7 @@ def _row_problems(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     out = []
     for r in rows:
         who = f"row {r['controller']} {r['episode_id']}"
-        ran = r["status"] != "error"
+        ran = r["status"] == "completed"
         success = bool(ran and r["formed"] and r["contacts"] == 0 and r["links_lost"] == 0)
         if r["success"] is not success:
             out.append(f"{who}: success {r['success']} recorded, {success} from its "

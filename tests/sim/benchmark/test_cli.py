@@ -187,3 +187,19 @@ def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_finishes(
     assert res.returncode in (0, 1), res.stderr
     assert f"{3 - kept} of 3 episodes to run ({kept} done" in res.stdout
     assert len(_rows(out)) == 3
+
+
+def test_a_start_the_controller_refuses_is_inapplicable_not_an_error(tmp_path: Path) -> None:
+    # ORCA's enclosing discs of the crossing's thin boxes overlap at the start
+    out = tmp_path / "out"
+    code = main(["benchmark", "--controllers", "orca", "--families", "crossing", "--tiers",
+                 "ideal", "--robots", "double_integrator", "--seeds", "0", "--no-progress",
+                 "--workers", "1", "--out", str(out), "--junit", str(out / "junit.xml")])
+    assert code == 0
+    (row,) = _rows(out)
+    assert row["status"] == "inapplicable" and "orca_inapplicable" in row["reason"]
+    assert row["score"] == 0.0 and row["success"] is False
+    data = json.loads((out / LEADERBOARD_FILE).read_text())
+    assert data["controllers"]["orca"]["complete"] is True
+    failure = ET.parse(out / "junit.xml").getroot().find(".//failure")
+    assert failure is not None and "inapplicable" in failure.get("message", "")
