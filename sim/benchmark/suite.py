@@ -37,7 +37,8 @@ from sim.benchmark.reference import scenario_text
 from sim.benchmark.validation import Verdict, validate
 from sim.core.io import atomic_path
 
-__all__ = ["SUITES", "Episode", "Suite", "episodes", "export", "load_suite"]
+__all__ = ["SUITES", "Episode", "Suite", "draw_starts", "episodes", "export", "load_suite",
+           "validated_starts"]
 
 #: The suites shipped in this package (name -> manifest file).
 SUITES = {"formation-v1": "formation-v1.yaml"}
@@ -229,8 +230,41 @@ _STARTS: dict[tuple[str, str, str, int], _Start] = {}
 def _start(suite: Suite, family: str, robot: str, seed: int) -> _Start:
     key = (suite.manifest_sha256, family, robot, seed)
     if key not in _STARTS:
-        _STARTS[key] = _draw(suite, family, robot, seed)
+        known = validated_starts(suite).get(f"{family}/{robot}/{seed}")
+        _STARTS[key] = (_draw(suite, family, robot, seed) if known is None
+                        else _known(suite, family, robot, seed, known))
     return _STARTS[key]
+
+
+def validated_starts(suite: Suite) -> dict[str, dict[str, Any]]:
+    """The validations shipped beside the manifest (``<suite>.starts.json``, written by
+    ``python -m tools.benchmark_starts``): per ``family/robot/seed`` of the dev and test
+    seeds, the accepted redraw, ``t_ref`` and ``initial_error``, so that generating the
+    released episodes runs no reference. Empty when the file is missing or was made from
+    another manifest (its ``manifest_sha256`` differs): every start is then validated here."""
+    path = resources.files("sim.benchmark").joinpath(f"{suite.name}.starts.json")
+    if not path.is_file():
+        return {}
+    data = json.loads(path.read_text("utf-8"))
+    if data.get("manifest_sha256") != suite.manifest_sha256:
+        return {}
+    return dict(data["starts"])
+
+
+def _drawn(suite: Suite, family: str, robot: str, seed: int,
+           redraw: int) -> tuple[Layout, dict[str, Any], int]:
+    ss = _stream(suite, seed, family, robot, redraw=redraw)
+    layout = GENERATORS[family](suite.family(family), np.random.default_rng(ss))
+    doc_seed = int(ss.spawn(1)[0].generate_state(1)[0])  # disturbances, weights
+    return layout, _document(suite, family, robot, layout, doc_seed), doc_seed
+
+
+def _known(suite: Suite, family: str, robot: str, seed: int,
+           known: Mapping[str, Any]) -> _Start:
+    redraw = int(known["redraws"])
+    layout, doc, doc_seed = _drawn(suite, family, robot, seed, redraw)
+    return _Start(doc, layout.judge_after, layout.protected, redraw, float(known["t_ref"]),
+                  float(known["initial_error"]), doc_seed)
 
 
 def _draw(suite: Suite, family: str, robot: str, seed: int) -> _Start:
@@ -238,10 +272,7 @@ def _draw(suite: Suite, family: str, robot: str, seed: int) -> _Start:
     m = suite.manifest
     verdict: Verdict | None = None
     for redraw in range(int(m["max_redraws"]) + 1):
-        ss = _stream(suite, seed, family, robot, redraw=redraw)
-        layout = GENERATORS[family](params, np.random.default_rng(ss))
-        doc_seed = int(ss.spawn(1)[0].generate_state(1)[0])  # disturbances, weights
-        doc = _document(suite, family, robot, layout, doc_seed)
+        layout, doc, doc_seed = _drawn(suite, family, robot, seed, redraw)
         verdict = validate(doc, float(params["tolerance"]), float(params["time_limit"]),
                            float(m["reference_fraction"]))
         if verdict.reason is None:
@@ -253,6 +284,23 @@ def _draw(suite: Suite, family: str, robot: str, seed: int) -> _Start:
     assert verdict is not None
     raise SuiteError(f"{suite.name}: {family}/{robot} seed {seed}: no valid draw in "
                      f"{int(m['max_redraws']) + 1}; the last: {verdict.reason}")
+
+
+def draw_starts(suite: Suite) -> dict[str, dict[str, Any]]:
+    """Validate every start of the dev and test seeds here (no shipped validation is
+    read): what ``<suite>.starts.json`` holds, by ``family/robot/seed``."""
+    out = {}
+    for split in ("dev", "test"):
+        for family in suite.families:
+            params = suite.family(family)
+            chosen = _seeds(suite, split)
+            for seed, _ in (chosen[:1] if params.get("seeds") == 1 else chosen):
+                for robot in params.get("robots", suite.robots):
+                    start = _draw(suite, family, robot, seed)
+                    out[f"{family}/{robot}/{seed}"] = {
+                        "redraws": start.redraws, "t_ref": start.t_ref,
+                        "initial_error": start.initial_error}
+    return out
 
 
 def _document(suite: Suite, family: str, robot: str, layout: Layout,

@@ -1,13 +1,13 @@
 """What an episode's draw must satisfy before it counts (docs/benchmark.md, "Validation").
 
 A draw is valid when its document builds (no overlapping boxes, no box on an obstacle,
-a 2-rooted sensing graph), every pair of boxes starts farther apart than r_a (outside the
-avoidance barrier's pole), every maintained link starts below R_m, the initial formation
-error is at least :data:`ERROR_FACTOR` times the tolerance (there is something to form),
-the predicted final formation is reachable (its boxes R_a apart, its links below R_m:
-docs/paper.md §4), and the reference run (:mod:`sim.benchmark.reference`) settles within
-the manifest's ``reference_fraction`` of the time limit. The first failure is the
-reason a draw is redrawn.
+a 2-rooted sensing graph), every pair of boxes, and every box and obstacle, starts farther
+apart than r_a (outside the avoidance barrier's pole), every maintained link starts below
+R_m, the initial formation error is at least :data:`ERROR_FACTOR` times the tolerance
+(there is something to form), the predicted final formation is reachable (its boxes R_a
+apart, its links below R_m: docs/paper.md §4), and the reference run
+(:mod:`sim.benchmark.reference`) settles within the manifest's ``reference_fraction`` of
+the time limit. The first failure is the reason a draw is redrawn.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 
 from controllers.geometry import signed_distance
 from controllers.laplacian import fit_formation
-from controllers.neighbours import candidate_pairs
+from controllers.neighbours import candidate_pairs, candidate_pairs_between
 from sim.benchmark.reference import run_reference, scenario_text
 from sim.diagnose.prediction import predict
 from sim.scenario import ScenarioError, Setup, loads
@@ -75,6 +75,17 @@ def _start(setup: Setup) -> str | None:
         if sd[k] <= g.r_a:
             return (f"agents {i[k]} and {j[k]} start {sd[k]:.3g} m apart; "
                     f"allowed: more than r_a = {g.r_a:g} m")
+    obs = setup.obstacles
+    if len(obs):
+        k, o = candidate_pairs_between(c, np.hypot(length, width) / 2, obs.c,
+                                       np.hypot(obs.l, obs.w) / 2, g.r_a)
+        if len(k):
+            sd, _ = signed_distance(c[k], phi[k], length[k], width[k], obs.c[o], obs.phi[o],
+                                    obs.l[o], obs.w[o])
+            m = int(np.argmin(sd))
+            if sd[m] <= g.r_a:
+                return (f"agent {k[m]} starts {sd[m]:.3g} m from obstacle {o[m]}; "
+                        f"allowed: more than r_a = {g.r_a:g} m")
     links = setup.links
     if len(links):
         a, b = links[:, 0], links[:, 1]
