@@ -142,10 +142,10 @@ families:
     cols: 40
     size: [0.6, 0.3]
     spacing: 1.2
-    noise: 0.12
+    noise: 0.06               # a thousand neighbours: less noise, or some always start too close
     swap_share: 0.5
     gains: {r_m: 70.0, R_m: 80.0}
-    tolerance: 0.02           # relative to a formation far larger than the boxes
+    tolerance: 0.005          # the same swaps in a grid ten times as large
     time_limit: 20.0
     tiers: [ideal]
     robots: [double_integrator]
