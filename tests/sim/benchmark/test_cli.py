@@ -203,3 +203,17 @@ def test_a_start_the_controller_refuses_is_inapplicable_not_an_error(tmp_path: P
     assert data["controllers"]["orca"]["complete"] is True
     failure = ET.parse(out / "junit.xml").getroot().find(".//failure")
     assert failure is not None and "inapplicable" in failure.get("message", "")
+
+
+@pytest.mark.slow
+def test_a_dask_cluster_gives_the_pool_s_episodes(board: Path, cell: list[str],
+                                                  tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    out = tmp_path / "dask"
+    with distributed.LocalCluster(n_workers=1, processes=True, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        args = [a for a in cell if a not in ("--workers", "1")]
+        main(["benchmark", "--controllers", "paper,nominal", *args, "--out", str(out),
+              "--scheduler", cluster.scheduler_address])
+    assert [r["trajectory_sha256"] for r in _rows(out)] == [
+        r["trajectory_sha256"] for r in _rows(board)]
