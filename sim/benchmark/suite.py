@@ -18,6 +18,7 @@ tiers of one start differ only in what they disturb.
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import json
 import zlib
@@ -219,7 +220,6 @@ class _Start:
     redraws: int
     t_ref: float
     initial_error: float
-    doc_seed: int
 
 
 #: The validated starts of this process, by (suite hash, family, robot, seed): the
@@ -242,29 +242,32 @@ def validated_starts(suite: Suite) -> dict[str, dict[str, Any]]:
     seeds, the accepted redraw, ``t_ref`` and ``initial_error``, so that generating the
     released episodes runs no reference. Empty when the file is missing or was made from
     another manifest (its ``manifest_sha256`` differs): every start is then validated here."""
-    path = resources.files("sim.benchmark").joinpath(f"{suite.name}.starts.json")
-    if not path.is_file():
-        return {}
-    data = json.loads(path.read_text("utf-8"))
+    data = _shipped(suite.name)
     if data.get("manifest_sha256") != suite.manifest_sha256:
         return {}
     return dict(data["starts"])
 
 
+@functools.cache
+def _shipped(name: str) -> dict[str, Any]:
+    path = resources.files("sim.benchmark").joinpath(f"{name}.starts.json")
+    return json.loads(path.read_text("utf-8")) if path.is_file() else {}
+
+
 def _drawn(suite: Suite, family: str, robot: str, seed: int,
-           redraw: int) -> tuple[Layout, dict[str, Any], int]:
+           redraw: int) -> tuple[Layout, dict[str, Any]]:
     ss = _stream(suite, seed, family, robot, redraw=redraw)
     layout = GENERATORS[family](suite.family(family), np.random.default_rng(ss))
     doc_seed = int(ss.spawn(1)[0].generate_state(1)[0])  # disturbances, weights
-    return layout, _document(suite, family, robot, layout, doc_seed), doc_seed
+    return layout, _document(suite, family, robot, layout, doc_seed)
 
 
 def _known(suite: Suite, family: str, robot: str, seed: int,
            known: Mapping[str, Any]) -> _Start:
     redraw = int(known["redraws"])
-    layout, doc, doc_seed = _drawn(suite, family, robot, seed, redraw)
+    layout, doc = _drawn(suite, family, robot, seed, redraw)
     return _Start(doc, layout.judge_after, layout.protected, redraw, float(known["t_ref"]),
-                  float(known["initial_error"]), doc_seed)
+                  float(known["initial_error"]))
 
 
 def _draw(suite: Suite, family: str, robot: str, seed: int) -> _Start:
@@ -272,7 +275,7 @@ def _draw(suite: Suite, family: str, robot: str, seed: int) -> _Start:
     m = suite.manifest
     verdict: Verdict | None = None
     for redraw in range(int(m["max_redraws"]) + 1):
-        layout, doc, doc_seed = _drawn(suite, family, robot, seed, redraw)
+        layout, doc = _drawn(suite, family, robot, seed, redraw)
         verdict = validate(doc, float(params["tolerance"]), float(params["time_limit"]),
                            float(m["reference_fraction"]))
         if verdict.reason is None:
@@ -280,7 +283,7 @@ def _draw(suite: Suite, family: str, robot: str, seed: int) -> _Start:
             # nothing counts as formed before it is judged (the corridor: past the gap)
             t_ref = max(verdict.t_ref, layout.judge_after or 0.0)
             return _Start(doc, layout.judge_after, layout.protected, redraw, t_ref,
-                          verdict.initial_error, doc_seed)
+                          verdict.initial_error)
     assert verdict is not None
     raise SuiteError(f"{suite.name}: {family}/{robot} seed {seed}: no valid draw in "
                      f"{int(m['max_redraws']) + 1}; the last: {verdict.reason}")

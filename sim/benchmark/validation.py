@@ -77,14 +77,14 @@ def _start(setup: Setup) -> str | None:
                     f"allowed: more than r_a = {g.r_a:g} m")
     obs = setup.obstacles
     if len(obs):
-        k, o = candidate_pairs_between(c, np.hypot(length, width) / 2, obs.c,
-                                       np.hypot(obs.l, obs.w) / 2, g.r_a)
-        if len(k):
-            sd, _ = signed_distance(c[k], phi[k], length[k], width[k], obs.c[o], obs.phi[o],
-                                    obs.l[o], obs.w[o])
+        ag, ob = candidate_pairs_between(c, np.hypot(length, width) / 2, obs.c,
+                                         np.hypot(obs.l, obs.w) / 2, g.r_a)
+        if len(ag):
+            sd, _ = signed_distance(c[ag], phi[ag], length[ag], width[ag], obs.c[ob],
+                                    obs.phi[ob], obs.l[ob], obs.w[ob])
             m = int(np.argmin(sd))
             if sd[m] <= g.r_a:
-                return (f"agent {k[m]} starts {sd[m]:.3g} m from obstacle {o[m]}; "
+                return (f"agent {ag[m]} starts {sd[m]:.3g} m from obstacle {ob[m]}; "
                         f"allowed: more than r_a = {g.r_a:g} m")
     links = setup.links
     if len(links):
