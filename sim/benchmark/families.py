@@ -57,6 +57,34 @@ def _headings(rng: np.random.Generator, n: int) -> np.ndarray:
     return rng.uniform(-math.pi, math.pi, n)
 
 
+def _noise(rng: np.random.Generator, sigma: float, n: int) -> np.ndarray:
+    return sigma * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
+
+
+def _count(rng: np.random.Generator, bounds: Any) -> int:
+    lo, hi = bounds
+    return int(rng.integers(lo, hi + 1))
+
+
+def _swapped(rng: np.random.Generator, pairs: list[tuple[int, int]], k: int) -> np.ndarray:
+    """A permutation that exchanges ``k`` of ``pairs``, drawn without replacement."""
+    k = min(k, len(pairs))
+    order = np.arange(1 + max(max(pq) for pq in pairs))
+    for m in rng.choice(len(pairs), size=k, replace=False):
+        i, j = pairs[m]
+        order[[i, j]] = order[[j, i]]
+    return order
+
+
+def _neighbours(n: int, offset: int = 0) -> list[tuple[int, int]]:
+    """The disjoint pairs of neighbours of an n-gon, starting at vertex ``offset``."""
+    return [((2 * a + offset) % n, (2 * a + 1 + offset) % n) for a in range(n // 2)]
+
+
+def _polygon(n: int) -> np.ndarray:
+    return np.exp(2j * math.pi * np.arange(n) / n)
+
+
 def swap(params: Mapping[str, Any], rng: np.random.Generator) -> Layout:
     """A polygon whose start has ``swaps`` disjoint pairs of neighbours exchanged: each such
     pair must pass head-on. (Neighbours, not opposite vertices: the start's projection on
@@ -65,38 +93,13 @@ def swap(params: Mapping[str, Any], rng: np.random.Generator) -> Layout:
     radius = float(params["radius"])
     scale = _uniform(rng, params["scale"])
     rotation = rng.uniform(-math.pi, math.pi)
-    lo, hi = params["swaps"]
-    k = int(rng.integers(lo, hi + 1))
-    offset = int(rng.integers(n))
-    order = np.arange(n)
-    for a in rng.choice(n // 2, size=k, replace=False):
-        i, j = (2 * a + offset) % n, (2 * a + 1 + offset) % n
-        order[[i, j]] = order[[j, i]]
-    beta = np.exp(2j * math.pi * np.arange(n) / n)
-    p = scale * radius * np.exp(1j * rotation) * beta[order]
-    p = p + params["noise"] * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
+    k = _count(rng, params["swaps"])
+    order = _swapped(rng, _neighbours(n, int(rng.integers(n))), k)
+    p = scale * radius * np.exp(1j * rotation) * _polygon(n)[order]
+    p = p + _noise(rng, float(params["noise"]), n)
     return Layout({"agents": _agents(p, _headings(rng, n), params["size"]),
                    "formation": {"polygon": {"radius": radius}},
                    "sensing": dict(params["sensing"])})
-
-
-def _noise(rng: np.random.Generator, sigma: float, n: int) -> np.ndarray:
-    return sigma * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
-
-
-def _swapped(rng: np.random.Generator, pairs: list[tuple[int, int]], bounds: Any) -> np.ndarray:
-    """A permutation that exchanges ``k`` of ``pairs`` (k drawn from ``bounds``)."""
-    lo, hi = bounds
-    k = min(int(rng.integers(lo, hi + 1)), len(pairs))
-    order = np.arange(1 + max(max(pq) for pq in pairs))
-    for m in rng.choice(len(pairs), size=k, replace=False):
-        i, j = pairs[m]
-        order[[i, j]] = order[[j, i]]
-    return order
-
-
-def _polygon(n: int) -> np.ndarray:
-    return np.exp(2j * math.pi * np.arange(n) / n)
 
 
 def _points(z: np.ndarray) -> dict[str, Any]:
@@ -153,7 +156,7 @@ def corridor(params: Mapping[str, Any], rng: np.random.Generator) -> Layout:
     gap = _uniform(rng, params["gap"])
     speed = float(params["speed"])
     x0 = -float(params["approach"])
-    order = _swapped(rng, [(k, (k + 1) % n) for k in range(0, n, 2)], params["swaps"])
+    order = _swapped(rng, _neighbours(n), _count(rng, params["swaps"]))
     p = x0 + radius * _polygon(n)[order] + _noise(rng, float(params["noise"]), n)
     wall_l, wall_h = params["wall"]
     walls = [{"centre": [0.0, _r(sign * (gap + wall_h) / 2)], "size": [wall_l, wall_h],
@@ -172,7 +175,7 @@ def obstacles(params: Mapping[str, Any], rng: np.random.Generator) -> Layout:
     radius = float(params["radius"])
     speed = float(params["speed"])
     x0 = -float(params["approach"])
-    order = _swapped(rng, [(k, (k + 1) % n) for k in range(0, n, 2)], params["swaps"])
+    order = _swapped(rng, _neighbours(n), _count(rng, params["swaps"]))
     p = x0 + radius * _polygon(n)[order] + _noise(rng, float(params["noise"]), n)
     (xlo, xhi), (ylo, yhi) = params["field"]
     rects: list[dict[str, Any]] = []
@@ -222,7 +225,8 @@ def leader(params: Mapping[str, Any], rng: np.random.Generator) -> Layout:
         offsets.append(at)
         heading += rng.uniform(-1.0, 1.0) * float(params["turn"])
     order = np.arange(n)
-    order[2:] = _swapped(rng, [(k, k + 1) for k in range(2, n - 1, 2)], params["swaps"])[2:]
+    order[2:] = _swapped(rng, [(k, k + 1) for k in range(2, n - 1, 2)],
+                         _count(rng, params["swaps"]))[2:]
     p = beta[order] * float(_uniform(rng, params["scale"]))
     p[:2] = beta[:2]
     p[2:] += _noise(rng, float(params["noise"]), n - 2)
@@ -241,7 +245,7 @@ def stretch(params: Mapping[str, Any], rng: np.random.Generator) -> Layout:
     """A polygon so wide that its longest links start about ``link`` metres long (R_m is
     6 m) and spreading at ``spread`` m/s: without maintenance (eq. 7) links are lost."""
     n = int(params["agents"])
-    order = _swapped(rng, [(k, (k + 1) % n) for k in range(0, n, 2)], params["swaps"])
+    order = _swapped(rng, _neighbours(n), _count(rng, params["swaps"]))
     # the longest link of circulant [1, 2]: two vertices apart (links are measured between
     # centres)
     chord = 2 * math.sin(2 * math.pi / n)
@@ -268,7 +272,7 @@ def swarm(params: Mapping[str, Any], rng: np.random.Generator) -> Layout:
     grid = spacing * ((k % cols) + 1j * (k // cols))
     pairs = [(r * cols + c, r * cols + c + 1) for r in range(rows) for c in range(1, cols - 1, 4)]
     share = float(params["swap_share"])
-    order = _swapped(rng, pairs, [round(share * len(pairs))] * 2)
+    order = _swapped(rng, pairs, _count(rng, [round(share * len(pairs))] * 2))
     order = np.concatenate([order, np.arange(len(order), n)])
     p = grid[order] + _noise(rng, float(params["noise"]), n)
     return Layout({"agents": _agents(p, _headings(rng, n), params["size"]),
