@@ -270,7 +270,7 @@ def swarm(params: Mapping[str, Any], rng: np.random.Generator) -> Layout:
     spacing = float(params["spacing"])
     k = np.arange(n)
     grid = spacing * ((k % cols) + 1j * (k // cols))
-    pairs = [(r * cols + c, r * cols + c + 1) for r in range(rows) for c in range(1, cols - 1, 4)]
+    pairs = [(r * cols + c, r * cols + c + 1) for r in range(rows) for c in range(1, cols - 1, 3)]
     share = float(params["swap_share"])
     order = _swapped(rng, pairs, _count(rng, [round(share * len(pairs))] * 2))
     order = np.concatenate([order, np.arange(len(order), n)])

@@ -135,7 +135,7 @@ families:
     noise: 0.12
     swap_share: 1.0           # of the horizontal neighbour pairs eligible for a swap
     gains: {r_m: 30.0, R_m: 40.0}   # the hierarchical graph's links span the grid
-    tolerance: 0.02           # relative to a formation far larger than the boxes
+    tolerance: 0.03           # relative to a formation far larger than the boxes
     time_limit: 20.0
   swarm_1000:                 # the same at 1,000 boxes: one seed, ideal, double integrator
     rows: 25

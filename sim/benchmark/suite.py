@@ -22,7 +22,7 @@ import functools
 import hashlib
 import json
 import zlib
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Container, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -289,21 +289,22 @@ def _draw(suite: Suite, family: str, robot: str, seed: int) -> _Start:
                      f"{int(m['max_redraws']) + 1}; the last: {verdict.reason}")
 
 
-def draw_starts(suite: Suite) -> dict[str, dict[str, Any]]:
+def draw_starts(suite: Suite, done: Container[str] = ()) -> Iterator[tuple[str, dict[str, Any]]]:
     """Validate every start of the dev and test seeds here (no shipped validation is
-    read): what ``<suite>.starts.json`` holds, by ``family/robot/seed``."""
-    out = {}
+    read), but those named in ``done``: what ``<suite>.starts.json`` holds, as
+    ``(family/robot/seed, {redraws, t_ref, initial_error})`` one start at a time."""
     for split in ("dev", "test"):
         for family in suite.families:
             params = suite.family(family)
             chosen = _seeds(suite, split)
             for seed, _ in (chosen[:1] if params.get("seeds") == 1 else chosen):
                 for robot in params.get("robots", suite.robots):
+                    key = f"{family}/{robot}/{seed}"
+                    if key in done:
+                        continue
                     start = _draw(suite, family, robot, seed)
-                    out[f"{family}/{robot}/{seed}"] = {
-                        "redraws": start.redraws, "t_ref": start.t_ref,
-                        "initial_error": start.initial_error}
-    return out
+                    yield key, {"redraws": start.redraws, "t_ref": start.t_ref,
+                                "initial_error": start.initial_error}
 
 
 def _document(suite: Suite, family: str, robot: str, layout: Layout,
