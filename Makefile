@@ -67,12 +67,12 @@ comparison: $(STAMP)
 	$(BIN)/python -m tools.figures --store-comparisons out/compare \
 	  --store-examples out/compare-examples
 
-# docs/benchmark.md's tables and README's headline: formation-v1's dev seeds under the
+# docs/benchmark.md's tables and README's headline: formation-v1's dev seeds 0 and 1 under the
 # built-in contenders, run afresh into docs/records/benchmark/ (leaderboard.json, its rows,
 # leaderboard.md, benchmark.png), then the tables written from that leaderboard.
 benchmark: $(STAMP)
 	rm -rf docs/records/benchmark
-	$(BIN)/rectform benchmark --seeds dev --no-progress --out docs/records/benchmark
+	$(BIN)/rectform benchmark --seeds 0,1 --no-progress --out docs/records/benchmark
 	$(BIN)/python -m tools.benchmark_doc
 
 # The unit suite (tests/; `pytest -m "not slow"` is its quick part), then the committed

@@ -18,7 +18,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from sim.benchmark.leaderboard import group_table, headline_table
+from sim.benchmark.leaderboard import group_table, headline_table, seeds_text
 from sim.core.table import markdown
 from tools.doc_block import generated_block, replace_generated
 
@@ -40,7 +40,7 @@ def _markers(name: str) -> tuple[str, str]:
 def _headline(data: Mapping[str, Any]) -> str:
     s, sel = data["suite"], data["selection"]
     return (headline_table(data) + f"\n{s['name']} v{s['version']} (manifest "
-            f"`{s['manifest_sha256'][:12]}`), {sel['seeds']} seeds, {sel['episodes']} "
+            f"`{s['manifest_sha256'][:12]}`), {seeds_text(sel)}, {sel['episodes']} "
             "episodes per controller; the score's interval is a 95 % bootstrap, success's a "
             "Wilson interval.\n")
 

@@ -24,7 +24,7 @@ from sim.core.xmltext import seconds, xml_text
 __all__ = ["GATE_KEYS", "HEADLINE", "LEADERBOARD_FILE", "MARKDOWN_FILE", "SCORE_RULE",
            "build", "gate", "gate_problems", "group_table", "headline_rows", "headline_table",
            "leaderboard_markdown", "parse_gate", "rate_cell", "rows_sha256", "score_cell",
-           "write_json", "write_junit", "write_markdown"]
+           "seeds_text", "write_json", "write_junit", "write_markdown"]
 
 LEADERBOARD_FILE, MARKDOWN_FILE = "leaderboard.json", "leaderboard.md"
 #: The score as leaderboard.json states it.
@@ -152,13 +152,25 @@ def group_table(data: Mapping[str, Any], group: str, what: str = "score") -> str
     return markdown((group, *(f"`{c}`" for c in labels)), rows)
 
 
+def seeds_text(selection: Mapping[str, Any]) -> str:
+    """The seeds of a selection in words: ``dev seeds``, ``seeds 0, 1``, ``seed 7``, with
+    ``(quick)`` for one seed per cell."""
+    seeds = selection["seeds"]
+    if isinstance(seeds, str):
+        text = f"{seeds} seeds"
+    elif isinstance(seeds, int):
+        text = f"seed {seeds}"
+    else:
+        text = "seeds " + ", ".join(map(str, seeds))
+    return text + (" (quick)" if selection.get("quick") else "")
+
+
 def leaderboard_markdown(data: Mapping[str, Any]) -> str:
     """``leaderboard.md``: the headline, then score by family and success by tier and
     robot."""
     s, sel = data["suite"], data["selection"]
     head = (f"# {s['name']} v{s['version']} leaderboard\n\nManifest SHA-256 "
-            f"`{s['manifest_sha256']}`; seeds `{sel['seeds']}`"
-            f"{' (quick)' if sel.get('quick') else ''}; rectform "
+            f"`{s['manifest_sha256']}`; {seeds_text(sel)}; rectform "
             f"{data['rectform']['versions']['rectform']}. {SCORE_RULE}.\n\n")
     parts = [head, headline_table(data), "\n## Score by family\n\n",
              group_table(data, "family"), "\n## Success by tier\n\n",

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from sim.benchmark.leaderboard import seeds_text
 from sim.compare.plot import COLOURS
 from sim.core.io import atomic_path
 
@@ -77,7 +78,7 @@ def plot(path: str | Path, data: Mapping[str, Any],
     for ax in (bars, lines, strips):
         ax.grid(alpha=0.3)
     s = data["suite"]
-    fig.suptitle(f"{s['name']} v{s['version']} ({data['selection']['seeds']} seeds): score by "
+    fig.suptitle(f"{s['name']} v{s['version']} ({seeds_text(data['selection'])}): score by "
                  "family with 95 % bootstrap intervals, success by tier, every episode")
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", metadata={"Software": None})

@@ -150,6 +150,17 @@ def test_broken_plug_ins_are_errors_beside_a_policy_that_never_moves(
     assert data["controllers"]["policy:bench_plugins:still"]["complete"] is True
     sha = data["controllers"]["bench_plugins:Raises"]["controller"]["module_sha256"]
     assert len(sha) == 64
+    # the plug-in is recorded by its module: once the module changes, --verify says so
+    verify = [sys.executable, "-m", "sim.cli", "benchmark", "--verify", str(out), "--sample", "1"]
+    same = subprocess.run(verify, cwd=tmp_path, env=env, capture_output=True, text=True,
+                          timeout=300)
+    assert same.returncode == 0 and "verified" in same.stdout, same.stdout + same.stderr
+    with (tmp_path / "bench_plugins.py").open("a") as f:
+        f.write("# edited\n")
+    moved = subprocess.run(verify, cwd=tmp_path, env=env, capture_output=True, text=True,
+                           timeout=300)
+    assert moved.returncode == 1
+    assert f"plug-in bench_plugins:Raises: module SHA-256 {sha[:12]} recorded" in moved.stdout
 
 
 def test_the_html_report_has_a_section_for_the_leaderboard(board: Path, tmp_path: Path) -> None:
