@@ -228,3 +228,17 @@ def test_a_dask_cluster_gives_the_pool_s_episodes(board: Path, cell: list[str],
               "--scheduler", cluster.scheduler_address])
     assert [r["trajectory_sha256"] for r in _rows(out)] == [
         r["trajectory_sha256"] for r in _rows(board)]
+
+
+def test_the_exported_file_replays_the_row_bit_for_bit(board: Path, cell: list[str],
+                                                       tmp_path: Path) -> None:
+    row = _rows(board)[0]
+    assert row["controller"] == "paper"
+    assert main(["benchmark", "--controllers", "paper", *cell,
+                 "--export", str(tmp_path / "episodes")]) == 0
+    scenario = tmp_path / "episodes" / "paper" / f"{row['episode_id']}.yaml"
+    assert "controller: {kind: paper}" in scenario.read_text()
+    out = tmp_path / "run"
+    main(["run", str(scenario), "--no-video", "--no-progress", "--out", str(out)])
+    (summary,) = out.glob("*/summary.json")
+    assert json.loads(summary.read_text())["trajectory_sha256"] == row["trajectory_sha256"]
