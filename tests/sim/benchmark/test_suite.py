@@ -33,8 +33,9 @@ def _rows(items: list[suite_mod.Episode]) -> str:
 
 def test_same_manifest_same_episodes_bit_for_bit(monkeypatch: pytest.MonkeyPatch) -> None:
     suite = load_suite()
-    first = _rows(episodes(suite, **SMALL))
+    first = _rows(episodes(suite, **SMALL))  # from the shipped validations
     monkeypatch.setattr(suite_mod, "_STARTS", {})  # draw and validate again from scratch
+    monkeypatch.setattr(suite_mod, "validated_starts", lambda suite: {})
     assert _rows(episodes(load_suite(), **SMALL)) == first
     again = episodes(suite, **SMALL)
     assert [e.episode_id for e in again] == [
@@ -105,6 +106,7 @@ def test_a_bad_draw_is_redrawn_and_counted(monkeypatch: pytest.MonkeyPatch) -> N
         return layout
 
     monkeypatch.setattr(suite_mod, "_STARTS", {})
+    monkeypatch.setattr(suite_mod, "validated_starts", lambda suite: {})
     monkeypatch.setitem(suite_mod.GENERATORS, "swap", first_overlaps)
     (ep,) = episodes(load_suite(), families=["swap"], tiers=["ideal"],
                      robots=["double_integrator"], quick=True)
@@ -144,3 +146,17 @@ def test_export_round_trips_through_validate_and_run(tmp_path: Path) -> None:
             sim.step()
         digests.append(sim.result().summary["trajectory_sha256"])
     assert digests[0] == digests[1]
+
+
+def test_the_shipped_validations_belong_to_the_manifest() -> None:
+    suite = load_suite()
+    shipped = suite_mod.validated_starts(suite)  # empty if the manifest changed since
+    expected = {f"{f}/{r}/{s}" for f in suite.families
+                for r in suite.family(f).get("robots", suite.robots)
+                for split in (suite.dev_seeds, suite.test_seeds)
+                for s in (split[:1] if suite.family(f).get("seeds") == 1 else split)}
+    assert set(shipped) == expected
+    assert all(v["t_ref"] > 0 and 0 <= v["redraws"] <= 20 for v in shipped.values())
+    changed = copy.deepcopy(suite.manifest)
+    changed["max_redraws"] = 19
+    assert suite_mod.validated_starts(from_manifest(changed)) == {}
