@@ -77,8 +77,20 @@ def _successes(data: Mapping[str, Any], cell: str) -> dict[str, tuple[int, int]]
     return out
 
 
-def _listed(items: Sequence[str]) -> str:
-    return ", ".join(f"`{x}`" for x in items) if items else "none"
+def _listed(items: Sequence[str], cells: Sequence[str] = ()) -> str:
+    """Cells (``family/tier/robot``) grouped by family: a family all of whose ``cells``
+    are listed reads ``family (all N)``."""
+    if not items:
+        return "none"
+    out = []
+    for family in sorted({c.split("/")[0] for c in items}):
+        mine = [c for c in items if c.split("/")[0] == family]
+        every = [c for c in cells if c.split("/")[0] == family]
+        if every and sorted(mine) == sorted(every):
+            out.append(f"`{family}` (all {len(every)})")
+        else:
+            out.append(f"`{family}`: " + ", ".join(c.split("/", 1)[1] for c in mine))
+    return "; ".join(out)
 
 
 def _findings(data: Mapping[str, Any]) -> str:
@@ -91,9 +103,9 @@ def _findings(data: Mapping[str, Any]) -> str:
         by_pair.setdefault(f"{family}/{robot}", []).append(c)
     saturated = [p for p, cs in sorted(by_pair.items())
                  if all(k == n for c in cs for k, n in _successes(data, c).values())]
-    lines = [f"- Open cells (no contender succeeds in any seed): {_listed(open_)}.",
+    lines = [f"- Open cells (no contender succeeds in any seed): {_listed(open_, cells)}.",
              "- Saturated (every contender succeeds in every seed of every tier), as family / "
-             f"robot: {_listed(saturated)}."]
+             f"robot: {', '.join(f'`{p}`' for p in saturated) or 'none'}."]
     for label in labels:
         e = data["controllers"][label]["cells"]
         best = [c for c in cells if c in e and e[c]["score"] > 0 and e[c]["score"] >= max(
@@ -101,15 +113,15 @@ def _findings(data: Mapping[str, Any]) -> str:
             if c in data["controllers"][o]["cells"])]
         none = [c for c in cells if c in e and e[c]["success"]["count"] == 0]
         lines.append(f"- `{label}` has the best score in {len(best)} of {len(cells)} cells "
-                     f"({_listed(best)}); it succeeds in no seed of {len(none)} "
-                     f"({_listed(none)}).")
+                     f"({_listed(best, cells)}); it succeeds in no seed of {len(none)} "
+                     f"({_listed(none, cells)}).")
     if {"paper", "nominal"} <= set(labels):
         p, n = data["controllers"]["paper"]["cells"], data["controllers"]["nominal"]["cells"]
         below = [c for c in cells if c in p and c in n and n[c]["score"] < p[c]["score"]]
         above = [c for c in cells if c in p and c in n and n[c]["score"] > p[c]["score"]]
         lines.append(f"- `nominal` (the formation law without its safety terms) scores below "
-                     f"`paper` in {len(below)} of {len(cells)} cells ({_listed(below)}) and "
-                     f"above it in {len(above)} ({_listed(above)}).")
+                     f"`paper` in {len(below)} of {len(cells)} cells ({_listed(below, cells)}) "
+                     f"and above it in {len(above)} ({_listed(above, cells)}).")
     return "\n".join(lines) + "\n"
 
 
