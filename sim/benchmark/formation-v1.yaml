@@ -120,8 +120,8 @@ families:
     agents: 6
     size: [0.6, 0.3]
     radius: 1.0
-    link: [5.0, 5.6]          # the longest links' start length (m; R_m = 6 m)
-    spread: [0.2, 0.4]        # outward start speed (m/s)
+    link: [5.3, 5.7]          # the longest links' start length (m; R_m = 6 m)
+    spread: [0.4, 0.6]        # outward start speed (m/s)
     swaps: [1, 1]
     noise: 0.1
     sensing: {circulant: [1, 2]}
