@@ -464,6 +464,8 @@ def parser() -> argparse.ArgumentParser:
     robustness_parser(sub)
     from sim.batch.worker import add_parser as worker_parser
     worker_parser(sub)
+    from sim.benchmark.cli import add_parser as benchmark_parser
+    benchmark_parser(sub)
 
     h = sub.add_parser("report", help="write OUT_DIR/index.html over its runs and sweeps")
     h.add_argument("out_dir", metavar="OUT_DIR", help="the --out folder of run or sweep")
@@ -548,6 +550,12 @@ def _output_folders(args: argparse.Namespace) -> list[tuple[str, Path]]:
     if args.command == "render":
         return given("--video", "video", parent=True) or [(f"RUN_DIR {args.run_dir}",
                                                           Path(args.run_dir))]
+    if args.command == "benchmark":
+        if args.verify:
+            return []
+        return (given("--out", "out") or [("the default --out leaderboards/",
+                                           Path("leaderboards"))]) + (
+            given("--junit", "junit", parent=True) + given("--export", "export"))
     if args.command == "compare":
         return (given("--out", "out") or [("the default --out comparisons/",
                                            Path("comparisons"))]) + (
