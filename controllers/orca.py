@@ -27,6 +27,7 @@ from controllers.composite import CompositeController
 from controllers.paper import NominalController
 from controllers.protocol import (
     Controller,
+    Inapplicable,
     Observation,
     Report,
     Task,
@@ -37,7 +38,7 @@ from controllers.protocol import (
 __all__ = ["OrcaController", "OrcaDetail", "OrcaInapplicable", "OrcaOptions", "disc_radii"]
 
 
-class OrcaInapplicable(ValueError):
+class OrcaInapplicable(Inapplicable):
     """Two agents' discs overlap at the start (``Task.p0``): ORCA has no collision-free
     velocity to give (``orca_inapplicable``); the scenario is refused, not run."""
 

@@ -34,6 +34,7 @@ from controllers.sensing import Near, Proximity, Rectangles
 __all__ = [
     "Controller",
     "EntryRule",
+    "Inapplicable",
     "Measurement",
     "Observation",
     "Report",
@@ -48,6 +49,12 @@ LeaderRef = tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.com
 
 
 _O = TypeVar("_O")
+
+
+class Inapplicable(ValueError):
+    """The controller has no input to give from this start (``reset`` raises it): a finding
+    about the controller, which a comparison or sweep records as the run's status
+    ``inapplicable`` instead of running it, not an invalid scenario."""
 
 
 def parse_options(cls: type[_O], kind: str, options: Mapping[str, Any]) -> _O:

@@ -69,6 +69,9 @@ class Kind:
         what that extra installs, looked up without importing.
     bench : tuple of BenchVariant
         What ``rectform bench`` times (default: the kind itself, with no options).
+    variants : Mapping of str to Mapping
+        Named option sets a contender spec may add to the kind (``cbf:braking``: the
+        options of ``braking``); docs/comparison.md lists them.
     """
 
     target: str
@@ -79,6 +82,7 @@ class Kind:
     extra: str | None = None
     modules: tuple[str, ...] = ()
     bench: tuple[BenchVariant, ...] | None = None
+    variants: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.terms <= set(TERMS):
@@ -105,7 +109,14 @@ BUILTIN: dict[str, Kind] = {
                 unfiltered="nominal",
                 bench=(BenchVariant("cbf"),
                        BenchVariant("cbf_central", {"mode": "centralized"}, compiled=False,
-                                    max_n=100, modules=("daqp",)))),
+                                    max_n=100, modules=("daqp",))),
+                # braking plans with |u| <= 2 m/s^2 and |v| <= 1 m/s, and senses far enough
+                # for pairs closing at 2 v_max to enter inside its safe set
+                variants={"hocbf": {"barrier": "hocbf"},
+                          "braking": {"barrier": "braking", "u_max": 2.0, "v_max": 1.0,
+                                      "sensing_radius": "auto"},
+                          "decentralized": {"mode": "decentralized"},
+                          "centralized": {"mode": "centralized"}}),
     "nominal": Kind("controllers.paper:NominalController",
                     "the formation law alone, no safety term"),
     "orca": Kind("controllers.orca:OrcaController", "RVO2's ORCA on each box's enclosing "

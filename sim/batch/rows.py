@@ -162,7 +162,8 @@ def failed_row(index: int, seed: int, status: str, reason: str, wall_time: float
     index, seed : int
         Run index and seed.
     status : str
-        ``"error"``, ``"invalid"`` or ``"crashed"``.
+        ``"error"``, ``"invalid"``, ``"inapplicable"`` (the controller cannot run from
+        this start: :class:`controllers.protocol.Inapplicable`) or ``"crashed"``.
     reason : str
         What happened.
     wall_time : float

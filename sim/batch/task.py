@@ -17,7 +17,7 @@ from typing import Any
 from controllers.determinism import state
 from sim.batch.rows import drawn_values, failed_row, row_from_summary, run_seed
 from sim.pipeline.runner import run
-from sim.scenario import Scenario, ScenarioError, ScenarioWarning, loads
+from sim.scenario import INAPPLICABLE, Scenario, ScenarioError, ScenarioWarning, loads
 
 __all__ = ["Task", "add_draw", "guarded_row", "make_tasks", "run_task", "work"]
 
@@ -95,7 +95,9 @@ def guarded_row(index: int, seed: int, body: Callable[[], dict[str, Any]],
     except KeyboardInterrupt:
         raise KeyboardInterrupt(f"run {index} interrupted") from None
     except ScenarioError as exc:
-        return failed_row(index, seed, "invalid", str(exc), time.perf_counter() - t0, drawn,
+        status = (INAPPLICABLE if any(i.code == INAPPLICABLE for i in exc.issues)
+                  else "invalid")
+        return failed_row(index, seed, status, str(exc), time.perf_counter() - t0, drawn,
                           state())
     except Exception as exc:
         return failed_row(index, seed, "error", f"{type(exc).__name__}: {exc}",

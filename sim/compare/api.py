@@ -23,7 +23,15 @@ from sim.compare.runs import make_jobs, run_jobs
 from sim.compare.video import PANE, describe, write_video
 from sim.core.errors import ExitCode
 from sim.core.provenance import provenance
-from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads, read_text
+from sim.scenario import (
+    INAPPLICABLE,
+    Scenario,
+    ScenarioError,
+    ScenarioWarning,
+    Setup,
+    loads,
+    read_text,
+)
 from sim.sweep.report import DEFAULT_FORMATION_TOLERANCE, write_report
 from sim.video.scene import CAMERAS
 
@@ -86,8 +94,10 @@ def _load(path: str | os.PathLike[str]) -> tuple[str, Scenario]:
 
 def _first_setups(scenario: Scenario, contenders: Sequence[Contender],
                   seed: int) -> list[Setup]:
-    """Run 0's setup under each controller, built here: a block or a seed that cannot run is
-    refused before any run (the scenario's warnings are shown once)."""
+    """Run 0's setup under each controller that can start from it, built here: a block or a
+    seed that cannot run is refused before any run (the scenario's warnings are shown
+    once); a controller that cannot start from it (``inapplicable``) gets that row from its
+    worker instead."""
     out = []
     for k, c in enumerate(contenders):
         try:
@@ -97,6 +107,8 @@ def _first_setups(scenario: Scenario, contenders: Sequence[Contender],
                 out.append(scenario.with_controller(c.kind, c.target, dict(c.options))
                            .build(seed=seed))
         except ScenarioError as exc:
+            if any(i.code == INAPPLICABLE for i in exc.issues):
+                continue
             raise CompareError(f"{c.label}: {exc}") from None
     return out
 
@@ -153,7 +165,11 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
     contenders = parse_controllers(controllers, scenario)
     seeds = ([scenario.seed] if runs is None
              else [run_seed(scenario.seed, k) for k in range(runs)])
-    first = _first_setups(scenario, contenders, seeds[0])[0]
+    built = _first_setups(scenario, contenders, seeds[0])
+    if not built:
+        raise CompareError(f"--controllers: none of {', '.join(c.label for c in contenders)} "
+                           f"can start from run 0 (seed {seeds[0]}): each is {INAPPLICABLE}")
+    first = built[0]
     out_dir = Path(out) if out is not None else Path("comparisons") / first.name
     jobs = make_jobs(text, str(path), contenders, seeds)
     bar = progress_bar(progress, len(jobs), 0, first.name)

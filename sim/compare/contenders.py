@@ -1,9 +1,11 @@
 """Which controllers a comparison runs: the ``--controllers`` list, parsed and checked.
 
-Each item is a built-in name (``paper``, ``cbf``, ``nominal``: default options), a user
-class ``package.module:Class`` (kind ``python``, the class's default options), or
-``scenario``: the scenario file's own ``controller:`` block, options and all (the way to put
-a tuned controller into a comparison).
+Each item is a built-in name (``paper``, ``cbf``, ``orca``, ``nominal``: default options),
+optionally followed by ``:``-separated words, each a named variant of the kind
+(:attr:`controllers.registry.Kind.variants`, e.g. ``cbf:braking:centralized``) or an option
+``key=value`` (a YAML scalar: ``cbf:braking:u_max=3``), applied left to right; a user class
+``package.module:Class`` (kind ``python``, the class's default options); or ``scenario``:
+the scenario file's own ``controller:`` block, options and all.
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
+
+import yaml
 
 from controllers.registry import BUILTIN, PYTHON, make_controller
 from sim.compare.errors import CompareError
@@ -21,7 +25,8 @@ __all__ = ["ALLOWED", "SCENARIO", "Contender", "parse_controllers"]
 #: The item naming the scenario file's own ``controller:`` block.
 SCENARIO = "scenario"
 #: What ``--controllers`` accepts, as error messages say it.
-ALLOWED = f"{', '.join(BUILTIN)}, {SCENARIO} or package.module:Class"
+ALLOWED = (f"{', '.join(BUILTIN)} (each optionally followed by :VARIANT or :key=value "
+           f"words), {SCENARIO} or package.module:Class")
 
 
 @dataclass(frozen=True)
@@ -54,9 +59,45 @@ class Contender:
         return {"kind": self.kind, "target": self.target, "options": dict(self.options)}
 
 
+def _variants(kind: str) -> str:
+    names = sorted(BUILTIN[kind].variants)
+    return (f"its variants: {', '.join(names)}" if names else "it has no variants") + \
+        ", or an option as key=value"
+
+
+def _builtin(spec: str) -> Contender:
+    """A built-in kind with its variants and options, ``KIND[:WORD]...``."""
+    kind, *words = spec.split(":")
+    options: dict[str, Any] = {}
+    set_by: dict[str, str] = {}
+    for word in words:
+        key, eq, value = word.partition("=")
+        if eq:
+            if not key.isidentifier():
+                raise CompareError(f"--controllers: {spec}: option {word!r}: expected "
+                                   "key=value with key an option name")
+            try:
+                options[key] = yaml.safe_load(value) if value else None
+            except yaml.YAMLError:
+                raise CompareError(f"--controllers: {spec}: option {word!r}: the value is "
+                                   "not a YAML scalar") from None
+            set_by[key] = word
+            continue
+        variant = BUILTIN[kind].variants.get(word)
+        if variant is None:
+            raise CompareError(f"--controllers: {spec}: {kind} has no variant {word!r}; "
+                               f"{_variants(kind)}")
+        for key, value in variant.items():
+            if key in options and options[key] != value and set_by[key] != word:
+                raise CompareError(f"--controllers: {spec}: {set_by[key]} and {word} set "
+                                   f"{key} differently; give one")
+            options[key], set_by[key] = value, word
+    return Contender(spec, kind, None, options)
+
+
 def _one(name: str, scenario: Scenario) -> Contender:
-    if name in BUILTIN:
-        return Contender(name, name)
+    if name.partition(":")[0] in BUILTIN:
+        return _builtin(name)
     if name == SCENARIO:
         spec = scenario.controller
         return Contender(SCENARIO, spec.kind, spec.target, dict(spec.options or {}))

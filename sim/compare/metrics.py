@@ -20,6 +20,7 @@ from sim.batch.stats import distribution, proportion
 from sim.compare.contenders import Contender
 from sim.core.table import text
 from sim.record.causes import FIRST, why
+from sim.scenario import INAPPLICABLE
 
 __all__ = ["DISTRIBUTED", "EXTRA_KEYS", "aggregate", "controller_row", "exit_rule", "failures",
            "table"]
@@ -174,7 +175,13 @@ def _cells(label: str, e: Mapping[str, Any]) -> list[str]:
             _settle(e),
             _num(_median(e, "control_effort")), _num(e["peak_u"]),
             _num(_median(e, "chattering")), _num(t["qp_infeasible"], "d"),
-            _num(_median(e, "us_per_agent_step"), ".1f"), why(e)]
+            _num(_median(e, "us_per_agent_step"), ".1f"), _why(e)]
+
+
+def _why(e: Mapping[str, Any]) -> str:
+    """The events and their causes, after the runs the controller could not start."""
+    k = e["statuses"].get(INAPPLICABLE, 0)
+    return f"{INAPPLICABLE} {k}/{e['runs']}; {why(e)}" if k else why(e)
 
 
 def table(data: Mapping[str, Any]) -> str:
@@ -201,11 +208,15 @@ def exit_rule(data: Mapping[str, Any]) -> list[str]:
     reference controller (the first listed) breaks the scenario's ``expect:`` block.
     The others' expectations are what the comparison measures, not a failure of it: the
     scenario files promise what the paper's law does, and ``nominal`` is meant to collide.
+    So is a start another controller cannot run from (status ``inapplicable``: ORCA's
+    discs overlapping), which the table counts.
     """
     why = []
     for k, (label, entry) in enumerate(data["controllers"].items()):
         for r in entry["rows"]:
             run = f"{label} run {r['index']} (seed {r['seed']})"
+            if r["status"] == INAPPLICABLE and k:
+                continue
             if r["status"] != "completed":
                 why.append(f"{run}: {r['status']}: {r['reason']}")
             elif k == 0 and not r["passed"]:

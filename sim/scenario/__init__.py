@@ -32,7 +32,7 @@ from sim.scenario.agents import (
 from sim.scenario.builder import build
 from sim.scenario.controller import ControllerSpec
 from sim.scenario.document import ScenarioSpec
-from sim.scenario.errors import Issue, ScenarioError, ScenarioWarning
+from sim.scenario.errors import INAPPLICABLE, Issue, ScenarioError, ScenarioWarning
 from sim.scenario.fields import LIMIT, MAX_AGENTS
 from sim.scenario.gains import GainsSpec, InitialSpec
 from sim.scenario.graphs import CommunicationSpec, FormationSpec, SensingSpec
@@ -45,6 +45,7 @@ from sim.scenario.settings import Audit, Expect, Timing, Video
 from sim.scenario.setup import Setup
 
 __all__ = [
+    "INAPPLICABLE",
     "LIMIT",
     "MAX_AGENTS",
     "MAX_BYTES",

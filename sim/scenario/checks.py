@@ -28,10 +28,11 @@ from controllers.composite import Rectangles, SafetyGains
 from controllers.connectivity import MU2_FRACTION, check_mu2, mu2_auto
 from controllers.geometry import bounding_radius, signed_distance
 from controllers.neighbours import candidate_pairs, candidate_pairs_between
-from controllers.protocol import observed
+from controllers.protocol import Inapplicable, observed
 from controllers.registry import make_controller, row
 from sim.scenario.bodies import Bodies
 from sim.scenario.errors import (
+    INAPPLICABLE,
     FieldPath,
     Issue,
     ScenarioError,
@@ -360,6 +361,8 @@ def controller(setup: Setup[Any], at: Where) -> None:
     try:
         ctrl = make_controller(spec.kind, spec.target, spec.options)
         ctrl.reset(observed(setup.task(), ctrl))
+    except Inapplicable as e:
+        raise at.error(("controller", "options"), str(e), INAPPLICABLE) from None
     except ValueError as e:
         field = "target" if row(spec.kind) is None and "target" in str(e) else "options"
         raise at.error(("controller", field), f"{e}; allowed: see docs/controllers.md",

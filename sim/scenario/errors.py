@@ -16,9 +16,12 @@ import numpy as np
 from pydantic import BaseModel
 from pydantic_core import PydanticCustomError
 
-__all__ = ["FieldPath", "Issue", "ScenarioError", "ScenarioWarning", "Where", "dotted", "fail",
-           "fmt", "g", "metres", "more", "named", "ordered"]
+__all__ = ["INAPPLICABLE", "FieldPath", "Issue", "ScenarioError", "ScenarioWarning", "Where",
+           "dotted", "fail", "fmt", "g", "metres", "more", "named", "ordered"]
 
+#: The code of an issue saying the controller cannot run from this start
+#: (:class:`controllers.protocol.Inapplicable`), and the status of such a run's row.
+INAPPLICABLE = "inapplicable"
 #: A field path: keys and list indices (``("agents", 3, "pose")``).
 FieldPath = tuple[str | int, ...]
 

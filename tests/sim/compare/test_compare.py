@@ -121,8 +121,19 @@ def test_the_plot_is_written(swap):
 
 
 @pytest.mark.parametrize(("value", "says"), [
-    ("paper,bogus", "--controllers: got 'bogus'; allowed: paper, cbf, nominal, orca, "
-                    "scenario or package.module:Class"),
+    ("paper,bogus", "--controllers: got 'bogus'; allowed: paper, cbf, nominal, orca (each "
+                    "optionally followed by :VARIANT or :key=value words), scenario or "
+                    "package.module:Class"),
+    ("paper,cbf:fast", "cbf:fast: cbf has no variant 'fast'; its variants: braking, "
+                       "centralized, decentralized, hocbf, or an option as key=value"),
+    ("paper:braking", "paper has no variant 'braking'; it has no variants"),
+    ("cbf:hocbf:braking", "hocbf and braking set barrier differently; give one"),
+    ("cbf:barrier=braking", "cbf:barrier=braking: cbf option u_max = None: barrier: braking "
+                            "needs an acceleration bound"),
+    ("cbf:braking:v_max=1:sensing_radius=0.2", "sensing_radius = 0.2 m is too small for "
+                                               "v_max = 1 m/s"),
+    ("orca:max_neighbors=0", "orca option max_neighbors = 0: must be an integer >= 1"),
+    ("cbf:u_max=[", "option 'u_max=[': the value is not a YAML scalar"),
     ("paper,,cbf", "allowed: a comma-separated list of paper, cbf, nominal"),
     ("cbf,cbf", "cbf listed twice"),
     ("nosuch.module:Ctrl", "cannot import 'nosuch.module'"),
