@@ -47,25 +47,33 @@ diagnostics: $(STAMP)
 certificates: $(STAMP)
 	$(BIN)/python -m tools.certificate_record
 
-# docs/comparison.md: every shipped scenario under paper, cbf and nominal (records in
+# docs/comparison.md: every shipped scenario under every contender (records in
 # docs/records/compare/; not those too long for CI's full run), the side-by-side video
-# of theorem1_swap, and docs/examples/ under paper, cbf, their own block (cbf centralized)
-# and nominal (records in docs/records/examples/).
+# of theorem1_swap (paper, cbf, nominal), docs/examples/ under every contender (records in
+# docs/records/examples/) and the sweep of docs/examples/sweeps/ (records in
+# docs/records/sweeps/).
+CONTENDERS = paper,cbf,cbf:centralized,cbf:braking,cbf:braking:centralized,orca,nominal
+SWEEP_RUNS = 200
 comparison: $(STAMP)
 	rm -rf out/compare
 	for f in scenarios/*.yaml; do \
 	  grep -q '^# rectform: no-full-run-in-ci' $$f && continue; \
-	  $(BIN)/rectform compare $$f --no-video --no-progress --out out/compare/$$(basename $$f .yaml) \
-	    || [ $$? -eq 1 ] || exit 2; done
+	  $(BIN)/rectform compare $$f --controllers $(CONTENDERS) --no-video --no-progress \
+	    --out out/compare/$$(basename $$f .yaml) || [ $$? -eq 1 ] || exit 2; done
 	$(BIN)/rectform compare scenarios/theorem1_swap.yaml --no-progress --out out/compare-video \
 	  --video videos/compare_theorem1_swap.mp4 --camera follow --size 576x320
 	rm -rf out/compare-examples
 	for f in docs/examples/*.yaml; do \
-	  $(BIN)/rectform compare $$f --controllers paper,cbf,scenario,nominal --no-video \
+	  $(BIN)/rectform compare $$f --controllers $(CONTENDERS) --no-video \
 	    --no-progress --out out/compare-examples/$$(basename $$f .yaml) \
 	    || [ $$? -eq 1 ] || exit 2; done
+	rm -rf out/compare-sweeps
+	for f in docs/examples/sweeps/*.yaml; do \
+	  $(BIN)/rectform compare $$f --controllers $(SWEEP_CONTENDERS) --runs $(SWEEP_RUNS) \
+	    --no-video --no-progress --out out/compare-sweeps/$$(basename $$f .yaml) \
+	    || [ $$? -eq 1 ] || exit 2; done
 	$(BIN)/python -m tools.figures --store-comparisons out/compare \
-	  --store-examples out/compare-examples
+	  --store-examples out/compare-examples --store-sweeps out/compare-sweeps
 
 # The unit suite (tests/; `pytest -m "not slow"` is its quick part), then the committed
 # media and records against the code.

@@ -4,12 +4,14 @@ from the committed run records (``make figures``; docs/reproducibility.md)."""
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from tools.figures.blocks import stale, write
 from tools.figures.comparison import EXAMPLE_RECORDS, RECORDS, store
+from tools.figures.contenders import store_sweep
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -23,12 +25,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--store-examples", type=Path, metavar="DIR",
                     help="first store DIR/*/compare.json as the records of docs/examples/ "
                          "(make comparison)")
+    ap.add_argument("--store-sweeps", type=Path, metavar="DIR",
+                    help="first merge DIR/*/compare.json, by scenario, into the sweep "
+                         "records of docs/examples/sweeps/ (make comparison)")
     args = ap.parse_args(argv)
     for given, folder in ((args.store_comparisons, RECORDS),
                           (args.store_examples, EXAMPLE_RECORDS)):
         if given is not None:
             for f in sorted(given.glob("*/compare.json")):
                 print(f"stored {store(f, args.root, folder)}")
+    if args.store_sweeps is not None:
+        parts: dict[str, list[Path]] = {}
+        for f in sorted(args.store_sweeps.glob("*/compare.json")):
+            name = json.loads(f.read_text(encoding="utf-8"))["scenario"]
+            parts.setdefault(name, []).append(f)
+        for group in parts.values():
+            print(f"stored {store_sweep(group, args.root)}")
     if args.check:
         problems = stale(args.root)
         for line in problems:

@@ -20,7 +20,7 @@ from sim.ci.media import read_record
 from sim.core.io import atomic_path
 from sim.core.summary import Summary, check_version
 from sim.report.markdown import table
-from tools.figures import comparison, failures
+from tools.figures import comparison, contenders, failures
 
 #: The files whose figure blocks are regenerated, relative to the repository.
 DOCUMENTS = ("README.md", "docs/reproducibility.md", "docs/comparison.md", "docs/paper.md")
@@ -37,6 +37,10 @@ class Records:
     compared: Mapping[str, Mapping[str, Any]]
     #: The comparison records of docs/examples/, by scenario name.
     examples: Mapping[str, Mapping[str, Any]]
+    #: The sweep records of docs/examples/sweeps/ (:mod:`tools.figures.contenders`).
+    sweeps: Mapping[str, Mapping[str, Any]]
+    #: The repository (the sweep table reads each sweep's timing from its file).
+    root: Path
 
     @classmethod
     def load(cls, root: Path) -> Records:
@@ -47,7 +51,8 @@ class Records:
                 out[rec["summary"]["scenario"]] = rec
         examples = [f.stem for f in sorted((root / comparison.EXAMPLES).glob("*.yaml"))]
         return cls(out, comparison.load(root, out),
-                   comparison.load(root, examples, comparison.EXAMPLE_RECORDS))
+                   comparison.load(root, examples, comparison.EXAMPLE_RECORDS),
+                   contenders.load_sweeps(root), root)
 
 
 def _results(records: Records) -> str:
@@ -117,6 +122,9 @@ FIGURES: dict[str, Callable[[Records], str]] = {
     "comparison-ratios": lambda r: comparison.ratios(r.compared),
     "failure-causes": lambda r: failures.table(r.examples),
     "failure-evidence": lambda r: failures.evidence(r.examples),
+    "contender-sweep": lambda r: contenders.sweep_table(r.root, r.sweeps),
+    "braking-target": lambda r: contenders.braking_target(
+        {"shipped scenarios": r.compared, "examples": r.examples, "sweeps": r.sweeps}),
 }
 
 

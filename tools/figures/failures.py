@@ -17,7 +17,7 @@ def label(name: str, entry: Mapping[str, Any]) -> str:
     """A controller's name in the tables, with the options it ran under."""
     block = entry["controller"]
     opts = ", ".join(f"{k}: {v}" for k, v in (block.get("options") or {}).items())
-    if name == block["kind"] and not opts:
+    if name.partition(":")[0] == block["kind"]:  # a contender spec says its options
         return name
     return f"{name} ({block['kind']}{', ' + opts if opts else ''})"
 

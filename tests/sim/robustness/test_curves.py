@@ -124,3 +124,16 @@ def test_a_dask_cluster_gives_the_pool_s_rows(data_dir, tmp_path):
     assert dask == pooled
     with pytest.raises(BatchError, match="--scheduler"):
         run_plan(p, tmp_path / "bad", scheduler="foo://host:8786")
+
+
+def test_contenders_are_named_as_for_compare(data_dir, capsys):
+    from controllers.registry import BUILTIN
+    p = plan(str(data_dir / "tiny.yaml"), [parse_vary("comms.latency=0:0.1:2")],
+             "paper,cbf:braking:centralized,orca:max_neighbors=3", 1)
+    got = {(j.kind, tuple(sorted(j.options.items()))) for j in p.jobs}
+    braking = {**BUILTIN["cbf"].variants["braking"], "mode": "centralized"}
+    assert got == {("paper", ()), ("cbf", tuple(sorted(braking.items()))),
+                   ("orca", (("max_neighbors", 3),))}
+    assert main(["robustness", str(data_dir / "tiny.yaml"), "--vary", "comms.latency=0:1:2",
+                 "--controllers", "paper,cbf:brakes"]) == 2
+    assert "cbf has no variant 'brakes'; its variants: braking" in capsys.readouterr().err
