@@ -53,7 +53,10 @@ certificates: $(STAMP)
 # docs/records/examples/) and the sweep of docs/examples/sweeps/ (records in
 # docs/records/sweeps/).
 CONTENDERS = paper,cbf,cbf:centralized,cbf:braking,cbf:braking:centralized,orca,nominal
-SWEEP_RUNS = 200
+# The sweep runs in groups CONTENDERS@RUNS, each job short; a group with fewer runs has the
+# sweep's first seeds (the decentralized braking filter costs far more per run).
+SWEEP_GROUPS = paper,nominal,orca@200 cbf:centralized@200 cbf@200 cbf:braking:centralized@200 \
+	cbf:braking@20
 comparison: $(STAMP)
 	rm -rf out/compare
 	for f in scenarios/*.yaml; do \
@@ -68,10 +71,10 @@ comparison: $(STAMP)
 	    --no-progress --out out/compare-examples/$$(basename $$f .yaml) \
 	    || [ $$? -eq 1 ] || exit 2; done
 	rm -rf out/compare-sweeps
-	for f in docs/examples/sweeps/*.yaml; do \
-	  $(BIN)/rectform compare $$f --controllers $(SWEEP_CONTENDERS) --runs $(SWEEP_RUNS) \
-	    --no-video --no-progress --out out/compare-sweeps/$$(basename $$f .yaml) \
-	    || [ $$? -eq 1 ] || exit 2; done
+	for f in docs/examples/sweeps/*.yaml; do k=0; for g in $(SWEEP_GROUPS); do k=$$((k + 1)); \
+	  $(BIN)/rectform compare $$f --controllers $${g%@*} --runs $${g#*@} --no-video \
+	    --no-progress --out out/compare-sweeps/$$(basename $$f .yaml)-$$k \
+	    || [ $$? -eq 1 ] || exit 2; done; done
 	$(BIN)/python -m tools.figures --store-comparisons out/compare \
 	  --store-examples out/compare-examples --store-sweeps out/compare-sweeps
 

@@ -78,7 +78,11 @@ def test_discs_enclose_the_boxes():
 
 @pytest.mark.parametrize(("options", "words"), [
     ("{max_neighbors: 0}", "max_neighbors = 0: must be an integer >= 1"),
+    ("{max_neighbors: 2.5}", "max_neighbors = 2.5: must be an integer >= 1"),
     ("{time_horizon: -1.0}", "time_horizon = -1.0: must be a number > 0"),
+    ("{time_horizon_obst: 0.0}", "time_horizon_obst = 0.0: must be a number > 0"),
+    ("{neighbor_dist: 0}", "neighbor_dist = 0: must be a number > 0"),
+    ("{max_speed: -1}", "max_speed = -1: must be a number > 0"),
     ("{radius_margin: -0.1}", "radius_margin = -0.1"),
     ("{horizon: 2.0}", "unknown option"),
 ])

@@ -41,6 +41,10 @@ def test_the_braking_barrier_keeps_apart_the_boxes_the_hocbf_lets_collide(root):
      "sensing_radius = 0.3 m is too small for v_max = 1 m/s under barrier: braking"),
     ("{barrier: braking, u_max: 2.0, sensing_radius: auto}", "'auto' needs barrier: braking "
      "and v_max"),
+    ("{barrier: braking, u_max: 0}", "cbf option u_max = 0: must be an acceleration > 0"),
+    ("{sensing_radius: 0}", "cbf option sensing_radius = 0: must be a distance > 0 (m)"),
+    ("{r_safe: -0.1}", "cbf option r_safe = -0.1: must be a distance >= 0 (m)"),
+    ("{barier: braking}", "cbf options ['barier']: unknown option (known: a1, a2"),
 ])
 def test_bad_braking_blocks_exit_2_naming_the_field(root, tmp_path, capsys, options, words):
     text = (root / EXAMPLE).read_text().replace("  options: {mode: centralized}",
