@@ -18,6 +18,7 @@ from typing import Any
 
 from sim.ci.media import same_bits, write_record
 from sim.core.provenance import provenance
+from sim.scenario import INAPPLICABLE
 
 #: Where the comparison records live, relative to the repository.
 RECORDS = Path("docs/records/compare")
@@ -82,6 +83,11 @@ def table(records: Mapping[str, Mapping[str, Any]]) -> str:
     for name, data in records.items():
         for k, label in enumerate(data["order"]):
             e = data["controllers"][label]
+            if e["statuses"] == {INAPPLICABLE: e["runs"]}:  # ORCA's discs overlapped
+                lines.append("| " + " | ".join([name if k == 0 else "", label,
+                                                f"not run ({INAPPLICABLE})",
+                                                *["-"] * (len(head) - 3)]) + " |")
+                continue
             t, settle = e["totals"], e["distributions"]["settle_time"]
             rate = e["rates"]["passed"]
             cells = [name if k == 0 else "", label, _num(t["contacts"], "d"),

@@ -187,9 +187,9 @@ def braking_target(groups: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str
                         where.append(f"{name} seed {r['seed']}: {r['contacts']}")
             shown = "; ".join(where[:3]) + (f"; {len(where) - 3} more runs"
                                              if len(where) > 3 else "")
+            met = "-" if not feasible else "yes" if not contacts else "no"
             lines.append("| " + " | ".join([group, label, str(runs), str(feasible),
-                                            str(contacts), "yes" if not contacts else "no",
-                                            shown or "-"]) + " |")
+                                            str(contacts), met, shown or "-"]) + " |")
     sweeps = groups.get("sweeps", {})
     for name, data in sweeps.items():
         for label in data["order"]:

@@ -9,6 +9,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from sim.record.causes import why
+from sim.scenario import INAPPLICABLE
 
 __all__ = ["evidence", "label", "table"]
 
@@ -32,8 +33,10 @@ def table(records: Mapping[str, Mapping[str, Any]]) -> str:
         for k, key in enumerate(data["order"]):
             e = data["controllers"][key]
             t = e["totals"]
+            skipped = e["statuses"] == {INAPPLICABLE: e["runs"]}  # ORCA's discs overlapped
             cells = [name if k == 0 else "", label(key, e), _count(t["contacts"]),
-                     _count(t["links_lost"]), _count(t["qp_infeasible"]), why(e)]
+                     _count(t["links_lost"]), _count(t["qp_infeasible"]),
+                     f"not run ({INAPPLICABLE})" if skipped else why(e)]
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -73,6 +76,8 @@ def _says(cause: str, x: Mapping[str, Any]) -> str:
         return "no term holds the link below R_m"
     if cause == "qp_infeasible":
         return f"agents {x['agents']} relaxed by {x['slack']:.3g} m/s^2"
+    if cause == "velocity_untracked":
+        return f"agents {x['agents']} short of ORCA's velocity (acceleration clipped)"
     if cause == "barrier_cancelled":
         return ", ".join(f"agent {a}: \\|G\\| / largest term {v['ratio']:.2g}, "
                          f"away {v['away']:.2g}" for a, v in x.items())
