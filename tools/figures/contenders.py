@@ -201,9 +201,9 @@ def braking_target(groups: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str
             bad = sum(r["qp_infeasible"] for r in rows)
             solved = sum(r["counts"].get("qp_solved", 0) for r in rows)
             share = 1 - bad / solved if solved else None
-            met = share is not None and share >= FEASIBLE_TARGET
+            reached = share is not None and share >= FEASIBLE_TARGET
             lines.append(f"\nQPs of {label} feasible as posed in the sweep {name}: "
                          + ("-" if share is None else f"{100 * share:.4g} %")
                          + f" of {solved} (target {100 * FEASIBLE_TARGET:.0f} %): "
-                         + ("met" if met else "not met") + "\n")
+                         + ("met" if reached else "not met") + "\n")
     return "\n".join(lines) + "\n"

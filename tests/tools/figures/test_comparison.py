@@ -12,6 +12,10 @@ from tools.figures import comparison
 from tools.figures.blocks import Records
 
 SAMPLE, SEED, CHEAP = 5, 0, 12  # rows re-run, the sample's seed, agents of a cheap scenario
+#: The contenders of ``make comparison`` (its CONTENDERS), and those every record has.
+CONTENDERS = ["paper", "cbf", "cbf:centralized", "cbf:braking", "cbf:braking:centralized",
+              "orca", "nominal"]
+EVERYWHERE = {"paper", "cbf", "orca", "nominal"}
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +27,8 @@ def test_every_shipped_scenario_has_a_comparison_record(root, records):
     full = [n for n in records.by_name if full_run_in_ci(root / "scenarios" / f"{n}.yaml")]
     assert list(records.compared) == full
     for data in records.compared.values():
-        assert set(data["controllers"]) == {"paper", "cbf", "nominal"}
+        assert EVERYWHERE <= set(data["controllers"]) <= set(CONTENDERS)
+        assert data["order"] == [c for c in CONTENDERS if c in data["controllers"]]
         for entry in data["controllers"].values():
             assert all(len(r["trajectory_sha256"]) == 64 for r in entry["rows"])
             assert "us_per_agent_step" not in entry["distributions"]  # no timings
@@ -49,15 +54,20 @@ def test_a_row_whose_trajectory_moved_is_named(root, records):
     assert whys and all(f"{name} under nominal" in w for w in whys)
 
 
-def test_every_example_has_a_record_under_the_four_contenders(root, records):
+def test_every_example_has_a_record_under_the_contenders(root, records):
     names = sorted(f.stem for f in (root / comparison.EXAMPLES).glob("*.yaml"))
     assert names and sorted(records.examples) == names
     for data in records.examples.values():
-        assert data["order"] == ["paper", "cbf", "scenario", "nominal"]
-        assert data["controllers"]["scenario"]["controller"]["options"] == {
+        assert EVERYWHERE | {"cbf:centralized", "cbf:braking:centralized"} <= set(
+            data["controllers"])
+        assert data["order"] == [c for c in CONTENDERS if c in data["controllers"]]
+        assert data["controllers"]["cbf:centralized"]["controller"]["options"] == {
             "mode": "centralized"}
         for entry in data["controllers"].values():
             f = entry["failures"]
+            if f is None:  # no run: ORCA could not start
+                assert entry["statuses"] == {"inapplicable": entry["runs"]}
+                continue
             assert f["events"] == entry["totals"]["contacts"] + entry["totals"]["links_lost"]
 
 
