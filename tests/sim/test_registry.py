@@ -113,9 +113,13 @@ def test_a_kind_whose_extra_is_missing_is_refused_naming_the_extra(monkeypatch):
 def test_negative_controls_follow_the_rows_terms(data_dir):
     sc = loads((data_dir / "compare_swap.yaml").read_text(), "compare_swap.yaml")
     labels = {k: [c.label for c in controls(sc.with_controller(k), "collision_free")]
-              for k in ("paper", "cbf", "nominal")}
+              for k in ("paper", "cbf", "orca", "nominal")}
     assert labels == {"paper": ["gains.avoidance: false"], "cbf": ["controller.kind: nominal"],
-                      "nominal": []}
+                      "orca": ["controller.kind: nominal"], "nominal": []}
+    # the braking barrier is a cbf: the nominal law is its negative control too
+    braking = sc.with_controller("cbf", None, dict(BUILTIN["cbf"].variants["braking"]))
+    assert [(c.label, c.kind) for c in controls(braking, "collision_free")] == [
+        ("controller.kind: nominal", "nominal")]
 
 
 @pytest.mark.slow
