@@ -30,7 +30,8 @@ def test_every_shipped_scenario_has_a_comparison_record(root, records):
         assert EVERYWHERE <= set(data["controllers"]) <= set(CONTENDERS)
         assert data["order"] == [c for c in CONTENDERS if c in data["controllers"]]
         for entry in data["controllers"].values():
-            assert all(len(r["trajectory_sha256"]) == 64 for r in entry["rows"])
+            assert all(len(r["trajectory_sha256"]) == 64 for r in entry["rows"]
+                       if r["status"] != "inapplicable")  # ORCA's not-run rows have none
             assert "us_per_agent_step" not in entry["distributions"]  # no timings
 
 
