@@ -16,7 +16,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from sim.ci.media import same_bits, write_record
+from sim.ci.media import same_bits
 from sim.core.provenance import provenance
 from sim.scenario import INAPPLICABLE
 
@@ -39,17 +39,6 @@ def _without_timings(data: Mapping[str, Any]) -> dict[str, Any]:
         ctl[label] = e
     out["controllers"] = ctl
     return out
-
-
-def store(compare_json: Path, root: Path, folder: Path = RECORDS) -> Path:
-    """Store one ``compare.json`` as the record of its scenario in ``folder`` (relative to
-    ``root``); the record's path."""
-    data = json.loads(compare_json.read_text(encoding="utf-8"))
-    path = root / folder / f"{data['scenario']}.json"
-    record = _without_timings(data)
-    record["order"] = list(data["controllers"])  # the record's keys are sorted
-    write_record(path, record)
-    return path
 
 
 def load(root: Path, names: Iterable[str], folder: Path = RECORDS

@@ -2,13 +2,13 @@
 boxes under every contender, and whether the braking CBF meets its target, from committed
 records of ``rectform compare`` runs.
 
-A sweep record (``docs/records/sweeps/<scenario>.json``) is the ``compare.json`` of
-``rectform compare FILE --runs N`` without its timings, as the comparison records are
-(:func:`tools.figures.comparison.store`), except that it keeps each run's wall time and the
-controller's time per agent-step: what the table's time column reads. Several
-``compare.json`` of one scenario (one per group of contenders, each job short) are merged
-into one record, contenders in the order they are given; a part may have fewer runs (a
-contender too slow for the whole sweep), whose seeds are then the first of the sweep's.
+A record (``docs/records/{compare,examples,sweeps}/<scenario>.json``) is the ``compare.json``
+of ``rectform compare FILE`` without its timings (wall time, time per agent-step), or several
+of them of one scenario merged (:func:`store_merged`: one per group of contenders, each job
+short), contenders in the order given; a part may have fewer runs (a contender too slow for
+the whole sweep), whose seeds are then the first of the sweep's. A sweep record keeps the
+controller's time per agent-step, which the table's time column reads beside each run's wall
+time.
 
 The braking target: every run of a braking CBF (``barrier: braking``) without noise,
 latency or faults whose QPs stayed feasible has no contact, over the shipped scenarios, the
@@ -29,21 +29,23 @@ from sim.scenario import INAPPLICABLE
 from sim.scenario import load as load_scenario
 from tools.figures.comparison import _without_timings
 
-__all__ = ["FEASIBLE_TARGET", "SWEEPS", "SWEEP_RECORDS", "braking_target", "load_sweeps",
-           "store_sweep", "sweep_table"]
+__all__ = ["FEASIBLE_TARGET", "KEPT", "SWEEPS", "SWEEP_RECORDS", "braking_target",
+           "load_sweeps", "store_merged", "sweep_table"]
 
 #: Where the swept scenario files and their records live, relative to the repository.
 SWEEPS = Path("docs/examples/sweeps")
 SWEEP_RECORDS = Path("docs/records/sweeps")
 #: The share of its QPs the centralized braking filter must solve as posed in the sweeps.
 FEASIBLE_TARGET = 0.9
-_KEPT = ("us_per_agent_step",)
+#: The timing a sweep record keeps (per run and its distribution).
+KEPT = ("us_per_agent_step",)
 
 
-def store_sweep(parts: Sequence[Path], root: Path, folder: Path = SWEEP_RECORDS) -> Path:
+def store_merged(parts: Sequence[Path], root: Path, folder: Path = SWEEP_RECORDS,
+                 keep: Sequence[str] = KEPT) -> Path:
     """Merge the ``compare.json`` files ``parts`` (one scenario; the seeds of each the first
-    of the longest's) into the sweep record of their scenario in ``folder``; the record's
-    path.
+    of the longest's) into the record of their scenario in ``folder``, without timings but
+    ``keep`` (a sweep's: :data:`KEPT`; a comparison's: none); the record's path.
 
     Raises
     ------
@@ -57,9 +59,9 @@ def store_sweep(parts: Sequence[Path], root: Path, folder: Path = SWEEP_RECORDS)
         record = _without_timings(data)
         for label, entry in record["controllers"].items():
             timed = data["controllers"][label]
-            entry["distributions"].update({k: timed["distributions"][k] for k in _KEPT})
+            entry["distributions"].update({k: timed["distributions"][k] for k in keep})
             for row, full in zip(entry["rows"], timed["rows"], strict=True):
-                row.update({k: full[k] for k in _KEPT})
+                row.update({k: full[k] for k in keep})
         record["order"] = list(data["controllers"])
         if merged is None:
             merged = record

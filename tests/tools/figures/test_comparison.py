@@ -60,8 +60,8 @@ def test_every_example_has_a_record_under_the_contenders(root, records):
     assert names and sorted(records.examples) == names
     for data in records.examples.values():
         assert EVERYWHERE | {"cbf:centralized", "cbf:braking:centralized"} <= set(
-            data["controllers"])
-        assert data["order"] == [c for c in CONTENDERS if c in data["controllers"]]
+            data["controllers"]) <= set(CONTENDERS)
+        assert sorted(data["order"]) == sorted(data["controllers"])
         assert data["controllers"]["cbf:centralized"]["controller"]["options"] == {
             "mode": "centralized"}
         for entry in data["controllers"].values():
