@@ -164,23 +164,25 @@ def _braking(entry: Mapping[str, Any]) -> bool:
 def braking_target(groups: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str:
     """The braking target, per group of records (shipped scenarios, examples, sweeps) and
     braking contender: runs, those whose QPs stayed feasible, their contacts (target 0) and
-    where they were; then the share of feasible QPs of the centralized filter in the sweeps
-    (target :data:`FEASIBLE_TARGET`)."""
+    where they were, and the contacts of all its runs (those with infeasible QPs too); then
+    the share of feasible QPs of the centralized filter in the sweeps (target
+    :data:`FEASIBLE_TARGET`)."""
     head = ("records", "controller", "runs", "runs with every QP feasible",
-            "contacts in them (target 0)", "met", "where it fails")
+            "contacts in them (target 0)", "met", "where it fails", "contacts in all runs")
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     labels = list(dict.fromkeys(label for records in groups.values()
                                 for data in records.values() for label in data["order"]
                                 if _braking(data["controllers"][label])))
     for group, records in groups.items():
         for label in labels:
-            runs, feasible, contacts, where = 0, 0, 0, []
+            runs, feasible, contacts, every, where = 0, 0, 0, 0, []
             for name, data in records.items():
                 entry = data["controllers"].get(label)
                 if entry is None:
                     continue
                 for r in entry["rows"]:
                     runs += 1
+                    every += r["contacts"] or 0
                     if r["status"] != "completed" or r["qp_infeasible"]:
                         continue
                     feasible += 1
@@ -191,7 +193,8 @@ def braking_target(groups: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str
                                              if len(where) > 3 else "")
             met = "-" if not feasible else "yes" if not contacts else "no"
             lines.append("| " + " | ".join([group, label, str(runs), str(feasible),
-                                            str(contacts), met, shown or "-"]) + " |")
+                                            str(contacts), met, shown or "-", str(every)])
+                         + " |")
     sweeps = groups.get("sweeps", {})
     for name, data in sweeps.items():
         for label in data["order"]:
