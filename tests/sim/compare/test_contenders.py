@@ -85,3 +85,16 @@ def test_no_contender_that_can_start_exits_2(data_dir, tmp_path):
     code, _, err = _cli("compare", str(data_dir / "tiny.yaml"), "--controllers",
                         "orca:radius_margin=2.0", "--out", str(tmp_path))
     assert code == 2 and "can start from run 0" in err
+
+
+def test_a_sweep_row_of_a_start_the_controller_cannot_run_is_inapplicable():
+    from sim.batch.task import guarded_row
+    from sim.scenario import INAPPLICABLE, Issue, ScenarioError
+
+    def refused(code: str):
+        def body():
+            raise ScenarioError(Issue("x.yaml", 3, "controller.options", "no", code))
+        return body
+
+    assert guarded_row(0, 1, refused(INAPPLICABLE))["status"] == "inapplicable"
+    assert guarded_row(0, 1, refused("controller"))["status"] == "invalid"  # the control
