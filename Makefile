@@ -56,7 +56,7 @@ CONTENDERS = paper,cbf,cbf:centralized,cbf:braking,cbf:braking:centralized,orca,
 # The sweep runs in groups CONTENDERS@RUNS, each job short; a group with fewer runs has the
 # sweep's first seeds (the decentralized braking filter costs far more per run).
 SWEEP_GROUPS = paper,nominal,orca@200 cbf:centralized@200 cbf@200 cbf:braking:centralized@200 \
-	cbf:braking@20
+	cbf:braking@60
 comparison: $(STAMP)
 	rm -rf out/compare
 	for f in scenarios/*.yaml; do \
