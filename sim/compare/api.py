@@ -92,12 +92,11 @@ def _load(path: str | os.PathLike[str]) -> tuple[str, Scenario]:
         raise CompareError(str(exc)) from None
 
 
-def _first_setups(scenario: Scenario, contenders: Sequence[Contender],
-                  seed: int) -> list[Setup]:
-    """Run 0's setup under each controller that can start from it, built here: a block or a
-    seed that cannot run is refused before any run (the scenario's warnings are shown
-    once); a controller that cannot start from it (``inapplicable``) gets that row from its
-    worker instead."""
+def _first_setup(scenario: Scenario, contenders: Sequence[Contender], seed: int) -> Setup:
+    """Run 0's setup under the first controller that can start from it; every controller's
+    is built here: a block or a seed that cannot run is refused before any run (the
+    scenario's warnings are shown once); a controller that cannot start from it
+    (``inapplicable``) gets that row from its worker instead, unless none can."""
     out = []
     for k, c in enumerate(contenders):
         try:
@@ -110,7 +109,10 @@ def _first_setups(scenario: Scenario, contenders: Sequence[Contender],
             if any(i.code == INAPPLICABLE for i in exc.issues):
                 continue
             raise CompareError(f"{c.label}: {exc}") from None
-    return out
+    if not out:
+        raise CompareError(f"--controllers: none of {', '.join(c.label for c in contenders)} "
+                           f"can start from run 0 (seed {seed}): each is {INAPPLICABLE}")
+    return out[0]
 
 
 def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal", *,
@@ -165,11 +167,7 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
     contenders = parse_controllers(controllers, scenario)
     seeds = ([scenario.seed] if runs is None
              else [run_seed(scenario.seed, k) for k in range(runs)])
-    built = _first_setups(scenario, contenders, seeds[0])
-    if not built:
-        raise CompareError(f"--controllers: none of {', '.join(c.label for c in contenders)} "
-                           f"can start from run 0 (seed {seeds[0]}): each is {INAPPLICABLE}")
-    first = built[0]
+    first = _first_setup(scenario, contenders, seeds[0])
     out_dir = Path(out) if out is not None else Path("comparisons") / first.name
     jobs = make_jobs(text, str(path), contenders, seeds)
     bar = progress_bar(progress, len(jobs), 0, first.name)
