@@ -57,25 +57,36 @@ robots-doc: $(STAMP)
 	    --out out/robots/$$(basename $$f .yaml) || [ $$? -eq 1 ] || exit 2; done
 	$(BIN)/python -m tools.robots_sweeps store out/robots
 
-# docs/comparison.md: every shipped scenario under paper, cbf and nominal (records in
+# docs/comparison.md: every shipped scenario under every contender (records in
 # docs/records/compare/; not those too long for CI's full run), the side-by-side video
-# of theorem1_swap, and docs/examples/ under paper, cbf, their own block (cbf centralized)
-# and nominal (records in docs/records/examples/).
+# of theorem1_swap (paper, cbf, nominal), docs/examples/ under every contender (records in
+# docs/records/examples/) and the sweep of docs/examples/sweeps/ (records in
+# docs/records/sweeps/).
+CONTENDERS = paper,cbf,cbf:centralized,cbf:braking,cbf:braking:centralized,orca,nominal
+# The sweep runs in groups CONTENDERS@RUNS, each job short; a group with fewer runs has the
+# sweep's first seeds (the decentralized braking filter costs far more per run).
+SWEEP_GROUPS = paper,nominal,orca@200 cbf:centralized@200 cbf@200 cbf:braking:centralized@200 \
+	cbf:braking@60
 comparison: $(STAMP)
 	rm -rf out/compare
 	for f in scenarios/*.yaml; do \
 	  grep -q '^# rectform: no-full-run-in-ci' $$f && continue; \
-	  $(BIN)/rectform compare $$f --no-video --no-progress --out out/compare/$$(basename $$f .yaml) \
-	    || [ $$? -eq 1 ] || exit 2; done
+	  $(BIN)/rectform compare $$f --controllers $(CONTENDERS) --no-video --no-progress \
+	    --out out/compare/$$(basename $$f .yaml) || [ $$? -eq 1 ] || exit 2; done
 	$(BIN)/rectform compare scenarios/theorem1_swap.yaml --no-progress --out out/compare-video \
 	  --video videos/compare_theorem1_swap.mp4 --camera follow --size 576x320
 	rm -rf out/compare-examples
 	for f in docs/examples/*.yaml; do \
-	  $(BIN)/rectform compare $$f --controllers paper,cbf,scenario,nominal --no-video \
+	  $(BIN)/rectform compare $$f --controllers $(CONTENDERS) --no-video \
 	    --no-progress --out out/compare-examples/$$(basename $$f .yaml) \
 	    || [ $$? -eq 1 ] || exit 2; done
+	rm -rf out/compare-sweeps
+	for f in docs/examples/sweeps/*.yaml; do k=0; for g in $(SWEEP_GROUPS); do k=$$((k + 1)); \
+	  $(BIN)/rectform compare $$f --controllers $${g%@*} --runs $${g#*@} --no-video \
+	    --no-progress --out out/compare-sweeps/$$(basename $$f .yaml)-$$k \
+	    || [ $$? -eq 1 ] || exit 2; done; done
 	$(BIN)/python -m tools.figures --store-comparisons out/compare \
-	  --store-examples out/compare-examples
+	  --store-examples out/compare-examples --store-sweeps out/compare-sweeps
 
 # docs/benchmark.md's tables and README's headline: formation-v1's dev seeds 0 and 1 under the
 # built-in contenders, run afresh into docs/records/benchmark/ (leaderboard.json, its rows,

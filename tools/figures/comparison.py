@@ -16,8 +16,9 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from sim.ci.media import same_bits, write_record
+from sim.ci.media import same_bits
 from sim.core.provenance import provenance
+from sim.scenario import INAPPLICABLE
 
 #: Where the comparison records live, relative to the repository.
 RECORDS = Path("docs/records/compare")
@@ -38,17 +39,6 @@ def _without_timings(data: Mapping[str, Any]) -> dict[str, Any]:
         ctl[label] = e
     out["controllers"] = ctl
     return out
-
-
-def store(compare_json: Path, root: Path, folder: Path = RECORDS) -> Path:
-    """Store one ``compare.json`` as the record of its scenario in ``folder`` (relative to
-    ``root``); the record's path."""
-    data = json.loads(compare_json.read_text(encoding="utf-8"))
-    path = root / folder / f"{data['scenario']}.json"
-    record = _without_timings(data)
-    record["order"] = list(data["controllers"])  # the record's keys are sorted
-    write_record(path, record)
-    return path
 
 
 def load(root: Path, names: Iterable[str], folder: Path = RECORDS
@@ -82,6 +72,11 @@ def table(records: Mapping[str, Mapping[str, Any]]) -> str:
     for name, data in records.items():
         for k, label in enumerate(data["order"]):
             e = data["controllers"][label]
+            if e["statuses"] == {INAPPLICABLE: e["runs"]}:  # ORCA's discs overlapped
+                lines.append("| " + " | ".join([name if k == 0 else "", label,
+                                                f"not run ({INAPPLICABLE})",
+                                                *["-"] * (len(head) - 3)]) + " |")
+                continue
             t, settle = e["totals"], e["distributions"]["settle_time"]
             rate = e["rates"]["passed"]
             cells = [name if k == 0 else "", label, _num(t["contacts"], "d"),
