@@ -31,7 +31,7 @@ from sim.benchmark.score import episode_score
 from sim.benchmark.suite import Episode, Suite
 from sim.core.io import atomic_path
 from sim.record.results import Result
-from sim.scenario import ScenarioWarning, Setup, loads
+from sim.scenario import INAPPLICABLE, ScenarioWarning, Setup, loads
 
 __all__ = ["INAPPLICABLE", "META_FILE", "ROWS_FILE", "ROW_KEYS", "Job", "episode_row",
            "export_path", "failed", "make_jobs", "read_episode_rows", "replay", "run_benchmark",
@@ -45,11 +45,6 @@ ROW_KEYS = ("controller", "episode_id", "family", "tier", "robot", "seed", "spli
             "score", *METRIC_KEYS, "trajectory_sha256", "determinism", "module_sha256",
             "command")
 
-
-#: The status of an episode the controller refuses before the first step by a limit it
-#: states (a scenario check of its own, e.g. ORCA's discs overlapping at the start): a
-#: failure of the controller there, scored 0, not an error of the run.
-INAPPLICABLE = "inapplicable"
 
 
 @dataclass(frozen=True)
@@ -173,7 +168,9 @@ def work(task: Task) -> dict[str, Any]:
     got = guarded_row(task.index, task.seed, simulate)
     if "episode_id" in got:
         return got
-    status = INAPPLICABLE if got["status"] == "invalid" else "error"
+    # A start the controller refuses by a limit it states (ORCA's discs overlapping at the
+    # start) is a failure of the controller there, scored 0, not an error of the run.
+    status = INAPPLICABLE if got["status"] == INAPPLICABLE else "error"
     return failed(task, got["reason"], got["wall_time"], status)
 
 
