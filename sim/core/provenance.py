@@ -73,6 +73,7 @@ def describe() -> str:
               f"  cpu       {m['cpu']}",
               f"  target    numba {d['numba_cpu']}, numpy dispatch "
               f"{', '.join(d['numpy_dispatch']) or 'baseline only'}, BLAS threads "
-              f"{d['blas_threads']}"
-              f" ({'limited: identical on any x86-64 CPU' if d['limited'] else 'free'})"]
+              f"{d['blas_threads']}, BLAS kernels {d.get('blas_core', 'host')} "
+              + ("(limited: identical on any x86-64 CPU with AVX2 and FMA)" if d["limited"]
+                 else "(free)")]
     return "\n".join(lines)

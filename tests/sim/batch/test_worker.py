@@ -36,7 +36,7 @@ def test_the_preload_warns_in_an_unlimited_worker_process_only(
     worker.dask_setup(object())  # this process is limited: nothing to say
     assert not caplog.records
     free = {"numba_cpu": "host", "numpy_dispatch": ["X86_V3"], "blas_threads": "default",
-            "limited": False}
+            "blas_core": "host", "limited": False}
     monkeypatch.setattr(worker, "state", lambda: free)
     nanny = distributed.Nanny.__new__(distributed.Nanny)  # a nanny runs no task
     worker.dask_setup(nanny)

@@ -21,14 +21,14 @@ from typing import Any
 
 import pytest
 
+from controllers.determinism import VARIABLES
 from sim.sweep import sweep
 
 distributed = pytest.importorskip("distributed")
 
 RUNS = 3
 #: The variables controllers/determinism.py sets; a user's shell has none of them.
-_TARGET_VARS = ("NUMBA_CPU_NAME", "NPY_DISABLE_CPU_FEATURES", "OPENBLAS_NUM_THREADS",
-                "RECTFORM_CPU_DISPATCH")
+_TARGET_VARS = VARIABLES
 
 
 def _env(root: Path) -> dict[str, str]:
