@@ -120,32 +120,51 @@ def allowed_text(msg: str) -> str:
     return msg
 
 
-def nearest_key(key: str | int, model: Any) -> str | None:
-    """The field of ``model`` an unknown ``key`` most likely misspells (difflib's closest
-    match above its 0.6 similarity cut-off), or None."""
+def nearest_key(key: str | int, model: Any, swap: str | None = None) -> str | None:
+    """The field of ``model`` an unknown ``key`` most likely stands for: difflib's closest
+    match above its 0.6 similarity cut-off, else ``swap`` (the one required key its block
+    lacks, when the key is the block's one unknown key: ``rows`` given for ``cols``), else
+    None."""
     if not isinstance(key, str) or not _is_model(model):
         return None
     near = difflib.get_close_matches(key, list(model.model_fields), n=1)
-    return near[0] if near else None
+    return near[0] if near else swap
 
 
-def _replaced(root: type[BaseModel], errors: Sequence[ErrorDetails],
-              prefix: tuple[str, ...]) -> set[FieldPath]:
-    """The field paths of the required keys an unknown key misspells: their "missing"
+def _swaps(root: type[BaseModel], errors: Sequence[ErrorDetails],
+           prefix: tuple[str, ...]) -> dict[FieldPath, str]:
+    """The required key a block lacks, by the block's field path, for every block with one
+    unknown key and one missing key: the unknown key was given in its place."""
+    missing: dict[FieldPath, list[str]] = {}
+    unknown: dict[FieldPath, int] = {}
+    for e in errors:
+        path = _walk(root, prefix + tuple(e["loc"]))[0]
+        if path and isinstance(path[-1], str) and e["type"] == "missing":
+            missing.setdefault(path[:-1], []).append(path[-1])
+        elif path and e["type"] == "extra_forbidden":
+            unknown[path[:-1]] = unknown.get(path[:-1], 0) + 1
+    return {block: keys[0] for block, keys in missing.items()
+            if len(keys) == 1 and unknown.get(block) == 1}
+
+
+def _replaced(root: type[BaseModel], errors: Sequence[ErrorDetails], prefix: tuple[str, ...],
+              swaps: dict[FieldPath, str]) -> set[FieldPath]:
+    """The field paths of the required keys an unknown key stands for: their "missing"
     error repeats the unknown key's (which names the key meant)."""
     out: set[FieldPath] = set()
     for e in errors:
         if e["type"] == "extra_forbidden":
             path, parent, _ = _walk(root, prefix + tuple(e["loc"]))
-            near = nearest_key(path[-1], parent)
+            near = nearest_key(path[-1], parent, swaps.get(path[:-1]))
             if near is not None:
                 out.add((*path[:-1], near))
     return out
 
 
-def _message(root: type[BaseModel], e: ErrorDetails, data: Any,
-             prefix: tuple[str, ...]) -> tuple[FieldPath, str]:
-    """The field path and the ``got ...; allowed: ...`` message of one pydantic error."""
+def _message(root: type[BaseModel], e: ErrorDetails, data: Any, prefix: tuple[str, ...],
+             swaps: dict[FieldPath, str]) -> tuple[FieldPath, str]:
+    """The field path and the ``got ...; allowed: ...`` message of one pydantic error
+    (``swaps``: see :func:`_swaps`)."""
     loc = prefix + tuple(e["loc"])
     path, parent, tp = _walk(root, loc)
     kind, ctx, value = e["type"], e.get("ctx") or {}, e.get("input")
@@ -154,7 +173,7 @@ def _message(root: type[BaseModel], e: ErrorDetails, data: Any,
             f"got {fmt(ctx.get('got'))}; allowed: {ctx.get('allowed')}"
     if kind == "extra_forbidden":
         keys = ", ".join(parent.model_fields) if parent is not None else "?"
-        near = nearest_key(path[-1], parent)
+        near = nearest_key(path[-1], parent, swaps.get(path[:-1]))
         hint = f" (did you mean {near!r}?)" if near is not None else ""
         return path, f"unknown key {path[-1]!r}{hint}; allowed keys: {keys}"
     if kind == "invalid_key":
@@ -205,8 +224,9 @@ def issues(err: ValidationError, data: Any, at: Where, root: type[BaseModel],
         Path of the validated model under ``root`` (``("video",)`` for a ``Video``).
     """
     errors = err.errors(include_url=False)
-    replaced = _replaced(root, errors, prefix)
-    found = [at.issue(*_message(root, e, data, prefix), "schema") for e in errors
+    swaps = _swaps(root, errors, prefix)
+    replaced = _replaced(root, errors, prefix, swaps)
+    found = [at.issue(*_message(root, e, data, prefix, swaps), "schema") for e in errors
              if not (e["type"] == "missing"
                      and _walk(root, prefix + tuple(e["loc"]))[0] in replaced)]
     out = list(ordered(found)[:MAX_ISSUES])

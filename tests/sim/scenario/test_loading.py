@@ -266,8 +266,17 @@ def test_an_unknown_key_names_the_nearest_known_one_and_no_missing_key_for_it(ki
     assert msg == (f"bad.yaml:{kit.line_of(text, 'timming:')}: timming: unknown key 'timming' "
                    "(did you mean 'timing'?); allowed keys: " + ", ".join(Scenario.model_fields))
     assert "missing required key" not in msg
-    # negative control: a key like none of the known ones gets no guess, and the required
-    # key it does not replace is still missing
-    msg = kit.error_of(kit.edit(kit.HEX, "timing:", "zzz:"))
+    # a key spelled like none of the known ones, given in place of the one required key its
+    # block lacks, is taken as that key: `rows` where a grid needs `cols`
+    msg = kit.error_of(kit.edit(kit.HEX, "  polygon: {radius: 1.0}",
+                                "  grid: {rows: 2, spacing: [1.0, 1.0]}"))
+    assert msg.endswith("formation.grid.rows: unknown key 'rows' (did you mean 'cols'?); "
+                        "allowed keys: cols, spacing")
+    assert "missing required key" not in msg
+    # negative controls: a key like none of the known ones gets no guess when nothing is
+    # missing, nor when two unknown keys could stand for the one missing key
+    msg = kit.error_of(kit.edit(kit.HEX, "timing:", "zzz: 1\ntiming:"))
+    assert "unknown key 'zzz'; allowed keys:" in msg and "did you mean" not in msg
+    msg = kit.error_of(kit.edit(kit.HEX, "timing:", "zzz: 1\nqqq:"))
     assert "unknown key 'zzz'; allowed keys:" in msg and "did you mean" not in msg
     assert "missing required key 'timing'" in msg
