@@ -175,6 +175,14 @@ class PeakSpeed(TypedDict):
     t: float
 
 
+class Names(TypedDict):
+    """The name of every agent and obstacle, by index (``aK`` / ``oK`` where the scenario
+    gives none): what a report shows beside the indices of contacts and speeds."""
+
+    agents: list[str]
+    obstacles: list[str]
+
+
 class Failures(TypedDict):
     """What preceded contacts and lost links (:mod:`sim.record.causes`)."""
 
@@ -244,6 +252,8 @@ class Summary(TypedDict):
     failures: Failures
     #: absent in a summary of no step
     peak_speed: NotRequired[PeakSpeed]
+    #: every run writes it; a reader shows bare indices without it
+    names: NotRequired[Names]
     #: the time (s) of the last control step of a run that did not complete: every
     #: figure is measured up to it
     measured_until: NotRequired[float]

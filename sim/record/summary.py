@@ -15,6 +15,7 @@ from sim.core.summary import (
     Certificate,
     Expectation,
     Failures,
+    MinClearance,
     Parameters,
     Stall,
     Status,
@@ -81,15 +82,7 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
         "contacts": [{"t": c.t, "kind": "agent-agent" if c.kind == AGENT_AGENT
                       else "agent-obstacle", "i": c.i, "j": c.j, "point": c.point,
                       "depth": c.depth} for c in contacts[:1000]],
-        "min_clearance": {
-            "agents": {"controllers": _nanmin(series["min_clear_agents"]),
-                       "pymunk": _nanmin(series["pm_clear_agents"])},
-            "obstacles": {"controllers": _nanmin(series["min_clear_obstacles"]),
-                          "pymunk": _nanmin(series["pm_clear_obstacles"])},
-            "audit_radius": s.clearance_radius,
-            "max_disagreement": _nanmax(series["audit_gap"]),
-            "pairs_compared": rec.audit_pairs,
-        },
+        "min_clearance": _clearance(series, s.clearance_radius, rec.audit_pairs),
         "links": {"max_distance": _nanmax(series["max_link_d"]), "R_m": g.R_m,
                   "lost": len(lost_pairs), "lost_pairs": lost_pairs},
         "formation": {
@@ -116,6 +109,7 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
         "expectations": [],
         "passed": False,
         "failures": failures,
+        "names": {"agents": list(s.names), "obstacles": list(s.obstacle_names)},
     }
     if disturbances is not None:
         summary["disturbances"] = dict(disturbances)
@@ -125,6 +119,16 @@ def build_summary(s: Setup, rec: StepRecorder, contacts: Sequence[Contact],
         summary["peak_speed"] = rec.peak_speed
     _judge(summary, s.expect, duration)
     return summary
+
+
+def _clearance(series: Mapping[str, np.ndarray], radius: float, pairs: int) -> MinClearance:
+    """The least clearance the controllers' geometry and pymunk's second space measured."""
+    return {"agents": {"controllers": _nanmin(series["min_clear_agents"]),
+                       "pymunk": _nanmin(series["pm_clear_agents"])},
+            "obstacles": {"controllers": _nanmin(series["min_clear_obstacles"]),
+                          "pymunk": _nanmin(series["pm_clear_obstacles"])},
+            "audit_radius": radius, "max_disagreement": _nanmax(series["audit_gap"]),
+            "pairs_compared": pairs}
 
 
 def _judge(summary: Summary, expect: Any, until: float) -> None:

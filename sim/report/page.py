@@ -127,7 +127,7 @@ def _motion(s: Summary) -> str:
     peak = s.get("peak_speed")
     entry = s["entry_speed"]
     speed = ("" if peak is None else f"Peak speed {peak['value']:.3g} m/s (agent "
-             f"{peak['agent']} at t = {peak['t']:.3g} s). ")
+             f"{escape(_named(s, 'agents', peak['agent']))} at t = {peak['t']:.3g} s). ")
     worst = max(entry["worst_agents"], entry["worst_obstacles"])
     html = (f"<p>{speed}Worst entry into R_a at {worst:.3g} m/s: it needed mu3 &ge; "
             f"{escape(show(entry['mu3_bound']))} (v^2 / (4 (R_a - r_a))); mu3 is "
@@ -148,18 +148,29 @@ def _point(x: Complex) -> str:
     return f"{show(z.real)}, {show(z.imag)}"
 
 
+def _named(summary: Summary, kind: str, index: int) -> str:
+    """``3 (east_b)`` for an agent or obstacle with a name of its own, else ``3``."""
+    block = summary.get("names")
+    names: list[str] = [] if block is None else block["agents" if kind == "agents" else "obstacles"]
+    name = names[index] if 0 <= index < len(names) else None
+    return str(index) if name in (None, f"{kind[0]}{index}") else f"{index} ({name})"
+
+
 def _contacts(summary: Summary) -> str:
     kept = summary["contacts"]
     total = summary["contact_count"]
     if not total:
         return "<p>No contact (pymunk).</p>" + _failures(summary)
-    rows = [[escape(show(c["t"])), escape(str(c["kind"])), escape(str(c["i"])),
-             escape(str(c["j"])), escape(_point(c["point"])),
+    rows = [[escape(show(c["t"])), escape(str(c["kind"])),
+             escape(_named(summary, "agents", c["i"])),
+             escape(_named(summary, "agents" if c["kind"] == "agent-agent" else "obstacles",
+                           c["j"])), escape(_point(c["point"])),
              escape(show(c["depth"]))] for c in kept[:CONTACTS_SHOWN]]
     more = (f"<p>{total - len(rows)} more in summary.json"
             + (" (which keeps the first " + str(len(kept)) + ")" if len(kept) < total else "")
             + ".</p>") if total > len(rows) else ""
-    table = _table(["t (s)", "kind", "i", "j", "point (m)", "depth (m)"], rows, "contacts")
+    table = _table(["t (s)", "kind", "agent", "with (agent or obstacle)", "point (m)",
+                    "depth (m)"], rows, "contacts")
     return (f"<details><summary>{total} contact(s) (pymunk)</summary>{table}{more}"
             "</details>" + _failures(summary))
 

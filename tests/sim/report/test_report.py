@@ -160,6 +160,13 @@ def test_contacts_are_listed(site, tmp_path):
     assert "What preceded them (2 contacts and lost links" in page.text
     assert "no cause found (1), boxes turned corner to edge (1)" in page.text
     assert "What preceded" not in _parse(site["page"]).text
+    # the scenario's names stand beside the indices; a default name (a1, o0) adds nothing
+    assert "0 2 1.5, -0.5" in " ".join(page.text.split())
+    s["names"] = {"agents": ["cart_west", "a1", "cart_east"], "obstacles": ["rack"]}
+    (folder / "summary.json").write_text(json.dumps(s))
+    named = " ".join(_parse(write_report(tmp_path / "out")).text.split())
+    assert "0 (cart_west) 2 (cart_east) 1.5, -0.5" in named
+    assert "agent-obstacle 1 0 (rack) 0, 2" in named
     # the glossary explains each cause, with its key as in summary.json
     assert "Glossary of failure causes" in page.text
     assert "came in too fast for mu3  entry_speed_above_mu3" in page.text
