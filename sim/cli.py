@@ -511,8 +511,8 @@ def parser() -> argparse.ArgumentParser:
     c = sub.add_parser("compare", help="one scenario under several controllers, same seeds")
     c.add_argument("file")
     c.add_argument("--controllers", default="paper,cbf,nominal",
-                   help="comma-separated: paper, cbf, nominal, scenario (the file's own "
-                   "controller: block) or package.module:Class; the first is the reference")
+                   help="comma-separated: paper, cbf, orca, nominal (+ :VARIANT, :key=value: "
+                   "cbf:braking), scenario (the file's block), pkg.mod:Class; first = reference")
     c.add_argument("--runs", type=int, help="runs per controller on the sweep's seeds "
                    "(default: one run, the scenario's seed)")
     c.add_argument("--workers", type=int, help="worker processes (default: the CPUs)")

@@ -98,3 +98,11 @@ def test_a_sweep_row_of_a_start_the_controller_cannot_run_is_inapplicable():
 
     assert guarded_row(0, 1, refused(INAPPLICABLE))["status"] == "inapplicable"
     assert guarded_row(0, 1, refused("controller"))["status"] == "invalid"  # the control
+
+
+def test_compare_help_names_every_built_in_kind_and_a_variant(capsys):
+    with pytest.raises(SystemExit):
+        main(["compare", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert all(kind in text for kind in BUILTIN)
+    assert "cbf:braking" in text and "braking" in BUILTIN["cbf"].variants
