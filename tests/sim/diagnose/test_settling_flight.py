@@ -27,15 +27,16 @@ def _no_estimate_of_0_or_inf(line: str) -> None:
 
 
 def test_a_convoy_that_starts_in_formation_is_not_called_settled(data_dir, capsys):
-    # the convoy starts in formation (error 6e-16): from the initial error alone the linear
+    # the convoy starts in formation (error ~1e-16): from the initial error alone the linear
     # estimate said "at most 0 s"; the leaders' 45 degree turn raises the error, and the
     # chain of followers is still 0.3 off at the end (the run ends at 0.21, four times its
     # 0.05 limit)
     line, err = _settling(capsys, data_dir / "convoy_turn.yaml")
     _no_estimate_of_0_or_inf(line)
-    assert "formation error 6.01e-16 at t = 0 s, rising to 0.324 at t = 20 s; still 0.304 " \
-        "at the end (t = 40 s), above 0.05; covers the formation law alone with the leaders " \
-        "moving" in line
+    # the initial error is round-off (its last digits follow the CPU's loops)
+    assert re.search(r"formation error \d\.\d\de-1[5-7] at t = 0 s, rising to 0\.324 at "
+                     r"t = 20 s; still 0\.304 at the end \(t = 40 s\), above 0\.05; covers "
+                     r"the formation law alone with the leaders moving", line)
     assert "predicted not to settle: on the formation law's own paths the formation error " \
         "is still 0.304 at the end (t = 40 s), above 0.05 (expect.settle_tolerance)" in err
 
