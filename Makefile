@@ -48,12 +48,12 @@ certificates: $(STAMP)
 	$(BIN)/python -m tools.certificate_record
 
 # docs/robots.md's table: the shipped differential-drive scenarios swept over 200 drawn starts
-# as unicycles and as double integrators (rows in docs/records/robots.json; about an hour on
-# one worker).
+# as unicycles and as double integrators (rows in docs/records/robots.json; 9 min 17 s with
+# two workers on two idle cores).
 robots-doc: $(STAMP)
 	$(BIN)/python -m tools.robots_sweeps files out/robots
 	for f in out/robots/*.yaml; do \
-	  $(BIN)/rectform sweep $$f --runs 200 --workers 1 --no-progress \
+	  $(BIN)/rectform sweep $$f --runs 200 --workers 2 --no-progress \
 	    --out out/robots/$$(basename $$f .yaml) || [ $$? -eq 1 ] || exit 2; done
 	$(BIN)/python -m tools.robots_sweeps store out/robots
 
