@@ -180,7 +180,8 @@ def _names(text: str) -> list[str]:
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """``rectform benchmark``'s arguments (docs/benchmark.md)."""
     b = sub.add_parser("benchmark", help="score controllers on a versioned suite")
-    b.add_argument("--suite", default="formation-v1")
+    b.add_argument("--suite", default="formation-v1",
+                   help="a shipped suite, by name and version (default formation-v1)")
     b.add_argument("--controllers", default="paper,cbf,orca,nominal", help="comma-separated: "
                    "paper, cbf, orca, nominal, package.module:Class, policy:package.module:fn")
     for name in ("families", "tiers", "robots"):
