@@ -14,7 +14,7 @@ import math
 import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -23,8 +23,10 @@ from sim.core.io import atomic_path
 from sim.core.summary import Summary
 from sim.scenario import Scenario
 
+K = TypeVar("K")
+
 __all__ = ["META_FILE", "ROWS_FILE", "ROW_KEYS", "RowWriter", "commit_out", "digest",
-           "drawn_values", "existing_rows", "failed_row", "outcomes", "read_rows",
+           "drawn_values", "existing_rows", "failed_row", "outcomes", "read_keyed", "read_rows",
            "rewrite_rows", "row_from_summary", "run_seed", "unlimited", "unlimited_warning"]
 
 #: Keys of a row of ``runs.jsonl``, in order: the outcome, then what explains it (the
@@ -255,30 +257,32 @@ def _valid_row(obj: Any, keys: Sequence[str]) -> bool:
             and ("drawn" not in keys or isinstance(obj["drawn"], dict)))
 
 
-def read_rows(path: str | os.PathLike[str],
-              keys: Sequence[str] = ROW_KEYS) -> tuple[dict[int, dict[str, Any]], int]:
-    """Read the rows of a ``runs.jsonl``, tolerating a truncated or damaged line.
+def read_keyed(path: str | os.PathLike[str], key: Callable[[dict[str, Any]], K],
+               valid: Callable[[Any], bool]) -> tuple[dict[K, dict[str, Any]], int]:
+    """Read a JSON-lines file of rows written one at a time (:class:`RowWriter`), tolerating
+    a truncated or damaged line.
 
     Parameters
     ----------
     path : path
         The file (a missing file has no rows).
-    keys : sequence of str
-        The keys every row has (default :data:`ROW_KEYS`; ``index`` and ``seed`` among
-        them).
+    key : callable
+        A valid row's key (the first row of a key that appears twice is kept).
+    valid : callable
+        Whether a parsed line is a row.
 
     Returns
     -------
-    rows : dict of int to dict
-        Valid rows by index (the first one of an index that appears twice).
+    rows : dict
+        Valid rows by key.
     dropped : int
-        Lines that were ignored: truncated, not JSON, not a row (e.g. a row written before
-        a key of ``keys`` existed), or a duplicated index.
+        Lines that were ignored: truncated (a line cut short by an interrupt), not JSON,
+        not a row, or a duplicated key.
     """
     path = Path(path)
     if not path.exists():
         return {}, 0
-    rows: dict[int, dict[str, Any]] = {}
+    rows: dict[K, dict[str, Any]] = {}
     dropped = 0
     lines = path.read_bytes().split(b"\n")
     last = lines.pop()  # b"" when the file ends with a newline, else a truncated line
@@ -291,11 +295,19 @@ def read_rows(path: str | os.PathLike[str],
         except (ValueError, UnicodeDecodeError):
             dropped += 1
             continue
-        if not _valid_row(obj, keys) or obj["index"] in rows:
+        if not valid(obj) or key(obj) in rows:
             dropped += 1
             continue
-        rows[obj["index"]] = obj
+        rows[key(obj)] = obj
     return rows, dropped
+
+
+def read_rows(path: str | os.PathLike[str],
+              keys: Sequence[str] = ROW_KEYS) -> tuple[dict[int, dict[str, Any]], int]:
+    """The rows of a ``runs.jsonl`` by index (:func:`read_keyed`): those with every key of
+    ``keys`` (default :data:`ROW_KEYS`; ``index`` and ``seed`` among them), and the number
+    of lines ignored (e.g. a row written before a key of ``keys`` existed)."""
+    return read_keyed(path, lambda obj: int(obj["index"]), lambda obj: _valid_row(obj, keys))
 
 
 def _dumps(row: Mapping[str, Any], keys: Sequence[str] = ROW_KEYS) -> str:

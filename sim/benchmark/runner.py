@@ -22,7 +22,7 @@ from controllers.determinism import state
 from sim.batch.backends import make_backend
 from sim.batch.errors import BatchInterrupted
 from sim.batch.execute import execute, progress_bar
-from sim.batch.rows import RowWriter, rewrite_rows
+from sim.batch.rows import RowWriter, read_keyed, rewrite_rows
 from sim.batch.task import Task, guarded_row
 from sim.benchmark.contenders import BenchmarkError, Entrant, resolve_policy
 from sim.benchmark.metrics import METRIC_KEYS, episode_metrics, error_metrics
@@ -187,30 +187,9 @@ def failed(job: Job, reason: str, wall_time: float = 0.0,
 
 def read_episode_rows(path: Path) -> tuple[dict[tuple[str, str], dict[str, Any]], int]:
     """The rows of an ``episodes.jsonl`` by (controller, episode id), and the number of
-    damaged, truncated or duplicated lines ignored (a missing file has no rows)."""
-    if not path.exists():
-        return {}, 0
-    rows: dict[tuple[str, str], dict[str, Any]] = {}
-    dropped = 0
-    lines = path.read_bytes().split(b"\n")
-    dropped += bool(lines.pop().strip())  # a line cut short by an interrupt
-    for line in lines:
-        if not line.strip():
-            continue
-        try:
-            obj = json.loads(line)
-        except (ValueError, UnicodeDecodeError):
-            dropped += 1
-            continue
-        if not (isinstance(obj, dict) and all(k in obj for k in ROW_KEYS)):
-            dropped += 1
-            continue
-        key = (str(obj["controller"]), str(obj["episode_id"]))
-        if key in rows:
-            dropped += 1
-            continue
-        rows[key] = obj
-    return rows, dropped
+    damaged, truncated or duplicated lines ignored (:func:`sim.batch.rows.read_keyed`)."""
+    return read_keyed(path, lambda obj: (str(obj["controller"]), str(obj["episode_id"])),
+                      lambda obj: isinstance(obj, dict) and all(k in obj for k in ROW_KEYS))
 
 
 def _meta(suite: Suite) -> dict[str, Any]:
