@@ -13,7 +13,10 @@ time.
 The braking target: every run of a braking CBF (``barrier: braking``) without noise,
 latency or faults whose QPs stayed feasible has no contact, over the shipped scenarios, the
 examples and the sweeps; and the centralized braking filter's QPs are feasible in at least
-:data:`FEASIBLE_TARGET` of those it solved in the sweeps.
+:data:`FEASIBLE_TARGET` of those it solved in the sweeps. The barrier's rows hold the
+headings fixed (docs/controllers.md), so differential-drive runs (a row with a wheel
+saturation), whose boxes turn, lie outside the claim: counted apart, and in the contacts
+of all runs.
 """
 
 from __future__ import annotations
@@ -167,15 +170,16 @@ def braking_target(groups: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str
     where they were, and the contacts of all its runs (those with infeasible QPs too); then
     the share of feasible QPs of the centralized filter in the sweeps (target
     :data:`FEASIBLE_TARGET`)."""
-    head = ("records", "controller", "runs", "runs with every QP feasible",
-            "contacts in them (target 0)", "met", "where it fails", "contacts in all runs")
+    head = ("records", "controller", "runs", "differential drive (outside the claim)",
+            "runs with every QP feasible", "contacts in them (target 0)", "met",
+            "where it fails", "contacts in all runs")
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     labels = list(dict.fromkeys(label for records in groups.values()
                                 for data in records.values() for label in data["order"]
                                 if _braking(data["controllers"][label])))
     for group, records in groups.items():
         for label in labels:
-            runs, feasible, contacts, every, where = 0, 0, 0, 0, []
+            runs, turning, feasible, contacts, every, where = 0, 0, 0, 0, 0, []
             for name, data in records.items():
                 entry = data["controllers"].get(label)
                 if entry is None:
@@ -183,6 +187,9 @@ def braking_target(groups: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str
                 for r in entry["rows"]:
                     runs += 1
                     every += r["contacts"] or 0
+                    if r.get("wheel_saturation") is not None:
+                        turning += 1
+                        continue
                     if r["status"] != "completed" or r["qp_infeasible"]:
                         continue
                     feasible += 1
@@ -192,9 +199,9 @@ def braking_target(groups: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str
             shown = "; ".join(where[:3]) + (f"; {len(where) - 3} more runs"
                                              if len(where) > 3 else "")
             met = "-" if not feasible else "yes" if not contacts else "no"
-            lines.append("| " + " | ".join([group, label, str(runs), str(feasible),
-                                            str(contacts), met, shown or "-", str(every)])
-                         + " |")
+            lines.append("| " + " | ".join([group, label, str(runs), str(turning),
+                                            str(feasible), str(contacts), met, shown or "-",
+                                            str(every)]) + " |")
     sweeps = groups.get("sweeps", {})
     for name, data in sweeps.items():
         for label in data["order"]:

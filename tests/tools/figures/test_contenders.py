@@ -82,6 +82,26 @@ def test_a_feasible_braking_run_with_a_contact_fails_the_target(records):
     assert "| no |" in line and f"seed {row['seed']}: 3" in line
 
 
+def test_a_differential_drive_run_is_outside_the_claim(records):
+    groups = copy.deepcopy(_groups(records))
+    data = next(iter(groups["shipped scenarios"].values()))
+    row = data["controllers"]["cbf:braking:centralized"]["rows"][0]
+    row.update(status="completed", qp_infeasible=0, contacts=3)
+    row["wheel_saturation"] = None  # a double integrator's run: the negative control
+
+    def line() -> list[str]:
+        text = contenders.braking_target(groups).splitlines()
+        return next(x for x in text if x.startswith(
+            "| shipped scenarios | cbf:braking:centralized")).split(" | ")
+
+    held = line()
+    row["wheel_saturation"] = 0.1  # the same run by turning boxes
+    apart = line()
+    assert f"seed {row['seed']}: 3" in held[7] and f"seed {row['seed']}: 3" not in apart[7]
+    assert int(apart[3]) == int(held[3]) + 1  # counted apart
+    assert apart[8] == held[8]  # and still in the contacts of all runs
+
+
 def test_the_target_reads_the_recorded_runs(records):
     text = contenders.braking_target(_groups(records))
     for label in ("cbf:braking", "cbf:braking:centralized"):
