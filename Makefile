@@ -96,12 +96,13 @@ benchmark: $(STAMP)
 	$(BIN)/rectform benchmark --seeds 0,1 --no-progress --out docs/records/benchmark
 	$(BIN)/python -m tools.benchmark_doc
 
-# The unit suite (tests/; `pytest -m "not slow"` is its quick part), then the committed
-# media and records against the code.
+# The unit suite (tests/; `pytest -m "not slow"` is its quick part) on two processes
+# (pytest-xdist; 6.4 min on two idle cores, 9.3-11.4 min on one), then the committed media
+# and records against the code.
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/mypy
-	$(BIN)/python -m pytest -q tests
+	$(BIN)/python -m pytest -q -n 2 tests
 	$(MAKE) check-media
 
 # Every shipped scenario runs in full and is held to its record beside its video
