@@ -63,10 +63,10 @@ robots-doc: $(STAMP)
 # docs/records/examples/) and the sweep of docs/examples/sweeps/ (records in
 # docs/records/sweeps/).
 CONTENDERS = paper,cbf,cbf:centralized,cbf:braking,cbf:braking:centralized,orca,nominal
-# The sweep runs in groups CONTENDERS@RUNS, each job short; a group with fewer runs has the
-# sweep's first seeds (the decentralized braking filter costs far more per run).
+# The sweep runs in groups CONTENDERS@RUNS, each job short (a group with fewer runs would
+# have the sweep's first seeds); the five groups take 4.5 min on two idle cores.
 SWEEP_GROUPS = paper,nominal,orca@200 cbf:centralized@200 cbf@200 cbf:braking:centralized@200 \
-	cbf:braking@60
+	cbf:braking@200
 comparison: $(STAMP)
 	rm -rf out/compare
 	for f in scenarios/*.yaml; do \
