@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from sim.scenario.builder import build
 from sim.scenario.controller import ControllerSpec
@@ -39,13 +39,7 @@ class Scenario(ScenarioSpec):
         ScenarioError
             A value the ``video:`` block does not allow (named as ``video.<field>``).
         """
-        data = {**self.video.model_dump(), **changes}
-        try:
-            video = Video.model_validate(data)
-        except ValidationError as e:
-            raise ScenarioError(issues(e, {"video": data}, Where(source, {}), ScenarioSpec,
-                                       prefix=("video",))) from None
-        return self.model_copy(update={"video": video})
+        return self._replaced("video", Video, {**self.video.model_dump(), **changes}, source)
 
     def with_controller(self, kind: str, target: str | None = None,
                         options: dict[str, Any] | None = None,
@@ -59,12 +53,7 @@ class Scenario(ScenarioSpec):
             A block the model does not allow (named as ``controller.<field>``).
         """
         data = {"kind": kind, "target": target, "options": dict(options or {})}
-        try:
-            spec = ControllerSpec.model_validate(data)
-        except ValidationError as e:
-            raise ScenarioError(issues(e, {"controller": data}, Where(source, {}),
-                                       ScenarioSpec, prefix=("controller",))) from None
-        return self.model_copy(update={"controller": spec})
+        return self._replaced("controller", ControllerSpec, data, source)
 
     def with_gains(self, source: str = "command line", **changes: Any) -> Scenario:
         """This scenario with fields of its ``gains:`` block replaced (the negative controls
@@ -76,12 +65,7 @@ class Scenario(ScenarioSpec):
             A value the ``gains:`` block does not allow (named as ``gains.<field>``).
         """
         data = {**self.gains.model_dump(exclude_unset=True), **changes}
-        try:
-            gains = GainsSpec.model_validate(data)
-        except ValidationError as e:
-            raise ScenarioError(issues(e, {"gains": data}, Where(source, {}), ScenarioSpec,
-                                       prefix=("gains",))) from None
-        return self.model_copy(update={"gains": gains})
+        return self._replaced("gains", GainsSpec, data, source)
 
     def with_dynamics(self, block: dict[str, Any], source: str = "command line") -> Scenario:
         """This scenario with its ``dynamics:`` block replaced by ``block`` (one block for
@@ -92,12 +76,7 @@ class Scenario(ScenarioSpec):
         ScenarioError
             A block the model does not allow (named as ``dynamics.<field>``).
         """
-        try:
-            spec = DynamicsSpec.model_validate(block)
-        except ValidationError as e:
-            raise ScenarioError(issues(e, {"dynamics": block}, Where(source, {}),
-                                       ScenarioSpec, prefix=("dynamics",))) from None
-        return self.model_copy(update={"dynamics": spec})
+        return self._replaced("dynamics", DynamicsSpec, block, source)
 
     def with_randomize(self, block: dict[str, Any], source: str = "command line") -> Scenario:
         """This scenario with its ``randomize:`` block replaced by ``block``.
@@ -107,12 +86,18 @@ class Scenario(ScenarioSpec):
         ScenarioError
             A block the model does not allow (named as ``randomize.<field>``).
         """
+        return self._replaced("randomize", RandomizeSpec, block, source)
+
+    def _replaced(self, block: str, model: type[BaseModel], data: dict[str, Any],
+                  source: str) -> Scenario:
+        """This scenario with its ``block`` replaced by ``data``, checked by ``model`` (the
+        block's own), its errors named as ``<block>.<field>`` from ``source``."""
         try:
-            spec = RandomizeSpec.model_validate(block)
+            spec = model.model_validate(data)
         except ValidationError as e:
-            raise ScenarioError(issues(e, {"randomize": block}, Where(source, {}),
-                                       ScenarioSpec, prefix=("randomize",))) from None
-        return self.model_copy(update={"randomize": spec})
+            raise ScenarioError(issues(e, {block: data}, Where(source, {}), ScenarioSpec,
+                                       prefix=(block,))) from None
+        return self.model_copy(update={block: spec})
 
     def build(self, seed: int | None = None) -> Setup[Scenario]:
         """Resolve the scenario into a :class:`Setup` (see :func:`sim.scenario.build`)."""
