@@ -186,6 +186,10 @@ def _planar_relaxation(u_nom: NDArray, a: NDArray, b: NDArray, soft: NDArray
     bz = np.where(valid, b, 0.0)
     g = np.stack([a.real, a.imag, soft.astype(float)], axis=-1)  # (K, m, 3)
     t = _triples(m)
+    # a triple of hard rows leaves s out (a zero column, det exactly 0): only triples with
+    # a soft row of some QP are solved, the first kept so that an empty answer stays index 0
+    live = (valid[:, t].all(axis=2) & (soft & valid)[:, t].any(axis=2)).any(axis=0)
+    t = t[live | (np.arange(len(t)) == 0)]
     M, rhs = g[:, t], bz[:, t]  # (K, T, 3, 3), (K, T, 3)
     det = np.linalg.det(M) if len(t) else np.zeros((k, 0))
     ok = (valid[:, t].all(axis=2)
