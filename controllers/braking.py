@@ -2,17 +2,19 @@
 the hold rectform applies (docs/controllers.md, "The braking barrier").
 
 For a pair at signed distance ``d`` closing at ``v = max(0, -d')`` (``d' = n . dv``, headings
-held fixed), each side braking at up to ``a_i`` along the normal (``a = a_i + a_j``; ``a_i``
-against an obstacle), the barrier is::
+held fixed), planned with each side braking at ``s a_i`` along the normal (``a = s (a_i +
+a_j)``; ``s a_i`` against an obstacle; ``s`` the filter's ``brake_share``, the share of its
+bound an agent budgets for each pair), the barrier is::
 
     h = d - D - S(v),    S(v) = v^2 / (2 a) + delta v,    delta = dt / m
 
 ``S`` is the distance the pair closes while braking at ``a`` from ``v`` under the hold
 (``m`` pymunk substeps of ``delta`` per control step, positions moved with the velocities a
 substep starts from): the left Riemann sum of the closing speed, at most the continuous
-``v^2 / (2 a)`` plus ``delta v``. ``h >= 0`` holds only states from which full braking stops
+``v^2 / (2 a)`` plus ``delta v``. ``h >= 0`` holds only states from which braking at ``a`` stops
 the pair before ``D`` (an inner approximation of the viable set), and ``S`` obeys
-``S(v) >= closed over one step + S(v+)``, so full braking keeps ``h >= 0`` step after step.
+``S(v) >= closed over one step + S(v+)``, so braking at ``a`` keeps ``h >= 0`` step after
+step.
 
 The filter asks the next sample to stay in the safe set and every substep position before it
 to stay clear of ``D``. With ``w = n . (u_i - u_j)`` held over the step, the hold map gives
@@ -62,12 +64,12 @@ def entry_speed(room: float, a: float, dt: float, substeps: int) -> float:
 
 
 def least_closing(d: NDArray[np.float64], rate: NDArray[np.float64], clear: float,
-                  a: NDArray[np.float64] | float, dt: float, substeps: int
-                  ) -> NDArray[np.float64]:
+                  a: NDArray[np.float64] | float, dt: float, substeps: int,
+                  most: NDArray[np.float64] | float | None = None) -> NDArray[np.float64]:
     """The least ``w = n . (u_i - u_j)`` held over the next step that keeps every substep
     position at least ``clear`` apart and the next sample inside ``h >= 0`` (module
-    docstring), at most ``a`` (full braking along the normal, which needs no more than each
-    side's bound and which is enough wherever ``h >= 0``).
+    docstring), at most ``most`` (default ``a``): braking at ``a`` is enough wherever
+    ``h >= 0``; outside, the pair is asked for up to ``most``, its whole bound.
 
     Parameters
     ----------
@@ -76,11 +78,13 @@ def least_closing(d: NDArray[np.float64], rate: NDArray[np.float64], clear: floa
     clear : float
         ``D``, the smallest allowed signed distance (m).
     a : float or ndarray of float, (P,)
-        The pair's braking bound (m/s^2).
+        The braking the barrier plans with for the pair (m/s^2).
     dt : float
         Control period (s).
     substeps : int
         pymunk substeps per control step.
+    most : float or ndarray of float, (P,), optional
+        The most the pair can brake with (m/s^2), ``>= a``; None = ``a``.
     """
     a = np.broadcast_to(np.asarray(a, float), d.shape)
     m, delta = substeps, dt / substeps
@@ -99,7 +103,7 @@ def least_closing(d: NDArray[np.float64], rate: NDArray[np.float64], clear: floa
     for s in range(2, m + 1):
         t = s * delta
         w = np.maximum(w, (clear - d - t * rate) / (coef[s - 1] * t * t))
-    # outside the safe set no input restores it within the step: the row asks for the
-    # most the pair can give, full braking along the normal (w = a), which every pair alone
-    # can (the fallback of an unsafe start; feasible from inside, module docstring)
-    return np.asarray(np.minimum(w, a))
+    # outside the safe set the row asks for what the next sample needs, up to the most the
+    # pair can give along the normal (feasible for the pair alone; from inside, w = a is
+    # enough, module docstring)
+    return np.asarray(np.minimum(w, a if most is None else most))

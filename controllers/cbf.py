@@ -47,10 +47,9 @@ from controllers.protocol import (
 )
 from controllers.qp import satisfied, solve_dense, solve_planar
 
-__all__ = ["CbfController", "CbfDetail", "CbfOptions", "Filtered", "PairRows", "Rows",
-           "barrier_rows", "binding", "entry_speed_limit", "filter_centralized",
-           "filter_decentralized",
-           "full_brake", "speed_polygon", "speed_rows", "split_pairs"]
+__all__ = ["BarrierRows", "CbfController", "CbfDetail", "CbfOptions", "Filtered", "PairRows",
+           "Rows", "barrier_rows", "binding", "entry_speed_limit", "filter_centralized",
+           "filter_decentralized", "full_brake", "speed_polygon", "speed_rows", "split_pairs"]
 
 MODES = ("decentralized", "centralized")
 BARRIERS = ("hocbf", "braking")
@@ -89,6 +88,13 @@ class CbfOptions:
     v_max : float or None
         Speed limit (m/s): hard rows ``|v + dt u| <= v_max`` (the inscribed polygon of
         ``u_max_sides`` sides, :func:`speed_rows`); None = none.
+    brake_share : float
+        Under ``barrier: braking``, the share of its braking bound an agent budgets for
+        each pair (0 < share <= 1): a pair's barrier plans with ``brake_share (a_i +
+        a_j)``. At 1/2 (the default) either agent alone can stop a pair at its barrier's
+        edge, so an agent squeezed between two neighbours leaves each pair to the agent
+        beyond it; at 1 every agent must brake for every pair at once. The fallback
+        brakes at the whole bound.
     """
 
     a1: float = 2.0
@@ -101,6 +107,7 @@ class CbfOptions:
     sensing_radius: float | str | None = None
     barrier: str = "hocbf"
     v_max: float | None = None
+    brake_share: float = 0.5
 
     def __post_init__(self) -> None:
         def bad(name: str, allowed: str) -> ValueError:
@@ -130,6 +137,10 @@ class CbfOptions:
         if self.u_max is not None and not (isinstance(self.u_max, int | float)
                                            and math.isfinite(self.u_max) and self.u_max > 0):
             raise bad("u_max", "must be an acceleration > 0 (m/s^2) or null")
+        x = self.brake_share
+        if not (isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+                and 0 < x <= 1):
+            raise bad("brake_share", "must be a number in (0, 1]")
         if not (isinstance(self.u_max_sides, int) and self.u_max_sides >= 3):
             raise bad("u_max_sides", "must be an integer >= 3")
         if self.mode not in MODES:
@@ -156,13 +167,40 @@ class Rows:
 
 @dataclass(frozen=True)
 class PairRows:
-    """Pairwise constraints ``n . (u_i - u_j) >= b`` and obstacle rows ``n . u_oi >= ob``."""
+    """Pairwise constraints ``n . (u_i - u_j) >= b`` and obstacle rows ``n . u_oi >= ob``
+    (``ok``: the obstacle of each)."""
 
     i: NDArray[np.int64]
     j: NDArray[np.int64]
     n: NDArray[np.complex128]
     b: NDArray[np.float64]
     obstacles: Rows
+    ok: NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class BarrierRows:
+    """The barrier's row of each pair at one step and what the input applied gave it: agent
+    pairs ``(i, j)`` with ``b`` and ``w = n . (u_i - u_j)``, agents against obstacles ``(oi,
+    ok)`` with ``ob`` and ``ow = n . u_oi`` (m/s^2; met where ``w >= b``). A pair with a
+    leader is here with its whole row, the leader's input in ``w``."""
+
+    i: NDArray[np.int64]
+    j: NDArray[np.int64]
+    b: NDArray[np.float64]
+    w: NDArray[np.float64]
+    oi: NDArray[np.int64]
+    ok: NDArray[np.int64]
+    ob: NDArray[np.float64]
+    ow: NDArray[np.float64]
+
+    @staticmethod
+    def achieved(rows: PairRows, u: NDArray[np.complex128]) -> BarrierRows:
+        """``rows`` with what ``u`` gives each."""
+        du, o = u[rows.i] - u[rows.j], rows.obstacles
+        uo = u[o.owner]
+        return BarrierRows(rows.i, rows.j, rows.b, rows.n.real * du.real + rows.n.imag * du.imag,
+                           o.owner, rows.ok, o.b, o.a.real * uo.real + o.a.imag * uo.imag)
 
 
 @dataclass(frozen=True)
@@ -179,12 +217,15 @@ class CbfDetail:
         Agents whose QP (or group QP) was infeasible.
     nominal : Diagnostics
         The formation law's diagnostics.
+    rows : BarrierRows
+        Each pair's barrier row and what the input applied gave it.
     """
 
     u_nom: NDArray[np.complex128]
     slack: NDArray[np.float64]
     infeasible: NDArray[np.bool_]
     nominal: Diagnostics
+    rows: BarrierRows
 
 
 def entry_speed_limit(a1: float, radius: float, r_safe: float) -> float:
@@ -223,7 +264,7 @@ def barrier_rows(obs: Observation, r_safe: float, r_safe_obstacle: float, k1: fl
     vo = obs.v[oi]
     ob = -k1 * (on.real * vo.real + on.imag * vo.imag) - k0 * (near.osd[osel] - r_safe_obstacle)
     return PairRows(near.i[sel], near.j[sel], n, b,
-                    Rows(oi, on, ob, np.ones(len(oi), bool)))
+                    Rows(oi, on, ob, np.ones(len(oi), bool)), near.ok[osel])
 
 
 def split_pairs(pairs: PairRows) -> Rows:
@@ -243,18 +284,23 @@ def speed_polygon(n: int, u_max: float, sides: int) -> Rows:
 
 
 def speed_rows(v: NDArray[np.complex128], dt: float, v_max: float, sides: int,
-               agents: NDArray[np.int64]) -> Rows:
+               agents: NDArray[np.int64], u_max: float | None = None) -> Rows:
     """``|v + dt u| <= v_max`` for ``agents`` as the inscribed polygon, hard rows
     ``-e_k . u >= min((e_k . v - c) / dt, 0)``, ``c = v_max cos(pi / sides)``: an agent
     already faster than the polygon along ``e_k`` may not speed up along it, so ``u = 0``
-    always satisfies them (as hard rows must) and they never trade against the barrier."""
+    always satisfies them (as hard rows must) and they never trade against the barrier.
+    With ``u_max``, each row also carries :func:`speed_polygon`'s, which has the same
+    normal: the tighter of the two, one row per side instead of two."""
     k = np.arange(sides)
     e = np.exp(1j * (2 * np.pi * (k + 0.5) / sides))
     va = v[agents]
     ev = e[None, :].real * va[:, None].real + e[None, :].imag * va[:, None].imag
     c = v_max * math.cos(math.pi / sides)
-    return Rows(np.repeat(agents, sides), np.tile(-e, len(agents)),
-                np.minimum((ev - c) / dt, 0.0).ravel(), np.zeros(len(agents) * sides, bool))
+    b = np.minimum((ev - c) / dt, 0.0)
+    if u_max is not None:
+        b = np.maximum(b, -u_max * math.cos(math.pi / sides))
+    return Rows(np.repeat(agents, sides), np.tile(-e, len(agents)), b.ravel(),
+                np.zeros(len(agents) * sides, bool))
 
 
 def full_brake(v: NDArray[np.complex128], brake: float, dt: float) -> NDArray[np.complex128]:
@@ -401,15 +447,16 @@ class CbfController(Controller):
         self.nominal = NominalController(engine=engine)  # engine: as PaperController's
         self.task: Task | None = None
 
-    def _bounds(self, task: Task) -> tuple[float, float, float]:
+    def _bounds(self, task: Task) -> tuple[float, float, float, float]:
         """``r_safe``, ``r_safe_obstacle`` and, under ``barrier: braking``, each agent's
-        braking bound (:func:`~controllers.braking.brake_bound`; 0 otherwise)."""
+        braking bound (:func:`~controllers.braking.brake_bound`) and the share of it the
+        barrier plans with for each pair (``brake_share`` of it; both 0 otherwise)."""
         o = self.options
         r_safe = task.gains.r_a if o.r_safe is None else float(o.r_safe)
         r_obs = r_safe if o.r_safe_obstacle is None else float(o.r_safe_obstacle)
         brake = (brake_bound(o.u_max, o.u_max_sides, task.accel_limit)
                  if o.barrier == "braking" and o.u_max is not None else 0.0)
-        return r_safe, r_obs, brake
+        return r_safe, r_obs, brake, o.brake_share * brake
 
     def _radius_needed(self, task: Task) -> float | None:
         """Under ``barrier: braking`` with ``v_max``: the least sensing radius at which a
@@ -418,10 +465,10 @@ class CbfController(Controller):
         o = self.options
         if o.barrier != "braking" or o.v_max is None:
             return None
-        r_safe, r_obs, brake = self._bounds(task)
+        r_safe, r_obs, _, plan = self._bounds(task)
         v, dt, m = float(o.v_max), task.dt, task.substeps
-        pair = r_safe + float(stopping_distance(2 * v, 2 * brake, dt, m)) + 2 * v * dt
-        return max(pair, r_obs + float(stopping_distance(v, brake, dt, m)) + v * dt)
+        pair = r_safe + float(stopping_distance(2 * v, 2 * plan, dt, m)) + 2 * v * dt
+        return max(pair, r_obs + float(stopping_distance(v, plan, dt, m)) + v * dt)
 
     def sensing_radius(self, task: Task) -> float:
         o = self.options
@@ -437,7 +484,7 @@ class CbfController(Controller):
         if radius > task.radius:
             raise ValueError(f"cbf option sensing_radius = {radius:g} m: the task observes "
                              f"pairs only below {task.radius:g} m (Task.report_radius)")
-        r_safe, r_obs, brake = self._bounds(task)
+        r_safe, r_obs, brake, plan = self._bounds(task)
         for name, r in (("r_safe", r_safe), ("r_safe_obstacle", r_obs)):
             if not r < radius:
                 raise ValueError(f"cbf option {name} = {r:g} must be below the sensing radius "
@@ -445,11 +492,11 @@ class CbfController(Controller):
         needed = self._radius_needed(task)
         if needed is not None and radius < needed:
             raise ValueError(f"cbf option sensing_radius = {radius:g} m is too small for "
-                             f"v_max = {o.v_max:g} m/s under barrier: braking (braking at "
-                             f"{brake:g} m/s^2 each): a pair must be seen from {needed:.4g} m "
+                             f"v_max = {o.v_max:g} m/s under barrier: braking (planning with "
+                             f"{plan:g} m/s^2 each): a pair must be seen from {needed:.4g} m "
                              "on (or sensing_radius: auto)")
         self.radius, self.r_safe, self.r_safe_obstacle = radius, r_safe, r_obs
-        self.brake = brake
+        self.brake, self.plan = brake, plan
         self.k1, self.k0 = o.a1 + o.a2, o.a1 * o.a2
         self.limit = (speed_polygon(task.n, o.u_max, o.u_max_sides) if o.u_max is not None
                       else Rows(np.zeros(0, np.int64), np.zeros(0, complex), np.zeros(0),
@@ -467,9 +514,9 @@ class CbfController(Controller):
         radius = self.radius
         if self.options.barrier == "braking":
             return EntryRule("entry_speed_above_cbf", radius,
-                             entry_speed(radius - self.r_safe, 2 * self.brake, t.dt,
+                             entry_speed(radius - self.r_safe, 2 * self.plan, t.dt,
                                          t.substeps),
-                             entry_speed(radius - self.r_safe_obstacle, self.brake, t.dt,
+                             entry_speed(radius - self.r_safe_obstacle, self.plan, t.dt,
                                          t.substeps))
         a1 = self.options.a1
         return EntryRule("entry_speed_above_cbf", radius,
@@ -486,10 +533,10 @@ class CbfController(Controller):
         u_nom, diag = self.nominal.control(obs)
         braking = self.options.barrier == "braking"
         if braking:
-            pairs, own = self._braking_rows(obs, u_nom, task)
+            pairs, own, every = self._braking_rows(obs, u_nom, task)
         else:
-            pairs = barrier_rows(obs, self.r_safe, self.r_safe_obstacle, self.k1, self.k0,
-                                 self.radius)
+            pairs = every = barrier_rows(obs, self.r_safe, self.r_safe_obstacle, self.k1,
+                                         self.k0, self.radius)
             own = Rows.concat(pairs.obstacles, self.limit)
         if self.options.mode == "centralized":
             f = filter_centralized(u_nom, pairs, own)
@@ -516,23 +563,25 @@ class CbfController(Controller):
         maxima = {"qp_slack": float(f.slack.max(initial=0.0)),
                   "qp_correction": float(np.abs(u - u_nom).max(initial=0.0))}
         return u, Report(active=changed, counts=counts, maxima=maxima,
-                         detail=CbfDetail(u_nom, f.slack, f.infeasible, diag))
+                         detail=CbfDetail(u_nom, f.slack, f.infeasible, diag,
+                                          BarrierRows.achieved(every, u)))
 
     def _braking_rows(self, obs: Observation, u_nom: NDArray[np.complex128], task: Task
-                      ) -> tuple[PairRows, Rows]:
-        """The braking barrier's pair rows between followers, and each follower's own rows:
+                      ) -> tuple[PairRows, Rows, PairRows]:
+        """The braking barrier's pair rows between followers, each follower's own rows:
         obstacles, a pair with a leader (which does not filter: the follower takes the whole
-        row, the leader's nominal input on the right), ``u_max`` and ``v_max``."""
+        row, the leader's nominal input on the right), ``u_max`` and ``v_max``; and every
+        pair's row, those with a leader included."""
         near, lead = obs.near, task.law.is_leader
         sel = near.sd < self.radius
         i, j, n, dv = near.i[sel], near.j[sel], near.n[sel], obs.near_dv[sel]
         li, lj = lead[i], lead[j]
         keep = ~(li & lj)
-        i, j, n, li, lj = i[keep], j[keep], n[keep], li[keep], lj[keep]
-        rate = (n.real * dv.real + n.imag * dv.imag)[keep]
+        i, j, n, dv, li, lj = i[keep], j[keep], n[keep], dv[keep], li[keep], lj[keep]
+        rate = n.real * dv.real + n.imag * dv.imag
         sides = np.where(li | lj, 1.0, 2.0)  # how many of the two brake
-        b = least_closing(near.sd[sel][keep], rate, self.r_safe, sides * self.brake, obs.dt,
-                          task.substeps)
+        b = least_closing(near.sd[sel][keep], rate, self.r_safe, sides * self.plan, obs.dt,
+                          task.substeps, sides * self.brake)
         both = ~(li | lj)
         follower, leader = np.where(lj, i, j), np.where(lj, j, i)
         sign = np.where(lj, 1.0, -1.0)  # the follower's side of n . (u_i - u_j) >= b
@@ -545,11 +594,13 @@ class CbfController(Controller):
         oi, on = near.oi[osel], near.on[osel]
         vo = obs.v[oi]
         ob = least_closing(near.osd[osel], on.real * vo.real + on.imag * vo.imag,
-                           self.r_safe_obstacle, self.brake, obs.dt, task.substeps)
+                           self.r_safe_obstacle, self.plan, obs.dt, task.substeps,
+                           self.brake)
         obstacles = Rows(oi, on, ob, np.ones(len(oi), bool))
-        own = [obstacles, led, _subset(self.limit, np.flatnonzero(~lead))]
-        if self.options.v_max is not None:
-            own.append(speed_rows(obs.v, obs.dt, float(self.options.v_max),
-                                  self.options.u_max_sides, np.flatnonzero(~lead)))
-        return (PairRows(i[both], j[both], n[both], b[both], obstacles),
-                Rows.concat(*own))
+        o, followers = self.options, np.flatnonzero(~lead)
+        limits = (_subset(self.limit, followers) if o.v_max is None else
+                  speed_rows(obs.v, obs.dt, float(o.v_max), o.u_max_sides, followers, o.u_max))
+        own = [obstacles, led, limits]
+        ok = near.ok[osel]
+        return (PairRows(i[both], j[both], n[both], b[both], obstacles, ok),
+                Rows.concat(*own), PairRows(i, j, n, b, obstacles, ok))

@@ -8,7 +8,14 @@ across the interval:
 
 * ``qp_infeasible``: the agent's CBF QP (or its group's) had no point satisfying its rows
   and the least-violation rule relaxed them (:class:`controllers.cbf.CbfDetail`); the
-  evidence is the relaxation (m/s^2).
+  evidence is the relaxation (m/s^2) and, where the pair had one, its row (``row``: ``b``
+  and the ``w`` the input applied gave it).
+* ``barrier_row_met``: the pair's CBF row (:class:`controllers.cbf.BarrierRows`) was met
+  by the input applied at the sample before, ``active`` when it held with equality: the
+  row's model of the step (headings held fixed, the distance linearised at its closest
+  features) did not foresee the contact. The evidence is ``b``, ``w`` and ``active``.
+* ``no_barrier_row``: the pair had no CBF row at the sample before (farther apart than the
+  filter's sensing radius); the evidence is its signed distance then.
 * ``velocity_untracked``: the ``orca`` controller's velocity for an agent of the pair needed
   more acceleration than its bound gave, so the acceleration was clipped short of it
   (:class:`controllers.orca.OrcaDetail`); the evidence is the agents.
@@ -44,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from controllers.avoidance import cancellation, mu3_bound
+from controllers.cbf import BarrierRows
 from controllers.composite import SafetyGains
 from controllers.geometry import Features, closest_features, signed_distance
 from controllers.protocol import Controller, EntryRule
@@ -55,13 +63,13 @@ from sim.record.metrics import StepRecorder, closing_speed
 from sim.record.tally import entries
 from sim.world.space import AGENT_AGENT, Contact
 
-__all__ = ["CANCELLED_BELOW", "CAUSES", "FIRST", "NONE_FOUND", "SWITCH_DEGREES",
+__all__ = ["ACTIVE_RTOL", "CANCELLED_BELOW", "CAUSES", "FIRST", "NONE_FOUND", "SWITCH_DEGREES",
            "CauseRecorder", "EntryRule", "Guard", "rules", "why"]
 
 #: The causes, in the order they are listed.
-CAUSES = ("avoidance_off", "maintenance_off", "qp_infeasible", "velocity_untracked",
-          "barrier_cancelled", "entry_speed_above_mu3", "entry_speed_above_cbf",
-          "vertex_switch")
+CAUSES = ("avoidance_off", "maintenance_off", "qp_infeasible", "barrier_row_met",
+          "no_barrier_row", "velocity_untracked", "barrier_cancelled",
+          "entry_speed_above_mu3", "entry_speed_above_cbf", "vertex_switch")
 NONE_FOUND = "none found"
 #: ``|G_i|`` below this fraction of its largest term counts as cancelled.
 CANCELLED_BELOW = 0.2
@@ -69,6 +77,8 @@ CANCELLED_BELOW = 0.2
 #: by more than this between the two instants (parallel edges trade closest vertices
 #: without turning it).
 SWITCH_DEGREES = 10.0
+#: A row met within this relative margin (of ``1 + |b|``) holds with equality (``active``).
+ACTIVE_RTOL = 1e-9
 #: Events whose evidence the block lists; the rest are counted.
 FIRST = 5
 
@@ -236,12 +246,17 @@ class CauseRecorder:
             bad = [a for a in agents if infeasible[a]]
             if bad:
                 out["qp_infeasible"] = {"agents": bad, "slack": max(float(slack[a]) for a in bad)}
+        rows = getattr(detail, "rows", None)
+        if rows is not None and ev.kind == "contact":
+            out.update(self._barrier_row(ev, rows, out.get("qp_infeasible")))
         clipped = getattr(detail, "clipped", None)
         if clipped is not None:
             short = [a for a in agents if clipped[a]]
             if short:
                 out["velocity_untracked"] = {"agents": short}
         (f0, sd, n0), (f1, _, n1) = self._geometry(ev, before), self._geometry(ev, now)
+        if "no_barrier_row" in out:
+            out["no_barrier_row"]["sd"] = sd
         grads = [(ev.i, n0)] if ev.obstacle else [(ev.i, n0), (ev.j, -n0)]
         if ev.kind == "contact":
             if self.guard.barrier and sd < self.gains.R_a:
@@ -253,6 +268,29 @@ class CauseRecorder:
             out["vertex_switch"] = {"before": [f0.vertex, f0.feature],
                                     "after": [f1.vertex, f1.feature], "turn_degrees": turn}
         return out
+
+    @staticmethod
+    def _barrier_row(ev: _Event, rows: BarrierRows, infeasible: dict[str, Any] | None
+                     ) -> dict[str, dict[str, Any]]:
+        """The pair's CBF row at the sample before: ``barrier_row_met`` (with ``active``),
+        ``no_barrier_row`` (its distance is filled in by the caller), or, where the row was
+        not met, the row added to ``infeasible``'s evidence."""
+        if ev.obstacle:
+            at = np.flatnonzero((rows.oi == ev.i) & (rows.ok == ev.j))
+            b, w = rows.ob[at], rows.ow[at]
+        else:
+            at = np.flatnonzero(((rows.i == ev.i) & (rows.j == ev.j))
+                                | ((rows.i == ev.j) & (rows.j == ev.i)))
+            b, w = rows.b[at], rows.w[at]
+        if not len(at):
+            return {"no_barrier_row": {}}
+        row = {"b": float(b[0]), "w": float(w[0])}
+        tol = ACTIVE_RTOL * (1.0 + abs(row["b"]))  # the QP's halves sum with rounding
+        if row["w"] < row["b"] - tol:
+            if infeasible is not None:
+                infeasible["row"] = row
+            return {}
+        return {"barrier_row_met": row | {"active": row["w"] - row["b"] <= tol}}
 
     def _cancelled(self, before: StepInfo, grads: list[tuple[int, complex]]
                    ) -> dict[str, dict[str, Any]]:

@@ -18,6 +18,15 @@ CAUSES: dict[str, tuple[str, str]] = {
     "qp_infeasible": (
         "safety filter had no solution",
         "the CBF filter's constraints could not all hold at once, and it relaxed them."),
+    "barrier_row_met": (
+        "filter's row held",
+        "the CBF filter's row for the pair held at the control sample before, yet the "
+        "boxes touched: the row's model of the step (headings held fixed, the distance "
+        "straightened at the closest corners and edges) missed what happened."),
+    "no_barrier_row": (
+        "pair outside the filter",
+        "the pair was farther apart than the CBF filter's sensing radius at the control "
+        "sample before, so it had no row, and touched within one step."),
     "velocity_untracked": (
         "ORCA's velocity out of reach",
         "the ORCA controller's safe velocity needed more acceleration than one step could "

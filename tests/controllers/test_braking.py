@@ -11,7 +11,14 @@ import numpy as np
 import pytest
 
 from controllers.braking import brake_bound, entry_speed, least_closing, stopping_distance
-from controllers.cbf import CbfController, CbfOptions, full_brake, speed_rows
+from controllers.cbf import (
+    CbfController,
+    CbfOptions,
+    Rows,
+    full_brake,
+    speed_polygon,
+    speed_rows,
+)
 from controllers.dynamics import HoldMap
 
 
@@ -48,6 +55,20 @@ def test_from_inside_the_safe_set_full_braking_meets_every_row(substeps):
     inside_out = d[closing] - 0.02
     w_out = least_closing(inside_out, rate[closing], clear, a[closing], dt, substeps)
     assert np.allclose(w_out, a[closing])
+
+
+def test_outside_the_planned_safe_set_the_row_asks_for_the_whole_bound():
+    # the barrier plans with a share of the pair's bound (brake_share); a pair past its edge
+    # is asked for up to the whole bound, never more
+    dt, m, clear, plan, whole = 0.01, 10, 0.1, 1.0, 2.0
+    rate = np.array([-1.0, -1.0, -1.0])
+    edge = clear + float(stopping_distance(1.0, plan, dt, m))
+    d = np.array([edge + 0.05, edge - 0.01, clear - 0.05])
+    w = least_closing(d, rate, clear, plan, dt, m, whole)
+    assert w[0] <= plan  # inside: the planned share is enough
+    assert plan < w[1] <= whole  # past the edge: more than the share
+    assert w[2] == whole  # inside r_safe already: the whole bound
+    assert np.all(least_closing(d, rate, clear, plan, dt, m) <= plan)  # without: the share
 
 
 def test_the_row_is_the_least_input_keeping_the_next_sample_and_substeps_clear():
@@ -87,11 +108,34 @@ def test_speed_rows_hold_zero_and_forbid_speeding_up_past_the_limit():
     assert not np.all(push)
 
 
+def test_speed_rows_with_u_max_admit_exactly_what_both_polygons_admit():
+    rng = np.random.default_rng(3)
+    v = rng.normal(0.0, 1.0, 5) + 1j * rng.normal(0.0, 1.0, 5)
+    agents = np.arange(5)
+    both = Rows.concat(speed_rows(v, 0.01, 1.0, 16, agents), speed_polygon(5, 2.0, 16))
+    merged = speed_rows(v, 0.01, 1.0, 16, agents, u_max=2.0)
+    assert len(merged.b) == len(both.b) // 2  # one row per side, not two
+    u = rng.normal(0.0, 2.0, (2000, 5)) + 1j * rng.normal(0.0, 2.0, (2000, 5))
+
+    def admitted(rows: Rows) -> np.ndarray:
+        ok = (rows.a.real * u[:, rows.owner].real + rows.a.imag * u[:, rows.owner].imag
+              >= rows.b)
+        return np.array([ok[:, rows.owner == k].all(axis=1) for k in agents]).T
+
+    assert np.array_equal(admitted(merged), admitted(both))
+    assert 0 < admitted(merged).mean() < 1  # the sample lies on both sides
+
+
 @pytest.mark.parametrize(("options", "words"), [
     ({"barrier": "braking"}, "u_max"),
     ({"barrier": "brake", "u_max": 2.0}, "barrier"),
     ({"sensing_radius": "auto"}, "'auto' needs barrier: braking and v_max"),
     ({"barrier": "braking", "u_max": 2.0, "v_max": -1.0}, "v_max"),
+    ({"barrier": "braking", "u_max": 2.0, "brake_share": 0}, r"brake_share = 0: must be a "
+     r"number in \(0, 1\]"),
+    ({"barrier": "braking", "u_max": 2.0, "brake_share": 1.5}, "brake_share = 1.5"),
+    ({"barrier": "braking", "u_max": 2.0, "brake_share": True}, "brake_share = True"),
+    ({"barrier": "braking", "u_max": 2.0, "brake_share": "half"}, "brake_share = 'half'"),
 ])
 def test_bad_braking_options_are_named(options, words):
     with pytest.raises(ValueError, match=words):
@@ -100,3 +144,4 @@ def test_bad_braking_options_are_named(options, words):
 
 def test_the_default_barrier_is_the_hocbf():
     assert CbfOptions().barrier == "hocbf" and CbfController().options.v_max is None
+    assert CbfOptions().brake_share == 0.5

@@ -219,7 +219,7 @@ def test_squeezed_agent_is_counted_infeasible_and_gets_the_least_violation():
     n = 3
     none = Rows(np.zeros(0, np.int64), np.zeros(0, complex), np.zeros(0), np.zeros(0, bool))
     pairs = PairRows(np.array([0, 1]), np.array([1, 2]), np.array([-1 + 0j, -1 + 0j]),
-                     np.array([1.0, 1.0]), none)
+                     np.array([1.0, 1.0]), none, np.zeros(0, np.int64))
     f = filter_decentralized(np.zeros(n, complex), split_pairs(pairs))
     assert f.infeasible.tolist() == [False, True, False] and f.failed == 1
     assert f.slack[1] == pytest.approx(0.5) and abs(f.u[1]) < 1e-9  # both relaxed to 0
@@ -313,7 +313,8 @@ def test_centralized_filter_counts_each_status_apart(monkeypatch):
     # but DAQP is made to stop at its iteration limit on it.
     none = Rows(np.zeros(0, np.int64), np.zeros(0, complex), np.zeros(0), np.zeros(0, bool))
     pairs = PairRows(np.array([0, 0, 3]), np.array([1, 1, 4]),
-                     np.array([1 + 0j, -1 + 0j, 1 + 0j]), np.array([1.0, 1.0, 1.0]), none)
+                     np.array([1 + 0j, -1 + 0j, 1 + 0j]), np.array([1.0, 1.0, 1.0]), none,
+                     np.zeros(0, np.int64))
     real = daqp.solve
     forced = iter([None, None, -4])  # the two solves of group {0, 1} as DAQP answers them
 

@@ -75,7 +75,14 @@ def _says(cause: str, x: Mapping[str, Any]) -> str:
     if cause == "maintenance_off":
         return "no term holds the link below R_m"
     if cause == "qp_infeasible":
-        return f"agents {x['agents']} relaxed by {x['slack']:.3g} m/s^2"
+        row = (f" (pair row {x['row']['b']:.3g} m/s^2, given {x['row']['w']:.3g})"
+               if "row" in x else "")
+        return f"agents {x['agents']} relaxed by {x['slack']:.3g} m/s^2{row}"
+    if cause == "barrier_row_met":
+        held = "active" if x["active"] else "inactive"
+        return f"row {x['b']:.3g} m/s^2 met at {x['w']:.3g} ({held})"
+    if cause == "no_barrier_row":
+        return f"no row: {x['sd']:.3g} m apart at the sample"
     if cause == "velocity_untracked":
         return f"agents {x['agents']} short of ORCA's velocity (acceleration clipped)"
     if cause == "barrier_cancelled":

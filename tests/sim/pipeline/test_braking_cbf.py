@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import pytest
 
+from sim.batch.rows import run_seed
 from sim.cli import main
 from sim.pipeline.runner import run
 from sim.scenario import loads
@@ -32,6 +33,41 @@ def test_the_braking_barrier_keeps_apart_the_boxes_the_hocbf_lets_collide(root):
     counts = braking["controller"]["counts"]
     assert counts["qp_braked"] == counts["qp_infeasible"]  # every infeasible QP braked
     assert braking["controller"]["maxima"]["qp_correction"] > 0  # the filter acted
+
+
+def test_planning_with_half_the_bound_keeps_the_squeezed_group_qps_feasible(root):
+    # drop 0 of the elongated sweep: four thin boxes stacked in a chain. Planning with each
+    # agent's whole bound for every pair (brake_share 1, the negative control) leaves the
+    # inner boxes owing full braking to two neighbours at once; with the default share
+    # either agent alone can stop a pair at its barrier's edge
+    path = "docs/examples/sweeps/elongated_boxes.yaml"
+    seed = run_seed(11, 0)
+
+    def counts(share: float) -> tuple[int, int, int]:
+        s = run(loads((root / path).read_text(), path).with_controller(
+            "cbf", None, {"barrier": "braking", "mode": "centralized", "u_max": 2.0,
+                          "v_max": 1.0, "sensing_radius": "auto",
+                          "brake_share": share}).build(seed=seed)).summary
+        c = s["controller"]["counts"]
+        return c["qp_infeasible"], c["qp_solved"], s["contact_count"]
+
+    bad, solved, contacts = counts(1.0)
+    assert bad > solved / 2 and contacts == 0
+    bad, solved, contacts = counts(0.5)
+    assert bad < solved / 10 and contacts == 0
+
+
+def test_leaders_close_to_each_other_get_no_row_and_their_followers_theirs(root):
+    # scenarios/leader_follower.yaml's two leaders are within the braking filter's radius of
+    # each other from the first step: that pair is dropped (leaders do not filter), the
+    # rest kept with their own closing speeds
+    path = "scenarios/leader_follower.yaml"
+    text = (root / path).read_text()
+    scenario = loads(text.replace("duration: 60.0", "duration: 0.5"), path).with_controller(
+        "cbf", None, {"barrier": "braking", "u_max": 2.0, "v_max": 1.0,
+                      "sensing_radius": "auto"})
+    summary = run(scenario.build()).summary
+    assert summary["status"] == "completed" and summary["contact_count"] == 0
 
 
 @pytest.mark.parametrize(("options", "words"), [

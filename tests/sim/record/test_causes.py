@@ -181,6 +181,8 @@ def test_an_acceleration_limit_that_cannot_stop_the_pair_makes_the_cbf_qp_infeas
     assert contacts >= 1 and list(f["by_cause"]) == ["qp_infeasible"]
     ev = f["first"][0]["evidence"]["qp_infeasible"]
     assert ev["agents"] == [0, 1] and ev["slack"] > 0
+    # the pair's row, which the relaxed input fell short of (so it is not "met")
+    assert ev["row"]["w"] < ev["row"]["b"]
 
 
 def test_negative_control_a_limit_that_can_stop_it_is_not_infeasible():
@@ -191,9 +193,26 @@ def test_negative_control_a_limit_that_can_stop_it_is_not_infeasible():
 
 def test_a_pair_entering_the_cbf_radius_too_fast_is_reported_against_its_limit():
     contacts, f = _failures(_head_on(5.0, "{kind: cbf}"))
-    assert contacts >= 1 and list(f["by_cause"]) == ["entry_speed_above_cbf"]
+    assert contacts >= 1 and set(f["by_cause"]) == {"entry_speed_above_cbf", "barrier_row_met"}
     ev = f["first"][0]["evidence"]["entry_speed_above_cbf"]
     assert ev["limit"] == pytest.approx(2.0 * (0.6 - 0.1)) and ev["entry_speed"] > ev["limit"]
+    # the filter met the pair's row, binding, at the sample before: the row itself was
+    # too weak (its pair outside the safe set), not the QP
+    row = f["first"][0]["evidence"]["barrier_row_met"]
+    assert row["active"] and row["w"] == pytest.approx(row["b"], rel=1e-9)
+
+
+def test_a_pair_that_closes_from_beyond_the_cbf_radius_within_a_step_had_no_row():
+    # a control period of 0.1 s closes 0.33 m; the filter senses from 0.03 m only
+    text = _head_on(5.0, "{kind: cbf, options: {r_safe: 0.0, sensing_radius: 0.03}}")
+    contacts, f = _failures(text.replace("dt: 0.01", "dt: 0.1"))
+    ev = f["first"][0]["evidence"]
+    assert contacts >= 1 and "no_barrier_row" in f["by_cause"]
+    assert ev["no_barrier_row"]["sd"] > 0.03 and "barrier_row_met" not in ev
+    # negative control: sensed from 0.6 m, the same contact had its row
+    contacts, f = _failures(text.replace("sensing_radius: 0.03", "sensing_radius: 0.6"))
+    assert contacts >= 1 and "no_barrier_row" not in f["by_cause"]
+    assert "barrier_row_met" in f["first"][0]["evidence"]
 
 
 def test_negative_control_a_faster_barrier_rate_admits_that_entry():
