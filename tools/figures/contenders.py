@@ -167,12 +167,13 @@ def _braking(entry: Mapping[str, Any]) -> bool:
 def braking_target(groups: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str:
     """The braking target, per group of records (shipped scenarios, examples, sweeps) and
     braking contender: runs, those whose QPs stayed feasible, their contacts (target 0) and
-    where they were, and the contacts of all its runs (those with infeasible QPs too); then
+    where they were, the contacts of all its runs (those with infeasible QPs too) and the
+    least clearance pymunk measured in the runs whose QPs stayed feasible; then
     the share of feasible QPs of the centralized filter in the sweeps (target
     :data:`FEASIBLE_TARGET`)."""
     head = ("records", "controller", "runs", "differential drive (outside the claim)",
             "runs with every QP feasible", "contacts in them (target 0)", "met",
-            "where it fails", "contacts in all runs")
+            "where it fails", "contacts in all runs", "least clearance, QPs feasible")
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     labels = list(dict.fromkeys(label for records in groups.values()
                                 for data in records.values() for label in data["order"]
@@ -180,6 +181,7 @@ def braking_target(groups: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str
     for group, records in groups.items():
         for label in labels:
             runs, turning, feasible, contacts, every, where = 0, 0, 0, 0, 0, []
+            least: list[float] = []
             for name, data in records.items():
                 entry = data["controllers"].get(label)
                 if entry is None:
@@ -193,6 +195,8 @@ def braking_target(groups: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str
                     if r["status"] != "completed" or r["qp_infeasible"]:
                         continue
                     feasible += 1
+                    if r["min_clearance"] is not None:
+                        least.append(r["min_clearance"])
                     if r["contacts"]:
                         contacts += r["contacts"]
                         where.append(f"{name} seed {r['seed']}: {r['contacts']}")
@@ -201,7 +205,8 @@ def braking_target(groups: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str
             met = "-" if not feasible else "yes" if not contacts else "no"
             lines.append("| " + " | ".join([group, label, str(runs), str(turning),
                                             str(feasible), str(contacts), met, shown or "-",
-                                            str(every)]) + " |")
+                                            str(every),
+                                            f"{min(least):.3g} m" if least else "-"]) + " |")
     sweeps = groups.get("sweeps", {})
     for name, data in sweeps.items():
         for label in data["order"]:

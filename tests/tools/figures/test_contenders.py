@@ -117,3 +117,22 @@ def test_a_sampled_sweep_row_runs_again_to_its_trajectory(root, records):
         if row["status"] != "completed":
             continue
         assert comparison.rerun_row(root, data, label, row) == []
+
+
+def test_the_least_clearance_is_that_of_the_runs_whose_qps_stayed_feasible(records):
+    groups = copy.deepcopy(_groups(records))
+    rows = [r for data in groups["sweeps"].values()
+            for r in data["controllers"]["cbf:braking:centralized"]["rows"]]
+
+    def cell() -> str:
+        text = contenders.braking_target(groups).splitlines()
+        return next(x for x in text if x.startswith(
+            "| sweeps | cbf:braking:centralized")).split(" | ")[-1].rstrip(" |")
+
+    before = cell()
+    bad = next(r for r in rows if r["qp_infeasible"])
+    bad["min_clearance"] = -1.0  # a run with infeasible QPs does not count
+    assert cell() == before
+    good = next(r for r in rows if r["status"] == "completed" and not r["qp_infeasible"])
+    good["min_clearance"] = 0.0123  # one whose QPs stayed feasible does
+    assert cell() == "0.0123 m"
