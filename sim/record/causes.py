@@ -10,7 +10,7 @@ across the interval:
   and the least-violation rule relaxed them (:class:`controllers.cbf.CbfDetail`); the
   evidence is the relaxation (m/s^2) and, where the pair had one, its row (``row``: ``b``
   and the ``w`` the input applied gave it).
-* ``barrier_row_met``: the pair's CBF row (:class:`controllers.cbf.BarrierRows`) was met
+* ``barrier_row_met``: the pair's CBF row (:class:`controllers.filtering.BarrierRows`) was met
   by the input applied at the sample before, ``active`` when it held with equality: the
   row's model of the step (headings held fixed, the distance linearised at its closest
   features) did not foresee the contact. The evidence is ``b``, ``w`` and ``active``.
@@ -51,8 +51,8 @@ from typing import Any
 import numpy as np
 
 from controllers.avoidance import cancellation, mu3_bound
-from controllers.cbf import BarrierRows
 from controllers.composite import SafetyGains
+from controllers.filtering import BarrierRows
 from controllers.geometry import Features, closest_features, signed_distance
 from controllers.protocol import Controller, EntryRule
 from controllers.registry import row

@@ -11,15 +11,9 @@ import numpy as np
 import pytest
 
 from controllers.braking import brake_bound, entry_speed, least_closing, stopping_distance
-from controllers.cbf import (
-    CbfController,
-    CbfOptions,
-    Rows,
-    full_brake,
-    speed_polygon,
-    speed_rows,
-)
+from controllers.cbf import CbfController, CbfOptions, full_brake
 from controllers.dynamics import HoldMap
+from controllers.filtering import Rows, speed_polygon, speed_rows
 
 
 @pytest.mark.parametrize("substeps", [1, 4, 10])

@@ -7,17 +7,16 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from controllers.cbf import (
-    CbfController,
+from controllers.cbf import CbfController, barrier_rows
+from controllers.composite import SafetyGains
+from controllers.filtering import (
     PairRows,
     Rows,
-    barrier_rows,
     filter_centralized,
     filter_decentralized,
     speed_polygon,
     split_pairs,
 )
-from controllers.composite import SafetyGains
 from controllers.formation import FormationLaw
 from controllers.geometry import signed_distance
 from controllers.paper import NominalController
