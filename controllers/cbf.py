@@ -172,15 +172,23 @@ class CbfDetail:
         Agents whose QP (or group QP) was infeasible.
     nominal : Diagnostics
         The formation law's diagnostics.
-    rows : BarrierRows
-        Each pair's barrier row and what the input applied gave it.
+    pairs : PairRows
+        Each pair's barrier row (with a leader: the whole row).
+    u : ndarray of complex, (n,)
+        The input applied.
     """
 
     u_nom: NDArray[np.complex128]
     slack: NDArray[np.float64]
     infeasible: NDArray[np.bool_]
     nominal: Diagnostics
-    rows: BarrierRows
+    pairs: PairRows
+    u: NDArray[np.complex128]
+
+    def achieved_rows(self) -> BarrierRows:
+        """Each pair's row with what :attr:`u` gave it (computed when asked: the failure
+        causes ask at an event, not every step)."""
+        return BarrierRows.achieved(self.pairs, self.u)
 
 
 def entry_speed_limit(a1: float, radius: float, r_safe: float) -> float:
@@ -371,8 +379,7 @@ class CbfController(Controller):
         maxima = {"qp_slack": float(f.slack.max(initial=0.0)),
                   "qp_correction": float(np.abs(u - u_nom).max(initial=0.0))}
         return u, Report(active=changed, counts=counts, maxima=maxima,
-                         detail=CbfDetail(u_nom, f.slack, f.infeasible, diag,
-                                          BarrierRows.achieved(every, u)))
+                         detail=CbfDetail(u_nom, f.slack, f.infeasible, diag, every, u))
 
     def _braking_rows(self, obs: Observation, u_nom: NDArray[np.complex128], task: Task
                       ) -> tuple[PairRows, Rows, PairRows]:

@@ -10,9 +10,9 @@ across the interval:
   and the least-violation rule relaxed them (:class:`controllers.cbf.CbfDetail`); the
   evidence is the relaxation (m/s^2) and, where the pair had one, its row (``row``: ``b``
   and the ``w`` the input applied gave it).
-* ``barrier_row_met``: the pair's CBF row (:class:`controllers.filtering.BarrierRows`) was met
-  by the input applied at the sample before, ``active`` when it held with equality: the
-  row's model of the step (headings held fixed, the distance linearised at its closest
+* ``barrier_row_met``: the pair's CBF row (:meth:`controllers.cbf.CbfDetail.achieved_rows`)
+  was met by the input applied at the sample before, ``active`` when it held with equality:
+  the row's model of the step (headings held fixed, the distance linearised at its closest
   features) did not foresee the contact. The evidence is ``b``, ``w`` and ``active``.
 * ``no_barrier_row``: the pair had no CBF row at the sample before (farther apart than the
   filter's sensing radius); the evidence is its signed distance then.
@@ -246,17 +246,15 @@ class CauseRecorder:
             bad = [a for a in agents if infeasible[a]]
             if bad:
                 out["qp_infeasible"] = {"agents": bad, "slack": max(float(slack[a]) for a in bad)}
-        rows = getattr(detail, "rows", None)
-        if rows is not None and ev.kind == "contact":
-            out.update(self._barrier_row(ev, rows, out.get("qp_infeasible")))
+        (f0, sd, n0), (f1, _, n1) = self._geometry(ev, before), self._geometry(ev, now)
+        achieved = getattr(detail, "achieved_rows", None)
+        if achieved is not None and ev.kind == "contact":
+            out.update(self._barrier_row(ev, achieved(), sd, out.get("qp_infeasible")))
         clipped = getattr(detail, "clipped", None)
         if clipped is not None:
             short = [a for a in agents if clipped[a]]
             if short:
                 out["velocity_untracked"] = {"agents": short}
-        (f0, sd, n0), (f1, _, n1) = self._geometry(ev, before), self._geometry(ev, now)
-        if "no_barrier_row" in out:
-            out["no_barrier_row"]["sd"] = sd
         grads = [(ev.i, n0)] if ev.obstacle else [(ev.i, n0), (ev.j, -n0)]
         if ev.kind == "contact":
             if self.guard.barrier and sd < self.gains.R_a:
@@ -270,11 +268,11 @@ class CauseRecorder:
         return out
 
     @staticmethod
-    def _barrier_row(ev: _Event, rows: BarrierRows, infeasible: dict[str, Any] | None
-                     ) -> dict[str, dict[str, Any]]:
-        """The pair's CBF row at the sample before: ``barrier_row_met`` (with ``active``),
-        ``no_barrier_row`` (its distance is filled in by the caller), or, where the row was
-        not met, the row added to ``infeasible``'s evidence."""
+    def _barrier_row(ev: _Event, rows: BarrierRows, sd: float,
+                     infeasible: dict[str, Any] | None) -> dict[str, dict[str, Any]]:
+        """The pair's CBF row at the sample before, where its signed distance was ``sd``:
+        ``barrier_row_met`` (with ``active``), ``no_barrier_row``, or, where the row was not
+        met, the row added to ``infeasible``'s evidence."""
         if ev.obstacle:
             at = np.flatnonzero((rows.oi == ev.i) & (rows.ok == ev.j))
             b, w = rows.ob[at], rows.ow[at]
@@ -283,7 +281,7 @@ class CauseRecorder:
                                 | ((rows.i == ev.j) & (rows.j == ev.i)))
             b, w = rows.b[at], rows.w[at]
         if not len(at):
-            return {"no_barrier_row": {}}
+            return {"no_barrier_row": {"sd": sd}}
         row = {"b": float(b[0]), "w": float(w[0])}
         tol = ACTIVE_RTOL * (1.0 + abs(row["b"]))  # the QP's halves sum with rounding
         if row["w"] < row["b"] - tol:
