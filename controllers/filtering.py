@@ -84,13 +84,18 @@ def split_pairs(pairs: PairRows) -> Rows:
                 np.concatenate([half, half]), np.ones(2 * len(half), bool))
 
 
+def _polygon(sides: int) -> tuple[NDArray[np.complex128], float]:
+    """The edge normals ``e_k`` of the regular polygon of ``sides`` sides inscribed in the
+    unit circle (a vertex at angle 0) and its inradius ``cos(pi / sides)``."""
+    k = np.arange(sides)
+    return np.exp(1j * (2 * np.pi * (k + 0.5) / sides)), math.cos(math.pi / sides)
+
+
 def speed_polygon(n: int, u_max: float, sides: int) -> Rows:
     """``|u| <= u_max`` as the inscribed regular polygon: hard rows ``-e_k . u >= -c``."""
-    k = np.arange(sides)
-    e = np.exp(1j * (2 * np.pi * (k + 0.5) / sides))  # edge normals; a vertex at angle 0
-    c = u_max * math.cos(math.pi / sides)
+    e, inradius = _polygon(sides)
     return Rows(np.repeat(np.arange(n, dtype=np.int64), sides), np.tile(-e, n),
-                np.full(n * sides, -c), np.zeros(n * sides, bool))
+                np.full(n * sides, -u_max * inradius), np.zeros(n * sides, bool))
 
 
 def speed_rows(v: NDArray[np.complex128], dt: float, v_max: float, sides: int,
@@ -101,14 +106,12 @@ def speed_rows(v: NDArray[np.complex128], dt: float, v_max: float, sides: int,
     always satisfies them (as hard rows must) and they never trade against the barrier.
     With ``u_max``, each row also carries :func:`speed_polygon`'s, which has the same
     normal: the tighter of the two, one row per side instead of two."""
-    k = np.arange(sides)
-    e = np.exp(1j * (2 * np.pi * (k + 0.5) / sides))
+    e, inradius = _polygon(sides)
     va = v[agents]
     ev = e[None, :].real * va[:, None].real + e[None, :].imag * va[:, None].imag
-    c = v_max * math.cos(math.pi / sides)
-    b = np.minimum((ev - c) / dt, 0.0)
+    b = np.minimum((ev - v_max * inradius) / dt, 0.0)
     if u_max is not None:
-        b = np.maximum(b, -u_max * math.cos(math.pi / sides))
+        b = np.maximum(b, -u_max * inradius)
     return Rows(np.repeat(agents, sides), np.tile(-e, len(agents)), b.ravel(),
                 np.zeros(len(agents) * sides, bool))
 
