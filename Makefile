@@ -48,8 +48,8 @@ certificates: $(STAMP)
 	$(BIN)/python -m tools.certificate_record
 
 # docs/robots.md's table: the shipped differential-drive scenarios swept over 200 drawn starts
-# as unicycles and as double integrators (rows in docs/records/robots.json; 9 min 17 s with
-# two workers on two idle cores).
+# as unicycles and as double integrators (rows in docs/records/robots.json; its time in
+# docs/performance.md, "From a fresh clone").
 robots-doc: $(STAMP)
 	$(BIN)/python -m tools.robots_sweeps files out/robots
 	for f in out/robots/*.yaml; do \
@@ -64,7 +64,7 @@ robots-doc: $(STAMP)
 # docs/records/sweeps/).
 CONTENDERS = paper,cbf,cbf:centralized,cbf:braking,cbf:braking:centralized,orca,nominal
 # The sweep runs in groups CONTENDERS@RUNS, each job short (a group with fewer runs would
-# have the sweep's first seeds); the five groups take 4.5 min on two idle cores.
+# have the sweep's first seeds).
 SWEEP_GROUPS = paper,nominal,orca@200 cbf:centralized@200 cbf@200 cbf:braking:centralized@200 \
 	cbf:braking@200
 comparison: $(STAMP)
@@ -97,8 +97,8 @@ benchmark: $(STAMP)
 	$(BIN)/python -m tools.benchmark_doc
 
 # The unit suite (tests/; `pytest -m "not slow"` is its quick part) on two processes
-# (pytest-xdist; 6.4 min on two idle cores, 9.3-11.4 min on one), then the committed media
-# and records against the code.
+# (pytest-xdist: docs/performance.md has the time against one), then the committed media and
+# records against the code.
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/mypy
