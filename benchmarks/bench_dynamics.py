@@ -1,8 +1,9 @@
 """What a dynamics model costs the world's step: the unicycle (a substep hook that reads the
 bodies, removes the slip, scales the wheels and rewrites velocities and wrench) against the
-double integrator (one force write per control step).
+double integrator (forces computed once per control step).
 
     python benchmarks/bench_dynamics.py [--sizes 10 100 1000] [--rounds 7]
+        [--parts] [--closed-loop]
 
 Per size, both worlds in the same process, rounds alternated (each round times both, in
 turn first): boxes 0.6 x 0.3 on a grid 3 m apart (no contact), ``state()`` then one control
@@ -12,30 +13,49 @@ rounds of each model's microseconds per control step, and the median of the roun
 thread's CPU time (which leaves out the time other processes had the core).
 
 ``--parts``: then, per size, the parts of one substep in CPU microseconds (median of the
-rounds, each part timed over a batch of calls, the parts alternated): the unicycle's read
-of headings and velocities, its hook (that read and the compiled pass), its batched write
-(velocities and wrench) against the double integrator's (forces), and chipmunk's step of
-each world's bodies.
+rounds, each part timed over a batch of calls, the parts alternated): the unicycle's hook
+(its compiled pass over the bodies), the write of the forces and torques into the bodies
+(the same call in both worlds), and chipmunk's step of each world's bodies.
+
+``--closed-loop``: then, per size, the whole control step a run takes (``Simulation.step``:
+the physics, pymunk's audit, the sensing, the paper's law, on the projected points under
+the unicycle, and the records) of the same scenario under each model: N = 10
+``benchmarks/formation_10.yaml``, 100 ``scenarios/swarm_100.yaml``, 1000 the grid of
+``bench_disturbances.py``, the unicycle given ``UNICYCLE`` (wheels that do not saturate
+there). Both runs in this process, rounds of steps alternated (each round times both, in
+turn first); the median of the rounds' CPU ratios.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
+import warnings
 from collections.abc import Callable
 from functools import partial
+from pathlib import Path
 
 import numpy as np
+from bench_disturbances import GRID_1000
 from pymunk._chipmunk import lib
 
 from controllers.composite import Rectangles
 from sim.pipeline.bench import DT, SUBSTEPS
+from sim.pipeline.simulation import Simulation
+from sim.scenario import loads
 from sim.world.dynamics.base import Dynamics
 from sim.world.dynamics.double_integrator import DoubleIntegrator
 from sim.world.dynamics.unicycle import Unicycle
+from sim.world.memory import apply
 from sim.world.space import World
 
+ROOT = Path(__file__).resolve().parents[1]
+#: The scenarios of ``--closed-loop``, by size, and the unicycle block given them.
+CLOSED_LOOP = {10: "benchmarks/formation_10.yaml", 100: "scenarios/swarm_100.yaml"}
+UNICYCLE = ("dynamics: {model: unicycle, projection: 0.1, wheel_radius: 0.05, wheel_base: 0.3,"
+            " max_wheel_speed: 40.0}\n")
 FIGURES = {"projection": 0.1, "wheel_radius": 0.05, "wheel_base": 0.3, "max_wheel_speed": 20.0,
            "max_speed": 1.0, "max_angular_speed": 6.0, "max_force": np.inf,
            "max_torque": np.inf}
@@ -84,10 +104,8 @@ def parts(n: int, rounds: int) -> dict[str, float]:
     assert bodies is not None and isinstance(dyn, Unicycle)
     h = DT / SUBSTEPS
     calls: dict[str, Callable[[], object]] = {
-        "read": bodies.records,
-        "hook (read and pass)": lambda: dyn._drive(h, bodies, out),
-        "write (unicycle)": uni._force.set_bodies,
-        "write (double integrator)": di._force.set_bodies,
+        "hook": lambda: dyn._drive(h, bodies, out),
+        "write": lambda: apply(di._addresses, di._actuation.force, di._actuation.torque),
         "chipmunk step (unicycle)": lambda: lib.cpSpaceStep(uni.space._space, h),
         "chipmunk step (double integrator)": lambda: lib.cpSpaceStep(di.space._space, h),
     }
@@ -102,11 +120,39 @@ def parts(n: int, rounds: int) -> dict[str, float]:
     return {key: float(np.median(x)) for key, x in times.items()}
 
 
+def closed_loop(n: int, rounds: int, steps: int) -> list[tuple[float, float]]:
+    """Each round's CPU seconds per ``Simulation.step`` of the size-n scenario under the
+    double integrator and under the unicycle (``--closed-loop``)."""
+    text = GRID_1000 if n == 1000 else (ROOT / CLOSED_LOOP[n]).read_text()
+    sims = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the scenarios' settling warnings
+        for doc in (text, text + UNICYCLE):
+            setup = loads(doc).build()
+            setup = dataclasses.replace(setup, duration=(2 + rounds * steps) * setup.dt)
+            sims.append(Simulation(setup))
+    for sim in sims:  # the first steps load the kernels
+        sim.step()
+        sim.step()
+    times: list[list[float]] = [[], []]
+    for r in range(rounds):
+        for k in (1, 0) if r % 2 else (0, 1):
+            c0 = time.thread_time()
+            for _ in range(steps):
+                sims[k].step()
+            times[k].append((time.thread_time() - c0) / steps)
+    for sim in sims:
+        sim.close()
+    return list(zip(*times, strict=True))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[10, 100, 1000])
     ap.add_argument("--rounds", type=int, default=15)
     ap.add_argument("--parts", action="store_true", help="also time the parts of a substep")
+    ap.add_argument("--closed-loop", action="store_true",
+                    help="also time the whole control step of a run under each model")
     args = ap.parse_args()
     print(f"us per control step ({SUBSTEPS} substeps), median of {args.rounds} alternated "
           f"rounds; load average {os.getloadavg()[0]:.1f}")
@@ -123,6 +169,16 @@ def main() -> None:
         for n in args.sizes:
             figures = parts(n, args.rounds)
             print(f"{n:>6} " + ", ".join(f"{k} {1e6 * x:.1f}" for k, x in figures.items()))
+
+
+    if args.closed_loop:
+        print("the whole control step (Simulation.step), CPU us, median of the rounds")
+        print(f"{'N':>6} {'double_int':>11} {'unicycle':>10} {'CPU ratio':>10}")
+        for n in args.sizes:
+            pairs = np.array(closed_loop(n, args.rounds, max(10, 1000 // n)))
+            print(f"{n:>6} {1e6 * np.median(pairs[:, 0]):>11.1f} "
+                  f"{1e6 * np.median(pairs[:, 1]):>10.1f} "
+                  f"{np.median(pairs[:, 1] / pairs[:, 0]):>10.2f}")
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from pymunk._chipmunk import ffi, lib  # pymunk.batch's C entry points (see _Tra
 from controllers.composite import Rectangles
 from sim.world.dynamics import Actuation, Dynamics, Fleet, State
 from sim.world.dynamics.double_integrator import DoubleIntegrator
+from sim.world.memory import addresses, apply
 from sim.world.records import audit_pairs, place, read_state
 
 AGENT = 1
@@ -36,14 +37,6 @@ _POS = _STATE_LAYOUT[batch.BodyFields.POSITION][0]  # column of x (y follows)
 _ANG = _STATE_LAYOUT[batch.BodyFields.ANGLE][0]
 _VEL = _STATE_LAYOUT[batch.BodyFields.VELOCITY][0]
 _OMEGA = _STATE_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]
-# What a model writes: forces, and torques for a model that applies them.
-_FORCE = batch.BodyFields.FORCE
-_WRENCH = batch.BodyFields.FORCE | batch.BodyFields.TORQUE
-# What a hook that rewrites the velocities writes beside the wrench, in the same transfer,
-# and what it reads (the headings and velocities: a third fewer floats than the state).
-_MOTION = batch.BodyFields.VELOCITY | batch.BodyFields.ANGULAR_VELOCITY
-_TURN = batch.BodyFields.ANGLE | _MOTION
-_TURN_LAYOUT = batch.get_body_layout(_TURN)
 _NEAR = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
          | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.DISTANCE_1
          | batch.ArbiterFields.DISTANCE_2)
@@ -200,25 +193,15 @@ class World:
         self.space.on_collision(AGENT, AGENT, begin=self._begin, data=AGENT_AGENT)
         self.space.on_collision(AGENT, OBSTACLE, begin=self._begin, data=AGENT_OBSTACLE)
         ids = _batch_ids(self.space)
-        self._records, self._rows = len(ids), _rows_of(ids, self.bodies)
+        self._rows = _rows_of(ids, self.bodies)
         self._state = _Transfer(self.space, _STATE)
         self.dynamics = dynamics(Fleet(self.masses, np.array([b.moment for b in self.bodies]),
                                        self.lengths, self.widths))
-        dyn = self.dynamics
-        wrench = _WRENCH if dyn.torques else _FORCE
-        if dyn.velocities:
-            wrench |= _MOTION
-        layout = batch.get_body_layout(wrench)
-        # Static rows stay 0; the agents' rows are written before each substep.
-        force_rec = np.zeros((self._records, layout.float_stride))
-        self._actuation = Actuation(
-            force_rec, self._rows, layout[_FORCE][0],
-            layout[batch.BodyFields.TORQUE][0] if dyn.torques else None,
-            layout[batch.BodyFields.VELOCITY][0] if dyn.velocities else None)
-        self._force = _Transfer(self.space, wrench, force_rec.ravel())
-        self._hook = dyn.substep
+        self._actuation = Actuation(len(self.bodies))
+        self._addresses = addresses(self.bodies)
+        self._hook = self.dynamics.substep
         self._bodies = _Bodies(self) if self._hook is not None else None
-        self._stepped = False
+        self._stepped = self._closed = False
         self._probe = _ClearanceProbe(p0, phi0, self.lengths, self.widths, obstacles,
                                       clearance_radius)
 
@@ -232,6 +215,7 @@ class World:
         for space in (self.space, self._probe.space):
             space.remove(*space.shapes, *space.bodies)
         self.bodies = []
+        self._closed = True
 
     def _begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, kind: int) -> None:
         a, b = arbiter.shapes
@@ -259,20 +243,23 @@ class World:
         ``substeps`` physics steps.
 
         The model writes the forces (and torques) once, and again before each substep if it
-        has a substep hook. pymunk clears forces after every ``space.step``, so the records
-        are written into the bodies before each substep (zero-order hold); static bodies
-        get 0.
+        has a substep hook. chipmunk clears forces after every step, so they are written
+        into the bodies, in place (:mod:`sim.world.memory`), before each substep (zero-order
+        hold).
         """
+        if self._closed:  # a hook would reach the freed bodies
+            raise RuntimeError("the world is closed: it cannot step")
         out = self._actuation
         self.dynamics.command(command, out)
         hook, bodies = self._hook, self._bodies
         h = dt / substeps
-        write, space, cp_step = self._force.set_bodies, self.space._space, lib.cpSpaceStep
+        force, torque, bodies_at = out.force, out.torque, self._addresses
+        space, cp_step = self.space._space, lib.cpSpaceStep
         for _ in range(substeps):
             if hook is not None:
                 assert bodies is not None
                 hook(h, bodies, out)
-            write()
+            apply(bodies_at, force, torque)
             if self._stepped:  # as _step: straight into chipmunk after the first
                 cp_step(space, h)
             else:
@@ -307,16 +294,11 @@ class World:
 
 class _Bodies:
     """A world's agents as a substep hook reaches them (:class:`~sim.world.dynamics.Bodies`):
-    one batched read of the state, or of the headings and velocities alone as records."""
-
-    layout = np.array([_TURN_LAYOUT.float_stride, _TURN_LAYOUT[batch.BodyFields.ANGLE][0],
-                       _TURN_LAYOUT[batch.BodyFields.VELOCITY][0],
-                       _TURN_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]], np.int64)
+    one batched read of the state, or the bodies' addresses for a compiled pass."""
 
     def __init__(self, world: World) -> None:
         self.read = world.state
-        self.rows = world._rows
-        self.records = _Transfer(world.space, _TURN).get_bodies
+        self.addresses = world._addresses
 
 
 def _add_boxes(space: pymunk.Space, p0: np.ndarray, phi0: np.ndarray, v0: np.ndarray,

@@ -41,49 +41,32 @@ class Fleet:
 
 
 class Actuation:
-    """The force (and torque) records of the agents' bodies, which the world writes into
-    pymunk in one batched call before every substep (pymunk clears forces after each).
+    """Every agent's force (world frame, complex, N) and torque (N m), which the world
+    writes into the bodies before every substep (chipmunk clears both after each step).
 
-    Rows of other bodies stay 0. ``torque`` is the column of the torque, or None when the
-    model applies none (the records then carry forces only); ``velocity`` the column of the
-    velocity (the angular velocity follows it) of a model whose hook rewrites the velocities
-    (:attr:`Dynamics.velocities`), else None. :attr:`columns` holds the three, -1 for none:
-    a hook's compiled pass writes the velocities there.
+    A model that applies no torque leaves it 0.
     """
 
-    def __init__(self, records: _F, rows: NDArray[np.int64], force: int,
-                 torque: int | None, velocity: int | None = None) -> None:
-        self.records, self.rows, self._fx, self._tau = records, rows, force, torque
-        self.columns = np.array([force, -1 if torque is None else torque,
-                                 -1 if velocity is None else velocity], np.int64)
+    def __init__(self, n: int) -> None:
+        self.force: _C = np.zeros(n, np.complex128)
+        self.torque: _F = np.zeros(n)
 
     def set(self, force: _C, torque: _F | None = None) -> None:
-        """The world-frame forces (complex, N) and, for a model with torques, the torques
-        (N m) of every agent."""
-        rec, rows = self.records, self.rows
-        rec[rows, self._fx] = force.real
-        rec[rows, self._fx + 1] = force.imag
+        """The forces and, for a model with torques, the torques of every agent."""
+        self.force[:] = force
         if torque is not None:
-            assert self._tau is not None, "a model without torques wrote one"
-            rec[rows, self._tau] = torque
+            self.torque[:] = torque
 
 
 class Bodies(Protocol):
-    """The agents' bodies as a substep hook reaches them: each call is one batched transfer
-    of every body."""
+    """The agents' bodies as a substep hook reaches them: a batched read of the state, or
+    the bodies themselves for a compiled pass (:mod:`sim.world.memory`)."""
 
-    #: Each agent's row in :meth:`records`.
-    rows: NDArray[np.int64]
-    #: The records' stride and the columns of angle, velocity and angular velocity, for
-    #: compiled readers.
-    layout: NDArray[np.int64]
+    #: Each agent's ``cpBody`` address, in agent order (:func:`sim.world.memory.addresses`).
+    addresses: NDArray[np.uintp]
 
     def read(self) -> State:
-        """The state now."""
-
-    def records(self) -> _F:
-        """The headings, velocities and angular velocities now as the flat batch records
-        (a view valid until the next call)."""
+        """The state now, in one batched transfer."""
 
 
 #: A per-substep hook: ``hook(h, bodies, out)`` with the substep ``h`` (s), the
@@ -96,20 +79,13 @@ class Dynamics(ABC):
     per control step (:meth:`command`) and, for models whose forces depend on the state
     within the step, one hook per substep (:attr:`substep`), never a per-body callback.
 
-    Subclasses set :attr:`model` (the controllers' view: command, sampled map) and
-    :attr:`torques`, and are constructed with the :class:`Fleet` and the per-agent figures
-    of the scenario's ``dynamics:`` block (``limits``: name -> ``(n,)`` array).
+    Subclasses set :attr:`model` (the controllers' view: command, sampled map) and are
+    constructed with the :class:`Fleet` and the per-agent figures of the scenario's
+    ``dynamics:`` block (``limits``: name -> ``(n,)`` array).
     """
 
     #: What a controller may know of the model.
     model: ClassVar[Model]
-    #: Whether the model applies torques (the world then transfers them).
-    torques: ClassVar[bool] = False
-    #: Whether the substep hook rewrites every velocity before each substep (into the
-    #: actuation records at ``Actuation.columns[2]``; the world writes them with the
-    #: wrench, in one transfer).
-    velocities: ClassVar[bool] = False
-
     def __init__(self, fleet: Fleet, limits: Mapping[str, _F] | None = None) -> None:
         self.fleet = fleet
         self.limits = dict(limits or {})

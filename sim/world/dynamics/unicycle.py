@@ -1,8 +1,10 @@
 """The differential-drive box (:data:`controllers.dynamics.UNICYCLE`): it moves only along
 its heading, its wheels saturate, and the controller drives its projected point.
 
-Before every substep the hook reads the bodies once, then one compiled pass (:func:`drive`)
-writes into the actuation records what the world then hands pymunk in one transfer:
+Before every substep one compiled pass (:func:`drive`) goes through the agents' bodies in
+place (:mod:`sim.world.memory`): it reads each heading, velocity and angular velocity,
+writes the velocity and angular velocity that chipmunk's step then moves the body with, and
+gives the world the force and torque it then applies:
 
 1. **No lateral slip.** The velocity is split along the heading the bodies last moved with
    (``e_prev``): without a contact it lies along it to rounding, since the force acted along
@@ -27,8 +29,8 @@ removes the sideways part. pymunk's contacts remain the judge of collisions.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
+from collections.abc import Callable, Mapping
+from typing import Any, cast
 
 import numpy as np
 from numba.extending import register_jitable
@@ -42,6 +44,7 @@ from controllers.dynamics import (
     tracking_wrench,
 )
 from controllers.kernels.cache import cached_njit
+from sim.world import memory as cp
 from sim.world.dynamics.base import Actuation, Bodies, Dynamics, Fleet, State, SubstepHook
 
 __all__ = ["Unicycle"]
@@ -55,8 +58,6 @@ class Unicycle(Dynamics):
     ``dynamics:`` block (``sim.scenario.dynamics.limits``)."""
 
     model = UNICYCLE
-    torques = True
-    velocities = True
 
     def __init__(self, fleet: Fleet, limits: Mapping[str, _F] | None = None) -> None:
         super().__init__(fleet, limits)
@@ -86,8 +87,8 @@ class Unicycle(Dynamics):
         return projected_point(state.p, np.exp(1j * state.phi), state.v, state.omega, self.d)
 
     def _drive(self, h: float, bodies: Bodies, out: Actuation) -> None:
-        drive(bodies.records(), bodies.rows, bodies.layout, out.records, out.columns,
-              self._figures, self.u, self.kind == VELOCITY, self._moving, self._tally)
+        drive(bodies.addresses, self._figures, self.u, self.kind == VELOCITY, out.force,
+              out.torque, self._moving, self._tally)
 
     def summary(self) -> dict[str, Any]:
         substeps, saturated, agent_substeps, slip, wheel = self._tally
@@ -98,54 +99,56 @@ class Unicycle(Dynamics):
                 "max_lateral_slip": float(slip)}
 
 
-_wrench = register_jitable(projected_wrench)
-_track = register_jitable(tracking_wrench)
+# The numpy forms, compiled as they are and called on one agent's scalars.
+_wrench: Callable[..., tuple[float, float]] = cast(Any, register_jitable(projected_wrench))
+_track: Callable[..., tuple[float, float]] = cast(Any, register_jitable(tracking_wrench))
 
 
 @cached_njit
-def drive(records: _F, rows: NDArray[np.int64], layout: NDArray[np.int64], out: _F,
-          columns: NDArray[np.int64], figures: _F, u: _C, track: bool, moving: _C,
-          tally: _F) -> None:
+def drive(bodies: NDArray[np.uintp], figures: _F, u: _C, track: bool, force_out: _C,
+          torque_out: _F, moving: _C, tally: _F) -> None:
     """One substep's pass over every agent (module docstring, steps 1-3), one agent at a
     time.
 
-    Reads the headings and velocities from the flat batch ``records`` (``layout``: stride,
-    then the columns of angle, velocity, angular velocity) and writes the velocities,
-    angular velocities, world-frame forces and torques into the rows ``rows`` of ``out``
-    (``columns``: force, torque, velocity; the angular velocity follows the velocity).
-    ``figures`` holds, one row each, the masses, moments, projections, wheel radii, wheel
-    bases and the limits on wheel speed, speed, angular speed, force and torque; ``track``:
-    ``u`` holds :data:`~controllers.dynamics.VELOCITY` targets, not the projected point's
-    acceleration. ``moving``
-    is rewritten with the headings (unread on the first pass, before the bodies moved under
-    the model); ``tally`` gains one substep, the substep if a wheel was scaled, the count of
-    agents whose wheels were, and keeps the largest lateral slip (m/s) and the fastest
-    wheel (rad/s).
+    ``bodies`` are the agents' ``cpBody`` addresses (:func:`sim.world.memory.addresses`):
+    the pass reads each heading (chipmunk's own ``cos``, ``sin`` of the angle), velocity
+    and angular velocity there, writes the velocity and angular velocity back, and the
+    world-frame force and the torque into ``force_out`` and ``torque_out`` (the
+    :class:`~sim.world.dynamics.base.Actuation` the world applies next). ``figures`` holds,
+    one row each, the masses, moments, projections, wheel radii, wheel bases and the limits
+    on wheel speed, speed, angular speed, force and torque; ``track``: ``u`` holds
+    :data:`~controllers.dynamics.VELOCITY` targets, not the projected point's acceleration.
+    ``moving`` is rewritten with the headings (unread on the first pass, before the bodies
+    moved under the model); ``tally`` gains one substep, the substep if a wheel was scaled,
+    the count of agents whose wheels were, and keeps the largest lateral slip (m/s) and the
+    fastest wheel (rad/s).
     """
-    stride, ang, vel, spin = layout[0], layout[1], layout[2], layout[3]
-    fx, tau, out_vel = columns[0], columns[1], columns[2]
     first = tally[0] == 0.0
     slip, over, fastest = tally[3], 0, tally[4]
-    for k in range(len(rows)):
-        r = rows[k] * stride
-        x, y = records[r + vel], records[r + vel + 1]
+    for k in range(len(bodies)):
+        body = cp.words(bodies[k])
+        x, y = body[cp.VELOCITY], body[cp.VELOCITY + 1]
         v = complex(x + (0.0 * y - 0.0), 0.0 + y)  # as numpy forms x + 1j * y
-        heading = np.exp(1j * records[r + ang])
+        heading = complex(body[cp.ROTATION], body[cp.ROTATION + 1])  # np.exp(1j * angle)
         # 1. The slip: the velocity along and across the heading it last moved with.
         along = (heading if first else moving[k]).conjugate() * v
         slip = max(slip, abs(along.imag))
-        forward, omega = along.real, records[r + spin]
+        forward, omega = along.real, body[cp.ANGULAR_VELOCITY]
         # 2. The wheels' limits.
         radius, base, max_wheel = figures[3, k], figures[4, k], figures[5, k]
         half = 0.5 * base * omega
         wheel = max(abs(forward + half), abs(forward - half)) / radius
-        if wheel > max_wheel:
+        scaled = wheel > max_wheel
+        if scaled:
             forward, omega = forward * (max_wheel / wheel), omega * (max_wheel / wheel)
             over += 1
-        forward = min(max(forward, -figures[6, k]), figures[6, k])
-        omega = min(max(omega, -figures[7, k]), figures[7, k])
-        half = 0.5 * base * omega
-        fastest = max(fastest, max(abs(forward + half), abs(forward - half)) / radius)
+        limited = (min(max(forward, -figures[6, k]), figures[6, k]),
+                   min(max(omega, -figures[7, k]), figures[7, k]))
+        if scaled or limited != (forward, omega):  # else the wheels turn as computed
+            forward, omega = limited
+            half = 0.5 * base * omega
+            wheel = max(abs(forward + half), abs(forward - half)) / radius
+        fastest = max(fastest, wheel)
         # 3. The wrench of the projected point's acceleration (or of the velocity targets),
         # within its bounds.
         if track:
@@ -155,11 +158,10 @@ def drive(records: _F, rows: NDArray[np.int64], layout: NDArray[np.int64], out: 
                                     figures[1, k], figures[2, k])
         force = min(max(force, -figures[8, k]), figures[8, k])
         torque = min(max(torque, -figures[9, k]), figures[9, k])
-        velocity, push = heading * forward, heading * force
-        row = rows[k]
-        out[row, out_vel], out[row, out_vel + 1] = velocity.real, velocity.imag
-        out[row, out_vel + 2] = omega
-        out[row, fx], out[row, fx + 1], out[row, tau] = push.real, push.imag, torque
+        velocity = heading * forward
+        body[cp.VELOCITY], body[cp.VELOCITY + 1] = velocity.real, velocity.imag
+        body[cp.ANGULAR_VELOCITY] = omega
+        force_out[k], torque_out[k] = heading * force, torque
         moving[k] = heading
     tally[0] += 1.0
     if over:

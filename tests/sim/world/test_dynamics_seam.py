@@ -31,7 +31,6 @@ class Damped(Dynamics):
     ``tau = -K I omega``, recomputed before every substep from the state read back then."""
 
     model = Model("damped", (ACCELERATION,), False)
-    torques = True
 
     def command(self, u: np.ndarray, out: Actuation) -> None:
         self.u = u
@@ -135,7 +134,6 @@ from sim.world.dynamics import Dynamics
 
 class Drag(Dynamics):
     model = Model("drag", (ACCELERATION,), False)
-    torques = True
 
     def command(self, u, out):
         self.u = u

@@ -1,0 +1,112 @@
+"""chipmunk's bodies read and written in place by compiled code.
+
+``pymunk.batch`` copies a body's fields through a C callback per body into records, and
+back; a write that runs before every substep (the forces, a model's velocities) spends more
+on that copy than on its own arithmetic. Compiled code can reach the fields themselves:
+:func:`addresses` gives each body's ``cpBody`` and :func:`words` makes one a pointer to its
+C doubles in compiled code. pymunk's cffi interface leaves ``cpBody`` opaque, so the word
+offsets below are those of ``struct cpBody`` in the chipmunk pymunk 7 bundles (Munk2D,
+``chipmunk_structs.h``: two function pointers, then ``m, m_inv, i, i_inv, cog, p, v, f, a,
+w, t, transform``, every float a C double). :func:`check_layout` compares them with
+pymunk's own accessors when this module is imported, so a pymunk with another layout fails
+there, naming the field, before any world steps.
+
+Writing a field straight sets what pymunk's setters set (``cpBodySetVelocity`` and its
+siblings also wake a sleeping body; a world never lets its bodies sleep).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Any, cast
+
+import numpy as np
+import pymunk
+from numba import types
+from numba.extending import intrinsic
+from numpy.typing import NDArray
+from pymunk._chipmunk import ffi
+
+from controllers.kernels.cache import cached_njit
+
+__all__ = ["ANGLE", "ANGULAR_VELOCITY", "FORCE", "ROTATION", "TORQUE", "VELOCITY",
+           "LayoutError", "addresses", "apply", "check_layout", "words"]
+
+#: Word (C double) offsets in ``struct cpBody``; vectors take two words, x then y.
+VELOCITY = 10
+FORCE = 12
+ANGLE = 14
+ANGULAR_VELOCITY = 15
+TORQUE = 16
+#: The body's transform begins ``cos(angle), sin(angle)``: chipmunk computes them whenever
+#: the angle changes, with the C library's ``cos`` and ``sin`` (numpy's ``exp(1j angle)``
+#: rounds as they do).
+ROTATION = 17
+
+
+class LayoutError(RuntimeError):
+    """The installed pymunk's ``cpBody`` does not hold a field where this module reads it."""
+
+
+def addresses(bodies: Sequence[pymunk.Body]) -> NDArray[np.uintp]:
+    """Each body's ``cpBody`` address, in order. Valid while the bodies are alive: a
+    compiled pass must not reach them once their space has removed them."""
+    return np.array([int(ffi.cast("uintptr_t", b._body)) for b in bodies], np.uintp)
+
+
+@intrinsic
+def _words(typingctx: Any, address: Any) -> Any:
+    pointer = types.CPointer(types.float64)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        return builder.inttoptr(args[0], context.get_value_type(pointer))
+
+    return pointer(types.uintp), codegen
+
+
+#: ``words(address)``, in compiled code only: the C doubles of the ``cpBody`` at
+#: ``address`` (an entry of :func:`addresses`) as a pointer that code indexes;
+#: ``words(a)[VELOCITY]`` is the body's x velocity.
+words = cast("Callable[[np.uintp], Any]", _words)
+
+
+@cached_njit
+def apply(bodies: NDArray[np.uintp], force: NDArray[np.complex128],
+          torque: NDArray[np.float64]) -> None:
+    """Give each body (:func:`addresses`) its force (world frame, complex) and torque."""
+    for k in range(len(bodies)):
+        body = words(bodies[k])
+        body[FORCE], body[FORCE + 1], body[TORQUE] = force[k].real, force[k].imag, torque[k]
+
+
+def check_layout() -> None:
+    """Set every field this module reads or writes through pymunk on a scratch body and
+    read it back from the offsets.
+
+    Raises
+    ------
+    LayoutError
+        A field is not at its offset (naming it, the value pymunk set and the one found).
+    """
+    body = pymunk.Body(2.0, 3.0)
+    body.angle = 0.625
+    body.velocity = (1.25, -2.5)
+    body.angular_velocity = 5.5
+    body.force = (3.5, -4.75)
+    body.torque = -6.25
+    expected = {"velocity.x": (VELOCITY, 1.25), "velocity.y": (VELOCITY + 1, -2.5),
+                "force.x": (FORCE, 3.5), "force.y": (FORCE + 1, -4.75),
+                "angle": (ANGLE, 0.625), "angular_velocity": (ANGULAR_VELOCITY, 5.5),
+                "torque": (TORQUE, -6.25), "cos(angle)": (ROTATION, math.cos(0.625)),
+                "sin(angle)": (ROTATION + 1, math.sin(0.625))}
+    found = ffi.cast("double *", body._body)
+    for name, (offset, value) in expected.items():
+        if found[offset] != value:
+            raise LayoutError(
+                f"pymunk {pymunk.version}'s cpBody does not hold {name} at word {offset} "
+                f"(set {value!r}, found {found[offset]!r}): rectform reads the layout of "
+                "pymunk 7's chipmunk; install the versions of requirements.lock")
+
+
+check_layout()

@@ -1,0 +1,86 @@
+"""Compiled code reads and writes chipmunk's bodies in place: the offsets hold the fields
+pymunk's accessors see (and a wrong one is refused on import, naming the field), the
+rotation chipmunk keeps is numpy's ``exp(1j angle)`` bit for bit, the forces the world
+writes are the bodies' forces, and a closed world refuses to step rather than reach freed
+bodies."""
+
+from __future__ import annotations
+
+import numpy as np
+import pymunk
+import pytest
+from numba import njit
+
+from controllers.sensing import Rectangles
+from sim.world import memory
+from sim.world.space import World
+
+
+@njit
+def _read(bodies: np.ndarray, offset: int) -> np.ndarray:
+    out = np.empty(len(bodies))
+    for k in range(len(bodies)):
+        out[k] = memory.words(bodies[k])[offset]
+    return out
+
+
+def _turning(n: int, seed: int = 0) -> tuple[pymunk.Space, list[pymunk.Body]]:
+    rng = np.random.default_rng(seed)
+    space, bodies = pymunk.Space(), []
+    for k in range(n):
+        body = pymunk.Body(1.0, 0.1)
+        body.position = (float(k % 50), float(k // 50))  # 1 m apart: no contact
+        body.angle = float(rng.uniform(-100.0, 100.0))
+        body.angular_velocity = float(7.0 * rng.standard_normal())
+        body.velocity = tuple(rng.standard_normal(2))
+        space.add(body, pymunk.Poly.create_box(body, (0.2, 0.1)))
+        bodies.append(body)
+    for _ in range(5):
+        space.step(0.01)
+    return space, bodies
+
+
+def test_the_offsets_hold_what_pymunk_reads() -> None:
+    _, bodies = _turning(50)
+    at = memory.addresses(bodies)
+    np.testing.assert_array_equal(_read(at, memory.ANGLE), [b.angle for b in bodies])
+    np.testing.assert_array_equal(_read(at, memory.ANGULAR_VELOCITY),
+                                  [b.angular_velocity for b in bodies])
+    np.testing.assert_array_equal(_read(at, memory.VELOCITY), [b.velocity.x for b in bodies])
+    np.testing.assert_array_equal(_read(at, memory.VELOCITY + 1),
+                                  [b.velocity.y for b in bodies])
+
+
+def test_chipmunks_rotation_is_numpys_exp_of_the_angle_bit_for_bit() -> None:
+    _, bodies = _turning(2000, seed=1)
+    at = memory.addresses(bodies)
+    heading = np.exp(1j * np.array([b.angle for b in bodies]))
+    np.testing.assert_array_equal(_read(at, memory.ROTATION), heading.real)
+    np.testing.assert_array_equal(_read(at, memory.ROTATION + 1), heading.imag)
+
+
+def test_a_wrong_offset_is_refused_naming_the_field(monkeypatch: pytest.MonkeyPatch) -> None:
+    memory.check_layout()  # the installed pymunk's layout
+    monkeypatch.setattr(memory, "TORQUE", memory.TORQUE + 1)
+    with pytest.raises(memory.LayoutError, match=r"torque at word 17 \(set -6.25"):
+        memory.check_layout()
+
+
+def test_apply_gives_each_body_its_force_and_torque_alone() -> None:
+    _, bodies = _turning(4)
+    before = [(b.position, b.velocity, b.angle, b.angular_velocity) for b in bodies]
+    force = np.array([1.0 - 2.0j, 0.5, -3j, 4.0 + 4.0j])
+    torque = np.array([0.25, -1.0, 0.0, 2.0])
+    memory.apply(memory.addresses(bodies), force, torque)
+    assert [complex(*b.force) for b in bodies] == list(force)
+    assert [b.torque for b in bodies] == list(torque)
+    assert [(b.position, b.velocity, b.angle, b.angular_velocity) for b in bodies] == before
+
+
+def test_a_closed_world_refuses_to_step() -> None:
+    world = World(np.array([0j, 3 + 0j]), np.zeros(2), np.zeros(2, complex), np.full(2, 0.6),
+                  np.full(2, 0.3), np.ones(2), Rectangles(), clearance_radius=0.5)
+    world.step(np.ones(2, complex), 0.01, 2)
+    world.close()
+    with pytest.raises(RuntimeError, match="the world is closed"):
+        world.step(np.ones(2, complex), 0.01, 2)
