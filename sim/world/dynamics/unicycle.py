@@ -63,11 +63,11 @@ class Unicycle(Dynamics):
         super().__init__(fleet, limits)
         lim = self.limits
         self.d = lim["projection"]
-        # One row per figure, in drive()'s order: one argument for all of them.
+        # One row per agent, one column per figure in drive()'s order: one argument for all.
         self._figures = np.array([fleet.masses, fleet.moments, self.d, lim["wheel_radius"],
                                   lim["wheel_base"], lim["max_wheel_speed"], lim["max_speed"],
                                   lim["max_angular_speed"], lim["max_force"],
-                                  lim["max_torque"]], float)
+                                  lim["max_torque"]], float).T.copy()
         n = len(self.d)
         self.u: _C = np.zeros(n, complex)
         self._moving: _C = np.zeros(n, complex)  # e^{i theta} the bodies last moved along
@@ -135,15 +135,15 @@ def drive(bodies: NDArray[np.uintp], figures: _F, u: _C, track: bool, force_out:
         slip = max(slip, abs(along.imag))
         forward, omega = along.real, body[cp.ANGULAR_VELOCITY]
         # 2. The wheels' limits.
-        radius, base, max_wheel = figures[3, k], figures[4, k], figures[5, k]
+        radius, base, max_wheel = figures[k, 3], figures[k, 4], figures[k, 5]
         half = 0.5 * base * omega
         wheel = max(abs(forward + half), abs(forward - half)) / radius
         scaled = wheel > max_wheel
         if scaled:
             forward, omega = forward * (max_wheel / wheel), omega * (max_wheel / wheel)
             over += 1
-        limited = (min(max(forward, -figures[6, k]), figures[6, k]),
-                   min(max(omega, -figures[7, k]), figures[7, k]))
+        limited = (min(max(forward, -figures[k, 6]), figures[k, 6]),
+                   min(max(omega, -figures[k, 7]), figures[k, 7]))
         if scaled or limited != (forward, omega):  # else the wheels turn as computed
             forward, omega = limited
             half = 0.5 * base * omega
@@ -152,12 +152,12 @@ def drive(bodies: NDArray[np.uintp], figures: _F, u: _C, track: bool, force_out:
         # 3. The wrench of the projected point's acceleration (or of the velocity targets),
         # within its bounds.
         if track:
-            force, torque = _track(u[k], forward, omega, figures[0, k], figures[1, k])
+            force, torque = _track(u[k], forward, omega, figures[k, 0], figures[k, 1])
         else:
-            force, torque = _wrench(u[k], heading, forward, omega, figures[0, k],
-                                    figures[1, k], figures[2, k])
-        force = min(max(force, -figures[8, k]), figures[8, k])
-        torque = min(max(torque, -figures[9, k]), figures[9, k])
+            force, torque = _wrench(u[k], heading, forward, omega, figures[k, 0],
+                                    figures[k, 1], figures[k, 2])
+        force = min(max(force, -figures[k, 8]), figures[k, 8])
+        torque = min(max(torque, -figures[k, 9]), figures[k, 9])
         velocity = heading * forward
         body[cp.VELOCITY], body[cp.VELOCITY + 1] = velocity.real, velocity.imag
         body[cp.ANGULAR_VELOCITY] = omega
