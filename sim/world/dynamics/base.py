@@ -86,6 +86,7 @@ class Dynamics(ABC):
 
     #: What a controller may know of the model.
     model: ClassVar[Model]
+
     def __init__(self, fleet: Fleet, limits: Mapping[str, _F] | None = None) -> None:
         self.fleet = fleet
         self.limits = dict(limits or {})
