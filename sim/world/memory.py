@@ -1,15 +1,17 @@
 """chipmunk's bodies read and written in place by compiled code.
 
 ``pymunk.batch`` copies a body's fields through a C callback per body into records, and
-back; a write that runs before every substep (the forces, a model's velocities) spends more
-on that copy than on its own arithmetic. Compiled code can reach the fields themselves:
-:func:`addresses` gives each body's ``cpBody`` and :func:`words` makes one a pointer to its
-C doubles in compiled code. pymunk's cffi interface leaves ``cpBody`` opaque, so the word
-offsets below are those of ``struct cpBody`` in the chipmunk pymunk 7 bundles (Munk2D,
-``chipmunk_structs.h``: two function pointers, then ``m, m_inv, i, i_inv, cog, p, v, f, a,
-w, t, transform``, every float a C double). :func:`check_layout` compares them with
-pymunk's own accessors when this module is imported, so a pymunk with another layout fails
-there, naming the field, before any world steps.
+back; a read or write that runs every step or substep (the state, the forces, a model's
+velocities) spends more on that copy than on its own arithmetic. Compiled code can reach
+the fields themselves: :func:`addresses` gives each body's ``cpBody`` and :func:`words`
+makes one a pointer to its C doubles in compiled code.
+
+pymunk's cffi interface leaves ``cpBody`` opaque, so the word offsets below are those of
+``struct cpBody`` in the chipmunk pymunk 7 bundles (Munk2D, ``chipmunk_structs.h``: two
+function pointers, then ``m, m_inv, i, i_inv, cog, p, v, f, a, w, t, transform``, every
+float a C double). :func:`check_layout` compares them with pymunk's own accessors when
+this module is imported, so a pymunk with another layout fails there, naming the field,
+before any world steps.
 
 Writing a field straight sets what pymunk's setters set (``cpBodySetVelocity`` and its
 siblings also wake a sleeping body; a world never lets its bodies sleep).
@@ -30,8 +32,9 @@ from pymunk._chipmunk import ffi
 
 from controllers.kernels.cache import cached_njit
 
-__all__ = ["ANGLE", "ANGULAR_VELOCITY", "FORCE", "ROTATION", "TORQUE", "VELOCITY",
-           "LayoutError", "addresses", "apply", "check_layout", "words"]
+__all__ = ["ANGLE", "ANGULAR_VELOCITY", "FORCE", "ROTATION", "TORQUE", "TRANSLATION",
+           "VELOCITY", "LayoutError", "addresses", "apply", "check_layout", "read_state",
+           "words"]
 
 #: Word (C double) offsets in ``struct cpBody``; vectors take two words, x then y.
 VELOCITY = 10
@@ -39,10 +42,13 @@ FORCE = 12
 ANGLE = 14
 ANGULAR_VELOCITY = 15
 TORQUE = 16
-#: The body's transform begins ``cos(angle), sin(angle)``: chipmunk computes them whenever
-#: the angle changes, with the C library's ``cos`` and ``sin`` (numpy's ``exp(1j angle)``
-#: rounds as they do).
+#: The body's transform ``a, b, c, d, tx, ty`` begins ``cos(angle), sin(angle)``: chipmunk
+#: computes them whenever the angle changes, with the C library's ``cos`` and ``sin``
+#: (numpy's ``exp(1j angle)`` rounds as they do).
 ROTATION = 17
+#: ``tx, ty``, from which chipmunk's ``cpBodyGetPosition`` (and pymunk's ``position``) gives
+#: the body's position: ``(a 0 + c 0) + tx`` (:func:`read_state`).
+TRANSLATION = 21
 
 
 class LayoutError(RuntimeError):
@@ -80,6 +86,30 @@ def apply(bodies: NDArray[np.uintp], force: NDArray[np.complex128],
         body[FORCE], body[FORCE + 1], body[TORQUE] = force[k].real, force[k].imag, torque[k]
 
 
+@cached_njit
+def read_state(bodies: NDArray[np.uintp]) -> tuple[NDArray[np.complex128], NDArray[np.float64],
+                                                   NDArray[np.complex128], NDArray[np.float64]]:
+    """Each body's (:func:`addresses`) position, angle, velocity and angular velocity, as
+    pymunk's accessors give them: the position as ``cpBodyGetPosition`` computes it from
+    the transform, complex values as numpy forms ``x + 1j * y`` (``1j * y`` rounds to
+    ``0 y - 0 + i y``)."""
+    n = len(bodies)
+    p = np.empty(n, np.complex128)
+    phi = np.empty(n)
+    v = np.empty(n, np.complex128)
+    w = np.empty(n)
+    for k in range(n):
+        body = words(bodies[k])
+        x = (body[ROTATION] * 0.0 + body[ROTATION + 2] * 0.0) + body[TRANSLATION]
+        y = (body[ROTATION + 1] * 0.0 + body[ROTATION + 3] * 0.0) + body[TRANSLATION + 1]
+        p[k] = complex(x + (0.0 * y - 0.0), 0.0 + y)
+        phi[k] = body[ANGLE]
+        x, y = body[VELOCITY], body[VELOCITY + 1]
+        v[k] = complex(x + (0.0 * y - 0.0), 0.0 + y)
+        w[k] = body[ANGULAR_VELOCITY]
+    return p, phi, v, w
+
+
 def check_layout() -> None:
     """Set every field this module reads or writes through pymunk on a scratch body and
     read it back from the offsets.
@@ -90,6 +120,7 @@ def check_layout() -> None:
         A field is not at its offset (naming it, the value pymunk set and the one found).
     """
     body = pymunk.Body(2.0, 3.0)
+    body.position = (3.25, -1.5)
     body.angle = 0.625
     body.velocity = (1.25, -2.5)
     body.angular_velocity = 5.5
@@ -99,7 +130,10 @@ def check_layout() -> None:
                 "force.x": (FORCE, 3.5), "force.y": (FORCE + 1, -4.75),
                 "angle": (ANGLE, 0.625), "angular_velocity": (ANGULAR_VELOCITY, 5.5),
                 "torque": (TORQUE, -6.25), "cos(angle)": (ROTATION, math.cos(0.625)),
-                "sin(angle)": (ROTATION + 1, math.sin(0.625))}
+                "sin(angle)": (ROTATION + 1, math.sin(0.625)),
+                "-sin(angle)": (ROTATION + 2, -math.sin(0.625)),
+                "cos(angle) again": (ROTATION + 3, math.cos(0.625)),
+                "position.x": (TRANSLATION, 3.25), "position.y": (TRANSLATION + 1, -1.5)}
     found = ffi.cast("double *", body._body)
     for name, (offset, value) in expected.items():
         if found[offset] != value:

@@ -1,7 +1,7 @@
-"""Compiled loops over pymunk's batch records: the world's reads, writes and audit decode.
+"""Compiled loops over pymunk's batch records: the audit's placement and its decode.
 
 ``pymunk.batch`` moves every body's (or arbiter's) fields in one C call, as rows of a flat
-float (and int) buffer; turning those rows into the world's arrays took a dozen numpy
+float (and int) buffer; turning those rows into the audit's arrays took a dozen numpy
 calls per control step, which at ten agents cost more than the physics. Each function here
 is that work in one compiled call, with the same numbers as the numpy expressions it
 replaces (noted per function).
@@ -15,32 +15,7 @@ from numba.extending import register_jitable
 from controllers.kernels.cache import cached_njit
 from controllers.kernels.search import argsort, lower_bound
 
-__all__ = ["audit_pairs", "place", "read_state"]
-
-
-@cached_njit
-def read_state(records: np.ndarray, stride: int, rows: np.ndarray, pos: int, ang: int,
-               vel: int, omega: int
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Centres, headings, velocities and angular velocities of the bodies in ``rows`` of
-    the flat records.
-
-    Complex values as numpy forms ``x + 1j * y`` (``1j * y`` rounds to ``0 y - 0 + i y``).
-    """
-    n = len(rows)
-    p = np.empty(n, np.complex128)
-    phi = np.empty(n)
-    v = np.empty(n, np.complex128)
-    w = np.empty(n)
-    for k in range(n):
-        r = rows[k] * stride
-        x, y = records[r + pos], records[r + pos + 1]
-        p[k] = complex(x + (0.0 * y - 0.0), 0.0 + y)
-        phi[k] = records[r + ang]
-        x, y = records[r + vel], records[r + vel + 1]
-        v[k] = complex(x + (0.0 * y - 0.0), 0.0 + y)
-        w[k] = records[r + omega]
-    return p, phi, v, w
+__all__ = ["audit_pairs", "place"]
 
 
 @cached_njit

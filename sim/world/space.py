@@ -19,15 +19,16 @@ from pymunk._chipmunk import ffi, lib  # pymunk.batch's C entry points (see _Tra
 from controllers.composite import Rectangles
 from sim.world.dynamics import Actuation, Dynamics, Fleet, State
 from sim.world.dynamics.double_integrator import DoubleIntegrator
-from sim.world.memory import addresses, apply
-from sim.world.records import audit_pairs, place, read_state
+from sim.world.memory import addresses, apply, read_state
+from sim.world.records import audit_pairs, place
 
 AGENT = 1
 OBSTACLE = 2
-# pymunk.batch reads and writes every body in one C call: per-body Python access cost
-# 1.1-2.2 us per body and dominated the loop. Records follow chipmunk's iteration order.
-# The state every model reads back (controllers.dynamics.STATE), and every field a step
-# integrates: also the probe's placement (so nothing moves) and a motion copy.
+# The world's own bodies are read and written in place every step (sim.world.memory);
+# pymunk.batch, one C call for every body (per-body Python access cost 1.1-2.2 us a body),
+# places the audit's copies and copies motion between worlds. Records follow chipmunk's
+# iteration order. Every field a step integrates: the probe's placement writes them all
+# (so nothing moves).
 _STATE = (batch.BodyFields.POSITION | batch.BodyFields.ANGLE | batch.BodyFields.VELOCITY
           | batch.BodyFields.ANGULAR_VELOCITY)
 _STATE_LAYOUT = batch.get_body_layout(_STATE)
@@ -35,8 +36,6 @@ _STATE_LAYOUT = batch.get_body_layout(_STATE)
 _STATE_STRIDE = _STATE_LAYOUT.float_stride
 _POS = _STATE_LAYOUT[batch.BodyFields.POSITION][0]  # column of x (y follows)
 _ANG = _STATE_LAYOUT[batch.BodyFields.ANGLE][0]
-_VEL = _STATE_LAYOUT[batch.BodyFields.VELOCITY][0]
-_OMEGA = _STATE_LAYOUT[batch.BodyFields.ANGULAR_VELOCITY][0]
 _NEAR = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
          | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.DISTANCE_1
          | batch.ArbiterFields.DISTANCE_2)
@@ -75,13 +74,6 @@ class _Transfer:
         self._data.fields = fields.value
         self._data.floatArray = self.buffer._float_arr
         self._data.intArray = self.buffer._int_arr
-
-    def get_bodies(self) -> np.ndarray:
-        """The float records of every body (a view into the buffer, valid until the next
-        call)."""
-        self.buffer.clear()
-        lib.cpSpaceEachBody(self._space, _GET_BODIES, self._data)
-        return np.frombuffer(self.buffer.float_buf(), float)
 
     def set_bodies(self) -> None:
         """Write the records given at construction into every body."""
@@ -194,7 +186,6 @@ class World:
         self.space.on_collision(AGENT, OBSTACLE, begin=self._begin, data=AGENT_OBSTACLE)
         ids = _batch_ids(self.space)
         self._rows = _rows_of(ids, self.bodies)
-        self._state = _Transfer(self.space, _STATE)
         self.dynamics = dynamics(Fleet(self.masses, np.array([b.moment for b in self.bodies]),
                                        self.lengths, self.widths))
         self._actuation = Actuation(len(self.bodies))
@@ -233,10 +224,11 @@ class World:
         self.contacts.append(Contact(self.time, kind, i, j, point, depth))
 
     def state(self) -> State:
-        """The state read back from the bodies in one batched transfer: centres (complex),
-        headings, velocities (complex), angular velocities."""
-        return State(*read_state(self._state.get_bodies(), _STATE_STRIDE,
-                                 self._rows, _POS, _ANG, _VEL, _OMEGA))
+        """The state read from the bodies in place (:mod:`sim.world.memory`): centres
+        (complex), headings, velocities (complex), angular velocities."""
+        if self._closed:
+            raise RuntimeError("the world is closed: its bodies are gone")
+        return State(*read_state(self._addresses))
 
     def step(self, command: np.ndarray, dt: float, substeps: int) -> None:
         """Hold ``command`` (per agent, of the model's command space) for ``dt``, over

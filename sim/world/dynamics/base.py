@@ -20,8 +20,7 @@ _F = NDArray[np.float64]
 
 
 class State(NamedTuple):
-    """The agents' state read back from the bodies in one batched transfer
-    (:data:`controllers.dynamics.STATE`)."""
+    """The agents' state read back from the bodies (:data:`controllers.dynamics.STATE`)."""
 
     p: _C
     phi: _F
@@ -59,14 +58,14 @@ class Actuation:
 
 
 class Bodies(Protocol):
-    """The agents' bodies as a substep hook reaches them: a batched read of the state, or
-    the bodies themselves for a compiled pass (:mod:`sim.world.memory`)."""
+    """The agents' bodies as a substep hook reaches them: their state, or the bodies
+    themselves for a compiled pass (:mod:`sim.world.memory`)."""
 
     #: Each agent's ``cpBody`` address, in agent order (:func:`sim.world.memory.addresses`).
     addresses: NDArray[np.uintp]
 
     def read(self) -> State:
-        """The state now, in one batched transfer."""
+        """The state now (one compiled read of every body)."""
 
 
 #: A per-substep hook: ``hook(h, bodies, out)`` with the substep ``h`` (s), the

@@ -1,8 +1,8 @@
 """Compiled code reads and writes chipmunk's bodies in place: the offsets hold the fields
-pymunk's accessors see (and a wrong one is refused on import, naming the field), the
-rotation chipmunk keeps is numpy's ``exp(1j angle)`` bit for bit, the forces the world
-writes are the bodies' forces, and a closed world refuses to step rather than reach freed
-bodies."""
+pymunk's accessors see (and a wrong one is refused on import, naming the field), the state
+read in place is pymunk's bit for bit, the rotation chipmunk keeps is numpy's
+``exp(1j angle)`` bit for bit, the forces the world writes are the bodies' forces, and a
+closed world refuses to step or read rather than reach freed bodies."""
 
 from __future__ import annotations
 
@@ -51,6 +51,24 @@ def test_the_offsets_hold_what_pymunk_reads() -> None:
                                   [b.velocity.y for b in bodies])
 
 
+def _bits(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a).view(np.uint64)  # -0.0 and 0.0 differ here
+
+
+def test_the_state_read_in_place_is_pymunks_bit_for_bit() -> None:
+    _, bodies = _turning(500, seed=2)
+    bodies[0].position, bodies[1].position = (0.0, -0.0), (-0.0, 0.0)  # signed zeros
+    bodies[2].velocity = (-0.0, 0.0)
+    p, phi, v, omega = memory.read_state(memory.addresses(bodies))
+    x, y = (np.array([getattr(b.position, c) for b in bodies]) for c in "xy")
+    vx, vy = (np.array([getattr(b.velocity, c) for b in bodies]) for c in "xy")
+    np.testing.assert_array_equal(_bits(p), _bits(x + 1j * y))  # as numpy forms them
+    np.testing.assert_array_equal(_bits(phi), _bits(np.array([b.angle for b in bodies])))
+    np.testing.assert_array_equal(_bits(v), _bits(vx + 1j * vy))
+    np.testing.assert_array_equal(_bits(omega),
+                                  _bits(np.array([b.angular_velocity for b in bodies])))
+
+
 def test_chipmunks_rotation_is_numpys_exp_of_the_angle_bit_for_bit() -> None:
     _, bodies = _turning(2000, seed=1)
     at = memory.addresses(bodies)
@@ -77,10 +95,12 @@ def test_apply_gives_each_body_its_force_and_torque_alone() -> None:
     assert [(b.position, b.velocity, b.angle, b.angular_velocity) for b in bodies] == before
 
 
-def test_a_closed_world_refuses_to_step() -> None:
+def test_a_closed_world_refuses_to_step_or_read() -> None:
     world = World(np.array([0j, 3 + 0j]), np.zeros(2), np.zeros(2, complex), np.full(2, 0.6),
                   np.full(2, 0.3), np.ones(2), Rectangles(), clearance_radius=0.5)
     world.step(np.ones(2, complex), 0.01, 2)
     world.close()
     with pytest.raises(RuntimeError, match="the world is closed"):
         world.step(np.ones(2, complex), 0.01, 2)
+    with pytest.raises(RuntimeError, match="the world is closed"):
+        world.state()
