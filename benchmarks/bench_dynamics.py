@@ -45,10 +45,10 @@ from controllers.composite import Rectangles
 from sim.pipeline.bench import DT, SUBSTEPS
 from sim.pipeline.simulation import Simulation
 from sim.scenario import loads
+from sim.world.cpbody import apply
 from sim.world.dynamics.base import Dynamics
 from sim.world.dynamics.double_integrator import DoubleIntegrator
 from sim.world.dynamics.unicycle import Unicycle
-from sim.world.memory import apply
 from sim.world.space import World
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -17,14 +17,14 @@ import pymunk.batch as batch
 from pymunk._chipmunk import ffi, lib  # pymunk.batch's C entry points (see _Transfer)
 
 from controllers.composite import Rectangles
+from sim.world.cpbody import addresses, apply, read_state
 from sim.world.dynamics import Actuation, Dynamics, Fleet, State
 from sim.world.dynamics.double_integrator import DoubleIntegrator
-from sim.world.memory import addresses, apply, read_state
 from sim.world.records import audit_pairs, place
 
 AGENT = 1
 OBSTACLE = 2
-# The world's own bodies are read and written in place every step (sim.world.memory);
+# The world's own bodies are read and written in place every step (sim.world.cpbody);
 # pymunk.batch, one C call for every body (per-body Python access cost 1.1-2.2 us a body),
 # places the audit's copies and copies motion between worlds. Records follow chipmunk's
 # iteration order. Every field a step integrates: the probe's placement writes them all
@@ -224,7 +224,7 @@ class World:
         self.contacts.append(Contact(self.time, kind, i, j, point, depth))
 
     def state(self) -> State:
-        """The state read from the bodies in place (:mod:`sim.world.memory`): centres
+        """The state read from the bodies in place (:mod:`sim.world.cpbody`): centres
         (complex), headings, velocities (complex), angular velocities."""
         if self._closed:
             raise RuntimeError("the world is closed: its bodies are gone")
@@ -236,7 +236,7 @@ class World:
 
         The model writes the forces (and torques) once, and again before each substep if it
         has a substep hook. chipmunk clears forces after every step, so they are written
-        into the bodies, in place (:mod:`sim.world.memory`), before each substep (zero-order
+        into the bodies, in place (:mod:`sim.world.cpbody`), before each substep (zero-order
         hold).
         """
         if self._closed:  # a hook would reach the freed bodies

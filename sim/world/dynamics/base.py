@@ -59,9 +59,9 @@ class Actuation:
 
 class Bodies(Protocol):
     """The agents' bodies as a substep hook reaches them: their state, or the bodies
-    themselves for a compiled pass (:mod:`sim.world.memory`)."""
+    themselves for a compiled pass (:mod:`sim.world.cpbody`)."""
 
-    #: Each agent's ``cpBody`` address, in agent order (:func:`sim.world.memory.addresses`).
+    #: Each agent's ``cpBody`` address, in agent order (:func:`sim.world.cpbody.addresses`).
     addresses: NDArray[np.uintp]
 
     def read(self) -> State:

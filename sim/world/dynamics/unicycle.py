@@ -2,7 +2,7 @@
 its heading, its wheels saturate, and the controller drives its projected point.
 
 Before every substep one compiled pass (:func:`drive`) goes through the agents' bodies in
-place (:mod:`sim.world.memory`): it reads each heading, velocity and angular velocity,
+place (:mod:`sim.world.cpbody`): it reads each heading, velocity and angular velocity,
 writes the velocity and angular velocity that chipmunk's step then moves the body with, and
 gives the world the force and torque it then applies:
 
@@ -44,7 +44,7 @@ from controllers.dynamics import (
     tracking_wrench,
 )
 from controllers.kernels.cache import cached_njit
-from sim.world import memory as cp
+from sim.world import cpbody as cp
 from sim.world.dynamics.base import Actuation, Bodies, Dynamics, Fleet, State, SubstepHook
 
 __all__ = ["Unicycle"]
@@ -110,7 +110,7 @@ def drive(bodies: NDArray[np.uintp], figures: _F, u: _C, track: bool, force_out:
     """One substep's pass over every agent (module docstring, steps 1-3), one agent at a
     time.
 
-    ``bodies`` are the agents' ``cpBody`` addresses (:func:`sim.world.memory.addresses`):
+    ``bodies`` are the agents' ``cpBody`` addresses (:func:`sim.world.cpbody.addresses`):
     the pass reads each heading (chipmunk's own ``cos``, ``sin`` of the angle), velocity
     and angular velocity there, writes the velocity and angular velocity back, and the
     world-frame force and the torque into ``force_out`` and ``torque_out`` (the

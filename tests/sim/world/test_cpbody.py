@@ -12,7 +12,7 @@ import pytest
 from numba import njit
 
 from controllers.sensing import Rectangles
-from sim.world import memory
+from sim.world import cpbody
 from sim.world.space import World
 
 
@@ -20,7 +20,7 @@ from sim.world.space import World
 def _read(bodies: np.ndarray, offset: int) -> np.ndarray:
     out = np.empty(len(bodies))
     for k in range(len(bodies)):
-        out[k] = memory.words(bodies[k])[offset]
+        out[k] = cpbody.words(bodies[k])[offset]
     return out
 
 
@@ -42,12 +42,12 @@ def _turning(n: int, seed: int = 0) -> tuple[pymunk.Space, list[pymunk.Body]]:
 
 def test_the_offsets_hold_what_pymunk_reads() -> None:
     _, bodies = _turning(50)
-    at = memory.addresses(bodies)
-    np.testing.assert_array_equal(_read(at, memory.ANGLE), [b.angle for b in bodies])
-    np.testing.assert_array_equal(_read(at, memory.ANGULAR_VELOCITY),
+    at = cpbody.addresses(bodies)
+    np.testing.assert_array_equal(_read(at, cpbody.ANGLE), [b.angle for b in bodies])
+    np.testing.assert_array_equal(_read(at, cpbody.ANGULAR_VELOCITY),
                                   [b.angular_velocity for b in bodies])
-    np.testing.assert_array_equal(_read(at, memory.VELOCITY), [b.velocity.x for b in bodies])
-    np.testing.assert_array_equal(_read(at, memory.VELOCITY + 1),
+    np.testing.assert_array_equal(_read(at, cpbody.VELOCITY), [b.velocity.x for b in bodies])
+    np.testing.assert_array_equal(_read(at, cpbody.VELOCITY + 1),
                                   [b.velocity.y for b in bodies])
 
 
@@ -59,7 +59,7 @@ def test_the_state_read_in_place_is_pymunks_bit_for_bit() -> None:
     _, bodies = _turning(500, seed=2)
     bodies[0].position, bodies[1].position = (0.0, -0.0), (-0.0, 0.0)  # signed zeros
     bodies[2].velocity = (-0.0, 0.0)
-    p, phi, v, omega = memory.read_state(memory.addresses(bodies))
+    p, phi, v, omega = cpbody.read_state(cpbody.addresses(bodies))
     x, y = (np.array([getattr(b.position, c) for b in bodies]) for c in "xy")
     vx, vy = (np.array([getattr(b.velocity, c) for b in bodies]) for c in "xy")
     np.testing.assert_array_equal(_bits(p), _bits(x + 1j * y))  # as numpy forms them
@@ -71,17 +71,17 @@ def test_the_state_read_in_place_is_pymunks_bit_for_bit() -> None:
 
 def test_chipmunks_rotation_is_numpys_exp_of_the_angle_bit_for_bit() -> None:
     _, bodies = _turning(2000, seed=1)
-    at = memory.addresses(bodies)
+    at = cpbody.addresses(bodies)
     heading = np.exp(1j * np.array([b.angle for b in bodies]))
-    np.testing.assert_array_equal(_read(at, memory.ROTATION), heading.real)
-    np.testing.assert_array_equal(_read(at, memory.ROTATION + 1), heading.imag)
+    np.testing.assert_array_equal(_read(at, cpbody.ROTATION), heading.real)
+    np.testing.assert_array_equal(_read(at, cpbody.ROTATION + 1), heading.imag)
 
 
 def test_a_wrong_offset_is_refused_naming_the_field(monkeypatch: pytest.MonkeyPatch) -> None:
-    memory.check_layout()  # the installed pymunk's layout
-    monkeypatch.setattr(memory, "TORQUE", memory.TORQUE + 1)
-    with pytest.raises(memory.LayoutError, match=r"torque at word 17 \(set -6.25"):
-        memory.check_layout()
+    cpbody.check_layout()  # the installed pymunk's layout
+    monkeypatch.setattr(cpbody, "TORQUE", cpbody.TORQUE + 1)
+    with pytest.raises(cpbody.LayoutError, match=r"torque at word 17 \(set -6.25"):
+        cpbody.check_layout()
 
 
 def test_apply_gives_each_body_its_force_and_torque_alone() -> None:
@@ -89,7 +89,7 @@ def test_apply_gives_each_body_its_force_and_torque_alone() -> None:
     before = [(b.position, b.velocity, b.angle, b.angular_velocity) for b in bodies]
     force = np.array([1.0 - 2.0j, 0.5, -3j, 4.0 + 4.0j])
     torque = np.array([0.25, -1.0, 0.0, 2.0])
-    memory.apply(memory.addresses(bodies), force, torque)
+    cpbody.apply(cpbody.addresses(bodies), force, torque)
     assert [complex(*b.force) for b in bodies] == list(force)
     assert [b.torque for b in bodies] == list(torque)
     assert [(b.position, b.velocity, b.angle, b.angular_velocity) for b in bodies] == before
