@@ -286,7 +286,7 @@ class World:
 
 class _Bodies:
     """A world's agents as a substep hook reaches them (:class:`~sim.world.dynamics.Bodies`):
-    one batched read of the state, or the bodies' addresses for a compiled pass."""
+    the state read in place, or the bodies' addresses for a compiled pass."""
 
     def __init__(self, world: World) -> None:
         self.read = world.state
