@@ -55,6 +55,7 @@ from controllers.protocol import (
     parse_options,
     safety_counts,
 )
+from controllers.qp import dot
 
 __all__ = ["CbfController", "CbfDetail", "CbfOptions", "barrier_rows", "entry_speed_limit",
            "full_brake"]
@@ -221,11 +222,11 @@ def barrier_rows(obs: Observation, r_safe: float, r_safe_obstacle: float, k1: fl
     near = obs.near
     sel = near.sd < radius
     n, dv = near.n[sel], obs.near_dv[sel]
-    b = -k1 * (n.real * dv.real + n.imag * dv.imag) - k0 * (near.sd[sel] - r_safe)
+    b = -k1 * dot(n, dv) - k0 * (near.sd[sel] - r_safe)
     osel = near.osd < radius
     oi, on = near.oi[osel], near.on[osel]
     vo = obs.v[oi]
-    ob = -k1 * (on.real * vo.real + on.imag * vo.imag) - k0 * (near.osd[osel] - r_safe_obstacle)
+    ob = -k1 * dot(on, vo) - k0 * (near.osd[osel] - r_safe_obstacle)
     return PairRows(near.i[sel], near.j[sel], n, b,
                     Rows(oi, on, ob, np.ones(len(oi), bool)), near.ok[osel])
 
@@ -393,7 +394,7 @@ class CbfController(Controller):
         li, lj = lead[i], lead[j]
         keep = ~(li & lj)
         i, j, n, dv, li, lj = i[keep], j[keep], n[keep], dv[keep], li[keep], lj[keep]
-        rate = n.real * dv.real + n.imag * dv.imag
+        rate = dot(n, dv)
         sides = np.where(li | lj, 1.0, 2.0)  # how many of the two brake
         b = least_closing(near.sd[sel][keep], rate, self.r_safe, sides * self.plan, obs.dt,
                           task.substeps, sides * self.brake)
@@ -403,12 +404,12 @@ class CbfController(Controller):
         one = ~both
         nl = n[one] * sign[one]
         ul = u_nom[leader[one]]
-        led = Rows(follower[one], nl, b[one] + (nl.real * ul.real + nl.imag * ul.imag),
+        led = Rows(follower[one], nl, b[one] + dot(nl, ul),
                    np.ones(int(one.sum()), bool))
         osel = (near.osd < self.radius) & ~lead[near.oi]
         oi, on = near.oi[osel], near.on[osel]
         vo = obs.v[oi]
-        ob = least_closing(near.osd[osel], on.real * vo.real + on.imag * vo.imag,
+        ob = least_closing(near.osd[osel], dot(on, vo),
                            self.r_safe_obstacle, self.plan, obs.dt, task.substeps,
                            self.brake)
         obstacles = Rows(oi, on, ob, np.ones(len(oi), bool))

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from controllers.qp import satisfied, solve_dense, solve_planar
+from controllers.qp import dot, satisfied, solve_dense, solve_planar
 
 __all__ = ["BarrierRows", "Filtered", "PairRows", "Rows", "binding", "filter_centralized",
            "filter_decentralized", "speed_polygon", "speed_rows", "split_pairs", "subset"]
@@ -73,8 +73,8 @@ class BarrierRows:
         """``rows`` with what ``u`` gives each."""
         du, o = u[rows.i] - u[rows.j], rows.obstacles
         uo = u[o.owner]
-        return BarrierRows(rows.i, rows.j, rows.b, rows.n.real * du.real + rows.n.imag * du.imag,
-                           o.owner, rows.ok, o.b, o.a.real * uo.real + o.a.imag * uo.imag)
+        return BarrierRows(rows.i, rows.j, rows.b, dot(rows.n, du), o.owner, rows.ok, o.b,
+                           dot(o.a, uo))
 
 
 def split_pairs(pairs: PairRows) -> Rows:
@@ -108,7 +108,7 @@ def speed_rows(v: NDArray[np.complex128], dt: float, v_max: float, sides: int,
     normal: the tighter of the two, one row per side instead of two."""
     e, inradius = _polygon(sides)
     va = v[agents]
-    ev = e[None, :].real * va[:, None].real + e[None, :].imag * va[:, None].imag
+    ev = dot(e[None, :], va[:, None])
     b = np.minimum((ev - v_max * inradius) / dt, 0.0)
     if u_max is not None:
         b = np.maximum(b, -u_max * inradius)
@@ -224,4 +224,4 @@ def binding(a: NDArray[np.complex128], b: NDArray[np.float64], x: NDArray[np.com
             ) -> int:
     """Rows ``a . x >= b`` binding (within 1e-9, relative) or violated."""
     scale = 1.0 + np.abs(b) + np.abs(a) * np.abs(x)
-    return int(np.count_nonzero((a.real * x.real + a.imag * x.imag) - b <= 1e-9 * scale))
+    return int(np.count_nonzero(dot(a, x) - b <= 1e-9 * scale))

@@ -27,7 +27,7 @@ from itertools import combinations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["DAQP_STATUS", "FEASIBILITY_RTOL", "Solution", "least_violation", "satisfied",
+__all__ = ["DAQP_STATUS", "FEASIBILITY_RTOL", "Solution", "dot", "least_violation", "satisfied",
            "solve_dense", "solve_planar"]
 
 #: A point satisfies ``a . u >= b`` when ``a . u - b >= -FEASIBILITY_RTOL * scale`` with
@@ -79,7 +79,7 @@ def _triples(m: int) -> NDArray[np.int64]:
     return np.array(list(combinations(range(m), 3)), np.int64).reshape(-1, 3)
 
 
-def _dot(a: NDArray, u: NDArray) -> NDArray[np.float64]:
+def dot(a: NDArray, u: NDArray) -> NDArray[np.float64]:
     """``a . u`` for complex plane vectors."""
     return a.real * u.real + a.imag * u.imag
 
@@ -88,14 +88,14 @@ def satisfied(a: NDArray, b: NDArray, u: NDArray) -> NDArray[np.bool_]:
     """Rows ``a . u >= b`` satisfied at ``u`` within :data:`FEASIBILITY_RTOL` (padding rows,
     ``b = -inf``, always are)."""
     scale = 1.0 + np.abs(np.where(np.isfinite(b), b, 0.0)) + np.abs(a) * np.abs(u)
-    return _dot(a, u) - b >= -FEASIBILITY_RTOL * scale
+    return dot(a, u) - b >= -FEASIBILITY_RTOL * scale
 
 
 def _candidates(u_nom: NDArray, a: NDArray, b: NDArray) -> NDArray[np.complex128]:
     """Optimum, projections and pairwise vertices, (K, 1 + m + m(m-1)/2); NaN if undefined."""
     m = a.shape[1]
     a2 = np.abs(a) ** 2
-    gap = np.maximum(b - _dot(a, u_nom[:, None]), 0.0)  # only violated rows move the point
+    gap = np.maximum(b - dot(a, u_nom[:, None]), 0.0)  # only violated rows move the point
     with np.errstate(divide="ignore", invalid="ignore"):
         proj = u_nom[:, None] + np.where(a2 > 0, gap / a2, np.nan) * a
         r, c = _pairs(m)
@@ -203,23 +203,23 @@ def _planar_relaxation(u_nom: NDArray, a: NDArray, b: NDArray, soft: NDArray
     with np.errstate(divide="ignore", invalid="ignore"):
         unit = ap / np.abs(ap)
         # a_p . u = b_p - s and -a_p . u = b_q - s: a_p . u = (b_p - b_q) / 2
-        along = _dot(unit, u_nom[:, None]) - 0.5 * (bz[:, p] - bz[:, q]) / np.abs(ap)
+        along = dot(unit, u_nom[:, None]) - 0.5 * (bz[:, p] - bz[:, q]) / np.abs(ap)
         middle = np.where(opposite, u_nom[:, None] - along * unit, np.nan)
     pts = np.concatenate([vertex, middle], axis=1)  # (K, C)
     fin = np.isfinite(pts)
     safe = np.where(fin, pts, 0.0)
     inside = (satisfied(a[:, None], b[:, None], safe[..., None]) | ~hard[:, None]).all(axis=2)
     viol = np.where(soft[:, None] & valid[:, None],
-                    bz[:, None] - _dot(a[:, None], safe[..., None]), -np.inf).max(axis=2)
+                    bz[:, None] - dot(a[:, None], safe[..., None]), -np.inf).max(axis=2)
     best = np.argmin(np.where(fin & inside, viol, np.inf), axis=1)
     x = safe[np.arange(k), best]
     # shrink into the hard rows (they contain 0, so b <= 0 there) where rounding left it out
-    lhs = _dot(a, x[:, None])
+    lhs = dot(a, x[:, None])
     out = hard & (lhs < bz)
     with np.errstate(divide="ignore", invalid="ignore"):
         shrink = np.where(out, bz / lhs, 1.0).min(axis=1, initial=1.0)
     x = x * np.clip(shrink, 0.0, 1.0)
-    s = np.where(soft & valid, bz - _dot(a, x[:, None]), 0.0).max(axis=1, initial=0.0)
+    s = np.where(soft & valid, bz - dot(a, x[:, None]), 0.0).max(axis=1, initial=0.0)
     return x, s
 
 
