@@ -23,7 +23,15 @@ the unicycle, and the records) of the same scenario under each model: N = 10
 ``benchmarks/formation_10.yaml``, 100 ``scenarios/swarm_100.yaml``, 1000 the grid of
 ``bench_disturbances.py``, the unicycle given ``UNICYCLE`` (wheels that do not saturate
 there). Both runs in this process, rounds of steps alternated (each round times both, in
-turn first); the median of the rounds' CPU ratios.
+turn first); the median of the rounds' CPU ratios, twice:
+
+- **same states**: each round begins with the double integrator's bodies given the poses and
+  velocities of the unicycle's (``World.take_motion``) and one untimed step of each (the
+  moved boxes re-indexed, the neighbour lists rebuilt), so both time steps from the states
+  the unicycle run visits: the cost of the model itself;
+- **own runs**: each model along its own trajectory, which differ (turning robots keep
+  other neighbours: the close pairs the audit measures are printed at the end), so this
+  adds what the motion costs the contacts, the audit and the law.
 """
 
 from __future__ import annotations
@@ -120,30 +128,39 @@ def parts(n: int, rounds: int) -> dict[str, float]:
     return {key: float(np.median(x)) for key, x in times.items()}
 
 
-def closed_loop(n: int, rounds: int, steps: int) -> list[tuple[float, float]]:
+def closed_loop(n: int, rounds: int, steps: int, same: bool
+                ) -> tuple[list[tuple[float, float]], tuple[int, int]]:
     """Each round's CPU seconds per ``Simulation.step`` of the size-n scenario under the
-    double integrator and under the unicycle (``--closed-loop``)."""
+    double integrator and under the unicycle (``--closed-loop``), from the same states if
+    ``same``, and the close pairs pymunk's audit measured in each at the end."""
     text = GRID_1000 if n == 1000 else (ROOT / CLOSED_LOOP[n]).read_text()
     sims = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the scenarios' settling warnings
         for doc in (text, text + UNICYCLE):
             setup = loads(doc).build()
-            setup = dataclasses.replace(setup, duration=(2 + rounds * steps) * setup.dt)
+            setup = dataclasses.replace(setup, duration=(2 + rounds * (steps + 1)) * setup.dt)
             sims.append(Simulation(setup))
     for sim in sims:  # the first steps load the kernels
         sim.step()
         sim.step()
     times: list[list[float]] = [[], []]
     for r in range(rounds):
+        if same:
+            sims[0].world.take_motion(sims[1].world)
+            for sim in sims:
+                sim.step()
         for k in (1, 0) if r % 2 else (0, 1):
             c0 = time.thread_time()
             for _ in range(steps):
                 sims[k].step()
             times[k].append((time.thread_time() - c0) / steps)
+    pairs = []
     for sim in sims:
+        s = sim.world.state()
+        pairs.append(len(sim.world.clearance(s.p, s.phi).i))
         sim.close()
-    return list(zip(*times, strict=True))
+    return list(zip(*times, strict=True)), (pairs[0], pairs[1])
 
 
 def main() -> None:
@@ -173,12 +190,15 @@ def main() -> None:
 
     if args.closed_loop:
         print("the whole control step (Simulation.step), CPU us, median of the rounds")
-        print(f"{'N':>6} {'double_int':>11} {'unicycle':>10} {'CPU ratio':>10}")
+        print(f"{'N':>6} {'double_int':>11} {'unicycle':>10} {'CPU ratio':>10}  "
+              f"{'from':<12} {'close pairs at the end':>13}")
         for n in args.sizes:
-            pairs = np.array(closed_loop(n, args.rounds, max(10, 1000 // n)))
-            print(f"{n:>6} {1e6 * np.median(pairs[:, 0]):>11.1f} "
-                  f"{1e6 * np.median(pairs[:, 1]):>10.1f} "
-                  f"{np.median(pairs[:, 1] / pairs[:, 0]):>10.2f}")
+            for same in (True, False):
+                rounds, close = closed_loop(n, args.rounds, max(10, 1000 // n), same)
+                t = np.array(rounds)
+                print(f"{n:>6} {1e6 * np.median(t[:, 0]):>11.1f} {1e6 * np.median(t[:, 1]):>10.1f} "
+                      f"{np.median(t[:, 1] / t[:, 0]):>10.2f}  "
+                      f"{'same states' if same else 'own runs':<12} {close[0]:>6} {close[1]:>6}")
 
 
 if __name__ == "__main__":

@@ -192,6 +192,10 @@ class World:
         self._addresses = addresses(self.bodies)
         self._hook = self.dynamics.substep
         self._bodies = _Bodies(self) if self._hook is not None else None
+        if self.dynamics.applies_wrench and self._hook is None:
+            raise TypeError(f"{type(self.dynamics).__name__} applies its wrench in a substep "
+                            "hook but has none")
+        self._write = not self.dynamics.applies_wrench
         self._stepped = self._closed = False
         self._probe = _ClearanceProbe(p0, phi0, self.lengths, self.widths, obstacles,
                                       clearance_radius)
@@ -237,13 +241,13 @@ class World:
         The model writes the forces (and torques) once, and again before each substep if it
         has a substep hook. chipmunk clears forces after every step, so they are written
         into the bodies, in place (:mod:`sim.world.cpbody`), before each substep (zero-order
-        hold).
+        hold), by the world or, for a model that ``applies_wrench``, by its hook.
         """
         if self._closed:  # a hook would reach the freed bodies
             raise RuntimeError("the world is closed: it cannot step")
         out = self._actuation
         self.dynamics.command(command, out)
-        hook, bodies = self._hook, self._bodies
+        hook, bodies, write = self._hook, self._bodies, self._write
         h = dt / substeps
         force, torque, bodies_at = out.force, out.torque, self._addresses
         space, cp_step = self.space._space, lib.cpSpaceStep
@@ -251,7 +255,8 @@ class World:
             if hook is not None:
                 assert bodies is not None
                 hook(h, bodies, out)
-            apply(bodies_at, force, torque)
+            if write:
+                apply(bodies_at, force, torque)
             if self._stepped:  # as _step: straight into chipmunk after the first
                 cp_step(space, h)
             else:

@@ -85,6 +85,10 @@ class Dynamics(ABC):
 
     #: What a controller may know of the model.
     model: ClassVar[Model]
+    #: True when the :attr:`substep` hook writes each body's force and torque itself (a
+    #: compiled pass over :attr:`Bodies.addresses`, one loop over the bodies instead of
+    #: two), so the world does not write the actuation after it.
+    applies_wrench: ClassVar[bool] = False
 
     def __init__(self, fleet: Fleet, limits: Mapping[str, _F] | None = None) -> None:
         self.fleet = fleet

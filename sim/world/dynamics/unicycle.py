@@ -2,9 +2,9 @@
 its heading, its wheels saturate, and the controller drives its projected point.
 
 Before every substep one compiled pass (:func:`drive`) goes through the agents' bodies in
-place (:mod:`sim.world.cpbody`): it reads each heading, velocity and angular velocity,
+place (:mod:`sim.world.cpbody`): it reads each heading, velocity and angular velocity, and
 writes the velocity and angular velocity that chipmunk's step then moves the body with, and
-gives the world the force and torque it then applies:
+the force and torque it then applies:
 
 1. **No lateral slip.** The velocity is split along the heading the bodies last moved with
    (``e_prev``): without a contact it lies along it to rounding, since the force acted along
@@ -58,6 +58,7 @@ class Unicycle(Dynamics):
     ``dynamics:`` block (``sim.scenario.dynamics.limits``)."""
 
     model = UNICYCLE
+    applies_wrench = True
 
     def __init__(self, fleet: Fleet, limits: Mapping[str, _F] | None = None) -> None:
         super().__init__(fleet, limits)
@@ -84,11 +85,11 @@ class Unicycle(Dynamics):
         return self._drive
 
     def controlled(self, state: State) -> tuple[_C, _C]:
-        return projected_point(state.p, np.exp(1j * state.phi), state.v, state.omega, self.d)
+        return project(state.p, state.phi, state.v, state.omega, self.d)
 
     def _drive(self, h: float, bodies: Bodies, out: Actuation) -> None:
-        drive(bodies.addresses, self._figures, self.u, self.kind == VELOCITY, out.force,
-              out.torque, self._moving, self._tally)
+        drive(bodies.addresses, self._figures, self.u, self.kind == VELOCITY, self._moving,
+              self._tally)
 
     def summary(self) -> dict[str, Any]:
         substeps, saturated, agent_substeps, slip, wheel = self._tally
@@ -100,21 +101,35 @@ class Unicycle(Dynamics):
 
 
 # The numpy forms, compiled as they are and called on one agent's scalars.
+_point: Callable[..., tuple[complex, complex]] = cast(Any, register_jitable(projected_point))
 _wrench: Callable[..., tuple[float, float]] = cast(Any, register_jitable(projected_wrench))
 _track: Callable[..., tuple[float, float]] = cast(Any, register_jitable(tracking_wrench))
 
 
 @cached_njit
-def drive(bodies: NDArray[np.uintp], figures: _F, u: _C, track: bool, force_out: _C,
-          torque_out: _F, moving: _C, tally: _F) -> None:
+def project(p: _C, phi: _F, v: _C, omega: _F, d: _F) -> tuple[_C, _C]:
+    """:func:`controllers.dynamics.projected_point` of every agent, heading
+    ``np.exp(1j phi)``: the numpy form compiled, agent by agent. It rounds as numpy's array
+    operations do, their multiply-adds fused or not (``controllers.kernels.arith``): in
+    each complex product one factor has a zero part, so every multiply-add adds an exact
+    zero (its test compares the bits)."""
+    n = len(p)
+    point, velocity = np.empty(n, np.complex128), np.empty(n, np.complex128)
+    for k in range(n):
+        point[k], velocity[k] = _point(p[k], np.exp(1j * phi[k]), v[k], omega[k], d[k])
+    return point, velocity
+
+
+@cached_njit
+def drive(bodies: NDArray[np.uintp], figures: _F, u: _C, track: bool, moving: _C,
+          tally: _F) -> None:
     """One substep's pass over every agent (module docstring, steps 1-3), one agent at a
     time.
 
     ``bodies`` are the agents' ``cpBody`` addresses (:func:`sim.world.cpbody.addresses`):
     the pass reads each heading (chipmunk's own ``cos``, ``sin`` of the angle), velocity
-    and angular velocity there, writes the velocity and angular velocity back, and the
-    world-frame force and the torque into ``force_out`` and ``torque_out`` (the
-    :class:`~sim.world.dynamics.base.Actuation` the world applies next). ``figures`` holds,
+    and angular velocity there, and writes the velocity, the angular velocity, the
+    world-frame force and the torque back. ``figures`` holds,
     one row each, the masses, moments, projections, wheel radii, wheel bases and the limits
     on wheel speed, speed, angular speed, force and torque; ``track``: ``u`` holds
     :data:`~controllers.dynamics.VELOCITY` targets, not the projected point's acceleration.
@@ -158,10 +173,10 @@ def drive(bodies: NDArray[np.uintp], figures: _F, u: _C, track: bool, force_out:
                                     figures[k, 1], figures[k, 2])
         force = min(max(force, -figures[k, 8]), figures[k, 8])
         torque = min(max(torque, -figures[k, 9]), figures[k, 9])
-        velocity = heading * forward
+        velocity, push = heading * forward, heading * force
         body[cp.VELOCITY], body[cp.VELOCITY + 1] = velocity.real, velocity.imag
         body[cp.ANGULAR_VELOCITY] = omega
-        force_out[k], torque_out[k] = heading * force, torque
+        body[cp.FORCE], body[cp.FORCE + 1], body[cp.TORQUE] = push.real, push.imag, torque
         moving[k] = heading
     tally[0] += 1.0
     if over:

@@ -185,3 +185,11 @@ def test_a_toy_model_added_by_one_row_goes_through_compare_and_controls(
     data = json.loads((tmp_path / "compare" / "compare.json").read_text())
     assert data["controllers"]["paper"]["totals"]["contacts"] == 0
     assert data["controllers"]["nominal"]["totals"]["contacts"] >= 1  # the control fires
+
+
+def test_a_model_that_applies_its_own_wrench_needs_a_substep_hook() -> None:
+    class Unhooked(DoubleIntegrator):
+        applies_wrench = True
+
+    with pytest.raises(TypeError, match="applies its wrench in a substep hook but has none"):
+        _world(Unhooked)

@@ -12,7 +12,7 @@ import pytest
 
 from controllers.dynamics import projected_point
 from controllers.sensing import Rectangles
-from sim.world.dynamics.unicycle import Unicycle
+from sim.world.dynamics.unicycle import Unicycle, project
 from sim.world.space import World
 
 
@@ -126,3 +126,22 @@ def test_the_projected_point_accelerates_as_commanded_to_first_order(substeps: i
     coarse, fine = _acceleration_error(substeps), _acceleration_error(2 * substeps)
     assert coarse > 1e-6  # not exact: the wrench is held within a substep
     assert 1.8 < coarse / fine < 2.2  # halving the substep halves the error
+
+
+def test_the_compiled_projection_is_the_numpy_form_bit_for_bit() -> None:
+    rng = np.random.default_rng(3)
+    n = 20000
+    p = 10.0 * (rng.standard_normal(n) + 1j * rng.standard_normal(n))
+    phi = 4.0 * rng.standard_normal(n)
+    v = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    omega = 3.0 * rng.standard_normal(n)
+    d = rng.uniform(0.01, 0.2, n)
+    # The signed zeros a fleet at rest starts from, and headings on the axes.
+    phi[:100], phi[100:200], phi[200:300], phi[300:400] = 0.0, -0.0, math.pi / 2, math.pi
+    omega[:50], omega[50:150] = 0.0, -0.0
+    v[:30], v[30:60], p[:20], p[20:40] = 0.0, complex(-0.0, -0.0), 0.0, complex(-0.0, -0.0)
+    expected = projected_point(p, np.exp(1j * phi), v, omega, d)
+    for got, want in zip(project(p, phi, v, omega, d), expected, strict=True):
+        assert np.array_equal(got.view(np.int64), want.view(np.int64))
+    moved = project(p, phi + 1e-12, v, omega, d)[0]  # negative control: the bits do move
+    assert not np.array_equal(moved.view(np.int64), expected[0].view(np.int64))
