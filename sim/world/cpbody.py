@@ -32,11 +32,14 @@ from pymunk._chipmunk import ffi
 
 from controllers.kernels.cache import cached_njit
 
-__all__ = ["ANGLE", "ANGULAR_VELOCITY", "FORCE", "ROTATION", "TORQUE", "TRANSLATION",
-           "VELOCITY", "LayoutError", "addresses", "apply", "check_layout", "read_state",
-           "words"]
+__all__ = ["ANGLE", "ANGULAR_VELOCITY", "CENTRE", "CENTRE_OF_GRAVITY", "FORCE", "ROTATION",
+           "TORQUE", "TRANSLATION", "VELOCITY", "LayoutError", "addresses", "apply",
+           "check_layout", "place", "read_state", "words"]
 
 #: Word (C double) offsets in ``struct cpBody``; vectors take two words, x then y.
+#: ``cog``: the centre of gravity in body coordinates; ``p``: its position in the world.
+CENTRE_OF_GRAVITY = 6
+CENTRE = 8
 VELOCITY = 10
 FORCE = 12
 ANGLE = 14
@@ -110,6 +113,33 @@ def read_state(bodies: NDArray[np.uintp]) -> tuple[NDArray[np.complex128], NDArr
     return p, phi, v, w
 
 
+@cached_njit
+def place(bodies: NDArray[np.uintp], p: NDArray[np.complex128], phi: NDArray[np.float64]
+          ) -> None:
+    """Put each body (:func:`addresses`) at its position ``p`` and angle ``phi``, at rest,
+    as ``pymunk.batch.set_space_bodies`` leaves it, bit for bit: its setters of the angle,
+    the position, the velocity and the angular velocity, in that order.
+
+    ``cpBodySetAngle`` sets the angle and the rotation (the C library's ``cos`` and
+    ``sin``), ``cpBodySetPosition`` then sets ``p``, the centre of gravity's place, by that
+    rotation, and the transform from ``p`` and the angle. Each setter also calls
+    ``cpBodyActivate``, which wakes the body and resets its idle time (and those of the
+    bodies it touches): that only counts in a space that lets bodies sleep, so the space
+    of bodies placed here must not.
+    """
+    for k in range(len(bodies)):
+        body = words(bodies[k])
+        cx, cy = body[CENTRE_OF_GRAVITY], body[CENTRE_OF_GRAVITY + 1]
+        c, s = math.cos(phi[k]), math.sin(phi[k])
+        x = (c * cx + -s * cy) + p[k].real
+        y = (s * cx + c * cy) + p[k].imag
+        body[ANGLE], body[CENTRE], body[CENTRE + 1] = phi[k], x, y
+        body[ROTATION], body[ROTATION + 1], body[ROTATION + 2], body[ROTATION + 3] = c, s, -s, c
+        body[TRANSLATION] = x - (cx * c - cy * s)
+        body[TRANSLATION + 1] = y - (cx * s + cy * c)
+        body[VELOCITY], body[VELOCITY + 1], body[ANGULAR_VELOCITY] = 0.0, 0.0, 0.0
+
+
 def check_layout() -> None:
     """Set every field this module reads or writes through pymunk on a scratch body and
     read it back from the offsets.
@@ -133,13 +163,21 @@ def check_layout() -> None:
                 "sin(angle)": (ROTATION + 1, math.sin(0.625)),
                 "-sin(angle)": (ROTATION + 2, -math.sin(0.625)),
                 "cos(angle) again": (ROTATION + 3, math.cos(0.625)),
-                "position.x": (TRANSLATION, 3.25), "position.y": (TRANSLATION + 1, -1.5)}
-    found = ffi.cast("double *", body._body)
-    for name, (offset, value) in expected.items():
-        if found[offset] != value:
+                "position.x": (TRANSLATION, 3.25), "position.y": (TRANSLATION + 1, -1.5),
+                "p.x": (CENTRE, 3.25), "p.y": (CENTRE + 1, -1.5),
+                "center_of_gravity.x": (CENTRE_OF_GRAVITY, 0.0),
+                "center_of_gravity.y": (CENTRE_OF_GRAVITY + 1, 0.0)}
+    shifted = pymunk.Body(2.0, 3.0)
+    shifted.center_of_gravity = (0.375, -0.875)
+    checks = [(body, name, offset, value) for name, (offset, value) in expected.items()]
+    checks += [(shifted, "center_of_gravity.x (set)", CENTRE_OF_GRAVITY, 0.375),
+               (shifted, "center_of_gravity.y (set)", CENTRE_OF_GRAVITY + 1, -0.875)]
+    for owner, name, offset, value in checks:
+        found = ffi.cast("double *", owner._body)[offset]
+        if found != value:
             raise LayoutError(
                 f"pymunk {pymunk.version}'s cpBody does not hold {name} at word {offset} "
-                f"(set {value!r}, found {found[offset]!r}): rectform reads the layout of "
+                f"(set {value!r}, found {found!r}): rectform reads the layout of "
                 "pymunk 7's chipmunk; install the versions of requirements.lock")
 
 

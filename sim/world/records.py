@@ -1,10 +1,9 @@
-"""Compiled loops over pymunk's batch records: the audit's placement and its decode.
+"""A compiled loop over pymunk's batch records: the audit's decode.
 
-``pymunk.batch`` moves every body's (or arbiter's) fields in one C call, as rows of a flat
-float (and int) buffer; turning those rows into the audit's arrays took a dozen numpy
-calls per control step, which at ten agents cost more than the physics. Each function here
-is that work in one compiled call, with the same numbers as the numpy expressions it
-replaces (noted per function).
+``pymunk.batch`` moves every arbiter's fields in one C call, as rows of flat int and float
+buffers; turning those rows into the audit's arrays took a dozen numpy calls per control
+step, which at ten agents cost more than the physics. :func:`audit_pairs` is that work in
+one compiled call, with the same numbers as the numpy expressions it replaces.
 """
 
 from __future__ import annotations
@@ -15,17 +14,7 @@ from numba.extending import register_jitable
 from controllers.kernels.cache import cached_njit
 from controllers.kernels.search import argsort, lower_bound
 
-__all__ = ["audit_pairs", "place"]
-
-
-@cached_njit
-def place(records: np.ndarray, rows: np.ndarray, pos: int, ang: int, p: np.ndarray,
-          phi: np.ndarray) -> None:
-    """Write centres and headings into ``rows`` of a 2-d record array."""
-    for k in range(len(rows)):
-        records[rows[k], pos] = p[k].real
-        records[rows[k], pos + 1] = p[k].imag
-        records[rows[k], ang] = phi[k]
+__all__ = ["audit_pairs"]
 
 
 @register_jitable

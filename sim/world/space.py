@@ -17,25 +17,21 @@ import pymunk.batch as batch
 from pymunk._chipmunk import ffi, lib  # pymunk.batch's C entry points (see _Transfer)
 
 from controllers.composite import Rectangles
-from sim.world.cpbody import addresses, apply, read_state
+from sim.world.cpbody import addresses, apply, place, read_state
 from sim.world.dynamics import Actuation, Dynamics, Fleet, State
 from sim.world.dynamics.double_integrator import DoubleIntegrator
-from sim.world.records import audit_pairs, place
+from sim.world.records import audit_pairs
 
 AGENT = 1
 OBSTACLE = 2
-# The world's own bodies are read and written in place every step (sim.world.cpbody);
-# pymunk.batch, one C call for every body (per-body Python access cost 1.1-2.2 us a body),
-# places the audit's copies and copies motion between worlds. Records follow chipmunk's
-# iteration order. Every field a step integrates: the probe's placement writes them all
-# (so nothing moves).
+# The world's bodies and the audit's copies are read and written in place every step
+# (sim.world.cpbody); pymunk.batch, one C call for every body or arbiter, brings back the
+# audit's pairs and copies motion between worlds (every field a step integrates). Records
+# follow chipmunk's iteration order.
 _STATE = (batch.BodyFields.POSITION | batch.BodyFields.ANGLE | batch.BodyFields.VELOCITY
           | batch.BodyFields.ANGULAR_VELOCITY)
-_STATE_LAYOUT = batch.get_body_layout(_STATE)
 # Layout strides are pymunk properties that sum over the fields on every read: read once.
-_STATE_STRIDE = _STATE_LAYOUT.float_stride
-_POS = _STATE_LAYOUT[batch.BodyFields.POSITION][0]  # column of x (y follows)
-_ANG = _STATE_LAYOUT[batch.BodyFields.ANGLE][0]
+_STATE_STRIDE = batch.get_body_layout(_STATE).float_stride
 _NEAR = (batch.ArbiterFields.BODY_A_ID | batch.ArbiterFields.BODY_B_ID
          | batch.ArbiterFields.CONTACT_COUNT | batch.ArbiterFields.DISTANCE_1
          | batch.ArbiterFields.DISTANCE_2)
@@ -49,38 +45,26 @@ _D1 = _NEAR_LAYOUT[batch.ArbiterFields.DISTANCE_1][0]
 _D2 = _NEAR_LAYOUT[batch.ArbiterFields.DISTANCE_2][0]
 AGENT_AGENT = 0
 AGENT_OBSTACLE = 1
-_GET_BODIES = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
-_SET_BODIES = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
 _GET_ARBITERS = ffi.addressof(lib, "pmSpaceArbiterIteratorFuncBatched")
 
 
 class _Transfer:
-    """One ``pymunk.batch`` transfer of a space's bodies or arbiters, called straight into C.
+    """One ``pymunk.batch`` transfer of a space's arbiters, called straight into C.
 
-    ``pymunk.batch.get_space_bodies`` and its siblings build their C argument anew on every
-    call, and ``Space.step`` runs Python bookkeeping around ``cpSpaceStep`` (deferred adds
+    ``pymunk.batch.get_space_arbiters`` and its siblings build their C argument anew on
+    every call, and ``Space.step`` runs Python bookkeeping around ``cpSpaceStep`` (deferred adds
     and removals, post-step callbacks) that a world adding nothing during its steps never
     needs; at ten substeps per control step both cost more than chipmunk's step of ten
     bodies. These are the same C calls, set up once.
     """
 
-    def __init__(self, space: pymunk.Space, fields: batch.BodyFields | batch.ArbiterFields,
-                 values: np.ndarray | None = None) -> None:
+    def __init__(self, space: pymunk.Space, fields: batch.ArbiterFields) -> None:
         self._space = space._space  # chipmunk's cpSpace, looked up once
         self.buffer = batch.Buffer()
-        if values is not None:  # set(): C reads ``values`` in place
-            self.buffer.set_float_buf(values)
         self._data = ffi.new("pmBatchedData *")
         self._data.fields = fields.value
         self._data.floatArray = self.buffer._float_arr
         self._data.intArray = self.buffer._int_arr
-
-    def set_bodies(self) -> None:
-        """Write the records given at construction into every body."""
-        arr = self.buffer._float_arr
-        num, arr.num = arr.num, 0
-        lib.cpSpaceEachBody(self._space, _SET_BODIES, self._data)
-        arr.num = num
 
     def get_arbiters(self) -> tuple[np.ndarray, np.ndarray]:
         """The int and float records of every cached arbiter."""
@@ -352,12 +336,14 @@ class _ClearanceProbe:
     Two copies touch exactly when the boxes are closer than ``radius``, and chipmunk's
     narrow phase (GJK, or EPA when the boxes overlap) reports each touching pair with
     ``distance = clearance - 2 h``. Every control step the copies are placed at the agents'
-    poses with zero velocity and the space is stepped once; all pairs come back in one
-    ``pymunk.batch`` call, so the audit costs no Python per pair.
+    poses with zero velocity, in place (:func:`sim.world.cpbody.place`: what pymunk's
+    setters would leave, bit for bit), and the space is stepped once; all pairs come back in
+    one ``pymunk.batch`` call, so the audit costs no Python per pair.
 
     Nothing in this space moves: ``collision_slop = inf`` turns position correction off,
     and the solver's impulses only reach velocities, which the next placement zeroes.
-    ``collision_persistence = 1`` drops every pair that did not touch in this step.
+    ``collision_persistence = 1`` drops every pair that did not touch in this step. The
+    space never lets bodies sleep (pymunk's default), which the placement in place needs.
     """
 
     def __init__(self, p0: np.ndarray, phi0: np.ndarray, lengths: np.ndarray,
@@ -372,31 +358,26 @@ class _ClearanceProbe:
         self.space.iterations = 1
         agents, obstacle_shapes = _add_boxes(self.space, p0, phi0, np.zeros(n, complex),
                                              lengths, widths, np.ones(n), obstacles, self.h)
+        assert self.space.sleep_time_threshold == math.inf
         ids = _batch_ids(self.space)
-        records = len(ids)
-        self._rows = _rows_of(ids, [s.body for s in agents if s.body is not None])
+        copies = [s.body for s in agents if s.body is not None]
+        rows = _rows_of(ids, copies)
         obstacle_rows = _rows_of(ids, [s.body for s in obstacle_shapes if s.body is not None])
-        # Static rows keep the obstacles' poses and every velocity stays 0; the agents'
-        # poses are written each step.
-        buf = batch.Buffer()
-        batch.get_space_bodies(self.space, _STATE, buf)
-        self._record = np.frombuffer(buf.float_buf(), float).reshape(records, -1).copy()
         # Body id -> code: agent k -> k, obstacle k -> n + k.
-        code = np.empty(records, np.int64)
-        code[self._rows] = np.arange(n)
+        code = np.empty(len(ids), np.int64)
+        code[rows] = np.arange(n)
         code[obstacle_rows] = n + np.arange(len(obstacle_rows))
         order = np.argsort(ids)
         self._ids, self._code = ids[order], code[order]
         self._n, self._k = n, len(obstacle_shapes)
-        self._place = _Transfer(self.space, _STATE, self._record.ravel())
+        self._copies = copies  # alive as long as the probe: their addresses are read
+        self._addresses = addresses(copies)
         self._near = _Transfer(self.space, _NEAR)
         self._stepped = False
 
     def measure(self, p: np.ndarray, phi: np.ndarray) -> Clearance:
         """Place the copies at ``p``, ``phi`` and collect every touching pair."""
-        place(self._record, self._rows, _POS, _ANG, np.asarray(p, np.complex128),
-              np.asarray(phi, float))
-        self._place.set_bodies()
+        place(self._addresses, np.asarray(p, np.complex128), np.asarray(phi, float))
         _step(self.space, 1.0, not self._stepped)  # nothing moves: only collision detection
         self._stepped = True
         ints, flts = self._near.get_arbiters()

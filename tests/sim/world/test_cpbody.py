@@ -1,8 +1,9 @@
 """Compiled code reads and writes chipmunk's bodies in place: the offsets hold the fields
 pymunk's accessors see (and a wrong one is refused on import, naming the field), the state
 read in place is pymunk's bit for bit, the rotation chipmunk keeps is numpy's
-``exp(1j angle)`` bit for bit, the forces the world writes are the bodies' forces, and a
-closed world refuses to step or read rather than reach freed bodies."""
+``exp(1j angle)`` bit for bit, a placement in place leaves the bodies as pymunk's setters
+do, bit for bit, the forces the world writes are the bodies' forces, and a closed world
+refuses to step or read rather than reach freed bodies."""
 
 from __future__ import annotations
 
@@ -10,10 +11,12 @@ import numpy as np
 import pymunk
 import pytest
 from numba import njit
+from pymunk import batch
+from pymunk._chipmunk import ffi
 
 from controllers.sensing import Rectangles
 from sim.world import cpbody
-from sim.world.space import World
+from sim.world.space import _STATE, World, _batch_ids, _rows_of
 
 
 @njit
@@ -75,6 +78,39 @@ def test_chipmunks_rotation_is_numpys_exp_of_the_angle_bit_for_bit() -> None:
     heading = np.exp(1j * np.array([b.angle for b in bodies]))
     np.testing.assert_array_equal(_read(at, cpbody.ROTATION), heading.real)
     np.testing.assert_array_equal(_read(at, cpbody.ROTATION + 1), heading.imag)
+
+
+def _words(bodies: list[pymunk.Body]) -> np.ndarray:
+    """Every double of each body's ``cpBody`` after the two function pointers, as bits."""
+    return np.array([_bits(np.frombuffer(ffi.buffer(ffi.cast("double *", b._body), 8 * 23),
+                                         float)[2:]) for b in bodies])
+
+
+def test_a_placement_in_place_leaves_the_bodies_as_pymunks_setters_do() -> None:
+    spaces = [_turning(300, seed=4) for _ in range(2)]  # twins, in motion and turning
+    for _, bodies in spaces:
+        for b in bodies[:100]:  # an offset centre of gravity: the setters' full formula
+            b.center_of_gravity = (0.0625, -0.03125)
+    rng = np.random.default_rng(5)
+    p = 40.0 * (rng.standard_normal(300) + 1j * rng.standard_normal(300))
+    p[:4] = [0.0, complex(-0.0, 0.0), complex(0.0, -0.0), complex(-0.0, -0.0)]
+    phi = rng.uniform(-50.0, 50.0, 300)
+    phi[4:6] = 0.0, -0.0
+    (space, by_setters), (_, in_place) = spaces
+    rows = _rows_of(_batch_ids(space), by_setters)  # the batch's rows, in chipmunk's order
+    layout = batch.get_body_layout(_STATE)
+    records = np.zeros((300, layout.float_stride))  # at rest
+    x, angle = layout[batch.BodyFields.POSITION][0], layout[batch.BodyFields.ANGLE][0]
+    records[rows, x], records[rows, x + 1], records[rows, angle] = p.real, p.imag, phi
+    buf = batch.Buffer()
+    buf.set_float_buf(records.ravel())
+    batch.set_space_bodies(space, _STATE, buf)
+    cpbody.place(cpbody.addresses(in_place), p, phi)
+    np.testing.assert_array_equal(_words(in_place), _words(by_setters))
+    moved = p.copy()
+    moved[7] += 1e-12  # negative control: the comparison sees one placement differ
+    cpbody.place(cpbody.addresses(in_place), moved, phi)
+    assert not np.array_equal(_words(in_place), _words(by_setters))
 
 
 def test_a_wrong_offset_is_refused_naming_the_field(monkeypatch: pytest.MonkeyPatch) -> None:
