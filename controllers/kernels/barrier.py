@@ -4,24 +4,34 @@ transcendental calls.
 :func:`controllers.avoidance.dtheta_dd` and :func:`controllers.connectivity.dlambda_dd` are
 two dozen numpy calls each, most of them on a handful of values; at small n their Python
 wrappers cost more than the arithmetic. Here the clamps, the squares and every ``+ - * /``
-are compiled (IEEE operations in the reference's order: the same bits), and ``tan`` and the
-fractional powers stay the reference's own numpy calls on the same arrays in the same
-order, because numpy's transcendental loops round differently from the scalar libm calls a
-compiled loop would make on some processors (AVX-512's SVML). :func:`dtheta` and
-:func:`dlambda` return exactly what the reference returns.
+are compiled (IEEE operations in the reference's order: the same bits). ``tan`` and the
+fractional powers are what numpy's loops compute: at numpy's baseline (where rectform holds
+it, ``controllers/determinism.py``) those call the C library's ``tan`` and ``pow``, as a
+compiled loop does, so one compiled call computes a derivative (:data:`LIBM`). With numpy's
+dispatch free they stay the reference's own numpy calls on the same arrays in the same
+order, because its dispatched loops may round differently (AVX-512's SVML). Either way
+:func:`dtheta` and :func:`dlambda` return exactly what the reference returns.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba.extending import register_jitable
 from numpy.typing import NDArray
 
+from controllers.kernels.arith import FUSED
 from controllers.kernels.cache import cached_njit
 
-__all__ = ["dlambda", "dtheta"]
+__all__ = ["LIBM", "dlambda", "dtheta"]
 
 _F = NDArray[np.float64]
+
+#: numpy's ``tan`` and powers of float64 are the C library's here: its loops run at their
+#: baseline (no dispatch target active, the condition :data:`arith.FUSED` also reads, and
+#: part of the kernels' cache key). Then the compiled calls compute them.
+LIBM = not FUSED
 
 
 @register_jitable
@@ -112,10 +122,46 @@ def _maintain_out(d: np.ndarray, rows: np.ndarray, dc: np.ndarray, u: np.ndarray
     return out
 
 
+@cached_njit
+def _avoid_libm(d: np.ndarray, R_a: float, clamp: float, R_a2: float, r_a2: float,
+                mu1: float) -> tuple:
+    """:func:`_avoid_in`, the C library's ``tan`` and powers, :func:`_avoid_out` in one
+    call, and whether the band holds any ``d`` and none is NaN."""
+    rows, dc, v, arg, nan = _avoid_in(d, R_a, clamp, R_a2, r_a2, mu1)
+    m = len(rows)
+    if nan or m == 0:
+        return np.zeros(0), False
+    T, v04, Tm07, v14, Tm17 = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    for q in range(m):
+        T[q] = math.tan(arg[q])
+        v04[q], Tm07[q] = v[q] ** 0.4, T[q] ** -0.7
+        v14[q], Tm17[q] = v[q] ** 1.4, T[q] ** -1.7
+    return _avoid_out(d, rows, dc, T, v04, Tm07, v14, Tm17, mu1), True
+
+
+@cached_njit
+def _maintain_libm(d: np.ndarray, r_m: float, clamp: float, r_m2: float, R_m2: float,
+                   mu2: float) -> tuple:
+    """:func:`_maintain_in`, the C library's ``tan``, :func:`_maintain_out` in one call, and
+    whether the band holds any ``d`` and none is NaN."""
+    rows, dc, u, arg, nan = _maintain_in(d, r_m, clamp, r_m2, R_m2, mu2)
+    if nan or len(rows) == 0:
+        return np.zeros(0), False
+    T = np.empty(len(rows))
+    for q in range(len(rows)):
+        T[q] = math.tan(arg[q])
+    return _maintain_out(d, rows, dc, u, T, mu2), True
+
+
 def dtheta(d: _F, r_a: float, R_a: float, mu1: float, delta: float) -> _F | None:
     """``dtheta_dd(d, r_a, R_a, mu1, delta)`` (eq. 5) for gains the reference has checked,
     or None where it is not needed: no ``d`` below ``R_a``, or some ``d`` NaN (as
     ``d.min() < R_a`` decides)."""
+    if not len(d):
+        return None
+    if LIBM:
+        out, needed = _avoid_libm(d, R_a, r_a + delta, R_a**2, r_a**2, mu1)
+        return out if needed else None
     rows, dc, v, arg, nan = _avoid_in(d, R_a, r_a + delta, R_a**2, r_a**2, mu1)
     if nan or not len(rows):
         return None
@@ -126,6 +172,11 @@ def dtheta(d: _F, r_a: float, R_a: float, mu1: float, delta: float) -> _F | None
 def dlambda(d: _F, r_m: float, R_m: float, mu2: float, delta: float) -> _F | None:
     """``dlambda_dd(d, r_m, R_m, mu2, delta)`` (eq. 7) for gains the reference has checked,
     or None where it is not needed: no ``d`` above ``r_m``, or some ``d`` NaN."""
+    if not len(d):
+        return None
+    if LIBM:
+        out, needed = _maintain_libm(d, r_m, R_m - delta, r_m**2, R_m**2, mu2)
+        return out if needed else None
     rows, dc, u, arg, nan = _maintain_in(d, r_m, R_m - delta, r_m**2, R_m**2, mu2)
     if nan or not len(rows):
         return None

@@ -28,8 +28,18 @@ def _bits(x: object) -> np.ndarray:
     return np.asarray(x, np.float64).view(np.int64)
 
 
+@pytest.fixture(params=[True, False], ids=["compiled libm", "numpy's calls"])
+def libm(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> bool:
+    """Both paths: tan and the powers compiled (numpy at its baseline, as here by default)
+    and numpy's own calls between the compiled parts (numpy's dispatch free)."""
+    if request.param and not barrier.LIBM:
+        pytest.skip("numpy's dispatch is free here: its loops need not be libm's")
+    monkeypatch.setattr(barrier, "LIBM", request.param)
+    return bool(request.param)
+
+
 @pytest.mark.parametrize("seed", range(40))
-def test_same_bits_as_the_reference(seed: int) -> None:
+def test_same_bits_as_the_reference(seed: int, libm: bool) -> None:
     d = _distances(seed)
     th, lam = barrier.dtheta(d, *AVOID), barrier.dlambda(d, *MAINTAIN)
     assert th is not None and lam is not None  # both bands hold some d here
@@ -37,7 +47,7 @@ def test_same_bits_as_the_reference(seed: int) -> None:
     np.testing.assert_array_equal(_bits(lam), _bits(dlambda_dd(d, *MAINTAIN)))
 
 
-def test_none_where_the_reference_is_not_called() -> None:
+def test_none_where_the_reference_is_not_called(libm: bool) -> None:
     # CompiledController passes d itself on where no pair is in a band, or some d is NaN
     # (d.min() < R_a is then False, as in the reference's test)
     outside = np.array([1.0, 2.0, 3.0])
