@@ -49,7 +49,6 @@ class CompiledProximity(Proximity):
     def __call__(self, p: np.ndarray, phi: np.ndarray) -> Near:
         n = len(self.lengths)
         p = np.asarray(p, np.complex128)
-        e = np.exp(1j * phi)  # numpy's, as in the reference
         i = j = _NO_PAIRS
         if n > ALL_PAIRS_MAX:
             i, j = self.neighbours.superset(p)
@@ -58,9 +57,10 @@ class CompiledProximity(Proximity):
         if not all_obstacles:
             oi, ok = candidate_pairs_between(p, self._radius, self._obstacle_c,
                                              self._obstacle_radius, self.cutoff)
-        out = kernel.near(p, e, self.lengths, self.widths, self._radius, self._obstacle_rows,
-                          self._obstacle_c, self._obstacle_radius, self._links, self.cutoff,
-                          i, j, n <= ALL_PAIRS_MAX, oi, ok, all_obstacles)
+        out = kernel.near(p, np.asarray(phi, float), self.lengths, self.widths, self._radius,
+                          self._obstacle_rows, self._obstacle_c, self._obstacle_radius,
+                          self._links, self.cutoff, i, j, n <= ALL_PAIRS_MAX, oi, ok,
+                          all_obstacles)
         if not out[-1]:
             raise ValueError("proximity: distances and gradients must be finite "
                              "(non-finite poses)")

@@ -38,12 +38,16 @@ def _within(a: complex, ra: float, b: complex, rb: float, cutoff: float) -> bool
 
 
 @cached_njit
-def near(p: np.ndarray, e: np.ndarray, lengths: np.ndarray, widths: np.ndarray,
+def near(p: np.ndarray, phi: np.ndarray, lengths: np.ndarray, widths: np.ndarray,
          radius: np.ndarray, obstacle_rows: np.ndarray, obstacle_c: np.ndarray,
          obstacle_radius: np.ndarray, links: np.ndarray, cutoff: float, pair_i: np.ndarray,
          pair_j: np.ndarray, all_pairs: bool, obs_i: np.ndarray, obs_k: np.ndarray,
          all_obstacles: bool) -> tuple:
-    """The three pair sets of :class:`controllers.sensing.Near` at ``p``, ``e = exp(i phi)``.
+    """The three pair sets of :class:`controllers.sensing.Near` at ``p``, ``phi``.
+
+    The headings are ``np.exp(1j phi)`` as numpy forms them, fused or not: ``1j phi``'s
+    products each have a zero factor, and numba's complex ``exp`` is the C library's
+    ``cos`` and ``sin`` of the angle, as numpy's.
 
     Candidate agent pairs are all pairs (``all_pairs``) or ``pair_i``, ``pair_j`` (a
     neighbour list's superset, sorted); candidate obstacle pairs are all pairs
@@ -54,8 +58,9 @@ def near(p: np.ndarray, e: np.ndarray, lengths: np.ndarray, widths: np.ndarray,
     n, k_obs = len(p), len(obstacle_c)
     boxes = np.empty((n + k_obs, 6))
     for a in range(n):
+        e = np.exp(1j * phi[a])
         boxes[a, 0], boxes[a, 1] = p[a].real, p[a].imag
-        boxes[a, 2], boxes[a, 3] = e[a].real, e[a].imag
+        boxes[a, 2], boxes[a, 3] = e.real, e.imag
         boxes[a, 4], boxes[a, 5] = lengths[a], widths[a]
     for a in range(k_obs):
         for c in range(6):
