@@ -125,8 +125,7 @@ class CompiledController(CompositeController):
         dl = near.link_d
         if g.maintenance:  # eq. (7)'s Lambda'
             dl = _or(barrier.dlambda(near.link_d, g.r_m, g.R_m, g.mu2, g.delta), dl)
-        (a, u_f, u_c, u_a, G, zeta, avoid_active, maint_active, avoid_viol, maint_viol,
-         self.p_tilde, self.v_tilde) = kernel.control(
+        rows, active, avoid_viol, maint_viol = kernel.control(
             p, v, self.p_tilde, self.v_tilde, np.ascontiguousarray(sensed, np.complex128),
             np.ascontiguousarray(pt_heard, np.complex128),
             np.ascontiguousarray(vt_heard, np.complex128), self._sensing, self._s, self._comm,
@@ -134,6 +133,8 @@ class CompiledController(CompositeController):
             self._sum_conj_s, self.law.alpha, lead, u_lead, near.i, near.j, near.sd, near.n,
             dth, oi, osd, on, dtho, self.links, near.link_d, near.link_n, dl,
             self._gains, g.avoidance, g.maintenance, float(dt))
+        a, u_f, u_c, u_a, G, zeta, self.p_tilde, self.v_tilde = rows
+        avoid_active, maint_active = active
         return a, Diagnostics(u_f, u_c, u_a, G, zeta, avoid_active, maint_active, near.i,
                               near.j, near.sd, near.n, near.oi, near.ok, near.osd, near.on,
                               near.link_d, int(avoid_viol), int(maint_viol))

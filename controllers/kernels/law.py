@@ -221,9 +221,11 @@ def control(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
 
     ``pair_dtheta``, ``obs_dtheta`` are ``Theta'`` of the pairs (any values where
     ``d >= R_a``), ``link_dlambda`` is ``Lambda'`` of the links (any values where
-    ``d <= r_m``); ``gains`` = ``r_a, R_a, r_m, R_m, mu3, mu4, eps``. Returns
-    ``a, u_f, u_c, u_a, G, zeta, avoid_active, maint_active, avoid_violations,
-    maint_violations, p~ + dt dp~, v~ + dt dv~``.
+    ``d <= r_m``); ``gains`` = ``r_a, R_a, r_m, R_m, mu3, mu4, eps``. Returns the rows
+    ``a, u_f, u_c, u_a, G, zeta, p~ + dt dp~, v~ + dt dv~`` of one ``(8, n)`` array, the
+    rows ``avoid_active, maint_active`` of one ``(2, n)`` array, and the avoidance and
+    maintenance violations: numba boxes every array a kernel returns, at about half a
+    microsecond each (``benchmarks/bench_boxing.py``), so one array per type.
     """
     r_a, R_a, r_m, R_m, mu3, mu4, eps = gains
     n = len(p)
@@ -265,14 +267,15 @@ def control(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
                 maint_active[links[q, 0]] = maint_active[links[q, 1]] = True
             maint_viol += link_d[q] >= R_m
         u_a = _switched(u_f, mu4, zeta, eps)
-    acc = np.empty(n, np.complex128)
-    pt_next = np.empty(n, np.complex128)
-    vt_next = np.empty(n, np.complex128)
+    rows = np.empty((8, n), np.complex128)
     for a in range(n):
-        acc[a] = (u_f[a] + u_c[a]) + u_a[a]  # eq. (3) / eq. (6)
+        rows[0, a] = (u_f[a] + u_c[a]) + u_a[a]  # eq. (3) / eq. (6)
+        rows[1, a], rows[2, a], rows[3, a] = u_f[a], u_c[a], u_a[a]
+        rows[4, a], rows[5, a] = G[a], zeta[a]
         pr, pi = cmul(dt, 0.0, dp[a].real, dp[a].imag)
-        pt_next[a] = complex(pt[a].real + pr, pt[a].imag + pi)
+        rows[6, a] = complex(pt[a].real + pr, pt[a].imag + pi)
         vr, vi = cmul(dt, 0.0, dv[a].real, dv[a].imag)
-        vt_next[a] = complex(vt[a].real + vr, vt[a].imag + vi)
-    return (acc, u_f, u_c, u_a, G, zeta, avoid_active, maint_active, avoid_viol, maint_viol,
-            pt_next, vt_next)
+        rows[7, a] = complex(vt[a].real + vr, vt[a].imag + vi)
+    active = np.empty((2, n), np.bool_)
+    active[0], active[1] = avoid_active, maint_active
+    return rows, active, avoid_viol, maint_viol
