@@ -14,6 +14,10 @@ microseconds per call (best of ``--repeat`` batches) of one kernel of 10 element
 
 from __future__ import annotations
 
+# First, as in a run: numpy's and numba's CPU target (controllers/determinism.py).
+import controllers  # noqa: F401
+
+# isort: split
 import argparse
 import cProfile
 import dataclasses

@@ -12,6 +12,10 @@ whether the hash gives the tree's poses and clearances bit for bit.
 
 from __future__ import annotations
 
+# First, as in a run: numpy's and numba's CPU target (controllers/determinism.py).
+import controllers  # noqa: F401
+
+# isort: split
 import argparse
 import itertools
 import math

@@ -25,6 +25,10 @@ costs.
 
 from __future__ import annotations
 
+# First, as in a run: numpy's and numba's CPU target (controllers/determinism.py).
+import controllers  # noqa: F401
+
+# isort: split
 import argparse
 import cProfile
 import dataclasses

@@ -36,6 +36,10 @@ turn first); the median of the rounds' CPU ratios, twice:
 
 from __future__ import annotations
 
+# First, as in a run: numpy's and numba's CPU target (controllers/determinism.py).
+import controllers  # noqa: F401
+
+# isort: split
 import argparse
 import dataclasses
 import os

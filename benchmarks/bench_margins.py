@@ -8,6 +8,10 @@ of them. Run: ``python benchmarks/bench_margins.py [N ...]`` (default 100 250 50
 
 from __future__ import annotations
 
+# First, as in a run: numpy's and numba's CPU target (controllers/determinism.py).
+import controllers  # noqa: F401
+
+# isort: split
 import sys
 import time
 

@@ -14,6 +14,10 @@ obstacles, some agents with the avoidance term active and a contact now and then
 
 from __future__ import annotations
 
+# First, as in a run: numpy's and numba's CPU target (controllers/determinism.py).
+import controllers  # noqa: F401
+
+# isort: split
 import argparse
 import tempfile
 import time
