@@ -2,7 +2,8 @@
 
 ``pymunk.batch`` copies a body's fields through a C callback per body into records, and
 back; a read or write that runs every step or substep (the state, the forces, a model's
-velocities) spends more on that copy than on its own arithmetic. Compiled code can reach
+velocities, the audit's placement of its copies) spends more on that copy than on its own
+arithmetic. Compiled code can reach
 the fields themselves: :func:`addresses` gives each body's ``cpBody`` and :func:`words`
 makes one a pointer to its C doubles in compiled code.
 
