@@ -52,10 +52,10 @@ class _Transfer:
     """One ``pymunk.batch`` transfer of a space's arbiters, called straight into C.
 
     ``pymunk.batch.get_space_arbiters`` and its siblings build their C argument anew on
-    every call, and ``Space.step`` runs Python bookkeeping around ``cpSpaceStep`` (deferred adds
-    and removals, post-step callbacks) that a world adding nothing during its steps never
-    needs; at ten substeps per control step both cost more than chipmunk's step of ten
-    bodies. These are the same C calls, set up once.
+    every call, and ``Space.step`` runs Python bookkeeping around ``cpSpaceStep`` (deferred
+    adds and removals, post-step callbacks) that a world adding nothing during its steps
+    never needs; at ten substeps per control step both cost more than chipmunk's step of
+    ten bodies. These are the same C calls, set up once.
     """
 
     def __init__(self, space: pymunk.Space, fields: batch.ArbiterFields) -> None:

@@ -129,9 +129,9 @@ def drive(bodies: NDArray[np.uintp], figures: _F, u: _C, track: bool, moving: _C
     ``bodies`` are the agents' ``cpBody`` addresses (:func:`sim.world.cpbody.addresses`):
     the pass reads each heading (chipmunk's own ``cos``, ``sin`` of the angle), velocity
     and angular velocity there, and writes the velocity, the angular velocity, the
-    world-frame force and the torque back. ``figures`` holds,
-    one row each, the masses, moments, projections, wheel radii, wheel bases and the limits
-    on wheel speed, speed, angular speed, force and torque; ``track``: ``u`` holds
+    world-frame force and the torque back. ``figures`` holds, one row each, the masses,
+    moments, projections, wheel radii, wheel bases and the limits on wheel speed, speed,
+    angular speed, force and torque; ``track``: ``u`` holds
     :data:`~controllers.dynamics.VELOCITY` targets, not the projected point's acceleration.
     ``moving`` is rewritten with the headings (unread on the first pass, before the bodies
     moved under the model); ``tally`` gains one substep, the substep if a wheel was scaled,
