@@ -21,9 +21,11 @@ rounds, each part timed over a batch of calls, the parts alternated): the unicyc
 the physics, pymunk's audit, the sensing, the paper's law, on the projected points under
 the unicycle, and the records) of the same scenario under each model: N = 10
 ``benchmarks/formation_10.yaml``, 100 ``scenarios/swarm_100.yaml``, 1000 the grid of
-``bench_disturbances.py``, the unicycle given ``UNICYCLE`` (wheels that do not saturate
-there). Both runs in this process, rounds of steps alternated (each round times both, in
-turn first); the median of the rounds' CPU ratios, twice:
+``bench_disturbances.py``, the unicycle given ``UNICYCLE`` (wheels of 40 rad/s, 2 m/s at the
+rim, which the law drives to their limit at times: the share of the agent-substeps in which
+the pass scaled an agent's wheels is printed). Both runs in this process, rounds of steps
+alternated (each round times both, in turn first); the median of the rounds' CPU ratios,
+twice:
 
 - **same states**: each round begins with the double integrator's bodies given the poses and
   velocities of the unicycle's (``World.take_motion``) and one untimed step of each (the
@@ -133,10 +135,11 @@ def parts(n: int, rounds: int) -> dict[str, float]:
 
 
 def closed_loop(n: int, rounds: int, steps: int, same: bool
-                ) -> tuple[list[tuple[float, float]], tuple[int, int]]:
+                ) -> tuple[list[tuple[float, float]], tuple[int, int], float]:
     """Each round's CPU seconds per ``Simulation.step`` of the size-n scenario under the
     double integrator and under the unicycle (``--closed-loop``), from the same states if
-    ``same``, and the close pairs pymunk's audit measured in each at the end."""
+    ``same``; the close pairs pymunk's audit measured in each at the end, and the share of
+    the unicycle's agent-substeps with its wheels scaled."""
     text = GRID_1000 if n == 1000 else (ROOT / CLOSED_LOOP[n]).read_text()
     sims = []
     with warnings.catch_warnings():
@@ -163,8 +166,12 @@ def closed_loop(n: int, rounds: int, steps: int, same: bool
     for sim in sims:
         s = sim.world.state()
         pairs.append(len(sim.world.clearance(s.p, s.phi).i))
+    model = sims[1].world.dynamics
+    assert isinstance(model, Unicycle)
+    scaled = model.summary()["wheel_saturated"]["agent_substeps"] / (model._tally[0] * n)
+    for sim in sims:
         sim.close()
-    return list(zip(*times, strict=True)), (pairs[0], pairs[1])
+    return list(zip(*times, strict=True)), (pairs[0], pairs[1]), scaled
 
 
 def main() -> None:
@@ -191,18 +198,18 @@ def main() -> None:
             figures = parts(n, args.rounds)
             print(f"{n:>6} " + ", ".join(f"{k} {1e6 * x:.1f}" for k, x in figures.items()))
 
-
     if args.closed_loop:
         print("the whole control step (Simulation.step), CPU us, median of the rounds")
         print(f"{'N':>6} {'double_int':>11} {'unicycle':>10} {'CPU ratio':>10}  "
-              f"{'from':<12} {'close pairs at the end':>13}")
+              f"{'from':<12} {'close pairs at the end':>13}  wheels scaled")
         for n in args.sizes:
             for same in (True, False):
-                rounds, close = closed_loop(n, args.rounds, max(10, 1000 // n), same)
+                rounds, close, scaled = closed_loop(n, args.rounds, max(10, 1000 // n), same)
                 t = np.array(rounds)
                 print(f"{n:>6} {1e6 * np.median(t[:, 0]):>11.1f} {1e6 * np.median(t[:, 1]):>10.1f} "
                       f"{np.median(t[:, 1] / t[:, 0]):>10.2f}  "
-                      f"{'same states' if same else 'own runs':<12} {close[0]:>6} {close[1]:>6}")
+                      f"{'same states' if same else 'own runs':<12} {close[0]:>6} {close[1]:>6}"
+                      f"  {100 * scaled:9.1f} %")
 
 
 if __name__ == "__main__":
