@@ -21,6 +21,7 @@ from sim.world.cpbody import addresses, apply, place, read_state
 from sim.world.dynamics import Actuation, Dynamics, Fleet, State
 from sim.world.dynamics.double_integrator import DoubleIntegrator
 from sim.world.records import audit_pairs
+from sim.world.substeps import SPACE_STEP, address, hold
 
 AGENT = 1
 OBSTACLE = 2
@@ -181,6 +182,9 @@ class World:
                             "hook but has none")
         self._write = not self.dynamics.applies_wrench
         self._stepped = self._closed = False
+        self._space_at = address(self.space)
+        self._substep = np.zeros(1, np.int64)  # hold()'s substep running (_now)
+        self._h = 0.0
         self._probe = _ClearanceProbe(p0, phi0, self.lengths, self.widths, obstacles,
                                       clearance_radius)
 
@@ -209,7 +213,16 @@ class World:
             point, depth = complex(pt.x, pt.y), -float(points[0].distance)
         else:
             point, depth = complex(np.nan, np.nan), 0.0
-        self.contacts.append(Contact(self.time, kind, i, j, point, depth))
+        self.contacts.append(Contact(self._now(), kind, i, j, point, depth))
+
+    def _now(self) -> float:
+        """The time of the substep chipmunk is stepping: inside :func:`sim.world.substeps.hold`
+        the world's time has not moved since the step began, so the ``h`` of each substep
+        before this one is added to it, in the order the Python loop adds them."""
+        t = self.time
+        for _ in range(int(self._substep[0])):
+            t += self._h
+        return t
 
     def state(self) -> State:
         """The state read from the bodies in place (:mod:`sim.world.cpbody`): centres
@@ -225,7 +238,8 @@ class World:
         The model writes the forces (and torques) once, and again before each substep if it
         has a substep hook. chipmunk clears forces after every step, so they are written
         into the bodies, in place (:mod:`sim.world.cpbody`), before each substep (zero-order
-        hold), by the world or, for a model that ``applies_wrench``, by its hook.
+        hold), by the world or, for a model that ``applies_wrench``, by its hook. Held
+        forces take one compiled call for all the substeps (:mod:`sim.world.substeps`).
         """
         if self._closed:  # a hook would reach the freed bodies
             raise RuntimeError("the world is closed: it cannot step")
@@ -234,6 +248,14 @@ class World:
         hook, bodies, write = self._hook, self._bodies, self._write
         h = dt / substeps
         force, torque, bodies_at = out.force, out.torque, self._addresses
+        if hook is None and self._stepped:
+            self._h = h
+            hold(SPACE_STEP, self._space_at, bodies_at, force, torque, h, substeps,
+                 self._substep)
+            self._substep[0] = 0
+            for _ in range(substeps):
+                self.time += h
+            return
         space, cp_step = self.space._space, lib.cpSpaceStep
         for _ in range(substeps):
             if hook is not None:
