@@ -239,7 +239,8 @@ class World:
         has a substep hook. chipmunk clears forces after every step, so they are written
         into the bodies, in place (:mod:`sim.world.cpbody`), before each substep (zero-order
         hold), by the world or, for a model that ``applies_wrench``, by its hook. Held
-        forces take one compiled call for all the substeps (:mod:`sim.world.substeps`).
+        forces take one compiled call for all the substeps (:mod:`sim.world.substeps`), as
+        does a model's own compiled loop (``Dynamics.run_substeps``).
         """
         if self._closed:  # a hook would reach the freed bodies
             raise RuntimeError("the world is closed: it cannot step")
@@ -248,14 +249,21 @@ class World:
         hook, bodies, write = self._hook, self._bodies, self._write
         h = dt / substeps
         force, torque, bodies_at = out.force, out.torque, self._addresses
-        if hook is None and self._stepped:
+        if self._stepped:  # one compiled call: held forces, or the model's own loop
             self._h = h
-            hold(SPACE_STEP, self._space_at, bodies_at, force, torque, h, substeps,
-                 self._substep)
-            self._substep[0] = 0
-            for _ in range(substeps):
-                self.time += h
-            return
+            if hook is None:
+                hold(SPACE_STEP, self._space_at, bodies_at, force, torque, h, substeps,
+                     self._substep)
+                ran = True
+            else:
+                assert bodies is not None
+                ran = self.dynamics.run_substeps(self._space_at, h, substeps, bodies,
+                                                 self._substep)
+            if ran:
+                self._substep[0] = 0
+                for _ in range(substeps):
+                    self.time += h
+                return
         space, cp_step = self.space._space, lib.cpSpaceStep
         for _ in range(substeps):
             if hook is not None:

@@ -24,7 +24,7 @@ from pymunk._chipmunk import ffi, lib
 from controllers.kernels.cache import cached_njit
 from sim.world.cpbody import apply
 
-__all__ = ["SPACE_STEP", "address", "hold"]
+__all__ = ["SPACE_STEP", "address", "hold", "space_step"]
 
 #: ``cpSpaceStep``'s address in this process (chipmunk's, as pymunk loaded it).
 SPACE_STEP = int(ffi.cast("uintptr_t", ffi.addressof(lib, "cpSpaceStep")))

@@ -128,3 +128,17 @@ class Dynamics(ABC):
         """The hook run before every substep (None: the forces of :meth:`command` are held
         over the whole step)."""
         return None
+
+    def run_substeps(self, space: int, h: float, substeps: int, bodies: Bodies,
+                     substep: NDArray[np.int64]) -> bool:
+        """Run a control step's ``substeps`` steps of ``h`` in one compiled call and return
+        True, or return False (here) and the world runs them, calling :attr:`substep`
+        before each.
+
+        A model with a compiled pass may do it all in compiled code: for each substep,
+        write its index into ``substep[0]`` (the world's contact handler stamps times by
+        it), run the pass, then ``sim.world.substeps.space_step(SPACE_STEP, space, h)``
+        (``space`` is the world's ``cpSpace`` address). It must do what the world's loop
+        with its hook does, bit for bit.
+        """
+        return False

@@ -46,6 +46,7 @@ from controllers.dynamics import (
 from controllers.kernels.cache import cached_njit
 from sim.world import cpbody as cp
 from sim.world.dynamics.base import Actuation, Bodies, Dynamics, Fleet, State, SubstepHook
+from sim.world.substeps import SPACE_STEP, space_step
 
 __all__ = ["Unicycle"]
 
@@ -90,6 +91,13 @@ class Unicycle(Dynamics):
     def _drive(self, h: float, bodies: Bodies, out: Actuation) -> None:
         drive(bodies.addresses, self._figures, self.u, self.kind == VELOCITY, self._moving,
               self._tally)
+
+    def run_substeps(self, space: int, h: float, substeps: int, bodies: Bodies,
+                     substep: NDArray[np.int64]) -> bool:
+        drive_substeps(SPACE_STEP, space, h, substeps, substep, bodies.addresses,
+                       self._figures, self.u, self.kind == VELOCITY, self._moving,
+                       self._tally)
+        return True
 
     def summary(self) -> dict[str, Any]:
         substeps, saturated, agent_substeps, slip, wheel = self._tally
@@ -183,3 +191,16 @@ def drive(bodies: NDArray[np.uintp], figures: _F, u: _C, track: bool, moving: _C
         tally[1] += 1.0
         tally[2] += over
     tally[3], tally[4] = slip, fastest
+
+
+@cached_njit
+def drive_substeps(step: int, space: int, h: float, substeps: int, substep: NDArray[np.int64],
+                   bodies: NDArray[np.uintp], figures: _F, u: _C, track: bool, moving: _C,
+                   tally: _F) -> None:
+    """A control step's substeps in one call (``Dynamics.run_substeps``): before each,
+    :func:`drive`, then chipmunk's step (``step`` is
+    :data:`sim.world.substeps.SPACE_STEP`, ``space`` the world's ``cpSpace``)."""
+    for k in range(substeps):
+        substep[0] = k
+        drive(bodies, figures, u, track, moving, tally)
+        space_step(np.uintp(step), np.uintp(space), h)
