@@ -39,7 +39,7 @@ class SafetyGains:
     obstacle_avoidance: bool = True
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Diagnostics:
     """What one control step computed, for metrics and rendering.
 
@@ -48,6 +48,9 @@ class Diagnostics:
     ``sd < report_radius``, hence of the avoidance pairs);
     ``obs_i``, ``obs_k``, ``obs_d``, ``obs_n`` the same for agents against obstacles;
     ``link_d`` the signed distance of every maintained link.
+
+    Slotted, not frozen, as :class:`controllers.sensing.Near`: one is made every control
+    step.
     """
 
     u_f: np.ndarray

@@ -31,7 +31,7 @@ class Rectangles:
         return len(self.c)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Near:
     """Signed distances and unit gradients ``d sd / d p_first`` of three pair sets.
 
@@ -44,6 +44,9 @@ class Near:
         Agent ``oi`` against obstacle ``ok``, likewise (sorted).
     link_d, link_n : ndarray, (K,)
         Every maintained link, in the order of the links array.
+
+    A slotted record, not a frozen one: one is made every control step, and a frozen
+    dataclass sets each field through ``object.__setattr__`` (about 0.15 us a field).
     """
 
     i: np.ndarray

@@ -24,7 +24,8 @@ from numpy.typing import NDArray
 from controllers.kernels.arith import FUSED
 from controllers.kernels.cache import cached_njit
 
-__all__ = ["LIBM", "dlambda", "dtheta"]
+__all__ = ["LIBM", "avoid_gains", "dlambda", "dlambda_libm", "dtheta", "dtheta_libm",
+           "maintain_gains"]
 
 _F = NDArray[np.float64]
 
@@ -123,10 +124,11 @@ def _maintain_out(d: np.ndarray, rows: np.ndarray, dc: np.ndarray, u: np.ndarray
 
 
 @cached_njit
-def _avoid_libm(d: np.ndarray, R_a: float, clamp: float, R_a2: float, r_a2: float,
+def dtheta_libm(d: np.ndarray, R_a: float, clamp: float, R_a2: float, r_a2: float,
                 mu1: float) -> tuple:
     """:func:`_avoid_in`, the C library's ``tan`` and powers, :func:`_avoid_out` in one
-    call, and whether the band holds any ``d`` and none is NaN."""
+    call, and whether the band holds any ``d`` and none is NaN (where :data:`LIBM`; also
+    called from :func:`controllers.kernels.law.control`)."""
     rows, dc, v, arg, nan = _avoid_in(d, R_a, clamp, R_a2, r_a2, mu1)
     m = len(rows)
     if nan or m == 0:
@@ -140,10 +142,11 @@ def _avoid_libm(d: np.ndarray, R_a: float, clamp: float, R_a2: float, r_a2: floa
 
 
 @cached_njit
-def _maintain_libm(d: np.ndarray, r_m: float, clamp: float, r_m2: float, R_m2: float,
-                   mu2: float) -> tuple:
+def dlambda_libm(d: np.ndarray, r_m: float, clamp: float, r_m2: float, R_m2: float,
+                 mu2: float) -> tuple:
     """:func:`_maintain_in`, the C library's ``tan``, :func:`_maintain_out` in one call, and
-    whether the band holds any ``d`` and none is NaN."""
+    whether the band holds any ``d`` and none is NaN (where :data:`LIBM`; also called from
+    :func:`controllers.kernels.law.control`)."""
     rows, dc, u, arg, nan = _maintain_in(d, r_m, clamp, r_m2, R_m2, mu2)
     if nan or len(rows) == 0:
         return np.zeros(0), False
@@ -153,6 +156,20 @@ def _maintain_libm(d: np.ndarray, r_m: float, clamp: float, r_m2: float, R_m2: f
     return _maintain_out(d, rows, dc, u, T, mu2), True
 
 
+def avoid_gains(r_a: float, R_a: float, mu1: float, delta: float
+                ) -> tuple[float, float, float, float, float]:
+    """:func:`dtheta_libm`'s gains after ``d``: ``R_a``, the clamp, ``R_a**2``, ``r_a**2``,
+    ``mu1``."""
+    return R_a, r_a + delta, R_a**2, r_a**2, mu1
+
+
+def maintain_gains(r_m: float, R_m: float, mu2: float, delta: float
+                   ) -> tuple[float, float, float, float, float]:
+    """:func:`dlambda_libm`'s gains after ``d``: ``r_m``, the clamp, ``r_m**2``, ``R_m**2``,
+    ``mu2``."""
+    return r_m, R_m - delta, r_m**2, R_m**2, mu2
+
+
 def dtheta(d: _F, r_a: float, R_a: float, mu1: float, delta: float) -> _F | None:
     """``dtheta_dd(d, r_a, R_a, mu1, delta)`` (eq. 5) for gains the reference has checked,
     or None where it is not needed: no ``d`` below ``R_a``, or some ``d`` NaN (as
@@ -160,9 +177,9 @@ def dtheta(d: _F, r_a: float, R_a: float, mu1: float, delta: float) -> _F | None
     if not len(d):
         return None
     if LIBM:
-        out, needed = _avoid_libm(d, R_a, r_a + delta, R_a**2, r_a**2, mu1)
+        out, needed = dtheta_libm(d, *avoid_gains(r_a, R_a, mu1, delta))
         return out if needed else None
-    rows, dc, v, arg, nan = _avoid_in(d, R_a, r_a + delta, R_a**2, r_a**2, mu1)
+    rows, dc, v, arg, nan = _avoid_in(d, *avoid_gains(r_a, R_a, mu1, delta))
     if nan or not len(rows):
         return None
     T = np.tan(arg)
@@ -175,9 +192,9 @@ def dlambda(d: _F, r_m: float, R_m: float, mu2: float, delta: float) -> _F | Non
     if not len(d):
         return None
     if LIBM:
-        out, needed = _maintain_libm(d, r_m, R_m - delta, r_m**2, R_m**2, mu2)
+        out, needed = dlambda_libm(d, *maintain_gains(r_m, R_m, mu2, delta))
         return out if needed else None
-    rows, dc, u, arg, nan = _maintain_in(d, r_m, R_m - delta, r_m**2, R_m**2, mu2)
+    rows, dc, u, arg, nan = _maintain_in(d, *maintain_gains(r_m, R_m, mu2, delta))
     if nan or not len(rows):
         return None
     return _maintain_out(d, rows, dc, u, np.tan(arg), mu2)

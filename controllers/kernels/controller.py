@@ -31,6 +31,7 @@ ALL_PAIRS_MAX = 48
 ALL_OBSTACLE_PAIRS_MAX = 4096
 
 _NO_PAIRS = np.zeros(0, np.int64)
+_NO_COMPLEX = np.zeros(0, np.complex128)
 
 
 class CompiledProximity(Proximity):
@@ -57,14 +58,16 @@ class CompiledProximity(Proximity):
         if not all_obstacles:
             oi, ok = candidate_pairs_between(p, self._radius, self._obstacle_c,
                                              self._obstacle_radius, self.cutoff)
-        out = kernel.near(p, np.asarray(phi, float), self.lengths, self.widths, self._radius,
-                          self._obstacle_rows, self._obstacle_c, self._obstacle_radius,
-                          self._links, self.cutoff, i, j, n <= ALL_PAIRS_MAX, oi, ok,
-                          all_obstacles)
-        if not out[-1]:
+        ints, d, g, P, Q, finite = kernel.near(
+            p, np.asarray(phi, float), self.lengths, self.widths, self._radius,
+            self._obstacle_rows, self._obstacle_c, self._obstacle_radius, self._links,
+            self.cutoff, i, j, n <= ALL_PAIRS_MAX, oi, ok, all_obstacles)
+        if not finite:
             raise ValueError("proximity: distances and gradients must be finite "
                              "(non-finite poses)")
-        return Near(*out[:-1])
+        o = P + Q
+        return Near(ints[:P], ints[P:2 * P], d[:P], g[:P], ints[2 * P:P + o], ints[P + o:],
+                    d[P:o], g[P:o], d[o:], g[o:])
 
 
 class CompiledController(CompositeController):
@@ -88,6 +91,9 @@ class CompiledController(CompositeController):
             dlambda_dd(empty, g.r_m, g.R_m, g.mu2, g.delta)
             switched_term(empty, g.mu4, empty, g.eps)
         self._gains = np.array([g.r_a, g.R_a, g.r_m, g.R_m, g.mu3, g.mu4, g.eps], float)
+        self._barrier_gains = np.array(
+            [*barrier.avoid_gains(g.r_a, g.R_a, g.mu1, g.delta),
+             *barrier.maintain_gains(g.r_m, g.R_m, g.mu2, g.delta)], float)
         self._sensing = np.ascontiguousarray(law.sensing)
         self._comm = np.ascontiguousarray(law.comm)
         self._s = np.ascontiguousarray(law.s)
@@ -101,7 +107,7 @@ class CompiledController(CompositeController):
         """:meth:`CompositeController.control`, compiled."""
         g = self.gains
         lead = self._leaders
-        u_lead = np.zeros(0, np.complex128)
+        u_lead = _NO_COMPLEX
         p = np.asarray(p, np.complex128)
         v = np.asarray(v, np.complex128)
         if len(lead):
@@ -112,27 +118,23 @@ class CompiledController(CompositeController):
             u_lead = np.asarray(leader_tracking(p[lead], v[lead], p_ref, v_ref, a_ref,
                                                 self.leader_kp, self.leader_kd), np.complex128)
             heard = self._with_leaders(heard, v_ref)
-        if heard is None:  # exact and instant: what eq. (4) reads from p and the states
-            sensed = p[self._sensing[:, 1]] - p[self._sensing[:, 0]]
-            pt_heard = self.p_tilde[self._sensing[:, 0]]
-            vt_heard = self.v_tilde[self._comm[:, 1]]
-        else:
-            sensed, pt_heard, vt_heard = heard.sensed, heard.p_tilde, heard.v_tilde
-        dth = _avoid(near.sd, g)
+        sensed = pt_heard = vt_heard = _NO_COMPLEX  # exact: the kernel reads p, p~, v~
+        if heard is not None:
+            sensed, pt_heard, vt_heard = (np.ascontiguousarray(x, np.complex128) for x in
+                                          (heard.sensed, heard.p_tilde, heard.v_tilde))
         keep = slice(None) if g.obstacle_avoidance else slice(0)  # as the reference
         oi, osd, on = near.oi[keep], near.osd[keep], near.on[keep]
-        dtho = _avoid(osd, g)
-        dl = near.link_d
-        if g.maintenance:  # eq. (7)'s Lambda'
-            dl = _or(barrier.dlambda(near.link_d, g.r_m, g.R_m, g.mu2, g.delta), dl)
+        dth, dtho, dl = near.sd, osd, near.link_d  # derived in the kernel where LIBM
+        if not barrier.LIBM:
+            dth, dtho = _avoid(dth, g), _avoid(dtho, g)
+            if g.maintenance:  # eq. (7)'s Lambda'
+                dl = _or(barrier.dlambda(dl, g.r_m, g.R_m, g.mu2, g.delta), dl)
         rows, active, avoid_viol, maint_viol = kernel.control(
-            p, v, self.p_tilde, self.v_tilde, np.ascontiguousarray(sensed, np.complex128),
-            np.ascontiguousarray(pt_heard, np.complex128),
-            np.ascontiguousarray(vt_heard, np.complex128), self._sensing, self._s, self._comm,
-            self._a,
-            self._sum_conj_s, self.law.alpha, lead, u_lead, near.i, near.j, near.sd, near.n,
-            dth, oi, osd, on, dtho, self.links, near.link_d, near.link_n, dl,
-            self._gains, g.avoidance, g.maintenance, float(dt))
+            p, v, self.p_tilde, self.v_tilde, sensed, pt_heard, vt_heard, self._sensing,
+            self._s, self._comm, self._a, self._sum_conj_s, self.law.alpha, lead, u_lead,
+            near.i, near.j, near.sd, near.n, dth, oi, osd, on, dtho, self.links, near.link_d,
+            near.link_n, dl, self._gains, g.avoidance, g.maintenance, float(dt),
+            heard is None, self._barrier_gains, barrier.LIBM)
         a, u_f, u_c, u_a, G, zeta, self.p_tilde, self.v_tilde = rows
         avoid_active, maint_active = active
         return a, Diagnostics(u_f, u_c, u_a, G, zeta, avoid_active, maint_active, near.i,

@@ -11,9 +11,10 @@ same order (so the same bits; see :mod:`controllers.kernels.arith`):
   (:class:`controllers.formation.LocalAgent`), the sums ``G_i`` (eq. 5) and ``zeta_i``
   (eq. 7) over each agent's pairs, the switched terms and the Euler step of p~, v~.
 
-The barrier derivatives ``Theta'`` and ``Lambda'`` come between the two
-(:mod:`controllers.kernels.barrier`: their ``tan`` and powers are numpy's calls, whose
-vectorized loops round differently from the scalar ones a compiled loop would call).
+The barrier derivatives ``Theta'`` and ``Lambda'`` (:mod:`controllers.kernels.barrier`)
+run inside :func:`control` where numpy's ``tan`` and powers are the C library's
+(``barrier.LIBM``); elsewhere they come between the two, on numpy's own calls, whose
+dispatched loops may round differently from the scalar ones a compiled loop calls.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from controllers.kernels.arith import cabs, cdiv_real, cmul
+from controllers.kernels.barrier import dlambda_libm, dtheta_libm
 from controllers.kernels.cache import cached_njit
 from controllers.kernels.distance import centre_line_gap, signed_distance_rows
 from controllers.kernels.search import lower_bound
@@ -52,8 +54,10 @@ def near(p: np.ndarray, phi: np.ndarray, lengths: np.ndarray, widths: np.ndarray
     Candidate agent pairs are all pairs (``all_pairs``) or ``pair_i``, ``pair_j`` (a
     neighbour list's superset, sorted); candidate obstacle pairs are all pairs
     (``all_obstacles``) or ``obs_i``, ``obs_k`` (already within the cutoff, sorted). Returns
-    ``i, j, sd, n, oi, ok, osd, on, link_d, link_n`` and whether every distance and
-    gradient is finite.
+    ``i, j, oi, ok`` end to end in one int64 array, ``sd, osd, link_d`` in one float array,
+    ``n, on, link_n`` in one complex array (one array per type: numba boxes each at about
+    0.5 us, a slice costs less), the numbers of pairs and of obstacle pairs, and whether
+    every distance and gradient is finite.
     """
     n, k_obs = len(p), len(obstacle_c)
     boxes = np.empty((n + k_obs, 6))
@@ -96,7 +100,8 @@ def near(p: np.ndarray, phi: np.ndarray, lengths: np.ndarray, widths: np.ndarray
     sd, nv, ok_pairs = _distances(boxes, i_out, j_out, 0)
     osd, on, ok_obs = _distances(boxes, oi_out, ok_out, n)
     ld, ln, ok_links = _link_distances(boxes, links, i_out, j_out, sd, nv)
-    return (i_out, j_out, sd, nv, oi_out, ok_out, osd, on, ld, ln,
+    return (np.concatenate((i_out, j_out, oi_out, ok_out)), np.concatenate((sd, osd, ld)),
+            np.concatenate((nv, on, ln)), len(i_out), len(oi_out),
             ok_pairs and ok_obs and ok_links)
 
 
@@ -207,6 +212,47 @@ def _formation(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
     return u_f, dp, dv
 
 
+@register_jitable
+def _heard(p: np.ndarray, pt: np.ndarray, vt: np.ndarray, sensing: np.ndarray,
+           comm: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:class:`controllers.formation.Heard` when every message arrives exact and instant:
+    ``p_j - p_i`` and ``p~_i`` per sensing row, ``v~_j`` per communication row."""
+    sensed = np.empty(len(sensing), np.complex128)
+    pt_heard = np.empty(len(sensing), np.complex128)
+    for q in range(len(sensing)):
+        i, j = sensing[q, 0], sensing[q, 1]
+        sensed[q] = p[j] - p[i]
+        pt_heard[q] = pt[i]
+    vt_heard = np.empty(len(comm), np.complex128)
+    for q in range(len(comm)):
+        vt_heard[q] = vt[comm[q, 1]]
+    return sensed, pt_heard, vt_heard
+
+
+@register_jitable
+def _derivatives(pair_d: np.ndarray, pair_dtheta: np.ndarray, obs_d: np.ndarray,
+                 obs_dtheta: np.ndarray, link_d: np.ndarray, link_dlambda: np.ndarray,
+                 g: np.ndarray, avoidance: bool, maintenance: bool
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``Theta'`` of the pairs and obstacle pairs and ``Lambda'`` of the links where they
+    are needed (as :func:`controllers.kernels.barrier.dtheta` and ``dlambda`` decide);
+    the arrays passed in where they are not."""
+    if avoidance:
+        if len(pair_d):
+            out, needed = dtheta_libm(pair_d, g[0], g[1], g[2], g[3], g[4])
+            if needed:
+                pair_dtheta = out
+        if len(obs_d):
+            out, needed = dtheta_libm(obs_d, g[0], g[1], g[2], g[3], g[4])
+            if needed:
+                obs_dtheta = out
+    if maintenance and len(link_d):
+        out, needed = dlambda_libm(link_d, g[5], g[6], g[7], g[8], g[9])
+        if needed:
+            link_dlambda = out
+    return pair_dtheta, obs_dtheta, link_dlambda
+
+
 @cached_njit
 def control(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
             sensed: np.ndarray, pt_heard: np.ndarray, vt_heard: np.ndarray,
@@ -216,19 +262,28 @@ def control(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
             pair_dtheta: np.ndarray, obs_i: np.ndarray, obs_d: np.ndarray, obs_n: np.ndarray,
             obs_dtheta: np.ndarray, links: np.ndarray, link_d: np.ndarray,
             link_n: np.ndarray, link_dlambda: np.ndarray, gains: np.ndarray,
-            avoidance: bool, maintenance: bool, dt: float) -> tuple:
-    """The composite law for all agents, eq. (3) / eq. (6), after the barrier derivatives.
+            avoidance: bool, maintenance: bool, dt: float, exact: bool,
+            barrier_gains: np.ndarray, derive: bool) -> tuple:
+    """The composite law for all agents, eq. (3) / eq. (6).
 
-    ``pair_dtheta``, ``obs_dtheta`` are ``Theta'`` of the pairs (any values where
-    ``d >= R_a``), ``link_dlambda`` is ``Lambda'`` of the links (any values where
-    ``d <= r_m``); ``gains`` = ``r_a, R_a, r_m, R_m, mu3, mu4, eps``. Returns the rows
+    ``sensed``, ``pt_heard``, ``vt_heard``: :class:`controllers.formation.Heard`'s arrays,
+    formed here with ``exact`` (:func:`_heard`). ``pair_dtheta``, ``obs_dtheta``: ``Theta'``
+    of the pairs (any values where ``d >= R_a``), ``link_dlambda``: ``Lambda'`` of the links
+    (any where ``d <= r_m``), computed here with ``derive`` (:func:`_derivatives`, only where
+    ``barrier.LIBM``) from ``barrier_gains`` = ``avoid_gains`` then ``maintain_gains``.
+    ``gains`` = ``r_a, R_a, r_m, R_m, mu3, mu4, eps``. Returns the rows
     ``a, u_f, u_c, u_a, G, zeta, p~ + dt dp~, v~ + dt dv~`` of one ``(8, n)`` array, the
     rows ``avoid_active, maint_active`` of one ``(2, n)`` array, and the avoidance and
-    maintenance violations: numba boxes every array a kernel returns, at about half a
-    microsecond each (``benchmarks/bench_boxing.py``), so one array per type.
+    maintenance violations (one array per type: numba boxes each at about 0.5 us).
     """
     r_a, R_a, r_m, R_m, mu3, mu4, eps = gains
     n = len(p)
+    if exact:
+        sensed, pt_heard, vt_heard = _heard(p, pt, vt, sensing, comm)
+    if derive:
+        pair_dtheta, obs_dtheta, link_dlambda = _derivatives(
+            pair_d, pair_dtheta, obs_d, obs_dtheta, link_d, link_dlambda, barrier_gains,
+            avoidance, maintenance)
     u_f, dp, dv = _formation(p, v, pt, vt, sensed, pt_heard, vt_heard, sensing, s, comm,
                              a_w, sum_conj_s, alpha, leaders, u_lead)
     zero = np.zeros(n, np.complex128)

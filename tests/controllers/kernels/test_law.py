@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from controllers.composite import CompositeController, Diagnostics, Rectangles
-from controllers.formation import FormationLaw
-from controllers.kernels import CompiledController
+from controllers.formation import FormationLaw, Heard
+from controllers.kernels import CompiledController, barrier
 from controllers.kernels import controller as compiled
 from sim.pipeline.bench import GAINS, grid_controller
 
@@ -220,3 +220,42 @@ def test_non_finite_poses_raise() -> None:
     with pytest.raises(ValueError, match="finite"):
         b.step(p, phi, v, 0.01)
 
+
+
+def _bits(x: object) -> np.ndarray:
+    return np.ascontiguousarray(x).view(np.uint8)
+
+
+def _step_bits(ctrl: CompositeController, p: np.ndarray, phi: np.ndarray, v: np.ndarray,
+               exact: bool) -> list[np.ndarray]:
+    """Every output of one compiled step as bytes: heard exact (None) or the same values
+    passed as a :class:`~controllers.formation.Heard`."""
+    _, b = _pair(ctrl)
+    law = b.law
+    heard = None if exact else Heard(p[law.sensing[:, 1]] - p[law.sensing[:, 0]],
+                                     b.p_tilde[law.sensing[:, 0]], b.v_tilde[law.comm[:, 1]])
+    a, d = b.control(b.proximity(p, phi), p, v, 0.01, heard=heard)
+    return [_bits(a), _bits(b.p_tilde), _bits(b.v_tilde),
+            *(_bits(getattr(d, f.name)) for f in dataclasses.fields(Diagnostics))]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_kernels_own_derivatives_and_heard_values_are_the_passed_ones_bit_for_bit(
+        seed: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    # With numpy at its baseline the law kernel derives Theta' and Lambda' and forms the
+    # exact heard values itself; passed in (numpy's calls, an explicit Heard) they must give
+    # the same bytes. Stretched links and close pairs: both barriers act.
+    if not barrier.LIBM:
+        pytest.skip("numpy's dispatch is free here: the kernel does not derive")
+    ctrl, p, phi, v = _jitter(12, seed, 0.2, 0.6)
+    p = p * np.linspace(1.0, 2.4, len(p))
+    inside = _step_bits(ctrl, p, phi, v, exact=True)
+    monkeypatch.setattr(barrier, "LIBM", False)
+    passed = _step_bits(ctrl, p, phi, v, exact=False)
+    assert all(np.array_equal(x, y) for x, y in zip(inside, passed, strict=True))
+    # The comparison sees one ulp of one derivative (the negative control).
+    real = barrier.dtheta
+    monkeypatch.setattr(barrier, "dtheta", lambda d, *g: (
+        None if (x := real(d, *g)) is None else np.nextafter(x, np.inf)))
+    nudged = _step_bits(ctrl, p, phi, v, exact=False)
+    assert not all(np.array_equal(x, y) for x, y in zip(inside, nudged, strict=True))
