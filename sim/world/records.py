@@ -46,7 +46,9 @@ def audit_pairs(ints: np.ndarray, flts: np.ndarray, int_stride: int, float_strid
 
     Bodies map to codes (agent a -> a, obstacle o -> n + o) through the sorted ``ids``;
     the clearance is ``min(distance_1, distance_2 if 2 points) + 2 h``. Returns
-    ``i, j, d`` (agent pairs, i < j) and ``oi, ok, od`` (agent, obstacle).
+    ``i, j, oi, ok`` end to end in one int64 array (agent pairs i < j, then agent and
+    obstacle), ``d, od`` in one float array, and the number of agent pairs: one array per
+    type, as :func:`controllers.kernels.law.near`.
     """
     m = len(ints) // int_stride
     lo, hi, d = np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m)
@@ -65,4 +67,4 @@ def audit_pairs(ints: np.ndarray, flts: np.ndarray, int_stride: int, float_strid
     agent = hi < n
     i, j, dd = _sorted(lo, hi, d, n, agent, 0)
     oi, ok, od = _sorted(lo, hi, d, max(k, 1), ~agent, n)
-    return i, j, dd, oi, ok, od
+    return np.concatenate((i, j, oi, ok)), np.concatenate((dd, od)), len(i)

@@ -103,13 +103,15 @@ class Contact:
     depth: float
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Clearance:
     """pymunk's clearance of every pair closer than the audit radius, at one instant.
 
     ``i``/``j`` agent pairs (i < j) and ``d`` their clearance; ``oi``/``ok``/``od`` agents
     against obstacles. Rows are sorted by pair. For disjoint boxes ``d`` is the exact
     distance; for overlapping ones minus the penetration depth (docs/paper.md §2).
+    Slotted, not frozen, as :class:`controllers.sensing.Near`: one is made every control
+    step.
     """
 
     i: np.ndarray
@@ -411,6 +413,9 @@ class _ClearanceProbe:
         _step(self.space, 1.0, not self._stepped)  # nothing moves: only collision detection
         self._stepped = True
         ints, flts = self._near.get_arbiters()
-        return Clearance(*audit_pairs(ints, flts, _NEAR_INT_STRIDE, _NEAR_FLOAT_STRIDE,
-                                      _BODY_A, _COUNT, _D1, _D2,
-                                      self._ids, self._code, self._n, self._k, 2.0 * self.h))
+        rows, d, P = audit_pairs(ints, flts, _NEAR_INT_STRIDE, _NEAR_FLOAT_STRIDE, _BODY_A,
+                                 _COUNT, _D1, _D2, self._ids, self._code, self._n, self._k,
+                                 2.0 * self.h)
+        Q = len(d) - P
+        return Clearance(rows[:P], rows[P:2 * P], d[:P], rows[2 * P:2 * P + Q],
+                         rows[2 * P + Q:], d[P:])
