@@ -160,11 +160,20 @@ class NeighbourList:
         c = np.asarray(c, dtype=complex).ravel()
         # The 1e-6 margin keeps rounding in the displacement from ever deciding a build.
         if (self._c0 is None or self._c0.shape != c.shape
-                or 2.0 * np.abs(c - self._c0).max(initial=0.0) > self.skin * (1 - 1e-6)):
-            self._i, self._j = candidate_pairs(c, self.radius, self.cutoff + self.skin)
+                or 2.0 * self._displacement(c, self._c0) > self.skin * (1 - 1e-6)):
+            self._i, self._j = self._build(c, self.cutoff + self.skin)
             self._c0 = c.copy()
             self.builds += 1
         return self._i, self._j
+
+    def _build(self, c: NDArray[np.complex128], cutoff: float
+               ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """The stored list's pairs (:func:`candidate_pairs`; the compiled list overrides)."""
+        return candidate_pairs(c, self.radius, cutoff)
+
+    def _displacement(self, c: NDArray[np.complex128], c0: NDArray[np.complex128]) -> float:
+        """The largest move of a centre since the last build."""
+        return float(np.abs(c - c0).max(initial=0.0))
 
 
 def candidate_pairs_between(

@@ -76,6 +76,9 @@ class Proximity:
         Pairs closer than this are reported.
     """
 
+    #: The Verlet list's class (the compiled proximity puts its compiled list here).
+    neighbour_list: type[NeighbourList] = NeighbourList
+
     def __init__(self, lengths: np.ndarray, widths: np.ndarray, obstacles: Rectangles,
                  links: np.ndarray, cutoff: float) -> None:
         self.lengths = np.asarray(lengths, float)
@@ -88,7 +91,7 @@ class Proximity:
         self.links = np.asarray(links, np.int64).reshape(-1, 2)
         self.cutoff = float(cutoff)
         # Verlet skin: agents move ~0.01-0.02 m per step, so a list lasts many steps.
-        self.neighbours = NeighbourList(self.radius, self.cutoff, skin=0.5 * self.cutoff)
+        self.neighbours = self.neighbour_list(self.radius, self.cutoff, skin=0.5 * self.cutoff)
         self._link_key = self.links[:, 0] * len(self.lengths) + self.links[:, 1]
 
     def __call__(self, p: np.ndarray, phi: np.ndarray) -> Near:

@@ -17,6 +17,7 @@ from controllers.connectivity import dlambda_dd
 from controllers.formation import FormationLaw, Heard, leader_tracking
 from controllers.kernels import barrier
 from controllers.kernels import law as kernel
+from controllers.kernels.neighbours import CompiledNeighbourList
 from controllers.neighbours import candidate_pairs_between
 from controllers.sensing import Near, Proximity, Rectangles
 from controllers.switching import switched_term
@@ -35,7 +36,10 @@ _NO_COMPLEX = np.zeros(0, np.complex128)
 
 
 class CompiledProximity(Proximity):
-    """:class:`~controllers.sensing.Proximity` on :func:`controllers.kernels.law.near`."""
+    """:class:`~controllers.sensing.Proximity` on :func:`controllers.kernels.law.near`, its
+    neighbour list compiled too (:class:`~controllers.kernels.neighbours.CompiledNeighbourList`)."""
+
+    neighbour_list = CompiledNeighbourList
 
     def __init__(self, lengths: np.ndarray, widths: np.ndarray, obstacles: Rectangles,
                  links: np.ndarray, cutoff: float) -> None:
