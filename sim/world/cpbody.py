@@ -91,27 +91,25 @@ def apply(bodies: NDArray[np.uintp], force: NDArray[np.complex128],
 
 
 @cached_njit
-def read_state(bodies: NDArray[np.uintp]) -> tuple[NDArray[np.complex128], NDArray[np.float64],
-                                                   NDArray[np.complex128], NDArray[np.float64]]:
-    """Each body's (:func:`addresses`) position, angle, velocity and angular velocity, as
-    pymunk's accessors give them: the position as ``cpBodyGetPosition`` computes it from
-    the transform, complex values as numpy forms ``x + 1j * y`` (``1j * y`` rounds to
-    ``0 y - 0 + i y``)."""
+def read_state(bodies: NDArray[np.uintp]) -> tuple[NDArray[np.complex128], NDArray[np.float64]]:
+    """Each body's (:func:`addresses`) position and velocity (rows of one complex array) and
+    angle and angular velocity (rows of one float array: numba boxes each array it returns,
+    at about 0.5 us), as pymunk's accessors give them: the position as ``cpBodyGetPosition``
+    computes it from the transform, complex values as numpy forms ``x + 1j * y`` (``1j * y``
+    rounds to ``0 y - 0 + i y``)."""
     n = len(bodies)
-    p = np.empty(n, np.complex128)
-    phi = np.empty(n)
-    v = np.empty(n, np.complex128)
-    w = np.empty(n)
+    pv = np.empty((2, n), np.complex128)
+    angles = np.empty((2, n))
     for k in range(n):
         body = words(bodies[k])
         x = (body[ROTATION] * 0.0 + body[ROTATION + 2] * 0.0) + body[TRANSLATION]
         y = (body[ROTATION + 1] * 0.0 + body[ROTATION + 3] * 0.0) + body[TRANSLATION + 1]
-        p[k] = complex(x + (0.0 * y - 0.0), 0.0 + y)
-        phi[k] = body[ANGLE]
+        pv[0, k] = complex(x + (0.0 * y - 0.0), 0.0 + y)
+        angles[0, k] = body[ANGLE]
         x, y = body[VELOCITY], body[VELOCITY + 1]
-        v[k] = complex(x + (0.0 * y - 0.0), 0.0 + y)
-        w[k] = body[ANGULAR_VELOCITY]
-    return p, phi, v, w
+        pv[1, k] = complex(x + (0.0 * y - 0.0), 0.0 + y)
+        angles[1, k] = body[ANGULAR_VELOCITY]
+    return pv, angles
 
 
 @cached_njit

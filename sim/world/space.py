@@ -231,7 +231,8 @@ class World:
         (complex), headings, velocities (complex), angular velocities."""
         if self._closed:
             raise RuntimeError("the world is closed: its bodies are gone")
-        return State(*read_state(self._addresses))
+        pv, angles = read_state(self._addresses)
+        return State(pv[0], angles[0], pv[1], angles[1])
 
     def step(self, command: np.ndarray, dt: float, substeps: int) -> None:
         """Hold ``command`` (per agent, of the model's command space) for ``dt``, over

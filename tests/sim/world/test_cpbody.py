@@ -62,7 +62,7 @@ def test_the_state_read_in_place_is_pymunks_bit_for_bit() -> None:
     _, bodies = _turning(500, seed=2)
     bodies[0].position, bodies[1].position = (0.0, -0.0), (-0.0, 0.0)  # signed zeros
     bodies[2].velocity = (-0.0, 0.0)
-    p, phi, v, omega = cpbody.read_state(cpbody.addresses(bodies))
+    (p, v), (phi, omega) = cpbody.read_state(cpbody.addresses(bodies))
     x, y = (np.array([getattr(b.position, c) for b in bodies]) for c in "xy")
     vx, vy = (np.array([getattr(b.velocity, c) for b in bodies]) for c in "xy")
     np.testing.assert_array_equal(_bits(p), _bits(x + 1j * y))  # as numpy forms them
