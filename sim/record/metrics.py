@@ -10,7 +10,7 @@ import numpy as np
 
 from sim.core.info import StepInfo
 from sim.core.summary import PeakSpeed
-from sim.record.tally import tally
+from sim.record.tally import split, tally
 
 _NO_CONTROL = np.zeros(0, complex)  # prev_a before the first step
 
@@ -126,12 +126,12 @@ class StepRecorder:
         """One control step: its true distances, pymunk's clearance, the commanded control
         and what the controller reported."""
         near, clr, v, a = info.near, info.clearance, info.v, info.u
-        self._inside, self._inside_obs, *entered = tally(
+        self._inside, self._inside_obs, *entered = split(tally(
             self._series, self._acc, self.k, info.t, dt,
             near.i, near.j, near.sd, near.n, near.oi, near.ok, near.osd, near.on,
             near.link_d, clr.i, clr.j, clr.d, clr.oi, clr.ok, clr.od,
             v, a, _NO_CONTROL if self.prev_a is None else self.prev_a, self.tv, self.lost,
-            self.R_a, self.R_m, self._inside, self._inside_obs)
+            self.R_a, self.R_m, self._inside, self._inside_obs))
         self.entered = (entered[0], entered[1], entered[2], entered[3])
         self.prev_a = a
         for key, c in info.report.counts.items():

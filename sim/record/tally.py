@@ -18,7 +18,7 @@ from controllers.kernels.arith import cabs, cmul
 from controllers.kernels.cache import cached_njit
 from controllers.kernels.search import argsort, lower_bound
 
-__all__ = ["entries", "tally"]
+__all__ = ["entries", "split", "tally"]
 
 
 @register_jitable
@@ -160,10 +160,14 @@ def tally(series: np.ndarray, acc: np.ndarray, k: int, t: float, dt: float,
     exceeds it; the agent as ``np.argmax`` picks it). ``tv`` and ``lost`` are updated too
     (``tv`` only when ``prev_a`` has one entry per agent).
 
-    Returns the pairs inside ``R_a`` now (agents, obstacles) for the next step, and the
-    keys and closing speeds of the pairs that entered ``R_a`` (agents, obstacles). The rest
-    is stored here rather than returned: handing Python a 13-tuple to store item by item
-    cost more than the tally.
+    Returns, end to end in one int64 array, the keys of the pairs inside ``R_a`` now
+    (agents, obstacles) for the next step and those of the pairs that entered ``R_a``
+    (agents, obstacles); the entries' closing speeds in one float array (agents,
+    obstacles); and the numbers of agent pairs inside, obstacle pairs inside and agent pairs
+    that entered (the obstacles' entries are the rest): one array per type, as numba boxes
+    each returned array at about 0.5 us (:func:`split` takes them apart). The rest is stored
+    here rather than returned: handing Python a 13-tuple to store item by item cost more
+    than the tally.
     """
     n = len(v)
     largest = -np.inf
@@ -205,5 +209,16 @@ def tally(series: np.ndarray, acc: np.ndarray, k: int, t: float, dt: float,
     acc[2] = max(acc[2], worst_obs)
     acc[3] += _pairwise_sum(size) * dt / n
     acc[4] = max(acc[4], peak)
-    return now, now_obs, fresh, speeds, fresh_obs, speeds_obs
+    return (np.concatenate((now, now_obs, fresh, fresh_obs)),
+            np.concatenate((speeds, speeds_obs)), len(now), len(now_obs), len(fresh))
 
+
+def split(out: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                               np.ndarray]:
+    """:func:`tally`'s return as its six arrays: the keys inside ``R_a`` now (agents,
+    obstacles), then the entries' keys and closing speeds (agents, obstacles)."""
+    keys, speeds, a_in, o_in, a_new = out
+    inside = a_in + o_in
+    fresh = keys[inside:]
+    return (keys[:a_in], keys[a_in:inside], fresh[:a_new], speeds[:a_new], fresh[a_new:],
+            speeds[a_new:])

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sim.record.metrics import agreement, closing_speed
-from sim.record.tally import tally
+from sim.record.tally import split, tally
 
 
 def _pairs(rng: np.random.Generator, n: int, m: int, second: int
@@ -26,7 +26,7 @@ def _step(*args: object) -> tuple:
     of its series column, the compared pairs, the worst entry speeds, the pairs inside now,
     sum |a|^2 / n, max |a|, and the largest |v| and its agent."""
     series, acc = np.full((7, 1), np.nan), np.zeros(8)
-    now, now_obs, *_ = tally(series, acc, 0, 0.0, 1.0, *args)
+    now, now_obs, *_ = split(tally(series, acc, 0, 0.0, 1.0, *args))
     assert series[0, 0] == 0.0
     return (*series[1:, 0], int(acc[0]), acc[1], acc[2], now, now_obs, acc[3], acc[4],
             acc[5], int(acc[6]))
@@ -140,8 +140,8 @@ def test_steps_fill_their_columns_and_keep_the_running_totals() -> None:
                 rng.standard_normal(n) + 1j * rng.standard_normal(n),
                 rng.standard_normal(n) + 1j * rng.standard_normal(n), prev)
         want = _step(*args, np.zeros(n), np.zeros(4, bool), 0.6, 6.0, inside, empty_i)
-        now, *_ = tally(series, acc, k, 0.1 * k, 0.01, *args, np.zeros(n), np.zeros(4, bool),
-                       0.6, 6.0, inside, empty_i)
+        now, *_ = split(tally(series, acc, k, 0.1 * k, 0.01, *args, np.zeros(n),
+                              np.zeros(4, bool), 0.6, 6.0, inside, empty_i))
         assert series[0, k] == 0.1 * k and tuple(series[1:, k]) == want[:6]
         np.testing.assert_array_equal(now, want[9])
         totals[0] += want[6]
