@@ -20,7 +20,7 @@ from controllers.composite import Rectangles
 from sim.world.cpbody import addresses, apply, place, read_state
 from sim.world.dynamics import Actuation, Dynamics, Fleet, State
 from sim.world.dynamics.double_integrator import DoubleIntegrator
-from sim.world.records import audit_pairs
+from sim.world.records import audit_pairs, code_table
 from sim.world.substeps import SPACE_STEP, address, hold
 
 AGENT = 1
@@ -400,8 +400,7 @@ class _ClearanceProbe:
         code = np.empty(len(ids), np.int64)
         code[rows] = np.arange(n)
         code[obstacle_rows] = n + np.arange(len(obstacle_rows))
-        order = np.argsort(ids)
-        self._ids, self._code = ids[order], code[order]
+        self._table, self._codes = code_table(ids, code)
         self._n, self._k = n, len(obstacle_shapes)
         self._copies = copies  # alive as long as the probe: their addresses are read
         self._addresses = addresses(copies)
@@ -415,7 +414,7 @@ class _ClearanceProbe:
         self._stepped = True
         ints, flts = self._near.get_arbiters()
         rows, d, P = audit_pairs(ints, flts, _NEAR_INT_STRIDE, _NEAR_FLOAT_STRIDE, _BODY_A,
-                                 _COUNT, _D1, _D2, self._ids, self._code, self._n, self._k,
+                                 _COUNT, _D1, _D2, self._table, self._codes, self._n, self._k,
                                  2.0 * self.h)
         Q = len(d) - P
         return Clearance(rows[:P], rows[P:2 * P], d[:P], rows[2 * P:2 * P + Q],

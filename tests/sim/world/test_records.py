@@ -1,0 +1,21 @@
+"""The audit decode's body table: every body id finds its code, colliding slots included."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim.world.records import _slot, code_table
+
+
+def test_every_id_finds_its_code_and_an_absent_id_an_empty_slot() -> None:
+    rng = np.random.default_rng(0)
+    # Addresses 16 bytes apart (as malloc's), and a run whose low bits collide.
+    ids = np.concatenate([0x7F0000000000 + 16 * rng.permutation(5000)[:700],
+                          0x7F1000000000 + (np.arange(64) << 20)]).astype(np.uintp)
+    code = rng.permutation(len(ids)).astype(np.int64)
+    keys, values = code_table(ids, code)
+    assert len(keys) >= 4 * len(ids)
+    got = [values[_slot(keys, np.int64(x))] for x in ids]
+    np.testing.assert_array_equal(got, code)
+    absent = _slot(keys, np.int64(0x7E0000000000))
+    assert keys[absent] == 0 and values[absent] == -1
