@@ -7,7 +7,8 @@ numba turns every array a kernel returns into a numpy array on the way out, and 
 calls back into Python for the array's type (``numba.core.serialize._numba_unpickle``, a
 memoized lookup). A kernel that writes into arrays its caller holds returns none. Printed:
 microseconds per call (best of ``--repeat`` batches) of one kernel of 10 elements returning
-0, 1, 4 and 10 arrays, or writing into 4 given ones; then the boxings per control step of
+0, 1, 4 and 10 arrays, returning 3 that Python slices into 10 views, or writing into 4
+given ones; then the boxings per control step of
 ``benchmarks/formation_10.yaml``'s ``Simulation.step``, by kernel (cProfile's callers of
 ``_numba_unpickle`` over 50 steps).
 """
@@ -59,6 +60,19 @@ def _ten(n: int) -> tuple[np.ndarray, ...]:
 
 
 @njit
+def _three(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Ten arrays' values in one array per type, as the kernels of a step return them."""
+    return np.zeros(4 * n, np.int64), np.zeros(3 * n), np.zeros(3 * n, np.complex128)
+
+
+def _three_sliced(n: int) -> tuple[np.ndarray, ...]:
+    """:func:`_three` and the ten views Python slices out of it."""
+    ints, floats, cplx = _three(n)
+    return (ints[:n], ints[n:2 * n], ints[2 * n:3 * n], ints[3 * n:], floats[:n],
+            floats[n:2 * n], floats[2 * n:], cplx[:n], cplx[n:2 * n], cplx[2 * n:])
+
+
+@njit
 def _into(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> None:
     for k in range(len(a)):
         a[k] = b[k] = c[k] = d[k] = 0.0
@@ -106,6 +120,7 @@ def main() -> None:
     calls: dict[str, Callable[[], object]] = {
         "returns nothing": lambda: _none(N), "returns 1 array": lambda: _one(N),
         "returns 4 arrays": lambda: _four(N), "returns 10 arrays": lambda: _ten(N),
+        "returns 3, sliced into 10": lambda: _three_sliced(N),
         "writes into 4 given arrays": lambda: _into(a, b, c, d)}
     print(f"us per compiled call from Python, {N} elements, best of {args.repeat}")
     for name, call in calls.items():
