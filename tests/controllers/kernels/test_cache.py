@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 import controllers.kernels.law
+import controllers.kernels.neighbours
 import sim.record.tally
 import sim.world.records
 from controllers.kernels.cache import source_modules
@@ -48,12 +49,15 @@ print(plain(-3.0), stamped(-3.0), sum(plain.stats.cache_hits.values()),
 
 def test_each_kernel_is_keyed_on_the_helper_modules_it_compiles():
     law = set(source_modules(controllers.kernels.law.__name__))
-    assert {"controllers.kernels.arith", "controllers.kernels.distance",
-            "controllers.kernels.search", "controllers.kernels.law"} <= law
+    assert {"controllers.kernels.arith", "controllers.kernels.barrier",
+            "controllers.kernels.distance", "controllers.kernels.search",
+            "controllers.kernels.law"} <= law
     assert {"controllers.kernels.arith", "controllers.kernels.search",
             "sim.record.tally"} <= set(source_modules(sim.record.tally.__name__))
-    assert {"controllers.kernels.search", "sim.world.records"} <= set(
-        source_modules(sim.world.records.__name__))
+    assert {"controllers.kernels.arith", "controllers.kernels.search",
+            "controllers.kernels.neighbours"} <= set(
+        source_modules(controllers.kernels.neighbours.__name__))
+    assert "sim.world.records" in source_modules(sim.world.records.__name__)
     # only what the kernels compile, and determinism.py, which decides how they round (its
     # state is in the key too): not the numpy reference or the world around them
     assert {m for m in law if not m.startswith("controllers.kernels.")} == {

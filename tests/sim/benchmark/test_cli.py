@@ -178,14 +178,19 @@ def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_finishes(
     import signal
     import time
     out = tmp_path / "out"
-    # Four seeds: twelve episodes, so that the interrupt, sent within 0.2 s of the first
-    # row, always finds some still to run (three finished 0.7 s after the first row).
-    seeds = [*cell[:cell.index("--seeds") + 1], "0,1,2,3", *cell[cell.index("--seeds") + 2:]]
     args = [sys.executable, "-m", "sim.cli", "benchmark", "--controllers", "paper,nominal,cbf",
-            *seeds, "--out", str(out)]
+            *cell, "--out", str(out)]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen(args, cwd=tmp_path, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    # Ctrl-C at a terminal: the run must not inherit an ignored SIGINT, as a test run
+    # started in the background (`make test &`) passes on; Python then installs no
+    # KeyboardInterrupt handler and the run finishes. A handled signal is reset to the
+    # default across exec.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen(args, cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     rows = out / ROWS_FILE
     deadline = time.monotonic() + 240
     while not (rows.exists() and rows.read_text().count("\n") >= 1):
@@ -194,13 +199,13 @@ def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_finishes(
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     kept = rows.read_text().count("\n")
-    assert proc.returncode == 130 and 1 <= kept < 12, err
+    assert proc.returncode == 130 and 1 <= kept < 3, err
     assert "rerun the same command to resume" in err
     res = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True,
                          timeout=300)
     assert res.returncode in (0, 1), res.stderr
-    assert f"{12 - kept} of 12 episodes to run ({kept} done" in res.stdout
-    assert len(_rows(out)) == 12
+    assert f"{3 - kept} of 3 episodes to run ({kept} done" in res.stdout
+    assert len(_rows(out)) == 3
 
 
 def test_a_start_the_controller_refuses_is_inapplicable_not_an_error(tmp_path: Path) -> None:
