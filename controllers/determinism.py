@@ -22,7 +22,9 @@ trajectory. So :func:`apply` asks them for one target before they are imported:
 A variable the user has set is kept, and ``RECTFORM_CPU_DISPATCH=free`` leaves all four
 at their defaults (the host CPU: the fastest code, and numbers that may differ from
 another machine's in the last bits). Where numpy was imported before rectform, its dispatch
-is already fixed: :func:`state` reports what is in force, and summary.json records it.
+is already fixed: :func:`state` reports what is in force, and summary.json records it. Where
+numba was, :func:`apply` has it read its target again, which holds from its first compile
+on (numba builds its code generator then).
 """
 
 from __future__ import annotations
@@ -85,6 +87,12 @@ def apply() -> None:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", BLAS_THREADS)
     if set(BLAS_CORE_NEEDS) <= cpu_flags():
         os.environ.setdefault("OPENBLAS_CORETYPE", BLAS_CORE)
+    config = sys.modules.get("numba.core.config")
+    if config is not None:
+        # numba read its target when it was imported; its compiler reads it again before
+        # each compile, but its cache looks the first kernel up before that: read it now,
+        # or that kernel misses the cache in every process that imports numba first.
+        config.reload_config()
 
 
 def numpy_fuses() -> bool:
@@ -123,7 +131,7 @@ def state() -> dict[str, object]:
     """
     active = _umath_active()
     cpu = os.environ.get("NUMBA_CPU_NAME") or "host"
-    if "numba" in sys.modules:  # what numba read when it was imported
+    if "numba" in sys.modules:  # what numba read (at its import, or again in apply)
         cpu = getattr(importlib.import_module("numba.core.config"), "CPU_NAME", None) or "host"
     blas = _blas("OPENBLAS_NUM_THREADS", "default")
     core = _blas("OPENBLAS_CORETYPE", "host")

@@ -87,6 +87,27 @@ def test_an_edit_in_a_helper_file_compiles_the_kernel_again(tmp_path):
     assert call() == ["3.0", "6.0", "1", "1"]
 
 
+def test_a_process_that_imports_numba_first_still_loads_its_first_kernel_from_the_cache(
+        tmp_path):
+    # numba reads its target from the environment when it is imported; determinism.py sets
+    # it later there, so the first call would look its kernel up under the host CPU and
+    # save it under the baseline's, missing the cache in every such process.
+    shutil.copytree(ROOT / "controllers", tmp_path / "controllers",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    (tmp_path / "controllers" / "kernels" / "probe.py").write_text(PROBE)
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("RECTFORM_CPU_DISPATCH", "NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES")}
+    env |= {"PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+    def call() -> list[str]:
+        return subprocess.run([sys.executable, "-c", "import numba\n" + CALL], env=env,
+                              cwd=tmp_path, check=True, capture_output=True,
+                              text=True).stdout.split()
+
+    assert call() == ["3.0", "3.0", "0", "0"]  # compiled
+    assert call() == ["3.0", "3.0", "1", "1"]  # both from the cache, the first call too
+
+
 def test_the_simulator_still_imports_with_numbas_jit_disabled():
     # NUMBA_DISABLE_JIT=1 (numba's debugging switch) makes njit return the plain function,
     # which has no cache to stamp
