@@ -68,13 +68,22 @@ def scheduler(root: Path, tmp_path_factory: pytest.TempPathFactory) -> Iterator[
                    str(info)], root, tmp / "scheduler.log")
     try:
         deadline = time.monotonic() + 60
-        while not info.exists():
+        # The scheduler creates its file before it has written it: wait for the address.
+        while not (address := _address(info)):
             assert proc.poll() is None and time.monotonic() < deadline, (
                 (tmp / "scheduler.log").read_text())
             time.sleep(0.2)
-        yield json.loads(info.read_text())["address"]
+        yield address
     finally:
         _stop(proc)
+
+
+def _address(info: Path) -> str:
+    """The address in the scheduler's file, or "" while it is missing or half written."""
+    try:
+        return str(json.loads(info.read_text())["address"])
+    except (FileNotFoundError, ValueError, KeyError):
+        return ""
 
 
 @pytest.fixture
