@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import functools
+import signal
+import subprocess
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +16,24 @@ ROOT = Path(__file__).resolve().parents[1]
 # Scenario files under tests/data are inputs of tests, not tests (the rectform pytest plugin
 # would otherwise collect every YAML file with an expect: block).
 collect_ignore_glob = ["data/*"]
+
+
+@pytest.fixture
+def interruptible() -> Callable[..., subprocess.Popen[str]]:
+    """``subprocess.Popen`` for a child that Ctrl-C must reach.
+
+    A test run started in the background (`make test &`) ignores SIGINT and would pass that
+    on: Python then installs no KeyboardInterrupt handler and the child runs to its end. A
+    handled signal is reset to the default across exec, so the child is started with
+    Python's own handler in place.
+    """
+    def start(*args: Any, **kwargs: Any) -> subprocess.Popen[str]:
+        previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+        try:
+            return subprocess.Popen(*args, **kwargs)
+        finally:
+            signal.signal(signal.SIGINT, previous)
+    return start
 
 
 @pytest.fixture(scope="session")

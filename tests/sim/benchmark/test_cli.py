@@ -10,6 +10,7 @@ import subprocess
 import sys
 import textwrap
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -174,23 +175,16 @@ def test_the_html_report_has_a_section_for_the_leaderboard(board: Path, tmp_path
 
 
 def test_ctrl_c_keeps_the_finished_episodes_and_the_rerun_finishes(
-        tmp_path: Path, cell: list[str]) -> None:
+        tmp_path: Path, cell: list[str],
+        interruptible: Callable[..., subprocess.Popen[str]]) -> None:
     import signal
     import time
     out = tmp_path / "out"
     args = [sys.executable, "-m", "sim.cli", "benchmark", "--controllers", "paper,nominal,cbf",
             *cell, "--out", str(out)]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    # Ctrl-C at a terminal: the run must not inherit an ignored SIGINT, as a test run
-    # started in the background (`make test &`) passes on; Python then installs no
-    # KeyboardInterrupt handler and the run finishes. A handled signal is reset to the
-    # default across exec.
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        proc = subprocess.Popen(args, cwd=tmp_path, env=env, stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True)
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    proc = interruptible(args, cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
     rows = out / ROWS_FILE
     deadline = time.monotonic() + 240
     while not (rows.exists() and rows.read_text().count("\n") >= 1):

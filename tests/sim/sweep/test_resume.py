@@ -38,19 +38,14 @@ def test_resume_after_a_truncated_last_line(pooled: SweepReport, tmp_path: Path,
 
 
 def test_interrupted_cli_sweep_resumes(tmp_path: Path, small: Path, rectform: Path,
-                                       file_rows: Callable[[Path], Rows]) -> None:
+                                       file_rows: Callable[[Path], Rows],
+                                       interruptible: Callable[..., subprocess.Popen[str]]
+                                       ) -> None:
     rows_path = tmp_path / "runs.jsonl"
     cmd = [str(rectform), "sweep", str(small), "--runs", "40", "--workers", "2", "--out",
            str(tmp_path), "--no-progress"]
-    # Ctrl-C at a terminal: the sweep must not inherit an ignored SIGINT (as a test run
-    # started as a background job, `make test &`, would pass on; Python then installs no
-    # KeyboardInterrupt handler). A handled signal is reset to the default across exec.
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                text=True, start_new_session=True)
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    proc = interruptible(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
     try:
         deadline = time.monotonic() + 90
         while not (rows_path.exists() and rows_path.read_text().count("\n") >= 2):
