@@ -50,22 +50,35 @@ class CompiledProximity(Proximity):
         self._obstacle_radius = np.asarray(self.obs_radius, float).reshape(-1)
         self._radius = np.broadcast_to(np.asarray(self.radius, float), (n,)).copy()
         self._links = np.ascontiguousarray(self.links)
+        #: every agent-obstacle pair is a candidate inside the kernel (``ALL_OBSTACLE_PAIRS_MAX``)
+        self.all_obstacles = n * len(self._obstacle_c) <= ALL_OBSTACLE_PAIRS_MAX
 
     def __call__(self, p: np.ndarray, phi: np.ndarray) -> Near:
-        n = len(self.lengths)
         p = np.asarray(p, np.complex128)
-        i = j = _NO_PAIRS
-        if n > ALL_PAIRS_MAX:
-            i, j = self.neighbours.superset(p)
-        oi = ok = _NO_PAIRS
-        all_obstacles = n * len(self._obstacle_c) <= ALL_OBSTACLE_PAIRS_MAX
-        if not all_obstacles:
-            oi, ok = candidate_pairs_between(p, self._radius, self._obstacle_c,
-                                             self._obstacle_radius, self.cutoff)
-        ints, d, g, P, Q, finite = kernel.near(
+        i, j, oi, ok = self.candidates(p)
+        n = len(self.lengths)
+        return self.unpack(*kernel.near(
             p, np.asarray(phi, float), self.lengths, self.widths, self._radius,
             self._obstacle_rows, self._obstacle_c, self._obstacle_radius, self._links,
-            self.cutoff, i, j, n <= ALL_PAIRS_MAX, oi, ok, all_obstacles)
+            self.cutoff, i, j, n <= ALL_PAIRS_MAX, oi, ok, self.all_obstacles))
+
+    def candidates(self, p: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The broad phase's candidate agent pairs and agent-obstacle pairs at ``p``
+        (complex), empty where the kernel tests them all (``ALL_PAIRS_MAX``,
+        :attr:`all_obstacles`)."""
+        i = j = oi = ok = _NO_PAIRS
+        if len(self.lengths) > ALL_PAIRS_MAX:
+            i, j = self.neighbours.superset(p)
+        if not self.all_obstacles:
+            oi, ok = candidate_pairs_between(p, self._radius, self._obstacle_c,
+                                             self._obstacle_radius, self.cutoff)
+        return i, j, oi, ok
+
+    @staticmethod
+    def unpack(ints: np.ndarray, d: np.ndarray, g: np.ndarray, P: int, Q: int,
+               finite: bool) -> Near:
+        """:class:`Near` from what :func:`controllers.kernels.law.near` returns."""
         if not finite:
             raise ValueError("proximity: distances and gradients must be finite "
                              "(non-finite poses)")
@@ -81,6 +94,8 @@ class CompiledController(CompositeController):
     :mod:`controllers.kernels.arith`); the gains are checked once, here, by the reference's
     own checks.
     """
+
+    proximity: CompiledProximity
 
     def __init__(self, law: FormationLaw, *args: object, **kwargs: object) -> None:
         super().__init__(law, *args, **kwargs)  # type: ignore[arg-type]
@@ -104,24 +119,44 @@ class CompiledController(CompositeController):
         self._a = np.ascontiguousarray(law.a, float)
         self._sum_conj_s = np.ascontiguousarray(law.sum_conj_s)
         self._leaders = np.ascontiguousarray(law.leaders, np.int64)
+        pr = self.proximity
+        flags = [len(self.lengths) <= ALL_PAIRS_MAX, pr.all_obstacles, g.avoidance,
+                 g.maintenance, g.obstacle_avoidance]
+        self._packed = kernel.pack(
+            lengths=self.lengths, widths=self.widths, radius=pr._radius,
+            obstacle_rows=pr._obstacle_rows, obstacle_radius=pr._obstacle_radius, a_w=self._a,
+            gains=self._gains, barrier_gains=self._barrier_gains,
+            scalars=[self.cutoff, law.alpha], links=self.links, sensing=self._sensing,
+            comm=self._comm, leaders=self._leaders, flags=flags, obstacle_c=pr._obstacle_c,
+            s=self._s, sum_conj_s=self._sum_conj_s)
+
+    def step(self, p: np.ndarray, phi: np.ndarray, v: np.ndarray, dt: float,
+             leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+             ) -> tuple[np.ndarray, Diagnostics]:
+        """:meth:`CompositeController.step`, in one compiled call where the kernel derives
+        the barrier derivatives itself (``barrier.LIBM``): the same values as
+        ``self.control(self.proximity(p, phi), p, v, dt, leader_ref)``."""
+        if not barrier.LIBM:  # the derivatives come between the kernels, from numpy
+            return super().step(p, phi, v, dt, leader_ref)
+        p = np.asarray(p, np.complex128)
+        v = np.asarray(v, np.complex128)
+        u_lead, _ = self._lead(p, v, leader_ref, None)
+        pr = self.proximity
+        i, j, oi, ok = pr.candidates(p)
+        ints, d, g, P, Q, finite, rows, active, avoid_viol, maint_viol = kernel.step(
+            p, np.asarray(phi, float), v, self.p_tilde, self.v_tilde, *self._packed,
+            float(dt), i, j, oi, ok, u_lead)
+        return self._finish(pr.unpack(ints, d, g, P, Q, finite), rows, active, avoid_viol,
+                            maint_viol)
 
     def control(self, near: Near, p: np.ndarray, v: np.ndarray, dt: float,
                 leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
                 heard: Heard | None = None) -> tuple[np.ndarray, Diagnostics]:
         """:meth:`CompositeController.control`, compiled."""
         g = self.gains
-        lead = self._leaders
-        u_lead = _NO_COMPLEX
         p = np.asarray(p, np.complex128)
         v = np.asarray(v, np.complex128)
-        if len(lead):
-            if leader_ref is None:
-                raise ValueError("leader-follower mode needs leader_ref = (p, v, a) per leader")
-            p_ref, v_ref, a_ref = leader_ref
-            self.v_tilde[lead] = v_ref  # leaders broadcast their reference velocity
-            u_lead = np.asarray(leader_tracking(p[lead], v[lead], p_ref, v_ref, a_ref,
-                                                self.leader_kp, self.leader_kd), np.complex128)
-            heard = self._with_leaders(heard, v_ref)
+        u_lead, heard = self._lead(p, v, leader_ref, heard)
         sensed = pt_heard = vt_heard = _NO_COMPLEX  # exact: the kernel reads p, p~, v~
         if heard is not None:
             sensed, pt_heard, vt_heard = (np.ascontiguousarray(x, np.complex128) for x in
@@ -135,10 +170,31 @@ class CompiledController(CompositeController):
                 dl = _or(barrier.dlambda(dl, g.r_m, g.R_m, g.mu2, g.delta), dl)
         rows, active, avoid_viol, maint_viol = kernel.control(
             p, v, self.p_tilde, self.v_tilde, sensed, pt_heard, vt_heard, self._sensing,
-            self._s, self._comm, self._a, self._sum_conj_s, self.law.alpha, lead, u_lead,
-            near.i, near.j, near.sd, near.n, dth, oi, osd, on, dtho, self.links, near.link_d,
-            near.link_n, dl, self._gains, g.avoidance, g.maintenance, float(dt),
+            self._s, self._comm, self._a, self._sum_conj_s, self.law.alpha, self._leaders,
+            u_lead, near.i, near.j, near.sd, near.n, dth, oi, osd, on, dtho, self.links,
+            near.link_d, near.link_n, dl, self._gains, g.avoidance, g.maintenance, float(dt),
             heard is None, self._barrier_gains, barrier.LIBM)
+        return self._finish(near, rows, active, avoid_viol, maint_viol)
+
+    def _lead(self, p: np.ndarray, v: np.ndarray,
+              leader_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+              heard: Heard | None) -> tuple[np.ndarray, Heard | None]:
+        """The leaders' tracking law (empty without leaders) and ``heard`` with their
+        reference v~; sets their v~ to it."""
+        lead = self._leaders
+        if not len(lead):
+            return _NO_COMPLEX, heard
+        if leader_ref is None:
+            raise ValueError("leader-follower mode needs leader_ref = (p, v, a) per leader")
+        p_ref, v_ref, a_ref = leader_ref
+        self.v_tilde[lead] = v_ref  # leaders broadcast their reference velocity
+        u_lead = np.asarray(leader_tracking(p[lead], v[lead], p_ref, v_ref, a_ref,
+                                            self.leader_kp, self.leader_kd), np.complex128)
+        return u_lead, self._with_leaders(heard, v_ref)
+
+    def _finish(self, near: Near, rows: np.ndarray, active: np.ndarray, avoid_viol: int,
+                maint_viol: int) -> tuple[np.ndarray, Diagnostics]:
+        """The accelerations and Diagnostics from the law kernel's rows; keeps p~, v~."""
         a, u_f, u_c, u_a, G, zeta, self.p_tilde, self.v_tilde = rows
         avoid_active, maint_active = active
         return a, Diagnostics(u_f, u_c, u_a, G, zeta, avoid_active, maint_active, near.i,

@@ -10,6 +10,10 @@ same order (so the same bits; see :mod:`controllers.kernels.arith`):
   barrier derivatives: eq. (4) per agent over its own sensing and communication rows
   (:class:`controllers.formation.LocalAgent`), the sums ``G_i`` (eq. 5) and ``zeta_i``
   (eq. 7) over each agent's pairs, the switched terms and the Euler step of p~, v~.
+* :func:`step` is the two in one call, :meth:`CompositeController.step` with the heard
+  values exact: at small n a call's dispatch (about 0.1 us an argument) and the records
+  between two calls cost more than the arithmetic, so its constant arrays come packed, one
+  array per type (:func:`pack`).
 
 The barrier derivatives ``Theta'`` and ``Lambda'`` (:mod:`controllers.kernels.barrier`)
 run inside :func:`control` where numpy's ``tan`` and powers are the C library's
@@ -23,6 +27,7 @@ import math
 
 import numpy as np
 from numba.extending import register_jitable
+from numpy.typing import ArrayLike
 
 from controllers.kernels.arith import cabs, cdiv_real, cmul
 from controllers.kernels.barrier import dlambda_libm, dtheta_libm
@@ -30,7 +35,7 @@ from controllers.kernels.cache import cached_njit
 from controllers.kernels.distance import centre_line_gap, signed_distance_rows
 from controllers.kernels.search import lower_bound
 
-__all__ = ["control", "near"]
+__all__ = ["COMPLEX", "FLOATS", "INTS", "control", "near", "pack", "step"]
 
 
 @register_jitable
@@ -334,3 +339,74 @@ def control(p: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
     active = np.empty((2, n), np.bool_)
     active[0], active[1] = avoid_active, maint_active
     return rows, active, avoid_viol, maint_viol
+
+
+#: The constant arrays of :func:`step`, laid end to end in one array per type by
+#: :func:`pack` (``scalars`` = ``cutoff, alpha``; ``flags`` = ``all_pairs, all_obstacles,
+#: avoidance, maintenance, obstacle_avoidance``).
+FLOATS = ("lengths", "widths", "radius", "obstacle_rows", "obstacle_radius", "a_w", "gains",
+          "barrier_gains", "scalars")
+INTS = ("links", "sensing", "comm", "leaders", "flags")
+COMPLEX = ("obstacle_c", "s", "sum_conj_s")
+_I0 = len(FLOATS) + 1  # where the ints' bounds start in pack's ``at``
+_C0 = _I0 + len(INTS) + 1  # ... and the complex ones'
+
+
+def pack(**arrays: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The arrays named in :data:`FLOATS`, :data:`INTS` and :data:`COMPLEX`, flattened end to
+    end per type, and ``at``: the bounds of each (``at[k]:at[k + 1]``, the floats', then the
+    ints', then the complex arrays')."""
+    groups = [[np.asarray(arrays[name], dtype).ravel() for name in names]
+              for names, dtype in ((FLOATS, np.float64), (INTS, np.int64),
+                                   (COMPLEX, np.complex128))]
+    at = np.concatenate([np.cumsum([0] + [len(x) for x in g]) for g in groups])
+    floats, ints, cplx = (np.ascontiguousarray(np.concatenate(g)) for g in groups)
+    return floats, ints, cplx, at.astype(np.int64)
+
+
+@register_jitable
+def _part(flat: np.ndarray, at: np.ndarray, k: int) -> np.ndarray:
+    return flat[at[k]:at[k + 1]]
+
+
+@cached_njit
+def step(p: np.ndarray, phi: np.ndarray, v: np.ndarray, pt: np.ndarray, vt: np.ndarray,
+         floats: np.ndarray, ints: np.ndarray, cplx: np.ndarray, at: np.ndarray, dt: float,
+         pair_i: np.ndarray, pair_j: np.ndarray, obs_i: np.ndarray, obs_k: np.ndarray,
+         u_lead: np.ndarray) -> tuple:
+    """:func:`near`, then :func:`control` on its pairs with the heard values exact and the
+    barrier derivatives derived (where ``barrier.LIBM``), in one call: the same values.
+
+    ``floats``, ``ints``, ``cplx``, ``at``: :func:`pack` of the constant arrays; ``pair_i``,
+    ``pair_j``, ``obs_i``, ``obs_k`` and ``u_lead`` as for :func:`near` and :func:`control`.
+    Returns :func:`near`'s six values, then :func:`control`'s four (empty where some
+    distance is not finite: no control is computed then).
+    """
+    lengths, widths, radius = _part(floats, at, 0), _part(floats, at, 1), _part(floats, at, 2)
+    obstacle_rows = np.ascontiguousarray(_part(floats, at, 3)).reshape(-1, 6)
+    obstacle_radius, a_w = _part(floats, at, 4), _part(floats, at, 5)
+    gains, barrier_gains = _part(floats, at, 6), _part(floats, at, 7)
+    cutoff, alpha = _part(floats, at, 8)[0], _part(floats, at, 8)[1]
+    links = np.ascontiguousarray(_part(ints, at, _I0)).reshape(-1, 2)
+    sensing = np.ascontiguousarray(_part(ints, at, _I0 + 1)).reshape(-1, 2)
+    comm = np.ascontiguousarray(_part(ints, at, _I0 + 2)).reshape(-1, 2)
+    leaders, flags = _part(ints, at, _I0 + 3), _part(ints, at, _I0 + 4)
+    obstacle_c, s = _part(cplx, at, _C0), _part(cplx, at, _C0 + 1)
+    sum_conj_s = _part(cplx, at, _C0 + 2)
+    all_pairs, all_obstacles = flags[0] != 0, flags[1] != 0
+    avoidance, maintenance, keep = flags[2] != 0, flags[3] != 0, flags[4] != 0
+    out_i, d, g, P, Q, finite = near(p, phi, lengths, widths, radius, obstacle_rows,
+                                     obstacle_c, obstacle_radius, links, cutoff, pair_i,
+                                     pair_j, all_pairs, obs_i, obs_k, all_obstacles)
+    if not finite:
+        return (out_i, d, g, P, Q, finite, np.empty((8, 0), np.complex128),
+                np.empty((2, 0), np.bool_), 0, 0)
+    o = P + Q
+    kept = Q if keep else 0  # the obstacle terms off: as if no obstacle were near
+    oi, osd, on = out_i[2 * P:2 * P + kept], d[P:P + kept], g[P:P + kept]
+    heard = np.empty(0, np.complex128)  # exact: control forms them
+    rows, active, avoid_viol, maint_viol = control(
+        p, v, pt, vt, heard, heard, heard, sensing, s, comm, a_w, sum_conj_s, alpha, leaders,
+        u_lead, out_i[:P], out_i[P:2 * P], d[:P], g[:P], d[:P], oi, osd, on, osd, links,
+        d[o:], g[o:], d[o:], gains, avoidance, maintenance, dt, True, barrier_gains, True)
+    return out_i, d, g, P, Q, finite, rows, active, avoid_viol, maint_viol

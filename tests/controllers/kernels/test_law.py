@@ -259,3 +259,60 @@ def test_the_kernels_own_derivatives_and_heard_values_are_the_passed_ones_bit_fo
         None if (x := real(d, *g)) is None else np.nextafter(x, np.inf)))
     nudged = _step_bits(ctrl, p, phi, v, exact=False)
     assert not all(np.array_equal(x, y) for x, y in zip(inside, nudged, strict=True))
+
+
+def _case(name: str) -> tuple[CompositeController, np.ndarray, np.ndarray, np.ndarray,
+                              tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+    """A controller and a state for each broad-phase path and mode of the one-call step."""
+    n = {"neighbour list": compiled.ALL_PAIRS_MAX + 12, "obstacles": 120}.get(name, 12)
+    ctrl, p, phi, v = _jitter(n, 5, 0.2, 0.6)
+    p = p * np.linspace(1.0, 2.4, n)  # stretched links too: both barriers act
+    g = dataclasses.replace(GAINS, avoidance=name != "avoidance off",
+                            obstacle_avoidance=name != "obstacle terms off")
+    law, obs, leader_ref = ctrl.law, Rectangles(), None
+    if name == "leaders":
+        law = FormationLaw.build(law.beta, law.sensing, leaders=[0, 5],
+                                 rng=np.random.default_rng(1))
+        leader_ref = (p[[0, 5]] + 0.1, np.full(2, 0.2 + 0.1j), np.full(2, 0.01j))
+    if name in ("obstacles", "obstacle terms off"):
+        rng = np.random.default_rng(8)
+        k = 40  # 40 x 120 pairs: the candidates come from the k-d tree
+        side = float(np.abs(p).max())
+        obs = Rectangles(side * (rng.random(k) + 1j * rng.random(k)), rng.uniform(0, 3, k),
+                         rng.uniform(0.3, 1.5, k), rng.uniform(0.2, 0.5, k))
+    ref = CompositeController(law, g, ctrl.lengths, ctrl.widths, obs, ctrl.links,
+                              report_radius=1.0)
+    ref.reset(v_tilde0=ctrl.v_tilde)
+    return ref, p, phi, v, leader_ref
+
+
+def _outputs(c: CompositeController, a: np.ndarray, d: Diagnostics) -> list[np.ndarray]:
+    return [_bits(a), _bits(c.p_tilde), _bits(c.v_tilde),
+            *(_bits(getattr(d, f.name)) for f in dataclasses.fields(Diagnostics))]
+
+
+@pytest.mark.parametrize("name", ["grid", "neighbour list", "obstacles", "obstacle terms off",
+                                  "leaders", "avoidance off"])
+def test_the_one_call_step_is_proximity_then_control_bit_for_bit(name: str) -> None:
+    # CompiledController.step runs near and the law in one compiled call, its constants
+    # packed; it must return the very bytes of the two calls a run makes.
+    if not barrier.LIBM:
+        pytest.skip("numpy's dispatch is free here: step makes the two calls")
+    ref, p, phi, v, leader_ref = _case(name)
+    _, one = _pair(ref)
+    _, two = _pair(ref)
+    for k in range(3):  # p~, v~ carried from step to step
+        x = one.step(p + 0.01 * k, phi, v, 0.01, leader_ref)
+        y = CompositeController.step(two, p + 0.01 * k, phi, v, 0.01, leader_ref)
+        assert all(np.array_equal(s, t) for s, t in
+                   zip(_outputs(one, *x), _outputs(two, *y), strict=True)), (name, k)
+    if name == "grid":  # the comparison sees one ulp of p~ (the negative control)
+        two.p_tilde[3] = np.nextafter(two.p_tilde[3].real, np.inf) + 1j * two.p_tilde[3].imag
+        x, y = one.step(p, phi, v, 0.01), CompositeController.step(two, p, phi, v, 0.01)
+        assert not all(np.array_equal(s, t) for s, t in
+                       zip(_outputs(one, *x), _outputs(two, *y), strict=True))
+    diag = one.step(p, phi, v, 0.01, leader_ref)[1]
+    assert (np.abs(diag.G) > 0).any() == (name != "avoidance off")
+    assert (np.abs(diag.zeta) > 0).any()
+    if name == "obstacles":
+        assert (diag.obs_d < GAINS.R_a).any()
