@@ -35,7 +35,7 @@ from controllers.kernels.cache import cached_njit
 
 __all__ = ["ANGLE", "ANGULAR_VELOCITY", "CENTRE", "CENTRE_OF_GRAVITY", "FORCE", "ROTATION",
            "TORQUE", "TRANSLATION", "VELOCITY", "LayoutError", "addresses", "apply",
-           "check_layout", "place", "read_state", "words"]
+           "check_layout", "place", "pointer", "read_state", "words"]
 
 #: Word (C double) offsets in ``struct cpBody``; vectors take two words, x then y.
 #: ``cog``: the centre of gravity in body coordinates; ``p``: its position in the world.
@@ -65,20 +65,25 @@ def addresses(bodies: Sequence[pymunk.Body]) -> NDArray[np.uintp]:
     return np.array([int(ffi.cast("uintptr_t", b._body)) for b in bodies], np.uintp)
 
 
-@intrinsic
-def _words(typingctx: Any, address: Any) -> Any:
-    pointer = types.CPointer(types.float64)
+def pointer(dtype: Any) -> Callable[[np.uintp], Any]:
+    """An intrinsic of compiled code only: ``pointer(dtype)(address)`` is the memory at
+    ``address`` as a pointer to ``dtype`` (a numba type) that code indexes."""
+    typed = types.CPointer(dtype)
 
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        return builder.inttoptr(args[0], context.get_value_type(pointer))
+    @intrinsic
+    def at(typingctx: Any, address: Any) -> Any:
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return builder.inttoptr(args[0], context.get_value_type(typed))
 
-    return pointer(types.uintp), codegen
+        return typed(types.uintp), codegen
+
+    return cast("Callable[[np.uintp], Any]", at)
 
 
 #: ``words(address)``, in compiled code only: the C doubles of the ``cpBody`` at
 #: ``address`` (an entry of :func:`addresses`) as a pointer that code indexes;
 #: ``words(a)[VELOCITY]`` is the body's x velocity.
-words = cast("Callable[[np.uintp], Any]", _words)
+words = pointer(types.float64)
 
 
 @cached_njit

@@ -1,19 +1,102 @@
-"""A compiled loop over pymunk's batch records: the audit's decode.
+"""pymunk's batch records of the audit's arbiters, fetched and decoded in compiled code.
 
 ``pymunk.batch`` moves every arbiter's fields in one C call, as rows of flat int and float
 buffers; turning those rows into the audit's arrays took a dozen numpy calls per control
 step, which at ten agents cost more than the physics. :func:`audit_pairs` is that work in
 one compiled call, with the same numbers as the numpy expressions it replaces.
+
+:func:`measure` is the audit's whole control step in one call: it places the copies, steps
+their space, has pymunk's batch callback copy every cached arbiter into the buffers of a
+:class:`Transfer` (the C calls ``pymunk.batch.get_space_arbiters`` makes) and decodes the
+rows. From Python those are five calls, and at ten agents each crossing costs about what
+chipmunk's work on them does. The buffers' lengths and data are read at the offsets cffi
+gives for pymunk's ``pmIntArray`` and ``pmFloatArray``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, cast
+
 import numpy as np
-from numba.extending import register_jitable
+import pymunk.batch as batch
+from llvmlite import ir
+from numba import carray, types
+from numba.extending import intrinsic, register_jitable
+from numpy.typing import NDArray
+from pymunk._chipmunk import ffi, lib
 
 from controllers.kernels.cache import cached_njit
+from sim.world.cpbody import LayoutError, place, pointer
+from sim.world.substeps import SPACE_STEP, space_step
 
-__all__ = ["audit_pairs", "code_table"]
+__all__ = ["Transfer", "audit_pairs", "check_layout", "code_table", "measure"]
+
+#: ``cpSpaceEachCachedArbiter`` and pymunk's batch callback, which appends an arbiter's
+#: fields to the buffers of a ``pmBatchedData``, at their addresses in this process.
+EACH_CACHED_ARBITER = int(ffi.cast("uintptr_t", ffi.addressof(lib, "cpSpaceEachCachedArbiter")))
+BATCHED = int(ffi.cast("uintptr_t", ffi.addressof(lib, "pmSpaceArbiterIteratorFuncBatched")))
+#: Byte offsets of a ``pmIntArray``'s (and ``pmFloatArray``'s) length (a C int) and data
+#: pointer: constants of the compiled code, so checked against cffi's layout on import.
+_LENGTH, _DATA = np.uintp(0), np.uintp(8)
+
+
+def check_layout() -> None:
+    """Compare :data:`_LENGTH` and :data:`_DATA` with cffi's layout of pymunk's buffers.
+
+    Raises
+    ------
+    LayoutError
+        Where they differ, naming the struct (a pymunk this module cannot read).
+    """
+    for name in ("pmIntArray", "pmFloatArray"):
+        found = (ffi.offsetof(name, "num"), ffi.offsetof(name, "arr"), ffi.sizeof("int"),
+                 ffi.sizeof("void *"))
+        if found != (_LENGTH, _DATA, 4, 8):
+            raise LayoutError(
+                f"pymunk's {name} has its length at byte {found[0]} and its data at byte "
+                f"{found[1]} (int of {found[2]} bytes, pointers of {found[3]}); the audit's "
+                f"compiled transfer reads them at {_LENGTH} and {_DATA} (4, 8)")
+
+
+check_layout()
+_int32s, _uintps = pointer(types.int32), pointer(types.uintp)
+_doubles = pointer(types.float64)
+
+
+class Transfer:
+    """The buffers of one ``pymunk.batch`` transfer of a space's arbiters (``fields``),
+    and :attr:`calls`, what :func:`measure` reaches them and the space by."""
+
+    def __init__(self, space: Any, fields: batch.ArbiterFields) -> None:
+        self.buffer = batch.Buffer()
+        self._data = ffi.new("pmBatchedData *")
+        self._data.fields = fields.value
+        self._data.floatArray = self.buffer._float_arr
+        self._data.intArray = self.buffer._int_arr
+        #: the addresses of ``cpSpaceStep``, ``cpSpaceEachCachedArbiter``, the batch
+        #: callback, the space, the batch data and its int and float buffers
+        self.calls = np.array([SPACE_STEP, EACH_CACHED_ARBITER, BATCHED, *(
+            int(ffi.cast("uintptr_t", x)) for x in (space._space, self._data,
+                                                    self.buffer._int_arr,
+                                                    self.buffer._float_arr))], np.uintp)
+
+
+@intrinsic
+def _each(typingctx: Any, function: Any, space: Any, callback: Any, data: Any) -> Any:
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        void_p = ir.IntType(8).as_pointer()
+        fnty = ir.FunctionType(ir.VoidType(), [void_p, void_p, void_p])
+        each = builder.inttoptr(args[0], fnty.as_pointer())
+        builder.call(each, [builder.inttoptr(a, void_p) for a in args[1:]])
+        return context.get_dummy_value()
+
+    return types.void(types.uintp, types.uintp, types.uintp, types.uintp), codegen
+
+
+#: ``each_cached_arbiter(EACH_CACHED_ARBITER, space, callback, data)``, in compiled code
+#: only: ``cpSpaceEachCachedArbiter(space, callback, data)``.
+each_cached_arbiter = cast("Callable[[Any, Any, Any, Any], None]", _each)
 
 
 @register_jitable
@@ -104,3 +187,27 @@ def audit_pairs(ints: np.ndarray, flts: np.ndarray, int_stride: int, float_strid
     i, j, dd = _sorted(lo, hi, d, n + k, agent, 0)
     oi, ok, od = _sorted(lo, hi, d, n + k, ~agent, n)
     return np.concatenate((i, j, oi, ok)), np.concatenate((dd, od)), len(i)
+
+
+@cached_njit
+def measure(calls: NDArray[np.uintp], layout: NDArray[np.int64], bodies: NDArray[np.uintp],
+            p: NDArray[np.complex128], phi: NDArray[np.float64], advance: bool,
+            table: np.ndarray, codes: np.ndarray, two_h: float) -> tuple:
+    """:func:`audit_pairs` of the space's arbiters now, after placing ``bodies`` at ``p``,
+    ``phi`` (:func:`sim.world.cpbody.place`) and stepping the space by 1 with ``advance``.
+
+    ``calls``: :attr:`Transfer.calls`; ``layout``: ``int_stride, float_stride, body_a,
+    count_col, d1, d2, n, k`` as :func:`audit_pairs` takes them. The buffers are cleared
+    first (``pymunk.batch.Buffer.clear``).
+    """
+    if advance:
+        place(bodies, p, phi)
+        space_step(calls[0], calls[3], 1.0)
+    ints_at, floats_at = calls[5], calls[6]
+    _int32s(ints_at + _LENGTH)[0] = 0
+    _int32s(floats_at + _LENGTH)[0] = 0
+    each_cached_arbiter(calls[1], calls[3], calls[2], calls[4])
+    ints = carray(_uintps(_uintps(ints_at + _DATA)[0]), _int32s(ints_at + _LENGTH)[0])
+    flts = carray(_doubles(_uintps(floats_at + _DATA)[0]), _int32s(floats_at + _LENGTH)[0])
+    return audit_pairs(ints, flts, layout[0], layout[1], layout[2], layout[3], layout[4],
+                       layout[5], table, codes, layout[6], layout[7], two_h)

@@ -14,13 +14,13 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 import pymunk.batch as batch
-from pymunk._chipmunk import ffi, lib  # pymunk.batch's C entry points (see _Transfer)
+from pymunk._chipmunk import lib
 
 from controllers.composite import Rectangles
 from sim.world.cpbody import addresses, apply, place, read_state
 from sim.world.dynamics import Actuation, Dynamics, Fleet, State
 from sim.world.dynamics.double_integrator import DoubleIntegrator
-from sim.world.records import audit_pairs, code_table
+from sim.world.records import Transfer, code_table, measure
 from sim.world.substeps import SPACE_STEP, address, hold
 
 AGENT = 1
@@ -46,45 +46,6 @@ _D1 = _NEAR_LAYOUT[batch.ArbiterFields.DISTANCE_1][0]
 _D2 = _NEAR_LAYOUT[batch.ArbiterFields.DISTANCE_2][0]
 AGENT_AGENT = 0
 AGENT_OBSTACLE = 1
-_GET_ARBITERS = ffi.addressof(lib, "pmSpaceArbiterIteratorFuncBatched")
-
-
-class _Transfer:
-    """One ``pymunk.batch`` transfer of a space's arbiters, called straight into C.
-
-    ``pymunk.batch.get_space_arbiters`` and its siblings build their C argument anew on
-    every call, and ``Space.step`` runs Python bookkeeping around ``cpSpaceStep`` (deferred
-    adds and removals, post-step callbacks) that a world adding nothing during its steps
-    never needs; at ten substeps per control step both cost more than chipmunk's step of
-    ten bodies. These are the same C calls, set up once.
-    """
-
-    def __init__(self, space: pymunk.Space, fields: batch.ArbiterFields) -> None:
-        self._space = space._space  # chipmunk's cpSpace, looked up once
-        self.buffer = batch.Buffer()
-        self._data = ffi.new("pmBatchedData *")
-        self._data.fields = fields.value
-        self._data.floatArray = self.buffer._float_arr
-        self._data.intArray = self.buffer._int_arr
-
-    def get_arbiters(self) -> tuple[np.ndarray, np.ndarray]:
-        """The int and float records of every cached arbiter."""
-        self.buffer.clear()
-        lib.cpSpaceEachCachedArbiter(self._space, _GET_ARBITERS, self._data)
-        ints, floats = self.buffer.int_buf(), self.buffer.float_buf()
-        # Writable arrays either way: one compiled specialization of the decode.
-        return (np.frombuffer(ints, np.uintp) if len(ints) else np.zeros(0, np.uintp),
-                np.frombuffer(floats, float) if len(floats) else np.zeros(0))
-
-
-def _step(space: pymunk.Space, h: float, first: bool) -> None:
-    """``space.step(h)``: through pymunk the first time (its checks of the bodies just
-    added), straight into ``cpSpaceStep`` afterwards (nothing is added or removed during a
-    world's steps, and no post-step callback is registered)."""
-    if first:
-        space.step(h)
-    else:
-        lib.cpSpaceStep(space._space, h)
 
 
 @dataclass(frozen=True)
@@ -274,10 +235,13 @@ class World:
                 hook(h, bodies, out)
             if write:
                 apply(bodies_at, force, torque)
-            if self._stepped:  # as _step: straight into chipmunk after the first
+            # Through pymunk the first time (its checks of the bodies just added), straight
+            # into chipmunk afterwards: nothing is added or removed during a world's steps,
+            # and no post-step callback is registered.
+            if self._stepped:
                 cp_step(space, h)
             else:
-                _step(self.space, h, True)
+                self.space.step(h)
                 self._stepped = True
             self.time += h
 
@@ -370,8 +334,10 @@ class _ClearanceProbe:
     narrow phase (GJK, or EPA when the boxes overlap) reports each touching pair with
     ``distance = clearance - 2 h``. Every control step the copies are placed at the agents'
     poses with zero velocity, in place (:func:`sim.world.cpbody.place`: what pymunk's
-    setters would leave, bit for bit), and the space is stepped once; all pairs come back in
-    one ``pymunk.batch`` call, so the audit costs no Python per pair.
+    setters would leave, bit for bit), and the space is stepped once; all pairs come back
+    through pymunk's batch callback, the placement, the step, the transfer and the decode in
+    one compiled call (:func:`sim.world.records.measure`), so the audit costs no Python per
+    pair.
 
     Nothing in this space moves: ``collision_slop = inf`` turns position correction off,
     and the solver's impulses only reach velocities, which the next placement zeroes.
@@ -404,18 +370,21 @@ class _ClearanceProbe:
         self._n, self._k = n, len(obstacle_shapes)
         self._copies = copies  # alive as long as the probe: their addresses are read
         self._addresses = addresses(copies)
-        self._near = _Transfer(self.space, _NEAR)
+        self._near = Transfer(self.space, _NEAR)
+        self._layout = np.array([_NEAR_INT_STRIDE, _NEAR_FLOAT_STRIDE, _BODY_A, _COUNT, _D1,
+                                 _D2, n, self._k], np.int64)
         self._stepped = False
 
     def measure(self, p: np.ndarray, phi: np.ndarray) -> Clearance:
         """Place the copies at ``p``, ``phi`` and collect every touching pair."""
-        place(self._addresses, np.asarray(p, np.complex128), np.asarray(phi, float))
-        _step(self.space, 1.0, not self._stepped)  # nothing moves: only collision detection
-        self._stepped = True
-        ints, flts = self._near.get_arbiters()
-        rows, d, P = audit_pairs(ints, flts, _NEAR_INT_STRIDE, _NEAR_FLOAT_STRIDE, _BODY_A,
-                                 _COUNT, _D1, _D2, self._table, self._codes, self._n, self._k,
-                                 2.0 * self.h)
+        p, phi = np.asarray(p, np.complex128), np.asarray(phi, float)
+        first = not self._stepped
+        if first:  # through pymunk the first time: its checks of the bodies just added
+            place(self._addresses, p, phi)
+            self.space.step(1.0)  # nothing moves: only collision detection
+            self._stepped = True
+        rows, d, P = measure(self._near.calls, self._layout, self._addresses, p, phi,
+                             not first, self._table, self._codes, 2.0 * self.h)
         Q = len(d) - P
         return Clearance(rows[:P], rows[P:2 * P], d[:P], rows[2 * P:2 * P + Q],
                          rows[2 * P + Q:], d[P:])

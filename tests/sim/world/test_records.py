@@ -1,9 +1,13 @@
-"""The audit decode's body table: every body id finds its code, colliding slots included."""
+"""The audit decode's body table: every body id finds its code, colliding slots included;
+the compiled transfer's layout of pymunk's buffers is checked."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from sim.world import records
+from sim.world.cpbody import LayoutError
 from sim.world.records import _slot, code_table
 
 
@@ -19,3 +23,12 @@ def test_every_id_finds_its_code_and_an_absent_id_an_empty_slot() -> None:
     np.testing.assert_array_equal(got, code)
     absent = _slot(keys, np.int64(0x7E0000000000))
     assert keys[absent] == 0 and values[absent] == -1
+
+
+def test_a_wrong_buffer_offset_is_refused_naming_the_struct(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    records.check_layout()  # the installed pymunk's layout
+    monkeypatch.setattr(records, "_DATA", np.uintp(16))
+    with pytest.raises(LayoutError, match=r"pmIntArray has its length at byte 0 and its data "
+                                          r"at byte 8 .* reads them at 0 and 16"):
+        records.check_layout()
