@@ -195,11 +195,12 @@ class CompiledController(CompositeController):
     def _finish(self, near: Near, rows: np.ndarray, active: np.ndarray, avoid_viol: int,
                 maint_viol: int) -> tuple[np.ndarray, Diagnostics]:
         """The accelerations and Diagnostics from the law kernel's rows; keeps p~, v~."""
-        a, u_f, u_c, u_a, G, zeta, self.p_tilde, self.v_tilde = rows
-        avoid_active, maint_active = active
-        return a, Diagnostics(u_f, u_c, u_a, G, zeta, avoid_active, maint_active, near.i,
-                              near.j, near.sd, near.n, near.oi, near.ok, near.osd, near.on,
-                              near.link_d, int(avoid_viol), int(maint_viol))
+        # rows[k] rather than unpacking: an ndarray's iterator costs more than its indexing
+        self.p_tilde, self.v_tilde = rows[6], rows[7]
+        return rows[0], Diagnostics(rows[1], rows[2], rows[3], rows[4], rows[5], active[0],
+                                    active[1], near.i, near.j, near.sd, near.n, near.oi,
+                                    near.ok, near.osd, near.on, near.link_d, int(avoid_viol),
+                                    int(maint_viol))
 
 
 def _avoid(d: NDArray[np.float64], g: SafetyGains) -> NDArray[np.float64]:
