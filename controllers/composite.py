@@ -47,7 +47,8 @@ class Diagnostics:
     the broad phase cannot rule out within ``report_radius`` (a superset of the pairs with
     ``sd < report_radius``, hence of the avoidance pairs);
     ``obs_i``, ``obs_k``, ``obs_d``, ``obs_n`` the same for agents against obstacles;
-    ``link_d`` the signed distance of every maintained link.
+    ``link_d`` and ``link_n`` the signed distance and gradient of every maintained link:
+    together, the :class:`~controllers.sensing.Near` the step used (:attr:`near`).
 
     Slotted, not frozen, as :class:`controllers.sensing.Near`: one is made every control
     step.
@@ -69,8 +70,15 @@ class Diagnostics:
     obs_d: np.ndarray
     obs_n: np.ndarray
     link_d: np.ndarray
+    link_n: np.ndarray
     avoid_violations: int
     maint_violations: int
+
+    @property
+    def near(self) -> Near:
+        """The distances this step used."""
+        return Near(self.pair_i, self.pair_j, self.pair_d, self.pair_n, self.obs_i, self.obs_k,
+                    self.obs_d, self.obs_n, self.link_d, self.link_n)
 
 
 class CompositeController:
@@ -185,7 +193,7 @@ class CompositeController:
         self.p_tilde = self.p_tilde + dt * dp_tilde
         self.v_tilde = self.v_tilde + dt * dv_tilde
         return a, Diagnostics(u_f, u_c, u_a, G, zeta, avoid_active, maint_active,
-                              i, j, sd, nij, oi, ok, osd, on, ld, avoid_viol, maint_viol)
+                              i, j, sd, nij, oi, ok, osd, on, ld, ln, avoid_viol, maint_viol)
 
     def _with_leaders(self, heard: Heard | None, v_ref: np.ndarray) -> Heard | None:
         """``heard`` with the leaders' v~ at their reference velocity: a schedule every

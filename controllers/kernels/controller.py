@@ -199,8 +199,8 @@ class CompiledController(CompositeController):
         self.p_tilde, self.v_tilde = rows[6], rows[7]
         return rows[0], Diagnostics(rows[1], rows[2], rows[3], rows[4], rows[5], active[0],
                                     active[1], near.i, near.j, near.sd, near.n, near.oi,
-                                    near.ok, near.osd, near.on, near.link_d, int(avoid_viol),
-                                    int(maint_viol))
+                                    near.ok, near.osd, near.on, near.link_d, near.link_n,
+                                    int(avoid_viol), int(maint_viol))
 
 
 def _avoid(d: NDArray[np.float64], g: SafetyGains) -> NDArray[np.float64]:

@@ -1,5 +1,9 @@
 """``rectform bench``: where a closed-loop step spends its time, per agent-step.
 
+A closed-loop step is what a run does every control step: the state read, the controller
+(the distances and the law), pymunk's audit, the physics (the forces held over the
+substeps) and the recorder of the run's metrics (:class:`~sim.record.metrics.StepRecorder`).
+
 Agents sit on a unit grid (constant density) in a formation of the same shape, boxes
 0.6 x 0.3 with small random headings, R_a = 0.6: row neighbours are 0.4 apart, so the
 avoidance term acts on those pairs. The audit radius is the scenario default, R_a. Each size
@@ -32,12 +36,13 @@ from controllers.laplacian import complex_weights
 from controllers.protocol import Controller, Sensor, Task
 from controllers.registry import BUILTIN, BenchVariant, make_controller
 from controllers.sensing import Proximity
+from sim.record.metrics import StepRecorder
 from sim.world.space import World
 
 GAINS = SafetyGains(r_a=0.1, R_a=0.6, mu1=4.0392, mu3=5.0, r_m=4.5, R_m=6.0, mu2=0.099633,
                     mu4=1.0, eps=0.2)
 DT, SUBSTEPS = 0.01, 10
-STAGES = ("state", "controller", "audit", "physics")  # the parts of a closed-loop step
+STAGES = ("state", "controller", "audit", "physics", "recorder")  # of a closed-loop step
 SIZES = (10, 100, 1000, 10000)  # rectform bench's default sizes
 CONTROLLER_SIZES = (10, 100, 1000)  # ... and those of its controllers side by side
 # Above this size the grid's law is assembled from the same weights (grid_law): its ring
@@ -149,17 +154,23 @@ def measure(n: int, steps: int, repeats: int = 7) -> dict[str, Any]:
 def _loop(world: World, ctrl: CompositeController, steps: int) -> dict[str, float]:
     """``steps`` closed-loop steps: seconds spent in each of ``STAGES``."""
     acc = dict.fromkeys(STAGES, 0.0)
-    for _ in range(steps):
+    rec = StepRecorder(steps, world.n, ctrl.links, GAINS.R_a, GAINS.R_m)
+    for k in range(steps):
         t0 = time.perf_counter()
         p, phi, v, _ = world.state()
         t1 = time.perf_counter()
-        a, _ = ctrl.step(p, phi, v, DT)
+        a, diag = ctrl.step(p, phi, v, DT)
         t2 = time.perf_counter()
-        world.clearance(p, phi)
+        clearance = world.clearance(p, phi)
         t3 = time.perf_counter()
         world.step(a, DT, SUBSTEPS)
         t4 = time.perf_counter()
-        for key, dt in zip(STAGES, (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
+        rec.add(k * DT, DT, diag.near, clearance, v, a,
+                {"avoid_violations": diag.avoid_violations,
+                 "maint_violations": diag.maint_violations}, {}, {})
+        t5 = time.perf_counter()
+        for key, dt in zip(STAGES, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4),
+                           strict=True):
             acc[key] += dt
     return acc
 

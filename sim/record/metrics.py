@@ -6,11 +6,15 @@ formation error is a smooth quantity and is computed on the sampled trajectory.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
+from controllers.sensing import Near
 from sim.core.info import StepInfo
 from sim.core.summary import PeakSpeed
 from sim.record.tally import split, tally
+from sim.world.space import Clearance
 
 _NO_CONTROL = np.zeros(0, complex)  # prev_a before the first step
 
@@ -125,20 +129,28 @@ class StepRecorder:
     def record(self, info: StepInfo, dt: float) -> None:
         """One control step: its true distances, pymunk's clearance, the commanded control
         and what the controller reported."""
-        near, clr, v, a = info.near, info.clearance, info.v, info.u
+        self.add(info.t, dt, info.near, info.clearance, info.v, info.u, info.report.counts,
+                 info.report.maxima, info.events)
+
+    def add(self, t: float, dt: float, near: Near, clr: Clearance, v: np.ndarray,
+            a: np.ndarray, counts: Mapping[str, int], maxima: Mapping[str, float],
+            events: Mapping[str, float]) -> None:
+        """:meth:`record` of the step's parts: the true distances ``near``, pymunk's
+        clearance ``clr``, the velocities ``v``, the commanded control ``a``, the
+        controller's event counts and magnitudes, and what the disturbances did."""
         self._inside, self._inside_obs, *entered = split(tally(
-            self._series, self._acc, self.k, info.t, dt,
+            self._series, self._acc, self.k, t, dt,
             near.i, near.j, near.sd, near.n, near.oi, near.ok, near.osd, near.on,
             near.link_d, clr.i, clr.j, clr.d, clr.oi, clr.ok, clr.od,
             v, a, _NO_CONTROL if self.prev_a is None else self.prev_a, self.tv, self.lost,
             self.R_a, self.R_m, self._inside, self._inside_obs))
         self.entered = (entered[0], entered[1], entered[2], entered[3])
         self.prev_a = a
-        for key, c in info.report.counts.items():
+        for key, c in counts.items():
             self.counts[key] = self.counts.get(key, 0) + int(c)
-        for key, x in info.report.maxima.items():
+        for key, x in maxima.items():
             self.maxima[key] = max(self.maxima.get(key, -np.inf), float(x))
-        for key, value in info.events.items():
+        for key, value in events.items():
             series = self.events.get(key)
             if series is None:
                 series = self.events[key] = np.zeros(self._steps)

@@ -16,6 +16,7 @@ from controllers.composite import CompositeController, Diagnostics, Rectangles
 from controllers.formation import FormationLaw, Heard
 from controllers.kernels import CompiledController, barrier
 from controllers.kernels import controller as compiled
+from controllers.sensing import Near
 from sim.pipeline.bench import GAINS, grid_controller
 
 TOL = 1e-12
@@ -312,6 +313,9 @@ def test_the_one_call_step_is_proximity_then_control_bit_for_bit(name: str) -> N
         assert not all(np.array_equal(s, t) for s, t in
                        zip(_outputs(one, *x), _outputs(two, *y), strict=True))
     diag = one.step(p, phi, v, 0.01, leader_ref)[1]
+    near = one.proximity(p, phi)  # Diagnostics.near: the distances the step used
+    assert all(np.array_equal(_bits(getattr(diag.near, f.name)), _bits(getattr(near, f.name)))
+               for f in dataclasses.fields(Near))
     assert (np.abs(diag.G) > 0).any() == (name != "avoidance off")
     assert (np.abs(diag.zeta) > 0).any()
     if name == "obstacles":

@@ -203,11 +203,11 @@ def test_cli_bench_json_reports_every_stage():
     assert out.returncode == 0, out.stderr
     (row,) = json.loads(out.stdout)["sizes"]
     us = row["us_per_agent_step"]
-    assert set(us) == {"state", "controller", "audit", "physics", "total", "bare_pymunk",
-                       "bare_pymunk_at_rest"}
+    assert set(us) == {"state", "controller", "audit", "physics", "recorder", "total",
+                       "bare_pymunk", "bare_pymunk_at_rest"}
     assert all(x > 0 for x in us.values())
     assert us["total"] == pytest.approx(
-        us["state"] + us["controller"] + us["audit"] + us["physics"])
+        us["state"] + us["controller"] + us["audit"] + us["physics"] + us["recorder"])
     assert row["ratio_to_bare_pymunk"] == pytest.approx(us["total"] / us["bare_pymunk"])
     assert row["ratio_to_bare_pymunk_at_rest"] == pytest.approx(
         us["total"] / us["bare_pymunk_at_rest"])
