@@ -53,10 +53,12 @@ def _entries(i: np.ndarray, j: np.ndarray, d: np.ndarray, nv: np.ndarray, v: np.
     speeds = np.empty(len(d))
     m = f = 0
     speed = 0.0
+    ordered = True  # agents' keys come sorted (pairs sorted by i, j): no sort then
     for q in range(len(d)):
         if not d[q] < radius:
             continue
         key = j[q] * n + i[q] if obstacle else i[q] * n + j[q]
+        ordered &= m == 0 or keys[m - 1] < key
         keys[m] = key
         m += 1
         at = lower_bound(before, key)
@@ -70,7 +72,7 @@ def _entries(i: np.ndarray, j: np.ndarray, d: np.ndarray, nv: np.ndarray, v: np.
         fresh[f], speeds[f] = key, closing
         f += 1
     keys = keys[:m]
-    return speed, keys[argsort(keys)], fresh[:f], speeds[:f]
+    return speed, keys if ordered else keys[argsort(keys)], fresh[:f], speeds[:f]
 
 
 @cached_njit
