@@ -19,6 +19,7 @@ from collections.abc import Callable
 from typing import Any, cast
 
 import numpy as np
+import pymunk
 import pymunk.batch as batch
 from llvmlite import ir
 from numba import carray, types
@@ -68,7 +69,7 @@ class Transfer:
     """The buffers of one ``pymunk.batch`` transfer of a space's arbiters (``fields``),
     and :attr:`calls`, what :func:`measure` reaches them and the space by."""
 
-    def __init__(self, space: Any, fields: batch.ArbiterFields) -> None:
+    def __init__(self, space: pymunk.Space, fields: batch.ArbiterFields) -> None:
         self.buffer = batch.Buffer()
         self._data = ffi.new("pmBatchedData *")
         self._data.fields = fields.value
