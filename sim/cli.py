@@ -13,7 +13,7 @@ import json
 import math
 import sys
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
@@ -390,6 +390,19 @@ def _size(text: str) -> tuple[int, int]:
     return int(w), int(h)
 
 
+def _at_least(minimum: int) -> Callable[[str], int]:
+    """An argparse type: an integer no smaller than ``minimum``."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or value < minimum:
+            raise argparse.ArgumentTypeError(f"got {text!r}; allowed: an integer >= {minimum}")
+        return value
+    return parse
+
+
 _MARGINS = "the predicted latency margin and compass-bias limit (docs/robustness.md)"
 
 
@@ -488,12 +501,16 @@ def parser() -> argparse.ArgumentParser:
                    help="the JSON Schema of summary.json (sim/core/summary.py) instead")
     s.set_defaults(func=_cmd_schema)
 
-    b = sub.add_parser("bench", help="time controller, physics and audit per agent-step")
-    b.add_argument("--sizes", type=int, nargs="+", default=[10, 100, 1000, 10000])
-    b.add_argument("--steps", type=int, default=50, help="control steps per size")
-    b.add_argument("--controller-sizes", type=int, nargs="*", default=[10, 100, 1000],
+    b = sub.add_parser("bench", help="time the closed loop's stages (state, controller, "
+                       "audit, physics, recorder) per agent-step against bare pymunk")
+    agents = _at_least(3)  # the bench ring: each agent senses the next two
+    b.add_argument("--sizes", type=agents, nargs="+", default=[10, 100, 1000, 10000],
+                   help="fleet sizes of the closed-loop table")
+    b.add_argument("--steps", type=_at_least(1), default=50,
+                   help="control steps per size (N agents take at least 2000 // N)")
+    b.add_argument("--controller-sizes", type=agents, nargs="*", default=[10, 100, 1000],
                    help="sizes of the controllers' side-by-side table (none: no table)")
-    b.add_argument("--stage-sizes", type=int, nargs="*", default=[1000, 10000],
+    b.add_argument("--stage-sizes", type=agents, nargs="*", default=[1000, 10000],
                    help="sizes of the stage table: build, validate, prediction, step, audit, "
                    "render of a ring scenario (none: no table)")
     b.add_argument("--json", action="store_true", help="print one JSON object")

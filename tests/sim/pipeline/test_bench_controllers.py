@@ -39,6 +39,26 @@ def test_no_controller_sizes_no_table(capsys):
     assert json.loads(capsys.readouterr().out)["controllers"] == []
 
 
+@pytest.mark.parametrize(("option", "value", "allowed"), [
+    ("--sizes", "0", ">= 3"), ("--sizes", "2", ">= 3"), ("--sizes", "ten", ">= 3"),
+    ("--steps", "0", ">= 1"), ("--steps", "-3", ">= 1"), ("--controller-sizes", "1", ">= 3"),
+    ("--stage-sizes", "-5", ">= 3")])
+def test_a_size_or_step_count_out_of_range_is_refused_naming_it(capsys, option, value,
+                                                                  allowed):
+    with pytest.raises(SystemExit) as stop:
+        main(["bench", "--sizes", "10", "--controller-sizes", "--stage-sizes", option, value])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert f"argument {option}: got '{value}'; allowed: an integer {allowed}" in err
+    assert "Traceback" not in err
+
+
+def test_the_smallest_ring_allowed_runs(capsys):
+    assert main(["bench", "--sizes", "3", "--steps", "1", "--controller-sizes",
+                 "--stage-sizes", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["sizes"][0]["n"] == 3
+
+
 def test_the_centralized_filter_is_left_out_above_its_size():
     from sim.pipeline.bench import _available  # daqp is a test dependency
     largest = controllers()["cbf_central"].max_n
