@@ -432,7 +432,7 @@ def _run_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     r.add_argument("--only-changed", action="store_true",
                    help="draw a video again only where the run's record beside it "
                         "(<name>.json) no longer matches (make videos)")
-    r.add_argument("--sensitivity", type=int, default=0, metavar="K",
+    r.add_argument("--sensitivity", type=_at_least(0), default=0, metavar="K",
                    help="with a video: also run K starts perturbed by 1e-12 m and record "
                         "the spread of their figures in <name>.json (make videos: 4)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -444,7 +444,7 @@ def _run_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
                    help="also run each claimed certificate's negative control (the term it "
                    "relies on off) on 5 perturbed starts: a certificate that does not "
                    "discriminate fails the run")
-    r.add_argument("--workers", type=int, help="worker processes of --controls "
+    r.add_argument("--workers", type=_at_least(1), help="worker processes of --controls "
                    "(default: the CPUs)")
     r.set_defaults(func=_cmd_run)
 

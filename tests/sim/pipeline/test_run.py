@@ -191,6 +191,18 @@ def test_cli_video_size_and_fps_override_the_scenario(tmp_path):
     assert out.returncode == 2 and "allowed: WIDTHxHEIGHT" in out.stderr
 
 
+@pytest.mark.parametrize(("option", "value", "allowed"), [
+    ("--sensitivity", "-1", ">= 0"), ("--workers", "0", ">= 1"), ("--workers", "two", ">= 1")])
+def test_cli_run_refuses_a_count_out_of_range_before_running(capsys, tmp_path, option, value,
+                                                              allowed):
+    from sim.cli import main
+    with pytest.raises(SystemExit) as stop:
+        main(["run", str(HEXAGON), "--controls", "--out", str(tmp_path / "o"), option, value])
+    assert stop.value.code == 2 and not (tmp_path / "o").exists()
+    assert (f"argument {option}: got '{value}'; allowed: an integer {allowed}"
+            in capsys.readouterr().err)
+
+
 def test_sim_run_is_the_notebook_entry_point():
     import sim
     res = sim.run(short(HEXAGON, 0.5))
