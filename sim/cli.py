@@ -13,10 +13,11 @@ import json
 import math
 import sys
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
+from sim.core.arguments import at_least, size
 from sim.core.errors import ExitCode
 
 # Commands import what they need (pydantic, numpy, the simulator) when they run, so that
@@ -383,26 +384,6 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         return compare_main(args)
 
 
-def _size(text: str) -> tuple[int, int]:
-    w, sep, h = text.lower().partition("x")
-    if not (sep and w.strip().isdigit() and h.strip().isdigit()):
-        raise argparse.ArgumentTypeError(f"got {text!r}; allowed: WIDTHxHEIGHT, e.g. 640x480")
-    return int(w), int(h)
-
-
-def _at_least(minimum: int) -> Callable[[str], int]:
-    """An argparse type: an integer no smaller than ``minimum``."""
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = None
-        if value is None or value < minimum:
-            raise argparse.ArgumentTypeError(f"got {text!r}; allowed: an integer >= {minimum}")
-        return value
-    return parse
-
-
 _MARGINS = "the predicted latency margin and compass-bias limit (docs/robustness.md)"
 
 
@@ -426,13 +407,13 @@ def _run_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     r.add_argument("--video-dir", default="videos", help="folder for <scenario>.mp4")
     r.add_argument("--no-video", action="store_true", help="no MP4 (and no plot)")
     r.add_argument("--fps", type=int, help="video frames per second (instead of video.fps)")
-    r.add_argument("--size", type=_size, metavar="WxH",
+    r.add_argument("--size", type=size, metavar="WxH",
                    help="video size in pixels, e.g. 640x480 (instead of video.size)")
     r.add_argument("--no-plot", action="store_true", help="no PNG beside the MP4")
     r.add_argument("--only-changed", action="store_true",
                    help="draw a video again only where the run's record beside it "
                         "(<name>.json) no longer matches (make videos)")
-    r.add_argument("--sensitivity", type=_at_least(0), default=0, metavar="K",
+    r.add_argument("--sensitivity", type=at_least(0), default=0, metavar="K",
                    help="with a video: also run K starts perturbed by 1e-12 m and record "
                         "the spread of their figures in <name>.json (make videos: 4)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -444,7 +425,7 @@ def _run_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
                    help="also run each claimed certificate's negative control (the term it "
                    "relies on off) on 5 perturbed starts: a certificate that does not "
                    "discriminate fails the run")
-    r.add_argument("--workers", type=_at_least(1), help="worker processes of --controls "
+    r.add_argument("--workers", type=at_least(1), help="worker processes of --controls "
                    "(default: the CPUs)")
     r.set_defaults(func=_cmd_run)
 
@@ -457,11 +438,27 @@ def _render_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> 
                    help="a run's output folder: OUT/<scenario> of run --out OUT")
     d.add_argument("--video", metavar="PATH",
                    help="MP4 path (default RUN_DIR/<scenario>.mp4); the poster goes beside it")
-    d.add_argument("--size", type=_size, metavar="WxH",
+    d.add_argument("--size", type=size, metavar="WxH",
                    help="video size in pixels, multiples of 16 (default the run's video.size)")
     d.add_argument("--camera", choices=("auto", "fit", "follow"),
                    help="the video's camera (default the run's video.camera)")
     d.set_defaults(func=_cmd_render)
+
+
+def _bench_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    b = sub.add_parser("bench", help="time each stage of the closed loop against bare pymunk")
+    agents = at_least(3)  # the bench ring: each agent senses the next two
+    b.add_argument("--sizes", type=agents, nargs="+", default=[10, 100, 1000, 10000],
+                   help="fleet sizes of the closed-loop table")
+    b.add_argument("--steps", type=at_least(1), default=50,
+                   help="control steps per size (N agents take at least 2000 // N)")
+    b.add_argument("--controller-sizes", type=agents, nargs="*", default=[10, 100, 1000],
+                   help="sizes of the controllers' side-by-side table (none: no table)")
+    b.add_argument("--stage-sizes", type=agents, nargs="*", default=[1000, 10000],
+                   help="sizes of the stage table: build, validate, prediction, step, audit, "
+                   "render of a ring scenario (none: no table)")
+    b.add_argument("--json", action="store_true", help="print one JSON object")
+    b.set_defaults(func=_cmd_bench)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -501,20 +498,7 @@ def parser() -> argparse.ArgumentParser:
                    help="the JSON Schema of summary.json (sim/core/summary.py) instead")
     s.set_defaults(func=_cmd_schema)
 
-    b = sub.add_parser("bench", help="time the closed loop's stages (state, controller, "
-                       "audit, physics, recorder) per agent-step against bare pymunk")
-    agents = _at_least(3)  # the bench ring: each agent senses the next two
-    b.add_argument("--sizes", type=agents, nargs="+", default=[10, 100, 1000, 10000],
-                   help="fleet sizes of the closed-loop table")
-    b.add_argument("--steps", type=_at_least(1), default=50,
-                   help="control steps per size (N agents take at least 2000 // N)")
-    b.add_argument("--controller-sizes", type=agents, nargs="*", default=[10, 100, 1000],
-                   help="sizes of the controllers' side-by-side table (none: no table)")
-    b.add_argument("--stage-sizes", type=agents, nargs="*", default=[1000, 10000],
-                   help="sizes of the stage table: build, validate, prediction, step, audit, "
-                   "render of a ring scenario (none: no table)")
-    b.add_argument("--json", action="store_true", help="print one JSON object")
-    b.set_defaults(func=_cmd_bench)
+    _bench_parser(sub)
 
     w = sub.add_parser("sweep", help="Monte-Carlo runs of a scenario's randomize: block")
     w.add_argument("file")
@@ -539,7 +523,7 @@ def parser() -> argparse.ArgumentParser:
     cv.add_argument("--video", dest="video_path", metavar="PATH",
                     help="side-by-side MP4 path (default OUT/compare.mp4)")
     cv.add_argument("--no-video", action="store_true", help="no MP4")
-    c.add_argument("--size", type=_size, metavar="WxH",
+    c.add_argument("--size", type=size, metavar="WxH",
                    help="size of each controller's video pane (default 640x368)")
     c.add_argument("--camera", choices=("auto", "fit", "follow"),
                    help="the video's one camera for every pane (default the scenario's)")
