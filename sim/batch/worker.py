@@ -25,6 +25,7 @@ from typing import Any
 
 from controllers.determinism import state
 from sim.batch.errors import BatchError
+from sim.core.arguments import check_count
 from sim.core.errors import ExitCode
 
 __all__ = ["add_parser", "command", "dask_setup", "main"]
@@ -68,9 +69,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 def _check(args: argparse.Namespace) -> None:
     for name in ("nworkers", "nthreads"):
-        value = getattr(args, name)
-        if value < 1:
-            raise BatchError(f"--{name}: got {value}; allowed: an integer >= 1")
+        check_count(f"--{name}", getattr(args, name), BatchError)
     try:
         from distributed.comm import parse_address
         from distributed.comm.registry import get_backend

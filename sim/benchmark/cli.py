@@ -89,14 +89,14 @@ def _run(args: argparse.Namespace) -> int:
     from sim.benchmark.plot import PLOT_FILE, plot
     from sim.benchmark.runner import ROW_KEYS, ROWS_FILE, read_episode_rows, run_benchmark
     from sim.benchmark.suite import episodes, load_suite
+    from sim.core.arguments import check_count
     from sim.core.errors import ExitCode
 
     suite = load_suite(args.suite)
     entrants = parse(args.controllers)
     gates = [parse_gate(g) for g in args.gate]
     for name, value in (("--workers", args.workers), ("--sample", args.sample)):
-        if value is not None and value < 1:
-            raise BenchmarkError(f"{name}: got {value}; allowed: an integer >= 1")
+        check_count(name, value, BenchmarkError, optional=True)
     selection = _selection(args, suite)
     committed: list[Entrant] = []
     out = Path(args.out) if args.out else Path("leaderboards") / suite.name

@@ -21,6 +21,7 @@ from sim.compare.metrics import aggregate, exit_rule, table
 from sim.compare.plot import plot
 from sim.compare.runs import make_jobs, run_jobs
 from sim.compare.video import PANE, describe, write_video
+from sim.core.arguments import check_count
 from sim.core.errors import ExitCode
 from sim.core.provenance import provenance
 from sim.scenario import (
@@ -76,9 +77,7 @@ def _check(runs: Any, workers: Any, pane: tuple[int, int], camera: str | None) -
     if camera is not None and camera not in CAMERAS:
         raise CompareError(f"--camera: got {camera!r}; allowed: {', '.join(CAMERAS)}")
     for name, value in (("--runs", runs), ("--workers", workers)):
-        if value is not None and (isinstance(value, bool) or not isinstance(value, int)
-                                  or value < 1):
-            raise CompareError(f"{name}: got {value!r}; allowed: an integer >= 1")
+        check_count(name, value, CompareError, optional=True)
     problem = size_problem(pane, "a pane size", "640x368")
     if problem is not None:
         raise CompareError(f"--size: {problem}")

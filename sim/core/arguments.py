@@ -1,13 +1,18 @@
-"""The command line's own value types: each turns an option's text into its value or refuses
-it as argparse reports a bad option, ``argument --X: got 'TEXT'; allowed: WHAT``, before the
-command does anything."""
+"""The command line's values, checked in one place with one template: argparse's types turn
+an option's text into its value or refuse it (``argument --X: got 'TEXT'; allowed: WHAT``)
+before the command does anything, and :func:`check_count` refuses a count a command's
+Python entry point was given, with the same words."""
 
 from __future__ import annotations
 
 import argparse
+import operator
 from collections.abc import Callable
+from typing import SupportsIndex
 
-__all__ = ["at_least", "size"]
+from sim.core.errors import RectformError
+
+__all__ = ["at_least", "check_count", "size"]
 
 
 def size(text: str) -> tuple[int, int]:
@@ -29,3 +34,14 @@ def at_least(minimum: int) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f"got {text!r}; allowed: an integer >= {minimum}")
         return value
     return parse
+
+
+def check_count(name: str, value: object, error: type[RectformError], *,
+                optional: bool = False) -> None:
+    """Raise ``error`` unless ``value`` is an integer >= 1 (numpy's too, not a bool), or
+    None where ``optional``."""
+    if value is None and optional:
+        return
+    if not (isinstance(value, SupportsIndex) and not isinstance(value, bool)
+            and operator.index(value) >= 1):
+        raise error(f"{name}: got {value!r}; allowed: an integer >= 1")

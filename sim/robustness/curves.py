@@ -34,6 +34,7 @@ from sim.batch.stats import proportion
 from sim.compare.contenders import Contender, parse_controllers
 from sim.compare.errors import CompareError
 from sim.compare.runs import Job, run_jobs
+from sim.core.arguments import check_count
 from sim.core.io import atomic_path
 from sim.diagnose.margins import margins
 from sim.robustness.grid import RobustnessError, Vary, text_at
@@ -78,8 +79,7 @@ def plan(path: str | os.PathLike[str], varies: Sequence[Vary], controllers: str,
     RobustnessError
         An unreadable or invalid file, a level it refuses, bad controllers, ``runs < 1``.
     """
-    if runs < 1:
-        raise RobustnessError(f"--runs {runs}: allowed: an integer >= 1")
+    check_count("--runs", runs, RobustnessError)
     if not varies:
         raise RobustnessError("give at least one --vary KEY=START:STOP:COUNT")
     source = str(path)
@@ -136,6 +136,7 @@ def run_plan(p: Plan, out: Path, workers: int | None = None, scheduler: str | No
              log: Callable[[str], None] = stderr) -> dict[str, Any]:
     """Run the jobs ``out`` does not hold yet (local pool of ``workers``, or the Dask
     cluster at ``scheduler``), then write and return robustness.json."""
+    check_count("--workers", workers, RobustnessError, optional=True)
     out.mkdir(parents=True, exist_ok=True)
     rows = _done(out, p, log)
     todo = [j for j in p.jobs if j.index not in rows]

@@ -11,8 +11,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from sim.batch.backends import Backend, make_backend
 from sim.batch.errors import BatchError
 from sim.batch.execute import collect, progress_bar
@@ -25,6 +23,7 @@ from sim.batch.rows import (
     unlimited_warning,
 )
 from sim.batch.task import Task, add_draw, make_tasks
+from sim.core.arguments import check_count
 from sim.core.provenance import provenance
 from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads
 from sim.sweep.plot import plot, preload
@@ -132,16 +131,9 @@ def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None
     return SweepReport(data=data, rows=final, out=plan.out)
 
 
-def _check_int(name: str, value: Any, *, optional: bool = False) -> None:
-    if value is None and optional:
-        return
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-        raise BatchError(f"{name}: got {value!r}; allowed: an integer >= 1")
-
-
 def _check_options(runs: Any, workers: Any, scheduler: Any) -> None:
-    _check_int("--runs", runs)
-    _check_int("--workers", workers, optional=True)
+    check_count("--runs", runs, BatchError)
+    check_count("--workers", workers, BatchError, optional=True)
     if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
         raise BatchError(f"--scheduler: got {scheduler!r}; allowed: an address such as "
                          "tcp://host:8786")

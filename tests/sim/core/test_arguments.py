@@ -1,12 +1,14 @@
-"""The command line's value types: the value, or argparse's error naming what is allowed."""
+"""The command line's values: the value, or the error naming what is allowed."""
 
 from __future__ import annotations
 
 import argparse
 
+import numpy as np
 import pytest
 
-from sim.core.arguments import at_least, size
+from sim.core.arguments import at_least, check_count, size
+from sim.core.errors import RectformError
 
 
 def test_at_least_takes_the_bound_and_above():
@@ -28,3 +30,22 @@ def test_size_reads_width_by_height():
 def test_size_refuses_anything_else(text):
     with pytest.raises(argparse.ArgumentTypeError, match="allowed: WIDTHxHEIGHT"):
         size(text)
+
+
+class _Refused(RectformError):
+    pass
+
+
+@pytest.mark.parametrize("value", [1, 7, np.int64(3)])
+def test_check_count_takes_a_whole_number_from_one(value):
+    check_count("--runs", value, _Refused)
+
+
+@pytest.mark.parametrize("value", [0, -2, True, 2.0, "3", None, np.float64(2)])
+def test_check_count_refuses_anything_else_with_the_given_error(value):
+    with pytest.raises(_Refused, match=r"^--runs: got .*; allowed: an integer >= 1$"):
+        check_count("--runs", value, _Refused)
+
+
+def test_check_count_takes_none_where_optional():
+    check_count("--workers", None, _Refused, optional=True)

@@ -92,7 +92,11 @@ def test_bad_input_exits_2_naming_it(data_dir, tmp_path, capsys):
     assert main(["robustness", tiny, "--out", str(tmp_path)]) == 2
     assert "--vary" in capsys.readouterr().err
     assert main(["robustness", tiny, "--vary", "comms.latency=0:1:2", "--runs", "0"]) == 2
-    assert "--runs 0" in capsys.readouterr().err
+    assert "--runs: got 0; allowed: an integer >= 1" in capsys.readouterr().err
+    assert main(["robustness", tiny, "--vary", "comms.latency=0:1:2", "--runs", "1",
+                 "--workers", "-1", "--out", str(tmp_path / "w")]) == 2
+    assert "--workers: got -1; allowed: an integer >= 1" in capsys.readouterr().err
+    assert not (tmp_path / "w").exists()
     assert main(["robustness", tiny, "--vary", "comms.latency=0:1:2",
                  "--controllers", "nope"]) == 2
     assert "nope" in capsys.readouterr().err
