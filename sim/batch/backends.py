@@ -27,7 +27,8 @@ from sim.batch.errors import BatchAborted, BatchError
 from sim.batch.rows import failed_row
 from sim.batch.task import Task, work
 
-__all__ = ["PRELOAD", "Backend", "DaskBackend", "Outcome", "PoolBackend", "make_backend"]
+__all__ = ["PRELOAD", "Backend", "DaskBackend", "Outcome", "PoolBackend", "check_address",
+           "make_backend"]
 
 #: What the forkserver imports once for every local worker: the seeded run and its models.
 PRELOAD = ("sim.batch.task",)
@@ -180,6 +181,21 @@ class PoolBackend:
 # --------------------------------------------------------------------------------------
 
 
+def check_address(address: str, option: str) -> None:
+    """Refuse, naming ``option``, a scheduler address dask.distributed (installed) cannot
+    dial: a scheme it has no backend for, or a TCP or TLS address without a port."""
+    from distributed.comm import get_address_host_port, parse_address
+    from distributed.comm.registry import get_backend
+    try:
+        scheme, _ = parse_address(address)
+        get_backend(scheme)
+        if scheme in ("tcp", "tls"):
+            get_address_host_port(address)
+    except ValueError as exc:
+        raise BatchError(f"{option}: got {address!r}; allowed: an address such as "
+                         f"tcp://host:8786 ({exc})") from None
+
+
 class DaskBackend:
     """A Dask distributed cluster reached through its scheduler (``rectform[cluster]``)."""
 
@@ -188,16 +204,10 @@ class DaskBackend:
         self._job = job
         try:
             from distributed import Client, as_completed
-            from distributed.comm import parse_address
-            from distributed.comm.registry import get_backend
         except ImportError:
             raise BatchError("--scheduler needs dask.distributed: pip install "
                              "'rectform[cluster]'") from None
-        try:
-            get_backend(parse_address(address)[0])
-        except ValueError as exc:
-            raise BatchError(f"--scheduler: got {address!r}; allowed: an address such as "
-                             f"tcp://host:8786 ({exc})") from None
+        check_address(address, "--scheduler")
         try:
             self._client = Client(address, timeout="20s", set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:

@@ -21,6 +21,7 @@ import argparse
 import logging
 import os
 import sys
+from importlib.util import find_spec
 from typing import Any
 
 from controllers.determinism import state
@@ -70,17 +71,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 def _check(args: argparse.Namespace) -> None:
     for name in ("nworkers", "nthreads"):
         check_count(f"--{name}", getattr(args, name), BatchError)
-    try:
-        from distributed.comm import parse_address
-        from distributed.comm.registry import get_backend
-    except ImportError:
+    if find_spec("distributed") is None:
         raise BatchError("rectform worker needs dask.distributed: pip install "
-                         "'rectform[cluster]'") from None
-    try:
-        get_backend(parse_address(args.scheduler)[0])
-    except ValueError as exc:
-        raise BatchError(f"scheduler: got {args.scheduler!r}; allowed: an address such as "
-                         f"tcp://host:8786 ({exc})") from None
+                         "'rectform[cluster]'")
+    from sim.batch.backends import check_address  # the pool's imports: not for --help
+    check_address(args.scheduler, "scheduler")
 
 
 def main(args: argparse.Namespace) -> int:

@@ -22,6 +22,10 @@ def test_rectform_worker_refuses_bad_input_with_exit_2(capsys: pytest.CaptureFix
     assert "scheduler: got 'foo://host:8786'" in capsys.readouterr().err
     assert main(["worker", "tcp://127.0.0.1:8786", "--nworkers", "0"]) == ExitCode.INVALID
     assert "--nworkers: got 0" in capsys.readouterr().err
+    for address in ("garbage", "tcp://host"):  # dask would take these and fail on its own
+        assert main(["worker", address]) == ExitCode.INVALID
+        assert (f"scheduler: got {address!r}; allowed: an address such as tcp://host:8786 "
+                "(missing port number") in capsys.readouterr().err
 
 
 def test_the_command_is_dask_worker_with_the_preload() -> None:
