@@ -1,18 +1,20 @@
 """The command line's values, checked in one place with one template: argparse's types turn
-an option's text into its value or refuse it (``argument --X: got 'TEXT'; allowed: WHAT``)
-before the command does anything, and :func:`check_count` refuses a count a command's
-Python entry point was given, with the same words."""
+an option's text into its value or refuse it (``argument --X: got 'TEXT'; allowed: WHAT``),
+:func:`refusal` says what a parsed command line asks that cannot be done, both before the
+command does anything, and :func:`check_count` refuses a count a command's Python entry
+point was given, with the same words."""
 
 from __future__ import annotations
 
 import argparse
 import operator
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import SupportsIndex
 
 from sim.core.errors import RectformError
 
-__all__ = ["at_least", "check_count", "size"]
+__all__ = ["at_least", "check_count", "refusal", "scenario_files", "size"]
 
 
 def size(text: str) -> tuple[int, int]:
@@ -45,3 +47,65 @@ def check_count(name: str, value: object, error: type[RectformError], *,
     if not (isinstance(value, SupportsIndex) and not isinstance(value, bool)
             and operator.index(value) >= 1):
         raise error(f"{name}: got {value!r}; allowed: an integer >= 1")
+
+
+def scenario_files(paths: Sequence[str]) -> list[Path]:
+    """The scenario files ``paths`` name: each file as given, each folder's ``*.yaml``."""
+    files: list[Path] = []
+    for p in map(Path, paths):
+        files.extend(sorted(p.glob("*.yaml")) if p.is_dir() else [p])
+    return files
+
+
+def refusal(args: argparse.Namespace) -> str | None:
+    """Why the parsed command line cannot run (None if it can): a folder it would write in
+    that cannot be written, a folder of scenarios with none in it, ``--video`` for several
+    scenarios, ``--report`` without ``--out``."""
+    from sim.core.io import unwritable  # numpy's import: not for --help
+    for option, folder in _output_folders(args):
+        why = unwritable(folder)
+        if why is not None:
+            return (f"{option}: cannot write in {folder} ({why}); allowed: a folder that can "
+                    "be created and written")
+    if args.command in ("run", "validate"):
+        for p in map(Path, args.files):
+            if p.is_dir() and not any(p.glob("*.yaml")):
+                return (f"{p}: a folder without scenarios; allowed: a scenario file or a "
+                        "folder holding *.yaml scenarios")
+    if args.command == "run" and args.video and len(scenario_files(args.files)) > 1:
+        return "--video takes one scenario; use --video-dir for several"
+    if getattr(args, "report", False) and not args.out:
+        return "--report writes OUT/index.html; give --out OUT"
+    return None
+
+
+def _output_folders(args: argparse.Namespace) -> list[tuple[str, Path]]:
+    """The folders a command will write in (option, folder), known before it runs."""
+    def given(option: str, attr: str, *, parent: bool = False) -> list[tuple[str, Path]]:
+        value = getattr(args, attr, None)
+        if not value:
+            return []
+        return [(f"{option} {value}", Path(value).parent if parent else Path(value))]
+
+    if args.command == "run":
+        out = given("--out", "out") + given("--junit", "junit", parent=True)
+        if not args.no_video:
+            out += (given("--video", "video", parent=True) if args.video
+                    else given("--video-dir", "video_dir"))
+        return out
+    if args.command == "sweep":
+        return given("--out", "out") or [("the default --out sweeps/", Path("sweeps"))]
+    if args.command == "render":
+        return given("--video", "video", parent=True) or [(f"RUN_DIR {args.run_dir}",
+                                                          Path(args.run_dir))]
+    if args.command == "benchmark":
+        if args.verify:
+            return []
+        return (given("--out", "out") or [("the default --out leaderboards/",
+                                           Path("leaderboards"))]) + (
+            given("--junit", "junit", parent=True) + given("--export", "export"))
+    if args.command == "compare":
+        return (given("--out", "out") or [("the default --out comparisons/",
+                                           Path("comparisons"))]) + (
+            [] if args.no_video else given("--video", "video_path", parent=True))
+    return []

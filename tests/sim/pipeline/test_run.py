@@ -203,6 +203,20 @@ def test_cli_run_refuses_a_count_out_of_range_before_running(capsys, tmp_path, o
             in capsys.readouterr().err)
 
 
+@pytest.mark.parametrize("command", ["run", "validate"])
+def test_cli_refuses_a_folder_without_scenarios(capsys, tmp_path, command):
+    # A CI gate on a mistyped or emptied folder must not pass for having run nothing.
+    from sim.cli import main
+    empty = tmp_path / "scenarios"
+    empty.mkdir()
+    (empty / "notes.txt").write_text("not a scenario")
+    assert main([command, str(HEXAGON), str(empty)]) == 2
+    err = capsys.readouterr().err
+    assert f"error: {empty}: a folder without scenarios; allowed: a scenario file" in err
+    (empty / "hexagon.yaml").write_text(HEXAGON.read_text())
+    assert main(["validate", str(empty)]) == 0  # a folder with one is taken
+
+
 def test_sim_run_is_the_notebook_entry_point():
     import sim
     res = sim.run(short(HEXAGON, 0.5))
