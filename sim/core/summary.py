@@ -12,6 +12,7 @@ are written as ``null`` (NaN) or ``"inf"`` (:func:`sim.record.results.jsonable`)
 
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Mapping
 from pathlib import Path
@@ -36,7 +37,11 @@ def as_complex(x: Complex) -> complex:
     return x if isinstance(x, complex) else complex(x[0], x[1])
 
 
-class SummaryVersionError(ValueError):
+class SummaryError(ValueError):
+    """A file that is not a summary this rectform reads."""
+
+
+class SummaryVersionError(SummaryError):
     """A summary of a ``schema_version`` this rectform does not read."""
 
 
@@ -286,16 +291,57 @@ def check_version(data: Any, source: str | Path) -> Summary:
     return data  # type: ignore[return-value]  # the keys are the writer's, of this version
 
 
+def check_summary(data: Any, source: str | Path) -> Summary:
+    """``data``, a summary.json read from a file, as a :class:`Summary`: of this version
+    (:func:`check_version`) and of its layout, every required key there and every value of
+    its type, so that a reader of a summary meets no key it lacks and no value it cannot
+    use. Keys the layout does not know are left alone (a later version's additions).
+
+    Raises
+    ------
+    SummaryError
+        The first field out of the layout: its path, what it holds and what is allowed.
+    """
+    from pydantic import ValidationError
+
+    summary = check_version(data, source)
+    try:
+        _adapter().validate_python(summary)
+    except ValidationError as exc:
+        e = exc.errors(include_url=False)[0]
+        where = ".".join(str(k) for k in e["loc"])
+        if e["type"] == "missing":
+            raise SummaryError(f"{source}: {where}: missing; allowed: a summary with every "
+                               "required key (rectform schema --summary)") from None
+        wanted = e["msg"].removeprefix("Input should be ")
+        raise SummaryError(f"{source}: {where}: got {_shown(e['input'])}; allowed: {wanted} "
+                           "(rectform schema --summary)") from None
+    return summary
+
+
+@functools.cache
+def _adapter() -> Any:
+    """pydantic's validator of :class:`Summary`, made once (pydantic imported then)."""
+    from pydantic import TypeAdapter
+
+    return TypeAdapter(Summary)
+
+
+def _shown(value: Any, most: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= most else text[: most - 3] + "..."
+
+
 def read_summary(path: str | Path) -> Summary:
-    """The summary.json at ``path``, of this :data:`SCHEMA_VERSION`.
+    """The summary.json at ``path``, of this :data:`SCHEMA_VERSION` and its layout.
 
     Raises
     ------
     OSError, ValueError
-        The file cannot be read or is no JSON; :class:`SummaryVersionError` (a ValueError)
-        for another schema version.
+        The file cannot be read or is no JSON; :class:`SummaryError` (a ValueError) for
+        another schema version or a field out of the layout (:func:`check_summary`).
     """
-    return check_version(json.loads(Path(path).read_text(encoding="utf-8")), path)
+    return check_summary(json.loads(Path(path).read_text(encoding="utf-8")), path)
 
 
 def json_schema() -> dict[str, Any]:

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sim.core.summary import Summary, SummaryVersionError, check_version
+from sim.core.summary import Summary, SummaryError, check_summary
 
 SUMMARY_FILE, TRAJECTORY_FILE, SWEEP_FILE = "summary.json", "trajectory.npz", "sweep.json"
 ROBUSTNESS_FILE, LEADERBOARD_FILE = "robustness.json", "leaderboard.json"
@@ -93,8 +93,8 @@ def find_runs(out_dir: Path, video_dir: Path | None = None,
     for path in sorted(out_dir.rglob(SUMMARY_FILE)):
         folder = path.parent
         try:
-            summary = check_version(_read_json(path, ()), path)
-        except SummaryVersionError as e:
+            summary = check_summary(_read_json(path, ()), path)
+        except SummaryError as e:
             raise ReportError(str(e)) from None
         files = {"summary": path}
         if (folder / TRAJECTORY_FILE).is_file():

@@ -82,7 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         summaries = [read_summary(f) for f in files]
-    except (OSError, ValueError) as exc:  # SummaryVersionError is a ValueError
+    except (OSError, ValueError) as exc:  # SummaryError is a ValueError
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(table(summaries, args.video_dir), end="")

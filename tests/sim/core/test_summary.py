@@ -5,6 +5,7 @@ both versions named; ``rectform schema --summary`` prints the type's JSON Schema
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -15,6 +16,7 @@ from sim.cli import main
 from sim.core.summary import (
     SCHEMA_VERSION,
     Summary,
+    SummaryError,
     SummaryVersionError,
     json_schema,
     read_summary,
@@ -76,6 +78,35 @@ def test_the_report_refuses_a_summary_of_another_version(written, tmp_path, caps
     err = capsys.readouterr().err
     assert (f"summary of schema_version {SCHEMA_VERSION + 1}; this rectform reads "
             f"schema_version {SCHEMA_VERSION}") in err
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (lambda d: d.update(min_clearance="x"),
+     "min_clearance: got 'x'; allowed: a valid dictionary"),
+    (lambda d: d["min_clearance"]["agents"].update(pymunk="near"),
+     "min_clearance.agents.pymunk: got 'near'; allowed: a valid number"),
+    (lambda d: d.pop("steps"), "steps: missing; allowed: a summary with every required key"),
+    (lambda d: d.update(passed=[1] * 1000), "passed: got [1, 1, 1, "),
+])
+def test_a_summary_out_of_its_layout_is_refused_naming_the_field(written, tmp_path, capsys,
+                                                                  edit, message):
+    data = json.loads(written.read_text())
+    edit(data)
+    run_dir = tmp_path / "out" / "tiny"
+    run_dir.mkdir(parents=True)
+    (run_dir / "summary.json").write_text(json.dumps(data))
+    with pytest.raises(SummaryError, match="^" + re.escape(f"{run_dir / 'summary.json'}: "
+                                                           f"{message}")):
+        read_summary(run_dir / "summary.json")
+    assert main(["report", str(tmp_path / "out")]) == 2  # a message, not a traceback
+    assert message in capsys.readouterr().err
+
+
+def test_a_summary_with_keys_the_layout_does_not_know_is_read(written, tmp_path):
+    # Negative control of the test above, and a later version's additions stay readable.
+    data = json.loads(written.read_text()) | {"a_later_key": {"any": "thing"}}
+    (tmp_path / "summary.json").write_text(json.dumps(data))
+    assert read_summary(tmp_path / "summary.json")["a_later_key"] == {"any": "thing"}
 
 
 def test_schema_summary_prints_the_types_json_schema(capsys):
