@@ -113,11 +113,12 @@ def find_sweeps(out_dir: Path) -> list[SweepEntry]:
     sweeps = []
     for path in sorted(out_dir.rglob(SWEEP_FILE)):
         data = _read_json(path, ("scenario", "runs", "rates"))
-        names = data.get("files", {})
+        names = data.get("files")
         files = {"report": path}
         for label, key in (("plot", "histogram"), ("rows", "rows")):
-            if key in names and (path.parent / names[key]).is_file():
-                files[label] = path.parent / names[key]
+            name = names.get(key) if isinstance(names, dict) else None
+            if isinstance(name, str) and (path.parent / name).is_file():
+                files[label] = path.parent / name
         sweeps.append(SweepEntry(path.parent, data, files))
     return sweeps
 

@@ -8,7 +8,7 @@ come first.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from html import escape
 from pathlib import Path
 from typing import Any
@@ -321,6 +321,18 @@ def _benchmark_section(entry: SweepEntry, base: Path) -> str:
             '</section>')
 
 
+def _section(make: Callable[[SweepEntry, Path], str], entry: SweepEntry, out_dir: Path
+             ) -> str:
+    """``make(entry, out_dir)``; a result file whose values are not of the layout rectform
+    writes (edited by hand, or cut short) as a :class:`ReportError` naming the file."""
+    try:
+        return make(entry, out_dir)
+    except (AttributeError, IndexError, KeyError, TypeError, ValueError) as exc:
+        raise ReportError(f"{entry.files['report']}: not a result this rectform reads "
+                          f"({type(exc).__name__}: {exc}); allowed: the file as the command "
+                          "wrote it (run it again)") from None
+
+
 def render(out_dir: Path, runs: Sequence[RunEntry], sweeps: Sequence[SweepEntry],
            title: str = "rectform report", robustness: Sequence[SweepEntry] = (),
            benchmarks: Sequence[SweepEntry] = ()) -> str:
@@ -333,9 +345,9 @@ def render(out_dir: Path, runs: Sequence[RunEntry], sweeps: Sequence[SweepEntry]
         body.append(f"<p>{passed} of {len(runs)} runs passed.</p>")
         body.append(_overview(runs, out_dir))
         body.extend(_run_section(r, out_dir) for r in runs)
-    body.extend(_sweep_section(s, out_dir) for s in sweeps)
-    body.extend(_robustness_section(r, out_dir) for r in robustness)
-    body.extend(_benchmark_section(b, out_dir) for b in benchmarks)
+    body.extend(_section(_sweep_section, s, out_dir) for s in sweeps)
+    body.extend(_section(_robustness_section, r, out_dir) for r in robustness)
+    body.extend(_section(_benchmark_section, b, out_dir) for b in benchmarks)
     if runs:
         body.append(_glossary())
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"

@@ -195,6 +195,27 @@ def test_nothing_to_report_is_invalid_input(tmp_path, capsys):
     assert not (tmp_path / "index.html").exists()
 
 
+@pytest.mark.parametrize(("key", "value"), [("rates", "x"), ("failing", 7),
+                                            ("scenario", None), ("files", {"rows": 3})])
+def test_a_sweep_json_out_of_its_layout_is_refused_naming_it(site, tmp_path, capsys, key,
+                                                              value):
+    source = site["out"] / "sweeps" / "tiny_sweep"
+    copy = tmp_path / "out" / "tiny_sweep"
+    shutil.copytree(source, copy)
+    assert main(["report", str(tmp_path / "out")]) == 0  # negative control: as written
+    data = json.loads((copy / "sweep.json").read_text()) | {key: value}
+    (copy / "sweep.json").write_text(json.dumps(data))
+    (tmp_path / "out" / "index.html").unlink()
+    code = main(["report", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    if key == "files":  # names no file: the sweep's section goes without those links
+        assert code == 0, err
+        return
+    assert code == 2 and "Traceback" not in err
+    assert f"{copy / 'sweep.json'}: not a result this rectform reads" in err
+    assert not (tmp_path / "out" / "index.html").exists()
+
+
 def test_run_report_needs_out(data_dir, capsys):
     assert main(["run", str(data_dir / "tiny.yaml"), "--report"]) == 2
     assert "--report" in capsys.readouterr().err
