@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import NoReturn
 
 import numpy as np
 from gymnasium.spaces import Box
@@ -68,10 +69,7 @@ class Command:
         if missing:
             raise ValueError(f"step(actions): no action for live agent {missing[0]!r}; "
                              "allowed: one action per agent of env.agents")
-        rows = [np.asarray(actions[name], float) for name in live_names]
-        for name, x in zip(live_names, rows, strict=True):
-            if x.shape != self.low.shape:
-                self._refuse(name, x)
+        rows = [self._floats(name, actions[name]) for name in live_names]
         if rows:
             xy = np.stack(rows)
             bad = ~np.isfinite(xy).all(axis=1)
@@ -80,8 +78,20 @@ class Command:
             out[live] = xy[:, 0] + 1j * xy[:, 1]
         return out
 
-    def _refuse(self, name: str, x: NDArray[np.float64]) -> None:
-        raise ValueError(f"step(actions): the action of {name!r} is {x!r}; allowed: "
+    def _floats(self, name: str, action: object) -> NDArray[np.float64]:
+        """``action`` as floats of this command's shape, or the ValueError naming it."""
+        try:
+            x = np.asarray(action, float)
+        except (TypeError, ValueError):
+            self._refuse(name, action)
+        if x.shape != self.low.shape:
+            self._refuse(name, x)
+        return x
+
+    def _refuse(self, name: str, x: object) -> NoReturn:
+        shown = repr(x)
+        shown = shown if len(shown) <= 80 else shown[:77] + "..."
+        raise ValueError(f"step(actions): the action of {name!r} is {shown}; allowed: "
                          f"{self.low.size} finite floats {self.units}")
 
 

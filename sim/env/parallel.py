@@ -9,6 +9,7 @@ command the actuators receive (:meth:`sim.Simulation.observe`). docs/env.md show
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
@@ -110,7 +111,9 @@ class RectformEnv(ParallelEnv[str, dict[str, NDArray[np.float64]], NDArray[np.fl
                              + ", ".join(TERMINATE_ON))
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r}; allowed: 'rgb_array' or None")
-        if duration is not None and not (np.isfinite(duration) and duration > 0):
+        if duration is not None and (isinstance(duration, bool)
+                                     or not isinstance(duration, int | float)
+                                     or not (math.isfinite(duration) and duration > 0)):
             raise ValueError(f"duration = {duration!r}; allowed: a time > 0 (s) or None")
         self._source, self._seed = scenario, seed
         self._reward: Reward = reward if reward is not None else Progress()

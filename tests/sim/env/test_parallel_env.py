@@ -200,6 +200,13 @@ def test_bad_input_names_what_is_allowed():
         env.step({a: np.zeros(2) for a in env.agents[:-1]})
     with pytest.raises(ValueError, match="the action of 'a0' is"):
         env.step({**dict.fromkeys(env.agents, np.zeros(2)), "a0": np.array([np.nan, 0.0])})
+    for action in ("x", [1.0, "y"], {"ax": 1.0}, "z" * 10_000):  # not numbers: named, short
+        with pytest.raises(ValueError, match=r"the action of 'a0' is .{1,80}; allowed: 2 "
+                                             r"finite floats \(ax, ay\) in m/s\^2$"):
+            env.step({**dict.fromkeys(env.agents, np.zeros(2)), "a0": action})
+    for duration in ("3", True, -1.0, float("inf")):
+        with pytest.raises(ValueError, match=r"duration = .*; allowed: a time > 0 \(s\)"):
+            parallel_env(SWAP, duration=duration)  # type: ignore[arg-type]
     with pytest.raises(KeyError, match="no agent 'b0'; allowed: a0, a1"):
         env.action_space("b0")
 
