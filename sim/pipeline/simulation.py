@@ -361,4 +361,7 @@ def resolve(scenario: str | Path | Scenario | Setup, seed: int | None = None) ->
         return scenario
     if isinstance(scenario, str | Path):
         scenario = load(scenario)
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario: got {type(scenario).__name__} {scenario!r:.60}; allowed: "
+                        "a path to a scenario file, a Scenario (sim.scenario.loads) or a Setup")
     return scenario.build(seed=seed)

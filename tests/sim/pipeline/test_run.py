@@ -223,6 +223,14 @@ def test_sim_run_is_the_notebook_entry_point():
     assert isinstance(res, sim.Result) and res.summary["steps"] == 51
 
 
+@pytest.mark.parametrize("scenario", [123, b"name: x", None])
+def test_sim_run_refuses_what_is_not_a_scenario_naming_what_is(scenario):
+    import sim
+    with pytest.raises(TypeError, match=r"^scenario: got .*; allowed: a path to a scenario "
+                                        r"file, a Scenario \(sim.scenario.loads\) or a Setup$"):
+        sim.run(scenario)
+
+
 def test_cli_bench_json_reports_every_stage():
     # What the figures are made of, not how fast they are (no test times anything).
     out = _cli("bench", "--sizes", "10", "--steps", "3", "--controller-sizes", "--json")
