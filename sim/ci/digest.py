@@ -41,7 +41,11 @@ def verdict(summary: Summary) -> str:
 
 def _number(x: Any, spec: str) -> str:
     # float() also reads back summary.json's "inf" / "-inf"; null (NaN) shows as "none".
-    return "none" if x is None else format(float(x), spec)
+    # A fixed-point cell of a huge value (a run on its way to diverging) keeps its width.
+    if x is None:
+        return "none"
+    value = float(x)
+    return format(value, ".3g" if spec.endswith("f") and abs(value) >= 1e6 else spec)
 
 
 def peak_speed(summary: Summary) -> float | None:

@@ -68,3 +68,15 @@ def test_a_stall_and_a_short_mu3_show_in_the_row(tmp_path, data_dir):
     row = dict(zip(COLUMNS, table_row(summary), strict=True))
     assert row["stalls"] == "1 from 2.1 s"
     assert row["mu3 needed / set"] == "6 / 5 !"
+
+
+def test_a_huge_peak_speed_keeps_its_cell_short(tmp_path, data_dir):
+    # A controller that drives the boxes off to 1e300 m/s must not print 300 digits.
+    assert main(["run", str(data_dir / "tiny.yaml"), "--no-video", "--no-progress",
+                 "--out", str(tmp_path)]) == 0
+    from sim.core.summary import read_summary
+    summary = read_summary(tmp_path / "tiny" / "summary.json")
+    row = dict(zip(COLUMNS, table_row(summary), strict=True))
+    assert row["peak speed"] == format(summary["peak_speed"]["value"], ".2f")  # as before
+    summary["peak_speed"]["value"] = 1e300
+    assert dict(zip(COLUMNS, table_row(summary), strict=True))["peak speed"] == "1e+300"
