@@ -11,7 +11,7 @@ from __future__ import annotations
 import enum
 from typing import ClassVar
 
-__all__ = ["ExitCode", "RectformError"]
+__all__ = ["ExitCode", "RectformError", "shown"]
 
 
 class ExitCode(enum.IntEnum):
@@ -32,3 +32,10 @@ class RectformError(Exception):
     command ends (invalid input unless a subclass says otherwise)."""
 
     exit_code: ClassVar[ExitCode] = ExitCode.INVALID
+
+
+def shown(value: object, most: int = 60) -> str:
+    """``repr(value)`` cut to ``most`` characters, as an error message quotes what it got
+    (a value may be huge: a message stays a line)."""
+    text = repr(value)
+    return text if len(text) <= most else text[: most - 3] + "..."

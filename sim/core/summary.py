@@ -21,6 +21,8 @@ from typing import Any, Literal, NotRequired
 # pydantic reads TypedDicts of typing_extensions on Python 3.11 (typing's lacks what it needs).
 from typing_extensions import TypedDict
 
+from sim.core.errors import shown
+
 #: The version of the layout below; a summary of another version is refused
 #: (:func:`check_version`). It changes when a key is removed, renamed or changes meaning;
 #: a key added within a version is optional (``NotRequired``), so that every reader of the
@@ -314,7 +316,7 @@ def check_summary(data: Any, source: str | Path) -> Summary:
             raise SummaryError(f"{source}: {where}: missing; allowed: a summary with every "
                                "required key (rectform schema --summary)") from None
         wanted = e["msg"].removeprefix("Input should be ")
-        raise SummaryError(f"{source}: {where}: got {_shown(e['input'])}; allowed: {wanted} "
+        raise SummaryError(f"{source}: {where}: got {shown(e['input'])}; allowed: {wanted} "
                            "(rectform schema --summary)") from None
     return summary
 
@@ -325,11 +327,6 @@ def _adapter() -> Any:
     from pydantic import TypeAdapter
 
     return TypeAdapter(Summary)
-
-
-def _shown(value: Any, most: int = 60) -> str:
-    text = repr(value)
-    return text if len(text) <= most else text[: most - 3] + "..."
 
 
 def read_summary(path: str | Path) -> Summary:

@@ -21,6 +21,7 @@ from gymnasium.spaces import Box
 from numpy.typing import NDArray
 
 from controllers.dynamics import ACCELERATION, VELOCITY, Model
+from sim.core.errors import shown
 
 __all__ = ["COMMANDS", "Command", "acceleration", "command_for", "velocity"]
 
@@ -89,9 +90,7 @@ class Command:
         return x
 
     def _refuse(self, name: str, x: object) -> NoReturn:
-        shown = repr(x)
-        shown = shown if len(shown) <= 80 else shown[:77] + "..."
-        raise ValueError(f"step(actions): the action of {name!r} is {shown}; allowed: "
+        raise ValueError(f"step(actions): the action of {name!r} is {shown(x, 80)}; allowed: "
                          f"{self.low.size} finite floats {self.units}")
 
 

@@ -22,6 +22,7 @@ from controllers.formation import LocalAgent
 from controllers.protocol import Controller, Observation
 from controllers.registry import make_controller
 from sim.env.parallel import RectformEnv
+from sim.pipeline.step import checked_control
 
 __all__ = ["ControllerPolicy", "LocalPaperPolicy"]
 
@@ -54,7 +55,8 @@ class ControllerPolicy:
 
     def __call__(self, obs: Observation, agents: list[str]) -> dict[str, NDArray[np.float64]]:
         """The actions of ``agents`` (the environment's live ones) for ``obs``."""
-        a, _ = self.controller.step(obs)
+        a, _ = checked_control(obs.t, self.controller.step(obs), len(self.names),
+                               type(self.controller).__name__)
         return {name: _action(a[i]) for i, name in enumerate(self.names) if name in agents}
 
 

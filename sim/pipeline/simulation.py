@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from controllers.laplacian import FormationFit
 from controllers.protocol import Controller, Sensor, observed
 from controllers.registry import make_controller
+from sim.core.errors import shown
 from sim.core.info import StepInfo
 from sim.core.summary import Status
 from sim.diagnose.margins import Margins, comms_latency, warn_setup
@@ -362,6 +363,6 @@ def resolve(scenario: str | Path | Scenario | Setup, seed: int | None = None) ->
     if isinstance(scenario, str | Path):
         scenario = load(scenario)
     if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario: got {type(scenario).__name__} {scenario!r:.60}; allowed: "
+        raise TypeError(f"scenario: got {type(scenario).__name__} {shown(scenario)}; allowed: "
                         "a path to a scenario file, a Scenario (sim.scenario.loads) or a Setup")
     return scenario.build(seed=seed)

@@ -116,10 +116,10 @@ class Control:
                                                       s.inbox, self.leader_ref(s.t),
                                                       omega=s.omega)
         t0 = time.perf_counter()
-        a, s.report = self.controller.step(obs)
+        returned = self.controller.step(obs)
         if s.k:
             self.seconds += time.perf_counter() - t0
-        s.a = checked_control(s.t, a, self.n, self.who)
+        s.a, s.report = checked_control(s.t, returned, self.n, self.who)
 
 
 class Actuate:

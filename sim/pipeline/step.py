@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.protocol import Measurement, Observation, Report
+from sim.core.errors import shown
 from sim.world.space import Clearance, Contact
 
 __all__ = ["SimulationError", "Stage", "Step", "check_finite", "checked_control"]
@@ -22,7 +23,8 @@ _NONE_F: _F = np.zeros(0)
 
 
 class SimulationError(RuntimeError):
-    """The state or the control became non-finite; the run stops, keeping its records."""
+    """The state or the control became non-finite, or a controller broke the protocol; the
+    run stops, keeping its records."""
 
 
 @dataclass(slots=True, eq=False)
@@ -91,14 +93,20 @@ class Stage(Protocol):
     def __call__(self, s: Step) -> None: ...
 
 
-def checked_control(t: float, a: object, n: int, who: str) -> _C:
-    """The controller's accelerations as ``(n,)`` complex, finite (else SimulationError)."""
+def checked_control(t: float, returned: object, n: int, who: str) -> tuple[_C, Report]:
+    """What the controller's ``step`` returned: its accelerations as ``(n,)`` complex, finite,
+    and its :class:`Report` (else SimulationError)."""
+    if not (isinstance(returned, tuple) and len(returned) == 2
+            and isinstance(returned[1], Report)):
+        raise SimulationError(f"{who}.step returned {shown(returned)} at t = {t:.4f} s; "
+                              "allowed: a tuple (accelerations, Report)")
+    a, report = returned
     out = np.asarray(a)
     if out.shape != (n,) or out.dtype.kind not in "iufcm":  # np.issubdtype(np.number)
         raise SimulationError(f"{who}.step returned accelerations of shape {out.shape} and "
                               f"dtype {out.dtype} at t = {t:.4f} s; allowed: ({n},) complex")
     check_finite(t, "control", out)
-    return out.astype(np.complex128, copy=False)
+    return out.astype(np.complex128, copy=False), report
 
 
 def check_finite(t: float, what: str, *arrays: NDArray[np.generic]) -> None:
