@@ -371,8 +371,10 @@ def controller(setup: Setup[Any], at: Where) -> None:
         raise at.error(("controller", "options"), str(e), INAPPLICABLE) from None
     except ValueError as e:
         field = "target" if row(spec.kind) is None and "target" in str(e) else "options"
-        raise at.error(("controller", field), f"{e}; allowed: see docs/controllers.md",
-                       "controller") from None
+        said = str(e)  # a message that says what is allowed keeps its own words
+        tail = "see docs/controllers.md"
+        tail = f" ({tail})" if "allowed" in said else f"; allowed: {tail}"
+        raise at.error(("controller", field), said + tail, "controller") from None
     model = load_dynamics(model_of(setup.dynamics)).model
     if ctrl.command not in model.commands:
         raise at.error(("controller",), f"{type(ctrl).__name__} commands {ctrl.command!r}; "

@@ -57,6 +57,8 @@ def test_a_block_the_controller_refuses_is_an_error_before_the_run(data_dir, blo
     with pytest.raises(ScenarioError) as exc:
         sc.build()
     assert "controller" in str(exc.value) and words in str(exc.value)
+    assert str(exc.value).count("allowed") == 1  # the class's own words, or the docs'
+    assert "docs/controllers.md" in str(exc.value)
 
 
 def test_cbf_and_a_user_class_run_and_report(data_dir):
