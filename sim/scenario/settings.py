@@ -83,15 +83,17 @@ class Expect(Model):
         return tuple(name for name in CHECKS if getattr(self, name) is not None)
 
 
-VideoSide = Annotated[int, Strict(), Ge(16), Le(7680), Field(multiple_of=16)]
+# The renderer draws its panels in at least 64 x 48 pixels; H.264 wants multiples of 16.
+VideoWidth = Annotated[int, Strict(), Ge(64), Le(7680), Field(multiple_of=16)]
+VideoHeight = Annotated[int, Strict(), Ge(48), Le(7680), Field(multiple_of=16)]
 
 
 class Video(Model):
     """Rendering of the run."""
 
     fps: Annotated[int, Strict(), Ge(1), Le(240)] = Field(30, description="Frames per second.")
-    size: tuple[VideoSide, VideoSide] = Field(
-        (1280, 720), description="[width, height] in pixels, each a multiple of 16."
+    size: tuple[VideoWidth, VideoHeight] = Field(
+        (1280, 720), description="[width, height] in pixels, each a multiple of 16, at least 64 x 48."
     )
     camera: Literal["auto", "fit", "follow"] = Field(
         "auto", description="auto, fit (everything in view) or follow (the formation)."

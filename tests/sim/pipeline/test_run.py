@@ -189,6 +189,10 @@ def test_cli_video_size_and_fps_override_the_scenario(tmp_path):
     assert "command line: video.size[0]: got 330; allowed: a multiple of 16" in out.stderr
     out = _cli("run", str(short_run), "--no-video", "--size", "640")
     assert out.returncode == 2 and "allowed: WIDTHxHEIGHT" in out.stderr
+    out = _cli("run", str(short_run), "--video", str(bad), "--size", "16x32")  # under 64x48
+    assert out.returncode == 2 and not bad.exists() and "Traceback" not in out.stderr
+    assert "video.size[0]: got 16; allowed: greater than or equal to 64" in out.stderr
+    assert "video.size[1]: got 32; allowed: greater than or equal to 48" in out.stderr
 
 
 @pytest.mark.parametrize(("option", "value", "allowed"), [
