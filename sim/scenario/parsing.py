@@ -5,11 +5,13 @@ validation sees it: files over :data:`MAX_BYTES`, nesting deeper than :data:`MAX
 documents that expand to more than :data:`MAX_NODES` nodes once their aliases are counted
 at every use (the "billion laughs"), aliases inside their own anchor (a recursive
 document), control characters and duplicate keys. Each is a
-:class:`~sim.scenario.errors.ScenarioError` naming the problem and the limit.
+:class:`~sim.scenario.errors.ScenarioError` naming the problem and the limit. Numbers are
+read as YAML 1.2 writes them (``1e9`` and ``1.0e-3`` are floats).
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -94,6 +96,14 @@ class _BoundedLoader(yaml.SafeLoader):
             raise _Refused(f"got a document of more than {MAX_NODES} YAML nodes once its "
                            f"aliases are expanded{why}; allowed: at most {MAX_NODES} nodes, "
                            "an alias counting as a copy of what it refers to", mark)
+
+
+# YAML 1.2's floats: PyYAML reads YAML 1.1, where an exponent needs a sign and a point,
+# so ``1e9`` and ``1.0e9`` would be text that no number field takes.
+_BoundedLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
 
 
 def _index_nodes(node: yaml.Node, path: FieldPath, lines: dict[FieldPath, int],

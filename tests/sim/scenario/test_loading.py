@@ -231,6 +231,15 @@ def test_crlf_files_read_like_lf_files(kit, tmp_path):
     assert a.description == "Six agents reach a hexagon; agents 0 and 1 start swapped."
 
 
+@pytest.mark.parametrize("written", ["6e1", "6.0e1", "6.0e+1", "0.6E2", "600e-1"])
+def test_exponents_read_as_yaml_1_2_writes_them(kit, written):
+    # PyYAML's YAML 1.1 would make 6e1 and 6.0e1 text, refused by the number field.
+    sc = loads(kit.edit(kit.HEX, "duration: 60.0", f"duration: {written}"))
+    assert sc.timing.duration == 60.0
+    text = kit.edit(kit.HEX, "duration: 60.0", "duration: 6e")  # no exponent: text
+    assert "timing.duration: got '6e'" in kit.error_of(text)
+
+
 def test_seed_argument_is_validated(kit):
     with pytest.raises(ScenarioError, match=r"seed: got -1 \(seed argument\)"):
         loads(kit.HEX).build(seed=-1)
