@@ -79,8 +79,9 @@ HOSTILE: dict[str, tuple[Callable[[], bytes], str]] = {
                       ":22: gains.mu3: got inf; allowed: a finite number"),
     "1.0e+999 overflows to inf": (lambda: _hexagon("mu3: 5.0", "mu3: 1.0e+999"),
                                   ":22: gains.mu3: got inf; allowed: a finite number"),
-    "1e999 (a string in YAML 1.1)": (lambda: _hexagon("mu3: 5.0", "mu3: 1e999"),
-                                     ":22: gains.mu3: got '1e999'; allowed: a valid number"),
+    "1e999 overflows to inf too (YAML 1.2)": (lambda: _hexagon("mu3: 5.0", "mu3: 1e999"),
+                                              ":22: gains.mu3: got inf; allowed: a finite "
+                                              "number"),
     "nan gain": (lambda: _hexagon("mu4: 1.0", "mu4: .nan"),
                  ":23: gains.mu4: got nan; allowed: a finite number"),
     "duplicate key": (lambda: _hexagon("  mu4: 1.0", "  mu4: 1.0\n  mu4: 2.0"),
