@@ -93,7 +93,8 @@ class Video(Model):
 
     fps: Annotated[int, Strict(), Ge(1), Le(240)] = Field(30, description="Frames per second.")
     size: tuple[VideoWidth, VideoHeight] = Field(
-        (1280, 720), description="[width, height] in pixels, each a multiple of 16, at least 64 x 48."
+        (1280, 720),
+        description="[width, height] in pixels, each a multiple of 16, at least 64 x 48.",
     )
     camera: Literal["auto", "fit", "follow"] = Field(
         "auto", description="auto, fit (everything in view) or follow (the formation)."
