@@ -183,13 +183,17 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
     series, trajectories = _split(grouped)
     data = _report_data(str(path), scenario, first, seeds, runs is not None,
                         [(c, grouped[c.label]) for c in contenders])
-    plot(out_dir / PLOT_FILE, first.name, series, first.gains.r_a, first.clearance_radius,
-         seeds[0])
+    figure = (first.name, series, first.gains.r_a, first.clearance_radius, seeds[0])
+    plot(out_dir / PLOT_FILE, *figure)
     files: dict[str, str | None] = {"plot": str(out_dir / PLOT_FILE), "video": None,
                                     "poster": None}
     if video:
         mp4 = Path(video_path) if video_path is not None else out_dir / VIDEO_FILE
         files |= _video(mp4, first, contenders, trajectories, (pane, camera), data, say)
+        beside = mp4.with_suffix(".png")  # the plot beside the video, as rectform run's
+        if files.get("video") and beside != out_dir / PLOT_FILE:
+            plot(beside, *figure)
+            files["video_plot"] = str(beside)
     data["files"] = files
     data["wall_time"] = time.perf_counter() - wall0
     write_report(out_dir / REPORT_FILE, data)

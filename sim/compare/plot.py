@@ -83,7 +83,7 @@ def plot(path: str | Path, name: str,
         if log:
             ax.set_yscale("log")
         ax.grid(alpha=0.3)
-    axes[0].axhline(0.0, color="#d62728", lw=0.8, ls="-", label="contact")
+    axes[0].axhline(0.0, color="black", lw=0.8, ls="-", label="contact")  # no line's colour
     axes[0].axhline(r_a, color="#7f7f7f", lw=0.8, ls="--", label=f"r_a = {r_a:g} m")
     axes[0].axhline(audit_radius, color="#7f7f7f", lw=0.8, ls=":",
                     label=f"audit radius {audit_radius:g} m (beyond: not measured)")

@@ -118,6 +118,22 @@ def test_the_plot_is_written(swap):
 
     assert iio.imread(swap["out"] / "compare.png").ndim == 3
     assert swap["data"]["files"]["plot"] == str(swap["out"] / "compare.png")
+    assert "video_plot" not in swap["data"]["files"]  # the video is beside the plot
+
+
+def test_a_video_elsewhere_gets_the_plot_beside_it(data_dir, tmp_path):
+    import imageio.v3 as iio
+
+    mp4 = tmp_path / "media" / "swap.mp4"
+    mp4.parent.mkdir()
+    code, _, err = _cli("compare", str(data_dir / "compare_swap.yaml"), "--controllers",
+                        "paper,nominal", "--out", str(tmp_path / "out"), "--video", str(mp4),
+                        "--size", "320x192", "--no-progress")
+    assert code == 0, err
+    files = json.loads((tmp_path / "out" / "compare.json").read_text())["files"]
+    assert files["video"] == str(mp4) and files["video_plot"] == str(mp4.with_suffix(".png"))
+    assert (iio.imread(mp4.with_suffix(".png")) == iio.imread(tmp_path / "out"
+                                                              / "compare.png")).all()
 
 
 @pytest.mark.parametrize(("value", "says"), [
