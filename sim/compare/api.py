@@ -185,15 +185,11 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
                         [(c, grouped[c.label]) for c in contenders])
     figure = (first.name, series, first.gains.r_a, first.clearance_radius, seeds[0])
     plot(out_dir / PLOT_FILE, *figure)
-    files: dict[str, str | None] = {"plot": str(out_dir / PLOT_FILE), "video": None,
-                                    "poster": None}
+    files: dict[str, str | None] = {"plot": str(out_dir / PLOT_FILE), "video": None, "poster": None}
     if video:
         mp4 = Path(video_path) if video_path is not None else out_dir / VIDEO_FILE
         files |= _video(mp4, first, contenders, trajectories, (pane, camera), data, say)
-        beside = mp4.with_suffix(".png")  # the plot beside the video, as rectform run's
-        if files.get("video") and beside != out_dir / PLOT_FILE:
-            plot(beside, *figure)
-            files["video_plot"] = str(beside)
+        files |= _plot_beside(mp4, files, out_dir / PLOT_FILE, figure)
     data["files"] = files
     data["wall_time"] = time.perf_counter() - wall0
     write_report(out_dir / REPORT_FILE, data)
@@ -235,6 +231,17 @@ def _video(mp4: Path, first: Setup, contenders: Sequence[Contender],
                          pane, camera)
     data["video"] = describe(titles, pane)
     return {"video": str(mp4), "poster": str(poster)}
+
+
+def _plot_beside(mp4: Path, files: Mapping[str, str | None], plotted: Path,
+                 figure: tuple[Any, ...]) -> dict[str, str]:
+    """The plot beside a video written elsewhere than ``plotted``, as rectform run puts its
+    plots beside its video (``video_plot``); nothing when there is no video."""
+    beside = mp4.with_suffix(".png")
+    if not files.get("video") or beside == plotted:
+        return {}
+    plot(beside, *figure)
+    return {"video_plot": str(beside)}
 
 
 def _split(grouped: Mapping[str, list[dict[str, Any]]]
