@@ -371,6 +371,11 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return ExitCode.OK
 
 
+def _cmd_check(args: argparse.Namespace) -> int:
+    from sim.compare.cli import check_main
+    return check_main(args)
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     from sim.compare import main as compare_main
     with _warnings_to_stderr(Path(args.file)):
@@ -522,6 +527,15 @@ def parser() -> argparse.ArgumentParser:
                    help="the video's one camera for every pane (default the scenario's)")
     c.add_argument("--no-progress", action="store_true")
     c.set_defaults(func=_cmd_compare)
+
+    k = sub.add_parser("check-controller", help="hold a controller to the protocol: its "
+                       "returns, its observation left as given, the same bits twice")
+    k.add_argument("spec", metavar="CONTROLLER", help="as for compare: paper, cbf:braking, "
+                   "package.module:Class, ...")
+    k.add_argument("--scenario", help="a scenario file to run it on (default: six boxes "
+                   "swapping into a hexagon, an obstacle in reach)")
+    k.add_argument("--steps", type=at_least(1), default=100, help="control steps (default 100)")
+    k.set_defaults(func=_cmd_check)
     return ap
 
 

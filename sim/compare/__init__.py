@@ -16,6 +16,8 @@ and metrics (docs/comparison.md). The modules, in the order a comparison uses th
     pane per controller, one camera, one clock).
 ``api``, ``cli``
     :func:`compare` and :func:`main` (behind ``rectform compare``).
+``check``
+    A controller held to the protocol before it is compared (``rectform check-controller``).
 """
 
 from __future__ import annotations

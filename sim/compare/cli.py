@@ -8,7 +8,7 @@ import argparse
 from sim.batch.cli import run_command, stderr
 from sim.compare.api import compare
 
-__all__ = ["main"]
+__all__ = ["check_main", "main"]
 
 
 def main(args: argparse.Namespace) -> int:
@@ -42,3 +42,18 @@ def main(args: argparse.Namespace) -> int:
 
     return run_command(body, interrupted="interrupted: compare.json not written",
                        resumable=False)
+
+
+def check_main(args: argparse.Namespace) -> int:
+    """``rectform check-controller SPEC``: each check of :func:`sim.compare.check.check_controller`
+    on a line, ``ok`` or ``FAILED``; 0 all held, 1 one did not, 2 invalid input."""
+    from sim.compare.check import check_controller
+    from sim.core.errors import ExitCode
+
+    def body() -> int:
+        findings = check_controller(args.spec, args.scenario, args.steps)
+        for f in findings:
+            print(f"{'ok' if f.passed else 'FAILED'}: {f.name}: {f.detail}", flush=True)
+        return ExitCode.OK if all(f.passed for f in findings) else ExitCode.FAILED
+
+    return run_command(body, interrupted="interrupted", resumable=False)
