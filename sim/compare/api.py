@@ -21,7 +21,7 @@ from sim.compare.metrics import aggregate, exit_rule, table
 from sim.compare.plot import plot
 from sim.compare.runs import make_jobs, run_jobs
 from sim.compare.video import PANE, describe, write_video
-from sim.core.arguments import check_count
+from sim.core.arguments import MOST_RUNS, check_count
 from sim.core.errors import ExitCode
 from sim.core.provenance import provenance
 from sim.scenario import (
@@ -76,8 +76,8 @@ class CompareReport:
 def _check(runs: Any, workers: Any, pane: tuple[int, int], camera: str | None) -> None:
     if camera is not None and camera not in CAMERAS:
         raise CompareError(f"--camera: got {camera!r}; allowed: {', '.join(CAMERAS)}")
-    for name, value in (("--runs", runs), ("--workers", workers)):
-        check_count(name, value, CompareError, optional=True)
+    check_count("--runs", runs, CompareError, optional=True, most=MOST_RUNS)
+    check_count("--workers", workers, CompareError, optional=True)
     problem = size_problem(pane, "a pane size", "640x368")
     if problem is not None:
         raise CompareError(f"--size: {problem}")

@@ -14,7 +14,11 @@ from typing import SupportsIndex
 
 from sim.core.errors import RectformError
 
-__all__ = ["at_least", "check_count", "refusal", "scenario_files", "size"]
+__all__ = ["MOST_RUNS", "at_least", "check_count", "refusal", "scenario_files", "size"]
+
+#: The most runs one command plans: a million runs of the smallest scenario take days on two
+#: cores, and a plan of a billion would fill the memory before its first run.
+MOST_RUNS = 1_000_000
 
 
 def size(text: str) -> tuple[int, int]:
@@ -39,14 +43,15 @@ def at_least(minimum: int) -> Callable[[str], int]:
 
 
 def check_count(name: str, value: object, error: type[RectformError], *,
-                optional: bool = False) -> None:
-    """Raise ``error`` unless ``value`` is an integer >= 1 (numpy's too, not a bool), or
-    None where ``optional``."""
+                optional: bool = False, most: int | None = None) -> None:
+    """Raise ``error`` unless ``value`` is an integer >= 1 (numpy's too, not a bool) and at
+    most ``most`` (when given), or None where ``optional``."""
     if value is None and optional:
         return
     if not (isinstance(value, SupportsIndex) and not isinstance(value, bool)
-            and operator.index(value) >= 1):
-        raise error(f"{name}: got {value!r}; allowed: an integer >= 1")
+            and 1 <= operator.index(value) <= (most or operator.index(value))):
+        allowed = "an integer >= 1" if most is None else f"an integer from 1 to {most:,}"
+        raise error(f"{name}: got {value!r}; allowed: {allowed}")
 
 
 def scenario_files(paths: Sequence[str]) -> list[Path]:

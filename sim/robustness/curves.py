@@ -34,7 +34,7 @@ from sim.batch.stats import proportion
 from sim.compare.contenders import Contender, parse_controllers
 from sim.compare.errors import CompareError
 from sim.compare.runs import Job, run_jobs
-from sim.core.arguments import check_count
+from sim.core.arguments import MOST_RUNS, check_count
 from sim.core.io import atomic_path
 from sim.diagnose.margins import margins
 from sim.robustness.grid import RobustnessError, Vary, text_at
@@ -79,7 +79,7 @@ def plan(path: str | os.PathLike[str], varies: Sequence[Vary], controllers: str,
     RobustnessError
         An unreadable or invalid file, a level it refuses, bad controllers, ``runs < 1``.
     """
-    check_count("--runs", runs, RobustnessError)
+    check_count("--runs", runs, RobustnessError, most=MOST_RUNS)
     if not varies:
         raise RobustnessError("give at least one --vary KEY=START:STOP:COUNT")
     source = str(path)
@@ -91,6 +91,10 @@ def plan(path: str | os.PathLike[str], varies: Sequence[Vary], controllers: str,
         raise RobustnessError(f"{source}: cannot read it ({exc.strerror})") from None
     except (ScenarioError, CompareError) as exc:
         raise RobustnessError(str(exc)) from None
+    total = sum(len(v.levels) for v in varies) * len(contenders) * runs
+    if total > MOST_RUNS:
+        raise RobustnessError(f"--vary x --controllers x --runs: got {total:,} runs; allowed: "
+                              f"at most {MOST_RUNS:,}")
     base = scenario.seed
     jobs: list[Job] = []
     cells: list[tuple[int, int, int, int]] = []

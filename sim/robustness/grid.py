@@ -19,7 +19,7 @@ import yaml
 from sim.core.errors import RectformError
 from sim.scenario import Scenario, ScenarioError, loads
 
-__all__ = ["DISTURBANCE_BLOCKS", "RobustnessError", "Vary", "parse_vary", "text_at"]
+__all__ = ["DISTURBANCE_BLOCKS", "MOST_LEVELS", "RobustnessError", "Vary", "parse_vary", "text_at"]
 
 #: The blocks of ``disturbances:`` a key may start with.
 DISTURBANCE_BLOCKS = ("actuation", "sensing", "comms", "faults", "environment")
@@ -36,6 +36,11 @@ class Vary:
     key: str
     path: tuple[str, ...]
     levels: tuple[float, ...]
+
+
+#: The most levels of one ``--vary``: more than a curve's plot can show apart (each level is
+#: a scenario validated before any run).
+MOST_LEVELS = 1000
 
 
 def parse_vary(text: str) -> Vary:
@@ -56,8 +61,9 @@ def parse_vary(text: str) -> Vary:
     except ValueError:
         raise RobustnessError(f"--vary {text!r}: START and STOP must be numbers and COUNT "
                               f"an integer; allowed: {allowed}") from None
-    if not (math.isfinite(start) and math.isfinite(stop)) or count < 1:
-        raise RobustnessError(f"--vary {text!r}: START and STOP must be finite, COUNT >= 1")
+    if not (math.isfinite(start) and math.isfinite(stop)) or not 1 <= count <= MOST_LEVELS:
+        raise RobustnessError(f"--vary {text!r}: START and STOP must be finite, COUNT from 1 "
+                              f"to {MOST_LEVELS}")
     path = tuple(key.split("."))
     if path[0] in DISTURBANCE_BLOCKS:
         path = ("disturbances", *path)

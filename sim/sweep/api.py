@@ -23,7 +23,7 @@ from sim.batch.rows import (
     unlimited_warning,
 )
 from sim.batch.task import Task, add_draw, make_tasks
-from sim.core.arguments import check_count
+from sim.core.arguments import MOST_RUNS, check_count
 from sim.core.provenance import provenance
 from sim.scenario import Scenario, ScenarioError, ScenarioWarning, Setup, loads
 from sim.sweep.plot import plot, preload
@@ -132,7 +132,7 @@ def sweep(path: str | os.PathLike[str], runs: int, *, workers: int | None = None
 
 
 def _check_options(runs: Any, workers: Any, scheduler: Any) -> None:
-    check_count("--runs", runs, BatchError)
+    check_count("--runs", runs, BatchError, most=MOST_RUNS)
     check_count("--workers", workers, BatchError, optional=True)
     if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
         raise BatchError(f"--scheduler: got {scheduler!r}; allowed: an address such as "

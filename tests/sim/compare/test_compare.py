@@ -167,6 +167,8 @@ def test_bad_input_exits_2(data_dir, tmp_path):
     assert code == 2 and "cannot read the file" in err
     code, _, err = _cli("compare", str(data_dir / "tiny.yaml"), "--runs", "0")
     assert code == 2 and "--runs: got 0" in err
+    code, _, err = _cli("compare", str(data_dir / "tiny.yaml"), "--runs", "1000000000")
+    assert code == 2 and "allowed: an integer from 1 to 1,000,000" in err
     code, _, err = _cli("compare", str(data_dir / "tiny.yaml"), "--size", "330x192")
     assert code == 2 and "multiples of 16" in err
     with pytest.raises(SystemExit) as exc:  # argparse's choices: its usage message

@@ -49,3 +49,10 @@ def test_check_count_refuses_anything_else_with_the_given_error(value):
 
 def test_check_count_takes_none_where_optional():
     check_count("--workers", None, _Refused, optional=True)
+
+
+def test_check_count_bounds_a_count_where_asked():
+    check_count("--runs", 1_000_000, _Refused, most=1_000_000)
+    with pytest.raises(_Refused, match=r"^--runs: got 1000001; allowed: an integer from 1 to "
+                                       r"1,000,000$"):
+        check_count("--runs", 1_000_001, _Refused, most=1_000_000)

@@ -92,10 +92,17 @@ def test_bad_input_exits_2_naming_it(data_dir, tmp_path, capsys):
     assert main(["robustness", tiny, "--out", str(tmp_path)]) == 2
     assert "--vary" in capsys.readouterr().err
     assert main(["robustness", tiny, "--vary", "comms.latency=0:1:2", "--runs", "0"]) == 2
-    assert "--runs: got 0; allowed: an integer >= 1" in capsys.readouterr().err
+    assert "--runs: got 0; allowed: an integer from 1 to 1,000,000" in capsys.readouterr().err
     assert main(["robustness", tiny, "--vary", "comms.latency=0:1:2", "--runs", "1",
                  "--workers", "-1", "--out", str(tmp_path / "w")]) == 2
     assert "--workers: got -1; allowed: an integer >= 1" in capsys.readouterr().err
+    # a billion levels or runs fail at once, before the plan fills the memory
+    assert main(["robustness", tiny, "--vary", "comms.latency=0:1:1000000000"]) == 2
+    assert "COUNT from 1 to 1000" in capsys.readouterr().err
+    assert main(["robustness", tiny, "--vary", "comms.latency=0:1:1000", "--vary",
+                 "comms.loss=0:0.5:1000", "--runs", "500", "--controllers", "paper,cbf"]) == 2
+    assert ("--vary x --controllers x --runs: got 2,000,000 runs; allowed: at most "
+            "1,000,000") in capsys.readouterr().err
     assert not (tmp_path / "w").exists()
     assert main(["robustness", tiny, "--vary", "comms.latency=0:1:2",
                  "--controllers", "nope"]) == 2

@@ -48,6 +48,8 @@ def test_cli_refuses_before_any_run(tmp_path: Path, small: Path, overlap: Path,
     out = tmp_path / "o"
     for argv, message in [
         (["sweep", str(small), "--runs", "0"], "--runs: got 0"),
+        (["sweep", str(small), "--runs", "1000000000"],  # planned, it would fill the memory
+         "--runs: got 1000000000; allowed: an integer from 1 to 1,000,000"),
         (["sweep", str(small), "--runs", "3", "--workers", "-1"], "--workers: got -1"),
         (["sweep", str(tmp_path / "missing.yaml"), "--runs", "3"], "cannot read"),
         (["sweep", str(overlap), "--runs", "3"], "no valid draw in 5 attempts (overlap: 5)"),
