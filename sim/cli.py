@@ -445,10 +445,10 @@ def _render_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> 
 
 def _bench_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     b = sub.add_parser("bench", help="time each stage of the closed loop against bare pymunk")
-    agents = at_least(3)  # the bench ring: each agent senses the next two
+    agents = at_least(3, 1_000_000)  # the bench ring: each agent senses the next two
     b.add_argument("--sizes", type=agents, nargs="+", default=[10, 100, 1000, 10000],
                    help="fleet sizes of the closed-loop table")
-    b.add_argument("--steps", type=at_least(1), default=50,
+    b.add_argument("--steps", type=at_least(1, 1_000_000), default=50,
                    help="control steps per size (N agents take at least 2000 // N)")
     b.add_argument("--controller-sizes", type=agents, nargs="*", default=[10, 100, 1000],
                    help="sizes of the controllers' side-by-side table (none: no table)")

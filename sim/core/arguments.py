@@ -29,15 +29,19 @@ def size(text: str) -> tuple[int, int]:
     return int(w), int(h)
 
 
-def at_least(minimum: int) -> Callable[[str], int]:
-    """The type of an integer option no smaller than ``minimum``."""
+def at_least(minimum: int, most: int | None = None) -> Callable[[str], int]:
+    """The type of an integer option no smaller than ``minimum`` and, when given, no larger
+    than ``most``."""
+    allowed = (f"an integer >= {minimum}" if most is None
+               else f"an integer from {minimum} to {most:,}")
+
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             value = minimum - 1
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"got {text!r}; allowed: an integer >= {minimum}")
+        if not minimum <= value <= (most if most is not None else value):
+            raise argparse.ArgumentTypeError(f"got {text!r}; allowed: {allowed}")
         return value
     return parse
 

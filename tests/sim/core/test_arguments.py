@@ -22,6 +22,14 @@ def test_at_least_refuses_below_the_bound_or_not_an_integer(text):
         at_least(3)(text)
 
 
+def test_at_least_with_a_most_takes_the_range_only():
+    assert at_least(3, 10)("10") == 10
+    for text in ("2", "11"):
+        with pytest.raises(argparse.ArgumentTypeError, match=r"allowed: an integer from 3 to "
+                                                              r"10$"):
+            at_least(3, 10)(text)
+
+
 def test_size_reads_width_by_height():
     assert size("640x480") == (640, 480) and size("320X240") == (320, 240)
 

@@ -40,9 +40,11 @@ def test_no_controller_sizes_no_table(capsys):
 
 
 @pytest.mark.parametrize(("option", "value", "allowed"), [
-    ("--sizes", "0", ">= 3"), ("--sizes", "2", ">= 3"), ("--sizes", "ten", ">= 3"),
-    ("--steps", "0", ">= 1"), ("--steps", "-3", ">= 1"), ("--controller-sizes", "1", ">= 3"),
-    ("--stage-sizes", "-5", ">= 3")])
+    ("--sizes", "0", "from 3 to 1,000,000"), ("--sizes", "2", "from 3 to 1,000,000"),
+    ("--sizes", "ten", "from 3 to 1,000,000"), ("--sizes", "1000000000", "from 3 to 1,000,000"),
+    ("--steps", "0", "from 1 to 1,000,000"), ("--steps", "-3", "from 1 to 1,000,000"),
+    ("--controller-sizes", "1", "from 3 to 1,000,000"),
+    ("--stage-sizes", "-5", "from 3 to 1,000,000")])
 def test_a_size_or_step_count_out_of_range_is_refused_naming_it(capsys, option, value,
                                                                   allowed):
     with pytest.raises(SystemExit) as stop:
