@@ -411,7 +411,7 @@ def _run_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     r.add_argument("--only-changed", action="store_true",
                    help="draw a video again only where the run's record beside it "
                         "(<name>.json) no longer matches (make videos)")
-    r.add_argument("--sensitivity", type=at_least(0), default=0, metavar="K",
+    r.add_argument("--sensitivity", type=at_least(0, 1000), default=0, metavar="K",
                    help="with a video: also run K starts perturbed by 1e-12 m and record "
                         "the spread of their figures in <name>.json (make videos: 4)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -534,7 +534,8 @@ def parser() -> argparse.ArgumentParser:
                    "package.module:Class, ...")
     k.add_argument("--scenario", help="a scenario file to run it on (default: six boxes "
                    "swapping into a hexagon, an obstacle in reach)")
-    k.add_argument("--steps", type=at_least(1), default=100, help="control steps (default 100)")
+    k.add_argument("--steps", type=at_least(1, 10_000), default=100,
+                   help="control steps (default 100; each call is kept to be replayed)")
     k.set_defaults(func=_cmd_check)
     return ap
 

@@ -196,7 +196,8 @@ def test_cli_video_size_and_fps_override_the_scenario(tmp_path):
 
 
 @pytest.mark.parametrize(("option", "value", "allowed"), [
-    ("--sensitivity", "-1", ">= 0"), ("--workers", "0", ">= 1"), ("--workers", "two", ">= 1")])
+    ("--sensitivity", "-1", "from 0 to 1,000"), ("--sensitivity", "1000000000", "from 0 to 1,000"),
+    ("--workers", "0", ">= 1"), ("--workers", "two", ">= 1")])
 def test_cli_run_refuses_a_count_out_of_range_before_running(capsys, tmp_path, option, value,
                                                               allowed):
     from sim.cli import main
