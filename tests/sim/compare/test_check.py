@@ -102,6 +102,14 @@ def test_each_check_fails_on_a_controller_made_to_break_it(spec, failed, words):
     assert all(f.passed for name, f in findings.items() if name != failed), findings
 
 
+def test_more_steps_than_the_replay_keeps_are_refused(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["check-controller", "nominal", "--steps", "10001"])
+    assert stop.value.code == 2
+    assert "argument --steps: got '10001'; allowed: an integer from 1 to 10,000" in (
+        capsys.readouterr().err)
+
+
 def test_the_command_prints_each_check_and_exits_1_on_a_failure(capsys):
     assert main(["check-controller", "nominal", "--steps", "20"]) == 0
     out = capsys.readouterr().out
