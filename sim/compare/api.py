@@ -4,6 +4,7 @@ audit and metrics; compare.json, compare.png and compare.mp4 (docs/comparison.md
 from __future__ import annotations
 
 import os
+import shutil
 import time
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -23,6 +24,7 @@ from sim.compare.runs import make_jobs, run_jobs
 from sim.compare.video import PANE, describe, write_video
 from sim.core.arguments import MOST_RUNS, check_count
 from sim.core.errors import ExitCode
+from sim.core.io import atomic_path
 from sim.core.provenance import provenance
 from sim.scenario import (
     INAPPLICABLE,
@@ -183,13 +185,13 @@ def compare(path: str | os.PathLike[str], controllers: str = "paper,cbf,nominal"
     series, trajectories = _split(grouped)
     data = _report_data(str(path), scenario, first, seeds, runs is not None,
                         [(c, grouped[c.label]) for c in contenders])
-    figure = (first.name, series, first.gains.r_a, first.clearance_radius, seeds[0])
-    plot(out_dir / PLOT_FILE, *figure)
+    plot(out_dir / PLOT_FILE, first.name, series, first.gains.r_a, first.clearance_radius,
+         seeds[0])
     files: dict[str, str | None] = {"plot": str(out_dir / PLOT_FILE), "video": None, "poster": None}
     if video:
         mp4 = Path(video_path) if video_path is not None else out_dir / VIDEO_FILE
         files |= _video(mp4, first, contenders, trajectories, (pane, camera), data, say)
-        files |= _plot_beside(mp4, files, out_dir / PLOT_FILE, figure)
+        files |= _plot_beside(mp4, files, out_dir / PLOT_FILE)
     data["files"] = files
     data["wall_time"] = time.perf_counter() - wall0
     write_report(out_dir / REPORT_FILE, data)
@@ -233,14 +235,14 @@ def _video(mp4: Path, first: Setup, contenders: Sequence[Contender],
     return {"video": str(mp4), "poster": str(poster)}
 
 
-def _plot_beside(mp4: Path, files: Mapping[str, str | None], plotted: Path,
-                 figure: tuple[Any, ...]) -> dict[str, str]:
-    """The plot beside a video written elsewhere than ``plotted``, as rectform run puts its
-    plots beside its video (``video_plot``); nothing when there is no video."""
+def _plot_beside(mp4: Path, files: Mapping[str, str | None], plotted: Path) -> dict[str, str]:
+    """A copy of the plot ``plotted`` beside a video written elsewhere, as rectform run puts
+    its plots beside its video (``video_plot``); nothing when there is no video."""
     beside = mp4.with_suffix(".png")
     if not files.get("video") or beside == plotted:
         return {}
-    plot(beside, *figure)
+    with atomic_path(beside) as tmp:
+        shutil.copyfile(plotted, tmp)
     return {"video_plot": str(beside)}
 
 
