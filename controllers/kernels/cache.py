@@ -21,11 +21,14 @@ from typing import Any
 from numba import njit
 
 from controllers.determinism import numpy_fuses
+from controllers.kernels.startup import defer_blas_check
 
 __all__ = ["cached_njit", "source_modules"]
 
 #: The top-level packages whose modules count as the kernels' sources.
 _PROJECT = ("controllers", "sim")
+
+defer_blas_check()  # before any kernel's first call, which loads numba's registries
 
 
 def _home(obj: object) -> str | None:
