@@ -17,6 +17,9 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/python -m pip install --quiet --require-hashes --no-deps -r requirements.lock
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(BIN)/python -m pip check
+	@# an editable install writes no bytecode, and where PYTHONDONTWRITEBYTECODE is set no
+	@# process does: every command would compile rectform's modules from source
+	$(BIN)/python -m compileall -q sim controllers
 	touch $(STAMP)
 
 # Every scenario runs; only those whose record (videos/<name>.json) no longer matches are

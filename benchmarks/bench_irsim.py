@@ -9,18 +9,21 @@ composite law, 2000 control steps of 0.01 s, 10 physics substeps each, no video)
 10 omnidirectional rectangles 0.6 x 0.3 under ORCA swapping across a circle (200 steps of
 0.1 s, no plotting). "process" is what a user waits for: the whole process, timed from
 outside, rectform ``rectform run FILE --no-video --no-plot --no-progress --out DIR`` (the
-CLI, with its warm compile cache, its summary and trajectory written) and IR-SIM a Python
-process importing ``irsim`` and running ``irsim.make`` plus the steps; "run" is the same
-after the imports (rectform ``sim.run(path)``). The two alternate, ``--repeat`` times each
-in fresh processes; each figure is the median, the ratio the median of the per-pair ratios.
+CLI, with its warm compile cache and bytecode, its summary and trajectory written) and
+IR-SIM a Python process importing ``irsim`` and running ``irsim.make`` plus the steps; "run"
+is the same after the imports (rectform ``sim.run(path)``). The two alternate, ``--repeat``
+times each in fresh processes; each figure is the median, the ratio the median of the
+per-pair ratios.
 One more rectform process then times the run stage by stage, and ``numba_floor.py`` the
 first call of a one-line kernel in a process of its own: numba's start-up, which the first
-step pays before rectform's kernels load.
+compiled call pays before rectform's kernels load (less ``scipy.linalg``, which rectform's
+process does not import: ``controllers/kernels/startup.py``).
 """
 
 from __future__ import annotations
 
 import argparse
+import compileall
 import json
 import os
 import statistics
@@ -107,6 +110,15 @@ def _venv(where: Path) -> Path:
     return python
 
 
+def _bytecode() -> None:
+    """Python's bytecode of rectform's own modules, as a user's first run leaves it. An
+    editable install writes none, and where ``PYTHONDONTWRITEBYTECODE`` is set no process
+    does, so each would compile rectform's modules from source (IR-SIM's bytecode came with
+    its install)."""
+    for package in ("controllers", "sim"):
+        compileall.compile_dir(ROOT / package, quiet=1)
+
+
 def _timed(python: str, code: str, arg: str, cwd: Path) -> dict[str, float]:
     env = dict(os.environ, MPLBACKEND="Agg")
     out = subprocess.run([python, "-c", code, arg], check=True, capture_output=True,
@@ -138,6 +150,7 @@ def main() -> None:
         cli = [sys.executable, "-c", "from sim.cli import entry; entry()", "run", scenario,
                "--no-video", "--no-plot", "--no-progress", "--out", str(Path(tmp) / "out")]
         irsim_process = [irsim_python, "-c", IRSIM_RUN, str(world)]
+        _bytecode()
         _process(cli, ROOT)  # the compile cache warm
         for _ in range(args.repeat):  # alternate, so that load hits both alike
             ours.append(_timed(sys.executable, RECTFORM_RUN, scenario, ROOT))
