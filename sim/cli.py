@@ -129,6 +129,7 @@ def _run_files(args: argparse.Namespace, ci: Session) -> int:
             video = Path(args.video) if args.video else Path(args.video_dir) / f"{name}.mp4"
         plot = None if args.no_plot or video is None else video.with_suffix(".png")
         frames = None
+        _started(args)
         try:
             with _warnings_to_stderr(f):
                 res, frames, video, plot = _run_one(setup, out, video, plot, args)
@@ -540,13 +541,37 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def main(argv: Sequence[str] | None = None, *, process: bool = False) -> int:
+    """The command ``argv`` (default ``sys.argv[1:]``); its exit status.
+
+    ``process``: the caller is ``rectform``'s own process, which ends with the command. A
+    run then starts up with the garbage collector off: the imports, numba's registries and
+    the scenarios' models make objects that live until the exit, and the collector's passes
+    over them are about a tenth of a 10-agent run's process. They are frozen out of it
+    before the first scenario runs, and it runs again (:func:`_started`).
+    """
     args = parser().parse_args(argv)
     why = refusal(args)  # before anything runs
     if why is not None:
         print(f"error: {why}", file=sys.stderr)
         return ExitCode.INVALID
-    return int(args.func(args))
+    args.start_up = off = process and args.command == "run"
+    if off:
+        gc.disable()
+    try:
+        return int(args.func(args))
+    finally:
+        if off:
+            gc.enable()  # a run that stopped before its first scenario, too
+
+
+def _started(args: argparse.Namespace) -> None:
+    """The end of a run's start-up in ``rectform``'s own process (:func:`main`): what it
+    made is frozen out of the garbage collector, which runs again for the scenarios."""
+    if args.start_up:
+        gc.freeze()
+        gc.enable()
+        args.start_up = False
 
 
 def entry() -> None:
@@ -554,10 +579,10 @@ def entry() -> None:
 
     The process ends here, so everything it made is first frozen out of the garbage
     collector: the collections of the interpreter's shutdown then skip those objects (a
-    tenth of a quick command's time). ``main`` itself leaves the collector alone, for
-    callers that go on running.
+    tenth of a quick command's time). ``main`` called from Python leaves the collector
+    alone, for callers that go on running.
     """
-    code = main()
+    code = main(process=True)
     gc.freeze()
     sys.exit(code)
 
