@@ -6,12 +6,15 @@ there goes unnoticed, and the old machine code keeps running: numba's documentat
 this as a limit of its cache. :func:`cached_njit` is ``numba.njit(cache=True)`` with the
 kernel's cache entries also keyed on a SHA-256 of the source files of every module of this
 project that the kernel's module takes functions from, directly or through those modules.
-An edit in any of them compiles the kernel again.
+An edit in any of them compiles the kernel again. The kernels compiled to round as numpy's
+fused loops do (a process that imported numpy before rectform, ``arith.FUSED``) keep cache
+files of their own beside the others.
 """
 
 from __future__ import annotations
 
 import hashlib
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -84,4 +87,11 @@ def cached_njit(func: Callable[..., Any]) -> Any:
     index = dispatcher._cache._cache_file  # numba's index of this kernel's cache entries
     # numba rejects an index whose stamp differs from this one, and compiles anew
     index._source_stamp = (index._source_stamp, _digest(source_modules(func.__module__)))
+    if numpy_fuses():
+        # the kernels' other rounding keeps files of its own: one index for both would hold
+        # one stamp, and a process of each kind would compile again after the other
+        base = index._index_name.removesuffix(".nbi") + ".fused"
+        index._index_name = f"{base}.nbi"
+        index._index_path = os.path.join(index._cache_path, index._index_name)
+        index._data_name_pattern = f"{base}.{{number:d}}.nbc"
     return dispatcher

@@ -15,6 +15,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import controllers.kernels.law
 import controllers.kernels.neighbours
 import sim.record.tally
@@ -140,3 +142,27 @@ def test_the_kernels_round_as_numpy_does_in_either_dispatch():
 def _host_has_fma() -> bool:
     cpuinfo = Path("/proc/cpuinfo")
     return cpuinfo.exists() and " fma " in cpuinfo.read_text()
+
+
+@pytest.mark.skipif(not _host_has_fma(), reason="numpy's loops fuse only on an FMA CPU")
+def test_processes_that_round_either_way_keep_each_others_cache_entries(tmp_path):
+    # a process that imports numpy before rectform runs numpy's fused loops, and its
+    # kernels round so too (another compile): alternating with a plain process, each
+    # loads its own kernels from the cache once they are compiled
+    shutil.copytree(ROOT / "controllers", tmp_path / "controllers",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    (tmp_path / "controllers" / "kernels" / "probe.py").write_text(PROBE)
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("RECTFORM_CPU_DISPATCH", "NPY_DISABLE_CPU_FEATURES", "NUMBA_CPU_NAME")}
+    env |= {"PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    fused = ("import numpy\nimport controllers.kernels.arith as a\n"
+             "assert a.FUSED\n")
+
+    def call(first: str) -> list[str]:
+        return subprocess.run([sys.executable, "-c", first + CALL], env=env, cwd=tmp_path,
+                              check=True, capture_output=True, text=True).stdout.split()
+
+    assert call("")[3] == "0"  # compiled
+    assert call(fused)[3] == "0"  # compiled to fuse
+    assert call("")[3] == "1"  # both from the cache
+    assert call(fused)[3] == "1"
