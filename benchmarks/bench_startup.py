@@ -76,13 +76,17 @@ def _jit(args: argparse.Namespace) -> None:
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as floor:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         runs = ([("fresh cache", 1)] if not args.no_fresh else []) + [("cached", args.repeat)]
-        if args.no_fresh:
-            first_call(floor)  # compile it: every figure below is then a cached one
+
+        def jit() -> str:
+            return subprocess.run([sys.executable, "-c", JIT], check=True, cwd=ROOT, env=env,
+                                  capture_output=True, text=True).stdout.strip()
+
+        if args.no_fresh:  # compile both into the new caches: every figure below is a cached one
+            first_call(floor)
+            jit()
         for label, count in runs:
             for _ in range(count):
-                out = subprocess.run([sys.executable, "-c", JIT], check=True, cwd=ROOT,
-                                     env=env, capture_output=True, text=True).stdout
-                print(f"JIT, {label}: {out.strip()}", flush=True)
+                print(f"JIT, {label}: {jit()}", flush=True)
                 print(f"    numba's floor, a one-line kernel ({label}): first call "
                       f"{first_call(floor)[1]:.2f} s", flush=True)
 
