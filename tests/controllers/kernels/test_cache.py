@@ -49,6 +49,22 @@ print(plain(-3.0), stamped(-3.0), sum(plain.stats.cache_hits.values()),
 """
 
 
+def _probe_tree(tmp_path: Path, unset: tuple[str, ...] = ()) -> dict[str, str]:
+    """A copy of ``controllers/`` with the probe kernels in ``tmp_path``; the environment of
+    a process that imports it, with a numba cache of its own and ``unset`` left out."""
+    shutil.copytree(ROOT / "controllers", tmp_path / "controllers",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    (tmp_path / "controllers" / "kernels" / "probe.py").write_text(PROBE)
+    env = {k: v for k, v in os.environ.items() if k not in unset}
+    return env | {"PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+
+def _call(env: dict[str, str], cwd: Path, first: str = "") -> list[str]:
+    """The probe's output in a fresh process that runs ``first`` before it."""
+    return subprocess.run([sys.executable, "-c", first + CALL], env=env, cwd=cwd, check=True,
+                          capture_output=True, text=True).stdout.split()
+
+
 def test_each_kernel_is_keyed_on_the_helper_modules_it_compiles():
     law = set(source_modules(controllers.kernels.law.__name__))
     assert {"controllers.kernels.arith", "controllers.kernels.barrier",
@@ -67,14 +83,10 @@ def test_each_kernel_is_keyed_on_the_helper_modules_it_compiles():
 
 
 def test_an_edit_in_a_helper_file_compiles_the_kernel_again(tmp_path):
-    shutil.copytree(ROOT / "controllers", tmp_path / "controllers",
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    (tmp_path / "controllers" / "kernels" / "probe.py").write_text(PROBE)
-    env = dict(os.environ, PYTHONPATH=str(tmp_path), NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env = _probe_tree(tmp_path)
 
     def call() -> list[str]:
-        return subprocess.run([sys.executable, "-c", CALL], env=env, cwd=tmp_path, check=True,
-                              capture_output=True, text=True).stdout.split()
+        return _call(env, tmp_path)
 
     assert call() == ["3.0", "3.0", "0", "0"]  # compiled
     assert call() == ["3.0", "3.0", "1", "1"]  # both from the cache
@@ -94,17 +106,11 @@ def test_a_process_that_imports_numba_first_still_loads_its_first_kernel_from_th
     # numba reads its target from the environment when it is imported; determinism.py sets
     # it later there, so the first call would look its kernel up under the host CPU and
     # save it under the baseline's, missing the cache in every such process.
-    shutil.copytree(ROOT / "controllers", tmp_path / "controllers",
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    (tmp_path / "controllers" / "kernels" / "probe.py").write_text(PROBE)
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("RECTFORM_CPU_DISPATCH", "NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES")}
-    env |= {"PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    env = _probe_tree(tmp_path, ("RECTFORM_CPU_DISPATCH", "NUMBA_CPU_NAME",
+                                 "NUMBA_CPU_FEATURES"))
 
     def call() -> list[str]:
-        return subprocess.run([sys.executable, "-c", "import numba\n" + CALL], env=env,
-                              cwd=tmp_path, check=True, capture_output=True,
-                              text=True).stdout.split()
+        return _call(env, tmp_path, "import numba\n")
 
     assert call() == ["3.0", "3.0", "0", "0"]  # compiled
     assert call() == ["3.0", "3.0", "1", "1"]  # both from the cache, the first call too
@@ -149,20 +155,10 @@ def test_processes_that_round_either_way_keep_each_others_cache_entries(tmp_path
     # a process that imports numpy before rectform runs numpy's fused loops, and its
     # kernels round so too (another compile): alternating with a plain process, each
     # loads its own kernels from the cache once they are compiled
-    shutil.copytree(ROOT / "controllers", tmp_path / "controllers",
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    (tmp_path / "controllers" / "kernels" / "probe.py").write_text(PROBE)
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("RECTFORM_CPU_DISPATCH", "NPY_DISABLE_CPU_FEATURES", "NUMBA_CPU_NAME")}
-    env |= {"PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    fused = ("import numpy\nimport controllers.kernels.arith as a\n"
-             "assert a.FUSED\n")
-
-    def call(first: str) -> list[str]:
-        return subprocess.run([sys.executable, "-c", first + CALL], env=env, cwd=tmp_path,
-                              check=True, capture_output=True, text=True).stdout.split()
-
-    assert call("")[3] == "0"  # compiled
-    assert call(fused)[3] == "0"  # compiled to fuse
-    assert call("")[3] == "1"  # both from the cache
-    assert call(fused)[3] == "1"
+    env = _probe_tree(tmp_path, ("RECTFORM_CPU_DISPATCH", "NPY_DISABLE_CPU_FEATURES",
+                                 "NUMBA_CPU_NAME"))
+    fused = "import numpy\nimport controllers.kernels.arith as a\nassert a.FUSED\n"
+    assert _call(env, tmp_path)[3] == "0"  # compiled
+    assert _call(env, tmp_path, fused)[3] == "0"  # compiled to fuse
+    assert _call(env, tmp_path)[3] == "1"  # both from the cache
+    assert _call(env, tmp_path, fused)[3] == "1"
