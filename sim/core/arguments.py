@@ -29,11 +29,15 @@ def size(text: str) -> tuple[int, int]:
     return int(w), int(h)
 
 
+def _integers(minimum: int, most: int | None) -> str:
+    """What an integer from ``minimum`` to ``most`` (None: no bound) is called in a refusal."""
+    return f"an integer >= {minimum}" if most is None else f"an integer from {minimum} to {most:,}"
+
+
 def at_least(minimum: int, most: int | None = None) -> Callable[[str], int]:
     """The type of an integer option no smaller than ``minimum`` and, when given, no larger
     than ``most``."""
-    allowed = (f"an integer >= {minimum}" if most is None
-               else f"an integer from {minimum} to {most:,}")
+    allowed = _integers(minimum, most)
 
     def parse(text: str) -> int:
         try:
@@ -54,8 +58,7 @@ def check_count(name: str, value: object, error: type[RectformError], *,
         return
     if not (isinstance(value, SupportsIndex) and not isinstance(value, bool)
             and 1 <= operator.index(value) <= (most or operator.index(value))):
-        allowed = "an integer >= 1" if most is None else f"an integer from 1 to {most:,}"
-        raise error(f"{name}: got {value!r}; allowed: {allowed}")
+        raise error(f"{name}: got {value!r}; allowed: {_integers(1, most)}")
 
 
 def scenario_files(paths: Sequence[str]) -> list[Path]:
