@@ -1,6 +1,13 @@
 """What the actuators make of the controller's accelerations (``disturbances.actuation``),
 in this order: gain error, noise, rate limit, saturation, delay. Each stage replaces
-``Step.u``; the controller's own ``Step.a`` is untouched."""
+``Step.u``; the controller's own ``Step.a`` is untouched.
+
+The limits' arithmetic is one compiled call each (:func:`_rate_limited`,
+:func:`_saturated`), the same operations as their numpy forms (:func:`rate_limited`,
+:func:`saturated`, the readable reference) in the same order, so the same bits
+(:mod:`controllers.kernels.arith`): at 100 agents a handful of numpy calls cost more than
+the arithmetic. The noise is :func:`sim.pipeline.noise.added`.
+"""
 
 from __future__ import annotations
 
@@ -10,10 +17,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.dynamics import HoldMap
+from controllers.kernels.arith import cabs, cmul
+from controllers.kernels.cache import cached_njit
+from sim.pipeline.noise import added
 from sim.pipeline.step import Step
 
 __all__ = ["ActuationDelay", "ActuatorNoise", "GainError", "RateLimit", "Saturation",
-           "SpeedLimit"]
+           "SpeedLimit", "rate_limited", "saturated"]
+
+_C = NDArray[np.complex128]
 
 
 class GainError:
@@ -39,7 +51,7 @@ class ActuatorNoise:
     def __call__(self, s: Step) -> None:
         assert s.u is not None
         x, y = self.rng.standard_normal((2, self.n))
-        s.u = s.u + self.std * (x + 1j * y)
+        s.u = added(s.u, self.std, x, y)
 
     def summary(self) -> dict[str, Any]:
         return {}
@@ -77,12 +89,7 @@ class RateLimit(_Counted):
 
     def __call__(self, s: Step) -> None:
         assert s.u is not None
-        d = s.u - self.prev
-        m = np.abs(d)
-        over = m > self.step
-        hit = int(np.count_nonzero(over))
-        if hit:
-            s.u = self.prev + np.where(over, d * (self.step / np.where(over, m, 1.0)), d)
+        s.u, hit = _rate_limited(s.u, self.prev, self.step)
         self.prev = s.u
         self._count(s, hit)
 
@@ -98,11 +105,7 @@ class Saturation(_Counted):
 
     def __call__(self, s: Step) -> None:
         assert s.u is not None
-        m = np.abs(s.u)
-        over = m > self.max
-        hit = int(np.count_nonzero(over))
-        if hit:
-            s.u = np.where(over, s.u * (self.max / np.where(over, m, 1.0)), s.u)
+        s.u, hit = _saturated(s.u, self.max)
         self._count(s, hit)
 
 
@@ -146,3 +149,57 @@ class ActuationDelay:
 
     def summary(self) -> dict[str, Any]:
         return {"latency_steps": self.k}
+
+
+def rate_limited(u: _C, prev: _C, step: float) -> tuple[_C, int]:
+    """``u`` changed from ``prev`` by at most ``step`` (``|u - prev|``), and how many agents
+    that limited (``u`` itself where none)."""
+    d = u - prev
+    m = np.abs(d)
+    over = m > step
+    hit = int(np.count_nonzero(over))
+    if hit:
+        u = prev + np.where(over, d * (step / np.where(over, m, 1.0)), d)
+    return u, hit
+
+
+def saturated(u: _C, most: float) -> tuple[_C, int]:
+    """``u`` with ``|u|`` clipped to ``most`` (the direction kept), and how many agents that
+    clipped (``u`` itself where none)."""
+    m = np.abs(u)
+    over = m > most
+    hit = int(np.count_nonzero(over))
+    if hit:
+        u = np.where(over, u * (most / np.where(over, m, 1.0)), u)
+    return u, hit
+
+
+@cached_njit
+def _rate_limited(u: np.ndarray, prev: np.ndarray, step: float) -> tuple:
+    """:func:`rate_limited`, compiled."""
+    n = len(u)
+    out = np.empty(n, np.complex128)
+    hit = 0
+    for q in range(n):
+        dr, di = u[q].real - prev[q].real, u[q].imag - prev[q].imag
+        m = cabs(dr, di)
+        if m > step:
+            dr, di = cmul(dr, di, step / m, 0.0)
+            hit += 1
+        out[q] = complex(prev[q].real + dr, prev[q].imag + di)
+    return (out, hit) if hit else (u, 0)
+
+
+@cached_njit
+def _saturated(u: np.ndarray, most: float) -> tuple:
+    """:func:`saturated`, compiled."""
+    n = len(u)
+    out = u.copy()
+    hit = 0
+    for q in range(n):
+        m = cabs(u[q].real, u[q].imag)
+        if m > most:
+            re, im = cmul(u[q].real, u[q].imag, most / m, 0.0)
+            out[q] = complex(re, im)
+            hit += 1
+    return (out, hit) if hit else (u, 0)

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from controllers.protocol import Measurement
+from sim.pipeline.noise import added
 from sim.pipeline.step import Step
 
 __all__ = ["Dropout", "HeadingBias", "PoseNoise", "SensingDelay"]
@@ -49,7 +50,7 @@ class PoseNoise:
     def __call__(self, s: Step) -> None:
         x, y, h = self.rng.standard_normal((3, self.n))
         if self.std:
-            s.seen_p = s.seen_p + self.std * (x + 1j * y)
+            s.seen_p = added(s.seen_p, self.std, x, y)
         if self.heading_std:
             s.seen_phi = s.seen_phi + self.heading_std * h
 
