@@ -13,6 +13,7 @@ import numpy as np
 
 from controllers.protocol import Controller, Sensor
 from sim.pipeline.actuation import SpeedLimit
+from sim.pipeline.sensing import SensingDelay
 from sim.pipeline.stages import (
     Actuate,
     Communicate,
@@ -65,7 +66,8 @@ def assemble(setup: Setup, world: World, controller: Controller, sensor: Sensor)
         slots[row.slot].append(getattr(importlib.import_module(module), cls)(
             *ARGS[name](setup, d, sensor)))
     early, late = slots["sensing_before"], slots["sensing_after"]
-    sense = Sense(sensor, exact=not early)  # the stages after it replace what it measured
+    delay = sum(x.k for x in early if isinstance(x, SensingDelay))  # what Sense recalls
+    sense = Sense(sensor, exact=not early, recall=delay)
     communicate = Communicate(controller, sensor)
     control = Control(controller, sensor, leader_reference(setup.leaders),
                       world.dynamics.controlled)

@@ -9,12 +9,13 @@ act on (:mod:`sim.pipeline.assemble`); these know nothing of them.
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
-from controllers.protocol import Controller, LeaderRef, Sensor
+from controllers.protocol import Controller, LeaderRef, Measurement, Sensor
 from sim.pipeline.step import Step, check_finite, checked_control
 from sim.scenario.trajectory import Trajectory
 from sim.world.dynamics import State
@@ -22,6 +23,9 @@ from sim.world.space import World
 
 __all__ = ["Actuate", "Communicate", "Control", "Judge", "Physics", "Sense", "leader_reference",
            "no_state"]
+
+_C = NDArray[np.complex128]
+_F = NDArray[np.float64]
 
 
 class Physics:
@@ -60,17 +64,27 @@ class Sense:
     ``exact`` (no sensing stage before this one): what they see is the true state, and one
     measurement serves the controller and the records (the stages after this one, compass
     bias and dropout, replace ``Step.measured`` and leave ``Step.truth`` as measured).
+    ``recall`` steps of true measurements are kept (a sensing delay's reach): where what the
+    sensors see is a true state of those steps, the very arrays (a delay without noise),
+    its measurement serves again, the same values as measuring it twice.
     """
 
-    def __init__(self, sensor: Sensor, exact: bool) -> None:
+    def __init__(self, sensor: Sensor, exact: bool, recall: int = 0) -> None:
         self.sensor, self.exact = sensor, exact
         self.seconds = 0.0
+        self._past: deque[tuple[_C, _F, _C, Measurement]] = deque(maxlen=recall + 1)
 
     def __call__(self, s: Step) -> None:
         t0 = time.perf_counter()
         s.truth = self.sensor.measure(s.p, s.phi, s.v)
-        s.measured = (s.truth if self.exact
-                      else self.sensor.measure(s.seen_p, s.seen_phi, s.seen_v))
+        if self.exact:
+            s.measured = s.truth
+        else:
+            self._past.append((s.p, s.phi, s.v, s.truth))
+            s.measured = next((m for p, phi, v, m in self._past if p is s.seen_p
+                               and phi is s.seen_phi and v is s.seen_v), None)
+            if s.measured is None:
+                s.measured = self.sensor.measure(s.seen_p, s.seen_phi, s.seen_v)
         if s.k:  # the first step loads the compiled kernels: not the sensor's cost
             self.seconds += time.perf_counter() - t0
 

@@ -303,6 +303,8 @@ def test_the_plot_marks_the_events(tmp_path: Path) -> None:
 @pytest.mark.parametrize("block, measures", [
     ("sensing: {heading_bias: 0.2, dropout: 0.3}", 1),  # after Sense: one measurement
     ("sensing: {noise: 0.01}", 2),  # before it: the true and the sensed state
+    ("sensing: {latency: 0.03}", 1),  # a true state of 3 steps ago: its measurement again
+    ("sensing: {latency: 0.03, noise: 0.01}", 2),  # a noisy one of then: measured again
 ])
 def test_the_records_keep_the_true_geometry(block: str, measures: int) -> None:
     s = sim(block, seconds=0.2, base=SWAP)
@@ -324,3 +326,26 @@ def test_the_records_keep_the_true_geometry(block: str, measures: int) -> None:
     sensed = [i.observation.sensed for i in infos[1:]]
     truth = [measure(i.p, i.phi, i.v).sensed for i in infos[1:]]
     assert any(not np.array_equal(a, b) for a, b in zip(sensed, truth, strict=True))
+
+
+def test_a_sensing_delay_senses_the_true_measurement_it_delays(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # Late sensing without noise sees the true state of 3 steps ago (the first one until
+    # then): Sense hands the controller the measurement it made then, and the run is the
+    # one that measures that state again, bit for bit.
+    def infos() -> list[StepInfo]:
+        return run(sim("sensing: {latency: 0.03}", seconds=0.3, base=SWAP))
+
+    recalled = infos()
+    for k, info in enumerate(recalled):
+        assert info.observation.near is recalled[max(k - 3, 0)].near
+    import sim.pipeline.assemble as assemble
+
+    real = assemble.Sense
+    monkeypatch.setattr(assemble, "Sense", lambda sensor, exact, recall: real(sensor, exact))
+    measured = infos()
+    assert all(a.observation.near is not b.near for a, b in zip(measured[3:], measured))
+    for a, b in zip(recalled, measured, strict=True):
+        for x, y in ((a.p, b.p), (a.v, b.v), (a.u, b.u), (a.observation.near.sd,
+                                                          b.observation.near.sd)):
+            assert x.tobytes() == y.tobytes()
