@@ -33,7 +33,7 @@ from controllers.kernels.arith import cabs, cdiv_real, cmul
 from controllers.kernels.barrier import dlambda_libm, dtheta_libm
 from controllers.kernels.cache import cached_njit
 from controllers.kernels.distance import centre_line_gap, signed_distance_rows
-from controllers.kernels.search import lower_bound
+from controllers.kernels.search import lower_bound_from
 
 __all__ = ["COMPLEX", "FLOATS", "INTS", "control", "near", "pack", "step"]
 
@@ -114,16 +114,23 @@ def near(p: np.ndarray, phi: np.ndarray, lengths: np.ndarray, widths: np.ndarray
 def _link_distances(boxes: np.ndarray, links: np.ndarray, i: np.ndarray, j: np.ndarray,
                     sd: np.ndarray, nv: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     """Signed distances of the links: a link that is also a close pair (``i``, ``j``
-    sorted) takes that pair's values, the others are computed."""
+    sorted) takes that pair's values, the others are computed.
+
+    Each link is looked up from where the previous one was found
+    (:func:`~controllers.kernels.search.lower_bound_from`): a task's links come in the
+    order of their keys, and any order gives the same values.
+    """
     n = len(boxes)
     keys = i * n + j
     ld = np.empty(len(links))
     ln = np.empty(len(links), np.complex128)
     finite = True
+    at, last = 0, -1
     for q in range(len(links)):
         a, b = links[q, 0], links[q, 1]
-        at = lower_bound(keys, a * n + b)
-        if at < len(keys) and keys[at] == a * n + b:
+        key = a * n + b
+        at, last = lower_bound_from(keys, key, at, last), key
+        if at < len(keys) and keys[at] == key:
             ld[q], ln[q] = sd[at], nv[at]
             continue
         d, nx, ny = signed_distance_rows(boxes, a, b)

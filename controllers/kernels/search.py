@@ -10,13 +10,13 @@ from __future__ import annotations
 import numpy as np
 from numba.extending import register_jitable
 
-__all__ = ["argsort", "lower_bound"]
+__all__ = ["argsort", "lower_bound", "lower_bound_from"]
 
 
 @register_jitable
-def lower_bound(keys: np.ndarray, key: int) -> int:
-    """The first index ``k`` with ``keys[k] >= key`` in sorted ``keys`` (``len`` if none)."""
-    lo, hi = 0, len(keys)
+def _bisect(keys: np.ndarray, key: int, lo: int) -> int:
+    """The first index ``k >= lo`` with ``keys[k] >= key`` in sorted ``keys``."""
+    hi = len(keys)
     while lo < hi:
         mid = (lo + hi) // 2
         if keys[mid] < key:
@@ -24,6 +24,29 @@ def lower_bound(keys: np.ndarray, key: int) -> int:
         else:
             hi = mid
     return lo
+
+
+@register_jitable
+def lower_bound(keys: np.ndarray, key: int) -> int:
+    """The first index ``k`` with ``keys[k] >= key`` in sorted ``keys`` (``len`` if none)."""
+    return _bisect(keys, key, 0)
+
+
+@register_jitable
+def lower_bound_from(keys: np.ndarray, key: int, at: int, last: int) -> int:
+    """:func:`lower_bound` of ``key``, given ``at = lower_bound(keys, last)``.
+
+    Keys looked up in order (``key >= last``) are found a few steps on from ``at``, and the
+    rest of ``keys`` is bisected only beyond those: a bisection per key is a chain of
+    dependent loads and branches no predictor learns, most of the time of a lookup of
+    thousands of sorted keys. A key out of order is bisected in full.
+    """
+    if key < last:
+        return _bisect(keys, key, 0)
+    end = min(at + 8, len(keys))
+    while at < end and keys[at] < key:
+        at += 1
+    return at if at < end else _bisect(keys, key, at)
 
 
 @register_jitable

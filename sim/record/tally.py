@@ -16,7 +16,7 @@ from numba.extending import register_jitable
 
 from controllers.kernels.arith import cabs, cmul
 from controllers.kernels.cache import cached_njit
-from controllers.kernels.search import argsort, lower_bound
+from controllers.kernels.search import argsort, lower_bound_from
 
 __all__ = ["entries", "split", "tally"]
 
@@ -54,6 +54,7 @@ def _entries(i: np.ndarray, j: np.ndarray, d: np.ndarray, nv: np.ndarray, v: np.
     m = f = 0
     speed = 0.0
     ordered = True  # agents' keys come sorted (pairs sorted by i, j): no sort then
+    at, last = 0, -1
     for q in range(len(d)):
         if not d[q] < radius:
             continue
@@ -61,7 +62,7 @@ def _entries(i: np.ndarray, j: np.ndarray, d: np.ndarray, nv: np.ndarray, v: np.
         ordered &= m == 0 or keys[m - 1] < key
         keys[m] = key
         m += 1
-        at = lower_bound(before, key)
+        at, last = lower_bound_from(before, key, at, last), key
         if at < len(before) and before[at] == key:
             continue
         a = v[i[q]]
