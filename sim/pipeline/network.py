@@ -62,6 +62,8 @@ class MessageNetwork:
         self.arriving = np.full((c, self.slots), -1, np.int64)
         self.lost = self.unsent = 0
         self.max_age = 0
+        self._struck: tuple[bool, ...] | None = None  # the silent faults _sending last saw
+        self._sending_mask = np.ones(c, bool)
 
     def __call__(self, s: Step) -> None:
         fresh, k = s.inbox, s.k
@@ -79,25 +81,29 @@ class MessageNetwork:
             u = self.rng.random(len(sending)) if self.loss else _NO_DRAWS
             drawn = (self.rng.uniform(self.span[0], self.span[1], len(sending))
                      if self.span is not None else _NO_DRAWS)
-            rows, slot, age, n_lost, n_unsent = _schedule(
+            rows, at, age, n_lost, n_unsent = _schedule(
                 k, sending, u, self.loss, drawn, self.dt, self.fixed, self.arriving,
                 self.held_at)
             self.lost += n_lost
             self.unsent += n_unsent
             s.events["messages_lost"] = n_lost
             for name, held in self.held.items():  # newest by send time wins
-                held[rows] = self.ring[name][slot, rows]
+                held[rows] = self.ring[name].ravel()[at]  # flat: half a 2-D gather's time
         self.max_age = max(self.max_age, age)
         s.events["message_age"] = age * self.dt
         s.inbox = {name: x.copy() for name, x in self.held.items()}
 
     def _sending(self, t: float) -> NDArray[np.bool_]:
-        """Which channels' senders still send at ``t`` (silent faults)."""
-        sending = np.ones(len(self.senders), bool)
-        for agent, at in self.silent:
-            if t >= at:
-                sending &= self.senders != agent
-        return sending
+        """Which channels' senders still send at ``t`` (silent faults; the same array
+        until another fault strikes)."""
+        struck = tuple(t >= at for _, at in self.silent)
+        if struck != self._struck:
+            self._struck = struck
+            self._sending_mask = np.ones(len(self.senders), bool)
+            for (agent, _), now in zip(self.silent, struck, strict=True):
+                if now:
+                    self._sending_mask &= self.senders != agent
+        return self._sending_mask
 
     def summary(self) -> dict[str, Any]:
         return {"messages_lost": self.lost, "messages_not_sent": self.unsent,
@@ -116,13 +122,14 @@ def _schedule(k: int, sending: np.ndarray, u: np.ndarray, loss: float, drawn: np
     ``arriving`` (per channel and arrival step mod slots, the newest send step arriving
     then: later sends overwrite earlier ones, so the newest wins) and ``held_at`` (the
     send step of what each channel holds; a message replaces it only if sent later).
-    Returns the channels whose held message is replaced, the ring slots they take it from,
-    the age in steps of the oldest message held, and the messages lost and not sent.
+    Returns the channels whose held message is replaced, where each takes it from in the
+    ring of sent messages flattened (``slot * C + channel``), the age in steps of the oldest
+    message held, and the messages lost and not sent.
     """
     c, slots = arriving.shape
     here = k % slots
     rows = np.empty(c, np.int64)
-    slot = np.empty(c, np.int64)
+    at = np.empty(c, np.int64)
     m = age = lost = unsent = 0
     for ch in range(c):
         if not sending[ch]:
@@ -131,12 +138,13 @@ def _schedule(k: int, sending: np.ndarray, u: np.ndarray, loss: float, drawn: np
             lost += 1
         else:
             delay = int(drawn[ch] / dt + 0.5) if len(drawn) else fixed  # latency_steps
-            arriving[ch, (k + delay) % slots] = k
+            due = here + delay  # (k + delay) % slots: delay < slots
+            arriving[ch, due - slots if due >= slots else due] = k
         sent = arriving[ch, here]
         arriving[ch, here] = -1
         if sent >= 0 and held_at[ch] < sent:
-            rows[m], slot[m] = ch, sent % slots
+            rows[m], at[m] = ch, (sent % slots) * c + ch
             m += 1
             held_at[ch] = sent
         age = max(age, k - held_at[ch])
-    return rows[:m], slot[:m], age, lost, unsent
+    return rows[:m], at[:m], age, lost, unsent

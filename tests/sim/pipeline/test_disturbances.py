@@ -344,8 +344,27 @@ def test_a_sensing_delay_senses_the_true_measurement_it_delays(
     real = assemble.Sense
     monkeypatch.setattr(assemble, "Sense", lambda sensor, exact, recall: real(sensor, exact))
     measured = infos()
-    assert all(a.observation.near is not b.near for a, b in zip(measured[3:], measured))
+    assert all(a.observation.near is not b.near
+               for a, b in zip(measured[3:], measured[:-3], strict=True))
     for a, b in zip(recalled, measured, strict=True):
         for x, y in ((a.p, b.p), (a.v, b.v), (a.u, b.u), (a.observation.near.sd,
                                                           b.observation.near.sd)):
             assert x.tobytes() == y.tobytes()
+
+
+def test_silent_senders_stop_at_their_own_times() -> None:
+    # Two silent faults, the later listed first: each sender's channels go unsent from its
+    # own time on, whatever the order of the list.
+    from sim.pipeline.network import MessageNetwork
+    from sim.pipeline.step import Step
+
+    senders = np.array([0, 1, 2, 0, 1, 2], np.int64)
+    net = MessageNetwork(senders, 0.1, 0.0, 0.0, [(2, 0.25), (1, 0.05)],
+                         np.random.default_rng(0))
+    unsent = []
+    for k in range(5):
+        s = Step(k=k, t=0.1 * k, inbox={"p_tilde": np.arange(6) + 1j * k})
+        net(s)
+        unsent.append(net.unsent)
+    assert np.diff([0, *unsent]).tolist() == [0, 2, 2, 4, 4]
+    assert net.summary()["messages_not_sent"] == 12
