@@ -11,7 +11,11 @@ ones where numpy's own rounding shows).
 from __future__ import annotations
 
 import itertools
+import json
+import os
 import re
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -131,3 +135,31 @@ def test_noise_compiled_keeps_numpys_signed_zeros() -> None:
         naive = np.empty(len(z), complex)
         naive.real, naive.imag = z.real + std * x, z.imag + std * y
         assert not _same(naive, ref)
+
+
+def test_the_limits_and_the_noise_round_as_numpy_does_with_its_dispatch_free() -> None:
+    # With numpy's dispatch free (RECTFORM_CPU_DISPATCH=free) its complex loops fuse their
+    # multiply-adds on an FMA CPU, and the compiled limits and noise follow them there too.
+    probe = ("import controllers, numpy as np, controllers.kernels.arith as a, json\n"
+             "from sim.pipeline import actuation as m\n"
+             "from sim.pipeline.noise import added\n"
+             "r = np.random.default_rng(3); ok = True\n"
+             "for n in (1, 100, 2000):\n"
+             "    u = 3 * (r.standard_normal(n) + 1j * r.standard_normal(n))\n"
+             "    p = r.standard_normal(n) + 1j * r.standard_normal(n)\n"
+             "    x, y = r.standard_normal((2, n))\n"
+             "    for b in (0.5, 2.0):\n"
+             "        for c, f in ((m._rate_limited(u, p, b), m.rate_limited(u, p, b)),\n"
+             "                     (m._saturated(u, b), m.saturated(u, b))):\n"
+             "            ok &= c[1] == f[1] and c[0].tobytes() == f[0].tobytes()\n"
+             "    ok &= added(u, 0.05, x, y).tobytes() == (u + 0.05 * (x + 1j * y)).tobytes()\n"
+             "print(json.dumps([a.FUSED, bool(ok)]))\n")
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("NPY_DISABLE_CPU_FEATURES", "NUMBA_CPU_NAME")}
+    out = subprocess.run([sys.executable, "-c", probe],
+                         env=env | {"RECTFORM_CPU_DISPATCH": "free"}, check=True,
+                         capture_output=True, text=True, timeout=300).stdout
+    fused, same = json.loads(out)
+    assert same, fused
+    cpu = Path("/proc/cpuinfo")
+    assert fused == (cpu.exists() and " fma " in cpu.read_text())  # the loops did fuse
