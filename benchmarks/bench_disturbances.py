@@ -9,6 +9,8 @@
 2. Every disturbance on (the issue's example block, comms latency drawn per message) at
    N = 100 (swarm_100) and N = 1000 (a 1000-box grid), against the same scenario without
    the block: the median ratio of ``--repeat`` alternations.
+3. Late sensing alone (``sensing: {latency: 0.05}``, which measures the true state of five
+   steps ago once, when it was true) against none, at the same sizes.
 
 Each run steps a fresh Simulation for ``--seconds`` of simulated time (its first two steps,
 which load the compiled kernels, are not timed), once timed in wall time and once in this
@@ -57,6 +59,10 @@ disturbances:
   comms: {latency: [0.05, 0.1], loss: 0.2}
   faults: [{agent: 3, at: 0.1, kind: halt}, {agent: 5, at: 0.1, kind: silent}]
   environment: {wind: [1.0, 0.0], gust: {std: 0.5, tau: 2.0}}
+"""
+LATE = """
+disturbances:
+  sensing: {latency: 0.05}
 """
 GRID_1000 = """
 name: grid_1000
@@ -207,6 +213,8 @@ def main() -> None:
                  for name, text in texts.items()}
         disturbed = {name: _cut(loads(text + ALL_ON, name).build(), args.seconds)
                      for name, text in texts.items()}
+        late = {name: _cut(loads(text + LATE, name).build(), args.seconds)
+                for name, text in texts.items()}
     if args.profile:
         _seconds(built["formation_10"], False)  # imports done, kernels loaded
         names = {10: "formation_10", 100: "swarm_100", 1000: "grid_1000"}
@@ -222,13 +230,11 @@ def main() -> None:
         print(f"{name}, no disturbance: pipeline {1e6 * tp:.0f} us/step, monolithic step "
               f"{1e6 * tm:.0f} us/step: ratio {r:.3f}, CPU {c:.3f} (median of {args.repeat})",
               flush=True)
-    for name, setup in disturbed.items():
-        if name == "formation_10":
-            continue
-        r, td, tp, c = _median_ratio(setup, built[name], False, args.repeat)
-        print(f"{name}, every disturbance on: {1e6 * td:.0f} us/step, none "
-              f"{1e6 * tp:.0f} us/step: ratio {r:.3f}, CPU {c:.3f} (median of {args.repeat})",
-              flush=True)
+    for label, setups in (("every disturbance on", disturbed), ("late sensing alone", late)):
+        for name in ("swarm_100", "grid_1000"):
+            r, td, tp, c = _median_ratio(setups[name], built[name], False, args.repeat)
+            print(f"{name}, {label}: {1e6 * td:.0f} us/step, none {1e6 * tp:.0f} us/step: "
+                  f"ratio {r:.3f}, CPU {c:.3f} (median of {args.repeat})", flush=True)
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
