@@ -48,7 +48,9 @@ from controllers.sensing import Rectangles
 from controllers.spectrum import settling_rate
 
 __all__ = [
+    "NUMPY",
     "Prediction",
+    "Separation",
     "final_positions",
     "least_distance",
     "link_distances",
@@ -370,6 +372,34 @@ def obstacle_distance(
     return float(sd[m]), (int(i[m]), int(k[m]))
 
 
+@dataclass(frozen=True)
+class Separation:
+    """The two tests the scale bisections make, on boxes at ``p``, ``phi`` with the sizes.
+
+    ``closer(p, phi, lengths, widths, bound)``: some pair of boxes is at a signed distance
+    below ``bound``. ``beyond(p, phi, lengths, widths, links, bound)``: some link is at
+    ``bound`` or more. :data:`NUMPY` is the reference;
+    ``controllers.kernels.prediction.COMPILED`` answers the same on compiled loops.
+    """
+
+    closer: Callable[[ArrayLike, ArrayLike, ArrayLike, ArrayLike, float], bool]
+    beyond: Callable[[ArrayLike, ArrayLike, ArrayLike, ArrayLike, ArrayLike, float], bool]
+
+
+def _closer(p: ArrayLike, phi: ArrayLike, lengths: ArrayLike, widths: ArrayLike,
+            bound: float) -> bool:
+    return not bool(np.all(pairs_within(p, phi, lengths, widths, bound)[2] >= bound))
+
+
+def _beyond(p: ArrayLike, phi: ArrayLike, lengths: ArrayLike, widths: ArrayLike,
+            links: ArrayLike, bound: float) -> bool:
+    return bool(np.any(link_distances(p, phi, lengths, widths, links) >= bound))
+
+
+#: The bisections' tests on the numpy signed distances.
+NUMPY = Separation(_closer, _beyond)
+
+
 def _threshold(test: Callable[[float], bool], lo: float, hi: float) -> tuple[float, float]:
     """Bracket ``(lo, hi)`` of the scale where a monotone ``test`` turns from False to True.
 
@@ -398,7 +428,7 @@ def _inner_radius(lengths: ArrayLike, widths: ArrayLike) -> NDArray[np.float64]:
 
 def scale_needed(
     beta: ArrayLike, rotation: float, phi: ArrayLike, lengths: ArrayLike, widths: ArrayLike,
-    R_a: float,
+    R_a: float, separation: Separation = NUMPY,
 ) -> tuple[float, Pair | None]:
     """Least scale ``s`` at which the boxes at ``s exp(i rotation) beta`` are ``R_a`` apart.
 
@@ -420,6 +450,8 @@ def scale_needed(
         Headings, lengths, widths.
     R_a : float
         Distance every pair must reach (> 0).
+    separation : Separation
+        What tests a scale (:data:`NUMPY`, or its compiled twin: the same answers).
 
     Returns
     -------
@@ -433,7 +465,7 @@ def scale_needed(
         return 0.0, None
 
     def apart(s: float) -> bool:
-        return bool(np.all(pairs_within(s * shape, phi, lengths, widths, R_a)[2] >= R_a))
+        return not separation.closer(s * shape, phi, lengths, widths, R_a)
 
     # Boxes hold their inner circles and sit inside their bounding circles, so
     # |c_i - c_j| - r_i - r_j <= sd_ij <= |c_i - c_j| - inner_i - inner_j. The nearest pair of
@@ -450,7 +482,7 @@ def scale_needed(
 
 def scale_limit(
     beta: ArrayLike, rotation: float, phi: ArrayLike, lengths: ArrayLike, widths: ArrayLike,
-    links: ArrayLike, R_m: float,
+    links: ArrayLike, R_m: float, separation: Separation = NUMPY,
 ) -> float:
     """Largest scale ``s`` at which every link of ``s exp(i rotation) beta`` is below ``R_m``.
 
@@ -464,7 +496,7 @@ def scale_limit(
     shape = np.exp(1j * rotation) * np.asarray(beta, np.complex128).ravel()
 
     def broken(s: float) -> bool:
-        return bool(np.any(link_distances(s * shape, phi, lengths, widths, links) >= R_m))
+        return separation.beyond(s * shape, phi, lengths, widths, links, R_m)
 
     # As in scale_needed: a link breaks only once s |beta_i - beta_j| >= R_m + inner_i +
     # inner_j, and surely once s |beta_i - beta_j| >= R_m + r_i + r_j.
@@ -484,6 +516,7 @@ def predict(
     leader_velocities: ArrayLike | None = None,
     obstacles: Rectangles | None = None,
     final_time: float = 0.0,
+    separation: Separation = NUMPY,
 ) -> Prediction:
     """Place every box at its predicted final pose and check it against ``R_a``, ``R_m`` and
     the obstacles.
@@ -508,6 +541,8 @@ def predict(
         End of the run (s): the leaderless formation has drifted by ``vbar final_time``
         relative to the obstacles then (leader-follower: ``leader_positions`` are already
         the final ones).
+    separation : Separation
+        What tests the scales of :func:`scale_needed` and :func:`scale_limit`.
 
     Returns
     -------
@@ -533,8 +568,9 @@ def predict(
                                         obstacles if obstacles is not None else Rectangles(),
                                         R_a)
     rotation = float(np.angle(w1))
-    needed, needed_pair = scale_needed(law.beta, rotation, phi, lengths, widths, R_a)
-    limit = scale_limit(law.beta, rotation, phi, lengths, widths, links, R_m)
+    needed, needed_pair = scale_needed(law.beta, rotation, phi, lengths, widths, R_a,
+                                       separation)
+    limit = scale_limit(law.beta, rotation, phi, lengths, widths, links, R_m, separation)
     spec = law.spectrum
     rate = min(settling_rate(law.alpha, spec.sigma_low), settling_rate(law.alpha, spec.sigma_max))
     p.setflags(write=False)

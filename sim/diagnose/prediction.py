@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from controllers.laplacian import fit_formation
-from controllers.prediction import Prediction
+from controllers.prediction import NUMPY, Prediction, Separation
 from controllers.prediction import predict as predict_poses
 from sim.scenario import ScenarioWarning
 
@@ -76,13 +76,15 @@ class UnreachableFormationWarning(ScenarioWarning):
     (docs/paper.md §3, §4)."""
 
 
-def predict(setup: Setup) -> Prediction:
+def predict(setup: Setup, separation: Separation = NUMPY) -> Prediction:
     """The predicted final poses of ``setup`` and their distances.
 
     Leader-follower mode uses the leaders' reference positions and velocities at the end of
     the run (``setup.duration``); the obstacles are checked then (leaderless: after the
     drift of ``setup.duration`` seconds). With ``gains.maintenance: false`` no link is held
-    below R_m, so none limits the scale.
+    below R_m, so none limits the scale. ``separation`` tests the scales: numpy's (which
+    ``rectform validate`` keeps, importing no numba), or the compiled tests a run's engine
+    gives (``controllers.kernels.prediction.COMPILED``), the same answers.
     """
     p_l = v_l = None
     if setup.leaders:
@@ -95,7 +97,8 @@ def predict(setup: Setup) -> Prediction:
                          setup.phi0, setup.lengths, setup.widths,
                          setup.links if g.maintenance else np.zeros((0, 2), np.int64), g.R_a, g.R_m,
                          leader_positions=p_l, leader_velocities=v_l,
-                         obstacles=setup.obstacles, final_time=setup.duration)
+                         obstacles=setup.obstacles, final_time=setup.duration,
+                         separation=separation)
     return replace(pred, leave_law=_leaving(setup))
 
 

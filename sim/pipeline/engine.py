@@ -10,7 +10,9 @@ from dataclasses import dataclass
 
 from controllers.composite import CompositeController
 from controllers.kernels import CompiledController
+from controllers.kernels import prediction as compiled_prediction
 from controllers.kernels.controller import CompiledProximity
+from controllers.prediction import NUMPY, Separation
 from controllers.sensing import Proximity
 
 __all__ = ["COMPILED", "REFERENCE", "Engine"]
@@ -18,13 +20,15 @@ __all__ = ["COMPILED", "REFERENCE", "Engine"]
 
 @dataclass(frozen=True)
 class Engine:
-    """The class that computes the built-in controllers' law, and the sensor's distances."""
+    """The class that computes the built-in controllers' law, the sensor's distances, and
+    the tests of the prediction's scale bisections."""
 
     law: type[CompositeController]
     proximity: type[Proximity]
+    separation: Separation
 
 
 #: The numba kernels (the default).
-COMPILED = Engine(CompiledController, CompiledProximity)
+COMPILED = Engine(CompiledController, CompiledProximity, compiled_prediction.COMPILED)
 #: The numpy reference.
-REFERENCE = Engine(CompositeController, Proximity)
+REFERENCE = Engine(CompositeController, Proximity, NUMPY)

@@ -105,7 +105,8 @@ class Simulation:
         self._split = self.pipeline.stages.index(self.pipeline.control) + 1
         self._observed = False
         self._no_state = no_state(s.n)  # p~, v~ of a controller without them
-        self.prediction: Prediction = predict(s)  # the linear law's final formation
+        # the linear law's final formation
+        self.prediction: Prediction = predict(s, self.engine.separation)
         warn(self.prediction, s.names, obstacle_names=s.obstacle_names)
         warn_settling(self.prediction, s.expect.settle_tolerance, s.duration)
         # the margins are predicted when asked for or when messages are late; they analyse
