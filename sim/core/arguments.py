@@ -34,6 +34,11 @@ def _integers(minimum: int, most: int | None) -> str:
     return f"an integer >= {minimum}" if most is None else f"an integer from {minimum} to {most:,}"
 
 
+def _within(value: int, minimum: int, most: int | None) -> bool:
+    """Whether ``value`` is from ``minimum`` to ``most`` (None: no bound)."""
+    return minimum <= value and (most is None or value <= most)
+
+
 def at_least(minimum: int, most: int | None = None) -> Callable[[str], int]:
     """The type of an integer option no smaller than ``minimum`` and, when given, no larger
     than ``most``."""
@@ -44,7 +49,7 @@ def at_least(minimum: int, most: int | None = None) -> Callable[[str], int]:
             value = int(text)
         except ValueError:
             value = minimum - 1
-        if not minimum <= value <= (most if most is not None else value):
+        if not _within(value, minimum, most):
             raise argparse.ArgumentTypeError(f"got {text!r}; allowed: {allowed}")
         return value
     return parse
@@ -57,7 +62,7 @@ def check_count(name: str, value: object, error: type[RectformError], *,
     if value is None and optional:
         return
     if not (isinstance(value, SupportsIndex) and not isinstance(value, bool)
-            and 1 <= operator.index(value) <= (most or operator.index(value))):
+            and _within(operator.index(value), 1, most)):
         raise error(f"{name}: got {value!r}; allowed: {_integers(1, most)}")
 
 
