@@ -66,7 +66,7 @@ def assemble(setup: Setup, world: World, controller: Controller, sensor: Sensor)
         slots[row.slot].append(getattr(importlib.import_module(module), cls)(
             *ARGS[name](setup, d, sensor)))
     early, late = slots["sensing_before"], slots["sensing_after"]
-    delay = sum(x.k for x in early if isinstance(x, SensingDelay))  # what Sense recalls
+    delay = next((x.k for x in early if isinstance(x, SensingDelay)), 0)  # Sense recalls
     sense = Sense(sensor, exact=not early, recall=delay)
     communicate = Communicate(controller, sensor)
     control = Control(controller, sensor, leader_reference(setup.leaders),

@@ -72,21 +72,25 @@ class Sense:
     def __init__(self, sensor: Sensor, exact: bool, recall: int = 0) -> None:
         self.sensor, self.exact = sensor, exact
         self.seconds = 0.0
-        self._past: deque[tuple[_C, _F, _C, Measurement]] = deque(maxlen=recall + 1)
+        self._past: deque[tuple[_C, _F, _C, Measurement]] | None = (
+            deque(maxlen=recall + 1) if recall else None)
 
     def __call__(self, s: Step) -> None:
         t0 = time.perf_counter()
-        s.truth = self.sensor.measure(s.p, s.phi, s.v)
-        if self.exact:
-            s.measured = s.truth
-        else:
-            self._past.append((s.p, s.phi, s.v, s.truth))
-            s.measured = next((m for p, phi, v, m in self._past if p is s.seen_p
-                               and phi is s.seen_phi and v is s.seen_v), None)
-            if s.measured is None:
-                s.measured = self.sensor.measure(s.seen_p, s.seen_phi, s.seen_v)
+        truth = s.truth = self.sensor.measure(s.p, s.phi, s.v)
+        s.measured = truth if self.exact else self._sensed(s, truth)
         if s.k:  # the first step loads the compiled kernels: not the sensor's cost
             self.seconds += time.perf_counter() - t0
+
+    def _sensed(self, s: Step, truth: Measurement) -> Measurement:
+        """The measurement of what the sensors see: the one made of it, where that is a
+        true state of the last ``recall`` steps; else measured."""
+        if self._past is not None:
+            self._past.append((s.p, s.phi, s.v, truth))
+            for p, phi, v, m in self._past:
+                if p is s.seen_p and phi is s.seen_phi and v is s.seen_v:
+                    return m
+        return self.sensor.measure(s.seen_p, s.seen_phi, s.seen_v)
 
 
 class Communicate:
